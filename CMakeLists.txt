@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.25)
+# C is enabled as well as C++: VTK's bundled FindHDF5/FindMPI probes compile C (../shared/NOTES.md).
+project(optivol VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(OPTIVOL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(OPTIVOL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(OPTIVOL_WITH_VTK "Build the VTK adapter (.vti, legacy .vtk) when VTK is found" ON)
+option(OPTIVOL_WITH_EXR "Build the OpenEXR adapter when OpenEXR is found" ON)
+option(OPTIVOL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(OPTIVOL_ARCH "native" CACHE STRING "Target ISA for -march (native uses this machine's AVX2/AVX-512; empty: compiler default)")
+
+include(cmake/Warnings.cmake)
+include(cmake/Dependencies.cmake)
+
+add_subdirectory(src/optivol)
+add_subdirectory(apps/optivol)
+if(OPTIVOL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(OPTIVOL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

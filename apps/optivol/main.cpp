@@ -1,0 +1,200 @@
+// optivol command-line tool: render, info, help, formats.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+#include "optivol/render/grid_renderer.h"
+#include "optivol/scene/params.h"
+#include "optivol/scene/scene.h"
+
+namespace {
+
+using optivol::fail;
+
+std::vector<float> parse_floats(const std::string& s, char sep, size_t n, const std::string& flag) {
+  std::vector<float> out;
+  std::stringstream in(s);
+  std::string part;
+  while (std::getline(in, part, sep)) {
+    try {
+      size_t used = 0;
+      out.push_back(std::stof(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      fail("command line (" + flag + ")", "'" + s + "' is not a list of numbers");
+    }
+  }
+  if (out.size() != n) fail("command line (" + flag + ")", "expected " + std::to_string(n) + " values, got '" + s + "'");
+  return out;
+}
+
+int cmd_info(const std::string& path) {
+  auto v = optivol::read_volume(path);
+  const auto& g = v->geometry();
+  std::printf("file:     %s\n", path.c_str());
+  std::printf("dims:     %lld x %lld x %lld (%zu samples)\n", (long long)g.dims[0], (long long)g.dims[1],
+              (long long)g.dims[2], v->sample_count());
+  std::printf("spacing:  %g %g %g\n", g.spacing.x, g.spacing.y, g.spacing.z);
+  std::printf("origin:   %g %g %g\n", g.origin.x, g.origin.y, g.origin.z);
+  const auto b = v->bounds();
+  std::printf("bounds:   [%g, %g] x [%g, %g] x [%g, %g]\n", b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z);
+  std::printf("type:     %s\n", optivol::dtype_name(v->dtype()));
+  std::printf("range:    %g .. %g\n", v->value_min(), v->value_max());
+  constexpr int kBins = 16;
+  std::vector<size_t> hist(kBins, 0);
+  const float lo = v->value_min(), hi = v->value_max(), w = hi > lo ? (hi - lo) / kBins : 1.0f;
+  for (size_t i = 0; i < v->sample_count(); ++i) {
+    int b = int((v->value_at(i) - lo) / w);
+    hist[b < 0 ? 0 : (b >= kBins ? kBins - 1 : b)]++;
+  }
+  size_t mx = 1;
+  for (size_t h : hist) mx = h > mx ? h : mx;
+  std::printf("histogram (log scale):\n");
+  for (int i = 0; i < kBins; ++i) {
+    const int bar = hist[i] ? int(1 + 49.0 * std::log1p(double(hist[i])) / std::log1p(double(mx))) : 0;
+    std::printf("  %12g .. %-12g %10zu %s\n", lo + i * w, lo + (i + 1) * w, hist[i], std::string(size_t(bar), '#').c_str());
+  }
+  return 0;
+}
+
+int cmd_formats() {
+  const auto& r = optivol::FormatRegistry::instance();
+  std::printf("volume formats:\n");
+  for (const auto& f : r.volume_formats()) {
+    std::string ext;
+    for (const auto& e : f.extensions) ext += (ext.empty() ? "" : " ") + e;
+    std::printf("  %-11s %-18s %s\n", f.name.c_str(), ext.c_str(), f.description.c_str());
+  }
+  std::printf("image formats:\n");
+  for (const auto& f : r.image_formats()) {
+    std::string ext;
+    for (const auto& e : f.extensions) ext += (ext.empty() ? "" : " ") + e;
+    std::printf("  %-11s %-18s %s\n", f.name.c_str(), ext.c_str(), f.description.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"optivol: volume rendering with the optical models of Max & Chen's survey"};
+  app.require_subcommand(1);
+
+  auto* render = app.add_subcommand("render", "render a volume to an image");
+  std::string scene_path, volume, tf, camera, scheme, step, size, background, samples, seed, threads, classify,
+      interpolation, order, ert, output, tf_unit;
+  bool stats = false, quiet = false, no_jitter = false, no_skip = false;
+  render->add_option("scene", scene_path, "scene file (JSON); flags override its keys")->check(CLI::ExistingFile);
+  render->add_option("--volume", volume, "volume file");
+  render->add_option("--tf", tf, "transfer function file");
+  render->add_option("--tf-unit-distance", tf_unit, "unit distance for ParaView opacity");
+  render->add_option("--camera", camera, "camera file");
+  render->add_option("--scheme", scheme, "riemann | exact | taylor");
+  render->add_option("--step", step, "step in world units");
+  render->add_option("--size", size, "WxH");
+  render->add_option("--background", background, "R,G,B (linear)");
+  render->add_option("--samples", samples, "samples per pixel");
+  render->add_option("--seed", seed, "jitter seed");
+  render->add_option("--threads", threads, "threads (0: all)");
+  render->add_option("--classify", classify, "post | pre");
+  render->add_option("--interpolation", interpolation, "trilinear | nearest");
+  render->add_option("--order", order, "front-to-back | back-to-front");
+  render->add_option("--ert", ert, "early ray termination threshold on T (0: off)");
+  render->add_flag("--no-jitter", no_jitter, "sample every ray from its box entry");
+  render->add_flag("--no-skip", no_skip, "disable empty-space skipping");
+  render->add_flag("--stats", stats, "print one JSON line: seconds, samples, samples_per_second");
+  render->add_flag("--quiet", quiet, "no progress bar");
+  render->add_option("-o,--output", output, "output image (.png, .pfm, .exr)");
+
+  auto* info = app.add_subcommand("info", "describe a volume file");
+  std::string info_path;
+  info->add_option("file", info_path, "volume file")->required();
+
+  auto* help = app.add_subcommand("help", "print the declared parameters of a component");
+  std::string help_name;
+  help->add_option("component", help_name, "component name (none: list them)");
+
+  app.add_subcommand("formats", "list the file formats this build reads and writes");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    if (info->parsed()) return cmd_info(info_path);
+    if (help->parsed()) {
+      std::cout << optivol::help_text(help_name);
+      return 0;
+    }
+    if (app.got_subcommand("formats")) return cmd_formats();
+
+    optivol::SceneInput in;
+    in.path = scene_path;
+    auto set = [&](const char* key, const char* flag, nlohmann::json v) {
+      in.overrides[key] = std::move(v);
+      in.override_origin[key] = flag;
+    };
+    auto number = [&](const std::string& s, const char* flag) {
+      return parse_floats(s, ',', 1, flag)[0];
+    };
+    auto integer = [&](const std::string& s, const char* flag) -> long long {
+      try {
+        size_t used = 0;
+        const long long v = std::stoll(s, &used);
+        if (used != s.size()) throw std::invalid_argument(s);
+        return v;
+      } catch (const std::exception&) {
+        fail(std::string("command line (") + flag + ")", "'" + s + "' is not an integer");
+      }
+    };
+    if (!volume.empty()) set("volume", "--volume", volume);
+    if (!tf.empty()) set("tf", "--tf", tf);
+    if (!tf_unit.empty()) set("tf_unit_distance", "--tf-unit-distance", number(tf_unit, "--tf-unit-distance"));
+    if (!camera.empty()) set("camera", "--camera", camera);
+    if (!scheme.empty()) set("scheme", "--scheme", scheme);
+    if (!step.empty()) set("step", "--step", number(step, "--step"));
+    if (!size.empty()) {
+      const auto x = size.find('x');
+      if (x == std::string::npos) fail("command line (--size)", "expected WxH, got '" + size + "'");
+      set("size", "--size", {integer(size.substr(0, x), "--size"), integer(size.substr(x + 1), "--size")});
+    }
+    if (!background.empty()) {
+      const auto b = parse_floats(background, ',', 3, "--background");
+      set("background", "--background", {b[0], b[1], b[2]});
+    }
+    if (!samples.empty()) set("samples", "--samples", integer(samples, "--samples"));
+    if (!seed.empty()) set("seed", "--seed", integer(seed, "--seed"));
+    if (!threads.empty()) set("threads", "--threads", integer(threads, "--threads"));
+    if (!classify.empty()) set("classify", "--classify", classify);
+    if (!interpolation.empty()) set("interpolation", "--interpolation", interpolation);
+    if (!order.empty()) set("order", "--order", order);
+    if (!ert.empty()) set("ert_threshold", "--ert", number(ert, "--ert"));
+    if (no_jitter) set("jitter", "--no-jitter", false);
+    if (no_skip) set("empty_space_skipping", "--no-skip", false);
+    if (!output.empty()) set("output", "-o", output);
+
+    optivol::Scene s = optivol::load_scene(in);
+    if (s.output.empty()) fail("command line", "no output image given (-o OUT.png or key 'output')");
+    // Check the output format before spending time on the render.
+    optivol::FormatRegistry::instance().image_format_for(s.output);
+    s.options.progress = !quiet;
+    optivol::RenderStats st;
+    const optivol::Image img = optivol::render(*s.volume, s.tf, s.camera, s.options, &st);
+    optivol::write_image(img, s.output);
+    if (stats)
+      std::printf("{\"seconds\": %.6f, \"samples\": %llu, \"rays\": %llu, \"samples_per_second\": %.6g}\n", st.seconds,
+                  (unsigned long long)st.samples, (unsigned long long)st.rays, st.samples_per_second());
+    return 0;
+  } catch (const optivol::Error& e) {
+    std::fprintf(stderr, "optivol: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "optivol: error: %s\n", e.what());
+    return 1;
+  }
+}

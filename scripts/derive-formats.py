@@ -1,0 +1,97 @@
+#!/usr/bin/python3
+"""Derives test files in the other volume formats from the real volumes
+fetched from Debian packages, using independent writers (VTK's MetaImage
+writer, Python's gzip, hand-laid NRRD headers per the NRRD spec), so that each
+of optivol's readers is checked on data it did not write itself.
+
+Usage: derive-formats.py CACHE_DIR   (idempotent; writes only missing files)
+"""
+import gzip
+import json
+import os
+import sys
+
+import numpy as np
+import vtk
+from vtk.util import numpy_support
+
+cache = sys.argv[1]
+
+
+def out(name):
+    return os.path.join(cache, name)
+
+
+def missing(*names):
+    return any(not os.path.exists(out(n)) for n in names)
+
+
+def atomic_write(name, data):
+    tmp = out(name) + ".part"
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, out(name))
+
+
+# ch2.nii.gz -> ch2.nii (uncompressed single file)
+if missing("ch2.nii"):
+    with gzip.open(out("ch2.nii.gz"), "rb") as f:
+        atomic_write("ch2.nii", f.read())
+
+# heart.vti -> numpy (x fastest)
+r = vtk.vtkXMLImageDataReader()
+r.SetFileName(out("heart.vti"))
+r.Update()
+img = r.GetOutput()
+dims = img.GetDimensions()
+spacing = img.GetSpacing()
+origin = img.GetOrigin()
+arr = numpy_support.vtk_to_numpy(img.GetPointData().GetScalars())
+
+if missing("heart_vtk.mha"):
+    w = vtk.vtkMetaImageWriter()
+    w.SetFileName(out("heart_vtk.mha"))
+    w.SetInputData(img)
+    w.SetCompression(True)
+    w.Write()
+if missing("heart_vtk.mhd", "heart_vtk.raw"):
+    w = vtk.vtkMetaImageWriter()
+    w.SetFileName(out("heart_vtk.mhd"))
+    w.SetRAWFileName(out("heart_vtk.raw"))
+    w.SetInputData(img)
+    w.SetCompression(False)
+    w.Write()
+
+nrrd_type = {np.dtype("uint8"): "uint8", np.dtype("int16"): "int16", np.dtype("uint16"): "uint16",
+             np.dtype("float32"): "float", np.dtype("float64"): "double"}[arr.dtype]
+
+
+def nrrd_header(encoding, endian, extra=""):
+    return ("NRRD0004\n# derived from mayavi2's heart.vti\n"
+            f"type: {nrrd_type}\ndimension: 3\nsizes: {dims[0]} {dims[1]} {dims[2]}\n"
+            f"space dimension: 3\nspace directions: ({spacing[0]},0,0) (0,{spacing[1]},0) (0,0,{spacing[2]})\n"
+            f"space origin: ({origin[0]},{origin[1]},{origin[2]})\nkinds: domain domain domain\n"
+            f"endian: {endian}\nencoding: {encoding}\n{extra}")
+
+
+if missing("heart_raw.nrrd"):
+    atomic_write("heart_raw.nrrd", (nrrd_header("raw", "little") + "\n").encode() + arr.astype("<" + arr.dtype.str[1:]).tobytes())
+if missing("heart_gzip.nrrd"):
+    atomic_write("heart_gzip.nrrd", (nrrd_header("gzip", "big") + "\n").encode()
+                 + gzip.compress(arr.astype(">" + arr.dtype.str[1:]).tobytes()))
+if missing("heart_detached.nhdr", "heart_detached.raw.gz"):
+    atomic_write("heart_detached.raw.gz", gzip.compress(arr.tobytes()))
+    atomic_write("heart_detached.nhdr", nrrd_header("gzip", "little", "data file: heart_detached.raw.gz\n").encode())
+if missing("heart_sidecar.json", "heart_sidecar.raw"):
+    atomic_write("heart_sidecar.raw", arr.astype(">" + arr.dtype.str[1:]).tobytes())
+    atomic_write("heart_sidecar.json", json.dumps({
+        "file": "heart_sidecar.raw", "dims": list(dims), "spacing": list(spacing), "origin": list(origin),
+        "dtype": {"float": "float32", "double": "float64"}.get(nrrd_type, nrrd_type), "endian": "big"}).encode())
+# The reference values every reader must reproduce: dims, spacing, origin, and
+# the samples as float64 (x fastest).
+if missing("heart_reference.npy"):
+    np.save(out("heart_reference.npy"), arr.astype(np.float64))
+    atomic_write("heart_reference.json", json.dumps({"dims": list(dims), "spacing": list(spacing),
+                                                     "origin": list(origin), "dtype": str(arr.dtype),
+                                                     "sum": float(arr.astype(np.float64).sum()),
+                                                     "min": float(arr.min()), "max": float(arr.max())}).encode())

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Fetches the real volumes used by the demo and the tests from Debian packages
+# with `apt-get download` and unpacks the files we need into data/cache/
+# (ignored by git, kept between runs). Then derives the other file formats
+# from them with VTK's and Python's own writers (scripts/derive-formats.py),
+# so that each reader is tested on a file written by independent software.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cache="$root/data/cache"
+mkdir -p "$cache/deb"
+fetch() {  # package, path inside the package, destination name
+  local pkg=$1 inner=$2 dest=$3
+  [ -s "$cache/$dest" ] && return 0
+  if ! ls "$cache/deb/${pkg}"_*.deb >/dev/null 2>&1; then
+    (cd "$cache/deb" && apt-get download "$pkg" >/dev/null 2>&1) || {
+      apt-get update -qq >/dev/null 2>&1 || true
+      (cd "$cache/deb" && apt-get download "$pkg")
+    }
+  fi
+  local tmp
+  tmp=$(mktemp -d)
+  dpkg-deb -x "$cache/deb/${pkg}"_*.deb "$tmp"
+  cp "$tmp/$inner" "$cache/$dest.part" && mv "$cache/$dest.part" "$cache/$dest"
+  rm -rf "$tmp"
+}
+fetch mricron-data usr/share/mricron/templates/ch2.nii.gz ch2.nii.gz
+fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/heart.vti heart.vti
+fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/heart.vtk heart.vtk
+/usr/bin/python3 "$root/scripts/derive-formats.py" "$cache"

@@ -1,0 +1,43 @@
+# optivol_core: the library. Adapters are object libraries with their own
+# include paths and flags whose objects join the core, plus a CMake-generated
+# registration list, so no #ifdef is needed anywhere.
+add_library(optivol_core STATIC
+  util/error.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp
+  field/volume.cpp
+  optics/transfer_function.cpp
+  render/camera.cpp render/grid_renderer.cpp
+  backend/cpu/parallel.cpp
+  scene/params.cpp scene/scene.cpp
+  io/formats.cpp io/header_text.cpp io/payload.cpp io/raw_sidecar.cpp io/nrrd.cpp io/nifti.cpp io/metaimage.cpp
+  io/image_io.cpp)
+target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json
+  PRIVATE ZLIB::ZLIB PNG::PNG)
+
+set(OPTIVOL_ADAPTER_DECLS "")
+set(OPTIVOL_ADAPTER_CALLS "")
+macro(optivol_adapter name)
+  string(APPEND OPTIVOL_ADAPTER_DECLS "void register_${name}_formats(FormatRegistry& r);\n")
+  string(APPEND OPTIVOL_ADAPTER_CALLS "  register_${name}_formats(r);\n")
+endmacro()
+
+if(OPTIVOL_HAVE_EXR)
+  add_library(optivol_exr OBJECT io/exr/exr_writer.cpp)
+  target_include_directories(optivol_exr PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(optivol_exr PRIVATE optivol_flags OpenEXR::OpenEXR)
+  target_sources(optivol_core PRIVATE $<TARGET_OBJECTS:optivol_exr>)
+  target_link_libraries(optivol_core PRIVATE OpenEXR::OpenEXR)
+  optivol_adapter(exr)
+endif()
+
+if(OPTIVOL_HAVE_VTK)
+  add_library(optivol_vtk OBJECT io/vtk/vtk_image_reader.cpp)
+  target_include_directories(optivol_vtk PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(optivol_vtk PRIVATE optivol_flags ${VTK_LIBRARIES})
+  target_sources(optivol_core PRIVATE $<TARGET_OBJECTS:optivol_vtk>)
+  target_link_libraries(optivol_core PRIVATE ${VTK_LIBRARIES})
+  optivol_adapter(vtk)
+endif()
+
+configure_file(io/adapters.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp @ONLY)
+target_sources(optivol_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp)

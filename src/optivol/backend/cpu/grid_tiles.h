@@ -1,0 +1,70 @@
+// The per-frame pixel loop for grids: tiles in parallel, each pixel's rays
+// jittered from (pixel, sample, seed) so that the image does not depend on the
+// thread count.
+#pragma once
+
+#include <vector>
+
+#include "optivol/backend/cpu/parallel.h"
+#include "optivol/core/rng.h"
+#include "optivol/image.h"
+#include "optivol/render/camera.h"
+#include "optivol/render/emission_absorption.h"
+#include "optivol/util/progress.h"
+
+namespace optivol {
+
+struct GridJob {
+  CameraView camera;
+  int width = 0, height = 0, samples = 1, threads = 0;
+  uint64_t seed = 0;
+  bool jitter = true;
+  EmissionAbsorptionSetup ea;
+  MacrocellView macrocells;
+  Bbox box;
+  Vec3 origin, inv_spacing;
+};
+
+constexpr int kTile = 16;
+
+template <class Scheme, class Cls>
+uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progress* progress) {
+  const int tx = (job.width + kTile - 1) / kTile, ty = (job.height + kTile - 1) / kTile;
+  std::vector<uint64_t> tile_samples(size_t(tx) * ty, 0);
+  const Vec3 origin = job.origin, inv = job.inv_spacing;
+  auto to_voxel = [origin, inv](Vec3 p) { return (p - origin) * inv; };
+  parallel_for(tile_samples.size(), job.threads, [&](size_t tile) {
+    const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
+    const int x1 = x0 + kTile < job.width ? x0 + kTile : job.width;
+    const int y1 = y0 + kTile < job.height ? y0 + kTile : job.height;
+    uint64_t n = 0;
+    const float inv_spp = 1.0f / float(job.samples);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const Ray ray = job.camera.ray(x, y, job.width, job.height);
+        const uint64_t pixel = uint64_t(y) * uint64_t(job.width) + uint64_t(x);
+        Rgb L;
+        float T = 0;
+        for (int s = 0; s < job.samples; ++s) {
+          const float jitter = job.jitter ? uniform01(pixel, uint64_t(s), job.seed) : 0.0f;
+          const RayRadiance r =
+              emission_absorption<Scheme>(cls, job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+          L += r.L;
+          T += r.T;
+          n += r.samples;
+        }
+        float* p = out.pixel(x, y);
+        p[0] = L.x * inv_spp;
+        p[1] = L.y * inv_spp;
+        p[2] = L.z * inv_spp;
+        p[3] = 1.0f - T * inv_spp;
+      }
+    tile_samples[tile] = n;
+    if (progress) progress->add(1);
+  });
+  uint64_t total = 0;
+  for (uint64_t n : tile_samples) total += n;
+  return total;
+}
+
+}  // namespace optivol

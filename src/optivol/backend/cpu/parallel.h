@@ -1,0 +1,15 @@
+// The only place where per-frame loops go parallel (DESIGN.md §3, backend/cpu).
+#pragma once
+
+#include <cstddef>
+#include <functional>
+
+namespace optivol {
+
+// Calls fn(i) for i in [0, n) on up to `threads` threads (0: all cores). Work
+// items are independent; which thread runs which item never changes a result.
+void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn);
+
+int hardware_threads();
+
+}  // namespace optivol

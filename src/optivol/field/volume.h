@@ -1,0 +1,77 @@
+// Host owner of a regular grid: storage (memory-mapped or decoded) plus
+// geometry. Kernels get a GridView<T> from it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "optivol/field/grid.h"
+
+namespace optivol {
+
+size_t dtype_size(DType t);
+const char* dtype_name(DType t);
+// Parses "uint8", "int16", "uint16", "float32" (and common aliases); throws naming `where`.
+DType parse_dtype(const std::string& s, const std::string& where);
+
+struct GridGeometry {
+  std::array<int64_t, 3> dims{0, 0, 0};
+  Vec3 spacing{1, 1, 1};
+  Vec3 origin{0, 0, 0};
+};
+
+// Checks dims (each >= 2, product without overflow, below a sane memory bound),
+// spacing (finite, > 0) and origin (finite); throws naming `source`.
+// Returns the number of samples.
+size_t validate_geometry(const GridGeometry& g, DType t, const std::string& source);
+
+class Volume {
+ public:
+  // `data` must hold dims[0]*dims[1]*dims[2] samples of `dtype`, x fastest,
+  // kept alive by `keepalive`. Scans the samples once for the value range and
+  // rejects NaN/Inf samples (naming the first bad sample and `source`).
+  Volume(DType dtype, const GridGeometry& geometry, const void* data, std::shared_ptr<const void> keepalive,
+         std::string source);
+
+  DType dtype() const { return m_dtype; }
+  const GridGeometry& geometry() const { return m_geom; }
+  const std::string& source() const { return m_source; }
+  size_t sample_count() const { return m_count; }
+  const void* data() const { return m_data; }
+  float value_min() const { return m_min; }
+  float value_max() const { return m_max; }
+  float value_at(size_t index) const;
+
+  template <class T>
+  GridView<T> view() const {
+    GridView<T> v;
+    v.data = static_cast<const T*>(m_data);
+    v.nx = int32_t(m_geom.dims[0]);
+    v.ny = int32_t(m_geom.dims[1]);
+    v.nz = int32_t(m_geom.dims[2]);
+    v.origin = m_geom.origin;
+    v.spacing = m_geom.spacing;
+    v.inv_spacing = Vec3(1.0f / m_geom.spacing.x, 1.0f / m_geom.spacing.y, 1.0f / m_geom.spacing.z);
+    return v;
+  }
+
+  Bbox bounds() const { return view<uint8_t>().bounds(); }
+
+ private:
+  DType m_dtype;
+  GridGeometry m_geom;
+  const void* m_data;
+  std::shared_ptr<const void> m_keepalive;
+  std::string m_source;
+  size_t m_count = 0;
+  float m_min = 0, m_max = 0;
+};
+
+// Makes an owned float32 volume (tests, synthetic data, conversions).
+std::shared_ptr<Volume> make_float_volume(const GridGeometry& g, std::shared_ptr<std::vector<float>> samples,
+                                          std::string source);
+
+}  // namespace optivol

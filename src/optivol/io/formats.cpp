@@ -1,0 +1,71 @@
+#include "optivol/io/formats.h"
+
+#include <algorithm>
+#include <cctype>
+
+#include "optivol/error.h"
+
+namespace optivol {
+
+namespace {
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return s;
+}
+
+template <class F>
+const F& find_by_extension(const std::vector<F>& formats, const std::string& path, const char* what) {
+  const std::string p = lower(path);
+  const F* best = nullptr;
+  size_t best_len = 0;
+  for (const F& f : formats)
+    for (const std::string& e : f.extensions)
+      if (p.size() > e.size() && p.compare(p.size() - e.size(), e.size(), e) == 0 && e.size() > best_len) {
+        best = &f;
+        best_len = e.size();
+      }
+  if (!best) {
+    std::string known;
+    for (const F& f : formats)
+      for (const std::string& e : f.extensions) known += (known.empty() ? "" : ", ") + e;
+    fail(path, std::string("unknown ") + what + " format (known extensions: " + known + ")");
+  }
+  return *best;
+}
+}  // namespace
+
+FormatRegistry& FormatRegistry::instance() {
+  static FormatRegistry* r = [] {
+    auto* reg = new FormatRegistry;
+    register_core_formats(*reg);
+    register_adapter_formats(*reg);
+    return reg;
+  }();
+  return *r;
+}
+
+const VolumeFormat& FormatRegistry::volume_format_for(const std::string& path) const {
+  return find_by_extension(m_volumes, path, "volume");
+}
+
+const ImageFormat& FormatRegistry::image_format_for(const std::string& path) const {
+  return find_by_extension(m_images, path, "image");
+}
+
+std::shared_ptr<Volume> read_volume(const std::string& path) {
+  return FormatRegistry::instance().volume_format_for(path).read(path);
+}
+
+void register_core_formats(FormatRegistry& r) {
+  r.add(VolumeFormat{"raw", {".json"}, "raw samples described by a JSON sidecar {file, dims, spacing, origin, dtype, endian}",
+                     read_raw_sidecar});
+  r.add(VolumeFormat{"nrrd", {".nrrd", ".nhdr"}, "NRRD, attached or detached header, raw or gzip encoding", read_nrrd});
+  r.add(VolumeFormat{"nifti", {".nii", ".nii.gz", ".hdr"}, "NIfTI-1 (single file or .hdr/.img pair), scl_slope/inter",
+                     read_nifti});
+  r.add(VolumeFormat{"metaimage", {".mha", ".mhd"}, "MetaImage (ITK), local or detached data, zlib compression",
+                     read_metaimage});
+  r.add(ImageFormat{"png", {".png"}, "8-bit sRGB-encoded PNG", write_png});
+  r.add(ImageFormat{"pfm", {".pfm"}, "linear RGB portable float map", write_pfm});
+}
+
+}  // namespace optivol

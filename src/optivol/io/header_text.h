@@ -1,0 +1,17 @@
+// Small helpers for the text headers of NRRD and MetaImage.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace optivol {
+
+std::string trim(const std::string& s);
+std::vector<std::string> split_ws(const std::string& s);
+// Parses a number; throws naming `where` (file and field).
+double parse_number(const std::string& s, const std::string& where);
+long long parse_integer(const std::string& s, const std::string& where);
+// Directory of `path` joined with a relative `name` (absolute names pass through).
+std::string sibling_path(const std::string& path, const std::string& name);
+
+}  // namespace optivol

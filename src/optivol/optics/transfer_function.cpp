@@ -1,0 +1,211 @@
+#include "optivol/optics/transfer_function.h"
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "optivol/error.h"
+#include "optivol/util/mapped_file.h"
+
+namespace optivol {
+
+namespace {
+constexpr int kBins = 1024;
+
+TfPiece constant_piece(const TfPoint& p) { return {p.tau, 0, p.r, 0, p.g, 0, p.b, 0}; }
+
+TfPiece linear_piece(const TfPoint& p, const TfPoint& q) {
+  const double dx = double(q.value) - double(p.value);
+  auto coef = [&](float yp, float yq, float& a, float& b) {
+    const double s = (double(yq) - double(yp)) / dx;
+    b = float(s);
+    a = float(double(yp) - s * double(p.value));
+  };
+  TfPiece k{};
+  coef(p.tau, q.tau, k.a_tau, k.b_tau);
+  coef(p.r, q.r, k.a_r, k.b_r);
+  coef(p.g, q.g, k.a_g, k.b_g);
+  coef(p.b, q.b, k.a_b, k.b_b);
+  return k;
+}
+}  // namespace
+
+TransferFunction::TransferFunction(std::vector<TfPoint> points, bool premultiplied, const std::string& source)
+    : m_points(std::move(points)), m_premultiplied(premultiplied) {
+  if (m_points.empty()) fail(source, "a transfer function needs at least one point");
+  for (size_t i = 0; i < m_points.size(); ++i) {
+    const TfPoint& p = m_points[i];
+    for (float f : {p.value, p.r, p.g, p.b, p.tau})
+      if (!std::isfinite(f)) fail(source, "point " + std::to_string(i) + " has a non-finite entry");
+    if (p.tau < 0) fail(source, "point " + std::to_string(i) + ": tau must be >= 0 (it is an extinction coefficient)");
+    if (p.r < 0 || p.g < 0 || p.b < 0) fail(source, "point " + std::to_string(i) + ": colour must be >= 0");
+    if (i > 0 && p.value < m_points[i - 1].value)
+      fail(source, "points must be sorted by value (point " + std::to_string(i) + ")");
+  }
+  const size_t n = m_points.size();
+  m_x.resize(n);
+  for (size_t i = 0; i < n; ++i) m_x[i] = m_points[i].value;
+  m_pieces.resize(n + 1);
+  m_pieces[0] = constant_piece(m_points[0]);
+  m_pieces[n] = constant_piece(m_points[n - 1]);
+  for (size_t k = 1; k < n; ++k)
+    m_pieces[k] = m_x[k] > m_x[k - 1] ? linear_piece(m_points[k - 1], m_points[k]) : constant_piece(m_points[k]);
+  m_x0 = m_x[0];
+  const float range = m_x[n - 1] - m_x[0];
+  m_inv_w = range > 0 ? float(kBins) / range : 0.0f;
+  m_bins.assign(range > 0 ? kBins : 1, 0);
+  // bin[b] = number of breakpoints whose bin is below b. bin_of is monotone, so
+  // every such breakpoint is < any v in bin b: the stored piece never lies
+  // beyond v, and the forward scan in piece_index finds the exact piece.
+  const TransferFunctionView v = view();
+  for (size_t i = 0; i < n; ++i) {
+    for (int b = v.bin_of(m_x[i]) + 1; b < int(m_bins.size()); ++b) ++m_bins[b];
+  }
+}
+
+TransferFunctionView TransferFunction::view() const {
+  TransferFunctionView v;
+  v.x = m_x.data();
+  v.piece = m_pieces.data();
+  v.bin = m_bins.data();
+  v.n = int32_t(m_x.size());
+  v.nbins = int32_t(m_bins.size());
+  v.x0 = m_x0;
+  v.inv_w = m_inv_w;
+  v.premultiplied = m_premultiplied;
+  return v;
+}
+
+bool TransferFunction::is_zero(float lo, float hi) const {
+  auto zero = [](const Optical& o) { return o.tau == 0 && o.C.x == 0 && o.C.y == 0 && o.C.z == 0; };
+  const TransferFunctionView v = view();
+  if (!zero(v(lo)) || !zero(v(hi))) return false;
+  for (const TfPoint& p : m_points) {
+    if (p.value > lo && p.value < hi) {
+      // Both sides of a step are points of their own, so each is checked.
+      if (p.tau != 0) return false;
+      if (m_premultiplied && (p.r != 0 || p.g != 0 || p.b != 0)) return false;
+    }
+  }
+  return true;
+}
+
+namespace {
+using nlohmann::json;
+
+float number(const json& j, const std::string& source, const std::string& key) {
+  if (!j.is_number()) fail(source, "'" + key + "' must be a number");
+  return j.get<float>();
+}
+
+TransferFunction parse_native(const json& j, const std::string& source) {
+  bool premul = false;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (it.key() != "points" && it.key() != "color" && it.key() != "name" && it.key() != "doc")
+      fail(source, "unknown key '" + it.key() + "' (expected points, color, name, doc)");
+  }
+  if (j.contains("color")) {
+    const json& c = j["color"];
+    if (!c.is_string() || (c != "particle" && c != "premultiplied"))
+      fail(source, "'color' must be \"particle\" or \"premultiplied\"");
+    premul = c == "premultiplied";
+  }
+  const json& pts = j["points"];
+  if (!pts.is_array() || pts.empty()) fail(source, "'points' must be a non-empty array of [value, r, g, b, tau]");
+  std::vector<TfPoint> points;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const std::string key = "points[" + std::to_string(i) + "]";
+    if (!pts[i].is_array() || pts[i].size() != 5) fail(source, "'" + key + "' must be [value, r, g, b, tau]");
+    TfPoint p{};
+    p.value = number(pts[i][0], source, key + "[0]");
+    p.r = number(pts[i][1], source, key + "[1]");
+    p.g = number(pts[i][2], source, key + "[2]");
+    p.b = number(pts[i][3], source, key + "[3]");
+    p.tau = number(pts[i][4], source, key + "[4]");
+    points.push_back(p);
+  }
+  return TransferFunction(std::move(points), premul, source);
+}
+
+// ParaView colormap JSON: [{"RGBPoints": [x, r, g, b, ...], "Points": [x, a,
+// midpoint, sharpness, ...]}]. Colour and opacity are piecewise linear on
+// their own breakpoints; we take the union of breakpoints, so colour stays
+// exact and tau = -ln(1 - a)/u is exact at every breakpoint.
+TransferFunction parse_paraview(const json& j, const std::string& source, float unit_distance) {
+  if (!(unit_distance > 0) || !std::isfinite(unit_distance)) fail(source, "unit distance must be positive");
+  const json& rgb = j["RGBPoints"];
+  if (!rgb.is_array() || rgb.empty() || rgb.size() % 4 != 0)
+    fail(source, "'RGBPoints' must be a flat array of x, r, g, b quadruples");
+  if (!j.contains("Points"))
+    fail(source, "ParaView colormap has no opacity 'Points'; optivol needs an opacity function");
+  const json& op = j["Points"];
+  if (!op.is_array() || op.empty() || op.size() % 4 != 0)
+    fail(source, "'Points' must be a flat array of x, opacity, midpoint, sharpness quadruples");
+  struct P2 {
+    float x, y[3];
+  };
+  std::vector<P2> col, alpha;
+  for (size_t i = 0; i < rgb.size(); i += 4)
+    col.push_back({number(rgb[i], source, "RGBPoints"),
+                   {number(rgb[i + 1], source, "RGBPoints"), number(rgb[i + 2], source, "RGBPoints"),
+                    number(rgb[i + 3], source, "RGBPoints")}});
+  for (size_t i = 0; i < op.size(); i += 4) {
+    const float mid = number(op[i + 2], source, "Points"), sharp = number(op[i + 3], source, "Points");
+    if (std::fabs(mid - 0.5f) > 1e-6f || std::fabs(sharp) > 1e-6f)
+      fail(source, "opacity point " + std::to_string(i / 4) +
+                       " has midpoint/sharpness other than 0.5/0; only piecewise-linear opacity is supported");
+    const float a = number(op[i + 1], source, "Points");
+    if (a < 0 || a > 1) fail(source, "opacity point " + std::to_string(i / 4) + " is outside [0, 1]");
+    alpha.push_back({number(op[i], source, "Points"), {a, 0, 0}});
+  }
+  auto interp = [](const std::vector<P2>& f, float x, int ch) {
+    if (x <= f.front().x) return f.front().y[ch];
+    if (x >= f.back().x) return f.back().y[ch];
+    for (size_t k = 1; k < f.size(); ++k) {
+      if (x <= f[k].x) {
+        const float w = (x - f[k - 1].x) / (f[k].x - f[k - 1].x);
+        return f[k - 1].y[ch] + w * (f[k].y[ch] - f[k - 1].y[ch]);
+      }
+    }
+    return f.back().y[ch];
+  };
+  for (const auto* f : {&col, &alpha})
+    for (size_t k = 1; k < f->size(); ++k)
+      if ((*f)[k].x < (*f)[k - 1].x) fail(source, "ParaView points must be sorted by value");
+  std::vector<float> xs;
+  for (const auto& p : col) xs.push_back(p.x);
+  for (const auto& p : alpha) xs.push_back(p.x);
+  std::sort(xs.begin(), xs.end());
+  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+  std::vector<TfPoint> points;
+  for (float x : xs) {
+    const float a = std::min(interp(alpha, x, 0), 0.999999f);
+    points.push_back({x, interp(col, x, 0), interp(col, x, 1), interp(col, x, 2),
+                      float(-std::log1p(-double(a)) / unit_distance)});
+  }
+  return TransferFunction(std::move(points), false, source);
+}
+}  // namespace
+
+TransferFunction parse_transfer_function(const std::string& text, const std::string& source, float unit_distance) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    fail(source, std::string("invalid JSON: ") + e.what());
+  }
+  if (j.is_array()) {
+    if (j.size() != 1 || !j[0].is_object()) fail(source, "a ParaView colormap file must hold exactly one colormap");
+    j = j[0];
+  }
+  if (!j.is_object()) fail(source, "a transfer function must be a JSON object");
+  if (j.contains("RGBPoints")) return parse_paraview(j, source, unit_distance);
+  if (j.contains("points")) return parse_native(j, source);
+  fail(source, "not a transfer function: expected 'points' (optivol) or 'RGBPoints' (ParaView)");
+}
+
+TransferFunction load_transfer_function(const std::string& path, float unit_distance) {
+  return parse_transfer_function(read_text_file(path), path, unit_distance);
+}
+
+}  // namespace optivol

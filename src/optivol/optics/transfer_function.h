@@ -1,0 +1,101 @@
+// 1D transfer function in physical units (survey §2.1): piecewise linear in the
+// scalar value and clamped outside the control points. tau is the extinction
+// coefficient per world unit; colour is either the particle colour c (eq. 2,
+// source term tau*c) or the premultiplied C (eq. 3), each linear in the value.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "optivol/optics/optical.h"
+
+namespace optivol {
+
+// Coefficients of one piece: q(v) = a + b v for tau and the three colour channels.
+struct TfPiece {
+  float a_tau, b_tau;
+  float a_r, b_r, a_g, b_g, a_b, b_b;
+};
+
+// Plain-data view: exact evaluation in O(1) expected time through a bin table
+// that gives the piece at each bin's start; a short forward scan covers bins
+// holding a breakpoint, so the bins never approximate the function.
+struct TransferFunctionView {
+  const float* x = nullptr;       // n breakpoints, non-decreasing
+  const TfPiece* piece = nullptr;  // n + 1 pieces; piece k covers [x[k-1], x[k])
+  const int32_t* bin = nullptr;    // nbins entries
+  int32_t n = 0;
+  int32_t nbins = 0;
+  float x0 = 0, inv_w = 0;
+  bool premultiplied = false;
+
+  // Bin of a value v >= x0; monotone in v, which is all the table relies on.
+  OPTIVOL_HD OPTIVOL_INLINE int32_t bin_of(float v) const {
+    const float fb = (v - x0) * inv_w;
+    return fb < float(nbins - 1) ? int32_t(fb) : nbins - 1;
+  }
+
+  OPTIVOL_HD OPTIVOL_INLINE int32_t piece_index(float v) const {
+    if (!(v >= x0)) return 0;  // also catches NaN
+    int32_t k = bin[bin_of(v)];
+    while (k < n && x[k] <= v) ++k;
+    return k;
+  }
+
+  OPTIVOL_HD OPTIVOL_INLINE Optical operator()(float v) const {
+    const TfPiece& p = piece[piece_index(v)];
+    Optical o;
+    o.tau = p.a_tau + p.b_tau * v;
+    const Rgb col(p.a_r + p.b_r * v, p.a_g + p.b_g * v, p.a_b + p.b_b * v);
+    o.C = premultiplied ? col : col * o.tau;
+    return o;
+  }
+
+  OPTIVOL_HD float tau(float v) const {
+    const TfPiece& p = piece[piece_index(v)];
+    return p.a_tau + p.b_tau * v;
+  }
+};
+
+struct TfPoint {
+  float value;
+  float r, g, b;
+  float tau;
+};
+
+// Host owner.
+class TransferFunction {
+ public:
+  TransferFunction() = default;
+  // Points must be sorted by value (equal values make a step); throws otherwise.
+  TransferFunction(std::vector<TfPoint> points, bool premultiplied, const std::string& source = "transfer function");
+
+  TransferFunctionView view() const;
+  const std::vector<TfPoint>& points() const { return m_points; }
+  bool premultiplied() const { return m_premultiplied; }
+  // True when tau = 0 and C = 0 over all of [lo, hi] (exact: each piece is
+  // linear, so checking the ends and the breakpoints inside suffices). Used to
+  // mark empty space.
+  bool is_zero(float lo, float hi) const;
+  // Evaluates at v (host convenience, same code as the kernels).
+  Optical operator()(float v) const { return view()(v); }
+
+ private:
+  std::vector<TfPoint> m_points;
+  bool m_premultiplied = false;
+  std::vector<float> m_x;
+  std::vector<TfPiece> m_pieces;
+  std::vector<int32_t> m_bins;
+  float m_x0 = 0, m_inv_w = 0;
+};
+
+// Reads a TF file: optivol's {"points": [[v, r, g, b, tau], ...], "color":
+// "particle"|"premultiplied"} or ParaView's colormap JSON (RGBPoints + Points),
+// whose opacity a per `unit_distance` becomes tau = -ln(1 - a) / unit_distance.
+TransferFunction load_transfer_function(const std::string& path, float unit_distance = 1.0f);
+// The same from JSON text already read (`source` names it in errors).
+TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source,
+                                         float unit_distance = 1.0f);
+
+}  // namespace optivol

@@ -1,0 +1,43 @@
+// Pinhole (perspective) and orthographic cameras, VTK-style parameters:
+// position, focal_point, view_up, view_angle (vertical field of view, degrees)
+// or parallel_scale (half the view height, orthographic). Pixel centres sit at
+// NDC x = 2(i + 1/2)/W - 1, y = 1 - 2(j + 1/2)/H: output row 0 is the top.
+#pragma once
+
+#include <string>
+
+#include "optivol/core/ray.h"
+
+namespace optivol {
+
+struct CameraView {
+  Vec3 position, forward, right, up;  // orthonormal frame
+  float tan_half = 0.5f;              // tan(view_angle / 2), perspective
+  float parallel_scale = 1.0f;        // half height, orthographic
+  bool orthographic = false;
+
+  OPTIVOL_HD OPTIVOL_INLINE Ray ray(int i, int j, int width, int height) const {
+    const float aspect = float(width) / float(height);
+    const float x = 2.0f * (float(i) + 0.5f) / float(width) - 1.0f;
+    const float y = 1.0f - 2.0f * (float(j) + 0.5f) / float(height);
+    if (orthographic) {
+      const Vec3 o = position + right * (x * parallel_scale * aspect) + up * (y * parallel_scale);
+      return {o, forward};
+    }
+    const Vec3 d = forward + right * (x * tan_half * aspect) + up * (y * tan_half);
+    return {position, normalize(d)};
+  }
+};
+
+struct Camera {
+  Vec3 position{0, 0, 3};
+  Vec3 focal_point{0, 0, 0};
+  Vec3 view_up{0, 1, 0};
+  float view_angle = 30.0f;      // degrees; perspective
+  float parallel_scale = 0.0f;   // > 0 selects orthographic
+  // Validates (distinct position/focal point, view_up not parallel to the view
+  // direction, angle in (0, 180)) and builds the frame; throws naming `source`.
+  CameraView view(const std::string& source = "camera") const;
+};
+
+}  // namespace optivol

@@ -1,0 +1,50 @@
+// The emission-absorption estimator (survey eq. 2/3): E = ∫ T tau c ds + T(D) B,
+// evaluated with one segment scheme over the segments of a traversal.
+#pragma once
+
+#include <cstdint>
+
+#include "optivol/render/composite.h"
+#include "optivol/traverse/grid_march.h"
+
+namespace optivol {
+
+struct EmissionAbsorptionSetup {
+  MarchSetup march;
+  bool front_to_back = true;
+  float ert_threshold = 1e-3f;  // stop when T < threshold (front to back only); 0 disables
+  Rgb background;
+};
+
+struct RayRadiance {
+  Rgb L;            // radiance E reaching the eye
+  float T = 1;      // T(D): transmittance of the whole ray (alpha = 1 - T)
+  uint64_t samples = 0;
+};
+
+template <class Scheme, class Cls, class ToVoxel>
+OPTIVOL_HD OPTIVOL_INLINE RayRadiance emission_absorption(const Cls& cls, const MacrocellView& mc, const Bbox& box,
+                                                          ToVoxel to_voxel, const Ray& ray, float jitter,
+                                                          const EmissionAbsorptionSetup& s) {
+  Accum a;
+  RayRadiance out;
+  if (s.front_to_back) {
+    const float thr = s.ert_threshold;
+    out.samples = march_grid<true>(cls, mc, box, to_voxel, ray, jitter, s.march, [&](const Segment& seg) {
+      composite_behind(a, Scheme::integrate(seg));
+      return !(a.T < thr);  // early ray termination
+    });
+    out.L = a.L + s.background * a.T;  // survey eq. 2: + T(D) B
+  } else {
+    a.L = s.background;  // back to front starts from B; no early termination possible
+    out.samples = march_grid<false>(cls, mc, box, to_voxel, ray, jitter, s.march, [&](const Segment& seg) {
+      composite_in_front(a, Scheme::integrate(seg));
+      return true;
+    });
+    out.L = a.L;
+  }
+  out.T = a.T;
+  return out;
+}
+
+}  // namespace optivol

@@ -1,0 +1,197 @@
+#include "optivol/render/grid_renderer.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "optivol/backend/cpu/grid_tiles.h"
+#include "optivol/backend/cpu/parallel.h"
+#include "optivol/error.h"
+#include "optivol/integrate/exact.h"
+#include "optivol/integrate/riemann.h"
+#include "optivol/integrate/taylor.h"
+
+namespace optivol {
+
+SchemeId parse_scheme(const std::string& name, const std::string& where) {
+  if (name == "riemann") return SchemeId::Riemann;
+  if (name == "exact") return SchemeId::Exact;
+  if (name == "taylor") return SchemeId::Taylor;
+  fail(where, "unknown scheme '" + name + "' (expected riemann, exact or taylor)");
+}
+
+GridFrame decode_options(const RenderOptions& o, const Volume& v) {
+  const std::string where = "render options";
+  GridFrame f;
+  f.scheme = parse_scheme(o.scheme, "scheme");
+  if (o.interpolation == "trilinear") f.interpolation = Interpolation::Trilinear;
+  else if (o.interpolation == "nearest") f.interpolation = Interpolation::Nearest;
+  else fail("interpolation", "unknown interpolation '" + o.interpolation + "' (expected trilinear or nearest)");
+  if (o.classify == "post") f.classify = Classification::Post;
+  else if (o.classify == "pre") f.classify = Classification::Pre;
+  else fail("classify", "unknown classification '" + o.classify + "' (expected post or pre)");
+  if (o.order == "front-to-back") f.ea.front_to_back = true;
+  else if (o.order == "back-to-front") f.ea.front_to_back = false;
+  else fail("order", "unknown order '" + o.order + "' (expected front-to-back or back-to-front)");
+  if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
+    fail("size", "image size must be between 1x1 and 65536x65536");
+  if (o.samples < 1 || o.samples > 65536) fail("samples", "samples per pixel must be in [1, 65536]");
+  if (!(o.ert_threshold >= 0 && o.ert_threshold < 1)) fail("ert_threshold", "must be in [0, 1)");
+  const Vec3 sp = v.geometry().spacing;
+  const float min_spacing = std::fmin(sp.x, std::fmin(sp.y, sp.z));
+  float step = o.step > 0 ? o.step : 0.5f * min_spacing;
+  if (!std::isfinite(o.step)) fail("step", "step must be finite");
+  const Bbox b = v.bounds();
+  const float diag = length(b.hi - b.lo);
+  if (diag / step > 1e7f) fail("step", "step " + std::to_string(step) + " is absurdly small for this volume (over 1e7 steps per ray)");
+  for (float c : o.background)
+    if (!std::isfinite(c) || c < 0) fail("background", "background colour must be finite and >= 0");
+  f.ea.march.dt = step;
+  f.ea.march.skip_empty = o.empty_space_skipping;
+  f.ea.ert_threshold = o.ert_threshold;
+  f.ea.background = Rgb(o.background[0], o.background[1], o.background[2]);
+  f.width = o.width;
+  f.height = o.height;
+  f.samples = o.samples;
+  f.seed = o.seed;
+  f.jitter = o.jitter;
+  f.threads = o.threads;
+  f.progress = o.progress;
+  if (o.threads < 0) fail("threads", "threads must be >= 0");
+  return f;
+}
+
+namespace {
+template <class F>
+void for_each_parallel(size_t n, int threads, F&& fn) {
+  parallel_for(n, threads, [&](size_t i) { fn(i); });
+}
+
+template <class T>
+const T* typed(const Volume& v) {
+  return static_cast<const T*>(v.data());
+}
+
+template <class Fn>
+void with_scheme(SchemeId s, Fn&& fn) {
+  switch (s) {
+    case SchemeId::Riemann: fn(Riemann{}); break;
+    case SchemeId::Exact: fn(Exact{}); break;
+    case SchemeId::Taylor: fn(Taylor{}); break;
+  }
+}
+
+template <class Fn>
+void with_dtype(DType t, Fn&& fn) {
+  switch (t) {
+    case DType::U8: fn(uint8_t{}); break;
+    case DType::I16: fn(int16_t{}); break;
+    case DType::U16: fn(uint16_t{}); break;
+    case DType::F32: fn(float{}); break;
+  }
+}
+
+template <class Fn>
+void with_interpolation(Interpolation i, Fn&& fn) {
+  if (i == Interpolation::Trilinear) fn(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
+  else fn(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+}
+}  // namespace
+
+GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : m_volume(std::move(volume)) {
+  const Volume& v = *m_volume;
+  const auto& d = v.geometry().dims;
+  with_dtype(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    const T* p = typed<T>(v);
+    m_ranges = Macrocells(
+        int(d[0]), int(d[1]), int(d[2]), [p](size_t i) { return float(p[i]); },
+        [threads](size_t n, auto&& fn) { for_each_parallel(n, threads, fn); });
+  });
+}
+
+Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                           RenderStats* stats) const {
+  const Volume& v = *m_volume;
+  const GridFrame f = decode_options(options, v);
+  GridJob job;
+  job.camera = camera.view();
+  job.width = f.width;
+  job.height = f.height;
+  job.samples = f.samples;
+  job.threads = f.threads;
+  job.seed = f.seed;
+  job.jitter = f.jitter;
+  job.ea = f.ea;
+  job.box = v.bounds();
+  const GridView<uint8_t> geom = v.view<uint8_t>();
+  job.origin = geom.origin;
+  job.inv_spacing = geom.inv_spacing;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  Image img(f.width, f.height);
+  const TransferFunctionView tfv = tf.view();
+  uint64_t samples = 0;
+  const int tiles = ((f.width + kTile - 1) / kTile) * ((f.height + kTile - 1) / kTile);
+  Progress progress(size_t(tiles), f.progress);
+
+  if (f.classify == Classification::Post) {
+    Macrocells mc = m_ranges;
+    mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
+    job.macrocells = mc.view();
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      with_interpolation(f.interpolation, [&](auto itag) {
+        constexpr Interpolation I = decltype(itag)::value;
+        PostClassifier<T, I> cls{v.view<T>(), tfv};
+        with_scheme(f.scheme, [&](auto scheme) {
+          samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress);
+        });
+      });
+    });
+  } else {
+    // Pre-classification: tau and C = tau c at every grid point, interpolated.
+    std::vector<OpticalVoxel> voxels(v.sample_count());
+    const auto& d = v.geometry().dims;
+    const size_t slice = size_t(d[0]) * size_t(d[1]);
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const T* p = typed<T>(v);
+      parallel_for(size_t(d[2]), f.threads, [&](size_t k) {
+        for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
+          const Optical o = tfv(float(p[i]));
+          voxels[i] = {o.tau, o.C.x, o.C.y, o.C.z};
+        }
+      });
+    });
+    const OpticalVoxel* vp = voxels.data();
+    Macrocells mc(
+        static_cast<int>(d[0]), static_cast<int>(d[1]), static_cast<int>(d[2]),
+        [vp](size_t i) { return vp[i].tau + vp[i].r + vp[i].g + vp[i].b; },
+        [&](size_t n, auto&& fn) { for_each_parallel(n, f.threads, fn); });
+    mc.classify([](float, float hi) { return hi == 0.0f; });
+    job.macrocells = mc.view();
+    with_interpolation(f.interpolation, [&](auto itag) {
+      constexpr Interpolation I = decltype(itag)::value;
+      PreClassifier<I> cls{geom, vp};
+      with_scheme(f.scheme, [&](auto scheme) {
+        samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress);
+      });
+    });
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(t1 - t0).count();
+    stats->samples = samples;
+    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(f.samples);
+  }
+  return img;
+}
+
+Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+             RenderStats* stats) {
+  // A non-owning shared_ptr: the caller keeps `volume` alive for the call.
+  GridRenderer r(std::shared_ptr<const Volume>(std::shared_ptr<const Volume>(), &volume), options.threads);
+  return r.render(tf, camera, options, stats);
+}
+
+}  // namespace optivol

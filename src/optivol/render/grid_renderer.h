@@ -1,0 +1,47 @@
+// Host side of rendering a regular grid: validates options, builds the
+// per-volume macrocell ranges once (cached across frames), then per frame the
+// empty mask and, for pre-classification, the classified voxels, and runs the
+// tiles on the CPU backend.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "optivol/field/volume.h"
+#include "optivol/optics/classify.h"
+#include "optivol/optics/transfer_function.h"
+#include "optivol/render.h"
+#include "optivol/render/camera.h"
+#include "optivol/render/emission_absorption.h"
+#include "optivol/traverse/macrocell.h"
+
+namespace optivol {
+
+// Options decoded to the enums the kernels use; throws optivol::Error naming
+// the bad option.
+struct GridFrame {
+  SchemeId scheme = SchemeId::Exact;
+  Interpolation interpolation = Interpolation::Trilinear;
+  Classification classify = Classification::Post;
+  EmissionAbsorptionSetup ea;
+  int width = 0, height = 0, samples = 1, threads = 0;
+  uint64_t seed = 0;
+  bool jitter = true;
+  bool progress = false;
+};
+GridFrame decode_options(const RenderOptions& o, const Volume& v);
+SchemeId parse_scheme(const std::string& name, const std::string& where);
+
+class GridRenderer {
+ public:
+  explicit GridRenderer(std::shared_ptr<const Volume> volume, int threads = 0);
+  Image render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+               RenderStats* stats = nullptr) const;
+  const Volume& volume() const { return *m_volume; }
+
+ private:
+  std::shared_ptr<const Volume> m_volume;
+  Macrocells m_ranges;  // scalar ranges per macrocell (TF-independent)
+};
+
+}  // namespace optivol

@@ -1,0 +1,117 @@
+#include "optivol/scene/scene.h"
+
+#include <cmath>
+
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+#include "optivol/io/header_text.h"
+#include "optivol/scene/params.h"
+#include "optivol/util/mapped_file.h"
+
+namespace optivol {
+
+using nlohmann::json;
+
+Camera frame_box(const Bbox& box, float view_angle) {
+  const Vec3 c = (box.lo + box.hi) * 0.5f;
+  const float r = 0.5f * length(box.hi - box.lo);
+  const float dist = r / std::sin(view_angle * 3.14159265f / 360.0f);
+  Camera cam;
+  cam.focal_point = c;
+  cam.position = c + Vec3(0, -dist, 0);
+  cam.view_up = Vec3(0, 0, 1);
+  cam.view_angle = view_angle;
+  return cam;
+}
+
+namespace {
+json parse_json_file(const std::string& path) {
+  try {
+    return json::parse(read_text_file(path));
+  } catch (const json::parse_error& e) {
+    fail(path, std::string("invalid JSON: ") + e.what());
+  }
+}
+
+Vec3 vec3(const json& a) { return Vec3(a[0].get<float>(), a[1].get<float>(), a[2].get<float>()); }
+}  // namespace
+
+Camera parse_camera(const json& j, const Camera& base, const std::string& source) {
+  validate_params(j, *find_component("camera"), [&](const std::string&) { return source; });
+  Camera c = base;
+  if (j.contains("position")) c.position = vec3(j["position"]);
+  if (j.contains("focal_point")) c.focal_point = vec3(j["focal_point"]);
+  if (j.contains("view_up")) c.view_up = vec3(j["view_up"]);
+  if (j.contains("view_angle")) c.view_angle = j["view_angle"].get<float>();
+  if (j.contains("parallel_scale")) c.parallel_scale = j["parallel_scale"].get<float>();
+  c.view(source);  // validates the frame now, naming the source
+  return c;
+}
+
+Scene load_scene(const SceneInput& in) {
+  json merged = json::object();
+  std::map<std::string, std::string> origin;
+  if (!in.path.empty()) {
+    merged = parse_json_file(in.path);
+    if (!merged.is_object()) fail(in.path, "a scene file must be a JSON object");
+    for (auto it = merged.begin(); it != merged.end(); ++it) origin[it.key()] = in.path;
+  }
+  for (auto it = in.overrides.begin(); it != in.overrides.end(); ++it) {
+    merged[it.key()] = it.value();
+    auto o = in.override_origin.find(it.key());
+    origin[it.key()] = o != in.override_origin.end() ? "command line (" + o->second + ")" : "command line";
+  }
+  auto where = [&](const std::string& key) {
+    auto it = origin.find(key);
+    return it == origin.end() ? (in.path.empty() ? std::string("command line") : in.path) : it->second;
+  };
+  validate_params(merged, *find_component("render"), where);
+  // Paths in the scene file are relative to it; paths from flags to the working directory.
+  auto resolve = [&](const std::string& key, const std::string& p) {
+    return where(key) == in.path ? sibling_path(in.path, p) : p;
+  };
+
+  Scene s;
+  if (!merged.contains("volume")) fail(where("volume"), "no volume given (key 'volume' or --volume)");
+  s.volume = read_volume(resolve("volume", merged["volume"].get<std::string>()));
+
+  if (!merged.contains("tf")) fail(where("tf"), "no transfer function given (key 'tf' or --tf)");
+  const float unit = merged.contains("tf_unit_distance") ? merged["tf_unit_distance"].get<float>() : 1.0f;
+  const json& tfj = merged["tf"];
+  if (tfj.is_string()) s.tf = load_transfer_function(resolve("tf", tfj.get<std::string>()), unit);
+  else s.tf = parse_transfer_function(tfj.dump(), where("tf") + ": key 'tf'", unit);
+
+  s.camera = frame_box(s.volume->bounds());
+  if (merged.contains("camera")) {
+    const json& cj = merged["camera"];
+    if (cj.is_string()) {
+      const std::string p = resolve("camera", cj.get<std::string>());
+      s.camera = parse_camera(parse_json_file(p), s.camera, p);
+    } else {
+      s.camera = parse_camera(cj, s.camera, where("camera") + ": key 'camera'");
+    }
+  }
+
+  RenderOptions& o = s.options;
+  if (merged.contains("scheme")) o.scheme = merged["scheme"].get<std::string>();
+  if (merged.contains("step")) o.step = merged["step"].get<float>();
+  if (merged.contains("size")) {
+    o.width = merged["size"][0].get<int>();
+    o.height = merged["size"][1].get<int>();
+  }
+  if (merged.contains("background"))
+    for (int c = 0; c < 3; ++c) o.background[c] = merged["background"][c].get<float>();
+  if (merged.contains("samples")) o.samples = merged["samples"].get<int>();
+  if (merged.contains("seed")) o.seed = merged["seed"].get<uint64_t>();
+  if (merged.contains("threads")) o.threads = merged["threads"].get<int>();
+  if (merged.contains("classify")) o.classify = merged["classify"].get<std::string>();
+  if (merged.contains("interpolation")) o.interpolation = merged["interpolation"].get<std::string>();
+  if (merged.contains("order")) o.order = merged["order"].get<std::string>();
+  if (merged.contains("ert_threshold")) o.ert_threshold = merged["ert_threshold"].get<float>();
+  if (merged.contains("empty_space_skipping")) o.empty_space_skipping = merged["empty_space_skipping"].get<bool>();
+  if (merged.contains("jitter")) o.jitter = merged["jitter"].get<bool>();
+  if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());
+  return s;
+}
+
+}  // namespace optivol

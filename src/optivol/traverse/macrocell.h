@@ -1,0 +1,114 @@
+// Empty-space skipping (issue 2 §6): a coarse grid of macrocells, each covering
+// kMacro^3 voxel cells, marked empty when the transfer function gives tau = 0
+// and C = 0 over the macrocell's whole value range. Any point inside a cell
+// interpolates (trilinear or nearest) from that macrocell's vertices only, so
+// an empty macrocell contributes exactly E = 0, T = 1 and skipping it leaves
+// the image unchanged.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "optivol/core/ray.h"
+
+namespace optivol {
+
+constexpr int kMacroShift = 3;
+constexpr int kMacro = 1 << kMacroShift;
+
+struct MacrocellView {
+  const uint8_t* empty = nullptr;  // 1 = skip
+  int32_t mx = 0, my = 0, mz = 0;
+
+  OPTIVOL_HD OPTIVOL_INLINE int32_t cell_of(float u, int32_t m) const {
+    int32_t c = int32_t(u) >> kMacroShift;
+    return c < 0 ? 0 : (c >= m ? m - 1 : c);
+  }
+  OPTIVOL_HD OPTIVOL_INLINE bool is_empty(Vec3 u, int32_t& cx, int32_t& cy, int32_t& cz) const {
+    cx = cell_of(u.x, mx);
+    cy = cell_of(u.y, my);
+    cz = cell_of(u.z, mz);
+    return empty[size_t(cx) + size_t(mx) * (size_t(cy) + size_t(my) * size_t(cz))] != 0;
+  }
+  // Parameter where a ray u(t) = u0 + t du (voxel space) leaves macrocell c
+  // (forward = true) or where it entered it (forward = false).
+  OPTIVOL_HD OPTIVOL_INLINE float boundary_t(Vec3 u0, Vec3 du, int32_t cx, int32_t cy, int32_t cz,
+                                             bool forward) const {
+    const int32_t c[3] = {cx, cy, cz};
+    float best = forward ? 3.0e38f : -3.0e38f;
+    for (int a = 0; a < 3; ++a) {
+      const float lo = float(c[a] << kMacroShift), hi = float((c[a] + 1) << kMacroShift);
+      if (du[a] == 0.0f) continue;
+      const float inv = 1.0f / du[a];
+      const float t_lo = (lo - u0[a]) * inv, t_hi = (hi - u0[a]) * inv;
+      if (forward) {
+        const float t = t_lo > t_hi ? t_lo : t_hi;
+        best = t < best ? t : best;
+      } else {
+        const float t = t_lo < t_hi ? t_lo : t_hi;
+        best = t > best ? t : best;
+      }
+    }
+    return best;
+  }
+};
+
+// Host owner: per-macrocell value ranges, and the empty mask for one classification.
+class Macrocells {
+ public:
+  Macrocells() = default;
+  // Ranges of values over each macrocell's vertices (a macrocell covers vertices
+  // kMacro*c .. kMacro*(c+1) inclusive along each axis). `value(i)` reads
+  // sample i; `for_each(n, fn)` runs fn(0..n-1), possibly in parallel (one call
+  // per z-layer of macrocells, each writing only its own layer).
+  template <class Sampler, class ForEach>
+  Macrocells(int nx, int ny, int nz, Sampler value, ForEach for_each) {
+    auto cells = [](int n) { return (n - 1 + kMacro - 1) / kMacro; };
+    m_mx = cells(nx);
+    m_my = cells(ny);
+    m_mz = cells(nz);
+    m_lo.assign(size_t(m_mx) * m_my * m_mz, 3.0e38f);
+    m_hi.assign(m_lo.size(), -3.0e38f);
+    for_each(size_t(m_mz), [&](size_t c) {
+      const int k0 = int(c) * kMacro, k1 = k0 + kMacro < nz - 1 ? k0 + kMacro : nz - 1;
+      for (int b = 0; b < m_my; ++b)
+        for (int a = 0; a < m_mx; ++a) {
+          const int j0 = b * kMacro, j1 = j0 + kMacro < ny - 1 ? j0 + kMacro : ny - 1;
+          const int i0 = a * kMacro, i1 = i0 + kMacro < nx - 1 ? i0 + kMacro : nx - 1;
+          float lo = 3.0e38f, hi = -3.0e38f;
+          for (int k = k0; k <= k1; ++k)
+            for (int j = j0; j <= j1; ++j) {
+              const size_t row = size_t(nx) * (size_t(j) + size_t(ny) * size_t(k));
+              for (int i = i0; i <= i1; ++i) {
+                const float v = value(row + size_t(i));
+                lo = v < lo ? v : lo;
+                hi = v > hi ? v : hi;
+              }
+            }
+          const size_t m = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * c);
+          m_lo[m] = lo;
+          m_hi[m] = hi;
+        }
+    });
+  }
+  // Marks empty every macrocell for which is_zero(lo, hi) holds.
+  template <class Pred>
+  void classify(Pred is_zero) {
+    m_empty.resize(m_lo.size());
+    for (size_t i = 0; i < m_lo.size(); ++i) m_empty[i] = is_zero(m_lo[i], m_hi[i]) ? 1 : 0;
+  }
+  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz}; }
+  size_t empty_count() const {
+    size_t n = 0;
+    for (uint8_t e : m_empty) n += e;
+    return n;
+  }
+  size_t size() const { return m_lo.size(); }
+
+ private:
+  int32_t m_mx = 0, m_my = 0, m_mz = 0;
+  std::vector<float> m_lo, m_hi;
+  std::vector<uint8_t> m_empty;
+};
+
+}  // namespace optivol

@@ -1,0 +1,14 @@
+// Atomic file output: write to a temporary name in the same folder, then
+// rename, so that a failure leaves no partial file behind.
+#pragma once
+
+#include <functional>
+#include <string>
+
+namespace optivol {
+
+// Calls write(tmp_path); on success renames tmp_path to path, on any exception
+// removes tmp_path and rethrows.
+void write_atomically(const std::string& path, const std::function<void(const std::string& tmp_path)>& write);
+
+}  // namespace optivol

@@ -1,0 +1,34 @@
+// Read-only memory mapping of a whole file (host only).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace optivol {
+
+class MappedFile {
+ public:
+  MappedFile() = default;
+  // Throws optivol::Error naming the file when it cannot be opened or mapped.
+  explicit MappedFile(const std::string& path);
+  ~MappedFile();
+  MappedFile(MappedFile&& o) noexcept;
+  MappedFile& operator=(MappedFile&& o) noexcept;
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+
+  const uint8_t* data() const { return m_data; }
+  size_t size() const { return m_size; }
+  const std::string& path() const { return m_path; }
+
+ private:
+  const uint8_t* m_data = nullptr;
+  size_t m_size = 0;
+  std::string m_path;
+};
+
+// Whole file into memory (for small headers and compressed payloads).
+std::string read_text_file(const std::string& path);
+
+}  // namespace optivol

@@ -95,3 +95,21 @@ if missing("heart_reference.npy"):
                                                      "origin": list(origin), "dtype": str(arr.dtype),
                                                      "sum": float(arr.astype(np.float64).sum()),
                                                      "min": float(arr.min()), "max": float(arr.max())}).encode())
+
+# ch2.nii: reference dims, pixdim, origin (sform offsets) and the sum of the
+# uint8 samples, read straight from the NIfTI-1 header layout with struct.
+if missing("ch2_reference.json"):
+    import struct
+    with open(out("ch2.nii"), "rb") as f:
+        raw = f.read()
+    dim = struct.unpack_from("<8h", raw, 40)
+    pixdim = struct.unpack_from("<8f", raw, 76)
+    datatype = struct.unpack_from("<h", raw, 70)[0]
+    vox = int(struct.unpack_from("<f", raw, 108)[0])
+    srow = [struct.unpack_from("<4f", raw, 280 + 16 * i) for i in range(3)]
+    assert datatype == 2, datatype
+    n = dim[1] * dim[2] * dim[3]
+    samples = np.frombuffer(raw, dtype=np.uint8, count=n, offset=vox)
+    atomic_write("ch2_reference.json", json.dumps({
+        "dims": list(dim[1:4]), "pixdim": list(pixdim[1:4]), "origin": [srow[i][3] for i in range(3)],
+        "sum": float(samples.astype(np.float64).sum())}).encode())

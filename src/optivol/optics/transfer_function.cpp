@@ -12,21 +12,12 @@ namespace optivol {
 namespace {
 constexpr int kBins = 1024;
 
-TfPiece constant_piece(const TfPoint& p) { return {p.tau, 0, p.r, 0, p.g, 0, p.b, 0}; }
+TfPiece constant_piece(const TfPoint& p) { return {p.value, p.tau, 0, p.r, 0, p.g, 0, p.b, 0}; }
 
 TfPiece linear_piece(const TfPoint& p, const TfPoint& q) {
   const double dx = double(q.value) - double(p.value);
-  auto coef = [&](float yp, float yq, float& a, float& b) {
-    const double s = (double(yq) - double(yp)) / dx;
-    b = float(s);
-    a = float(double(yp) - s * double(p.value));
-  };
-  TfPiece k{};
-  coef(p.tau, q.tau, k.a_tau, k.b_tau);
-  coef(p.r, q.r, k.a_r, k.b_r);
-  coef(p.g, q.g, k.a_g, k.b_g);
-  coef(p.b, q.b, k.a_b, k.b_b);
-  return k;
+  auto slope = [&](float yp, float yq) { return float((double(yq) - double(yp)) / dx); };
+  return {p.value, p.tau, slope(p.tau, q.tau), p.r, slope(p.r, q.r), p.g, slope(p.g, q.g), p.b, slope(p.b, q.b)};
 }
 }  // namespace
 

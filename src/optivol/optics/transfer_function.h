@@ -12,10 +12,13 @@
 
 namespace optivol {
 
-// Coefficients of one piece: q(v) = a + b v for tau and the three colour channels.
+// One piece: q(v) = q0 + (v - x0) dq for tau and the three colour channels.
+// Relative to the left breakpoint so that steep pieces (near-steps) stay
+// accurate and q(x0) is exactly the breakpoint's value.
 struct TfPiece {
-  float a_tau, b_tau;
-  float a_r, b_r, a_g, b_g, a_b, b_b;
+  float x0;
+  float tau0, dtau;
+  float r0, dr, g0, dg, b0, db;
 };
 
 // Plain-data view: exact evaluation in O(1) expected time through a bin table
@@ -45,16 +48,17 @@ struct TransferFunctionView {
 
   OPTIVOL_HD OPTIVOL_INLINE Optical operator()(float v) const {
     const TfPiece& p = piece[piece_index(v)];
+    const float d = v - p.x0;
     Optical o;
-    o.tau = p.a_tau + p.b_tau * v;
-    const Rgb col(p.a_r + p.b_r * v, p.a_g + p.b_g * v, p.a_b + p.b_b * v);
+    o.tau = p.tau0 + d * p.dtau;
+    const Rgb col(p.r0 + d * p.dr, p.g0 + d * p.dg, p.b0 + d * p.db);
     o.C = premultiplied ? col : col * o.tau;
     return o;
   }
 
   OPTIVOL_HD float tau(float v) const {
     const TfPiece& p = piece[piece_index(v)];
-    return p.a_tau + p.b_tau * v;
+    return p.tau0 + (v - p.x0) * p.dtau;
   }
 };
 

@@ -1,0 +1,23 @@
+include(GoogleTest)
+set(OPTIVOL_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/data/cache" CACHE PATH "Real volumes fetched by scripts/fetch-data.sh")
+
+function(optivol_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE optivol_core GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE OPTIVOL_TEST_DATA_DIR="${OPTIVOL_TEST_DATA_DIR}"
+    OPTIVOL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OPTIVOL_CLI="$<TARGET_FILE:optivol>")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+optivol_test(optivol_unit_tests unit
+  integrate/schemes_test.cpp optics/transfer_function_test.cpp render/grid_renderer_test.cpp io/readers_test.cpp)
+optivol_test(optivol_regression_tests image render/regression_test.cpp)
+optivol_test(optivol_cli_tests cli apps/cli_test.cpp)
+add_dependencies(optivol_cli_tests optivol)
+
+add_custom_target(update-references
+  COMMAND ${CMAKE_COMMAND} -E env OPTIVOL_UPDATE_REFERENCES=1 $<TARGET_FILE:optivol_regression_tests>
+  DEPENDS optivol_regression_tests
+  COMMENT "Regenerating the image regression references under tests/render/references")

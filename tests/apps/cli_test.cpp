@@ -1,0 +1,103 @@
+// The command-line tool end to end: exit codes, messages, no partial output.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sys/wait.h>
+
+#include "test_util.h"
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out;  // stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(OPTIVOL_CLI) + " " + args + " 2>&1";
+  Result r{-1, ""};
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int st = pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string tmp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+
+void write(const std::string& path, const std::string& s) { std::ofstream(path) << s; }
+
+const std::string kTf = std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/mri-head.json";
+
+TEST(Cli, RendersWithStatsAndWritesTheImage) {
+  const std::string out = tmp("cli_ok.png");
+  std::remove(out.c_str());
+  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                       " --size 32x24 --scheme riemann --stats --quiet -o " + out);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("\"samples_per_second\""), std::string::npos) << r.out;
+  EXPECT_TRUE(std::ifstream(out).good());
+}
+
+TEST(Cli, UnknownSceneKeyIsAnErrorNamingKeyAndFile) {
+  const std::string scene = tmp("bad_scene.json"), out = tmp("cli_bad.png");
+  std::remove(out.c_str());
+  write(scene, R"({"volume": ")" + optivol::test::data_dir() + R"(/heart.vti", "tf": ")" + kTf +
+                   R"(", "shceme": "exact"})");
+  const Result r = run("render " + scene + " -o " + out);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("unknown key 'shceme'"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bad_scene.json"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(out).good()) << "no output file after an error";
+}
+
+TEST(Cli, WrongTypesAndRangesNameTheKey) {
+  const std::string out = tmp("cli_bad2.png");
+  const std::string base = "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf + " -o " + out;
+  Result r = run(base + " --samples 0");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("--samples"), std::string::npos) << r.out;
+  r = run(base + " --size 10xten");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("--size"), std::string::npos) << r.out;
+  r = run(base + " --scheme simpson");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("simpson"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(out).good());
+}
+
+TEST(Cli, TruncatedVolumeGivesAnErrorAndNoImage) {
+  const std::string raw = tmp("t.raw"), side = tmp("t.json"), out = tmp("cli_trunc.pfm");
+  std::remove(out.c_str());
+  write(raw, std::string(1000, 'a'));
+  write(side, R"({"file": "t.raw", "dims": [16, 16, 16], "dtype": "uint8"})");
+  const Result r = run("render --volume " + side + " --tf " + kTf + " -o " + out);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("t.json"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("truncated"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(out).good());
+}
+
+TEST(Cli, InfoHelpAndFormats) {
+  Result r = run("info " + optivol::test::data_dir() + "/ch2.nii.gz");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("181 x 217 x 181"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("histogram"), std::string::npos);
+  r = run("help render");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("ert_threshold"), std::string::npos);
+  r = run("help nosuch");
+  EXPECT_NE(r.code, 0);
+  r = run("formats");
+  EXPECT_NE(r.out.find(".nii.gz"), std::string::npos);
+  r = run("info " + tmp("none.nrrd"));
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("none.nrrd"), std::string::npos);
+}
+
+}  // namespace

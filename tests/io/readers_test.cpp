@@ -1,0 +1,152 @@
+// Readers on real files (fetched from Debian packages by scripts/fetch-data.sh)
+// and on broken ones.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+#include "optivol/util/mapped_file.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+
+bool have(const std::string& name) { return std::ifstream(data(name)).good(); }
+
+#define REQUIRE_DATA(name) \
+  if (!have(name)) GTEST_FAIL() << "missing " << data(name) << ": run scripts/fetch-data.sh"
+
+double sum(const Volume& v) {
+  double s = 0;
+  for (size_t i = 0; i < v.sample_count(); ++i) s += v.value_at(i);
+  return s;
+}
+
+TEST(Readers, EveryFormatOfTheHeartVolumeMatchesTheReference) {
+  // heart.vti from mayavi2, and the same samples written by VTK's MetaImage
+  // writer and by scripts/derive-formats.py (NRRD raw/gzip/detached, big-endian raw).
+  REQUIRE_DATA("heart_reference.json");
+  const auto ref = nlohmann::json::parse(read_text_file(data("heart_reference.json")));
+  const auto base = read_volume(data("heart.vti"));
+  for (const char* f : {"heart.vti", "heart.vtk", "heart_vtk.mha", "heart_vtk.mhd", "heart_raw.nrrd", "heart_gzip.nrrd",
+                        "heart_detached.nhdr", "heart_sidecar.json"}) {
+    SCOPED_TRACE(f);
+    const auto v = read_volume(data(f));
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(v->geometry().dims[a], ref["dims"][a].get<int64_t>());
+      EXPECT_FLOAT_EQ(v->geometry().spacing[a], ref["spacing"][a].get<float>());
+      EXPECT_FLOAT_EQ(v->geometry().origin[a], ref["origin"][a].get<float>());
+    }
+    EXPECT_EQ(sum(*v), ref["sum"].get<double>());
+    EXPECT_EQ(v->value_min(), ref["min"].get<float>());
+    EXPECT_EQ(v->value_max(), ref["max"].get<float>());
+    for (size_t i = 0; i < v->sample_count(); ++i) ASSERT_EQ(v->value_at(i), base->value_at(i)) << "sample " << i;
+  }
+}
+
+TEST(Readers, NiftiCompressedAndPlainAgree) {
+  REQUIRE_DATA("ch2_reference.json");
+  const auto ref = nlohmann::json::parse(read_text_file(data("ch2_reference.json")));
+  const auto gz = read_volume(data("ch2.nii.gz"));
+  const auto plain = read_volume(data("ch2.nii"));
+  for (const auto* v : {gz.get(), plain.get()}) {
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(v->geometry().dims[a], ref["dims"][a].get<int64_t>());
+      EXPECT_FLOAT_EQ(v->geometry().spacing[a], ref["pixdim"][a].get<float>());
+      EXPECT_FLOAT_EQ(v->geometry().origin[a], ref["origin"][a].get<float>());
+    }
+    EXPECT_EQ(v->dtype(), DType::U8);
+    EXPECT_EQ(sum(*v), ref["sum"].get<double>());
+  }
+}
+
+class BadInput : public ::testing::Test {
+ protected:
+  std::string dir = ::testing::TempDir();
+  std::string write(const std::string& name, const std::string& bytes) {
+    const std::string p = dir + "/" + name;
+    std::ofstream(p, std::ios::binary) << bytes;
+    return p;
+  }
+  // Reads `path` expecting an Error whose message names the file and contains `what`.
+  void expect_error(const std::string& path, const std::string& what) {
+    try {
+      read_volume(path);
+      ADD_FAILURE() << path << ": expected an error about '" << what << "'";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(path.substr(path.find_last_of('/') + 1)), std::string::npos) << m;
+      EXPECT_NE(m.find(what), std::string::npos) << m;
+    }
+  }
+};
+
+TEST_F(BadInput, TruncatedNrrd) {
+  REQUIRE_DATA("heart_raw.nrrd");
+  const std::string full = read_text_file(data("heart_raw.nrrd"));
+  expect_error(write("trunc.nrrd", full.substr(0, full.size() - 1000)), "truncated");
+  const std::string gz = read_text_file(data("heart_gzip.nrrd"));
+  expect_error(write("trunc_gz.nrrd", gz.substr(0, gz.size() / 2)), "truncated");
+}
+
+TEST_F(BadInput, HeaderDimsLargerThanTheFile) {
+  write("small.raw", std::string(100, '\0'));
+  expect_error(write("lies.json", R"({"file":"small.raw","dims":[10,10,10],"dtype":"uint8"})"), "only 100 bytes");
+  REQUIRE_DATA("heart_vtk.mha");
+  std::string mha = read_text_file(data("heart_vtk.mha"));
+  const size_t p = mha.find("DimSize = 32 32 12");
+  mha.replace(p, 18, "DimSize = 32 32 99");
+  expect_error(write("lies.mha", mha), "truncated");
+}
+
+TEST_F(BadInput, AbsurdDimensions) {
+  write("tiny.raw", std::string(8, '\0'));
+  expect_error(write("overflow.json", R"({"file":"tiny.raw","dims":[2147483647,2147483647,2147483647],"dtype":"float32"})"),
+               "overflow");
+  expect_error(write("huge.json", R"({"file":"tiny.raw","dims":[100000,100000,1000],"dtype":"uint8"})"), "more memory");
+  expect_error(write("flat.json", R"({"file":"tiny.raw","dims":[8,1,1],"dtype":"uint8"})"), "at least 2 samples");
+  expect_error(write("neg.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 -2 2\nencoding: raw\n\n12345678"),
+               "at least 2");
+}
+
+TEST_F(BadInput, NanSamples) {
+  float v[8] = {0, 1, 2, 3, 4, NAN, 6, 7};
+  write("nan.raw", std::string(reinterpret_cast<const char*>(v), sizeof v));
+  expect_error(write("nan.json", R"({"file":"nan.raw","dims":[2,2,2],"dtype":"float32"})"), "NaN sample at (1,0,1)");
+}
+
+TEST_F(BadInput, UnknownKeysAndTypes) {
+  write("ok.raw", std::string(8, '\0'));
+  expect_error(write("key.json", R"({"file":"ok.raw","dims":[2,2,2],"dtype":"uint8","spacinng":[1,1,1]})"),
+               "unknown key 'spacinng'");
+  expect_error(write("type.json", R"({"file":"ok.raw","dims":[2,2,2],"dtype":"complex"})"), "unsupported sample type");
+  expect_error(write("enc.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2\n\n12345678"),
+               "encoding 'bzip2'");
+  expect_error(write("x.unknownext", "x"), "unknown volume format");
+  expect_error(write("bad.nii", std::string(400, 'x')), "not a NIfTI-1 file");
+  expect_error(dir + "/does_not_exist.nrrd", "cannot open");
+}
+
+TEST(ImageIo, PfmRoundTripAndAtomicWrite) {
+  Image img(3, 2);
+  for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = (i % 4 == 3) ? 1.0f : float(i) * 0.37f;
+  const std::string p = ::testing::TempDir() + "/round.pfm";
+  write_image(img, p);
+  const Image back = read_pfm(p);
+  ASSERT_EQ(back.width, 3);
+  ASSERT_EQ(back.height, 2);
+  EXPECT_EQ(back.rgba, img.rgba);  // row order (PFM is bottom-up) and values survive exactly
+  // A failing write leaves no file, not even a temporary one.
+  const std::string bad = ::testing::TempDir() + "/no_such_dir/out.png";
+  EXPECT_THROW(write_image(img, bad), Error);
+  EXPECT_FALSE(std::ifstream(bad).good());
+}
+
+}  // namespace
+}  // namespace optivol

@@ -1,0 +1,178 @@
+// Properties of the grid renderer as a whole: classification, early ray
+// termination, empty-space skipping, determinism, step-size independence.
+#include "optivol/render/grid_renderer.h"
+
+#include <gtest/gtest.h>
+
+#include "optivol/error.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+using test::exact_options;
+using test::max_abs_diff;
+using test::unit_volume;
+
+TransferFunction blob_tf() {
+  // tau up to 20 per unit (the bench's TF), colour varying with the value.
+  return TransferFunction({{0.0f, 0, 0, 0, 0},
+                           {0.15f, 0, 0, 0, 0},
+                           {0.3f, 0.9f, 0.4f, 0.1f, 4.0f},
+                           {0.6f, 0.2f, 0.8f, 0.3f, 10.0f},
+                           {1.0f, 1.0f, 1.0f, 1.0f, 20.0f}},
+                          false);
+}
+
+RenderOptions blob_options(int n = 24) {
+  RenderOptions o = exact_options(n, n);
+  o.threads = 0;
+  o.background = {0.05f, 0.1f, 0.15f};
+  return o;
+}
+
+TEST(Classification, PostClassificationResolvesASharpTransferFunctionPreDoesNot) {
+  // f = z, sampled on a 3-point grid (z = 0, 0.5, 1); the TF is a narrow spike
+  // of tau = 50 for f in [0.2, 0.3] and zero at every grid value. Along the ray
+  // the optical depth is 50 * (0.1 + 0.05) = 7.5 (plateau 0.2..0.3 plus ramps
+  // 0.15..0.2 and 0.3..0.35 at half weight), so alpha = 1 - e^-7.5.
+  auto v = unit_volume(3, [](float, float, float z) { return z; });
+  TransferFunction tf({{0.15f, 1, 1, 1, 0}, {0.2f, 1, 1, 1, 50}, {0.3f, 1, 1, 1, 50}, {0.35f, 1, 1, 1, 0}}, false);
+  RenderOptions o = exact_options();
+  o.step = 0.001f;
+  const double truth = 1 - std::exp(-7.5);
+  o.classify = "post";
+  const Image post = render(*v, tf, test::axis_camera(), o);
+  o.classify = "pre";
+  const Image pre = render(*v, tf, test::axis_camera(), o);
+  // Post: exact optical depth up to the step (second order, ds = 1e-3).
+  EXPECT_NEAR(post.rgba[3], truth, 1e-4);
+  // Pre: tau = 0 at all grid points, so the spike vanishes entirely.
+  EXPECT_NEAR(pre.rgba[3], 0.0, 1e-7);
+}
+
+TEST(EarlyRayTermination, ErrorBoundedByThreshold) {
+  // Stopping at T < eps drops ∫_rest T tau c + T(D) B and adds T_stop B instead;
+  // the difference is at most T_stop * max(c_max, B) < eps * max(c_max, B),
+  // with c_max = 1 here. tau is 5x the bench TF so that most rays terminate.
+  auto v = unit_volume(33, test::blobs);
+  std::vector<TfPoint> pts = blob_tf().points();
+  for (TfPoint& p : pts) p.tau *= 5;
+  const TransferFunction dense(pts, false);
+  RenderOptions o = blob_options();
+  RenderStats off_stats, on_stats;
+  o.ert_threshold = 0;
+  const Image ref = render(*v, dense, test::oblique_camera(), o, &off_stats);
+  for (float eps : {1e-3f, 1e-2f, 0.1f}) {
+    o.ert_threshold = eps;
+    const Image img = render(*v, dense, test::oblique_camera(), o, &on_stats);
+    EXPECT_LE(max_abs_diff(img, ref), eps * 1.0 + 1e-6) << "eps " << eps;
+    EXPECT_LT(on_stats.samples, off_stats.samples) << "ERT should save samples";
+  }
+}
+
+TEST(EmptySpaceSkipping, LeavesTheImageUnchangedAndSavesSamples) {
+  // Skipped macrocells have tau = C = 0 everywhere, so each skipped segment
+  // is exactly E = 0, T = 1: the image is bit-identical.
+  auto v = unit_volume(40, test::blobs);
+  for (const char* classify : {"post", "pre"})
+    for (const char* order : {"front-to-back", "back-to-front"}) {
+      RenderOptions o = blob_options();
+      o.classify = classify;
+      o.order = order;
+      o.jitter = true;
+      RenderStats with, without;
+      o.empty_space_skipping = false;
+      const Image a = render(*v, blob_tf(), test::oblique_camera(), o, &without);
+      o.empty_space_skipping = true;
+      const Image b = render(*v, blob_tf(), test::oblique_camera(), o, &with);
+      EXPECT_EQ(max_abs_diff(a, b), 0.0) << classify << " " << order;
+      EXPECT_LT(with.samples, without.samples) << classify << " " << order;
+    }
+}
+
+TEST(Determinism, SameImageForAnyThreadCountAndSeed) {
+  auto v = unit_volume(33, test::blobs);
+  RenderOptions o = blob_options(40);
+  o.jitter = true;
+  o.samples = 2;
+  o.seed = 42;
+  o.threads = 1;
+  const Image one = render(*v, blob_tf(), test::oblique_camera(), o);
+  for (int t : {2, 3, 8}) {
+    o.threads = t;
+    EXPECT_EQ(render(*v, blob_tf(), test::oblique_camera(), o).rgba, one.rgba) << t << " threads";
+  }
+  o.seed = 43;
+  EXPECT_NE(render(*v, blob_tf(), test::oblique_camera(), o).rgba, one.rgba) << "the seed must matter";
+}
+
+TEST(StepSize, ImagesConvergeToTheSameLimit) {
+  // exact is second order in ds for smooth media: successive differences of
+  // the image at ds, ds/2, ds/4 shrink ~4x. riemann is first order but must
+  // approach the same limit: its distance to exact at ds/8 is about
+  // (tau ds / 2) * c ~ 20 * 0.0016 / 2 ~ 0.02 at most.
+  auto v = unit_volume(33, test::blobs);
+  RenderOptions o = blob_options(16);
+  auto at = [&](const char* scheme, float step) {
+    o.scheme = scheme;
+    o.step = step;
+    return render(*v, blob_tf(), test::oblique_camera(), o);
+  };
+  const float h = 0.0125f;
+  const Image e1 = at("exact", h), e2 = at("exact", h / 2), e4 = at("exact", h / 4), e8 = at("exact", h / 8);
+  const double d12 = max_abs_diff(e1, e2), d24 = max_abs_diff(e2, e4), d48 = max_abs_diff(e4, e8);
+  EXPECT_LT(d24, d12 / 2.5);
+  EXPECT_LT(d48, d24 / 2.5);
+  const Image r8 = at("riemann", h / 8), r16 = at("riemann", h / 16);
+  const double dr8 = max_abs_diff(r8, e8), dr16 = max_abs_diff(r16, e8);
+  EXPECT_LT(dr8, 0.02);
+  EXPECT_LT(dr16, 0.65 * dr8);  // first order: the gap to the limit halves
+}
+
+TEST(StepSize, PhysicalUnitsMakeTheImageIndependentOfGridResolution) {
+  // The same field sampled on 33^3 and 65^3 grids renders the same image up to
+  // the trilinear reconstruction error (~h^2 f''/8 ~ 1e-3 in value) because tau
+  // is per world unit, not per sample.
+  auto a = unit_volume(33, test::blobs), b = unit_volume(65, test::blobs);
+  RenderOptions o = blob_options(16);
+  o.step = 0.002f;
+  EXPECT_LT(max_abs_diff(render(*a, blob_tf(), test::oblique_camera(), o), render(*b, blob_tf(), test::oblique_camera(), o)),
+            0.03);
+}
+
+TEST(Camera, PixelCentresAndOrientation) {
+  Camera c;
+  c.position = Vec3(0, 0, 5);
+  c.focal_point = Vec3(0, 0, 0);
+  c.view_up = Vec3(0, 1, 0);
+  c.view_angle = 90;  // tan(45°) = 1: NDC maps to unit slopes
+  const CameraView v = c.view();
+  const Ray top_left = v.ray(0, 0, 2, 2);
+  // Pixel (0,0) centre at NDC (-1/2, +1/2): left and up (row 0 is the top).
+  EXPECT_NEAR(top_left.d.x / -top_left.d.z, -0.5, 1e-6);
+  EXPECT_NEAR(top_left.d.y / -top_left.d.z, 0.5, 1e-6);
+  c.parallel_scale = 2;
+  const Ray o = c.view().ray(3, 0, 4, 2);  // aspect 2: x spans [-4, 4]
+  EXPECT_NEAR(o.o.x, 4 * (2 * 3.5 / 4 - 1), 1e-5);
+  EXPECT_NEAR(o.o.y, 2 * 0.5, 1e-5);
+  EXPECT_NEAR(o.d.z, -1, 1e-6);
+}
+
+TEST(Options, InvalidValuesAreErrorsNamingTheOption) {
+  auto v = unit_volume(3, [](float, float, float) { return 0.f; });
+  RenderOptions o = exact_options();
+  o.scheme = "simpson";
+  try {
+    render(*v, blob_tf(), test::axis_camera(), o);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("simpson"), std::string::npos);
+  }
+  o = exact_options();
+  o.step = 1e-12f;
+  EXPECT_THROW(render(*v, blob_tf(), test::axis_camera(), o), Error);
+}
+
+}  // namespace
+}  // namespace optivol

@@ -1,0 +1,83 @@
+// Shared helpers for the tests: synthetic volumes with known answers and a
+// one-line render call.
+#pragma once
+
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "optivol/field/volume.h"
+#include "optivol/image.h"
+#include "optivol/optics/transfer_function.h"
+#include "optivol/render.h"
+#include "optivol/render/camera.h"
+
+namespace optivol::test {
+
+// A float volume over [0,1]^3 (n samples per axis) with samples f(x, y, z).
+inline std::shared_ptr<Volume> unit_volume(int n, const std::function<float(float, float, float)>& f) {
+  GridGeometry g;
+  g.dims = {n, n, n};
+  const float h = 1.0f / float(n - 1);
+  g.spacing = Vec3(h, h, h);
+  auto s = std::make_shared<std::vector<float>>(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) (*s)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * k)] = f(i * h, j * h, k * h);
+  return make_float_volume(g, s, "test volume");
+}
+
+// Smooth Gaussian blobs in [0,1]^3, zero at the faces (the bench's field).
+inline float blobs(float x, float y, float z) {
+  const float c[4][3] = {{0.35f, 0.4f, 0.5f}, {0.65f, 0.6f, 0.45f}, {0.5f, 0.3f, 0.7f}, {0.45f, 0.7f, 0.3f}};
+  float v = 0;
+  for (const auto& p : c) {
+    const float dx = x - p[0], dy = y - p[1], dz = z - p[2];
+    v += std::exp(-(dx * dx + dy * dy + dz * dz) / (2 * 0.09f * 0.09f));
+  }
+  const float edge = 16.0f * x * (1 - x) * y * (1 - y) * z * (1 - z) / 0.25f;  // 0 at faces
+  return std::fmin(1.0f, v) * std::fmin(1.0f, edge);
+}
+
+// One ray along +z through (x, y), orthographic, 1x1 pixels.
+inline Camera axis_camera(float x = 0.5f, float y = 0.5f) {
+  Camera c;
+  c.position = Vec3(x, y, -1);
+  c.focal_point = Vec3(x, y, 0);
+  c.view_up = Vec3(0, 1, 0);
+  c.parallel_scale = 1e-6f;
+  return c;
+}
+
+// A camera seeing the whole unit cube from an oblique direction.
+inline Camera oblique_camera() {
+  Camera c;
+  c.position = Vec3(2.2f, 1.6f, -1.8f);
+  c.focal_point = Vec3(0.5f, 0.5f, 0.5f);
+  c.view_up = Vec3(0, 1, 0);
+  c.view_angle = 30;
+  return c;
+}
+
+inline RenderOptions exact_options(int w = 1, int h = 1) {
+  RenderOptions o;
+  o.width = w;
+  o.height = h;
+  o.jitter = false;
+  o.ert_threshold = 0;
+  o.threads = 1;
+  return o;
+}
+
+inline double max_abs_diff(const Image& a, const Image& b) {
+  double m = 0;
+  for (size_t i = 0; i < a.rgba.size(); ++i) m = std::fmax(m, std::fabs(double(a.rgba[i]) - double(b.rgba[i])));
+  return m;
+}
+
+// Directory holding the fetched real data (set by CMake).
+inline std::string data_dir() { return OPTIVOL_TEST_DATA_DIR; }
+
+}  // namespace optivol::test

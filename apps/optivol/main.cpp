@@ -27,7 +27,8 @@ std::vector<float> parse_floats(const std::string& s, char sep, size_t n, const 
       fail("command line (" + flag + ")", "'" + s + "' is not a list of numbers");
     }
   }
-  if (out.size() != n) fail("command line (" + flag + ")", "expected " + std::to_string(n) + " values, got '" + s + "'");
+  if (out.size() != n)
+    fail("command line (" + flag + ")", "expected " + std::to_string(n) + " values, got '" + s + "'");
   return out;
 }
 
@@ -55,7 +56,8 @@ int cmd_info(const std::string& path) {
   std::printf("histogram (log scale):\n");
   for (int i = 0; i < kBins; ++i) {
     const int bar = hist[i] ? int(1 + 49.0 * std::log1p(double(hist[i])) / std::log1p(double(mx))) : 0;
-    std::printf("  %12g .. %-12g %10zu %s\n", lo + i * w, lo + (i + 1) * w, hist[i], std::string(size_t(bar), '#').c_str());
+    std::printf("  %12g .. %-12g %10zu %s\n", lo + i * w, lo + (i + 1) * w, hist[i],
+                std::string(size_t(bar), '#').c_str());
   }
   return 0;
 }
@@ -139,9 +141,7 @@ int main(int argc, char** argv) {
       in.overrides[key] = std::move(v);
       in.override_origin[key] = flag;
     };
-    auto number = [&](const std::string& s, const char* flag) {
-      return parse_floats(s, ',', 1, flag)[0];
-    };
+    auto number = [&](const std::string& s, const char* flag) { return parse_floats(s, ',', 1, flag)[0]; };
     auto integer = [&](const std::string& s, const char* flag) -> long long {
       try {
         size_t used = 0;

@@ -1,10 +1,10 @@
 // The command-line tool end to end: exit codes, messages, no partial output.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
 #include <fstream>
-#include <sys/wait.h>
 
 #include "test_util.h"
 
@@ -47,8 +47,8 @@ TEST(Cli, RendersWithStatsAndWritesTheImage) {
 TEST(Cli, UnknownSceneKeyIsAnErrorNamingKeyAndFile) {
   const std::string scene = tmp("bad_scene.json"), out = tmp("cli_bad.png");
   std::remove(out.c_str());
-  write(scene, R"({"volume": ")" + optivol::test::data_dir() + R"(/heart.vti", "tf": ")" + kTf +
-                   R"(", "shceme": "exact"})");
+  write(scene,
+        R"({"volume": ")" + optivol::test::data_dir() + R"(/heart.vti", "tf": ")" + kTf + R"(", "shceme": "exact"})");
   const Result r = run("render " + scene + " -o " + out);
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("unknown key 'shceme'"), std::string::npos) << r.out;

@@ -16,7 +16,9 @@ constexpr float kTau = 2.0f;
 const Rgb kC(0.8f, 0.5f, 0.2f);
 const std::array<float, 3> kB{0.1f, 0.2f, 0.3f};
 
-TransferFunction constant_tf() { return TransferFunction({{0, kC.x, kC.y, kC.z, kTau}, {1, kC.x, kC.y, kC.z, kTau}}, false); }
+TransferFunction constant_tf() {
+  return TransferFunction({{0, kC.x, kC.y, kC.z, kTau}, {1, kC.x, kC.y, kC.z, kTau}}, false);
+}
 
 Rgb render_box(const std::string& scheme, float step, bool jitter, const std::string& order = "front-to-back",
                uint64_t seed = 0) {
@@ -60,7 +62,9 @@ TEST(Schemes, RiemannConvergesAtFirstOrder) {
     const double err = std::fabs(e[0] - closed_form(0));
     const double leading = 0.5 * kTau * step * kC.x * (1 - std::exp(-kTau));
     EXPECT_NEAR(err, leading, 0.15 * leading) << "step " << step;
-    if (prev > 0) EXPECT_NEAR(err / prev, 0.5, 0.05) << "step " << step;
+    if (prev > 0) {
+      EXPECT_NEAR(err / prev, 0.5, 0.05) << "step " << step;
+    }
     prev = err;
   }
 }
@@ -75,7 +79,9 @@ TEST(Schemes, TaylorMatchesItsOwnClosedFormAndConvergesAtFirstOrder) {
     const double Tn = std::pow(1.0 - double(kTau) * step, n);
     EXPECT_NEAR(e[0], kC.x * (1 - Tn) + Tn * kB[0], 2e-5) << "n " << n;
     const double err = std::fabs(e[0] - closed_form(0));
-    if (prev > 0) EXPECT_NEAR(err / prev, 0.5, 0.05) << "n " << n;
+    if (prev > 0) {
+      EXPECT_NEAR(err / prev, 0.5, 0.05) << "n " << n;
+    }
     prev = err;
   }
 }
@@ -127,7 +133,9 @@ TEST(Schemes, LinearTauAndColourAgainstClosedForm) {
   double prev = 0;
   for (float step : {0.1f, 0.05f, 0.025f}) {
     const double err = std::fabs(render_linear("exact", step) - truth);
-    if (prev > 0) EXPECT_NEAR(err / prev, 0.25, 0.06) << "step " << step;
+    if (prev > 0) {
+      EXPECT_NEAR(err / prev, 0.25, 0.06) << "step " << step;
+    }
     prev = err;
   }
   EXPECT_LT(std::fabs(render_linear("exact", 0.005f) - truth), 1e-4);

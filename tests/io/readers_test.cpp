@@ -107,8 +107,9 @@ TEST_F(BadInput, HeaderDimsLargerThanTheFile) {
 
 TEST_F(BadInput, AbsurdDimensions) {
   write("tiny.raw", std::string(8, '\0'));
-  expect_error(write("overflow.json", R"({"file":"tiny.raw","dims":[2147483647,2147483647,2147483647],"dtype":"float32"})"),
-               "overflow");
+  expect_error(
+      write("overflow.json", R"({"file":"tiny.raw","dims":[2147483647,2147483647,2147483647],"dtype":"float32"})"),
+      "overflow");
   expect_error(write("huge.json", R"({"file":"tiny.raw","dims":[100000,100000,1000],"dtype":"uint8"})"), "more memory");
   expect_error(write("flat.json", R"({"file":"tiny.raw","dims":[8,1,1],"dtype":"uint8"})"), "at least 2 samples");
   expect_error(write("neg.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 -2 2\nencoding: raw\n\n12345678"),

@@ -20,8 +20,8 @@ double direct_tau(const std::vector<TfPoint>& p, double v) {
 }
 
 TEST(TransferFunction, ExactPiecewiseLinearEvaluationIncludingSteps) {
-  std::vector<TfPoint> pts = {{-1, 0, 0, 0, 0}, {0.1f, 1, 0, 0, 2}, {0.1f, 0, 1, 0, 7}, {0.1000001f, 0, 0, 1, 1},
-                              {0.5f, 1, 1, 1, 3}, {2, 0.5f, 0.5f, 0.5f, 0}};
+  std::vector<TfPoint> pts = {{-1, 0, 0, 0, 0},         {0.1f, 1, 0, 0, 2}, {0.1f, 0, 1, 0, 7},
+                              {0.1000001f, 0, 0, 1, 1}, {0.5f, 1, 1, 1, 3}, {2, 0.5f, 0.5f, 0.5f, 0}};
   TransferFunction tf(pts, false);
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(-2, 3);
@@ -30,7 +30,8 @@ TEST(TransferFunction, ExactPiecewiseLinearEvaluationIncludingSteps) {
     // float evaluation of a + b v: error a few ulps of the largest term.
     EXPECT_NEAR(tf(v).tau, direct_tau(pts, v), 2e-5) << v;
   }
-  for (const TfPoint& p : pts) EXPECT_NEAR(tf(std::nextafter(p.value, 10.f)).tau, direct_tau(pts, std::nextafter(p.value, 10.f)), 2e-4);
+  for (const TfPoint& p : pts)
+    EXPECT_NEAR(tf(std::nextafter(p.value, 10.f)).tau, direct_tau(pts, std::nextafter(p.value, 10.f)), 2e-4);
   // Clamped outside, the step is right-continuous.
   EXPECT_FLOAT_EQ(tf(-5).tau, 0);
   EXPECT_FLOAT_EQ(tf(9).tau, 0);

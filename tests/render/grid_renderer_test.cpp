@@ -137,8 +137,9 @@ TEST(StepSize, PhysicalUnitsMakeTheImageIndependentOfGridResolution) {
   auto a = unit_volume(33, test::blobs), b = unit_volume(65, test::blobs);
   RenderOptions o = blob_options(16);
   o.step = 0.002f;
-  EXPECT_LT(max_abs_diff(render(*a, blob_tf(), test::oblique_camera(), o), render(*b, blob_tf(), test::oblique_camera(), o)),
-            0.03);
+  EXPECT_LT(
+      max_abs_diff(render(*a, blob_tf(), test::oblique_camera(), o), render(*b, blob_tf(), test::oblique_camera(), o)),
+      0.03);
 }
 
 TEST(Camera, PixelCentresAndOrientation) {

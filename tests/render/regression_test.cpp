@@ -64,17 +64,18 @@ std::vector<Case> cases() {
                  o.samples = 2;
                  return render(*v, tf, cam, o);
                }});
-  c.push_back({"heart_back_to_front", [] {
-                 const auto v = read_volume(test::data_dir() + "/heart.vti");
-                 TransferFunction tf({{0, 0, 0, 0, 0}, {40, 0.8f, 0.2f, 0.2f, 0.05f}, {255, 1, 0.9f, 0.8f, 0.5f}}, false);
-                 Camera cam;
-                 cam.position = Vec3(15.5f, -90, 60);
-                 cam.focal_point = Vec3(15.5f, 15.5f, 22);
-                 cam.view_up = Vec3(0, 0, 1);
-                 RenderOptions o = options64();
-                 o.order = "back-to-front";
-                 return render(*v, tf, cam, o);
-               }});
+  c.push_back(
+      {"heart_back_to_front", [] {
+         const auto v = read_volume(test::data_dir() + "/heart.vti");
+         TransferFunction tf({{0, 0, 0, 0, 0}, {40, 0.8f, 0.2f, 0.2f, 0.05f}, {255, 1, 0.9f, 0.8f, 0.5f}}, false);
+         Camera cam;
+         cam.position = Vec3(15.5f, -90, 60);
+         cam.focal_point = Vec3(15.5f, 15.5f, 22);
+         cam.view_up = Vec3(0, 0, 1);
+         RenderOptions o = options64();
+         o.order = "back-to-front";
+         return render(*v, tf, cam, o);
+       }});
   return c;
 }
 

@@ -63,8 +63,10 @@ struct GridView {
 
   template <Interpolation I>
   OPTIVOL_HD OPTIVOL_INLINE float sample(Vec3 u) const {
-    if constexpr (I == Interpolation::Trilinear) return trilinear(u);
-    else return nearest(u);
+    if constexpr (I == Interpolation::Trilinear)
+      return trilinear(u);
+    else
+      return nearest(u);
   }
 
   // Cell index i in [0, n-2] and fraction f in [0, 1] of coordinate u (clamped).

@@ -81,8 +81,8 @@ void scan_range(const T* p, size_t n, float& lo, float& hi, const GridGeometry& 
     if constexpr (std::is_floating_point_v<T>) {
       if (!std::isfinite(v)) {
         const size_t nx = size_t(g.dims[0]), ny = size_t(g.dims[1]);
-        fail(source, std::string(std::isnan(v) ? "NaN" : "infinite") + " sample at (" + std::to_string(i % nx) +
-                         "," + std::to_string((i / nx) % ny) + "," + std::to_string(i / (nx * ny)) + ")");
+        fail(source, std::string(std::isnan(v) ? "NaN" : "infinite") + " sample at (" + std::to_string(i % nx) + "," +
+                         std::to_string((i / nx) % ny) + "," + std::to_string(i / (nx * ny)) + ")");
       }
     }
     mn = v < mn ? v : mn;

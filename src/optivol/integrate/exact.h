@@ -16,7 +16,8 @@ struct Exact {
   OPTIVOL_HD static OPTIVOL_INLINE SegmentResult integrate(const Segment& s) {
     const float tau = 0.5f * (s.front.tau + s.back.tau);
     const Rgb C = (s.front.C + s.back.C) * 0.5f;
-    return {C * one_minus_exp_over_tau(tau, s.ds), std::exp(-tau * s.ds)};
+    const Attenuation a = attenuation(tau, s.ds);
+    return {C * a.one_minus_F_over_tau, a.F};
   }
 };
 

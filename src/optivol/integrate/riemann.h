@@ -13,7 +13,7 @@ struct Riemann {
   static constexpr const char* name = "riemann";
   OPTIVOL_HD static OPTIVOL_INLINE SegmentResult integrate(const Segment& s) {
     const float tau = s.front.tau;
-    return {s.front.C * s.ds, std::exp(-tau * s.ds)};
+    return {s.front.C * s.ds, exp_neg(tau * s.ds)};
   }
 };
 

@@ -7,32 +7,45 @@
 // feed the same schemes.
 #pragma once
 
+#include "optivol/math/exp.h"
 #include "optivol/optics/optical.h"
 
 namespace optivol {
 
 struct Segment {
-  float ds = 0;      // length in world units (the survey's Delta s)
+  float ds = 0;       // length in world units (the survey's Delta s)
   float f_front = 0;  // scalar at the end nearer the eye (for table schemes)
   float f_back = 0;
-  Optical front;     // optical properties at the front end
-  Optical back;      // and at the back end
+  Optical front;  // optical properties at the front end
+  Optical back;   // and at the back end
 };
 
 struct SegmentResult {
-  Rgb E;          // emitted radiance arriving at the segment's front
-  float T = 1;    // transmittance across the segment
+  Rgb E;        // emitted radiance arriving at the segment's front
+  float T = 1;  // transmittance across the segment
 };
 
 enum class SchemeId { Riemann, Exact, Taylor };
 
-// (1 - exp(-tau ds)) / tau, accurate for small and large tau ds and exact
-// at tau = 0 (limit ds). Series for x < 0.03 (error < x^5/720 ~ 3e-11),
-// expm1 above (no cancellation).
-OPTIVOL_HD OPTIVOL_INLINE float one_minus_exp_over_tau(float tau, float ds) {
+// Per segment: F = exp(-tau ds) and (1 - F)/tau, accurate for small and large
+// tau ds and exact at tau = 0 (where (1 - F)/tau -> ds).
+struct Attenuation {
+  float F;  // transmittance of the segment
+  float one_minus_F_over_tau;
+};
+
+OPTIVOL_HD OPTIVOL_INLINE Attenuation attenuation(float tau, float ds) {
   const float x = tau * ds;
-  if (x < 0.03f) return ds * (1.0f - x * (0.5f - x * (1.0f / 6.0f - x * (1.0f / 24.0f - x * (1.0f / 120.0f)))));
-  return -std::expm1(-x) / tau;
+  float F, g;  // g = 1 - F, each computed where it is accurate
+  if (x < 0.25f) {
+    g = one_minus_exp_neg(x);
+    F = 1.0f - g;
+  } else {
+    F = exp_neg(x);
+    g = 1.0f - F;
+  }
+  // (1 - F)/tau = ds * g / x; as x -> 0, g / x -> 1.
+  return {F, x > 1e-30f ? ds * (g / x) : ds};
 }
 
 }  // namespace optivol

@@ -13,7 +13,7 @@ struct Taylor {
     const float tau = s.front.tau;
     const float x = tau * s.ds;
     if (x < 1.0f) return {s.front.C * s.ds, 1.0f - x};  // c alpha = (C/tau)(tau ds)
-    return {s.front.C / tau, 0.0f};                        // alpha clamped to 1: E = c
+    return {s.front.C / tau, 0.0f};                     // alpha clamped to 1: E = c
   }
 };
 

@@ -57,13 +57,15 @@ std::shared_ptr<Volume> read_volume(const std::string& path) {
 }
 
 void register_core_formats(FormatRegistry& r) {
-  r.add(VolumeFormat{"raw", {".json"}, "raw samples described by a JSON sidecar {file, dims, spacing, origin, dtype, endian}",
+  r.add(VolumeFormat{"raw",
+                     {".json"},
+                     "raw samples described by a JSON sidecar {file, dims, spacing, origin, dtype, endian}",
                      read_raw_sidecar});
   r.add(VolumeFormat{"nrrd", {".nrrd", ".nhdr"}, "NRRD, attached or detached header, raw or gzip encoding", read_nrrd});
-  r.add(VolumeFormat{"nifti", {".nii", ".nii.gz", ".hdr"}, "NIfTI-1 (single file or .hdr/.img pair), scl_slope/inter",
-                     read_nifti});
-  r.add(VolumeFormat{"metaimage", {".mha", ".mhd"}, "MetaImage (ITK), local or detached data, zlib compression",
-                     read_metaimage});
+  r.add(VolumeFormat{
+      "nifti", {".nii", ".nii.gz", ".hdr"}, "NIfTI-1 (single file or .hdr/.img pair), scl_slope/inter", read_nifti});
+  r.add(VolumeFormat{
+      "metaimage", {".mha", ".mhd"}, "MetaImage (ITK), local or detached data, zlib compression", read_metaimage});
   r.add(ImageFormat{"png", {".png"}, "8-bit sRGB-encoded PNG", write_png});
   r.add(ImageFormat{"pfm", {".pfm"}, "linear RGB portable float map", write_pfm});
 }

@@ -121,8 +121,10 @@ Image read_pfm(const std::string& path) {
         float v;
         std::memcpy(&v, b, 4);
         float* px = img.pixel(x, h - 1 - y);
-        if (channels == 1) px[0] = px[1] = px[2] = v;
-        else px[c] = v;
+        if (channels == 1)
+          px[0] = px[1] = px[2] = v;
+        else
+          px[c] = v;
         px[3] = 1.0f;
       }
   return img;

@@ -43,7 +43,8 @@ std::shared_ptr<Volume> read_metaimage(const std::string& path) {
   const std::string* ndims = get("NDims");
   if (!ndims || parse_integer(*ndims, path + ": NDims") != 3) fail(path, "NDims must be 3");
   if (const std::string* ch = get("ElementNumberOfChannels"))
-    if (parse_integer(*ch, path + ": ElementNumberOfChannels") != 1) fail(path, "only single-channel images are supported");
+    if (parse_integer(*ch, path + ": ElementNumberOfChannels") != 1)
+      fail(path, "only single-channel images are supported");
   PayloadSpec spec;
   const std::string* dimsize = get("DimSize");
   if (!dimsize) fail(path, "missing DimSize");
@@ -68,9 +69,9 @@ std::shared_ptr<Volume> read_metaimage(const std::string& path) {
   const std::string* et = get("ElementType");
   if (!et) fail(path, "missing ElementType");
   static const std::map<std::string, StoredType> types = {
-      {"MET_UCHAR", StoredType::U8},  {"MET_CHAR", StoredType::I8},   {"MET_SHORT", StoredType::I16},
+      {"MET_UCHAR", StoredType::U8},   {"MET_CHAR", StoredType::I8},   {"MET_SHORT", StoredType::I16},
       {"MET_USHORT", StoredType::U16}, {"MET_INT", StoredType::I32},   {"MET_UINT", StoredType::U32},
-      {"MET_FLOAT", StoredType::F32}, {"MET_DOUBLE", StoredType::F64}};
+      {"MET_FLOAT", StoredType::F32},  {"MET_DOUBLE", StoredType::F64}};
   const auto t = types.find(*et);
   if (t == types.end()) fail(path, "ElementType " + *et + " is not supported");
   spec.type = t->second;

@@ -42,7 +42,8 @@ std::shared_ptr<Volume> read_nifti(const std::string& path) {
       Inflater inf(f.data(), f.size(), path);
       inf.read(h.b, 348);
     } else {
-      if (f.size() < 348) fail(path, "file is " + std::to_string(f.size()) + " bytes, shorter than a NIfTI-1 header (348)");
+      if (f.size() < 348)
+        fail(path, "file is " + std::to_string(f.size()) + " bytes, shorter than a NIfTI-1 header (348)");
       std::memcpy(h.b, f.data(), 348);
     }
   }
@@ -58,7 +59,8 @@ std::shared_ptr<Volume> read_nifti(const std::string& path) {
   const int16_t ndim = h.get<int16_t>(40);
   if (ndim < 3 || ndim > 7) fail(path, "dim[0] = " + std::to_string(ndim) + "; optivol reads 3D volumes");
   for (int a = 4; a <= ndim; ++a)
-    if (h.get<int16_t>(40 + 2 * a) > 1) fail(path, "dim[" + std::to_string(a) + "] > 1: only 3D scalar volumes are supported");
+    if (h.get<int16_t>(40 + 2 * a) > 1)
+      fail(path, "dim[" + std::to_string(a) + "] > 1: only 3D scalar volumes are supported");
   PayloadSpec spec;
   for (int a = 0; a < 3; ++a) {
     spec.geometry.dims[a] = h.get<int16_t>(42 + 2 * a);

@@ -21,7 +21,8 @@ std::vector<std::vector<double>> parse_vectors(const std::string& s, const std::
       out.push_back({});
       continue;
     }
-    if (tok.size() < 2 || tok.front() != '(' || tok.back() != ')') fail(where, "expected (x,y,z) vectors, got '" + tok + "'");
+    if (tok.size() < 2 || tok.front() != '(' || tok.back() != ')')
+      fail(where, "expected (x,y,z) vectors, got '" + tok + "'");
     std::vector<double> v;
     std::string inner = tok.substr(1, tok.size() - 2), cur;
     for (char c : inner + ",") {
@@ -76,7 +77,8 @@ std::shared_ptr<Volume> read_nrrd(const std::string& path) {
   const std::string* dim = get("dimension");
   const std::string* sizes = get("sizes");
   const std::string* enc = get("encoding");
-  if (!type || !dim || !sizes || !enc) fail(path, "header lacks one of the required fields type, dimension, sizes, encoding");
+  if (!type || !dim || !sizes || !enc)
+    fail(path, "header lacks one of the required fields type, dimension, sizes, encoding");
   PayloadSpec spec;
   spec.type = parse_stored_type(*type, path + ": field 'type'");
   if (parse_integer(*dim, path + ": field 'dimension'") != 3)
@@ -84,9 +86,12 @@ std::shared_ptr<Volume> read_nrrd(const std::string& path) {
   const auto sz = split_ws(*sizes);
   if (sz.size() != 3) fail(path, "'sizes' must list 3 sizes");
   for (int a = 0; a < 3; ++a) spec.geometry.dims[a] = parse_integer(sz[a], path + ": field 'sizes'");
-  if (*enc == "raw") spec.gzip = false;
-  else if (*enc == "gzip" || *enc == "gz") spec.gzip = true;
-  else fail(path, "encoding '" + *enc + "' is not supported (raw and gzip are)");
+  if (*enc == "raw")
+    spec.gzip = false;
+  else if (*enc == "gzip" || *enc == "gz")
+    spec.gzip = true;
+  else
+    fail(path, "encoding '" + *enc + "' is not supported (raw and gzip are)");
   if (const std::string* e = get("endian")) {
     if (*e != "little" && *e != "big") fail(path, "field 'endian' must be little or big");
     spec.big_endian = *e == "big";
@@ -94,7 +99,8 @@ std::shared_ptr<Volume> read_nrrd(const std::string& path) {
   if (const std::string* s = get("spacings")) {
     const auto v = split_ws(*s);
     if (v.size() != 3) fail(path, "'spacings' must list 3 values");
-    for (int a = 0; a < 3; ++a) spec.geometry.spacing[a] = float(std::fabs(parse_number(v[a], path + ": field 'spacings'")));
+    for (int a = 0; a < 3; ++a)
+      spec.geometry.spacing[a] = float(std::fabs(parse_number(v[a], path + ": field 'spacings'")));
   }
   if (const std::string* s = get("space directions")) {
     const auto v = parse_vectors(*s, path + ": field 'space directions'");

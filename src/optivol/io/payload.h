@@ -17,12 +17,12 @@ StoredType parse_stored_type(const std::string& name, const std::string& where);
 size_t stored_size(StoredType t);
 
 struct PayloadSpec {
-  std::string data_file;    // file holding the samples
-  uint64_t offset = 0;      // bytes to skip in data_file before the payload (before decoding)
-  bool gzip = false;        // zlib or gzip stream from `offset` on
+  std::string data_file;      // file holding the samples
+  uint64_t offset = 0;        // bytes to skip in data_file before the payload (before decoding)
+  bool gzip = false;          // zlib or gzip stream from `offset` on
   uint64_t skip_decoded = 0;  // with gzip: decoded bytes before the samples
   bool big_endian = false;
-  bool data_at_end = false; // the payload is the last bytes of the file (offset ignored)
+  bool data_at_end = false;  // the payload is the last bytes of the file (offset ignored)
   StoredType type = StoredType::U8;
   double slope = 1, intercept = 0;  // value = slope * stored + intercept
   GridGeometry geometry;

@@ -22,7 +22,9 @@ std::shared_ptr<Volume> read_raw_sidecar(const std::string& path) {
     static const char* known[] = {"file", "dims", "spacing", "origin", "dtype", "endian", "offset", "encoding"};
     bool ok = false;
     for (const char* k : known) ok = ok || it.key() == k;
-    if (!ok) fail(path, "unknown key '" + it.key() + "' (expected file, dims, spacing, origin, dtype, endian, offset, encoding)");
+    if (!ok)
+      fail(path,
+           "unknown key '" + it.key() + "' (expected file, dims, spacing, origin, dtype, endian, offset, encoding)");
   }
   auto vec3 = [&](const char* key, bool integer, Vec3 def, std::array<int64_t, 3>* dims) {
     if (!j.contains(key)) {
@@ -34,9 +36,12 @@ std::shared_ptr<Volume> read_raw_sidecar(const std::string& path) {
     Vec3 v;
     for (int i = 0; i < 3; ++i) {
       if (integer ? !a[i].is_number_integer() : !a[i].is_number())
-        fail(path, std::string("'") + key + "[" + std::to_string(i) + "]' must be " + (integer ? "an integer" : "a number"));
-      if (dims) (*dims)[i] = a[i].get<int64_t>();
-      else v[i] = a[i].get<float>();
+        fail(path,
+             std::string("'") + key + "[" + std::to_string(i) + "]' must be " + (integer ? "an integer" : "a number"));
+      if (dims)
+        (*dims)[i] = a[i].get<int64_t>();
+      else
+        v[i] = a[i].get<float>();
     }
     return v;
   };

@@ -171,8 +171,8 @@ TransferFunction parse_paraview(const json& j, const std::string& source, float 
   std::vector<TfPoint> points;
   for (float x : xs) {
     const float a = std::min(interp(alpha, x, 0), 0.999999f);
-    points.push_back({x, interp(col, x, 0), interp(col, x, 1), interp(col, x, 2),
-                      float(-std::log1p(-double(a)) / unit_distance)});
+    points.push_back(
+        {x, interp(col, x, 0), interp(col, x, 1), interp(col, x, 2), float(-std::log1p(-double(a)) / unit_distance)});
   }
   return TransferFunction(std::move(points), false, source);
 }

@@ -25,7 +25,7 @@ struct TfPiece {
 // that gives the piece at each bin's start; a short forward scan covers bins
 // holding a breakpoint, so the bins never approximate the function.
 struct TransferFunctionView {
-  const float* x = nullptr;       // n breakpoints, non-decreasing
+  const float* x = nullptr;        // n breakpoints, non-decreasing
   const TfPiece* piece = nullptr;  // n + 1 pieces; piece k covers [x[k-1], x[k])
   const int32_t* bin = nullptr;    // nbins entries
   int32_t n = 0;

@@ -8,7 +8,8 @@ namespace optivol {
 
 CameraView Camera::view(const std::string& source) const {
   for (const Vec3& v : {position, focal_point, view_up})
-    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) fail(source, "camera vectors must be finite");
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+      fail(source, "camera vectors must be finite");
   const Vec3 dir = focal_point - position;
   if (!(length(dir) > 0)) fail(source, "camera 'position' and 'focal_point' coincide");
   CameraView c;

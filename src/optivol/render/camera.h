@@ -33,8 +33,8 @@ struct Camera {
   Vec3 position{0, 0, 3};
   Vec3 focal_point{0, 0, 0};
   Vec3 view_up{0, 1, 0};
-  float view_angle = 30.0f;      // degrees; perspective
-  float parallel_scale = 0.0f;   // > 0 selects orthographic
+  float view_angle = 30.0f;     // degrees; perspective
+  float parallel_scale = 0.0f;  // > 0 selects orthographic
   // Validates (distinct position/focal point, view_up not parallel to the view
   // direction, angle in (0, 180)) and builds the frame; throws naming `source`.
   CameraView view(const std::string& source = "camera") const;

@@ -17,8 +17,8 @@ struct EmissionAbsorptionSetup {
 };
 
 struct RayRadiance {
-  Rgb L;            // radiance E reaching the eye
-  float T = 1;      // T(D): transmittance of the whole ray (alpha = 1 - T)
+  Rgb L;        // radiance E reaching the eye
+  float T = 1;  // T(D): transmittance of the whole ray (alpha = 1 - T)
   uint64_t samples = 0;
 };
 

@@ -23,15 +23,24 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   const std::string where = "render options";
   GridFrame f;
   f.scheme = parse_scheme(o.scheme, "scheme");
-  if (o.interpolation == "trilinear") f.interpolation = Interpolation::Trilinear;
-  else if (o.interpolation == "nearest") f.interpolation = Interpolation::Nearest;
-  else fail("interpolation", "unknown interpolation '" + o.interpolation + "' (expected trilinear or nearest)");
-  if (o.classify == "post") f.classify = Classification::Post;
-  else if (o.classify == "pre") f.classify = Classification::Pre;
-  else fail("classify", "unknown classification '" + o.classify + "' (expected post or pre)");
-  if (o.order == "front-to-back") f.ea.front_to_back = true;
-  else if (o.order == "back-to-front") f.ea.front_to_back = false;
-  else fail("order", "unknown order '" + o.order + "' (expected front-to-back or back-to-front)");
+  if (o.interpolation == "trilinear")
+    f.interpolation = Interpolation::Trilinear;
+  else if (o.interpolation == "nearest")
+    f.interpolation = Interpolation::Nearest;
+  else
+    fail("interpolation", "unknown interpolation '" + o.interpolation + "' (expected trilinear or nearest)");
+  if (o.classify == "post")
+    f.classify = Classification::Post;
+  else if (o.classify == "pre")
+    f.classify = Classification::Pre;
+  else
+    fail("classify", "unknown classification '" + o.classify + "' (expected post or pre)");
+  if (o.order == "front-to-back")
+    f.ea.front_to_back = true;
+  else if (o.order == "back-to-front")
+    f.ea.front_to_back = false;
+  else
+    fail("order", "unknown order '" + o.order + "' (expected front-to-back or back-to-front)");
   if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
     fail("size", "image size must be between 1x1 and 65536x65536");
   if (o.samples < 1 || o.samples > 65536) fail("samples", "samples per pixel must be in [1, 65536]");
@@ -42,7 +51,8 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   if (!std::isfinite(o.step)) fail("step", "step must be finite");
   const Bbox b = v.bounds();
   const float diag = length(b.hi - b.lo);
-  if (diag / step > 1e7f) fail("step", "step " + std::to_string(step) + " is absurdly small for this volume (over 1e7 steps per ray)");
+  if (diag / step > 1e7f)
+    fail("step", "step " + std::to_string(step) + " is absurdly small for this volume (over 1e7 steps per ray)");
   for (float c : o.background)
     if (!std::isfinite(c) || c < 0) fail("background", "background colour must be finite and >= 0");
   f.ea.march.dt = step;
@@ -92,8 +102,10 @@ void with_dtype(DType t, Fn&& fn) {
 
 template <class Fn>
 void with_interpolation(Interpolation i, Fn&& fn) {
-  if (i == Interpolation::Trilinear) fn(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
-  else fn(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+  if (i == Interpolation::Trilinear)
+    fn(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
+  else
+    fn(std::integral_constant<Interpolation, Interpolation::Nearest>{});
 }
 }  // namespace
 
@@ -143,9 +155,8 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
       with_interpolation(f.interpolation, [&](auto itag) {
         constexpr Interpolation I = decltype(itag)::value;
         PostClassifier<T, I> cls{v.view<T>(), tfv};
-        with_scheme(f.scheme, [&](auto scheme) {
-          samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress);
-        });
+        with_scheme(f.scheme,
+                    [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
       });
     });
   } else {
@@ -173,9 +184,8 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
     with_interpolation(f.interpolation, [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;
       PreClassifier<I> cls{geom, vp};
-      with_scheme(f.scheme, [&](auto scheme) {
-        samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress);
-      });
+      with_scheme(f.scheme,
+                  [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
     });
   }
   const auto t1 = std::chrono::steady_clock::now();

@@ -11,44 +11,87 @@ namespace {
 std::vector<ComponentSpec> make_components() {
   using P = ParamSpec;
   std::vector<ComponentSpec> c;
-  c.push_back({"render",
-               "Scene file keys (optivol render SCENE.json); command-line flags override them. Relative paths are "
-               "relative to the scene file.",
-               {
-                   P{"volume", ParamType::String, "(required)", "volume file: .json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk"},
-                   P{"tf", ParamType::PathOrObject, "(required)", "transfer function: a file or an inline object (see 'optivol help tf')"},
-                   P{"tf_unit_distance", ParamType::Number, "1", "unit distance u converting ParaView opacity a to tau = -ln(1-a)/u", 1e-12, 1e12},
-                   P{"camera", ParamType::PathOrObject, "(framing the volume)", "camera: a file or an inline object (see 'optivol help camera')"},
-                   P{"scheme", ParamType::Choice, "exact", "segment integration scheme (survey §2.2-2.3)", -1e300, 1e300, {"riemann", "exact", "taylor"}},
-                   P{"step", ParamType::Number, "half the smallest spacing", "ray-marching step in world units (0: default)", 0, 1e30},
-                   P{"size", ParamType::Size, "[512, 512]", "image width and height in pixels", 1, 65536},
-                   P{"background", ParamType::Vec3, "[0, 0, 0]", "background radiance B (linear RGB) of survey eq. 2", 0, 1e30},
-                   P{"samples", ParamType::Integer, "1", "samples per pixel: jittered ray starts, averaged", 1, 65536},
-                   P{"seed", ParamType::Integer, "0", "seed of the per-pixel jitter", 0, 9.2e18},
-                   P{"threads", ParamType::Integer, "0", "worker threads (0: all cores); the image does not depend on it", 0, 4096},
-                   P{"classify", ParamType::Choice, "post", "post: interpolate the scalar, then apply the TF; pre: TF at grid points, interpolate tau and C", -1e300, 1e300, {"post", "pre"}},
-                   P{"interpolation", ParamType::Choice, "trilinear", "reconstruction of the grid", -1e300, 1e300, {"trilinear", "nearest"}},
-                   P{"order", ParamType::Choice, "front-to-back", "compositing order (early ray termination needs front-to-back)", -1e300, 1e300, {"front-to-back", "back-to-front"}},
-                   P{"ert_threshold", ParamType::Number, "0.001", "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},
-                   P{"empty_space_skipping", ParamType::Bool, "true", "skip macrocells where the TF is zero (exact: the image is unchanged)"},
-                   P{"jitter", ParamType::Bool, "true", "jitter each ray's first sample from (pixel, sample, seed) against wood-grain artefacts"},
-                   P{"output", ParamType::String, "(none)", "output image (.png, .pfm, .exr); -o overrides"},
-               }});
-  c.push_back({"camera",
-               "Camera object or file (VTK conventions). Perspective unless parallel_scale > 0.",
-               {
-                   P{"position", ParamType::Vec3, "(framing)", "eye position"},
-                   P{"focal_point", ParamType::Vec3, "(volume centre)", "point looked at"},
-                   P{"view_up", ParamType::Vec3, "[0, 1, 0]", "up direction (not parallel to the view direction)"},
-                   P{"view_angle", ParamType::Number, "30", "vertical field of view in degrees (perspective)", 1e-6, 179.999},
-                   P{"parallel_scale", ParamType::Number, "0", "half the view height in world units; > 0 selects orthographic", 0, 1e30},
-               }});
+  c.push_back(
+      {"render",
+       "Scene file keys (optivol render SCENE.json); command-line flags override them. Relative paths are "
+       "relative to the scene file.",
+       {
+           P{"volume", ParamType::String, "(required)",
+             "volume file: .json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk"},
+           P{"tf", ParamType::PathOrObject, "(required)",
+             "transfer function: a file or an inline object (see 'optivol help tf')"},
+           P{"tf_unit_distance", ParamType::Number, "1",
+             "unit distance u converting ParaView opacity a to tau = -ln(1-a)/u", 1e-12, 1e12},
+           P{"camera", ParamType::PathOrObject, "(framing the volume)",
+             "camera: a file or an inline object (see 'optivol help camera')"},
+           P{"scheme",
+             ParamType::Choice,
+             "exact",
+             "segment integration scheme (survey §2.2-2.3)",
+             -1e300,
+             1e300,
+             {"riemann", "exact", "taylor"}},
+           P{"step", ParamType::Number, "half the smallest spacing", "ray-marching step in world units (0: default)", 0,
+             1e30},
+           P{"size", ParamType::Size, "[512, 512]", "image width and height in pixels", 1, 65536},
+           P{"background", ParamType::Vec3, "[0, 0, 0]", "background radiance B (linear RGB) of survey eq. 2", 0, 1e30},
+           P{"samples", ParamType::Integer, "1", "samples per pixel: jittered ray starts, averaged", 1, 65536},
+           P{"seed", ParamType::Integer, "0", "seed of the per-pixel jitter", 0, 9.2e18},
+           P{"threads", ParamType::Integer, "0", "worker threads (0: all cores); the image does not depend on it", 0,
+             4096},
+           P{"classify",
+             ParamType::Choice,
+             "post",
+             "post: interpolate the scalar, then apply the TF; pre: TF at grid points, interpolate tau and C",
+             -1e300,
+             1e300,
+             {"post", "pre"}},
+           P{"interpolation",
+             ParamType::Choice,
+             "trilinear",
+             "reconstruction of the grid",
+             -1e300,
+             1e300,
+             {"trilinear", "nearest"}},
+           P{"order",
+             ParamType::Choice,
+             "front-to-back",
+             "compositing order (early ray termination needs front-to-back)",
+             -1e300,
+             1e300,
+             {"front-to-back", "back-to-front"}},
+           P{"ert_threshold", ParamType::Number, "0.001",
+             "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},
+           P{"empty_space_skipping", ParamType::Bool, "true",
+             "skip macrocells where the TF is zero (exact: the image is unchanged)"},
+           P{"jitter", ParamType::Bool, "true",
+             "jitter each ray's first sample from (pixel, sample, seed) against wood-grain artefacts"},
+           P{"output", ParamType::String, "(none)", "output image (.png, .pfm, .exr); -o overrides"},
+       }});
+  c.push_back(
+      {"camera",
+       "Camera object or file (VTK conventions). Perspective unless parallel_scale > 0.",
+       {
+           P{"position", ParamType::Vec3, "(framing)", "eye position"},
+           P{"focal_point", ParamType::Vec3, "(volume centre)", "point looked at"},
+           P{"view_up", ParamType::Vec3, "[0, 1, 0]", "up direction (not parallel to the view direction)"},
+           P{"view_angle", ParamType::Number, "30", "vertical field of view in degrees (perspective)", 1e-6, 179.999},
+           P{"parallel_scale", ParamType::Number, "0", "half the view height in world units; > 0 selects orthographic",
+             0, 1e30},
+       }});
   c.push_back({"tf",
                "1D transfer function in physical units, piecewise linear in the value and clamped outside. "
                "Also accepted: ParaView colormap JSON (RGBPoints + Points), converted with tf_unit_distance.",
                {
-                   P{"points", ParamType::String, "(required)", "[[value, r, g, b, tau], ...] sorted by value; tau is extinction per world unit"},
-                   P{"color", ParamType::Choice, "particle", "particle: (r,g,b) is c, source tau*c (eq. 2); premultiplied: (r,g,b) is C (eq. 3)", -1e300, 1e300, {"particle", "premultiplied"}},
+                   P{"points", ParamType::String, "(required)",
+                     "[[value, r, g, b, tau], ...] sorted by value; tau is extinction per world unit"},
+                   P{"color",
+                     ParamType::Choice,
+                     "particle",
+                     "particle: (r,g,b) is c, source tau*c (eq. 2); premultiplied: (r,g,b) is C (eq. 3)",
+                     -1e300,
+                     1e300,
+                     {"particle", "premultiplied"}},
                    P{"name", ParamType::String, "", "free text"},
                    P{"doc", ParamType::String, "", "free text"},
                }});
@@ -59,14 +102,29 @@ std::vector<ComponentSpec> make_components() {
                    P{"dims", ParamType::Vec3, "(required)", "samples along x, y, z (x fastest in the file)"},
                    P{"spacing", ParamType::Vec3, "[1, 1, 1]", "distance between samples"},
                    P{"origin", ParamType::Vec3, "[0, 0, 0]", "position of sample (0, 0, 0)"},
-                   P{"dtype", ParamType::Choice, "(required)", "stored sample type", -1e300, 1e300, {"uint8", "int8", "int16", "uint16", "int32", "uint32", "float32", "float64"}},
+                   P{"dtype",
+                     ParamType::Choice,
+                     "(required)",
+                     "stored sample type",
+                     -1e300,
+                     1e300,
+                     {"uint8", "int8", "int16", "uint16", "int32", "uint32", "float32", "float64"}},
                    P{"endian", ParamType::Choice, "little", "byte order", -1e300, 1e300, {"little", "big"}},
                    P{"offset", ParamType::Integer, "0", "bytes to skip at the start of the file", 0, 9.2e18},
                    P{"encoding", ParamType::Choice, "raw", "payload encoding", -1e300, 1e300, {"raw", "gzip"}},
                }});
-  c.push_back({"riemann", "survey §2.2 Iteration A: E += T tau c ds, T *= exp(-tau ds), sampled at the segment front; first order.", {}});
-  c.push_back({"exact", "survey §2.3 Iteration B: E += T c (1 - exp(-tau ds)), T *= exp(-tau ds) with the segment's mean tau and C; exact for piecewise-constant media.", {}});
-  c.push_back({"taylor", "survey §2.2 eq. 4: alpha = min(tau ds, 1), E += T c alpha, T *= 1 - alpha, as texture-slicing hardware composites.", {}});
+  c.push_back(
+      {"riemann",
+       "survey §2.2 Iteration A: E += T tau c ds, T *= exp(-tau ds), sampled at the segment front; first order.",
+       {}});
+  c.push_back({"exact",
+               "survey §2.3 Iteration B: E += T c (1 - exp(-tau ds)), T *= exp(-tau ds) with the segment's mean tau "
+               "and C; exact for piecewise-constant media.",
+               {}});
+  c.push_back({"taylor",
+               "survey §2.2 eq. 4: alpha = min(tau ds, 1), E += T c alpha, T *= 1 - alpha, as texture-slicing hardware "
+               "composites.",
+               {}});
   return c;
 }
 }  // namespace

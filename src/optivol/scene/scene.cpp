@@ -78,8 +78,10 @@ Scene load_scene(const SceneInput& in) {
   if (!merged.contains("tf")) fail(where("tf"), "no transfer function given (key 'tf' or --tf)");
   const float unit = merged.contains("tf_unit_distance") ? merged["tf_unit_distance"].get<float>() : 1.0f;
   const json& tfj = merged["tf"];
-  if (tfj.is_string()) s.tf = load_transfer_function(resolve("tf", tfj.get<std::string>()), unit);
-  else s.tf = parse_transfer_function(tfj.dump(), where("tf") + ": key 'tf'", unit);
+  if (tfj.is_string())
+    s.tf = load_transfer_function(resolve("tf", tfj.get<std::string>()), unit);
+  else
+    s.tf = parse_transfer_function(tfj.dump(), where("tf") + ": key 'tf'", unit);
 
   s.camera = frame_box(s.volume->bounds());
   if (merged.contains("camera")) {

@@ -23,7 +23,7 @@ struct Scene {
 };
 
 struct SceneInput {
-  std::string path;                              // scene file, may be empty
+  std::string path;                                     // scene file, may be empty
   nlohmann::json overrides = nlohmann::json::object();  // key -> value from flags
   std::map<std::string, std::string> override_origin;   // key -> "--flag"
 };

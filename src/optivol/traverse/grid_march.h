@@ -16,8 +16,8 @@
 namespace optivol {
 
 struct MarchSetup {
-  float dt = 0.01f;          // step in world units
-  bool skip_empty = true;    // use the macrocell mask
+  float dt = 0.01f;        // step in world units
+  bool skip_empty = true;  // use the macrocell mask
 };
 
 // Walks the segments of `ray` inside `box`. `cls.eval(u, f, optical)` classifies
@@ -26,8 +26,8 @@ struct MarchSetup {
 // Returns the number of field samples taken.
 template <bool FrontToBack, class Cls, class ToVoxel, class Visit>
 OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellView& mc, const Bbox& box,
-                                              ToVoxel to_voxel, const Ray& ray, float jitter,
-                                              const MarchSetup& setup, Visit&& visit) {
+                                              ToVoxel to_voxel, const Ray& ray, float jitter, const MarchSetup& setup,
+                                              Visit&& visit) {
   float t_in, t_out;
   if (!intersect(box, ray, t_in, t_out)) return 0;
   const float dt = setup.dt;
@@ -52,12 +52,17 @@ OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellVie
   Optical o;
   cls.eval(voxel_at(t), f, o);
   ++samples;
+  // Samples before (front to back) or after (back to front) this parameter lie
+  // in a macrocell already known to be non-empty and need no check.
+  float t_known = FrontToBack ? -3.0e38f : 3.0e38f;
   for (;;) {
     if (FrontToBack ? k >= K : k < 0) break;
-    if (setup.skip_empty) {
+    if (setup.skip_empty && (FrontToBack ? t >= t_known : t <= t_known)) {
       int32_t cx, cy, cz;
       const Vec3 uk = voxel_at(t);
-      if (mc.is_empty(uk, cx, cy, cz)) {
+      if (!mc.is_empty(uk, cx, cy, cz)) {
+        t_known = mc.boundary_t(u0, du, cx, cy, cz, FrontToBack);
+      } else {
         const float tb = mc.boundary_t(u0, du, cx, cy, cz, FrontToBack);
         int64_t k2;
         if (FrontToBack) {

@@ -32,8 +32,7 @@ struct MacrocellView {
   }
   // Parameter where a ray u(t) = u0 + t du (voxel space) leaves macrocell c
   // (forward = true) or where it entered it (forward = false).
-  OPTIVOL_HD OPTIVOL_INLINE float boundary_t(Vec3 u0, Vec3 du, int32_t cx, int32_t cy, int32_t cz,
-                                             bool forward) const {
+  OPTIVOL_HD OPTIVOL_INLINE float boundary_t(Vec3 u0, Vec3 du, int32_t cx, int32_t cy, int32_t cz, bool forward) const {
     const int32_t c[3] = {cx, cy, cz};
     float best = forward ? 3.0e38f : -3.0e38f;
     for (int a = 0; a < 3; ++a) {

@@ -46,7 +46,8 @@ std::shared_ptr<Volume> to_volume(vtkImageData* img, const std::string& path) {
   int dims[3];
   img->GetDimensions(dims);
   vtkDataArray* arr = img->GetPointData() ? img->GetPointData()->GetScalars() : nullptr;
-  if (!arr && img->GetPointData() && img->GetPointData()->GetNumberOfArrays() > 0) arr = img->GetPointData()->GetArray(0);
+  if (!arr && img->GetPointData() && img->GetPointData()->GetNumberOfArrays() > 0)
+    arr = img->GetPointData()->GetArray(0);
   if (!arr) fail(path, "no point scalars in the image data");
   if (arr->GetNumberOfComponents() != 1)
     fail(path, "point array '" + std::string(arr->GetName() ? arr->GetName() : "") + "' has " +
@@ -114,8 +115,8 @@ std::shared_ptr<Volume> read_legacy_vtk(const std::string& path) {
 
 void register_vtk_formats(FormatRegistry& r) {
   r.add(VolumeFormat{"vti", {".vti"}, "VTK XML image data (through VTK)", read_vti});
-  r.add(VolumeFormat{"vtk-legacy", {".vtk"}, "legacy VTK STRUCTURED_POINTS, ASCII or binary (through VTK)",
-                     read_legacy_vtk});
+  r.add(VolumeFormat{
+      "vtk-legacy", {".vtk"}, "legacy VTK STRUCTURED_POINTS, ASCII or binary (through VTK)", read_legacy_vtk});
 }
 
 }  // namespace optivol

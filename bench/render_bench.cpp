@@ -1,0 +1,75 @@
+// Google Benchmark: render time and samples per second of the grid renderer
+// (issue 2 §6). Results are printed, not asserted.
+//   build/release/bench/optivol_bench [--benchmark_repetitions=5]
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <fstream>
+
+#include "bench_scenes.h"
+#include "optivol/io/formats.h"
+#include "optivol/render/grid_renderer.h"
+
+using namespace optivol;
+
+namespace {
+
+void run(benchmark::State& state, const GridRenderer& r, const TransferFunction& tf, const Camera& cam,
+         RenderOptions o) {
+  RenderStats st;
+  uint64_t samples = 0;
+  for (auto _ : state) {
+    Image img = r.render(tf, cam, o, &st);
+    benchmark::DoNotOptimize(img.rgba.data());
+    samples += st.samples;
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
+  state.counters["samples_per_frame"] = double(st.samples);
+}
+
+void BM_Blobs128(benchmark::State& state, std::string scheme, bool skip, float ert) {
+  static const GridRenderer r(bench::blob_volume(128));
+  RenderOptions o;
+  o.width = o.height = 512;
+  o.scheme = scheme;
+  o.step = 0.5f / 127.0f;  // half a voxel
+  o.empty_space_skipping = skip;
+  o.ert_threshold = ert;
+  run(state, r, bench::blob_tf(), bench::blob_camera(), o);
+}
+
+void BM_MriHead(benchmark::State& state, std::string classify) {
+  const std::string path = std::string(OPTIVOL_SOURCE_DIR) + "/data/cache/ch2.nii.gz";
+  if (!std::ifstream(path).good()) {
+    state.SkipWithError("run scripts/fetch-data.sh first");
+    return;
+  }
+  static const GridRenderer r(read_volume(path));
+  static const TransferFunction tf =
+      load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/mri-head.json");
+  Camera cam;
+  cam.position = Vec3(380, 380, 160);
+  cam.focal_point = Vec3(0, -17, 19);
+  cam.view_up = Vec3(0, 0, 1);
+  RenderOptions o;
+  o.width = o.height = 512;
+  o.classify = classify;
+  run(state, r, tf, cam, o);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_Blobs128, exact, std::string("exact"), true, 1e-3f)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Blobs128, riemann, std::string("riemann"), true, 1e-3f)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Blobs128, exact_no_skip, std::string("exact"), false, 1e-3f)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Blobs128, exact_no_skip_no_ert, std::string("exact"), false, 0.0f)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_MriHead, post, std::string("post"))->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_MriHead, pre, std::string("pre"))->Unit(benchmark::kMillisecond)->UseRealTime();
+
+BENCHMARK_MAIN();

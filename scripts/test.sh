@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Builds and runs the whole test suite (the README's second command; .ci/run
+# runs exactly this). Installs missing Debian packages and fetches the real
+# test volumes first, so it works on a fresh Debian 12 machine and a clean clone.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+bash scripts/fetch-data.sh
+jobs=$(nproc)
+# Formatting is checked like any other test.
+bash scripts/check-format.sh
+cmake --preset release >/dev/null
+cmake --build --preset release -j "$jobs"
+ctest --preset release -j "$jobs"
+# The unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer.
+cmake --preset asan >/dev/null
+cmake --build --preset asan -j "$jobs" --target optivol_unit_tests
+ctest --preset asan -j "$jobs"

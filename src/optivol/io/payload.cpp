@@ -169,13 +169,16 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
     raw = file->data() + off;
   }
 
-  if (native && !swap) {
+  // Memory-map when the samples sit at an offset aligned for their type (an
+  // attached header of arbitrary length may leave them unaligned: copy then).
+  const bool aligned = reinterpret_cast<uintptr_t>(raw) % ssize == 0;
+  if (native && !swap && (decoded || aligned)) {
     if (decoded) return std::make_shared<Volume>(kernel_type, spec.geometry, raw, decoded, source);
     return std::make_shared<Volume>(kernel_type, spec.geometry, raw, file, source);  // memory-mapped
   }
   if (native) {
     auto buf = decoded ? decoded : std::make_shared<std::vector<uint8_t>>(raw, raw + bytes);
-    swap_bytes(buf->data(), count, ssize);
+    if (swap) swap_bytes(buf->data(), count, ssize);
     return std::make_shared<Volume>(kernel_type, spec.geometry, buf->data(), buf, source);
   }
   // Converted to float32 (other stored types, or a scale/offset to apply).

@@ -1,0 +1,151 @@
+#!/usr/bin/python3
+"""Side-by-side timing and error of optivol and VTK 9.1's CPU ray caster
+(vtkFixedPointVolumeRayCastMapper) on the bench's 128^3 blob scene, 512x512,
+step half a voxel, in one run on one machine.
+
+  xvfb-run -a /usr/bin/python3 bench/compare_vtk.py build/release [--frames 7]
+
+Both render the same raw volume, camera and transfer function. VTK takes
+opacity per unit distance u: we give it a = 1 - exp(-tau u) sampled densely
+from optivol's piecewise-linear tau, and colour c (VTK premultiplies by the
+per-sample opacity, source tau c: ../shared/NOTES.md). Trilinear
+interpolation, fixed sample distance, no shading. The error of each image is
+measured against an optivol render with a 16x finer step (the converged
+integral), as RMS and max over pixels of linear RGB.
+Prints medians of the per-frame times (VTK: frames after the first).
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import vtk
+from vtk.util import numpy_support
+
+ap = argparse.ArgumentParser()
+ap.add_argument("build", help="optivol build folder (e.g. build/release)")
+ap.add_argument("--frames", type=int, default=7)
+args = ap.parse_args()
+
+cli = os.path.join(args.build, "apps/optivol/optivol")
+scene_writer = os.path.join(args.build, "bench/optivol_bench_scene")
+tmp = tempfile.mkdtemp(prefix="optivol-vtk-")
+subprocess.run([scene_writer, tmp], check=True)
+meta = json.load(open(os.path.join(tmp, "blobs128.json")))
+tf = json.load(open(os.path.join(tmp, "blobs_tf.json")))["points"]
+cam = json.load(open(os.path.join(tmp, "blobs_camera.json")))
+W = H = 512
+n = meta["dims"][0]
+h = meta["spacing"][0]
+step = 0.5 * h
+
+
+def read_pfm(path):
+    with open(path, "rb") as f:
+        assert f.readline().strip() == b"PF"
+        w, hh = map(int, f.readline().split())
+        scale = float(f.readline())
+        data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4").reshape(hh, w, 3)
+    return data[::-1].astype(np.float64)  # PFM rows are bottom-up
+
+
+def optivol(step_, out, extra=()):
+    r = subprocess.run([cli, "render", "--volume", os.path.join(tmp, "blobs128.json"), "--tf",
+                        os.path.join(tmp, "blobs_tf.json"), "--camera", os.path.join(tmp, "blobs_camera.json"),
+                        "--size", f"{W}x{H}", "--step", repr(step_), "--stats", "--quiet", "-o", out, *extra],
+                       check=True, capture_output=True, text=True)
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+# Reference: 16x finer step, no early termination.
+ref_path = os.path.join(tmp, "ref.pfm")
+optivol(step / 16, ref_path, ["--ert", "0", "--no-jitter"])
+ref = read_pfm(ref_path)
+
+# optivol timings (each CLI run renders one frame; render time excludes loading).
+ov_times = []
+ov_path = os.path.join(tmp, "ov.pfm")
+for _ in range(args.frames):
+    ov_times.append(optivol(step, ov_path)["seconds"])
+ov = read_pfm(ov_path)
+
+# VTK
+raw = np.fromfile(os.path.join(tmp, "blobs128.raw"), dtype="<f4")
+img = vtk.vtkImageData()
+img.SetDimensions(n, n, n)
+img.SetSpacing(h, h, h)
+img.SetOrigin(0, 0, 0)
+arr = numpy_support.numpy_to_vtk(raw, deep=1, array_type=vtk.VTK_FLOAT)
+img.GetPointData().SetScalars(arr)
+
+u = 1.0
+otf = vtk.vtkPiecewiseFunction()
+ctf = vtk.vtkColorTransferFunction()
+xs = np.linspace(0, 1, 1025)
+pts = np.array(tf)
+tau = np.interp(xs, pts[:, 0], pts[:, 4])
+for x, t in zip(xs, tau):
+    otf.AddPoint(float(x), float(1 - np.exp(-t * u)))
+for p in tf:
+    ctf.AddRGBPoint(p[0], p[1], p[2], p[3])
+prop = vtk.vtkVolumeProperty()
+prop.SetScalarOpacity(otf)
+prop.SetScalarOpacityUnitDistance(u)
+prop.SetColor(ctf)
+prop.SetInterpolationTypeToLinear()
+prop.ShadeOff()
+mapper = vtk.vtkFixedPointVolumeRayCastMapper()
+mapper.SetInputData(img)
+mapper.SetAutoAdjustSampleDistances(0)
+mapper.SetSampleDistance(step)
+mapper.SetNumberOfThreads(os.cpu_count())
+volume = vtk.vtkVolume()
+volume.SetMapper(mapper)
+volume.SetProperty(prop)
+ren = vtk.vtkRenderer()
+ren.SetBackground(0, 0, 0)
+ren.AddVolume(volume)
+c = ren.GetActiveCamera()
+c.SetPosition(*cam["position"])
+c.SetFocalPoint(*cam["focal_point"])
+c.SetViewUp(*cam["view_up"])
+c.SetViewAngle(cam["view_angle"])
+ren.ResetCameraClippingRange()
+win = vtk.vtkRenderWindow()
+win.SetOffScreenRendering(1)
+win.SetSize(W, H)
+win.AddRenderer(ren)
+vtk_times = []
+for i in range(args.frames + 1):
+    volume.Modified()
+    t0 = time.perf_counter()
+    win.Render()
+    vtk_times.append(time.perf_counter() - t0)
+grab = vtk.vtkWindowToImageFilter()
+grab.SetInput(win)
+grab.SetInputBufferTypeToRGB()
+grab.ReadFrontBufferOff()
+grab.Update()
+vimg = numpy_support.vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3)[::-1] / 255.0
+
+
+def err(a):
+    d = a - ref
+    return float(np.sqrt(np.mean(d * d))), float(np.abs(d).max())
+
+
+res = {
+    "machine_cores": os.cpu_count(),
+    "optivol_seconds_median": statistics.median(ov_times),
+    "vtk_seconds_median": statistics.median(vtk_times[1:]),
+    "vtk_first_frame_seconds": vtk_times[0],
+    "optivol_rms_error": err(ov)[0], "optivol_max_error": err(ov)[1],
+    "vtk_rms_error": err(vimg)[0], "vtk_max_error": err(vimg)[1],
+}
+res["speedup_vtk_over_optivol"] = res["vtk_seconds_median"] / res["optivol_seconds_median"]
+print(json.dumps(res, indent=1))

@@ -30,6 +30,9 @@ from vtk.util import numpy_support
 ap = argparse.ArgumentParser()
 ap.add_argument("build", help="optivol build folder (e.g. build/release)")
 ap.add_argument("--frames", type=int, default=7)
+ap.add_argument("--save", help="folder for the two images (PNG, linear values x 255) and their difference")
+ap.add_argument("--step-factor", type=float, default=1.0,
+                help="optivol's step as a multiple of half a voxel (VTK keeps half a voxel)")
 args = ap.parse_args()
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
@@ -71,7 +74,7 @@ ref = read_pfm(ref_path)
 ov_times = []
 ov_path = os.path.join(tmp, "ov.pfm")
 for _ in range(args.frames):
-    ov_times.append(optivol(step, ov_path)["seconds"])
+    ov_times.append(optivol(step * args.step_factor, ov_path)["seconds"])
 ov = read_pfm(ov_path)
 
 # VTK
@@ -139,8 +142,21 @@ def err(a):
     return float(np.sqrt(np.mean(d * d))), float(np.abs(d).max())
 
 
+if args.save:
+    os.makedirs(args.save, exist_ok=True)
+    for name, im in (("optivol", ov), ("vtk", vimg), ("reference", ref), ("vtk_minus_reference_x10", np.abs(vimg - ref) * 10)):
+        a = (np.clip(im, 0, 1) * 255 + 0.5).astype(np.uint8)
+        v = vtk.vtkImageData()
+        v.SetDimensions(W, H, 1)
+        v.GetPointData().SetScalars(numpy_support.numpy_to_vtk(a[::-1].reshape(-1, 3), deep=1))
+        w = vtk.vtkPNGWriter()
+        w.SetFileName(os.path.join(args.save, name + ".png"))
+        w.SetInputData(v)
+        w.Write()
+
 res = {
     "machine_cores": os.cpu_count(),
+    "optivol_step": step * args.step_factor, "vtk_step": step,
     "optivol_seconds_median": statistics.median(ov_times),
     "vtk_seconds_median": statistics.median(vtk_times[1:]),
     "vtk_first_frame_seconds": vtk_times[0],

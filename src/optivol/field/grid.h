@@ -37,19 +37,21 @@ struct GridView {
   // Continuous voxel coordinates of a world point.
   OPTIVOL_HD Vec3 to_voxel(Vec3 p) const { return (p - origin) * inv_spacing; }
 
-  // Trilinear reconstruction at voxel coordinates u (clamped to the grid).
+  // Trilinear reconstruction at voxel coordinates u. Callers sample inside the
+  // grid box; the cell index is clamped so that points a rounding error outside
+  // reuse the boundary cell (extrapolating by that rounding error).
   OPTIVOL_HD OPTIVOL_INLINE float trilinear(Vec3 u) const {
     int i, j, k;
     float fx, fy, fz;
     cell(u.x, nx, i, fx);
     cell(u.y, ny, j, fy);
     cell(u.z, nz, k, fz);
-    const size_t sx = 1, sy = size_t(nx), sz = size_t(nx) * size_t(ny);
-    const T* p = data + index(i, j, k);
-    const float c000 = float(p[0]), c100 = float(p[sx]);
-    const float c010 = float(p[sy]), c110 = float(p[sy + sx]);
-    const float c001 = float(p[sz]), c101 = float(p[sz + sx]);
-    const float c011 = float(p[sz + sy]), c111 = float(p[sz + sy + sx]);
+    const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny);
+    const T* p = data + (size_t(i) + sy * size_t(j) + sz * size_t(k));
+    const float c000 = float(p[0]), c100 = float(p[1]);
+    const float c010 = float(p[sy]), c110 = float(p[sy + 1]);
+    const float c001 = float(p[sz]), c101 = float(p[sz + 1]);
+    const float c011 = float(p[sz + sy]), c111 = float(p[sz + sy + 1]);
     const float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
     const float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
     const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
@@ -71,11 +73,10 @@ struct GridView {
 
   // Cell index i in [0, n-2] and fraction f in [0, 1] of coordinate u (clamped).
   OPTIVOL_HD static OPTIVOL_INLINE void cell(float u, int n, int& i, float& f) {
-    float c = u < 0.0f ? 0.0f : (u > float(n - 1) ? float(n - 1) : u);
-    int ii = int(c);
-    if (ii > n - 2) ii = n - 2;
+    int ii = int(u);  // truncation; u > -1 inside the box
+    ii = ii < 0 ? 0 : (ii > n - 2 ? n - 2 : ii);
     i = ii;
-    f = c - float(ii);
+    f = u - float(ii);
   }
   OPTIVOL_HD static OPTIVOL_INLINE int round_clamp(float u, int n) {
     int i = int(u + 0.5f);

@@ -36,9 +36,12 @@ struct Attenuation {
 
 OPTIVOL_HD OPTIVOL_INLINE Attenuation attenuation(float tau, float ds) {
   const float x = tau * ds;
-  float F, g;  // g = 1 - F, each computed where it is accurate
+  // g = 1 - F and F, each from the form that is accurate for this x. With
+  // steps of a fraction of a voxel x is almost always small, so the branch is
+  // well predicted.
+  float F, g;
   if (x < 0.25f) {
-    g = one_minus_exp_neg(x);
+    g = one_minus_exp_series(x);
     F = 1.0f - g;
   } else {
     F = exp_neg(x);

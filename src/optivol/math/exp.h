@@ -42,19 +42,21 @@ OPTIVOL_HD OPTIVOL_INLINE float exp_neg(float x) {
 // 1 - exp(-x) for x >= 0 without cancellation: a series below 1/4 (the first
 // omitted term, relative to the sum ~x, is x^7/8! < 1.5e-9), 1 - exp_neg(x)
 // above (there exp(-x) < 0.78, so the subtraction loses under two bits).
+// The series alone: sum_{k=1..7} (-1)^(k+1) x^k / k!, Horner form; accurate
+// for x < 1/4.
+OPTIVOL_HD OPTIVOL_INLINE float one_minus_exp_series(float x) {
+  float p = -1.0f / 5040.0f;
+  p = p * x + 1.0f / 720.0f;
+  p = p * x - 1.0f / 120.0f;
+  p = p * x + 1.0f / 24.0f;
+  p = p * x - 1.0f / 6.0f;
+  p = p * x + 0.5f;
+  p = p * x - 1.0f;
+  return -x * p;
+}
+
 OPTIVOL_HD OPTIVOL_INLINE float one_minus_exp_neg(float x) {
-  if (x < 0.25f) {
-    // sum_{k=1..7} (-1)^(k+1) x^k / k!, Horner form.
-    float p = -1.0f / 5040.0f;
-    p = p * x + 1.0f / 720.0f;
-    p = p * x - 1.0f / 120.0f;
-    p = p * x + 1.0f / 24.0f;
-    p = p * x - 1.0f / 6.0f;
-    p = p * x + 0.5f;
-    p = p * x - 1.0f;
-    return -x * p;
-  }
-  return 1.0f - exp_neg(x);
+  return x < 0.25f ? one_minus_exp_series(x) : 1.0f - exp_neg(x);
 }
 
 }  // namespace optivol

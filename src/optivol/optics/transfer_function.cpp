@@ -10,7 +10,9 @@
 namespace optivol {
 
 namespace {
-constexpr int kBins = 1024;
+// Bins grow (up to 2^16) until no bin holds more than two breakpoints, so the
+// scan in piece_index is short; a step (two equal breakpoints) counts as two.
+constexpr int kMinBins = 1024, kMaxBins = 65536;
 
 TfPiece constant_piece(const TfPoint& p) { return {p.value, p.tau, 0, p.r, 0, p.g, 0, p.b, 0}; }
 
@@ -43,14 +45,24 @@ TransferFunction::TransferFunction(std::vector<TfPoint> points, bool premultipli
     m_pieces[k] = m_x[k] > m_x[k - 1] ? linear_piece(m_points[k - 1], m_points[k]) : constant_piece(m_points[k]);
   m_x0 = m_x[0];
   const float range = m_x[n - 1] - m_x[0];
-  m_inv_w = range > 0 ? float(kBins) / range : 0.0f;
-  m_bins.assign(range > 0 ? kBins : 1, 0);
-  // bin[b] = number of breakpoints whose bin is below b. bin_of is monotone, so
-  // every such breakpoint is < any v in bin b: the stored piece never lies
-  // beyond v, and the forward scan in piece_index finds the exact piece.
-  const TransferFunctionView v = view();
-  for (size_t i = 0; i < n; ++i) {
-    for (int b = v.bin_of(m_x[i]) + 1; b < int(m_bins.size()); ++b) ++m_bins[b];
+  m_x.push_back(INFINITY);  // sentinel x[n] for the branch-free scan
+  for (int bins = kMinBins;; bins *= 2) {
+    m_inv_w = range > 0 ? float(bins) / range : 0.0f;
+    m_bins.assign(range > 0 ? bins : 1, 0);
+    // bin[b] = number of breakpoints whose bin is below b. bin_of is monotone,
+    // so every such breakpoint is < any v in bin b: the stored piece never lies
+    // beyond v, and the scan in piece_index finds the exact piece.
+    const TransferFunctionView v = view();
+    std::vector<int32_t> per_bin(m_bins.size(), 0);
+    for (size_t i = 0; i < n; ++i) ++per_bin[v.bin_of(m_x[i])];
+    int32_t acc = 0;
+    m_scan = 1;
+    for (size_t b = 0; b < m_bins.size(); ++b) {
+      m_bins[b] = acc;
+      acc += per_bin[b];
+      m_scan = std::max(m_scan, per_bin[b]);
+    }
+    if (m_scan <= 2 || bins >= kMaxBins || range <= 0) break;
   }
 }
 
@@ -59,7 +71,8 @@ TransferFunctionView TransferFunction::view() const {
   v.x = m_x.data();
   v.piece = m_pieces.data();
   v.bin = m_bins.data();
-  v.n = int32_t(m_x.size());
+  v.n = int32_t(m_x.size()) - 1;  // without the sentinel
+  v.scan = m_scan;
   v.nbins = int32_t(m_bins.size());
   v.x0 = m_x0;
   v.inv_w = m_inv_w;

@@ -30,6 +30,7 @@ struct TransferFunctionView {
   const int32_t* bin = nullptr;    // nbins entries
   int32_t n = 0;
   int32_t nbins = 0;
+  int32_t scan = 1;  // most breakpoints any bin holds: the fixed scan length
   float x0 = 0, inv_w = 0;
   bool premultiplied = false;
 
@@ -42,7 +43,10 @@ struct TransferFunctionView {
   OPTIVOL_HD OPTIVOL_INLINE int32_t piece_index(float v) const {
     if (!(v >= x0)) return 0;  // also catches NaN
     int32_t k = bin[bin_of(v)];
-    while (k < n && x[k] <= v) ++k;
+    // A fixed number of branch-free steps (x[n] = +inf stops them at n): data-
+    // dependent loop exits would be mispredicted at every breakpoint crossing.
+    k += x[k] <= v ? 1 : 0;
+    for (int32_t i = 1; i < scan; ++i) k += x[k] <= v ? 1 : 0;
     return k;
   }
 
@@ -92,6 +96,7 @@ class TransferFunction {
   std::vector<TfPiece> m_pieces;
   std::vector<int32_t> m_bins;
   float m_x0 = 0, m_inv_w = 0;
+  int32_t m_scan = 1;
 };
 
 // Reads a TF file: optivol's {"points": [[v, r, g, b, tau], ...], "color":

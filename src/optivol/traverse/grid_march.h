@@ -1,10 +1,17 @@
 // Ray marching through a regular grid (survey §2.2): the ray's part inside the
 // grid box [t_in, t_out] is cut at samples t_k = t_in + (k + u) dt, k = 0..K-1,
-// with u in (0, 1] (u = 1 - jitter), plus the box boundaries themselves, so the
-// first and last partial steps are integrated rather than dropped. Each
-// consecutive pair of samples is one Segment handed to `visit`, front to back
-// or back to front. Empty macrocells are jumped over (their segments are
-// exactly E = 0, T = 1, see macrocell.h).
+// with u in (0, 1] (u = 1 - jitter), plus the box boundaries themselves
+// (k = -1 and k = K), so the first and last partial steps are integrated
+// rather than dropped. Each consecutive pair of samples is one Segment handed
+// to `visit`, front to back or back to front.
+//
+// Empty-space skipping: a 3D DDA walks the macrocells along the ray and merges
+// consecutive non-empty ones into runs; only the segments that overlap a run
+// are integrated. A segment outside every run lies wholly in empty macrocells,
+// where tau = C = 0 at both its ends, so every scheme gives it E = 0, T = 1
+// exactly and skipping it leaves the image bit-identical (macrocell.h). Runs
+// are widened by a small margin so that rounding in the DDA near macrocell
+// faces can only add segments, never drop one.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +26,63 @@ struct MarchSetup {
   float dt = 0.01f;        // step in world units
   bool skip_empty = true;  // use the macrocell mask
 };
+
+// Walks the macrocells met by u(t) = u0 + t du for t in [t_in, t_out], in the
+// marching direction, and calls run(a, b) (a < b, forward t) for each maximal
+// run of non-empty macrocells. run returns false to stop.
+template <bool FrontToBack, class Run>
+OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
+                                               Run&& run) {
+  const float L = t_out - t_in;
+  const float start = FrontToBack ? t_in : t_out;
+  const float dir = FrontToBack ? 1.0f : -1.0f;
+  const Vec3 o = u0 + du * start;  // DDA origin, parameter tau' in [0, L]
+  const Vec3 v = du * dir;
+  const int32_t m[3] = {mc.mx, mc.my, mc.mz};
+  int32_t cell[3], step[3];
+  float t_max[3], t_delta[3];
+  for (int a = 0; a < 3; ++a) {
+    cell[a] = mc.cell_of(o[a], m[a]);
+    if (v[a] > 0.0f) {
+      step[a] = 1;
+      t_max[a] = (float((cell[a] + 1) << kMacroShift) - o[a]) / v[a];
+      t_delta[a] = float(kMacro) / v[a];
+    } else if (v[a] < 0.0f) {
+      step[a] = -1;
+      t_max[a] = (float(cell[a] << kMacroShift) - o[a]) / v[a];
+      t_delta[a] = -float(kMacro) / v[a];
+    } else {
+      step[a] = 0;
+      t_max[a] = 3.0e38f;
+      t_delta[a] = 3.0e38f;
+    }
+  }
+  auto flush = [&](float ra, float rb) {
+    return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
+  };
+  float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
+  bool in_run = false;
+  for (;;) {
+    const int ax = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    const float te = t_max[ax] < L ? t_max[ax] : L;
+    const bool empty =
+        mc.empty[size_t(cell[0]) + size_t(mc.mx) * (size_t(cell[1]) + size_t(mc.my) * size_t(cell[2]))] != 0;
+    if (!empty) {
+      if (!in_run) run_a = tc;
+      run_b = te;
+      in_run = true;
+    } else if (in_run) {
+      in_run = false;
+      if (!flush(run_a, run_b)) return;
+    }
+    if (te >= L) break;
+    cell[ax] += step[ax];
+    if (cell[ax] < 0 || cell[ax] >= m[ax]) break;
+    tc = te;
+    t_max[ax] += t_delta[ax];
+  }
+  if (in_run) flush(run_a, L);
+}
 
 // Walks the segments of `ray` inside `box`. `cls.eval(u, f, optical)` classifies
 // voxel-space point u; `to_voxel` maps world to voxel coordinates (affine).
@@ -45,79 +109,84 @@ OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellVie
   auto voxel_at = [&](float t) { return u0 + du * t; };
 
   uint64_t samples = 0;
-  Segment seg;
-  // Current "near" sample, in marching order: k in [-1, K].
-  int64_t k = FrontToBack ? -1 : K;
-  float t = t_of(k), f;
-  Optical o;
-  cls.eval(voxel_at(t), f, o);
-  ++samples;
-  // Samples before (front to back) or after (back to front) this parameter lie
-  // in a macrocell already known to be non-empty and need no check.
-  float t_known = FrontToBack ? -3.0e38f : 3.0e38f;
-  for (;;) {
-    if (FrontToBack ? k >= K : k < 0) break;
-    if (setup.skip_empty && (FrontToBack ? t >= t_known : t <= t_known)) {
-      int32_t cx, cy, cz;
-      const Vec3 uk = voxel_at(t);
-      if (!mc.is_empty(uk, cx, cy, cz)) {
-        t_known = mc.boundary_t(u0, du, cx, cy, cz, FrontToBack);
+  bool go = true;
+  // Integrates the segments between samples ka and kb (ka < kb), in marching
+  // order; `done` is the sample where the previous range ended, so that
+  // overlapping ranges integrate each segment once.
+  int64_t done = FrontToBack ? -2 : K + 1;
+  auto integrate_range = [&](int64_t ka, int64_t kb) {
+    if (FrontToBack) {
+      if (ka < done) ka = done;
+    } else if (kb > done) {
+      kb = done;
+    }
+    if (ka >= kb) return;
+    int64_t k = FrontToBack ? ka : kb;
+    const int64_t k_end = FrontToBack ? kb : ka;
+    float t = t_of(k), f;
+    Optical o;
+    cls.eval(voxel_at(t), f, o);
+    ++samples;
+    Segment seg;
+    while (k != k_end) {
+      const int64_t kn = FrontToBack ? k + 1 : k - 1;
+      const float tn = t_of(kn);
+      float fn;
+      Optical on;
+      cls.eval(voxel_at(tn), fn, on);
+      ++samples;
+      if (FrontToBack) {
+        seg.ds = tn - t;
+        seg.f_front = f;
+        seg.f_back = fn;
+        seg.front = o;
+        seg.back = on;
       } else {
-        const float tb = mc.boundary_t(u0, du, cx, cy, cz, FrontToBack);
-        int64_t k2;
-        if (FrontToBack) {
-          // Last sample at or before the macrocell's exit.
-          const float x = (tb - t_in) / dt - u;
-          k2 = tb >= t_out ? K : (x < 0.0f ? -1 : int64_t(x));
-          if (k2 > K) k2 = K;
-          if (k2 > k) {
-            k = k2;
-            t = t_of(k);
-            cls.eval(voxel_at(t), f, o);
-            ++samples;
-            if (k >= K) break;
-          }
-        } else {
-          // First sample at or after the macrocell's entry.
-          const float x = (tb - t_in) / dt - u;
-          k2 = tb <= t_in ? -1 : (x <= 0.0f ? 0 : int64_t(x) + (float(int64_t(x)) < x ? 1 : 0));
-          if (k2 < -1) k2 = -1;
-          if (k2 < k) {
-            k = k2;
-            t = t_of(k);
-            cls.eval(voxel_at(t), f, o);
-            ++samples;
-            if (k < 0) break;
-          }
-        }
+        seg.ds = t - tn;
+        seg.f_front = fn;
+        seg.f_back = f;
+        seg.front = on;
+        seg.back = o;
+      }
+      if (seg.ds < 0.0f) seg.ds = 0.0f;
+      k = kn;
+      t = tn;
+      f = fn;
+      o = on;
+      if (!visit(seg)) {
+        go = false;
+        break;
       }
     }
-    const int64_t kn = FrontToBack ? k + 1 : k - 1;
-    const float tn = t_of(kn);
-    float fn;
-    Optical on;
-    cls.eval(voxel_at(tn), fn, on);
-    ++samples;
-    if (FrontToBack) {
-      seg.ds = tn - t;
-      seg.f_front = f;
-      seg.f_back = fn;
-      seg.front = o;
-      seg.back = on;
-    } else {
-      seg.ds = t - tn;
-      seg.f_front = fn;
-      seg.f_back = f;
-      seg.front = on;
-      seg.back = o;
-    }
-    if (seg.ds < 0.0f) seg.ds = 0.0f;
-    k = kn;
-    t = tn;
-    f = fn;
-    o = on;
-    if (!visit(seg)) break;
+    done = FrontToBack ? kb : ka;
+  };
+
+  if (!setup.skip_empty) {
+    integrate_range(-1, K);
+    return samples;
   }
+  // Sample index at or before forward time a, and at or after b (clamped to [-1, K]).
+  const float margin = 1e-4f * (t_out - t_in) + 1e-6f * dt;
+  auto index_before = [&](float a) -> int64_t {
+    a -= margin;
+    if (a <= t_in) return -1;
+    const float x = (a - t_in) / dt - u;
+    if (x < 0.0f) return -1;
+    const int64_t k = int64_t(x);
+    return k < K ? k : K;
+  };
+  auto index_after = [&](float b) -> int64_t {
+    b += margin;
+    if (b >= t_out) return K;
+    const float x = (b - t_in) / dt - u;
+    if (x <= 0.0f) return 0;
+    const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
+    return k < K ? k : K;
+  };
+  walk_macrocells<FrontToBack>(mc, u0, du, t_in, t_out, [&](float a, float b) {
+    integrate_range(index_before(a), index_after(b));
+    return go;
+  });
   return samples;
 }
 

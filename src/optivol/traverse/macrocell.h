@@ -24,32 +24,6 @@ struct MacrocellView {
     int32_t c = int32_t(u) >> kMacroShift;
     return c < 0 ? 0 : (c >= m ? m - 1 : c);
   }
-  OPTIVOL_HD OPTIVOL_INLINE bool is_empty(Vec3 u, int32_t& cx, int32_t& cy, int32_t& cz) const {
-    cx = cell_of(u.x, mx);
-    cy = cell_of(u.y, my);
-    cz = cell_of(u.z, mz);
-    return empty[size_t(cx) + size_t(mx) * (size_t(cy) + size_t(my) * size_t(cz))] != 0;
-  }
-  // Parameter where a ray u(t) = u0 + t du (voxel space) leaves macrocell c
-  // (forward = true) or where it entered it (forward = false).
-  OPTIVOL_HD OPTIVOL_INLINE float boundary_t(Vec3 u0, Vec3 du, int32_t cx, int32_t cy, int32_t cz, bool forward) const {
-    const int32_t c[3] = {cx, cy, cz};
-    float best = forward ? 3.0e38f : -3.0e38f;
-    for (int a = 0; a < 3; ++a) {
-      const float lo = float(c[a] << kMacroShift), hi = float((c[a] + 1) << kMacroShift);
-      if (du[a] == 0.0f) continue;
-      const float inv = 1.0f / du[a];
-      const float t_lo = (lo - u0[a]) * inv, t_hi = (hi - u0[a]) * inv;
-      if (forward) {
-        const float t = t_lo > t_hi ? t_lo : t_hi;
-        best = t < best ? t : best;
-      } else {
-        const float t = t_lo < t_hi ? t_lo : t_hi;
-        best = t > best ? t : best;
-      }
-    }
-    return best;
-  }
 };
 
 // Host owner: per-macrocell value ranges, and the empty mask for one classification.

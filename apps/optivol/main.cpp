@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "render a volume to an image");
   std::string scene_path, volume, tf, camera, scheme, step, size, background, samples, seed, threads, classify,
       interpolation, order, ert, output, tf_unit;
-  bool stats = false, quiet = false, no_jitter = false, no_skip = false;
+  bool stats = false, quiet = false, no_jitter = false, no_skip = false, no_simd = false;
   render->add_option("scene", scene_path, "scene file (JSON); flags override its keys")->check(CLI::ExistingFile);
   render->add_option("--volume", volume, "volume file");
   render->add_option("--tf", tf, "transfer function file");
@@ -107,6 +107,7 @@ int main(int argc, char** argv) {
   render->add_option("--ert", ert, "early ray termination threshold on T (0: off)");
   render->add_flag("--no-jitter", no_jitter, "sample every ray from its box entry");
   render->add_flag("--no-skip", no_skip, "disable empty-space skipping");
+  render->add_flag("--no-simd", no_simd, "use the scalar kernel only (for comparison)");
   render->add_flag("--stats", stats, "print one JSON line: seconds, samples, samples_per_second");
   render->add_flag("--quiet", quiet, "no progress bar");
   render->add_option("-o,--output", output, "output image (.png, .pfm, .exr)");
@@ -176,6 +177,7 @@ int main(int argc, char** argv) {
     if (!ert.empty()) set("ert_threshold", "--ert", number(ert, "--ert"));
     if (no_jitter) set("jitter", "--no-jitter", false);
     if (no_skip) set("empty_space_skipping", "--no-skip", false);
+    if (no_simd) set("simd", "--no-simd", false);
     if (!output.empty()) set("output", "-o", output);
 
     optivol::Scene s = optivol::load_scene(in);

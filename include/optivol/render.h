@@ -29,6 +29,7 @@ struct RenderOptions {
   int threads = 0;  // 0: all cores
   std::array<float, 3> background{0, 0, 0};
   bool progress = false;  // progress bar on stderr for renders over a second
+  bool simd = true;       // CPU packet kernel where it applies (same image within float rounding)
 };
 
 struct RenderStats {

@@ -1,7 +1,5 @@
 #pragma once
 
-#include <cmath>
-
 #include "optivol/integrate/segment.h"
 
 namespace optivol {
@@ -13,11 +11,23 @@ namespace optivol {
 // piecewise-constant media. With premultiplied C, c (1 - F) = C (1 - F)/tau.
 struct Exact {
   static constexpr const char* name = "exact";
+  // On lanes: front/back tau and C, segment length ds -> E and T.
+  template <class F>
+  OPTIVOL_HD static OPTIVOL_INLINE void lanes(F ds, F tau_f, const Rgb3<F>& C_f, F tau_b, const Rgb3<F>& C_b,
+                                              Rgb3<F>& E, F& T) {
+    using L = Lanes<F>;
+    const F half = L::splat(0.5f);
+    const Attenuation<F> a = attenuation((tau_f + tau_b) * half, ds);
+    const F w = a.one_minus_T_over_tau * half;
+    E = {(C_f.r + C_b.r) * w, (C_f.g + C_b.g) * w, (C_f.b + C_b.b) * w};
+    T = a.T;
+  }
   OPTIVOL_HD static OPTIVOL_INLINE SegmentResult integrate(const Segment& s) {
-    const float tau = 0.5f * (s.front.tau + s.back.tau);
-    const Rgb C = (s.front.C + s.back.C) * 0.5f;
-    const Attenuation a = attenuation(tau, s.ds);
-    return {C * a.one_minus_F_over_tau, a.F};
+    Rgb3<float> E;
+    float T;
+    lanes(s.ds, s.front.tau, {s.front.C.x, s.front.C.y, s.front.C.z}, s.back.tau, {s.back.C.x, s.back.C.y, s.back.C.z},
+          E, T);
+    return {Rgb(E.r, E.g, E.b), T};
   }
 };
 

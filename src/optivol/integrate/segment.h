@@ -28,27 +28,34 @@ struct SegmentResult {
 enum class SchemeId { Riemann, Exact, Taylor };
 
 // Per segment: F = exp(-tau ds) and (1 - F)/tau, accurate for small and large
-// tau ds and exact at tau = 0 (where (1 - F)/tau -> ds).
+// tau ds and exact at tau = 0 (where (1 - F)/tau -> ds). Scalar or SIMD lanes.
+template <class F>
 struct Attenuation {
-  float F;  // transmittance of the segment
-  float one_minus_F_over_tau;
+  F T;                     // F = exp(-tau ds): transmittance of the segment
+  F one_minus_T_over_tau;  // (1 - F) / tau
 };
 
-OPTIVOL_HD OPTIVOL_INLINE Attenuation attenuation(float tau, float ds) {
-  const float x = tau * ds;
-  // g = 1 - F and F, each from the form that is accurate for this x. With
-  // steps of a fraction of a voxel x is almost always small, so the branch is
-  // well predicted.
-  float F, g;
-  if (x < 0.25f) {
-    g = one_minus_exp_series(x);
-    F = 1.0f - g;
-  } else {
-    F = exp_neg(x);
-    g = 1.0f - F;
-  }
-  // (1 - F)/tau = ds * g / x; as x -> 0, g / x -> 1.
-  return {F, x > 1e-30f ? ds * (g / x) : ds};
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE Attenuation<F> attenuation(F tau, F ds) {
+  using L = Lanes<F>;
+  const F x = tau * ds;
+  // g = 1 - F and F, each from the form that is accurate for this x; both
+  // forms are computed and selected, so SIMD lanes need no branch.
+  const typename L::M small = x < L::splat(0.25f);
+  const F gs = one_minus_exp_series(x);
+  const F Fe = exp_neg(x);
+  const F T = L::select(small, L::splat(1.0f) - gs, Fe);
+  const F g = L::select(small, gs, L::splat(1.0f) - Fe);
+  // (1 - F)/tau = ds * g / x; as x -> 0, g / x -> 1. The guard keeps x = 0
+  // lanes from dividing by zero.
+  const typename L::M tiny = x < L::splat(1e-30f);
+  return {T, L::select(tiny, ds, ds * (g / L::select(tiny, L::splat(1.0f), x)))};
 }
+
+// The three colour channels of a segment's end, as lanes.
+template <class F>
+struct Rgb3 {
+  F r, g, b;
+};
 
 }  // namespace optivol

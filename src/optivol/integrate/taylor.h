@@ -9,11 +9,22 @@ namespace optivol {
 // Sampled at the front end like Iteration A; clamped so T stays in [0, 1].
 struct Taylor {
   static constexpr const char* name = "taylor";
+  template <class F>
+  OPTIVOL_HD static OPTIVOL_INLINE void lanes(F ds, F tau_f, const Rgb3<F>& C_f, F, const Rgb3<F>&, Rgb3<F>& E, F& T) {
+    using L = Lanes<F>;
+    const F x = tau_f * ds;
+    const typename L::M opaque = x >= L::splat(1.0f);
+    // c alpha = (C/tau)(tau ds) = C ds while alpha < 1; alpha clamped to 1 gives E = c = C/tau.
+    const F w = L::select(opaque, L::splat(1.0f) / L::select(opaque, tau_f, L::splat(1.0f)), ds);
+    E = {C_f.r * w, C_f.g * w, C_f.b * w};
+    T = L::select(opaque, L::splat(0.0f), L::splat(1.0f) - x);
+  }
   OPTIVOL_HD static OPTIVOL_INLINE SegmentResult integrate(const Segment& s) {
-    const float tau = s.front.tau;
-    const float x = tau * s.ds;
-    if (x < 1.0f) return {s.front.C * s.ds, 1.0f - x};  // c alpha = (C/tau)(tau ds)
-    return {s.front.C / tau, 0.0f};                     // alpha clamped to 1: E = c
+    Rgb3<float> E;
+    float T;
+    lanes(s.ds, s.front.tau, {s.front.C.x, s.front.C.y, s.front.C.z}, s.back.tau, {s.back.C.x, s.back.C.y, s.back.C.z},
+          E, T);
+    return {Rgb(E.r, E.g, E.b), T};
   }
 };
 

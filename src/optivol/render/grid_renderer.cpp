@@ -66,6 +66,7 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.jitter = o.jitter;
   f.threads = o.threads;
   f.progress = o.progress;
+  f.simd = o.simd;
   if (o.threads < 0) fail("threads", "threads must be >= 0");
   return f;
 }
@@ -119,6 +120,21 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
         int(d[0]), int(d[1]), int(d[2]), [p](size_t i) { return float(p[i]); },
         [threads](size_t n, auto&& fn) { for_each_parallel(n, threads, fn); });
   });
+  // 32-bit lane indices address base + nx*ny + nx + 1 at most.
+  const size_t reach = v.sample_count() + size_t(d[0]) * size_t(d[1]) + size_t(d[0]) + 1;
+  m_packets_ok = reach < (size_t(1) << 31);
+  if (m_packets_ok && v.dtype() != DType::F32) {
+    m_float_copy = std::make_shared<std::vector<float>>(v.sample_count());
+    float* out = m_float_copy->data();
+    const size_t slice = size_t(d[0]) * size_t(d[1]);
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const T* p = typed<T>(v);
+      parallel_for(size_t(d[2]), threads, [&](size_t k) {
+        for (size_t i = k * slice; i < (k + 1) * slice; ++i) out[i] = float(p[i]);
+      });
+    });
+  }
 }
 
 Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
@@ -150,15 +166,25 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
     Macrocells mc = m_ranges;
     mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
     job.macrocells = mc.view();
-    with_dtype(v.dtype(), [&](auto tag) {
-      using T = decltype(tag);
-      with_interpolation(f.interpolation, [&](auto itag) {
-        constexpr Interpolation I = decltype(itag)::value;
-        PostClassifier<T, I> cls{v.view<T>(), tfv};
-        with_scheme(f.scheme,
-                    [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
+    job.packets = f.simd && m_packets_ok;
+    if (job.packets && f.interpolation == Interpolation::Trilinear) {
+      // The packet kernel reads float32: the volume itself or its float copy.
+      GridView<float> g = v.view<float>();
+      if (m_float_copy) g.data = m_float_copy->data();
+      PostClassifier<float, Interpolation::Trilinear> cls{g, tfv};
+      with_scheme(f.scheme,
+                  [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
+    } else {
+      with_dtype(v.dtype(), [&](auto tag) {
+        using T = decltype(tag);
+        with_interpolation(f.interpolation, [&](auto itag) {
+          constexpr Interpolation I = decltype(itag)::value;
+          PostClassifier<T, I> cls{v.view<T>(), tfv};
+          with_scheme(f.scheme,
+                      [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
+        });
       });
-    });
+    }
   } else {
     // Pre-classification: tau and C = tau c at every grid point, interpolated.
     std::vector<OpticalVoxel> voxels(v.sample_count());

@@ -28,6 +28,7 @@ struct GridFrame {
   uint64_t seed = 0;
   bool jitter = true;
   bool progress = false;
+  bool simd = true;
 };
 GridFrame decode_options(const RenderOptions& o, const Volume& v);
 SchemeId parse_scheme(const std::string& name, const std::string& where);
@@ -42,6 +43,10 @@ class GridRenderer {
  private:
   std::shared_ptr<const Volume> m_volume;
   Macrocells m_ranges;  // scalar ranges per macrocell (TF-independent)
+  // float32 copy of integer-typed samples for the SIMD packet kernel, which
+  // gathers 32-bit floats (null for float32 volumes or when too large).
+  std::shared_ptr<std::vector<float>> m_float_copy;
+  bool m_packets_ok = false;  // the volume is addressable with 32-bit lane indices
 };
 
 }  // namespace optivol

@@ -66,6 +66,9 @@ std::vector<ComponentSpec> make_components() {
              "skip macrocells where the TF is zero (exact: the image is unchanged)"},
            P{"jitter", ParamType::Bool, "true",
              "jitter each ray's first sample from (pixel, sample, seed) against wood-grain artefacts"},
+           P{"simd", ParamType::Bool, "true",
+             "CPU SIMD packet kernel where it applies (post-classification, trilinear, front to back); the image "
+             "equals the scalar kernel's within float rounding"},
            P{"output", ParamType::String, "(none)", "output image (.png, .pfm, .exr); -o overrides"},
        }});
   c.push_back(

@@ -112,6 +112,7 @@ Scene load_scene(const SceneInput& in) {
   if (merged.contains("ert_threshold")) o.ert_threshold = merged["ert_threshold"].get<float>();
   if (merged.contains("empty_space_skipping")) o.empty_space_skipping = merged["empty_space_skipping"].get<bool>();
   if (merged.contains("jitter")) o.jitter = merged["jitter"].get<bool>();
+  if (merged.contains("simd")) o.simd = merged["simd"].get<bool>();
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());
   return s;
 }

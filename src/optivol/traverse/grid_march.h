@@ -84,56 +84,108 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   if (in_run) flush(run_a, L);
 }
 
-// Walks the segments of `ray` inside `box`. `cls.eval(u, f, optical)` classifies
-// voxel-space point u; `to_voxel` maps world to voxel coordinates (affine).
-// `visit(const Segment&)` returns false to stop (early ray termination).
-// Returns the number of field samples taken.
-template <bool FrontToBack, class Cls, class ToVoxel, class Visit>
-OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellView& mc, const Bbox& box,
-                                              ToVoxel to_voxel, const Ray& ray, float jitter, const MarchSetup& setup,
-                                              Visit&& visit) {
-  float t_in, t_out;
-  if (!intersect(box, ray, t_in, t_out)) return 0;
-  const float dt = setup.dt;
-  const float u = 1.0f - jitter;
-  const float span = (t_out - t_in) / dt - u;  // interior k satisfy k < span
-  const int64_t K = span > 0.0f ? int64_t(span) + (float(int64_t(span)) < span ? 1 : 0) : 0;
-  auto t_of = [&](int64_t k) {
+// The sample lattice of one ray (see the top of this file).
+struct RayLattice {
+  float t_in = 0, t_out = 0, dt = 1, u = 1;
+  int64_t K = 0;  // interior samples: k = 0..K-1; k = -1 is t_in, k = K is t_out
+  Vec3 u0, du;    // voxel coordinates u(t) = u0 + t du
+  OPTIVOL_HD OPTIVOL_INLINE float t_of(int64_t k) const {
     if (k < 0) return t_in;
     if (k >= K) return t_out;
     const float t = t_in + (float(k) + u) * dt;
     return t < t_out ? t : t_out;
-  };
-  const Vec3 u0 = to_voxel(ray.o);
-  const Vec3 du = to_voxel(ray.o + ray.d) - u0;  // voxel-space velocity per unit t
-  auto voxel_at = [&](float t) { return u0 + du * t; };
+  }
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 voxel_at(float t) const { return u0 + du * t; }
+};
 
-  uint64_t samples = 0;
-  bool go = true;
-  // Integrates the segments between samples ka and kb (ka < kb), in marching
-  // order; `done` is the sample where the previous range ended, so that
-  // overlapping ranges integrate each segment once.
+// Cuts `ray` into its lattice and calls range(lattice, ka, kb) for each range
+// of samples ka < kb whose segments must be integrated, in marching order and
+// without overlap; range returns false to stop (early ray termination).
+template <bool FrontToBack, class ToVoxel, class Range>
+OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel, const Ray& ray,
+                                            float jitter, const MarchSetup& setup, Range&& range) {
+  RayLattice lat;
+  if (!intersect(box, ray, lat.t_in, lat.t_out)) return;
+  const float t_in = lat.t_in, t_out = lat.t_out, dt = setup.dt;
+  lat.dt = dt;
+  const float u = lat.u = 1.0f - jitter;
+  const float span = (t_out - t_in) / dt - u;  // interior k satisfy k < span
+  const int64_t K = lat.K = span > 0.0f ? int64_t(span) + (float(int64_t(span)) < span ? 1 : 0) : 0;
+  lat.u0 = to_voxel(ray.o);
+  lat.du = to_voxel(ray.o + ray.d) - lat.u0;  // voxel-space velocity per unit t
+
+  if (!setup.skip_empty) {
+    range(lat, int64_t(-1), K);
+    return;
+  }
+  // `done` is where the previous range ended, so overlapping ranges are clipped.
   int64_t done = FrontToBack ? -2 : K + 1;
-  auto integrate_range = [&](int64_t ka, int64_t kb) {
+  bool go = true;
+  auto emit = [&](int64_t ka, int64_t kb) {
     if (FrontToBack) {
       if (ka < done) ka = done;
     } else if (kb > done) {
       kb = done;
     }
     if (ka >= kb) return;
+    go = range(lat, ka, kb);
+    done = FrontToBack ? kb : ka;
+  };
+  // Sample index at or before forward time a, and at or after b (clamped to [-1, K]).
+  const float margin = 1e-4f * (t_out - t_in) + 1e-6f * dt;
+  auto index_before = [&](float a) -> int64_t {
+    a -= margin;
+    if (a <= t_in) return -1;
+    const float x = (a - t_in) / dt - u;
+    if (x < 0.0f) return -1;
+    const int64_t k = int64_t(x);
+    return k < K ? k : K;
+  };
+  auto index_after = [&](float b) -> int64_t {
+    b += margin;
+    if (b >= t_out) return K;
+    const float x = (b - t_in) / dt - u;
+    if (x <= 0.0f) return 0;
+    const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
+    return k < K ? k : K;
+  };
+  // Clip to the occupied box (voxel space), widened by the margin; the sample
+  // lattice stays that of the whole grid box, so the image is unchanged.
+  float ta, tb;
+  const Ray vray{lat.u0, lat.du};
+  if (!(mc.occupied.lo.x <= mc.occupied.hi.x) || !intersect(mc.occupied, vray, ta, tb)) return;
+  ta = ta - margin > t_in ? ta - margin : t_in;
+  tb = tb + margin < t_out ? tb + margin : t_out;
+  if (!(ta < tb)) return;
+  walk_macrocells<FrontToBack>(mc, lat.u0, lat.du, ta, tb, [&](float a, float b) {
+    emit(index_before(a), index_after(b));
+    return go;
+  });
+}
+
+// Walks the segments of `ray` inside `box`, one sample at a time.
+// `cls.eval(u, f, optical)` classifies voxel-space point u; `to_voxel` maps
+// world to voxel coordinates (affine). `visit(const Segment&)` returns false
+// to stop (early ray termination). Returns the number of field samples taken.
+template <bool FrontToBack, class Cls, class ToVoxel, class Visit>
+OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellView& mc, const Bbox& box,
+                                              ToVoxel to_voxel, const Ray& ray, float jitter, const MarchSetup& setup,
+                                              Visit&& visit) {
+  uint64_t samples = 0;
+  march_ranges<FrontToBack>(mc, box, to_voxel, ray, jitter, setup, [&](const RayLattice& lat, int64_t ka, int64_t kb) {
     int64_t k = FrontToBack ? ka : kb;
     const int64_t k_end = FrontToBack ? kb : ka;
-    float t = t_of(k), f;
+    float t = lat.t_of(k), f;
     Optical o;
-    cls.eval(voxel_at(t), f, o);
+    cls.eval(lat.voxel_at(t), f, o);
     ++samples;
     Segment seg;
     while (k != k_end) {
       const int64_t kn = FrontToBack ? k + 1 : k - 1;
-      const float tn = t_of(kn);
+      const float tn = lat.t_of(kn);
       float fn;
       Optical on;
-      cls.eval(voxel_at(tn), fn, on);
+      cls.eval(lat.voxel_at(tn), fn, on);
       ++samples;
       if (FrontToBack) {
         seg.ds = tn - t;
@@ -153,39 +205,9 @@ OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellVie
       t = tn;
       f = fn;
       o = on;
-      if (!visit(seg)) {
-        go = false;
-        break;
-      }
+      if (!visit(seg)) return false;
     }
-    done = FrontToBack ? kb : ka;
-  };
-
-  if (!setup.skip_empty) {
-    integrate_range(-1, K);
-    return samples;
-  }
-  // Sample index at or before forward time a, and at or after b (clamped to [-1, K]).
-  const float margin = 1e-4f * (t_out - t_in) + 1e-6f * dt;
-  auto index_before = [&](float a) -> int64_t {
-    a -= margin;
-    if (a <= t_in) return -1;
-    const float x = (a - t_in) / dt - u;
-    if (x < 0.0f) return -1;
-    const int64_t k = int64_t(x);
-    return k < K ? k : K;
-  };
-  auto index_after = [&](float b) -> int64_t {
-    b += margin;
-    if (b >= t_out) return K;
-    const float x = (b - t_in) / dt - u;
-    if (x <= 0.0f) return 0;
-    const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
-    return k < K ? k : K;
-  };
-  walk_macrocells<FrontToBack>(mc, u0, du, t_in, t_out, [&](float a, float b) {
-    integrate_range(index_before(a), index_after(b));
-    return go;
+    return true;
   });
   return samples;
 }

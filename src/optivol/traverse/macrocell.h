@@ -19,6 +19,9 @@ constexpr int kMacro = 1 << kMacroShift;
 struct MacrocellView {
   const uint8_t* empty = nullptr;  // 1 = skip
   int32_t mx = 0, my = 0, mz = 0;
+  // Voxel-space box around every non-empty macrocell (lo > hi when all are
+  // empty): rays are clipped to it before the DDA.
+  Bbox occupied{{0, 0, 0}, {-1, -1, -1}};
 
   OPTIVOL_HD OPTIVOL_INLINE int32_t cell_of(float u, int32_t m) const {
     int32_t c = int32_t(u) >> kMacroShift;
@@ -68,9 +71,28 @@ class Macrocells {
   template <class Pred>
   void classify(Pred is_zero) {
     m_empty.resize(m_lo.size());
-    for (size_t i = 0; i < m_lo.size(); ++i) m_empty[i] = is_zero(m_lo[i], m_hi[i]) ? 1 : 0;
+    int32_t lo[3] = {m_mx, m_my, m_mz}, hi[3] = {-1, -1, -1};
+    for (int32_t c = 0; c < m_mz; ++c)
+      for (int32_t b = 0; b < m_my; ++b)
+        for (int32_t a = 0; a < m_mx; ++a) {
+          const size_t i = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * size_t(c));
+          m_empty[i] = is_zero(m_lo[i], m_hi[i]) ? 1 : 0;
+          if (!m_empty[i]) {
+            const int32_t q[3] = {a, b, c};
+            for (int k = 0; k < 3; ++k) {
+              lo[k] = q[k] < lo[k] ? q[k] : lo[k];
+              hi[k] = q[k] > hi[k] ? q[k] : hi[k];
+            }
+          }
+        }
+    if (hi[0] < 0) {
+      m_occupied = {{0, 0, 0}, {-1, -1, -1}};
+    } else {
+      m_occupied = {Vec3(float(lo[0] * kMacro), float(lo[1] * kMacro), float(lo[2] * kMacro)),
+                    Vec3(float((hi[0] + 1) * kMacro), float((hi[1] + 1) * kMacro), float((hi[2] + 1) * kMacro))};
+    }
   }
-  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz}; }
+  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
   size_t empty_count() const {
     size_t n = 0;
     for (uint8_t e : m_empty) n += e;
@@ -82,6 +104,7 @@ class Macrocells {
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
   std::vector<float> m_lo, m_hi;
   std::vector<uint8_t> m_empty;
+  Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
 };
 
 }  // namespace optivol

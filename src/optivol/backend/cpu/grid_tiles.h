@@ -3,11 +3,14 @@
 // thread count.
 #pragma once
 
+#include <type_traits>
 #include <vector>
 
+#include "optivol/backend/cpu/packet_grid.h"
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/core/rng.h"
 #include "optivol/image.h"
+#include "optivol/optics/classify.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/emission_absorption.h"
 #include "optivol/util/progress.h"
@@ -23,7 +26,30 @@ struct GridJob {
   MacrocellView macrocells;
   Bbox box;
   Vec3 origin, inv_spacing;
+  bool packets = true;  // the SIMD packet kernel where it applies (packet_grid.h)
 };
+
+// One ray: the packet kernel for post-classified float32 trilinear front to
+// back, the scalar estimator otherwise.
+template <class Scheme, class Cls, class ToVoxel>
+OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, ToVoxel to_voxel, const Ray& ray,
+                                          float jitter) {
+  if constexpr (std::is_same_v<Cls, PostClassifier<float, Interpolation::Trilinear>>) {
+    if (job.packets && job.ea.front_to_back) {
+      Accum a;
+      RayRadiance out;
+      march_ranges<true>(job.macrocells, job.box, to_voxel, ray, jitter, job.ea.march,
+                         [&](const RayLattice& lat, int64_t ka, int64_t kb) {
+                           return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold,
+                                                                  a, out.samples);
+                         });
+      out.L = a.L + job.ea.background * a.T;
+      out.T = a.T;
+      return out;
+    }
+  }
+  return emission_absorption<Scheme>(cls, job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+}
 
 constexpr int kTile = 16;
 
@@ -47,8 +73,7 @@ uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progr
         float T = 0;
         for (int s = 0; s < job.samples; ++s) {
           const float jitter = job.jitter ? uniform01(pixel, uint64_t(s), job.seed) : 0.0f;
-          const RayRadiance r =
-              emission_absorption<Scheme>(cls, job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+          const RayRadiance r = trace_grid_ray<Scheme>(cls, job, to_voxel, ray, jitter);
           L += r.L;
           T += r.T;
           n += r.samples;

@@ -1,0 +1,60 @@
+// SIMD lanes for the CPU packet kernels: 16 floats as a GCC/Clang vector
+// extension type. The compiler maps it to one AVX-512 register, two AVX2
+// registers or four SSE/NEON registers, whatever -march allows, so the code is
+// portable; only the gathers use an AVX-512 intrinsic where it exists.
+#pragma once
+
+#include <cstdint>
+
+#include "optivol/core/lanes.h"
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+namespace optivol {
+
+using V16f = float __attribute__((vector_size(64)));
+using V16i = int32_t __attribute__((vector_size(64)));
+
+template <>
+struct Lanes<V16f> {
+  using I = V16i;
+  using M = V16i;  // all-ones / zero per lane, as vector comparisons give
+  static constexpr int width = 16;
+  static OPTIVOL_INLINE V16f splat(float v) { return V16f{} + v; }
+  static OPTIVOL_INLINE I splat_i(int32_t v) { return I{} + v; }
+  static OPTIVOL_INLINE V16f select(M m, V16f a, V16f b) { return m ? a : b; }
+  static OPTIVOL_INLINE I select_i(M m, I a, I b) { return m ? a : b; }
+  static OPTIVOL_INLINE I trunc(V16f x) { return __builtin_convertvector(x, I); }
+  static OPTIVOL_INLINE V16f to_float(I i) { return __builtin_convertvector(i, V16f); }
+  static OPTIVOL_INLINE V16f from_bits(I i) { return reinterpret_cast<V16f&>(i); }
+  static OPTIVOL_INLINE V16f min(V16f a, V16f b) { return a < b ? a : b; }
+  static OPTIVOL_INLINE V16f max(V16f a, V16f b) { return a > b ? a : b; }
+  static OPTIVOL_INLINE V16f gather(const float* p, I i) {
+#if defined(__AVX512F__)
+    return reinterpret_cast<V16f>(_mm512_i32gather_ps(reinterpret_cast<__m512i>(i), p, 4));
+#else
+    V16f r;
+    for (int l = 0; l < 16; ++l) r[l] = p[i[l]];
+    return r;
+#endif
+  }
+  static OPTIVOL_INLINE I gather_i(const int32_t* p, I i) {
+#if defined(__AVX512F__)
+    return reinterpret_cast<I>(_mm512_i32gather_epi32(reinterpret_cast<__m512i>(i), p, 4));
+#else
+    I r;
+    for (int l = 0; l < 16; ++l) r[l] = p[i[l]];
+    return r;
+#endif
+  }
+  // Lane l of the result is a[l - 1]; lane 0 is `first`.
+  static OPTIVOL_INLINE V16f shift_in(V16f a, float first) {
+    const I idx = {16, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14};
+    return __builtin_shuffle(a, splat(first), idx);
+  }
+  static OPTIVOL_INLINE V16f iota() { return V16f{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15}; }
+};
+
+}  // namespace optivol

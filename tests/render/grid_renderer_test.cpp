@@ -142,6 +142,45 @@ TEST(StepSize, PhysicalUnitsMakeTheImageIndependentOfGridResolution) {
       0.03);
 }
 
+TEST(Simd, PacketKernelMatchesTheScalarKernel) {
+  // The packet kernel evaluates the same formulas (the schemes' lanes
+  // functions, the same exponentials, the same compositing order); only the
+  // compiler's FMA contraction may differ between the two, ~1 ulp per
+  // operation, so images agree to 1e-5 absolute over ~100 segments.
+  auto f32 = unit_volume(37, test::blobs);
+  GridGeometry g = f32->geometry();
+  auto bytes = std::make_shared<std::vector<uint8_t>>(f32->sample_count());
+  for (size_t i = 0; i < bytes->size(); ++i) (*bytes)[i] = uint8_t(std::lround(f32->value_at(i) * 255));
+  Volume u8(DType::U8, g, bytes->data(), bytes, "u8 blobs");
+  // A TF with a step and narrow pieces, so that lanes fall in different pieces.
+  TransferFunction steppy({{20, 0, 0, 0, 0}, {60, 1, 0, 0, 6}, {60, 0, 1, 0, 2}, {61, 0, 0, 1, 12}, {200, 1, 1, 1, 20}},
+                          false);
+  TransferFunction premul({{0.1f, 0, 0, 0, 0}, {0.5f, 0.5f, 2, 1, 0}, {1, 1, 1, 1, 10}}, true);
+  struct Case {
+    const Volume* v;
+    const TransferFunction* tf;
+    const char* scheme;
+    float ert;
+  };
+  const TransferFunction bt = blob_tf();
+  for (const Case& c : {Case{f32.get(), &bt, "exact", 1e-3f}, Case{f32.get(), &bt, "riemann", 0.0f},
+                        Case{f32.get(), &premul, "taylor", 1e-2f}, Case{&u8, &steppy, "exact", 1e-3f},
+                        Case{&u8, &steppy, "taylor", 0.0f}}) {
+    RenderOptions o = blob_options(32);
+    o.scheme = c.scheme;
+    o.ert_threshold = c.ert;
+    o.jitter = true;
+    o.samples = 2;
+    o.simd = false;
+    RenderStats s1, s2;
+    const Image scalar = render(*c.v, *c.tf, test::oblique_camera(), o, &s1);
+    o.simd = true;
+    const Image packet = render(*c.v, *c.tf, test::oblique_camera(), o, &s2);
+    EXPECT_LE(max_abs_diff(scalar, packet), 1e-5) << c.scheme << " " << c.v->source();
+    if (c.ert == 0) EXPECT_EQ(s1.samples, s2.samples) << "same lattice, same samples";
+  }
+}
+
 TEST(Camera, PixelCentresAndOrientation) {
   Camera c;
   c.position = Vec3(0, 0, 5);

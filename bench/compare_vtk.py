@@ -70,11 +70,10 @@ ref_path = os.path.join(tmp, "ref.pfm")
 optivol(step / 16, ref_path, ["--ert", "0", "--no-jitter"])
 ref = read_pfm(ref_path)
 
-# optivol timings (each CLI run renders one frame; render time excludes loading).
-ov_times = []
+# optivol timings: one process renders `frames` frames (loading excluded) and
+# reports the median, as VTK's frames after the first below.
 ov_path = os.path.join(tmp, "ov.pfm")
-for _ in range(args.frames):
-    ov_times.append(optivol(step * args.step_factor, ov_path)["seconds"])
+ov_stats = optivol(step * args.step_factor, ov_path, ["--repeat", str(args.frames + 1)])
 ov = read_pfm(ov_path)
 
 # VTK
@@ -157,7 +156,8 @@ if args.save:
 res = {
     "machine_cores": os.cpu_count(),
     "optivol_step": step * args.step_factor, "vtk_step": step,
-    "optivol_seconds_median": statistics.median(ov_times),
+    "optivol_seconds_median": ov_stats["seconds"],
+    "optivol_first_frame_seconds": ov_stats["first_seconds"],
     "vtk_seconds_median": statistics.median(vtk_times[1:]),
     "vtk_first_frame_seconds": vtk_times[0],
     "optivol_rms_error": err(ov)[0], "optivol_max_error": err(ov)[1],

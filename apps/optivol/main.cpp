@@ -1,5 +1,6 @@
 // optivol command-line tool: render, info, help, formats.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -88,6 +89,7 @@ int main(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "render a volume to an image");
   std::string scene_path, volume, tf, camera, scheme, step, size, background, samples, seed, threads, classify,
       interpolation, order, ert, output, tf_unit;
+  int repeat = 1;
   bool stats = false, quiet = false, no_jitter = false, no_skip = false, no_simd = false;
   render->add_option("scene", scene_path, "scene file (JSON); flags override its keys")->check(CLI::ExistingFile);
   render->add_option("--volume", volume, "volume file");
@@ -109,6 +111,8 @@ int main(int argc, char** argv) {
   render->add_flag("--no-skip", no_skip, "disable empty-space skipping");
   render->add_flag("--no-simd", no_simd, "use the scalar kernel only (for comparison)");
   render->add_flag("--stats", stats, "print one JSON line: seconds, samples, samples_per_second");
+  render->add_option("--repeat", repeat, "render N frames (for timing); --stats reports the median and the first")
+      ->check(CLI::Range(1, 1000));
   render->add_flag("--quiet", quiet, "no progress bar");
   render->add_option("-o,--output", output, "output image (.png, .pfm, .exr)");
 
@@ -185,12 +189,27 @@ int main(int argc, char** argv) {
     // Check the output format before spending time on the render.
     optivol::FormatRegistry::instance().image_format_for(s.output);
     s.options.progress = !quiet;
+    // One renderer for all frames: per-volume preparation (macrocell ranges) is
+    // done once, as an interactive viewer would.
+    const optivol::GridRenderer renderer(s.volume, s.options.threads);
     optivol::RenderStats st;
-    const optivol::Image img = optivol::render(*s.volume, s.tf, s.camera, s.options, &st);
+    std::vector<double> times;
+    optivol::Image img;
+    for (int i = 0; i < repeat; ++i) {
+      img = renderer.render(s.tf, s.camera, s.options, &st);
+      times.push_back(st.seconds);
+    }
     optivol::write_image(img, s.output);
-    if (stats)
-      std::printf("{\"seconds\": %.6f, \"samples\": %llu, \"rays\": %llu, \"samples_per_second\": %.6g}\n", st.seconds,
-                  (unsigned long long)st.samples, (unsigned long long)st.rays, st.samples_per_second());
+    if (stats) {
+      std::vector<double> sorted = times;
+      std::sort(sorted.begin(), sorted.end());
+      const double median = sorted[sorted.size() / 2];
+      std::printf(
+          "{\"seconds\": %.6f, \"first_seconds\": %.6f, \"frames\": %d, \"samples\": %llu, \"rays\": %llu, "
+          "\"samples_per_second\": %.6g}\n",
+          median, times.front(), repeat, (unsigned long long)st.samples, (unsigned long long)st.rays,
+          median > 0 ? double(st.samples) / median : 0.0);
+    }
     return 0;
   } catch (const optivol::Error& e) {
     std::fprintf(stderr, "optivol: error: %s\n", e.what());

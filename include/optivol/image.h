@@ -1,18 +1,47 @@
 // A rendered image: linear radiance RGB plus alpha = 1 - T(D), row 0 at the top.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace optivol {
 
+// Leaves new floats uninitialised: the renderer writes every pixel, and a
+// zero-fill would touch (and page-fault) the whole image on one thread before
+// the parallel render starts.
+template <class T>
+struct DefaultInitAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  using std::allocator<T>::allocator;
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
+
 struct Image {
   int width = 0;
   int height = 0;
-  std::vector<float> rgba;  // width * height * 4, row-major from the top
+  std::vector<float, DefaultInitAllocator<float>> rgba;  // width * height * 4, row-major from the top
 
   Image() = default;
+  // Pixels start zero; Image::uninitialized leaves them for a writer that fills all.
   Image(int w, int h) : width(w), height(h), rgba(size_t(w) * size_t(h) * 4, 0.0f) {}
+  static Image uninitialized(int w, int h) {
+    Image img;
+    img.width = w;
+    img.height = h;
+    img.rgba.resize(size_t(w) * size_t(h) * 4);
+    return img;
+  }
   float* pixel(int x, int y) { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
   const float* pixel(int x, int y) const { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
 };

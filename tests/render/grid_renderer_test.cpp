@@ -73,22 +73,27 @@ TEST(EarlyRayTermination, ErrorBoundedByThreshold) {
 
 TEST(EmptySpaceSkipping, LeavesTheImageUnchangedAndSavesSamples) {
   // Skipped macrocells have tau = C = 0 everywhere, so each skipped segment
-  // is exactly E = 0, T = 1: the image is bit-identical.
+  // is exactly E = 0, T = 1: with the scalar kernel the image is bit-identical.
+  // The SIMD kernel integrates the same segments but sums them in packets of
+  // 16 that start where each run of macrocells starts, so there the images
+  // agree to float rounding of the sums (a few ulps of values <= 1).
   auto v = unit_volume(40, test::blobs);
-  for (const char* classify : {"post", "pre"})
-    for (const char* order : {"front-to-back", "back-to-front"}) {
-      RenderOptions o = blob_options();
-      o.classify = classify;
-      o.order = order;
-      o.jitter = true;
-      RenderStats with, without;
-      o.empty_space_skipping = false;
-      const Image a = render(*v, blob_tf(), test::oblique_camera(), o, &without);
-      o.empty_space_skipping = true;
-      const Image b = render(*v, blob_tf(), test::oblique_camera(), o, &with);
-      EXPECT_EQ(max_abs_diff(a, b), 0.0) << classify << " " << order;
-      EXPECT_LT(with.samples, without.samples) << classify << " " << order;
-    }
+  for (bool simd : {false, true})
+    for (const char* classify : {"post", "pre"})
+      for (const char* order : {"front-to-back", "back-to-front"}) {
+        RenderOptions o = blob_options();
+        o.classify = classify;
+        o.order = order;
+        o.jitter = true;
+        o.simd = simd;
+        RenderStats with, without;
+        o.empty_space_skipping = false;
+        const Image a = render(*v, blob_tf(), test::oblique_camera(), o, &without);
+        o.empty_space_skipping = true;
+        const Image b = render(*v, blob_tf(), test::oblique_camera(), o, &with);
+        EXPECT_LE(max_abs_diff(a, b), simd ? 1e-6 : 0.0) << classify << " " << order << " simd " << simd;
+        EXPECT_LT(with.samples, without.samples) << classify << " " << order;
+      }
 }
 
 TEST(Determinism, SameImageForAnyThreadCountAndSeed) {

@@ -156,7 +156,7 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
   job.inv_spacing = geom.inv_spacing;
 
   const auto t0 = std::chrono::steady_clock::now();
-  Image img(f.width, f.height);
+  Image img = Image::uninitialized(f.width, f.height);  // every pixel is written by a tile
   const TransferFunctionView tfv = tf.view();
   uint64_t samples = 0;
   const int tiles = ((f.width + kTile - 1) / kTile) * ((f.height + kTile - 1) / kTile);

@@ -13,7 +13,7 @@
 
 namespace optivol {
 
-constexpr int kMacroShift = 3;
+constexpr int kMacroShift = 2;
 constexpr int kMacro = 1 << kMacroShift;
 
 struct MacrocellView {

@@ -55,16 +55,15 @@ OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f&
   fb = fb < 0.0f ? PL::splat(0.0f) : fb;
   V16i b = PL::trunc(fb);
   b = b > tf.nbins - 1 ? PL::splat_i(tf.nbins - 1) : b;
-  V16i k = PL::gather_i(tf.bin, b);
-  for (int32_t s = 0; s < tf.scan; ++s) k -= PL::gather(tf.x, k) <= v;  // true is -1
-  k = below ? PL::splat_i(0) : k;
-  const float* pf = &tf.piece[0].x0;
-  constexpr int32_t stride = sizeof(TfPiece) / sizeof(float);
-  // Neighbouring samples of a smooth field usually fall in one piece: then one
-  // piece is broadcast instead of gathering nine fields.
-  const int32_t k0 = k[0];
+  // Neighbouring samples of a smooth field usually fall in one piece: find
+  // lane 0's piece with scalar code and, if every lane lies in its interval,
+  // broadcast that piece instead of gathering the table.
+  const float v0 = v[0];
+  const int32_t k0 = tf.piece_index(v0);
+  const float lo = k0 > 0 ? tf.x[k0 - 1] : -INFINITY, hi = tf.x[k0];  // piece k covers [x[k-1], x[k])
   bool same = true;
-  for (int l = 1; l < PL::width; ++l) same &= k[l] == k0;
+  const V16i inside = (v >= lo) & (v < hi);
+  for (int l = 0; l < PL::width; ++l) same &= inside[l] != 0;
   if (same) {
     const TfPiece& q = tf.piece[k0];
     const V16f d = v - q.x0;
@@ -73,6 +72,11 @@ OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f&
     C.g = q.g0 + d * q.dg;
     C.b = q.b0 + d * q.db;
   } else {
+    V16i k = PL::gather_i(tf.bin, b);
+    for (int32_t s = 0; s < tf.scan; ++s) k -= PL::gather(tf.x, k) <= v;  // true is -1
+    k = below ? PL::splat_i(0) : k;
+    const float* pf = &tf.piece[0].x0;
+    constexpr int32_t stride = sizeof(TfPiece) / sizeof(float);
     const V16i base = k * stride;
     const V16f d = v - PL::gather(pf, base);
     tau = PL::gather(pf, base + 1) + d * PL::gather(pf, base + 2);
@@ -118,16 +122,33 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     Rgb3<V16f> E;
     V16f T;
     Scheme::lanes(ds, PL::shift_in(tau, prev_tau), C_f, tau, C, E, T);
-    *reinterpret_cast<V16f*>(E_r) = E.r;
-    *reinterpret_cast<V16f*>(E_g) = E.g;
-    *reinterpret_cast<V16f*>(E_b) = E.b;
-    *reinterpret_cast<V16f*>(T_s) = T;
-    for (int l = have_prev ? 0 : 1; l < n; ++l) {
-      a.L.x += E_r[l] * a.T;
-      a.L.y += E_g[l] * a.T;
-      a.L.z += E_b[l] * a.T;
-      a.T *= T_s[l];
-      if (a.T < ert_threshold) return false;  // early ray termination, as in emission_absorption
+    // Compositing, front to back: with Tx_l the product of the segments'
+    // transmittances before l in this packet, L += T sum_l Tx_l E_l and
+    // T *= prod_l T_l (survey §2.2). Lanes without a segment get E = 0, T = 1.
+    const V16f lane = PL::iota();
+    const V16i valid = (lane >= float(have_prev ? 0 : 1)) & (lane < float(n));
+    T = valid ? T : PL::splat(1.0f);
+    const V16f incl = PL::prefix_product(T);
+    if (!(a.T * incl[n - 1] < ert_threshold)) {
+      const V16f w = valid ? PL::shift_by<1>(incl, 1.0f) * a.T : PL::splat(0.0f);
+      a.L.x += PL::sum(E.r * w);
+      a.L.y += PL::sum(E.g * w);
+      a.L.z += PL::sum(E.b * w);
+      a.T *= incl[n - 1];
+    } else {
+      // This packet ends the ray: composite serially to stop at the exact
+      // segment where T falls below the threshold, as emission_absorption does.
+      *reinterpret_cast<V16f*>(E_r) = E.r;
+      *reinterpret_cast<V16f*>(E_g) = E.g;
+      *reinterpret_cast<V16f*>(E_b) = E.b;
+      *reinterpret_cast<V16f*>(T_s) = T;
+      for (int l = have_prev ? 0 : 1; l < n; ++l) {
+        a.L.x += E_r[l] * a.T;
+        a.L.y += E_g[l] * a.T;
+        a.L.z += E_b[l] * a.T;
+        a.T *= T_s[l];
+        if (a.T < ert_threshold) return false;
+      }
     }
     prev_t = t[n - 1];
     prev_tau = tau[n - 1];

@@ -54,6 +54,26 @@ struct Lanes<V16f> {
     const I idx = {16, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14};
     return __builtin_shuffle(a, splat(first), idx);
   }
+  // Lane l of the result is a[l - s] for l >= s, `fill` below.
+  template <int S>
+  static OPTIVOL_INLINE V16f shift_by(V16f a, float fill) {
+    I idx;
+    for (int l = 0; l < 16; ++l) idx[l] = l >= S ? l - S : 16;
+    return __builtin_shuffle(a, splat(fill), idx);
+  }
+  // Inclusive prefix product over the lanes (Hillis-Steele, 4 steps).
+  static OPTIVOL_INLINE V16f prefix_product(V16f a) {
+    a *= shift_by<1>(a, 1.0f);
+    a *= shift_by<2>(a, 1.0f);
+    a *= shift_by<4>(a, 1.0f);
+    a *= shift_by<8>(a, 1.0f);
+    return a;
+  }
+  static OPTIVOL_INLINE float sum(V16f a) {
+    float s = 0;
+    for (int l = 0; l < 16; ++l) s += a[l];
+    return s;
+  }
   static OPTIVOL_INLINE V16f iota() { return V16f{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15}; }
 };
 

@@ -18,8 +18,9 @@ void run(benchmark::State& state, const GridRenderer& r, const TransferFunction&
          RenderOptions o) {
   RenderStats st;
   uint64_t samples = 0;
+  Image img;
   for (auto _ : state) {
-    Image img = r.render(tf, cam, o, &st);
+    r.render_into(img, tf, cam, o, &st);
     benchmark::DoNotOptimize(img.rgba.data());
     samples += st.samples;
   }

@@ -196,7 +196,7 @@ int main(int argc, char** argv) {
     std::vector<double> times;
     optivol::Image img;
     for (int i = 0; i < repeat; ++i) {
-      img = renderer.render(s.tf, s.camera, s.options, &st);
+      renderer.render_into(img, s.tf, s.camera, s.options, &st);
       times.push_back(st.seconds);
     }
     optivol::write_image(img, s.output);

@@ -139,6 +139,13 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
 
 Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                            RenderStats* stats) const {
+  Image img;
+  render_into(img, tf, camera, options, stats);
+  return img;
+}
+
+void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
+                               const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
   const GridFrame f = decode_options(options, v);
   GridJob job;
@@ -156,7 +163,9 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
   job.inv_spacing = geom.inv_spacing;
 
   const auto t0 = std::chrono::steady_clock::now();
-  Image img = Image::uninitialized(f.width, f.height);  // every pixel is written by a tile
+  // Every pixel is written by a tile: the buffer is reused when the size
+  // matches (no new pages to fault in) and never cleared.
+  if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
   const TransferFunctionView tfv = tf.view();
   uint64_t samples = 0;
   const int tiles = ((f.width + kTile - 1) / kTile) * ((f.height + kTile - 1) / kTile);
@@ -220,7 +229,6 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
     stats->samples = samples;
     stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(f.samples);
   }
-  return img;
 }
 
 Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,

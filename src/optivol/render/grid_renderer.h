@@ -38,6 +38,9 @@ class GridRenderer {
   explicit GridRenderer(std::shared_ptr<const Volume> volume, int threads = 0);
   Image render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                RenderStats* stats = nullptr) const;
+  // The same into `out`, reusing its storage when the size matches (frame loops).
+  void render_into(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                   RenderStats* stats = nullptr) const;
   const Volume& volume() const { return *m_volume; }
 
  private:

@@ -38,36 +38,46 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   const float dir = FrontToBack ? 1.0f : -1.0f;
   const Vec3 o = u0 + du * start;  // DDA origin, parameter tau' in [0, L]
   const Vec3 v = du * dir;
-  const int32_t m[3] = {mc.mx, mc.my, mc.mz};
-  int32_t cell[3], step[3];
-  float t_max[3], t_delta[3];
-  for (int a = 0; a < 3; ++a) {
-    cell[a] = mc.cell_of(o[a], m[a]);
-    if (v[a] > 0.0f) {
-      step[a] = 1;
-      t_max[a] = (float((cell[a] + 1) << kMacroShift) - o[a]) / v[a];
-      t_delta[a] = float(kMacro) / v[a];
-    } else if (v[a] < 0.0f) {
-      step[a] = -1;
-      t_max[a] = (float(cell[a] << kMacroShift) - o[a]) / v[a];
-      t_delta[a] = -float(kMacro) / v[a];
+  // Per axis: the cell, the parameter of its next face, the parameter per
+  // cell, and the step of the linear cell index. Plain variables rather than
+  // arrays indexed by the axis keep the loop in registers.
+  struct Axis {
+    int32_t cell, step, m;
+    float t_max, t_delta;
+    int64_t stride;
+  };
+  auto setup = [&](float oa, float va, int32_t m, int64_t stride) {
+    Axis x;
+    x.m = m;
+    x.cell = mc.cell_of(oa, m);
+    if (va > 0.0f) {
+      x.step = 1;
+      x.t_max = (float((x.cell + 1) << kMacroShift) - oa) / va;
+      x.t_delta = float(kMacro) / va;
+    } else if (va < 0.0f) {
+      x.step = -1;
+      x.t_max = (float(x.cell << kMacroShift) - oa) / va;
+      x.t_delta = -float(kMacro) / va;
     } else {
-      step[a] = 0;
-      t_max[a] = 3.0e38f;
-      t_delta[a] = 3.0e38f;
+      x.step = 0;
+      x.t_max = 3.0e38f;
+      x.t_delta = 3.0e38f;
     }
-  }
+    x.stride = stride * x.step;
+    return x;
+  };
+  Axis X = setup(o.x, v.x, mc.mx, 1), Y = setup(o.y, v.y, mc.my, mc.mx),
+       Z = setup(o.z, v.z, mc.mz, int64_t(mc.mx) * mc.my);
+  int64_t idx = int64_t(X.cell) + int64_t(mc.mx) * (int64_t(Y.cell) + int64_t(mc.my) * int64_t(Z.cell));
   auto flush = [&](float ra, float rb) {
     return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
   };
   float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
   bool in_run = false;
   for (;;) {
-    const int ax = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    const float te = t_max[ax] < L ? t_max[ax] : L;
-    const bool empty =
-        mc.empty[size_t(cell[0]) + size_t(mc.mx) * (size_t(cell[1]) + size_t(mc.my) * size_t(cell[2]))] != 0;
-    if (!empty) {
+    Axis& A = X.t_max < Y.t_max ? (X.t_max < Z.t_max ? X : Z) : (Y.t_max < Z.t_max ? Y : Z);
+    const float te = A.t_max < L ? A.t_max : L;
+    if (!mc.empty[idx]) {
       if (!in_run) run_a = tc;
       run_b = te;
       in_run = true;
@@ -76,10 +86,11 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
       if (!flush(run_a, run_b)) return;
     }
     if (te >= L) break;
-    cell[ax] += step[ax];
-    if (cell[ax] < 0 || cell[ax] >= m[ax]) break;
+    A.cell += A.step;
+    if (A.cell < 0 || A.cell >= A.m) break;
+    idx += A.stride;
     tc = te;
-    t_max[ax] += t_delta[ax];
+    A.t_max += A.t_delta;
   }
   if (in_run) flush(run_a, L);
 }

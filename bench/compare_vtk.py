@@ -33,6 +33,9 @@ ap.add_argument("--frames", type=int, default=7)
 ap.add_argument("--save", help="folder for the two images (PNG, linear values x 255) and their difference")
 ap.add_argument("--step-factor", type=float, default=1.0,
                 help="optivol's step as a multiple of half a voxel (VTK keeps half a voxel)")
+ap.add_argument("--sweep", action="store_true",
+                help="also time optivol at steps of 2, 4, 8, 16 and 32 half-voxels and report each error, "
+                     "to compare at equal error")
 args = ap.parse_args()
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
@@ -164,4 +167,12 @@ res = {
     "vtk_rms_error": err(vimg)[0], "vtk_max_error": err(vimg)[1],
 }
 res["speedup_vtk_over_optivol"] = res["vtk_seconds_median"] / res["optivol_seconds_median"]
+if args.sweep:
+    rows = []
+    for f in (2, 4, 8, 16, 32):
+        st = optivol(step * f, ov_path, ["--repeat", str(args.frames + 1)])
+        e = err(read_pfm(ov_path))
+        rows.append({"step_factor": f, "optivol_seconds_median": st["seconds"], "optivol_rms_error": e[0],
+                     "optivol_max_error": e[1], "speedup_vtk_over_optivol": res["vtk_seconds_median"] / st["seconds"]})
+    res["sweep"] = rows
 print(json.dumps(res, indent=1))

@@ -19,6 +19,9 @@ void run(benchmark::State& state, const GridRenderer& r, const TransferFunction&
   RenderStats st;
   uint64_t samples = 0;
   Image img;
+  // One warm-up frame outside the timing (per-TF preparation, thread pool),
+  // as VTK's first frame is left out in bench/compare_vtk.py.
+  r.render_into(img, tf, cam, o, &st);
   for (auto _ : state) {
     r.render_into(img, tf, cam, o, &st);
     benchmark::DoNotOptimize(img.rgba.data());
@@ -28,7 +31,7 @@ void run(benchmark::State& state, const GridRenderer& r, const TransferFunction&
   state.counters["samples_per_frame"] = double(st.samples);
 }
 
-void BM_Blobs128(benchmark::State& state, std::string scheme, bool skip, float ert) {
+void BM_Blobs128(benchmark::State& state, std::string scheme, bool skip, float ert, bool simd = true) {
   static const GridRenderer r(bench::blob_volume(128));
   RenderOptions o;
   o.width = o.height = 512;
@@ -36,21 +39,23 @@ void BM_Blobs128(benchmark::State& state, std::string scheme, bool skip, float e
   o.step = 0.5f / 127.0f;  // half a voxel
   o.empty_space_skipping = skip;
   o.ert_threshold = ert;
+  o.simd = simd;
   run(state, r, bench::blob_tf(), bench::blob_camera(), o);
 }
 
-void BM_MriHead(benchmark::State& state, std::string classify) {
-  const std::string path = std::string(OPTIVOL_SOURCE_DIR) + "/data/cache/ch2.nii.gz";
+// Real MRI volumes from Debian's mricron-data: ch2 (181x217x181, the demo)
+// and ch2better (301x370x316, 35 M samples, the >= 256^3 case).
+void BM_Mri(benchmark::State& state, std::string file, std::string tf_file, Vec3 focal, std::string classify) {
+  const std::string path = std::string(OPTIVOL_SOURCE_DIR) + "/data/cache/" + file;
   if (!std::ifstream(path).good()) {
     state.SkipWithError("run scripts/fetch-data.sh first");
     return;
   }
-  static const GridRenderer r(read_volume(path));
-  static const TransferFunction tf =
-      load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/mri-head.json");
+  const GridRenderer r(read_volume(path));
+  const TransferFunction tf = load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/" + tf_file);
   Camera cam;
   cam.position = Vec3(380, 380, 160);
-  cam.focal_point = Vec3(0, -17, 19);
+  cam.focal_point = focal;
   cam.view_up = Vec3(0, 0, 1);
   RenderOptions o;
   o.width = o.height = 512;
@@ -67,10 +72,23 @@ BENCHMARK_CAPTURE(BM_Blobs128, riemann, std::string("riemann"), true, 1e-3f)
 BENCHMARK_CAPTURE(BM_Blobs128, exact_no_skip, std::string("exact"), false, 1e-3f)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Blobs128, exact_scalar, std::string("exact"), true, 1e-3f, false)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_Blobs128, exact_no_skip_no_ert, std::string("exact"), false, 0.0f)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
-BENCHMARK_CAPTURE(BM_MriHead, post, std::string("post"))->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_MriHead, pre, std::string("pre"))->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Mri, ch2_post, std::string("ch2.nii.gz"), std::string("mri-head.json"), Vec3(0, -17, 19),
+                  std::string("post"))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Mri, ch2better_post, std::string("ch2better.nii.gz"), std::string("mri-head-ch2better.json"),
+                  Vec3(0, -15, 9), std::string("post"))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Mri, ch2better_pre, std::string("ch2better.nii.gz"), std::string("mri-head-ch2better.json"),
+                  Vec3(0, -15, 9), std::string("pre"))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 BENCHMARK_MAIN();

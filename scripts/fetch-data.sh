@@ -24,6 +24,7 @@ fetch() {  # package, path inside the package, destination name
   rm -rf "$tmp"
 }
 fetch mricron-data usr/share/mricron/templates/ch2.nii.gz ch2.nii.gz
+fetch mricron-data usr/share/mricron/templates/ch2better.nii.gz ch2better.nii.gz
 fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/heart.vti heart.vti
 fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/heart.vtk heart.vtk
 /usr/bin/python3 "$root/scripts/derive-formats.py" "$cache"

@@ -70,6 +70,7 @@ struct TfPoint {
   float value;
   float r, g, b;
   float tau;
+  bool operator==(const TfPoint&) const = default;
 };
 
 // Host owner.

@@ -196,25 +196,37 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     }
   } else {
     // Pre-classification: tau and C = tau c at every grid point, interpolated.
-    std::vector<OpticalVoxel> voxels(v.sample_count());
-    const auto& d = v.geometry().dims;
-    const size_t slice = size_t(d[0]) * size_t(d[1]);
-    with_dtype(v.dtype(), [&](auto tag) {
-      using T = decltype(tag);
-      const T* p = typed<T>(v);
-      parallel_for(size_t(d[2]), f.threads, [&](size_t k) {
-        for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
-          const Optical o = tfv(float(p[i]));
-          voxels[i] = {o.tau, o.C.x, o.C.y, o.C.z};
-        }
+    // The classified grid depends on the TF only, so it is kept for the next
+    // frame with the same TF.
+    std::lock_guard<std::mutex> lock(m_pre_mutex);
+    if (!m_pre || m_pre->points != tf.points() || m_pre->premultiplied != tf.premultiplied()) {
+      auto pre = std::make_unique<PreClassified>();
+      pre->points = tf.points();
+      pre->premultiplied = tf.premultiplied();
+      pre->voxels.resize(v.sample_count());
+      const auto& d = v.geometry().dims;
+      const size_t slice = size_t(d[0]) * size_t(d[1]);
+      OpticalVoxel* out = pre->voxels.data();
+      with_dtype(v.dtype(), [&](auto tag) {
+        using T = decltype(tag);
+        const T* p = typed<T>(v);
+        parallel_for(size_t(d[2]), f.threads, [&](size_t k) {
+          for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
+            const Optical o = tfv(float(p[i]));
+            out[i] = {o.tau, o.C.x, o.C.y, o.C.z};
+          }
+        });
       });
-    });
-    const OpticalVoxel* vp = voxels.data();
-    Macrocells mc(
-        static_cast<int>(d[0]), static_cast<int>(d[1]), static_cast<int>(d[2]),
-        [vp](size_t i) { return vp[i].tau + vp[i].r + vp[i].g + vp[i].b; },
-        [&](size_t n, auto&& fn) { for_each_parallel(n, f.threads, fn); });
-    mc.classify([](float, float hi) { return hi == 0.0f; });
+      const OpticalVoxel* vp = out;
+      pre->macrocells = Macrocells(
+          static_cast<int>(d[0]), static_cast<int>(d[1]), static_cast<int>(d[2]),
+          [vp](size_t i) { return vp[i].tau + vp[i].r + vp[i].g + vp[i].b; },
+          [&](size_t n, auto&& fn) { for_each_parallel(n, f.threads, fn); });
+      pre->macrocells.classify([](float, float hi) { return hi == 0.0f; });
+      m_pre = std::move(pre);
+    }
+    const OpticalVoxel* vp = m_pre->voxels.data();
+    const Macrocells& mc = m_pre->macrocells;
     job.macrocells = mc.view();
     with_interpolation(f.interpolation, [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "optivol/field/volume.h"
@@ -50,6 +51,15 @@ class GridRenderer {
   // gathers 32-bit floats (null for float32 volumes or when too large).
   std::shared_ptr<std::vector<float>> m_float_copy;
   bool m_packets_ok = false;  // the volume is addressable with 32-bit lane indices
+  // Pre-classified grid of the last TF (recomputed when the TF changes).
+  struct PreClassified {
+    std::vector<TfPoint> points;
+    bool premultiplied = false;
+    std::vector<OpticalVoxel> voxels;
+    Macrocells macrocells;
+  };
+  mutable std::mutex m_pre_mutex;
+  mutable std::unique_ptr<PreClassified> m_pre;
 };
 
 }  // namespace optivol

@@ -39,44 +39,40 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   const Vec3 o = u0 + du * start;  // DDA origin, parameter tau' in [0, L]
   const Vec3 v = du * dir;
   // Per axis: the cell, the parameter of its next face, the parameter per
-  // cell, and the step of the linear cell index. Plain variables rather than
-  // arrays indexed by the axis keep the loop in registers.
-  struct Axis {
-    int32_t cell, step, m;
-    float t_max, t_delta;
-    int64_t stride;
-  };
-  auto setup = [&](float oa, float va, int32_t m, int64_t stride) {
-    Axis x;
-    x.m = m;
-    x.cell = mc.cell_of(oa, m);
+  // cell and the step of the linear cell index, in plain scalars so that the
+  // loop runs in registers.
+  int32_t cx = mc.cell_of(o.x, mc.mx), cy = mc.cell_of(o.y, mc.my), cz = mc.cell_of(o.z, mc.mz);
+  auto axis = [](float oa, float va, int32_t c, int32_t& step, float& t_max, float& t_delta) {
     if (va > 0.0f) {
-      x.step = 1;
-      x.t_max = (float((x.cell + 1) << kMacroShift) - oa) / va;
-      x.t_delta = float(kMacro) / va;
+      step = 1;
+      t_max = (float((c + 1) << kMacroShift) - oa) / va;
+      t_delta = float(kMacro) / va;
     } else if (va < 0.0f) {
-      x.step = -1;
-      x.t_max = (float(x.cell << kMacroShift) - oa) / va;
-      x.t_delta = -float(kMacro) / va;
+      step = -1;
+      t_max = (float(c << kMacroShift) - oa) / va;
+      t_delta = -float(kMacro) / va;
     } else {
-      x.step = 0;
-      x.t_max = 3.0e38f;
-      x.t_delta = 3.0e38f;
+      step = 0;
+      t_max = 3.0e38f;
+      t_delta = 3.0e38f;
     }
-    x.stride = stride * x.step;
-    return x;
   };
-  Axis X = setup(o.x, v.x, mc.mx, 1), Y = setup(o.y, v.y, mc.my, mc.mx),
-       Z = setup(o.z, v.z, mc.mz, int64_t(mc.mx) * mc.my);
-  int64_t idx = int64_t(X.cell) + int64_t(mc.mx) * (int64_t(Y.cell) + int64_t(mc.my) * int64_t(Z.cell));
+  int32_t sx, sy, sz;
+  float tx, ty, tz, dx, dy, dz;
+  axis(o.x, v.x, cx, sx, tx, dx);
+  axis(o.y, v.y, cy, sy, ty, dy);
+  axis(o.z, v.z, cz, sz, tz, dz);
+  const int64_t ix = sx, iy = int64_t(sy) * mc.mx, iz = int64_t(sz) * mc.mx * mc.my;
+  int64_t idx = int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz));
   auto flush = [&](float ra, float rb) {
     return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
   };
   float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
   bool in_run = false;
   for (;;) {
-    Axis& A = X.t_max < Y.t_max ? (X.t_max < Z.t_max ? X : Z) : (Y.t_max < Z.t_max ? Y : Z);
-    const float te = A.t_max < L ? A.t_max : L;
+    const int ax = tx < ty ? (tx < tz ? 0 : 2) : (ty < tz ? 1 : 2);
+    const float tm = ax == 0 ? tx : (ax == 1 ? ty : tz);
+    const float te = tm < L ? tm : L;
     if (!mc.empty[idx]) {
       if (!in_run) run_a = tc;
       run_b = te;
@@ -86,11 +82,23 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
       if (!flush(run_a, run_b)) return;
     }
     if (te >= L) break;
-    A.cell += A.step;
-    if (A.cell < 0 || A.cell >= A.m) break;
-    idx += A.stride;
     tc = te;
-    A.t_max += A.t_delta;
+    if (ax == 0) {
+      cx += sx;
+      if (cx < 0 || cx >= mc.mx) break;
+      idx += ix;
+      tx += dx;
+    } else if (ax == 1) {
+      cy += sy;
+      if (cy < 0 || cy >= mc.my) break;
+      idx += iy;
+      ty += dy;
+    } else {
+      cz += sz;
+      if (cz < 0 || cz >= mc.mz) break;
+      idx += iz;
+      tz += dz;
+    }
   }
   if (in_run) flush(run_a, L);
 }

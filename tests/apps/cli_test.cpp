@@ -44,6 +44,22 @@ TEST(Cli, RendersWithStatsAndWritesTheImage) {
   EXPECT_TRUE(std::ifstream(out).good());
 }
 
+TEST(Cli, WritesOpenExrWithAlpha) {
+  // OpenEXR files start with the magic number 0x762f3101 (little endian).
+  const std::string out = tmp("cli_ok.exr");
+  std::remove(out.c_str());
+  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                       " --size 16x16 --quiet -o " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream f(out, std::ios::binary);
+  unsigned char magic[4] = {0, 0, 0, 0};
+  f.read(reinterpret_cast<char*>(magic), 4);
+  EXPECT_EQ(magic[0], 0x76);
+  EXPECT_EQ(magic[1], 0x2f);
+  EXPECT_EQ(magic[2], 0x31);
+  EXPECT_EQ(magic[3], 0x01);
+}
+
 TEST(Cli, UnknownSceneKeyIsAnErrorNamingKeyAndFile) {
   const std::string scene = tmp("bad_scene.json"), out = tmp("cli_bad.png");
   std::remove(out.c_str());

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -64,6 +65,44 @@ TEST(Readers, NiftiCompressedAndPlainAgree) {
     EXPECT_EQ(v->dtype(), DType::U8);
     EXPECT_EQ(sum(*v), ref["sum"].get<double>());
   }
+}
+
+// Writes `bytes` under the test's temporary folder and returns the path.
+std::string temp_file(const std::string& name, const std::string& bytes) {
+  const std::string p = ::testing::TempDir() + "/" + name;
+  std::ofstream(p, std::ios::binary) << bytes;
+  return p;
+}
+
+TEST(Readers, NrrdSpacingsFieldAndByteSkip) {
+  // The heart samples behind a header that uses 'spacings' instead of space
+  // directions, with 'byte skip' over 7 junk bytes.
+  REQUIRE_DATA("heart_raw.nrrd");
+  const std::string full = read_text_file(data("heart_raw.nrrd"));
+  const std::string payload = full.substr(full.find("\n\n") + 2);
+  const std::string hdr =
+      "NRRD0004\ntype: float\ndimension: 3\nsizes: 32 32 12\nspacings: 1 1 4\nendian: little\nencoding: raw\n"
+      "byte skip: 7\n\n";
+  const auto v = read_volume(temp_file("spacings.nrrd", hdr + "JUNK!!!" + payload));
+  const auto ref = read_volume(data("heart.vti"));
+  EXPECT_FLOAT_EQ(v->geometry().spacing.z, 4.0f);
+  ASSERT_EQ(v->sample_count(), ref->sample_count());
+  for (size_t i = 0; i < v->sample_count(); ++i) ASSERT_EQ(v->value_at(i), ref->value_at(i)) << i;
+}
+
+TEST(Readers, NiftiSlopeAndInterceptAreApplied) {
+  // ch2.nii with scl_slope = 2 and scl_inter = 10 written into its header:
+  // every value becomes 2 v + 10, as float32 (NIfTI-1 §scl_slope).
+  REQUIRE_DATA("ch2.nii");
+  std::string bytes = read_text_file(data("ch2.nii"));
+  const float slope = 2, inter = 10;
+  std::memcpy(&bytes[112], &slope, 4);
+  std::memcpy(&bytes[116], &inter, 4);
+  const auto scaled = read_volume(temp_file("scaled.nii", bytes));
+  const auto plain = read_volume(data("ch2.nii"));
+  EXPECT_EQ(scaled->dtype(), DType::F32);
+  for (size_t i = 0; i < plain->sample_count(); i += 997)
+    ASSERT_EQ(scaled->value_at(i), 2 * plain->value_at(i) + 10) << i;
 }
 
 class BadInput : public ::testing::Test {

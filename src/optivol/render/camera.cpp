@@ -30,4 +30,35 @@ CameraView Camera::view(const std::string& source) const {
   return c;
 }
 
+PixelRect project_box(const CameraView& c, const Bbox& box, int width, int height) {
+  const PixelRect all{0, 0, width, height};
+  if (!(box.lo.x <= box.hi.x && box.lo.y <= box.hi.y && box.lo.z <= box.hi.z)) return {0, 0, 0, 0};  // empty box
+  const float aspect = float(width) / float(height);
+  float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3 p((k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y, (k & 4) ? box.hi.z : box.lo.z);
+    const Vec3 d = p - c.position;
+    float xn, yn;
+    if (c.orthographic) {
+      xn = dot(d, c.right) / (c.parallel_scale * aspect);
+      yn = dot(d, c.up) / c.parallel_scale;
+    } else {
+      const float z = dot(d, c.forward);
+      if (!(z > 1e-6f * length(d))) return all;
+      xn = dot(d, c.right) / (z * c.tan_half * aspect);
+      yn = dot(d, c.up) / (z * c.tan_half);
+    }
+    // Pixel coordinates of NDC (inverse of CameraView::ray's pixel centres).
+    const float i = (xn + 1.0f) * 0.5f * float(width) - 0.5f;
+    const float j = (1.0f - yn) * 0.5f * float(height) - 0.5f;
+    xmin = std::fmin(xmin, i);
+    xmax = std::fmax(xmax, i);
+    ymin = std::fmin(ymin, j);
+    ymax = std::fmax(ymax, j);
+  }
+  auto clampi = [](float v, int lo, int hi) { return v < float(lo) ? lo : (v > float(hi) ? hi : int(v)); };
+  return {clampi(std::floor(xmin) - 1, 0, width), clampi(std::floor(ymin) - 1, 0, height),
+          clampi(std::ceil(xmax) + 2, 0, width), clampi(std::ceil(ymax) + 2, 0, height)};
+}
+
 }  // namespace optivol

@@ -29,6 +29,16 @@ struct CameraView {
   }
 };
 
+// Pixel rectangle [x0, x1) x [y0, y1) outside which no pixel-centre ray can
+// meet `box`: the bounding rectangle of the projected corners, widened by a
+// pixel against rounding. Returns the whole image when the box reaches behind
+// the eye (the projection is then not bounded).
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
+};
+PixelRect project_box(const CameraView& c, const Bbox& box, int width, int height);
+
 struct Camera {
   Vec3 position{0, 0, 3};
   Vec3 focal_point{0, 0, 0};

@@ -108,6 +108,19 @@ void with_interpolation(Interpolation i, Fn&& fn) {
   else
     fn(std::integral_constant<Interpolation, Interpolation::Nearest>{});
 }
+
+// The pixels whose rays can meet the medium: those seeing the occupied
+// macrocells with empty-space skipping, the grid box without.
+PixelRect active_pixels(const GridJob& job, const GridView<uint8_t>& geom) {
+  Bbox b = job.box;
+  if (job.ea.march.skip_empty) {
+    const Bbox& o = job.macrocells.occupied;  // voxel space
+    if (!(o.lo.x <= o.hi.x)) return {0, 0, 0, 0};
+    b = {geom.origin + o.lo * geom.spacing, geom.origin + o.hi * geom.spacing};
+    b = {vmax(b.lo, job.box.lo), vmin(b.hi, job.box.hi)};
+  }
+  return project_box(job.camera, b, job.width, job.height);
+}
 }  // namespace
 
 GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : m_volume(std::move(volume)) {
@@ -175,6 +188,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     Macrocells mc = m_ranges;
     mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
     job.macrocells = mc.view();
+    job.active = active_pixels(job, geom);
     job.packets = f.simd && m_packets_ok;
     if (job.packets && f.interpolation == Interpolation::Trilinear) {
       // The packet kernel reads float32: the volume itself or its float copy.
@@ -228,6 +242,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     const OpticalVoxel* vp = m_pre->voxels.data();
     const Macrocells& mc = m_pre->macrocells;
     job.macrocells = mc.view();
+    job.active = active_pixels(job, geom);
     with_interpolation(f.interpolation, [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;
       PreClassifier<I> cls{geom, vp};

@@ -27,6 +27,9 @@ struct GridJob {
   Bbox box;
   Vec3 origin, inv_spacing;
   bool packets = true;  // the SIMD packet kernel where it applies (packet_grid.h)
+  // Pixels outside this rectangle cannot meet the medium (project_box of the
+  // occupied or grid box): their rays would return exactly B with T = 1.
+  PixelRect active;
 };
 
 // One ray: the packet kernel for post-classified float32 trilinear front to
@@ -67,16 +70,24 @@ uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progr
     const float inv_spp = 1.0f / float(job.samples);
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        const Ray ray = job.camera.ray(x, y, job.width, job.height);
+        const Ray ray = job.camera.ray(x, y, job.width, job.height);  // (unused when culled)
         const uint64_t pixel = uint64_t(y) * uint64_t(job.width) + uint64_t(x);
         Rgb L;
         float T = 0;
-        for (int s = 0; s < job.samples; ++s) {
-          const float jitter = job.jitter ? uniform01(pixel, uint64_t(s), job.seed) : 0.0f;
-          const RayRadiance r = trace_grid_ray<Scheme>(cls, job, to_voxel, ray, jitter);
-          L += r.L;
-          T += r.T;
-          n += r.samples;
+        if (!job.active.contains(x, y)) {
+          // The same sums a traced ray would give: L = B, T = 1 per sample.
+          for (int s = 0; s < job.samples; ++s) {
+            L += job.ea.background;
+            T += 1.0f;
+          }
+        } else {
+          for (int s = 0; s < job.samples; ++s) {
+            const float jitter = job.jitter ? uniform01(pixel, uint64_t(s), job.seed) : 0.0f;
+            const RayRadiance r = trace_grid_ray<Scheme>(cls, job, to_voxel, ray, jitter);
+            L += r.L;
+            T += r.T;
+            n += r.samples;
+          }
         }
         float* p = out.pixel(x, y);
         p[0] = L.x * inv_spp;

@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "optivol/field/synthetic.h"
 #include "optivol/field/volume.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/camera.h"
@@ -25,18 +26,7 @@ inline float blob_field(float x, float y, float z) {
   return std::fmin(1.0f, v) * std::fmin(1.0f, 4.0f * edge);
 }
 
-inline std::shared_ptr<Volume> blob_volume(int n = 128) {
-  GridGeometry g;
-  g.dims = {n, n, n};
-  const float h = 1.0f / float(n - 1);
-  g.spacing = Vec3(h, h, h);
-  auto s = std::make_shared<std::vector<float>>(size_t(n) * n * n);
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        (*s)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * k)] = blob_field(i * h, j * h, k * h);
-  return make_float_volume(g, s, "blobs128");
-}
+inline std::shared_ptr<Volume> blob_volume(int n = 128) { return sample_unit_cube(n, blob_field, "blobs128"); }
 
 // tau up to 20 per unit on the unit box.
 inline TransferFunction blob_tf() {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "optivol/field/synthetic.h"
 #include "optivol/field/volume.h"
 #include "optivol/image.h"
 #include "optivol/optics/transfer_function.h"
@@ -18,15 +19,7 @@ namespace optivol::test {
 
 // A float volume over [0,1]^3 (n samples per axis) with samples f(x, y, z).
 inline std::shared_ptr<Volume> unit_volume(int n, const std::function<float(float, float, float)>& f) {
-  GridGeometry g;
-  g.dims = {n, n, n};
-  const float h = 1.0f / float(n - 1);
-  g.spacing = Vec3(h, h, h);
-  auto s = std::make_shared<std::vector<float>>(size_t(n) * n * n);
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) (*s)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * k)] = f(i * h, j * h, k * h);
-  return make_float_volume(g, s, "test volume");
+  return sample_unit_cube(n, f, "test volume");
 }
 
 // Smooth Gaussian blobs in [0,1]^3, zero at the faces (the bench's field).
@@ -59,6 +52,16 @@ inline Camera oblique_camera() {
   c.view_up = Vec3(0, 1, 0);
   c.view_angle = 30;
   return c;
+}
+
+// The blob scene's TF: tau up to 20 per unit, colour varying with the value.
+inline TransferFunction blob_tf() {
+  return TransferFunction({{0.0f, 0, 0, 0, 0},
+                           {0.15f, 0, 0, 0, 0},
+                           {0.3f, 0.9f, 0.4f, 0.1f, 4.0f},
+                           {0.6f, 0.2f, 0.8f, 0.3f, 10.0f},
+                           {1.0f, 1.0f, 1.0f, 1.0f, 20.0f}},
+                          false);
 }
 
 inline RenderOptions exact_options(int w = 1, int h = 1) {

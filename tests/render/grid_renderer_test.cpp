@@ -10,19 +10,10 @@
 namespace optivol {
 namespace {
 
+using test::blob_tf;
 using test::exact_options;
 using test::max_abs_diff;
 using test::unit_volume;
-
-TransferFunction blob_tf() {
-  // tau up to 20 per unit (the bench's TF), colour varying with the value.
-  return TransferFunction({{0.0f, 0, 0, 0, 0},
-                           {0.15f, 0, 0, 0, 0},
-                           {0.3f, 0.9f, 0.4f, 0.1f, 4.0f},
-                           {0.6f, 0.2f, 0.8f, 0.3f, 10.0f},
-                           {1.0f, 1.0f, 1.0f, 1.0f, 20.0f}},
-                          false);
-}
 
 RenderOptions blob_options(int n = 24) {
   RenderOptions o = exact_options(n, n);

@@ -16,19 +16,12 @@
 namespace optivol {
 namespace {
 
+using test::blob_tf;
+
 struct Case {
   const char* name;
   std::function<Image()> render;
 };
-
-TransferFunction blob_tf() {
-  return TransferFunction({{0.0f, 0, 0, 0, 0},
-                           {0.15f, 0, 0, 0, 0},
-                           {0.3f, 0.9f, 0.4f, 0.1f, 4.0f},
-                           {0.6f, 0.2f, 0.8f, 0.3f, 10.0f},
-                           {1.0f, 1.0f, 1.0f, 1.0f, 20.0f}},
-                          false);
-}
 
 RenderOptions options64() {
   RenderOptions o;

@@ -9,7 +9,7 @@ namespace optivol {
 // The constant is the segment mean of tau and of C = tau c, so the optical
 // depth is exact for tau linear along the segment and the scheme is exact for
 // piecewise-constant media. With premultiplied C, c (1 - F) = C (1 - F)/tau.
-struct Exact {
+struct Exact : SegmentScheme<Exact> {
   static constexpr const char* name = "exact";
   // On lanes: front/back tau and C, segment length ds -> E and T.
   template <class F>
@@ -21,13 +21,6 @@ struct Exact {
     const F w = a.one_minus_T_over_tau * half;
     E = {(C_f.r + C_b.r) * w, (C_f.g + C_b.g) * w, (C_f.b + C_b.b) * w};
     T = a.T;
-  }
-  OPTIVOL_HD static OPTIVOL_INLINE SegmentResult integrate(const Segment& s) {
-    Rgb3<float> E;
-    float T;
-    lanes(s.ds, s.front.tau, {s.front.C.x, s.front.C.y, s.front.C.z}, s.back.tau, {s.back.C.x, s.back.C.y, s.back.C.z},
-          E, T);
-    return {Rgb(E.r, E.g, E.b), T};
   }
 };
 

@@ -7,19 +7,12 @@ namespace optivol {
 // survey §2.2, Iteration A: the Riemann sum with the sample at the segment's
 // left (front) end: E += T tau c Delta s, T *= exp(-tau Delta s).
 // First order in Delta s.
-struct Riemann {
+struct Riemann : SegmentScheme<Riemann> {
   static constexpr const char* name = "riemann";
   template <class F>
   OPTIVOL_HD static OPTIVOL_INLINE void lanes(F ds, F tau_f, const Rgb3<F>& C_f, F, const Rgb3<F>&, Rgb3<F>& E, F& T) {
     E = {C_f.r * ds, C_f.g * ds, C_f.b * ds};
     T = exp_neg(tau_f * ds);
-  }
-  OPTIVOL_HD static OPTIVOL_INLINE SegmentResult integrate(const Segment& s) {
-    Rgb3<float> E;
-    float T;
-    lanes(s.ds, s.front.tau, {s.front.C.x, s.front.C.y, s.front.C.z}, s.back.tau, {s.back.C.x, s.back.C.y, s.back.C.z},
-          E, T);
-    return {Rgb(E.r, E.g, E.b), T};
   }
 };
 

@@ -58,4 +58,17 @@ struct Rgb3 {
   F r, g, b;
 };
 
+// Gives a scheme, defined by its `lanes` function on (front, back) optical
+// properties, the Segment interface the traversals use.
+template <class Scheme>
+struct SegmentScheme {
+  OPTIVOL_HD static OPTIVOL_INLINE SegmentResult integrate(const Segment& s) {
+    Rgb3<float> E;
+    float T;
+    Scheme::lanes(s.ds, s.front.tau, Rgb3<float>{s.front.C.x, s.front.C.y, s.front.C.z}, s.back.tau,
+                  Rgb3<float>{s.back.C.x, s.back.C.y, s.back.C.z}, E, T);
+    return {Rgb(E.r, E.g, E.b), T};
+  }
+};
+
 }  // namespace optivol

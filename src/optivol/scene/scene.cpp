@@ -66,6 +66,11 @@ Scene load_scene(const SceneInput& in) {
     return it == origin.end() ? (in.path.empty() ? std::string("command line") : in.path) : it->second;
   };
   validate_params(merged, *find_component("render"), where);
+  // Inline objects are checked too before any file is read, so that a typo
+  // fails at once rather than after loading a large volume.
+  if (merged.contains("camera") && merged["camera"].is_object())
+    validate_params(merged["camera"], *find_component("camera"),
+                    [&](const std::string&) { return where("camera") + ": key 'camera'"; });
   // Paths in the scene file are relative to it; paths from flags to the working directory.
   auto resolve = [&](const std::string& key, const std::string& p) {
     return where(key) == in.path ? sibling_path(in.path, p) : p;

@@ -165,7 +165,8 @@ TEST_F(BadInput, UnknownKeysAndTypes) {
   write("ok.raw", std::string(8, '\0'));
   expect_error(write("key.json", R"({"file":"ok.raw","dims":[2,2,2],"dtype":"uint8","spacinng":[1,1,1]})"),
                "unknown key 'spacinng'");
-  expect_error(write("type.json", R"({"file":"ok.raw","dims":[2,2,2],"dtype":"complex"})"), "unsupported sample type");
+  expect_error(write("type.json", R"({"file":"ok.raw","dims":[2,2,2],"dtype":"complex"})"),
+               "key 'dtype': 'complex' is not one of");
   expect_error(write("enc.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2\n\n12345678"),
                "encoding 'bzip2'");
   expect_error(write("x.unknownext", "x"), "unknown volume format");

@@ -5,6 +5,7 @@
 #include "optivol/io/formats.h"
 #include "optivol/io/header_text.h"
 #include "optivol/io/payload.h"
+#include "optivol/scene/params.h"
 #include "optivol/util/mapped_file.h"
 
 namespace optivol {
@@ -18,14 +19,8 @@ std::shared_ptr<Volume> read_raw_sidecar(const std::string& path) {
     fail(path, std::string("invalid JSON: ") + e.what());
   }
   if (!j.is_object()) fail(path, "a raw sidecar must be a JSON object");
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    static const char* known[] = {"file", "dims", "spacing", "origin", "dtype", "endian", "offset", "encoding"};
-    bool ok = false;
-    for (const char* k : known) ok = ok || it.key() == k;
-    if (!ok)
-      fail(path,
-           "unknown key '" + it.key() + "' (expected file, dims, spacing, origin, dtype, endian, offset, encoding)");
-  }
+  // Keys, types and choices against the declared parameters ('optivol help raw').
+  validate_params(j, *find_component("raw"), [&](const std::string&) { return path; });
   auto vec3 = [&](const char* key, bool integer, Vec3 def, std::array<int64_t, 3>* dims) {
     if (!j.contains(key)) {
       if (dims) fail(path, std::string("missing key '") + key + "'");

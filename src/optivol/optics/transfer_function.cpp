@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "optivol/error.h"
+#include "optivol/scene/params.h"
 #include "optivol/util/mapped_file.h"
 
 namespace optivol {
@@ -104,10 +105,8 @@ float number(const json& j, const std::string& source, const std::string& key) {
 
 TransferFunction parse_native(const json& j, const std::string& source) {
   bool premul = false;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (it.key() != "points" && it.key() != "color" && it.key() != "name" && it.key() != "doc")
-      fail(source, "unknown key '" + it.key() + "' (expected points, color, name, doc)");
-  }
+  // Keys, types and choices against the declared parameters ('optivol help tf').
+  validate_params(j, *find_component("tf"), [&](const std::string&) { return source; });
   if (j.contains("color")) {
     const json& c = j["color"];
     if (!c.is_string() || (c != "particle" && c != "premultiplied"))

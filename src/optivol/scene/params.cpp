@@ -86,7 +86,7 @@ std::vector<ComponentSpec> make_components() {
                "1D transfer function in physical units, piecewise linear in the value and clamped outside. "
                "Also accepted: ParaView colormap JSON (RGBPoints + Points), converted with tf_unit_distance.",
                {
-                   P{"points", ParamType::String, "(required)",
+                   P{"points", ParamType::Array, "(required)",
                      "[[value, r, g, b, tau], ...] sorted by value; tau is extinction per world unit"},
                    P{"color",
                      ParamType::Choice,
@@ -102,7 +102,7 @@ std::vector<ComponentSpec> make_components() {
                "JSON sidecar describing a raw volume file.",
                {
                    P{"file", ParamType::String, "(required)", "raw data file, relative to the sidecar"},
-                   P{"dims", ParamType::Vec3, "(required)", "samples along x, y, z (x fastest in the file)"},
+                   P{"dims", ParamType::Dims, "(required)", "samples along x, y, z (x fastest in the file)"},
                    P{"spacing", ParamType::Vec3, "[1, 1, 1]", "distance between samples"},
                    P{"origin", ParamType::Vec3, "[0, 0, 0]", "position of sample (0, 0, 0)"},
                    P{"dtype",
@@ -152,6 +152,8 @@ std::string type_name(ParamType t) {
     case ParamType::Choice: return "choice";
     case ParamType::Vec3: return "[x, y, z]";
     case ParamType::Size: return "[w, h]";
+    case ParamType::Dims: return "[nx, ny, nz]";
+    case ParamType::Array: return "array";
     case ParamType::PathOrObject: return "path | object";
   }
   return "?";
@@ -192,7 +194,7 @@ void validate_params(const nlohmann::json& obj, const ComponentSpec& spec,
         if (!v.is_boolean()) bad("must be true or false");
         break;
       case ParamType::String:
-        if (!v.is_string() && p->name != "points") bad("must be a string");
+        if (!v.is_string()) bad("must be a string");
         break;
       case ParamType::Choice: {
         if (!v.is_string()) bad("must be a string");
@@ -206,16 +208,21 @@ void validate_params(const nlohmann::json& obj, const ComponentSpec& spec,
         break;
       }
       case ParamType::Vec3:
-      case ParamType::Size: {
-        const size_t n = p->type == ParamType::Vec3 ? 3 : 2;
+      case ParamType::Size:
+      case ParamType::Dims: {
+        const bool integer = p->type != ParamType::Vec3;
+        const size_t n = p->type == ParamType::Size ? 2 : 3;
         if (!v.is_array() || v.size() != n) bad("must be an array of " + std::to_string(n) + " numbers");
         for (const auto& x : v) {
-          if (p->type == ParamType::Size ? !x.is_number_integer() : !x.is_number())
-            bad(p->type == ParamType::Size ? "sizes must be integers" : "components must be numbers");
+          if (integer ? !x.is_number_integer() : !x.is_number())
+            bad(integer ? "entries must be integers" : "components must be numbers");
           in_range(x.get<double>());
         }
         break;
       }
+      case ParamType::Array:
+        if (!v.is_array()) bad("must be an array");
+        break;
       case ParamType::PathOrObject:
         if (!v.is_string() && !v.is_object()) bad("must be a file path or an object");
         break;

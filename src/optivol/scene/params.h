@@ -10,7 +10,7 @@
 
 namespace optivol {
 
-enum class ParamType { Number, Integer, Bool, String, Choice, Vec3, Size, PathOrObject };
+enum class ParamType { Number, Integer, Bool, String, Choice, Vec3, Size, Dims, Array, PathOrObject };
 
 struct ParamSpec {
   std::string name;

@@ -12,35 +12,28 @@
 
 namespace optivol {
 
-SchemeId parse_scheme(const std::string& name, const std::string& where) {
-  if (name == "riemann") return SchemeId::Riemann;
-  if (name == "exact") return SchemeId::Exact;
-  if (name == "taylor") return SchemeId::Taylor;
-  fail(where, "unknown scheme '" + name + "' (expected riemann, exact or taylor)");
+namespace {
+// The enum value named `value` among `choices`; an error naming `key` otherwise.
+template <class E>
+E pick(const std::string& value, const char* key, std::initializer_list<std::pair<const char*, E>> choices) {
+  std::string names;
+  for (const auto& [name, e] : choices) {
+    if (value == name) return e;
+    names += (names.empty() ? "" : " or ") + std::string(name);
+  }
+  fail(key, "unknown " + std::string(key) + " '" + value + "' (expected " + names + ")");
 }
+}  // namespace
 
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
-  const std::string where = "render options";
   GridFrame f;
-  f.scheme = parse_scheme(o.scheme, "scheme");
-  if (o.interpolation == "trilinear")
-    f.interpolation = Interpolation::Trilinear;
-  else if (o.interpolation == "nearest")
-    f.interpolation = Interpolation::Nearest;
-  else
-    fail("interpolation", "unknown interpolation '" + o.interpolation + "' (expected trilinear or nearest)");
-  if (o.classify == "post")
-    f.classify = Classification::Post;
-  else if (o.classify == "pre")
-    f.classify = Classification::Pre;
-  else
-    fail("classify", "unknown classification '" + o.classify + "' (expected post or pre)");
-  if (o.order == "front-to-back")
-    f.ea.front_to_back = true;
-  else if (o.order == "back-to-front")
-    f.ea.front_to_back = false;
-  else
-    fail("order", "unknown order '" + o.order + "' (expected front-to-back or back-to-front)");
+  f.scheme = pick<SchemeId>(o.scheme, "scheme",
+                            {{"riemann", SchemeId::Riemann}, {"exact", SchemeId::Exact}, {"taylor", SchemeId::Taylor}});
+  f.interpolation = pick<Interpolation>(o.interpolation, "interpolation",
+                                        {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});
+  f.classify =
+      pick<Classification>(o.classify, "classify", {{"post", Classification::Post}, {"pre", Classification::Pre}});
+  f.ea.front_to_back = pick<bool>(o.order, "order", {{"front-to-back", true}, {"back-to-front", false}});
   if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
     fail("size", "image size must be between 1x1 and 65536x65536");
   if (o.samples < 1 || o.samples > 65536) fail("samples", "samples per pixel must be in [1, 65536]");

@@ -32,7 +32,6 @@ struct GridFrame {
   bool simd = true;
 };
 GridFrame decode_options(const RenderOptions& o, const Volume& v);
-SchemeId parse_scheme(const std::string& name, const std::string& where);
 
 class GridRenderer {
  public:

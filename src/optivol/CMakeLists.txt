@@ -3,7 +3,7 @@
 # registration list, so no #ifdef is needed anywhere.
 add_library(optivol_core STATIC
   util/error.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp
-  field/volume.cpp
+  field/volume.cpp field/tet_mesh.cpp
   optics/transfer_function.cpp
   render/camera.cpp render/grid_renderer.cpp
   backend/cpu/parallel.cpp

@@ -1,0 +1,171 @@
+#include "optivol/field/tet_mesh.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "optivol/error.h"
+
+namespace optivol {
+
+namespace {
+// The two triangles of quad (a, b, c, d) (cyclic order), cut along the
+// diagonal through its smallest point index so that both cells sharing the
+// face cut it the same way.
+void split_quad(int32_t a, int32_t b, int32_t c, int32_t d, std::vector<std::array<int32_t, 3>>& out) {
+  if (std::min(a, c) < std::min(b, d)) {
+    out.push_back({a, b, c});
+    out.push_back({a, c, d});
+  } else {
+    out.push_back({a, b, d});
+    out.push_back({b, c, d});
+  }
+}
+}  // namespace
+
+double TetMesh::signed_volume(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+  const double ux = b.x - a.x, uy = b.y - a.y, uz = b.z - a.z;
+  const double vx = c.x - a.x, vy = c.y - a.y, vz = c.z - a.z;
+  const double wx = d.x - a.x, wy = d.y - a.y, wz = d.z - a.z;
+  return (ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx)) / 6.0;
+}
+
+void TetMesh::add_pyramid(const std::array<int32_t, 5>& v) {
+  std::vector<std::array<int32_t, 3>> base;
+  split_quad(v[0], v[1], v[2], v[3], base);
+  for (const auto& t : base) {
+    tets.push_back({t[0], t[1], t[2], v[4]});
+    m_source_cell.push_back(m_cells);
+  }
+  ++m_cells;
+}
+
+void TetMesh::add_around_centroid(const int32_t* v, int n, const std::vector<std::array<int, 4>>& quads,
+                                  const std::vector<std::array<int, 3>>& tris) {
+  for (int i = 0; i < n; ++i)
+    if (v[i] < 0 || size_t(v[i]) >= points.size())
+      fail(m_source, "cell " + std::to_string(m_cells) + " references point " + std::to_string(v[i]) +
+                         ", but the mesh has " + std::to_string(points.size()) + " points");
+  Vec3 c;
+  Centroid cen{int32_t(points.size()), {}, n};
+  for (int i = 0; i < n; ++i) {
+    c += points[size_t(v[i])];
+    cen.of[size_t(i)] = v[i];
+  }
+  points.push_back(c / float(n));
+  m_centroids.push_back(cen);
+  std::vector<std::array<int32_t, 3>> faces;
+  for (const auto& q : quads) split_quad(v[q[0]], v[q[1]], v[q[2]], v[q[3]], faces);
+  for (const auto& t : tris) faces.push_back({v[t[0]], v[t[1]], v[t[2]]});
+  for (const auto& f : faces) {
+    tets.push_back({f[0], f[1], f[2], cen.point});
+    m_source_cell.push_back(m_cells);
+  }
+  ++m_cells;
+}
+
+void TetMesh::add_wedge(const std::array<int32_t, 6>& v) {
+  // VTK_WEDGE: triangles (0,1,2), (3,4,5); quads (0,1,4,3), (1,2,5,4), (2,0,3,5).
+  add_around_centroid(v.data(), 6, {{0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}}, {{0, 1, 2}, {3, 4, 5}});
+}
+
+void TetMesh::add_hexahedron(const std::array<int32_t, 8>& v) {
+  // VTK_HEXAHEDRON: bottom 0-3, top 4-7.
+  add_around_centroid(v.data(), 8, {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}},
+                      {});
+}
+
+std::vector<float> TetMesh::expand_cell_field(const std::vector<float>& per_input_cell) const {
+  if (per_input_cell.size() != size_t(m_cells))
+    fail(m_source, "a cell field has " + std::to_string(per_input_cell.size()) + " values for " +
+                       std::to_string(m_cells) + " cells");
+  std::vector<float> out(tets.size());
+  for (size_t t = 0; t < tets.size(); ++t) out[t] = per_input_cell[size_t(m_source_cell[t])];
+  return out;
+}
+
+void TetMesh::finalize() {
+  const size_t np = points.size();
+  for (size_t t = 0; t < tets.size(); ++t)
+    for (int32_t p : tets[t])
+      if (p < 0 || size_t(p) >= np)
+        fail(m_source, "tet " + std::to_string(t) + " references point " + std::to_string(p) + ", but the mesh has " +
+                           std::to_string(np) + " points");
+  for (const Vec3& p : points)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) fail(m_source, "a point is not finite");
+  // Point fields given for the input points get values at the split centroids.
+  const size_t n_input = np - m_centroids.size();
+  for (MeshField& f : fields) {
+    if (f.per_cell) {
+      if (f.values.size() != tets.size())
+        fail(m_source, "cell field '" + f.name + "' has " + std::to_string(f.values.size()) + " values for " +
+                           std::to_string(tets.size()) + " tets");
+      continue;
+    }
+    if (f.values.size() == n_input && n_input != np) {
+      f.values.resize(np);
+      for (const Centroid& c : m_centroids) {
+        double s = 0;
+        for (int i = 0; i < c.n; ++i) s += f.values[size_t(c.of[size_t(i)])];
+        f.values[size_t(c.point)] = float(s / c.n);
+      }
+    }
+    if (f.values.size() != np)
+      fail(m_source, "point field '" + f.name + "' has " + std::to_string(f.values.size()) + " values for " +
+                         std::to_string(np) + " points");
+    for (float v : f.values)
+      if (!std::isfinite(v)) fail(m_source, "field '" + f.name + "' holds a NaN or infinite value");
+  }
+
+  // Face adjacency by sorting the 4n faces on their sorted point triples:
+  // O(n log n), deterministic. Faces met once are boundary, twice interior.
+  struct Face {
+    std::array<int32_t, 3> key;
+    int32_t tet;
+    int8_t local;  // the face opposite vertex `local`
+  };
+  std::vector<Face> faces;
+  faces.reserve(tets.size() * 4);
+  for (size_t t = 0; t < tets.size(); ++t)
+    for (int i = 0; i < 4; ++i) {
+      std::array<int32_t, 3> k;
+      for (int j = 0, m = 0; j < 4; ++j)
+        if (j != i) k[size_t(m++)] = tets[t][size_t(j)];
+      std::sort(k.begin(), k.end());
+      faces.push_back({k, int32_t(t), int8_t(i)});
+    }
+  std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return a.key < b.key; });
+  m_neighbors.assign(tets.size(), {-1, -1, -1, -1});
+  m_boundary_faces = 0;
+  for (size_t i = 0; i < faces.size();) {
+    size_t j = i + 1;
+    while (j < faces.size() && faces[j].key == faces[i].key) ++j;
+    if (j - i == 1) {
+      ++m_boundary_faces;
+    } else if (j - i == 2) {
+      m_neighbors[size_t(faces[i].tet)][size_t(faces[i].local)] = faces[i + 1].tet;
+      m_neighbors[size_t(faces[i + 1].tet)][size_t(faces[i + 1].local)] = faces[i].tet;
+    } else {
+      const auto& k = faces[i].key;
+      fail(m_source, "non-conforming mesh: the face (" + std::to_string(k[0]) + ", " + std::to_string(k[1]) + ", " +
+                         std::to_string(k[2]) + ") is shared by " + std::to_string(j - i) + " tets");
+    }
+    i = j;
+  }
+
+  m_quality = {};
+  for (const auto& t : tets) {
+    const Vec3 a = points[size_t(t[0])], b = points[size_t(t[1])], c = points[size_t(t[2])], d = points[size_t(t[3])];
+    const double v = signed_volume(a, b, c, d);
+    double l = 0;
+    const Vec3 e[6] = {b - a, c - a, d - a, c - b, d - b, d - c};
+    for (const Vec3& x : e) l = std::max(l, double(length(x)));
+    if (std::fabs(v) <= 1e-9 * l * l * l)
+      ++m_quality.degenerate;
+    else if (v > 0)
+      ++m_quality.positive;
+    else
+      ++m_quality.negative;
+  }
+}
+
+}  // namespace optivol

@@ -1,0 +1,86 @@
+// Tetrahedral meshes (survey §2.3; issue 3): the host owner. Points, tets
+// (four point indices each, either orientation), named point or cell fields,
+// and, after finalize(), face adjacency, boundary faces and a quality count.
+// Hexahedra, wedges and pyramids are split into tetrahedra as they are added,
+// conformingly: every quadrilateral face is cut along the diagonal through
+// its smallest point index, a rule neighbouring cells agree on.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "optivol/core/vec.h"
+
+namespace optivol {
+
+struct MeshField {
+  std::string name;
+  bool per_cell = false;      // one value per tet (else per point)
+  std::vector<float> values;  // per point or per tet
+};
+
+struct MeshQuality {
+  size_t positive = 0;    // signed volume > 0
+  size_t negative = 0;    // < 0 (both orientations occur in real files; both work)
+  size_t degenerate = 0;  // |volume| below 1e-9 of the cube of its longest edge
+};
+
+class TetMesh {
+ public:
+  explicit TetMesh(std::string source = "mesh") : m_source(std::move(source)) {}
+
+  std::vector<Vec3> points;
+  std::vector<std::array<int32_t, 4>> tets;
+  std::vector<MeshField> fields;
+
+  void add_tetrahedron(const std::array<int32_t, 4>& v) {
+    tets.push_back(v);
+    m_source_cell.push_back(m_cells++);
+  }
+  // VTK vertex order (VTK_PYRAMID, VTK_WEDGE, VTK_HEXAHEDRON). Pyramids become
+  // 2 tets; wedges and hexahedra get a new point at their centroid (cells
+  // values there: the mean of the cell's points) and become one tet per
+  // boundary triangle: 8 and 12.
+  void add_pyramid(const std::array<int32_t, 5>& v);
+  void add_wedge(const std::array<int32_t, 6>& v);
+  void add_hexahedron(const std::array<int32_t, 8>& v);
+  // The input cell (in order of the add_* calls) each tet came from, and a
+  // field given per input cell expanded to one value per tet.
+  const std::vector<int32_t>& source_cell() const { return m_source_cell; }
+  std::vector<float> expand_cell_field(const std::vector<float>& per_input_cell) const;
+
+  // Checks indices (dangling ones name the tet), builds adjacency and counts
+  // quality; throws optivol::Error naming the source for non-conforming faces
+  // (a face shared by more than two tets) or bad indices.
+  void finalize();
+
+  // neighbor(t)[i]: the tet across the face opposite vertex i, or -1 on the boundary.
+  const std::vector<std::array<int32_t, 4>>& neighbors() const { return m_neighbors; }
+  size_t boundary_faces() const { return m_boundary_faces; }
+  const MeshQuality& quality() const { return m_quality; }
+  const std::string& source() const { return m_source; }
+  static double signed_volume(Vec3 a, Vec3 b, Vec3 c, Vec3 d);
+
+ private:
+  // Adds the centroid of v[0..n) and one tet per boundary triangle of the cell
+  // (its triangles, and its quads cut by the smallest-index diagonal).
+  void add_around_centroid(const int32_t* v, int n, const std::vector<std::array<int, 4>>& quads,
+                           const std::vector<std::array<int, 3>>& tris);
+  std::string m_source;
+  std::vector<std::array<int32_t, 4>> m_neighbors;
+  std::vector<int32_t> m_source_cell;
+  int32_t m_cells = 0;
+  // Centroid points added by splits, with the points they average.
+  struct Centroid {
+    int32_t point;
+    std::array<int32_t, 8> of;
+    int n;
+  };
+  std::vector<Centroid> m_centroids;
+  size_t m_boundary_faces = 0;
+  MeshQuality m_quality;
+};
+
+}  // namespace optivol

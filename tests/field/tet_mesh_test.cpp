@@ -1,0 +1,165 @@
+// Tetrahedral meshes: conforming splits, adjacency, quality (field/tet_mesh.h).
+#include "optivol/field/tet_mesh.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "optivol/error.h"
+
+namespace optivol {
+namespace {
+
+// Points of an (n+1)^3 lattice over the unit cube; id(i, j, k).
+struct Lattice {
+  int n;
+  int32_t id(int i, int j, int k) const { return i + (n + 1) * (j + (n + 1) * k); }
+  void fill(TetMesh& m) const {
+    for (int k = 0; k <= n; ++k)
+      for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) m.points.push_back(Vec3(float(i), float(j), float(k)) / float(n));
+  }
+  // VTK hexahedron order of cube (i, j, k).
+  std::array<int32_t, 8> hex(int i, int j, int k) const {
+    return {id(i, j, k),     id(i + 1, j, k),     id(i + 1, j + 1, k),     id(i, j + 1, k),
+            id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
+  }
+};
+
+double total_volume(const TetMesh& m) {
+  double v = 0;
+  for (const auto& t : m.tets)
+    v += std::fabs(TetMesh::signed_volume(m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]));
+  return v;
+}
+
+void expect_symmetric_adjacency(const TetMesh& m) {
+  const auto& nb = m.neighbors();
+  for (size_t t = 0; t < nb.size(); ++t)
+    for (int f = 0; f < 4; ++f) {
+      const int32_t o = nb[t][f];
+      if (o < 0) continue;
+      int back = 0;
+      for (int g = 0; g < 4; ++g) back += nb[size_t(o)][g] == int32_t(t);
+      ASSERT_EQ(back, 1) << "tet " << t << " face " << f;
+    }
+}
+
+TEST(TetMesh, KuhnTetrahedralisedGridIsConforming) {
+  // 6 tets per cube along the main diagonal (Kuhn): conforming, so the only
+  // boundary faces are the 2 triangles of each of the 6 n^2 outer squares.
+  const int n = 4;
+  Lattice L{n};
+  TetMesh m("kuhn");
+  L.fill(m);
+  const int perm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        for (const auto& p : perm) {
+          int c[3] = {i, j, k};
+          std::array<int32_t, 4> t;
+          t[0] = L.id(c[0], c[1], c[2]);
+          for (int s = 0; s < 3; ++s) {
+            c[p[s]]++;
+            t[size_t(s + 1)] = L.id(c[0], c[1], c[2]);
+          }
+          m.add_tetrahedron(t);
+        }
+  m.finalize();
+  EXPECT_EQ(m.boundary_faces(), size_t(12 * n * n));
+  EXPECT_NEAR(total_volume(m), 1.0, 1e-6);
+  EXPECT_EQ(m.quality().degenerate, 0u);
+  EXPECT_GT(m.quality().positive, 0u);  // Kuhn tets come in both orientations
+  EXPECT_GT(m.quality().negative, 0u);
+  expect_symmetric_adjacency(m);
+}
+
+TEST(TetMesh, MixedHexWedgePyramidSplitsAreConforming) {
+  // Each cube is at random a hexahedron, two wedges, or six pyramids around a
+  // centre point. The smallest-index diagonal rule must cut every shared quad
+  // face the same way from both sides, or finalize() finds a face with one tet
+  // on a side (more boundary faces) or an overlap.
+  const int n = 5;
+  Lattice L{n};
+  TetMesh m("mixed");
+  L.fill(m);
+  std::mt19937 rng(11);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const auto h = L.hex(i, j, k);
+        switch (rng() % 3) {
+          case 0: m.add_hexahedron(h); break;
+          case 1:  // two wedges: split the cube along the (0,2,6,4) plane
+            m.add_wedge({h[0], h[1], h[2], h[4], h[5], h[6]});
+            m.add_wedge({h[0], h[2], h[3], h[4], h[6], h[7]});
+            break;
+          default: {  // six pyramids with apex at the cube centre
+            const int32_t c = int32_t(m.points.size());
+            m.points.push_back((m.points[h[0]] + m.points[h[6]]) * 0.5f);
+            const int q[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+            for (const auto& f : q) m.add_pyramid({h[f[0]], h[f[1]], h[f[2]], h[f[3]], c});
+          }
+        }
+      }
+  m.finalize();
+  EXPECT_EQ(m.boundary_faces(), size_t(12 * n * n));
+  EXPECT_NEAR(total_volume(m), 1.0, 1e-5);
+  EXPECT_EQ(m.quality().degenerate, 0u);
+  expect_symmetric_adjacency(m);
+}
+
+TEST(TetMesh, PointFieldsReachSplitCentroidsAndCellFieldsExpand) {
+  // A linear field is reproduced exactly at every centroid (the mean of the
+  // cell's points is the field's value at their mean for a linear function).
+  const int n = 2;
+  Lattice L{n};
+  TetMesh m("fields");
+  L.fill(m);
+  MeshField f{"lin", false, {}};
+  for (const Vec3& p : m.points) f.values.push_back(1 + p.x + 2 * p.y - 3 * p.z);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) m.add_hexahedron(L.hex(i, j, k));
+  m.fields.push_back(f);
+  const std::vector<float> per_hex = {0, 1, 2, 3, 4, 5, 6, 7};
+  m.fields.push_back({"cell", true, m.expand_cell_field(per_hex)});
+  m.finalize();
+  ASSERT_EQ(m.tets.size(), size_t(12 * 8));
+  const auto& v = m.fields[0].values;
+  ASSERT_EQ(v.size(), m.points.size());
+  for (size_t p = 0; p < m.points.size(); ++p)
+    EXPECT_NEAR(v[p], 1 + m.points[p].x + 2 * m.points[p].y - 3 * m.points[p].z, 1e-6) << p;
+  EXPECT_EQ(m.fields[1].values[12 * 5 + 3], 5.0f);  // tets 60..71 come from hexahedron 5
+}
+
+TEST(TetMesh, BadMeshesAreReported) {
+  TetMesh m("bad.vtu");
+  m.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(1, 1, 1)};
+  m.add_tetrahedron({0, 1, 2, 3});
+  m.add_tetrahedron({0, 1, 2, 4});
+  m.add_tetrahedron({0, 1, 2, 5});  // a third tet on face (0, 1, 2)
+  try {
+    m.finalize();
+    FAIL() << "expected a non-conforming error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.vtu: non-conforming mesh: the face (0, 1, 2) is shared by 3"),
+              std::string::npos)
+        << e.what();
+  }
+  TetMesh d("dangling.vtu");
+  d.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+  d.add_tetrahedron({0, 1, 2, 7});
+  EXPECT_THROW(d.finalize(), Error);
+  TetMesh z("flat");
+  z.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0), Vec3(0, 0, 1)};
+  z.add_tetrahedron({0, 1, 2, 3});  // all four in z = 0: zero volume
+  z.add_tetrahedron({0, 2, 1, 4});  // negative orientation
+  z.finalize();
+  EXPECT_EQ(z.quality().degenerate, 1u);
+  EXPECT_EQ(z.quality().negative, 1u);
+}
+
+}  // namespace
+}  // namespace optivol

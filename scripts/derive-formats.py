@@ -113,3 +113,50 @@ if missing("ch2_reference.json"):
     atomic_write("ch2_reference.json", json.dumps({
         "dims": list(dim[1:4]), "pixdim": list(pixdim[1:4]), "origin": [srow[i][3] for i in range(3)],
         "sum": float(samples.astype(np.float64).sum())}).encode())
+
+# Meshes: reference counts, field ranges, boundary-face counts and total volume
+# of the real meshes, computed by VTK's own filters on the original cells.
+def mesh_reference(grid, out_name):
+    surf = vtk.vtkDataSetSurfaceFilter()
+    surf.SetInputData(grid)
+    surf.Update()
+    polys = surf.GetOutput()
+    quads = sum(1 for i in range(polys.GetNumberOfCells()) if polys.GetCell(i).GetNumberOfPoints() == 4)
+    tris = sum(1 for i in range(polys.GetNumberOfCells()) if polys.GetCell(i).GetNumberOfPoints() == 3)
+    sizes = vtk.vtkCellSizeFilter()
+    sizes.SetInputData(grid)
+    sizes.ComputeVolumeOn()
+    sizes.Update()
+    vol = numpy_support.vtk_to_numpy(sizes.GetOutput().GetCellData().GetArray("Volume"))
+    ranges = {}
+    pd = grid.GetPointData()
+    for a in range(pd.GetNumberOfArrays()):
+        arr = pd.GetArray(a)
+        if arr is None or arr.GetName() in ("GlobalNodeId", "PedigreeNodeId"):
+            continue
+        name = arr.GetName() if arr.GetNumberOfComponents() == 1 else arr.GetName() + "_magnitude"
+        ranges[name] = list(arr.GetRange(-1 if arr.GetNumberOfComponents() > 1 else 0))
+    atomic_write(out_name, json.dumps({
+        "points": grid.GetNumberOfPoints(), "cells": grid.GetNumberOfCells(),
+        "boundary_triangles": 2 * quads + tris, "volume": float(np.abs(vol).sum()), "ranges": ranges}).encode())
+
+
+if missing("fire_ug_reference.json"):
+    r = vtk.vtkXMLUnstructuredGridReader()
+    r.SetFileName(out("fire_ug.vtu"))
+    r.Update()
+    mesh_reference(r.GetOutput(), "fire_ug_reference.json")
+if missing("disk_out_ref_reference.json"):
+    r = vtk.vtkExodusIIReader()
+    r.SetFileName(out("disk_out_ref.ex2"))
+    r.UpdateInformation()
+    r.SetAllArrayStatus(vtk.vtkExodusIIReader.NODAL, 1)
+    r.Update()
+    it = r.GetOutput().NewIterator()
+    it.InitTraversal()
+    grids = []
+    while not it.IsDoneWithTraversal():
+        grids.append(it.GetCurrentDataObject())
+        it.GoToNextItem()
+    assert len(grids) == 1, len(grids)
+    mesh_reference(grids[0], "disk_out_ref_reference.json")

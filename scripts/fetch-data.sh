@@ -27,4 +27,6 @@ fetch mricron-data usr/share/mricron/templates/ch2.nii.gz ch2.nii.gz
 fetch mricron-data usr/share/mricron/templates/ch2better.nii.gz ch2better.nii.gz
 fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/heart.vti heart.vti
 fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/heart.vtk heart.vtk
+fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/fire_ug.vtu fire_ug.vtu
+fetch mayavi2 usr/lib/python3/dist-packages/mayavi/tests/data/disk_out_ref.ex2 disk_out_ref.ex2
 /usr/bin/python3 "$root/scripts/derive-formats.py" "$cache"

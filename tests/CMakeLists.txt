@@ -13,7 +13,8 @@ endfunction()
 
 optivol_test(optivol_unit_tests unit
   math/exp_test.cpp field/grid_test.cpp field/tet_mesh_test.cpp traverse/grid_march_test.cpp integrate/schemes_test.cpp
-  optics/transfer_function_test.cpp render/grid_renderer_test.cpp io/readers_test.cpp scene/scene_test.cpp)
+  optics/transfer_function_test.cpp render/grid_renderer_test.cpp io/readers_test.cpp io/mesh_readers_test.cpp
+  scene/scene_test.cpp)
 optivol_test(optivol_regression_tests image render/regression_test.cpp)
 optivol_test(optivol_cli_tests cli apps/cli_test.cpp)
 add_dependencies(optivol_cli_tests optivol)

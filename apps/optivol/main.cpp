@@ -33,7 +33,37 @@ std::vector<float> parse_floats(const std::string& s, char sep, size_t n, const 
   return out;
 }
 
+int cmd_info_mesh(const std::string& path) {
+  const auto m = optivol::read_mesh(path);
+  std::printf("file:           %s\n", path.c_str());
+  std::printf("points:         %zu\n", m->points.size());
+  std::printf("input cells:    %zu (%zu without volume skipped)\n", m->input_cells() + m->skipped_cells(),
+              m->skipped_cells());
+  std::printf("tetrahedra:     %zu\n", m->tets.size());
+  std::printf("boundary faces: %zu\n", m->boundary_faces());
+  const auto& q = m->quality();
+  std::printf("orientation:    %zu positive, %zu negative, %zu degenerate (zero volume)\n", q.positive, q.negative,
+              q.degenerate);
+  optivol::Vec3 lo(1e30f), hi(-1e30f);
+  for (const auto& p : m->points) {
+    lo = optivol::vmin(lo, p);
+    hi = optivol::vmax(hi, p);
+  }
+  std::printf("bounds:         [%g, %g] x [%g, %g] x [%g, %g]\n", lo.x, hi.x, lo.y, hi.y, lo.z, hi.z);
+  std::printf("fields:\n");
+  for (const auto& f : m->fields) {
+    float a = 1e30f, b = -1e30f;
+    for (float v : f.values) {
+      a = std::min(a, v);
+      b = std::max(b, v);
+    }
+    std::printf("  %-20s per %-5s range %g .. %g\n", f.name.c_str(), f.per_cell ? "cell" : "point", a, b);
+  }
+  return 0;
+}
+
 int cmd_info(const std::string& path) {
+  if (optivol::is_mesh_file(path)) return cmd_info_mesh(path);
   auto v = optivol::read_volume(path);
   const auto& g = v->geometry();
   std::printf("file:     %s\n", path.c_str());
@@ -70,6 +100,12 @@ int cmd_formats() {
     std::string ext;
     for (const auto& e : f.extensions) ext += (ext.empty() ? "" : " ") + e;
     std::printf("  %-11s %-18s %s\n", f.name.c_str(), ext.c_str(), f.description.c_str());
+  }
+  std::printf("mesh formats:\n");
+  for (const auto& f : r.mesh_formats()) {
+    std::string ext;
+    for (const auto& e : f.extensions) ext += (ext.empty() ? "" : " ") + e;
+    std::printf("  %-13s %-16s %s\n", f.name.c_str(), ext.c_str(), f.description.c_str());
   }
   std::printf("image formats:\n");
   for (const auto& f : r.image_formats()) {

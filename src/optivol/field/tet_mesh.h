@@ -61,6 +61,10 @@ class TetMesh {
   size_t boundary_faces() const { return m_boundary_faces; }
   const MeshQuality& quality() const { return m_quality; }
   const std::string& source() const { return m_source; }
+  // Input cells without volume (points, lines, surfaces) that a reader skipped.
+  size_t skipped_cells() const { return m_skipped; }
+  void set_skipped_cells(size_t n) { m_skipped = n; }
+  size_t input_cells() const { return size_t(m_cells); }
   static double signed_volume(Vec3 a, Vec3 b, Vec3 c, Vec3 d);
 
  private:
@@ -80,6 +84,7 @@ class TetMesh {
   };
   std::vector<Centroid> m_centroids;
   size_t m_boundary_faces = 0;
+  size_t m_skipped = 0;
   MeshQuality m_quality;
 };
 

@@ -52,6 +52,25 @@ const ImageFormat& FormatRegistry::image_format_for(const std::string& path) con
   return find_by_extension(m_images, path, "image");
 }
 
+const MeshFormat* FormatRegistry::mesh_format_for(const std::string& path) const {
+  const std::string p = lower(path);
+  for (const MeshFormat& f : m_meshes)
+    for (const std::string& e : f.extensions)
+      if (p.size() > e.size() && p.compare(p.size() - e.size(), e.size(), e) == 0 && (!f.accepts || f.accepts(path)))
+        return &f;
+  return nullptr;
+}
+
+bool is_mesh_file(const std::string& path) { return FormatRegistry::instance().mesh_format_for(path) != nullptr; }
+
+std::shared_ptr<TetMesh> read_mesh(const std::string& path) {
+  const MeshFormat* f = FormatRegistry::instance().mesh_format_for(path);
+  if (!f) fail(path, "not a mesh format this build reads (see 'optivol formats')");
+  auto m = f->read(path);
+  m->finalize();
+  return m;
+}
+
 std::shared_ptr<Volume> read_volume(const std::string& path) {
   return FormatRegistry::instance().volume_format_for(path).read(path);
 }

@@ -1,0 +1,232 @@
+// VTK adapter, meshes: VTK XML unstructured grids (.vtu), legacy
+// UNSTRUCTURED_GRID (.vtk) and Exodus II (.ex2/.exo/.e) through VTK 9's own
+// readers, into a TetMesh. Tetrahedra are kept; hexahedra, voxels, wedges and
+// pyramids are split conformingly (TetMesh::add_*); other cells (points, lines,
+// surfaces, higher order) carry no volume and are counted as skipped.
+#include <vtkCallbackCommand.h>
+#include <vtkCellData.h>
+#include <vtkCellType.h>
+#include <vtkCompositeDataIterator.h>
+#include <vtkDataArray.h>
+#include <vtkExodusIIReader.h>
+#include <vtkMultiBlockDataSet.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkUnstructuredGridReader.h>
+#include <vtkXMLUnstructuredGridReader.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <unordered_map>
+
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+
+namespace optivol {
+
+namespace {
+struct Sink {
+  std::string message;
+  vtkSmartPointer<vtkCallbackCommand> cmd = vtkSmartPointer<vtkCallbackCommand>::New();
+  Sink() {
+    cmd->SetClientData(this);
+    cmd->SetCallback([](vtkObject*, unsigned long, void* client, void* call) {
+      auto* self = static_cast<Sink*>(client);
+      if (self->message.empty() && call) self->message = static_cast<const char*>(call);
+    });
+  }
+  void watch(vtkObject* o) {
+    o->AddObserver(vtkCommand::ErrorEvent, cmd);
+    o->AddObserver(vtkCommand::WarningEvent, cmd);
+  }
+  void check(const std::string& path) const {
+    if (!message.empty()) fail(path, "VTK: " + message.substr(0, message.find('\n')).substr(0, 300));
+  }
+};
+
+void require_readable(const std::string& path) {
+  if (!std::ifstream(path, std::ios::binary)) fail(path, "cannot open");
+}
+
+// Named per-point or per-cell values accumulated over blocks. A field missing
+// from a block gets NaN there, which TetMesh::finalize reports.
+struct FieldSet {
+  size_t count = 0;  // entries so far
+  std::vector<std::pair<std::string, std::vector<float>>> fields;
+  // Appends, for the rows `take` of the block's arrays, one value per field.
+  template <class Data>
+  void append(Data* data, const std::vector<vtkIdType>& take) {
+    std::vector<std::string> seen;
+    for (int a = 0; data && a < data->GetNumberOfArrays(); ++a) {
+      vtkDataArray* arr = data->GetArray(a);
+      if (!arr || !arr->GetName()) continue;  // non-numeric or unnamed arrays
+      const std::string raw = arr->GetName();
+      // Readers' bookkeeping (Exodus ids), not data.
+      if (raw == "GlobalNodeId" || raw == "PedigreeNodeId" || raw == "GlobalElementId" || raw == "PedigreeElementId" ||
+          raw == "ObjectId")
+        continue;
+      const int nc = arr->GetNumberOfComponents();
+      // One-component arrays as they are, vectors as their magnitude.
+      const std::string name = nc == 1 ? std::string(arr->GetName()) : std::string(arr->GetName()) + "_magnitude";
+      auto& vals = slot(name);
+      for (vtkIdType i : take) {
+        double s = 0;
+        for (int c = 0; c < nc; ++c) s += arr->GetComponent(i, c) * arr->GetComponent(i, c);
+        vals.push_back(float(nc == 1 ? arr->GetComponent(i, 0) : std::sqrt(s)));
+      }
+      seen.push_back(name);
+    }
+    count += take.size();
+    for (auto& [name, vals] : fields) vals.resize(count, NAN);
+  }
+  std::vector<float>& slot(const std::string& name) {
+    for (auto& f : fields)
+      if (f.first == name) return f.second;
+    fields.emplace_back(name, std::vector<float>(count, NAN));
+    return fields.back().second;
+  }
+};
+
+// Appends one unstructured grid. Points are shared with earlier blocks through
+// `global_ids` (Exodus global node ids) when given, so the mesh stays
+// conforming across element blocks.
+void append_grid(vtkUnstructuredGrid* g, TetMesh& m, FieldSet& pf, FieldSet& cf, size_t& skipped,
+                 std::unordered_map<int64_t, int32_t>* global_ids, const std::string& path) {
+  if (!g || !g->GetPoints()) return;
+  const vtkIdType np = g->GetNumberOfPoints();
+  vtkDataArray* gid = global_ids ? g->GetPointData()->GetArray("GlobalNodeId") : nullptr;
+  std::vector<int32_t> mesh_id(static_cast<size_t>(np));
+  std::vector<vtkIdType> new_points;
+  for (vtkIdType i = 0; i < np; ++i) {
+    if (gid) {
+      const int64_t key = int64_t(gid->GetComponent(i, 0));
+      auto [it, inserted] = global_ids->try_emplace(key, int32_t(m.points.size()));
+      mesh_id[size_t(i)] = it->second;
+      if (!inserted) continue;
+    } else {
+      mesh_id[size_t(i)] = int32_t(m.points.size());
+    }
+    double p[3];
+    g->GetPoint(i, p);
+    m.points.push_back(Vec3(float(p[0]), float(p[1]), float(p[2])));
+    new_points.push_back(i);
+  }
+  pf.append(g->GetPointData(), new_points);
+  std::vector<vtkIdType> volume_cells;
+  for (vtkIdType c = 0; c < g->GetNumberOfCells(); ++c) {
+    vtkIdType n;
+    const vtkIdType* ids;
+    g->GetCellPoints(c, n, ids);
+    auto id = [&](int k) -> int32_t {
+      if (k >= n || ids[k] < 0 || ids[k] >= np)
+        fail(path, "cell " + std::to_string(c) + " references a point outside the " + std::to_string(np) +
+                       " points of its block");
+      return mesh_id[size_t(ids[k])];
+    };
+    switch (g->GetCellType(c)) {
+      case VTK_TETRA: m.add_tetrahedron({id(0), id(1), id(2), id(3)}); break;
+      case VTK_PYRAMID: m.add_pyramid({id(0), id(1), id(2), id(3), id(4)}); break;
+      case VTK_WEDGE: m.add_wedge({id(0), id(1), id(2), id(3), id(4), id(5)}); break;
+      case VTK_HEXAHEDRON: m.add_hexahedron({id(0), id(1), id(2), id(3), id(4), id(5), id(6), id(7)}); break;
+      case VTK_VOXEL: m.add_hexahedron({id(0), id(1), id(3), id(2), id(4), id(5), id(7), id(6)}); break;
+      default: ++skipped; continue;  // no volume: points, lines, surfaces, higher order
+    }
+    volume_cells.push_back(c);
+  }
+  cf.append(g->GetCellData(), volume_cells);
+}
+
+std::shared_ptr<TetMesh> finish(std::shared_ptr<TetMesh> m, FieldSet& pf, FieldSet& cf, size_t skipped,
+                                const std::string& path) {
+  if (m->tets.empty())
+    fail(path, "no volume cells (tetrahedra, hexahedra, wedges, pyramids) in the mesh" +
+                   (skipped ? " (" + std::to_string(skipped) + " other cells skipped)" : std::string()));
+  for (auto& [name, vals] : pf.fields) m->fields.push_back({name, false, vals});
+  for (auto& [name, vals] : cf.fields) m->fields.push_back({name, true, m->expand_cell_field(vals)});
+  m->set_skipped_cells(skipped);
+  return m;
+}
+
+std::shared_ptr<TetMesh> read_vtu(const std::string& path) {
+  require_readable(path);
+  Sink sink;
+  auto r = vtkSmartPointer<vtkXMLUnstructuredGridReader>::New();
+  sink.watch(r);
+  if (!r->CanReadFile(path.c_str())) fail(path, "not a VTK XML unstructured grid file");
+  r->SetFileName(path.c_str());
+  r->Update();
+  sink.check(path);
+  auto m = std::make_shared<TetMesh>(path);
+  FieldSet pf, cf;
+  size_t skipped = 0;
+  append_grid(r->GetOutput(), *m, pf, cf, skipped, nullptr, path);
+  return finish(m, pf, cf, skipped, path);
+}
+
+bool legacy_is_unstructured(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::string line;
+  for (int i = 0; i < 6 && std::getline(f, line); ++i)
+    if (line.rfind("DATASET", 0) == 0) return line.find("UNSTRUCTURED_GRID") != std::string::npos;
+  return false;
+}
+
+std::shared_ptr<TetMesh> read_legacy(const std::string& path) {
+  require_readable(path);
+  Sink sink;
+  auto r = vtkSmartPointer<vtkUnstructuredGridReader>::New();
+  sink.watch(r);
+  r->SetFileName(path.c_str());
+  r->ReadAllScalarsOn();
+  r->ReadAllVectorsOn();
+  r->Update();
+  sink.check(path);
+  auto m = std::make_shared<TetMesh>(path);
+  FieldSet pf, cf;
+  size_t skipped = 0;
+  append_grid(r->GetOutput(), *m, pf, cf, skipped, nullptr, path);
+  return finish(m, pf, cf, skipped, path);
+}
+
+std::shared_ptr<TetMesh> read_exodus(const std::string& path) {
+  require_readable(path);
+  Sink sink;
+  auto r = vtkSmartPointer<vtkExodusIIReader>::New();
+  sink.watch(r);
+  if (!r->CanReadFile(path.c_str())) fail(path, "not an Exodus II file");
+  r->SetFileName(path.c_str());
+  r->UpdateInformation();
+  r->SetAllArrayStatus(vtkExodusIIReader::NODAL, 1);
+  r->SetAllArrayStatus(vtkExodusIIReader::ELEM_BLOCK, 1);
+  r->SetAllArrayStatus(vtkExodusIIReader::ELEM_BLOCK_ATTRIB, 0);
+  r->SetGenerateGlobalNodeIdArray(1);
+  r->Update();
+  sink.check(path);
+  // Element blocks share nodes; the global node ids merge them back into one
+  // point set so that the mesh stays conforming across blocks.
+  auto m = std::make_shared<TetMesh>(path);
+  FieldSet pf, cf;
+  size_t skipped = 0;
+  std::unordered_map<int64_t, int32_t> global_ids;
+  vtkMultiBlockDataSet* mb = r->GetOutput();
+  auto it = vtkSmartPointer<vtkCompositeDataIterator>::Take(mb->NewIterator());
+  for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem())
+    append_grid(vtkUnstructuredGrid::SafeDownCast(it->GetCurrentDataObject()), *m, pf, cf, skipped, &global_ids, path);
+  return finish(m, pf, cf, skipped, path);
+}
+}  // namespace
+
+void register_vtk_mesh_formats(FormatRegistry& r) {
+  r.add(MeshFormat{"vtu", {".vtu"}, "VTK XML unstructured grid (through VTK)", nullptr, read_vtu});
+  r.add(MeshFormat{"vtk-legacy-ug",
+                   {".vtk"},
+                   "legacy VTK UNSTRUCTURED_GRID, ASCII or binary (through VTK)",
+                   legacy_is_unstructured,
+                   read_legacy});
+  r.add(MeshFormat{"exodus", {".ex2", ".exo", ".e"}, "Exodus II (through VTK)", nullptr, read_exodus});
+}
+
+}  // namespace optivol

@@ -15,32 +15,11 @@
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
+#include "optivol/io/vtk/vtk_errors.h"
 
 namespace optivol {
 
 namespace {
-// Collects VTK's error events instead of letting VTK print them.
-struct ErrorSink {
-  std::string message;
-  vtkSmartPointer<vtkCallbackCommand> cmd = vtkSmartPointer<vtkCallbackCommand>::New();
-  ErrorSink() {
-    cmd->SetClientData(this);
-    cmd->SetCallback([](vtkObject*, unsigned long, void* client, void* call) {
-      auto* self = static_cast<ErrorSink*>(client);
-      if (self->message.empty() && call) self->message = static_cast<const char*>(call);
-    });
-  }
-  void watch(vtkObject* o) {
-    o->AddObserver(vtkCommand::ErrorEvent, cmd);
-    o->AddObserver(vtkCommand::WarningEvent, cmd);
-  }
-};
-
-std::string first_line(const std::string& s) {
-  std::string t = s.substr(0, s.find('\n'));
-  return t.size() > 300 ? t.substr(0, 300) : t;
-}
-
 std::shared_ptr<Volume> to_volume(vtkImageData* img, const std::string& path) {
   if (!img) fail(path, "VTK reader produced no image data");
   int dims[3];
@@ -82,33 +61,28 @@ std::shared_ptr<Volume> to_volume(vtkImageData* img, const std::string& path) {
   return std::make_shared<Volume>(t, g, arr->GetVoidPointer(0), holder, path);
 }
 
-void require_readable(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) fail(path, "cannot open");
-}
-
 std::shared_ptr<Volume> read_vti(const std::string& path) {
   require_readable(path);
-  ErrorSink sink;
+  VtkErrorSink sink;
   auto r = vtkSmartPointer<vtkXMLImageDataReader>::New();
   sink.watch(r);
   if (!r->CanReadFile(path.c_str())) fail(path, "not a VTK XML image data file");
   r->SetFileName(path.c_str());
   r->Update();
-  if (!sink.message.empty()) fail(path, "VTK: " + first_line(sink.message));
+  sink.check(path);
   return to_volume(r->GetOutput(), path);
 }
 
 std::shared_ptr<Volume> read_legacy_vtk(const std::string& path) {
   require_readable(path);
-  ErrorSink sink;
+  VtkErrorSink sink;
   auto r = vtkSmartPointer<vtkStructuredPointsReader>::New();
   sink.watch(r);
   r->SetFileName(path.c_str());
   if (!r->IsFileStructuredPoints()) fail(path, "not a legacy VTK STRUCTURED_POINTS file");
   r->ReadAllScalarsOn();
   r->Update();
-  if (!sink.message.empty()) fail(path, "VTK: " + first_line(sink.message));
+  sink.check(path);
   return to_volume(r->GetOutput(), path);
 }
 }  // namespace

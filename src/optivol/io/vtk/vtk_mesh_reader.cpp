@@ -24,33 +24,11 @@
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
+#include "optivol/io/vtk/vtk_errors.h"
 
 namespace optivol {
 
 namespace {
-struct Sink {
-  std::string message;
-  vtkSmartPointer<vtkCallbackCommand> cmd = vtkSmartPointer<vtkCallbackCommand>::New();
-  Sink() {
-    cmd->SetClientData(this);
-    cmd->SetCallback([](vtkObject*, unsigned long, void* client, void* call) {
-      auto* self = static_cast<Sink*>(client);
-      if (self->message.empty() && call) self->message = static_cast<const char*>(call);
-    });
-  }
-  void watch(vtkObject* o) {
-    o->AddObserver(vtkCommand::ErrorEvent, cmd);
-    o->AddObserver(vtkCommand::WarningEvent, cmd);
-  }
-  void check(const std::string& path) const {
-    if (!message.empty()) fail(path, "VTK: " + message.substr(0, message.find('\n')).substr(0, 300));
-  }
-};
-
-void require_readable(const std::string& path) {
-  if (!std::ifstream(path, std::ios::binary)) fail(path, "cannot open");
-}
-
 // Named per-point or per-cell values accumulated over blocks. A field missing
 // from a block gets NaN there, which TetMesh::finalize reports.
 struct FieldSet {
@@ -150,12 +128,9 @@ std::shared_ptr<TetMesh> finish(std::shared_ptr<TetMesh> m, FieldSet& pf, FieldS
   return m;
 }
 
-std::shared_ptr<TetMesh> read_vtu(const std::string& path) {
-  require_readable(path);
-  Sink sink;
-  auto r = vtkSmartPointer<vtkXMLUnstructuredGridReader>::New();
-  sink.watch(r);
-  if (!r->CanReadFile(path.c_str())) fail(path, "not a VTK XML unstructured grid file");
+// Runs a single-grid reader on `path` and converts its output.
+template <class Reader>
+std::shared_ptr<TetMesh> read_single_grid(vtkSmartPointer<Reader> r, VtkErrorSink& sink, const std::string& path) {
   r->SetFileName(path.c_str());
   r->Update();
   sink.check(path);
@@ -164,6 +139,15 @@ std::shared_ptr<TetMesh> read_vtu(const std::string& path) {
   size_t skipped = 0;
   append_grid(r->GetOutput(), *m, pf, cf, skipped, nullptr, path);
   return finish(m, pf, cf, skipped, path);
+}
+
+std::shared_ptr<TetMesh> read_vtu(const std::string& path) {
+  require_readable(path);
+  VtkErrorSink sink;
+  auto r = vtkSmartPointer<vtkXMLUnstructuredGridReader>::New();
+  sink.watch(r);
+  if (!r->CanReadFile(path.c_str())) fail(path, "not a VTK XML unstructured grid file");
+  return read_single_grid(r, sink, path);
 }
 
 bool legacy_is_unstructured(const std::string& path) {
@@ -176,24 +160,17 @@ bool legacy_is_unstructured(const std::string& path) {
 
 std::shared_ptr<TetMesh> read_legacy(const std::string& path) {
   require_readable(path);
-  Sink sink;
+  VtkErrorSink sink;
   auto r = vtkSmartPointer<vtkUnstructuredGridReader>::New();
   sink.watch(r);
-  r->SetFileName(path.c_str());
   r->ReadAllScalarsOn();
   r->ReadAllVectorsOn();
-  r->Update();
-  sink.check(path);
-  auto m = std::make_shared<TetMesh>(path);
-  FieldSet pf, cf;
-  size_t skipped = 0;
-  append_grid(r->GetOutput(), *m, pf, cf, skipped, nullptr, path);
-  return finish(m, pf, cf, skipped, path);
+  return read_single_grid(r, sink, path);
 }
 
 std::shared_ptr<TetMesh> read_exodus(const std::string& path) {
   require_readable(path);
-  Sink sink;
+  VtkErrorSink sink;
   auto r = vtkSmartPointer<vtkExodusIIReader>::New();
   sink.watch(r);
   if (!r->CanReadFile(path.c_str())) fail(path, "not an Exodus II file");

@@ -160,3 +160,23 @@ if missing("disk_out_ref_reference.json"):
         it.GoToNextItem()
     assert len(grids) == 1, len(grids)
     mesh_reference(grids[0], "disk_out_ref_reference.json")
+
+# hyper.dx (dxsamples): counts, data range and boundary faces, from the header
+# offsets and numpy's own face counting.
+if missing("hyper_reference.json"):
+    import re
+    raw = open(out("hyper.dx"), "rb").read()
+    end = raw.index(b"\nend\n") + len(b"\nend\n")
+    header = raw[:end].decode()
+    objs = {}
+    for m in re.finditer(r"object (\d+) class array type (\w+) rank (\d+)(?: shape (\d+))? items (\d+) (msb|lsb) ieee data (\d+)", header):
+        oid, typ, rank, shape, items, order, off = m.groups()
+        shape = int(shape or 1)
+        dt = (">" if order == "msb" else "<") + ("f4" if typ == "float" else "i4")
+        objs[oid] = np.frombuffer(raw, dtype=dt, count=int(items) * shape, offset=end + int(off)).reshape(int(items), shape)
+    pos, con, data = objs["2"], objs["3"], objs["1"]
+    faces = np.sort(np.concatenate([con[:, [1, 2, 3]], con[:, [0, 2, 3]], con[:, [0, 1, 3]], con[:, [0, 1, 2]]]), axis=1)
+    _, counts = np.unique(faces, axis=0, return_counts=True)
+    atomic_write("hyper_reference.json", json.dumps({
+        "points": int(pos.shape[0]), "tets": int(con.shape[0]), "boundary_faces": int((counts == 1).sum()),
+        "max_face_share": int(counts.max()), "function_range": [float(data.min()), float(data.max())]}).encode())

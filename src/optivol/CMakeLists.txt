@@ -8,7 +8,7 @@ add_library(optivol_core STATIC
   render/camera.cpp render/grid_renderer.cpp
   backend/cpu/parallel.cpp
   scene/params.cpp scene/scene.cpp
-  io/formats.cpp io/header_text.cpp io/payload.cpp io/raw_sidecar.cpp io/nrrd.cpp io/nifti.cpp io/metaimage.cpp
+  io/formats.cpp io/header_text.cpp io/payload.cpp io/raw_sidecar.cpp io/nrrd.cpp io/nifti.cpp io/metaimage.cpp io/opendx.cpp
   io/image_io.cpp)
 target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json

@@ -3,6 +3,7 @@
 // original cells (scripts/derive-formats.py).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -59,6 +60,33 @@ void check_against_reference(const std::string& file, const std::string& ref_fil
 TEST(MeshReaders, FireUgVtu) { check_against_reference("fire_ug.vtu", "fire_ug_reference.json"); }
 
 TEST(MeshReaders, DiskOutRefExodus) { check_against_reference("disk_out_ref.ex2", "disk_out_ref_reference.json"); }
+
+TEST(MeshReaders, OpenDxHyper) {
+  // dxsamples' hyper.dx, native tetrahedra, against numpy's reading of the same
+  // binary arrays and its own count of faces met once.
+  ASSERT_TRUE(std::ifstream(data("hyper_reference.json")).good()) << "run scripts/fetch-data.sh";
+  const auto ref = nlohmann::json::parse(read_text_file(data("hyper_reference.json")));
+  const auto m = read_mesh(data("hyper.dx"));
+  EXPECT_EQ(m->points.size(), ref["points"].get<size_t>());
+  EXPECT_EQ(m->tets.size(), ref["tets"].get<size_t>());
+  EXPECT_EQ(m->boundary_faces(), ref["boundary_faces"].get<size_t>());
+  ASSERT_FALSE(m->fields.empty());
+  EXPECT_EQ(m->fields[0].name, "function");
+  const auto [lo, hi] = std::minmax_element(m->fields[0].values.begin(), m->fields[0].values.end());
+  EXPECT_EQ(*lo, ref["function_range"][0].get<float>());
+  EXPECT_EQ(*hi, ref["function_range"][1].get<float>());
+  // A header that promises more bytes than the file holds.
+  std::string bytes = read_text_file(data("hyper.dx"));
+  const std::string p = ::testing::TempDir() + "/short.dx";
+  std::ofstream(p, std::ios::binary) << bytes.substr(0, bytes.size() - 5000);
+  try {
+    read_mesh(p);
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("short.dx"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("past the end"), std::string::npos) << e.what();
+  }
+}
 
 TEST(MeshReaders, FormatSniffingAndBadFiles) {
   EXPECT_FALSE(is_mesh_file(data("heart.vtk")));  // legacy image data stays a volume

@@ -85,6 +85,8 @@ void register_core_formats(FormatRegistry& r) {
       "nifti", {".nii", ".nii.gz", ".hdr"}, "NIfTI-1 (single file or .hdr/.img pair), scl_slope/inter", read_nifti});
   r.add(VolumeFormat{
       "metaimage", {".mha", ".mhd"}, "MetaImage (ITK), local or detached data, zlib compression", read_metaimage});
+  r.add(MeshFormat{
+      "opendx", {".dx"}, "OpenDX native file with a tetrahedral field (binary arrays)", nullptr, read_opendx});
   r.add(ImageFormat{"png", {".png"}, "8-bit sRGB-encoded PNG", write_png});
   r.add(ImageFormat{"pfm", {".pfm"}, "linear RGB portable float map", write_pfm});
 }

@@ -1,0 +1,199 @@
+// OpenDX native files (.dx) holding tetrahedral fields, as in Debian's
+// dxsamples (hyper.dx): a text header of objects -- arrays with
+// "type float|int rank R shape S items N msb|lsb ieee data OFFSET", and fields
+// naming their "positions", "connections" and "data" components -- then "end"
+// and a binary section that the offsets point into. There is no OpenDX
+// library for C++ in Debian; the format is small enough to read here (see
+// docs/design.md).
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+#include "optivol/io/header_text.h"
+#include "optivol/util/mapped_file.h"
+
+namespace optivol {
+
+namespace {
+struct DxArray {
+  bool is_float = true;
+  int rank = 0, shape = 1;
+  int64_t items = 0;
+  bool msb = false;
+  int64_t offset = -1;
+  std::string element_type, dep;
+};
+
+struct DxField {
+  std::map<std::string, std::string> components;  // component -> object id
+};
+
+// Tokens of one header line, quotes removed.
+std::vector<std::string> tokens(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') {
+      quoted = !quoted;
+      if (!quoted) {
+        out.push_back(cur);
+        cur.clear();
+      }
+    } else if (!quoted && (c == ' ' || c == '\t' || c == '\r')) {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+}  // namespace
+
+std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
+  const MappedFile file(path);
+  const char* p = reinterpret_cast<const char*>(file.data());
+  const size_t n = file.size();
+  std::map<std::string, DxArray> arrays;
+  std::map<std::string, DxField> fields;
+  std::vector<std::string> field_order;
+  std::string current;
+  bool current_is_field = false;
+  size_t pos = 0, data_start = 0;
+  bool ended = false;
+  while (pos < n) {
+    size_t eol = pos;
+    while (eol < n && p[eol] != '\n') ++eol;
+    const std::string line(p + pos, eol - pos);
+    pos = eol < n ? eol + 1 : n;
+    const auto t = tokens(line);
+    if (t.empty() || t[0][0] == '#') continue;
+    if (t[0] == "end") {
+      ended = true;
+      data_start = pos;
+      break;
+    }
+    if (t[0] == "object" && t.size() >= 4 && t[2] == "class") {
+      current = t[1];
+      current_is_field = t[3] == "field";
+      if (t[3] == "array") {
+        DxArray a;
+        for (size_t i = 4; i + 1 < t.size(); ++i) {
+          const std::string where = path + ": object " + current;
+          if (t[i] == "type") a.is_float = t[i + 1] == "float";
+          if (t[i] == "type" && t[i + 1] != "float" && t[i + 1] != "int")
+            fail(path, "object " + current + ": array type '" + t[i + 1] + "' is not supported (float, int)");
+          if (t[i] == "rank") a.rank = int(parse_integer(t[i + 1], where));
+          if (t[i] == "shape") a.shape = int(parse_integer(t[i + 1], where));
+          if (t[i] == "items") a.items = parse_integer(t[i + 1], where);
+          if (t[i] == "data") {
+            if (t[i + 1] == "follows")
+              fail(path, "object " + current + ": inline ('data follows') arrays are not supported");
+            a.offset = parse_integer(t[i + 1], where);
+          }
+        }
+        a.msb = std::find(t.begin(), t.end(), "msb") != t.end();
+        if (std::find(t.begin(), t.end(), "ieee") == t.end() && std::find(t.begin(), t.end(), "binary") == t.end())
+          fail(path, "object " + current + ": only binary (ieee) arrays are supported");
+        if (a.items < 0 || a.shape < 1 || a.shape > 16) fail(path, "object " + current + ": bad items or shape");
+        arrays[current] = a;
+      } else if (current_is_field) {
+        fields[current];
+        field_order.push_back(current);
+      }
+      continue;
+    }
+    if (t[0] == "attribute" && t.size() >= 4 && arrays.count(current)) {
+      if (t[1] == "element type") arrays[current].element_type = t[3];
+      if (t[1] == "dep") arrays[current].dep = t[3];
+      continue;
+    }
+    if (t[0] == "component" && t.size() >= 4 && current_is_field) fields[current].components[t[1]] = t[3];
+  }
+  if (!ended) fail(path, "no 'end' line closing the OpenDX header");
+  // Every array must lie inside the file, used or not: a short file is truncated.
+  for (const auto& [id, a] : arrays) {
+    const size_t bytes = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape) * 4;
+    if (a.offset < 0 || data_start + size_t(a.offset) > n || bytes > n - data_start - size_t(a.offset))
+      fail(path, "object " + id + ": " + std::to_string(bytes) + " bytes at offset " + std::to_string(a.offset) +
+                     " run past the end of the file (truncated file or a header that lies)");
+  }
+
+  // Reads array `id` as floats (ints converted), checking it lies in the file.
+  auto values = [&](const std::string& id) {
+    const auto it = arrays.find(id);
+    if (it == arrays.end()) fail(path, "a field references object " + id + ", which is not an array");
+    const DxArray& a = it->second;
+    const size_t count = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape);  // in the file: checked above
+    std::vector<float> out(count);
+    const char* src = p + data_start + size_t(a.offset);
+    const bool swap = a.msb != (__BYTE_ORDER__ == __ORDER_BIG_ENDIAN__);
+    for (size_t i = 0; i < count; ++i) {
+      char b[4];
+      std::memcpy(b, src + 4 * i, 4);
+      if (swap) {
+        std::swap(b[0], b[3]);
+        std::swap(b[1], b[2]);
+      }
+      if (a.is_float) {
+        std::memcpy(&out[i], b, 4);
+      } else {
+        int32_t v;
+        std::memcpy(&v, b, 4);
+        out[i] = float(v);
+      }
+    }
+    return out;
+  };
+
+  // The mesh: the first field whose connections are tetrahedra.
+  std::string mesh_field;
+  for (const auto& name : field_order) {
+    const auto& c = fields[name].components;
+    if (c.count("positions") && c.count("connections") && arrays.count(c.at("connections")) &&
+        arrays[c.at("connections")].element_type == "tetrahedra") {
+      mesh_field = name;
+      break;
+    }
+  }
+  if (mesh_field.empty()) fail(path, "no field with tetrahedral connections");
+  const auto& mc = fields[mesh_field].components;
+  const DxArray& pa = arrays[mc.at("positions")];
+  const DxArray& ca = arrays[mc.at("connections")];
+  if (pa.shape != 3 || ca.shape != 4 || ca.is_float)
+    fail(path, "positions must be 3-vectors and connections int 4-tuples");
+  auto m = std::make_shared<TetMesh>(path);
+  const std::vector<float> pos_v = values(mc.at("positions"));
+  for (int64_t i = 0; i < pa.items; ++i)
+    m->points.push_back(Vec3(pos_v[size_t(3 * i)], pos_v[size_t(3 * i + 1)], pos_v[size_t(3 * i + 2)]));
+  const std::vector<float> con = values(mc.at("connections"));
+  for (int64_t i = 0; i < ca.items; ++i)
+    m->add_tetrahedron({int32_t(con[size_t(4 * i)]), int32_t(con[size_t(4 * i + 1)]), int32_t(con[size_t(4 * i + 2)]),
+                        int32_t(con[size_t(4 * i + 3)])});
+  // Data of every field defined on the same positions (the same values, even
+  // if stored in another object): scalars as they are, vectors as magnitudes.
+  for (const auto& name : field_order) {
+    const auto& c = fields[name].components;
+    if (!c.count("data") || !c.count("positions")) continue;
+    if (c.at("positions") != mc.at("positions") && values(c.at("positions")) != pos_v) continue;
+    const DxArray& da = arrays[c.at("data")];
+    const std::vector<float> d = values(c.at("data"));
+    const int k = da.rank == 0 ? 1 : da.shape;
+    std::vector<float> f(size_t(da.items));
+    for (int64_t i = 0; i < da.items; ++i) {
+      double s = 0;
+      for (int j = 0; j < k; ++j) s += double(d[size_t(i * k + j)]) * d[size_t(i * k + j)];
+      f[size_t(i)] = k == 1 ? d[size_t(i)] : float(std::sqrt(s));
+    }
+    const bool per_cell = da.dep == "connections";
+    m->fields.push_back({k == 1 ? name : name + "_magnitude", per_cell, std::move(f)});
+  }
+  return m;
+}
+
+}  // namespace optivol

@@ -59,11 +59,6 @@ struct TransferFunctionView {
     o.C = premultiplied ? col : col * o.tau;
     return o;
   }
-
-  OPTIVOL_HD float tau(float v) const {
-    const TfPiece& p = piece[piece_index(v)];
-    return p.tau0 + (v - p.x0) * p.dtau;
-  }
 };
 
 struct TfPoint {

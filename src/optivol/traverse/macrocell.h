@@ -93,11 +93,6 @@ class Macrocells {
     }
   }
   MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
-  size_t empty_count() const {
-    size_t n = 0;
-    for (uint8_t e : m_empty) n += e;
-    return n;
-  }
   size_t size() const { return m_lo.size(); }
 
  private:

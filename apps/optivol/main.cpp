@@ -7,6 +7,7 @@
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
+#include "optivol/io/header_text.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/scene/params.h"
 #include "optivol/scene/scene.h"
@@ -20,13 +21,7 @@ std::vector<float> parse_floats(const std::string& s, char sep, size_t n, const 
   std::stringstream in(s);
   std::string part;
   while (std::getline(in, part, sep)) {
-    try {
-      size_t used = 0;
-      out.push_back(std::stof(part, &used));
-      if (used != part.size()) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
-      fail("command line (" + flag + ")", "'" + s + "' is not a list of numbers");
-    }
+    out.push_back(float(optivol::parse_number(part, "command line (" + flag + ")")));
   }
   if (out.size() != n)
     fail("command line (" + flag + ")", "expected " + std::to_string(n) + " values, got '" + s + "'");
@@ -183,15 +178,8 @@ int main(int argc, char** argv) {
       in.override_origin[key] = flag;
     };
     auto number = [&](const std::string& s, const char* flag) { return parse_floats(s, ',', 1, flag)[0]; };
-    auto integer = [&](const std::string& s, const char* flag) -> long long {
-      try {
-        size_t used = 0;
-        const long long v = std::stoll(s, &used);
-        if (used != s.size()) throw std::invalid_argument(s);
-        return v;
-      } catch (const std::exception&) {
-        fail(std::string("command line (") + flag + ")", "'" + s + "' is not an integer");
-      }
+    auto integer = [&](const std::string& s, const char* flag) {
+      return optivol::parse_integer(s, std::string("command line (") + flag + ")");
     };
     if (!volume.empty()) set("volume", "--volume", volume);
     if (!tf.empty()) set("tf", "--tf", tf);

@@ -15,6 +15,15 @@ std::string trim(const std::string& s) {
   return s.substr(a, b - a + 1);
 }
 
+std::string next_line(const char* p, size_t n, size_t& pos) {
+  size_t eol = pos;
+  while (eol < n && p[eol] != '\n') ++eol;
+  std::string line(p + pos, eol - pos);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  pos = eol < n ? eol + 1 : n;
+  return line;
+}
+
 std::vector<std::string> split_ws(const std::string& s) {
   std::istringstream in(s);
   std::vector<std::string> out;

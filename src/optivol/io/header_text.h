@@ -7,6 +7,9 @@
 namespace optivol {
 
 std::string trim(const std::string& s);
+// The line starting at `pos` in p[0..n) without its '\n' (and a '\r' before
+// it); advances `pos` past it.
+std::string next_line(const char* p, size_t n, size_t& pos);
 std::vector<std::string> split_ws(const std::string& s);
 // Parses a number; throws naming `where` (file and field).
 double parse_number(const std::string& s, const std::string& where);

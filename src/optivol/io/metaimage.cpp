@@ -19,11 +19,7 @@ std::shared_ptr<Volume> read_metaimage(const std::string& path) {
   size_t pos = 0;
   bool have_data_key = false;
   while (pos < n && !have_data_key) {
-    size_t eol = pos;
-    while (eol < n && p[eol] != '\n') ++eol;
-    std::string line(p + pos, eol - pos);
-    pos = eol < n ? eol + 1 : n;
-    line = trim(line);
+    const std::string line = trim(next_line(p, n, pos));
     if (line.empty()) continue;
     const size_t eq = line.find('=');
     if (eq == std::string::npos) fail(path, "malformed MetaImage header line '" + line.substr(0, 60) + "'");

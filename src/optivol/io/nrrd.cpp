@@ -48,11 +48,7 @@ std::shared_ptr<Volume> read_nrrd(const std::string& path) {
   size_t pos = 0;
   bool first = true, blank_found = false;
   while (pos < n) {
-    size_t eol = pos;
-    while (eol < n && p[eol] != '\n') ++eol;
-    std::string line(p + pos, eol - pos);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    pos = eol < n ? eol + 1 : n;
+    const std::string line = next_line(p, n, pos);
     if (first) {
       first = false;
       continue;  // magic line

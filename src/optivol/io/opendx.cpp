@@ -67,10 +67,7 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
   size_t pos = 0, data_start = 0;
   bool ended = false;
   while (pos < n) {
-    size_t eol = pos;
-    while (eol < n && p[eol] != '\n') ++eol;
-    const std::string line(p + pos, eol - pos);
-    pos = eol < n ? eol + 1 : n;
+    const std::string line = next_line(p, n, pos);
     const auto t = tokens(line);
     if (t.empty() || t[0][0] == '#') continue;
     if (t[0] == "end") {

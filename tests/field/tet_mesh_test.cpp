@@ -110,9 +110,9 @@ TEST(TetMesh, MixedHexWedgePyramidSplitsAreConforming) {
   expect_symmetric_adjacency(m);
 }
 
-TEST(TetMesh, PointFieldsReachSplitCentroidsAndCellFieldsExpand) {
-  // A linear field is reproduced exactly at every centroid (the mean of the
-  // cell's points is the field's value at their mean for a linear function).
+TEST(TetMesh, SplitsAddNoPointsAndCellFieldsExpand) {
+  // The minimal split adds no point, so point fields are untouched, and a
+  // per-hexahedron field reaches each of its 6 tets.
   const int n = 2;
   Lattice L{n};
   TetMesh m("fields");
@@ -126,12 +126,14 @@ TEST(TetMesh, PointFieldsReachSplitCentroidsAndCellFieldsExpand) {
   const std::vector<float> per_hex = {0, 1, 2, 3, 4, 5, 6, 7};
   m.fields.push_back({"cell", true, m.expand_cell_field(per_hex)});
   m.finalize();
-  ASSERT_EQ(m.tets.size(), size_t(12 * 8));
+  ASSERT_EQ(m.tets.size(), size_t(6 * 8));
+  ASSERT_EQ(m.points.size(), size_t(27));
   const auto& v = m.fields[0].values;
   ASSERT_EQ(v.size(), m.points.size());
   for (size_t p = 0; p < m.points.size(); ++p)
     EXPECT_NEAR(v[p], 1 + m.points[p].x + 2 * m.points[p].y - 3 * m.points[p].z, 1e-6) << p;
-  EXPECT_EQ(m.fields[1].values[12 * 5 + 3], 5.0f);  // tets 60..71 come from hexahedron 5
+  EXPECT_EQ(m.fields[1].values[6 * 5 + 3], 5.0f);  // tets 30..35 come from hexahedron 5
+  EXPECT_EQ(m.fields[1].values[6 * 5 + 6], 6.0f);
 }
 
 TEST(TetMesh, BadMeshesAreReported) {

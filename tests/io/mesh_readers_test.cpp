@@ -24,10 +24,11 @@ void check_against_reference(const std::string& file, const std::string& ref_fil
   const auto ref = nlohmann::json::parse(read_text_file(data(ref_file)));
   const auto m = read_mesh(data(file));
   const size_t cells = ref["cells"].get<size_t>();
-  // All cells are hexahedra: each becomes 12 tets around one new centroid point.
+  // All cells are hexahedra: each becomes 6 tets (Dompierre's minimal split,
+  // no new points), so disk_out_ref's 7472 become 44,832.
   EXPECT_EQ(m->input_cells(), cells);
-  EXPECT_EQ(m->tets.size(), 12 * cells);
-  EXPECT_EQ(m->points.size(), ref["points"].get<size_t>() + cells);
+  EXPECT_EQ(m->tets.size(), 6 * cells);
+  EXPECT_EQ(m->points.size(), ref["points"].get<size_t>());
   // Conforming split: the boundary is exactly the 2 triangles of each outer quad
   // VTK's surface filter finds; any mismatch of diagonals between neighbours
   // would add boundary faces.
@@ -40,8 +41,7 @@ void check_against_reference(const std::string& file, const std::string& ref_fil
   for (const auto& t : m->tets)
     v += std::fabs(TetMesh::signed_volume(m->points[t[0]], m->points[t[1]], m->points[t[2]], m->points[t[3]]));
   EXPECT_NEAR(v, ref["volume"].get<double>(), 1e-3 * ref["volume"].get<double>());
-  // Every point field with its range (centroid values are means of a cell's
-  // points, so they cannot widen it).
+  // Every point field with its range.
   for (auto it = ref["ranges"].begin(); it != ref["ranges"].end(); ++it) {
     const MeshField* f = nullptr;
     for (const auto& g : m->fields)

@@ -29,49 +29,45 @@ double TetMesh::signed_volume(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
   return (ux * (vy * wz - vz * wy) - uy * (vx * wz - vz * wx) + uz * (vx * wy - vy * wx)) / 6.0;
 }
 
-void TetMesh::add_pyramid(const std::array<int32_t, 5>& v) {
-  std::vector<std::array<int32_t, 3>> base;
-  split_quad(v[0], v[1], v[2], v[3], base);
-  for (const auto& t : base) {
-    tets.push_back({t[0], t[1], t[2], v[4]});
-    m_source_cell.push_back(m_cells);
-  }
-  ++m_cells;
-}
-
-void TetMesh::add_around_centroid(const int32_t* v, int n, const std::vector<std::array<int, 4>>& quads,
-                                  const std::vector<std::array<int, 3>>& tris) {
+void TetMesh::add_cone(const int32_t* v, int n, const std::vector<std::array<int, 4>>& quads,
+                       const std::vector<std::array<int, 3>>& tris) {
   for (int i = 0; i < n; ++i)
     if (v[i] < 0 || size_t(v[i]) >= points.size())
       fail(m_source, "cell " + std::to_string(m_cells) + " references point " + std::to_string(v[i]) +
                          ", but the mesh has " + std::to_string(points.size()) + " points");
-  Vec3 c;
-  Centroid cen{int32_t(points.size()), {}, n};
-  for (int i = 0; i < n; ++i) {
-    c += points[size_t(v[i])];
-    cen.of[size_t(i)] = v[i];
-  }
-  points.push_back(c / float(n));
-  m_centroids.push_back(cen);
-  std::vector<std::array<int32_t, 3>> faces;
-  for (const auto& q : quads) split_quad(v[q[0]], v[q[1]], v[q[2]], v[q[3]], faces);
-  for (const auto& t : tris) faces.push_back({v[t[0]], v[t[1]], v[t[2]]});
-  for (const auto& f : faces) {
-    tets.push_back({f[0], f[1], f[2], cen.point});
+  // Dompierre et al. (1999): cone from the cell's smallest-index point s over
+  // the faces that do not contain it. The faces that do contain s are cut by
+  // the diagonal through s (s is their smallest index), so they are unions of
+  // the cone's side faces and the split reproduces the cell's boundary
+  // triangulation: conforming with neighbours, no Steiner point.
+  int32_t s = v[0];
+  for (int i = 1; i < n; ++i) s = std::min(s, v[i]);
+  std::vector<std::array<int32_t, 3>> far;
+  for (const auto& q : quads)
+    if (v[q[0]] != s && v[q[1]] != s && v[q[2]] != s && v[q[3]] != s)
+      split_quad(v[q[0]], v[q[1]], v[q[2]], v[q[3]], far);
+  for (const auto& t : tris)
+    if (v[t[0]] != s && v[t[1]] != s && v[t[2]] != s) far.push_back({v[t[0]], v[t[1]], v[t[2]]});
+  for (const auto& f : far) {
+    tets.push_back({f[0], f[1], f[2], s});
     m_source_cell.push_back(m_cells);
   }
   ++m_cells;
 }
 
+void TetMesh::add_pyramid(const std::array<int32_t, 5>& v) {
+  // VTK_PYRAMID: base quad 0-3, apex 4.
+  add_cone(v.data(), 5, {{0, 1, 2, 3}}, {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}});
+}
+
 void TetMesh::add_wedge(const std::array<int32_t, 6>& v) {
   // VTK_WEDGE: triangles (0,1,2), (3,4,5); quads (0,1,4,3), (1,2,5,4), (2,0,3,5).
-  add_around_centroid(v.data(), 6, {{0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}}, {{0, 1, 2}, {3, 4, 5}});
+  add_cone(v.data(), 6, {{0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}}, {{0, 1, 2}, {3, 4, 5}});
 }
 
 void TetMesh::add_hexahedron(const std::array<int32_t, 8>& v) {
   // VTK_HEXAHEDRON: bottom 0-3, top 4-7.
-  add_around_centroid(v.data(), 8, {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}},
-                      {});
+  add_cone(v.data(), 8, {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}}, {});
 }
 
 std::vector<float> TetMesh::expand_cell_field(const std::vector<float>& per_input_cell) const {
@@ -92,22 +88,12 @@ void TetMesh::finalize() {
                            std::to_string(np) + " points");
   for (const Vec3& p : points)
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) fail(m_source, "a point is not finite");
-  // Point fields given for the input points get values at the split centroids.
-  const size_t n_input = np - m_centroids.size();
   for (MeshField& f : fields) {
     if (f.per_cell) {
       if (f.values.size() != tets.size())
         fail(m_source, "cell field '" + f.name + "' has " + std::to_string(f.values.size()) + " values for " +
                            std::to_string(tets.size()) + " tets");
       continue;
-    }
-    if (f.values.size() == n_input && n_input != np) {
-      f.values.resize(np);
-      for (const Centroid& c : m_centroids) {
-        double s = 0;
-        for (int i = 0; i < c.n; ++i) s += f.values[size_t(c.of[size_t(i)])];
-        f.values[size_t(c.point)] = float(s / c.n);
-      }
     }
     if (f.values.size() != np)
       fail(m_source, "point field '" + f.name + "' has " + std::to_string(f.values.size()) + " values for " +

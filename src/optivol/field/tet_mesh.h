@@ -2,8 +2,9 @@
 // (four point indices each, either orientation), named point or cell fields,
 // and, after finalize(), face adjacency, boundary faces and a quality count.
 // Hexahedra, wedges and pyramids are split into tetrahedra as they are added,
-// conformingly: every quadrilateral face is cut along the diagonal through
-// its smallest point index, a rule neighbouring cells agree on.
+// conformingly and without new points: every quadrilateral face is cut along
+// the diagonal through its smallest point index, a rule neighbouring cells
+// agree on, and the cell is coned from its smallest-index point.
 #pragma once
 
 #include <array>
@@ -39,10 +40,8 @@ class TetMesh {
     tets.push_back(v);
     m_source_cell.push_back(m_cells++);
   }
-  // VTK vertex order (VTK_PYRAMID, VTK_WEDGE, VTK_HEXAHEDRON). Pyramids become
-  // 2 tets; wedges and hexahedra get a new point at their centroid (cells
-  // values there: the mean of the cell's points) and become one tet per
-  // boundary triangle: 8 and 12.
+  // VTK vertex order (VTK_PYRAMID, VTK_WEDGE, VTK_HEXAHEDRON): 2, 3 and 6
+  // tets (the minimal split of Dompierre et al. 1999 without Steiner points).
   void add_pyramid(const std::array<int32_t, 5>& v);
   void add_wedge(const std::array<int32_t, 6>& v);
   void add_hexahedron(const std::array<int32_t, 8>& v);
@@ -68,21 +67,14 @@ class TetMesh {
   static double signed_volume(Vec3 a, Vec3 b, Vec3 c, Vec3 d);
 
  private:
-  // Adds the centroid of v[0..n) and one tet per boundary triangle of the cell
-  // (its triangles, and its quads cut by the smallest-index diagonal).
-  void add_around_centroid(const int32_t* v, int n, const std::vector<std::array<int, 4>>& quads,
+  // One tet from the smallest-index point of v[0..n) to each boundary triangle
+  // of the cell that does not contain it (quads cut by the smallest-index diagonal).
+  void add_cone(const int32_t* v, int n, const std::vector<std::array<int, 4>>& quads,
                            const std::vector<std::array<int, 3>>& tris);
   std::string m_source;
   std::vector<std::array<int32_t, 4>> m_neighbors;
   std::vector<int32_t> m_source_cell;
   int32_t m_cells = 0;
-  // Centroid points added by splits, with the points they average.
-  struct Centroid {
-    int32_t point;
-    std::array<int32_t, 8> of;
-    int n;
-  };
-  std::vector<Centroid> m_centroids;
   size_t m_boundary_faces = 0;
   size_t m_skipped = 0;
   MeshQuality m_quality;

@@ -70,7 +70,7 @@ class TetMesh {
   // One tet from the smallest-index point of v[0..n) to each boundary triangle
   // of the cell that does not contain it (quads cut by the smallest-index diagonal).
   void add_cone(const int32_t* v, int n, const std::vector<std::array<int, 4>>& quads,
-                           const std::vector<std::array<int, 3>>& tris);
+                const std::vector<std::array<int, 3>>& tris);
   std::string m_source;
   std::vector<std::array<int32_t, 4>> m_neighbors;
   std::vector<int32_t> m_source_cell;

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "optivol/image.h"
 
@@ -16,7 +17,10 @@ struct Camera;
 struct RenderOptions {
   int width = 512;
   int height = 512;
-  std::string scheme = "exact";             // riemann | exact | taylor (survey §2.2–2.3)
+  // Grids: riemann | exact | taylor (survey §2.2–2.3), default exact. Meshes:
+  // constant | linear | preintegrated | gauss | riemann | exact (§2.3–2.5),
+  // default linear. Empty: the default for the data.
+  std::string scheme;
   std::string interpolation = "trilinear";  // trilinear | nearest
   std::string classify = "post";            // post | pre
   std::string order = "front-to-back";      // front-to-back | back-to-front
@@ -30,12 +34,21 @@ struct RenderOptions {
   std::array<float, 3> background{0, 0, 0};
   bool progress = false;  // progress bar on stderr for renders over a second
   bool simd = true;       // CPU packet kernel where it applies (same image within float rounding)
+  // Tetrahedral meshes (issue 3).
+  std::string field;             // point or cell field to render (empty: the first)
+  int gauss_points = 4;          // scheme gauss: Gauss–Legendre nodes per segment
+  int preint_size = 128;         // scheme preintegrated: scalar samples per axis
+  int preint_lengths = 64;       // and length samples
+  std::vector<float> isovalues;  // opaque or semi-transparent isosurfaces, in ray order
+  float iso_opacity = 1.0f;      // opacity of each isosurface
 };
 
 struct RenderStats {
   double seconds = 0;    // render time, loading excluded
   uint64_t samples = 0;  // field samples taken
   uint64_t rays = 0;
+  uint64_t ties = 0;          // meshes: exit-face sign patterns resolved by rounding order
+  uint64_t aborted_rays = 0;  // meshes: rays stopped by the walk's step guard (0 on valid meshes)
   double samples_per_second() const { return seconds > 0 ? double(samples) / seconds : 0; }
 };
 

@@ -50,6 +50,13 @@ struct TransferFunctionView {
     return k;
   }
 
+  // The TF's colour channel at v as given: c (particle) or C (premultiplied).
+  OPTIVOL_HD OPTIVOL_INLINE Rgb color(float v) const {
+    const TfPiece& p = piece[piece_index(v)];
+    const float d = v - p.x0;
+    return Rgb(p.r0 + d * p.dr, p.g0 + d * p.dg, p.b0 + d * p.db);
+  }
+
   OPTIVOL_HD OPTIVOL_INLINE Optical operator()(float v) const {
     const TfPiece& p = piece[piece_index(v)];
     const float d = v - p.x0;

@@ -9,25 +9,13 @@
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
+#include "optivol/render/pick.h"
 
 namespace optivol {
 
-namespace {
-// The enum value named `value` among `choices`; an error naming `key` otherwise.
-template <class E>
-E pick(const std::string& value, const char* key, std::initializer_list<std::pair<const char*, E>> choices) {
-  std::string names;
-  for (const auto& [name, e] : choices) {
-    if (value == name) return e;
-    names += (names.empty() ? "" : " or ") + std::string(name);
-  }
-  fail(key, "unknown " + std::string(key) + " '" + value + "' (expected " + names + ")");
-}
-}  // namespace
-
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   GridFrame f;
-  f.scheme = pick<SchemeId>(o.scheme, "scheme",
+  f.scheme = pick<SchemeId>(o.scheme.empty() ? "exact" : o.scheme, "scheme",
                             {{"riemann", SchemeId::Riemann}, {"exact", SchemeId::Exact}, {"taylor", SchemeId::Taylor}});
   f.interpolation = pick<Interpolation>(o.interpolation, "interpolation",
                                         {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});

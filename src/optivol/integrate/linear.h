@@ -1,0 +1,111 @@
+// survey §2.4: the Williams–Max closed form for optical properties varying
+// linearly along a segment (Williams & Max 1992; stabilised as in Williams,
+// Max & Stein 1998). On a segment of length D, with x = s / D in [0, 1],
+//   tau(x) D = a + (b - a) x      (a, b: optical depths tau_front D, tau_back D)
+//   phi(x)   = a x + (b - a) x^2 / 2,   T = exp(-phi(1)) = exp(-(a + b) / 2)
+//   J0 = integral_0^1 exp(-phi),   J1 = integral_0^1 x exp(-phi).
+// Then, for the premultiplied source C linear in x,
+//   E = D (C_f J0 + (C_b - C_f) J1),
+// and for a particle colour c linear in x (source tau c, eq. 2), by parts,
+//   E = c_f - c_b T + (c_b - c_f) J0.
+// J0 and J1 are evaluated in double precision in three regimes so that none
+// loses more than a few digits (the tests sweep a, b over 1e-6 .. 1e3):
+//  - thin, max(a, b) <= 1/4: a series in Delta = b - a over the moments
+//    M_j(a) = integral_0^1 x^j exp(-a x), all terms bounded (|Delta| <= 1/4);
+//  - near-constant, |Delta| < 1e-3: the same series, three terms;
+//  - otherwise the completed square, J0 = (2/r) (G(u0) - T G(u1)) with
+//    r = sqrt(2 |Delta|), u = a / r, b / r and G = G+ (Delta > 0) or G-
+//    (Delta < 0) of math/special.h; both terms are positive with T < 0.89, so
+//    the difference keeps all but one digit; J1 = (1 - T - a J0) / Delta from
+//    integral_0^1 (a + Delta x) exp(-phi) = 1 - T.
+#pragma once
+
+#include <cmath>
+
+#include "optivol/core/hd.h"
+#include "optivol/math/special.h"
+
+namespace optivol {
+
+struct LinearMoments {
+  double J0 = 1, J1 = 0.5, T = 1;
+};
+
+namespace detail {
+// J_k = sum_n (-Delta/2)^n / n! M_{k + 2n}(a), k = 0, 1, with n < terms.
+// Moments by downward recurrence M_{j-1} = (a M_j + exp(-a)) / j, stable for
+// a <= j, started from M_K = exp(-a) sum_i a^i K! / (K + 1 + i)!; or, for
+// a >= 1 (near-constant regime only, K <= 5), upward from M_0 = (1 - e^-a)/a,
+// M_j = (j M_{j-1} - e^-a) / a, which amplifies rounding by at most 5!.
+template <int kTerms>
+OPTIVOL_HD inline void delta_series(double a, double delta, LinearMoments& m) {
+  constexpr int K = 2 * kTerms - 1;
+  double M[K + 1];
+  const double ea = std::exp(-a);
+  if (a < 1.0) {
+    double term = 1.0 / double(K + 1), sum = term;
+    for (int i = 1; i < 40 && term > 1e-18 * sum; ++i) {
+      term *= a / double(K + 1 + i);
+      sum += term;
+    }
+    M[K] = ea * sum;
+    for (int j = K; j > 0; --j) M[j - 1] = (a * M[j] + ea) / double(j);
+  } else {
+    M[0] = -std::expm1(-a) / a;
+    for (int j = 1; j <= K; ++j) M[j] = (double(j) * M[j - 1] - ea) / a;
+  }
+  double c = 1.0, J0 = 0.0, J1 = 0.0;
+  const double q = -0.5 * delta;
+  for (int n = 0; n < kTerms; ++n) {
+    J0 += c * M[2 * n];
+    J1 += c * M[2 * n + 1];
+    c *= q / double(n + 1);
+  }
+  m.J0 = J0;
+  m.J1 = J1;
+}
+}  // namespace detail
+
+// a, b >= 0: optical depths tau D at the front and back of the segment.
+OPTIVOL_HD inline LinearMoments linear_moments(double a, double b) {
+  LinearMoments m;
+  const double delta = b - a;
+  m.T = std::exp(-0.5 * (a + b));
+  if (a <= 0.25 && b <= 0.25) {
+    // |Delta/2| <= 1/8: the n-th term is below 8^-n / n!, 2e-16 at n = 10.
+    detail::delta_series<11>(a, delta, m);
+  } else if (std::fabs(delta) < 1e-3) {
+    // |Delta/2|^3 / 3! < 2e-11 relative: three terms.
+    detail::delta_series<3>(a, delta, m);
+  } else {
+    const double r = std::sqrt(2.0 * std::fabs(delta));
+    const double u0 = a / r, u1 = b / r;
+    const double g0 = delta > 0 ? half_sqrt_pi_erfcx(u0) : dawson(u0);
+    const double g1 = delta > 0 ? half_sqrt_pi_erfcx(u1) : dawson(u1);
+    m.J0 = (2.0 / r) * (g0 - m.T * g1);
+    m.J1 = (-std::expm1(-0.5 * (a + b)) - a * m.J0) / delta;
+  }
+  return m;
+}
+
+// Radiance and transmittance of one segment with tau and the colour linear
+// along it (end values at the front and back). `premultiplied`: the colour is
+// C (source term), else the particle colour c with source tau c.
+struct LinearSegmentResult {
+  double E[3];
+  double T;
+};
+
+OPTIVOL_HD inline LinearSegmentResult williams_max(double D, double tau_f, double tau_b, const float* col_f,
+                                                   const float* col_b, bool premultiplied) {
+  const LinearMoments m = linear_moments(tau_f * D, tau_b * D);
+  LinearSegmentResult r;
+  r.T = m.T;
+  for (int c = 0; c < 3; ++c) {
+    const double f = col_f[c], b = col_b[c];
+    r.E[c] = premultiplied ? D * (f * m.J0 + (b - f) * m.J1) : f - b * m.T + (b - f) * m.J0;
+  }
+  return r;
+}
+
+}  // namespace optivol

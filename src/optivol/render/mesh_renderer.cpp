@@ -1,0 +1,300 @@
+#include "optivol/render/mesh_renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "optivol/backend/cpu/parallel.h"
+#include "optivol/error.h"
+#include "optivol/render/pick.h"
+#include "optivol/util/progress.h"
+
+namespace optivol {
+
+namespace {
+constexpr int kTile = 16;
+
+// Gauss–Legendre nodes and weights on [0, 1] by Newton's iteration on P_n
+// (to double precision in a few steps from the Chebyshev-like start).
+void gauss_legendre(int n, double* x, double* w) {
+  for (int i = 0; i < n; ++i) {
+    double z = std::cos(3.14159265358979323846 * (i + 0.75) / (n + 0.5)), dp = 1;
+    for (int it = 0; it < 100; ++it) {
+      double p0 = 1, p1 = z;
+      for (int k = 2; k <= n; ++k) {
+        const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = p2;
+      }
+      dp = n * (z * p1 - p0) / (z * z - 1);
+      const double dz = p1 / dp;
+      z -= dz;
+      if (std::fabs(dz) < 1e-16) break;
+    }
+    double p0 = 1, p1 = z;
+    for (int k = 2; k <= n; ++k) {
+      const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+      p0 = p1;
+      p1 = p2;
+    }
+    dp = n * (z * p1 - p0) / (z * z - 1);
+    x[i] = 0.5 * (1 - z);
+    w[i] = 1.0 / ((1 - z * z) * dp * dp);  // 2 / ((1 - z^2) P'^2), halved for [0, 1]
+  }
+}
+
+template <class Fn>
+void with_mesh_scheme(MeshScheme s, Fn&& fn) {
+  switch (s) {
+    case MeshScheme::Constant: fn(std::integral_constant<MeshScheme, MeshScheme::Constant>{}); break;
+    case MeshScheme::Linear: fn(std::integral_constant<MeshScheme, MeshScheme::Linear>{}); break;
+    case MeshScheme::Preintegrated: fn(std::integral_constant<MeshScheme, MeshScheme::Preintegrated>{}); break;
+    case MeshScheme::Gauss: fn(std::integral_constant<MeshScheme, MeshScheme::Gauss>{}); break;
+    case MeshScheme::Riemann: fn(std::integral_constant<MeshScheme, MeshScheme::Riemann>{}); break;
+    case MeshScheme::Exact: fn(std::integral_constant<MeshScheme, MeshScheme::Exact>{}); break;
+  }
+}
+}  // namespace
+
+MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m_mesh(std::move(mesh)) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const TetMesh& m = *m_mesh;
+  if (m.tets.empty()) fail(m.source(), "the mesh has no tetrahedra to render");
+  if (m.neighbors().size() != m.tets.size()) fail(m.source(), "the mesh was not finalized (no adjacency)");
+  const size_t nt = m.tets.size();
+  m_tets.resize(nt);
+  std::vector<double> edge_sum(nt);
+  std::vector<float> edge_max(nt);
+  parallel_for((nt + 4095) / 4096, threads, [&](size_t blk) {
+    for (size_t t = blk * 4096; t < std::min(nt, (blk + 1) * 4096); ++t) {
+      TetRecord& r = m_tets[t];
+      for (int k = 0; k < 4; ++k) {
+        r.v[k] = m.tets[t][size_t(k)];
+        r.nb[k] = m.neighbors()[t][size_t(k)];
+      }
+      double s = 0;
+      float mx = 0;
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) {
+          const float l = length(m.points[size_t(r.v[a])] - m.points[size_t(r.v[b])]);
+          s += l;
+          mx = std::max(mx, l);
+        }
+      edge_sum[t] = s / 6;
+      edge_max[t] = mx;
+    }
+  });
+  double mean = 0;
+  for (size_t t = 0; t < nt; ++t) {
+    mean += edge_sum[t];
+    m_l_max = std::max(m_l_max, edge_max[t]);
+  }
+  m_l_mean = float(mean / double(nt));
+  // Boundary faces, ordered so that (b - a) x (c - a) points to the tet's
+  // fourth point: a ray entering the tet through the face then has all three
+  // edge products positive (traverse/tet_walk.h).
+  std::vector<BoundaryFace> faces;
+  faces.reserve(m.boundary_faces());
+  for (size_t t = 0; t < nt; ++t)
+    for (int i = 0; i < 4; ++i) {
+      if (m_tets[t].nb[i] >= 0) continue;
+      BoundaryFace f;
+      for (int j = 0, k = 0; j < 4; ++j)
+        if (j != i) f.v[k++] = m_tets[t].v[j];
+      f.tet = int32_t(t);
+      const Vec3 a = m.points[size_t(f.v[0])], b = m.points[size_t(f.v[1])], c = m.points[size_t(f.v[2])];
+      if (TetMesh::signed_volume(a, b, c, m.points[size_t(m_tets[t].v[i])]) < 0) std::swap(f.v[1], f.v[2]);
+      faces.push_back(f);
+    }
+  m_bvh = build_boundary_bvh(std::move(faces), m.points);
+  Vec3 lo(FLT_MAX), hi(-FLT_MAX);
+  for (const Vec3& p : m.points) lo = vmin(lo, p), hi = vmax(hi, p);
+  m_bounds = {lo, hi};
+  m_setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+size_t MeshRenderer::bytes() const {
+  return m_tets.size() * sizeof(TetRecord) + m_mesh->points.size() * sizeof(MeshPoint) +
+         m_bvh.faces.size() * sizeof(BoundaryFace) + m_bvh.nodes.size() * sizeof(BvhNode);
+}
+
+const MeshRenderer::FieldData& MeshRenderer::field(const std::string& name) const {
+  const TetMesh& m = *m_mesh;
+  if (m.fields.empty()) fail(m.source(), "the mesh has no point or cell field to render");
+  const MeshField* f = nullptr;
+  if (name.empty()) {
+    f = &m.fields.front();
+  } else {
+    for (const MeshField& g : m.fields)
+      if (g.name == name) f = &g;
+    if (!f) {
+      std::string known;
+      for (const MeshField& g : m.fields) known += (known.empty() ? "" : ", ") + g.name;
+      fail(m.source(), "no field '" + name + "' (fields: " + known + ")");
+    }
+  }
+  if (m_field && m_field->name == f->name) return *m_field;
+  auto d = std::make_unique<FieldData>();
+  d->name = f->name;
+  d->per_cell = f->per_cell;
+  d->points.resize(m.points.size());
+  for (size_t i = 0; i < m.points.size(); ++i) {
+    const Vec3 p = m.points[i];
+    d->points[i] = {p.x, p.y, p.z, f->per_cell ? 0.0f : f->values[i]};
+  }
+  if (f->per_cell) d->cell = f->values.data();
+  const auto [lo, hi] = std::minmax_element(f->values.begin(), f->values.end());
+  d->lo = *lo;
+  d->hi = *hi;
+  m_field = std::move(d);
+  return *m_field;
+}
+
+TetMeshView MeshRenderer::view(const std::string& name) const {
+  const FieldData& f = field(name);
+  TetMeshView v;
+  v.tets = m_tets.data();
+  v.points = f.points.data();
+  v.cell_scalar = f.cell;
+  v.faces = m_bvh.faces.data();
+  v.nodes = m_bvh.nodes.empty() ? nullptr : m_bvh.nodes.data();
+  v.ntets = int32_t(m_tets.size());
+  v.max_steps = int32_t(std::min<size_t>(m_tets.size() + 1024, size_t(INT32_MAX)));
+  return v;
+}
+
+MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
+  MeshFrame f;
+  f.scheme = pick<MeshScheme>(o.scheme.empty() ? "linear" : o.scheme, "scheme",
+                              {{"constant", MeshScheme::Constant},
+                               {"linear", MeshScheme::Linear},
+                               {"preintegrated", MeshScheme::Preintegrated},
+                               {"gauss", MeshScheme::Gauss},
+                               {"riemann", MeshScheme::Riemann},
+                               {"exact", MeshScheme::Exact}});
+  if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
+    fail("size", "image size must be between 1x1 and 65536x65536");
+  if (o.order != "front-to-back")
+    fail("order", "meshes are ray cast front to back; order '" + o.order + "' applies to grids");
+  if (o.classify != "post") fail("classify", "meshes interpolate the scalar (post-classification) only");
+  if (o.interpolation != "trilinear")
+    fail("interpolation", "meshes interpolate linearly inside each tet; '" + o.interpolation + "' applies to grids");
+  if (o.samples != 1) fail("samples", "meshes are integrated without sampling noise: samples must be 1");
+  if (!(o.ert_threshold >= 0 && o.ert_threshold < 1)) fail("ert_threshold", "must be in [0, 1)");
+  if (o.gauss_points < 1 || o.gauss_points > 16) fail("gauss_points", "must be in [1, 16]");
+  if (!std::isfinite(o.step) || o.step < 0) fail("step", "step must be finite and >= 0");
+  f.substep = o.step > 0 ? o.step : 0.25f * m_l_mean;
+  if (f.scheme == MeshScheme::Riemann || f.scheme == MeshScheme::Exact) {
+    const float diag = length(m_bounds.hi - m_bounds.lo);
+    if (diag / f.substep > 1e7f)
+      fail("step", "step " + std::to_string(f.substep) + " is absurdly small for this mesh (over 1e7 per ray)");
+  }
+  for (float c : o.background)
+    if (!std::isfinite(c) || c < 0) fail("background", "background colour must be finite and >= 0");
+  if (o.isovalues.size() > 8) fail("isovalues", "at most 8 isovalues");
+  for (float v : o.isovalues)
+    if (!std::isfinite(v)) fail("isovalues", "isovalues must be finite");
+  if (!(o.iso_opacity >= 0 && o.iso_opacity <= 1)) fail("iso_opacity", "must be in [0, 1]");
+  if (o.threads < 0) fail("threads", "threads must be >= 0");
+  f.width = o.width;
+  f.height = o.height;
+  f.threads = o.threads;
+  f.gauss_n = o.gauss_points;
+  f.preint_n = o.preint_size;
+  f.preint_nl = o.preint_lengths;
+  f.ert_threshold = o.ert_threshold;
+  f.background = Rgb(o.background[0], o.background[1], o.background[2]);
+  f.iso = o.isovalues;
+  f.iso_opacity = o.iso_opacity;
+  f.progress = o.progress;
+  return f;
+}
+
+Image MeshRenderer::render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                           RenderStats* stats) const {
+  Image img;
+  render_into(img, tf, camera, options, stats);
+  return img;
+}
+
+void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
+                               const RenderOptions& options, RenderStats* stats) const {
+  const MeshFrame f = decode(options);
+  const CameraView cam = camera.view();
+  std::lock_guard<std::mutex> lock(m_mutex);
+  const auto t0 = std::chrono::steady_clock::now();
+  const TetMeshView mesh = view(options.field);
+  const FieldData& fd = field(options.field);
+
+  MeshOptics optics;
+  optics.tf = tf.view();
+  optics.substep = f.substep;
+  optics.gauss_n = f.gauss_n;
+  gauss_legendre(f.gauss_n, optics.gauss_x, optics.gauss_w);
+  optics.iso = f.iso.data();
+  optics.niso = int32_t(f.iso.size());
+  optics.iso_opacity = f.iso_opacity;
+  if (f.scheme == MeshScheme::Preintegrated) {
+    if (!m_pre.table || m_pre.points != tf.points() || m_pre.premultiplied != tf.premultiplied() ||
+        m_pre.field != fd.name || m_pre.n != f.preint_n || m_pre.nl != f.preint_nl) {
+      m_pre.table =
+          std::make_unique<PreintegrationTable>(tf, fd.lo, fd.hi, m_l_max, f.preint_n, f.preint_nl, f.threads);
+      m_pre.points = tf.points();
+      m_pre.premultiplied = tf.premultiplied();
+      m_pre.field = fd.name;
+      m_pre.n = f.preint_n;
+      m_pre.nl = f.preint_nl;
+    }
+    optics.pre = m_pre.table->view();
+  }
+
+  if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
+  const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
+  struct TileStats {
+    uint64_t segments = 0, ties = 0, aborted = 0;
+  };
+  std::vector<TileStats> ts(size_t(tx) * size_t(ty));
+  Progress progress(ts.size(), f.progress);
+  const float thr = f.ert_threshold;
+  with_mesh_scheme(f.scheme, [&](auto tag) {
+    constexpr MeshScheme S = decltype(tag)::value;
+    parallel_for(ts.size(), f.threads, [&](size_t tile) {
+      const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
+      const int x1 = std::min(x0 + kTile, f.width), y1 = std::min(y0 + kTile, f.height);
+      TileStats s;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const Ray ray = cam.ray(x, y, f.width, f.height);
+          Accum a;
+          const WalkStats w = walk_mesh(mesh, ray, [&](float ta, float tb, float fa, float fb, int32_t) {
+            mesh_segment_iso<S>(optics, tb - ta, fa, fb, a);
+            return !(a.T < thr);
+          });
+          s.segments += w.segments;
+          s.ties += w.ties;
+          s.aborted += w.aborted ? 1 : 0;
+          float* p = img.pixel(x, y);
+          const Rgb L = a.L + f.background * a.T;
+          p[0] = L.x;
+          p[1] = L.y;
+          p[2] = L.z;
+          p[3] = 1.0f - a.T;
+        }
+      ts[tile] = s;
+      progress.add(1);
+    });
+  });
+  const auto t1 = std::chrono::steady_clock::now();
+  if (stats) {
+    *stats = {};
+    stats->seconds = std::chrono::duration<double>(t1 - t0).count();
+    for (const TileStats& s : ts) {
+      stats->samples += s.segments;
+      stats->ties += s.ties;
+      stats->aborted_rays += s.aborted;
+    }
+    stats->rays = uint64_t(f.width) * uint64_t(f.height);
+  }
+}
+
+}  // namespace optivol

@@ -1,0 +1,202 @@
+// Segment schemes for tetrahedral meshes (survey §2.3–2.5). Inside a linear
+// tet the scalar f varies linearly along a ray segment, from f0 at its front to
+// f1 at its back over length D; each scheme composites that segment into the
+// accumulator front to back:
+//  - constant:      Iteration B with the mean of the end optical properties;
+//  - linear:        Williams–Max closed form, exact for a piecewise-linear TF:
+//                   the segment is cut at the TF's breakpoints, where tau and
+//                   the colour are linear along each piece (Williams, Max & Stein);
+//  - preintegrated: the Röttger–Kraus–Ertl table (f_front, f_back, D);
+//  - gauss:         n-point Gauss–Legendre for the emission integral, with the
+//                   optical depth to each node by the same rule on [0, x_i];
+//  - riemann/exact: Iteration A / B on sub-steps no longer than `substep`.
+// Isosurfaces: the exact crossing of each isovalue on the linear segment cuts
+// it, and a surface of opacity iso_opacity in the TF colour at the isovalue is
+// composited there.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "optivol/integrate/exact.h"
+#include "optivol/integrate/linear.h"
+#include "optivol/integrate/riemann.h"
+#include "optivol/optics/transfer_function.h"
+#include "optivol/render/composite.h"
+
+namespace optivol {
+
+enum class MeshScheme { Constant, Linear, Preintegrated, Gauss, Riemann, Exact };
+
+// The pre-integration table: for scalar samples i, j (front, back) and length
+// samples l, entry (E rgb, T) at ((i * n + j) * nl + l) * 4.
+struct PreintegratedView {
+  const float* data = nullptr;
+  int32_t n = 0, nl = 0;
+  float f_lo = 0, inv_df = 0;   // (n - 1) / (f_hi - f_lo)
+  float l_max = 0, inv_dl = 0;  // (nl - 1) / l_max
+
+  // Trilinear in (f_front, f_back, D), D <= l_max; scalars clamp to the range.
+  OPTIVOL_HD inline SegmentResult lookup(float ff, float fb, float D) const {
+    auto coord = [](float u, int32_t m, int32_t& i0, float& w) {
+      u = u < 0.0f ? 0.0f : (u > float(m - 1) ? float(m - 1) : u);
+      i0 = int32_t(u);
+      if (i0 > m - 2) i0 = m - 2;
+      w = u - float(i0);
+    };
+    int32_t i, j, l;
+    float wi, wj, wl;
+    coord((ff - f_lo) * inv_df, n, i, wi);
+    coord((fb - f_lo) * inv_df, n, j, wj);
+    coord(D * inv_dl, nl, l, wl);
+    float acc[4] = {0, 0, 0, 0};
+    for (int di = 0; di < 2; ++di)
+      for (int dj = 0; dj < 2; ++dj) {
+        const float w2 = (di ? wi : 1.0f - wi) * (dj ? wj : 1.0f - wj);
+        const float* p = data + ((size_t(i + di) * size_t(n) + size_t(j + dj)) * size_t(nl) + size_t(l)) * 4;
+        for (int c = 0; c < 4; ++c) acc[c] += w2 * ((1.0f - wl) * p[c] + wl * p[4 + c]);
+      }
+    return {Rgb(acc[0], acc[1], acc[2]), acc[3]};
+  }
+};
+
+struct MeshOptics {
+  TransferFunctionView tf;
+  float substep = 0;  // riemann / exact
+  int32_t gauss_n = 0;
+  double gauss_x[16] = {}, gauss_w[16] = {};  // nodes and weights on [0, 1]
+  PreintegratedView pre;
+  const float* iso = nullptr;  // isovalues
+  int32_t niso = 0;
+  float iso_opacity = 1;
+};
+
+OPTIVOL_HD OPTIVOL_INLINE void composite(Accum& a, Rgb E, float T) {
+  a.L += E * a.T;
+  a.T *= T;
+}
+
+// The linear scheme on one segment: cut at the TF breakpoints between f0 and
+// f1, each piece by the Williams–Max closed form.
+OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, float f0, float f1, Accum& a) {
+  if (!(D > 0.0f)) return;
+  auto piece = [&](int32_t k, float fa, float fb, float len) {
+    if (!(len > 0.0f)) return;
+    const TfPiece& p = tf.piece[k];
+    const float da = fa - p.x0, db = fb - p.x0;
+    const float ta = fmaxf(0.0f, p.tau0 + da * p.dtau), tb = fmaxf(0.0f, p.tau0 + db * p.dtau);
+    const float ca[3] = {p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db};
+    const float cb[3] = {p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db};
+    const LinearSegmentResult r = williams_max(len, ta, tb, ca, cb, tf.premultiplied);
+    composite(a, Rgb(float(r.E[0]), float(r.E[1]), float(r.E[2])), float(r.T));
+  };
+  const int32_t k0 = tf.piece_index(f0), k1 = tf.piece_index(f1);
+  if (k0 == k1) {
+    piece(k0, f0, f1, D);
+    return;
+  }
+  // Piece k covers [x[k-1], x[k]); the crossings are the breakpoints between.
+  const float inv = 1.0f / (f1 - f0);
+  float s_prev = 0.0f, f_prev = f0;
+  const int32_t step = k1 > k0 ? 1 : -1;
+  for (int32_t k = k0; k != k1; k += step) {
+    const float xb = step > 0 ? tf.x[k] : tf.x[k - 1];
+    const float s = (xb - f0) * inv;
+    piece(k, f_prev, xb, (s - s_prev) * D);
+    s_prev = s;
+    f_prev = xb;
+  }
+  piece(k1, f_prev, f1, (1.0f - s_prev) * D);
+}
+
+template <MeshScheme S>
+OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, float f1, Accum& a) {
+  if (!(D > 0.0f)) return;
+  const TransferFunctionView& tf = m.tf;
+  if constexpr (S == MeshScheme::Linear) {
+    linear_segment(tf, D, f0, f1, a);
+  } else if constexpr (S == MeshScheme::Constant) {
+    const SegmentResult r = Exact::integrate({D, f0, f1, tf(f0), tf(f1)});
+    composite(a, r.E, r.T);
+  } else if constexpr (S == MeshScheme::Riemann || S == MeshScheme::Exact) {
+    const float fn = ceilf(D / m.substep);
+    const int32_t n = fn < 1.0f ? 1 : (fn > 1e6f ? 1000000 : int32_t(fn));
+    const float h = D / float(n), df = (f1 - f0) / float(n);
+    Optical front = tf(f0);
+    for (int32_t i = 1; i <= n; ++i) {
+      const float fb = i == n ? f1 : f0 + df * float(i);
+      const Optical back = tf(fb);
+      const Segment seg{h, fb - df, fb, front, back};
+      const SegmentResult r = S == MeshScheme::Riemann ? Riemann::integrate(seg) : Exact::integrate(seg);
+      composite(a, r.E, r.T);
+      front = back;
+    }
+  } else if constexpr (S == MeshScheme::Gauss) {
+    // E = D sum_i w_i C(x_i) exp(-phi(x_i)), phi(x) = x D sum_j w_j tau(x x_j):
+    // exact for polynomial integrands of degree 2n - 1.
+    const float df = f1 - f0;
+    double depth = 0.0;
+    for (int32_t j = 0; j < m.gauss_n; ++j) depth += m.gauss_w[j] * double(tf(f0 + df * float(m.gauss_x[j])).tau);
+    double E[3] = {0, 0, 0};
+    for (int32_t i = 0; i < m.gauss_n; ++i) {
+      const double xi = m.gauss_x[i];
+      double phi = 0.0;
+      for (int32_t j = 0; j < m.gauss_n; ++j) phi += m.gauss_w[j] * double(tf(f0 + df * float(xi * m.gauss_x[j])).tau);
+      const Optical o = tf(f0 + df * float(xi));
+      const double w = m.gauss_w[i] * std::exp(-xi * double(D) * phi);
+      E[0] += w * double(o.C.x);
+      E[1] += w * double(o.C.y);
+      E[2] += w * double(o.C.z);
+    }
+    composite(a, Rgb(float(E[0] * D), float(E[1] * D), float(E[2] * D)), float(std::exp(-double(D) * depth)));
+  } else if constexpr (S == MeshScheme::Preintegrated) {
+    // Segments longer than the table's range are cut into equal pieces.
+    const float fn = ceilf(D / m.pre.l_max);
+    const int32_t n = fn < 1.0f ? 1 : int32_t(fn);
+    const float h = D / float(n), df = (f1 - f0) / float(n);
+    for (int32_t i = 0; i < n; ++i) {
+      const float fa = f0 + df * float(i), fb = i + 1 == n ? f1 : fa + df;
+      const SegmentResult r = m.pre.lookup(fa, fb, h);
+      composite(a, r.E, r.T);
+    }
+  }
+}
+
+// One tet segment with isosurfaces: cut at each isovalue crossing, in ray
+// order. A crossing belongs to the segment where (f >= v) changes, so a
+// crossing exactly at a shared face is composited once.
+template <MeshScheme S>
+OPTIVOL_HD inline void mesh_segment_iso(const MeshOptics& m, float D, float f0, float f1, Accum& a) {
+  if (m.niso == 0) {
+    mesh_segment<S>(m, D, f0, f1, a);
+    return;
+  }
+  float xs[8];
+  float vs[8];
+  int32_t nx = 0;
+  for (int32_t k = 0; k < m.niso && nx < 8; ++k) {
+    const float v = m.iso[k];
+    if ((f0 >= v) == (f1 >= v)) continue;
+    float x = (v - f0) / (f1 - f0);
+    x = x < 0.0f ? 0.0f : (x > 1.0f ? 1.0f : x);
+    int32_t i = nx++;
+    while (i > 0 && xs[i - 1] > x) {
+      xs[i] = xs[i - 1];
+      vs[i] = vs[i - 1];
+      --i;
+    }
+    xs[i] = x;
+    vs[i] = v;
+  }
+  float x_prev = 0.0f, f_prev = f0;
+  for (int32_t i = 0; i < nx; ++i) {
+    mesh_segment<S>(m, (xs[i] - x_prev) * D, f_prev, vs[i], a);
+    const Rgb c = m.tf.color(vs[i]);
+    composite(a, c * m.iso_opacity, 1.0f - m.iso_opacity);
+    x_prev = xs[i];
+    f_prev = vs[i];
+  }
+  mesh_segment<S>(m, (1.0f - x_prev) * D, f_prev, f1, a);
+}
+
+}  // namespace optivol

@@ -1,0 +1,23 @@
+// Decoding of named options into enums, shared by the renderers.
+#pragma once
+
+#include <initializer_list>
+#include <string>
+#include <utility>
+
+#include "optivol/error.h"
+
+namespace optivol {
+
+// The enum value named `value` among `choices`; an error naming `key` otherwise.
+template <class E>
+E pick(const std::string& value, const char* key, std::initializer_list<std::pair<const char*, E>> choices) {
+  std::string names;
+  for (const auto& [name, e] : choices) {
+    if (value == name) return e;
+    names += (names.empty() ? "" : " or ") + std::string(name);
+  }
+  fail(key, "unknown " + std::string(key) + " '" + value + "' (expected " + names + ")");
+}
+
+}  // namespace optivol

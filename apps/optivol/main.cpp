@@ -9,6 +9,7 @@
 #include "optivol/io/formats.h"
 #include "optivol/io/header_text.h"
 #include "optivol/render/grid_renderer.h"
+#include "optivol/render/mesh_renderer.h"
 #include "optivol/scene/params.h"
 #include "optivol/scene/scene.h"
 
@@ -119,7 +120,7 @@ int main(int argc, char** argv) {
 
   auto* render = app.add_subcommand("render", "render a volume to an image");
   std::string scene_path, volume, tf, camera, scheme, step, size, background, samples, seed, threads, classify,
-      interpolation, order, ert, output, tf_unit;
+      interpolation, order, ert, output, tf_unit, field, gauss_points, preint_size, preint_lengths, iso, iso_opacity;
   int repeat = 1;
   bool stats = false, quiet = false, no_jitter = false, no_skip = false, no_simd = false;
   render->add_option("scene", scene_path, "scene file (JSON); flags override its keys")->check(CLI::ExistingFile);
@@ -127,7 +128,15 @@ int main(int argc, char** argv) {
   render->add_option("--tf", tf, "transfer function file");
   render->add_option("--tf-unit-distance", tf_unit, "unit distance for ParaView opacity");
   render->add_option("--camera", camera, "camera file");
-  render->add_option("--scheme", scheme, "riemann | exact | taylor");
+  render->add_option("--scheme", scheme,
+                     "grids: riemann | exact | taylor; meshes: constant | linear | preintegrated | gauss | riemann | "
+                     "exact");
+  render->add_option("--field", field, "meshes: point or cell field to render (default: the first)");
+  render->add_option("--gauss-points", gauss_points, "scheme gauss: nodes per segment (1-16)");
+  render->add_option("--preint-size", preint_size, "scheme preintegrated: scalar samples per table axis");
+  render->add_option("--preint-lengths", preint_lengths, "scheme preintegrated: length samples");
+  render->add_option("--iso", iso, "meshes: isovalues, comma-separated");
+  render->add_option("--iso-opacity", iso_opacity, "opacity of each isosurface (default 1)");
   render->add_option("--step", step, "step in world units");
   render->add_option("--size", size, "WxH");
   render->add_option("--background", background, "R,G,B (linear)");
@@ -207,21 +216,43 @@ int main(int argc, char** argv) {
     if (no_skip) set("empty_space_skipping", "--no-skip", false);
     if (no_simd) set("simd", "--no-simd", false);
     if (!output.empty()) set("output", "-o", output);
+    if (!field.empty()) set("field", "--field", field);
+    if (!gauss_points.empty()) set("gauss_points", "--gauss-points", integer(gauss_points, "--gauss-points"));
+    if (!preint_size.empty()) set("preint_size", "--preint-size", integer(preint_size, "--preint-size"));
+    if (!preint_lengths.empty()) set("preint_lengths", "--preint-lengths", integer(preint_lengths, "--preint-lengths"));
+    if (!iso_opacity.empty()) set("iso_opacity", "--iso-opacity", number(iso_opacity, "--iso-opacity"));
+    if (!iso.empty()) {
+      const size_t n = size_t(std::count(iso.begin(), iso.end(), ',')) + 1;
+      nlohmann::json a = nlohmann::json::array();
+      for (float v : parse_floats(iso, ',', n, "--iso")) a.push_back(v);
+      set("isovalues", "--iso", a);
+    }
 
     optivol::Scene s = optivol::load_scene(in);
     if (s.output.empty()) fail("command line", "no output image given (-o OUT.png or key 'output')");
     // Check the output format before spending time on the render.
     optivol::FormatRegistry::instance().image_format_for(s.output);
     s.options.progress = !quiet;
-    // One renderer for all frames: per-volume preparation (macrocell ranges) is
-    // done once, as an interactive viewer would.
-    const optivol::GridRenderer renderer(s.volume, s.options.threads);
+    // One renderer for all frames: per-volume preparation (macrocell ranges;
+    // for meshes the tet records and the boundary BVH) is done once, as an
+    // interactive viewer would.
     optivol::RenderStats st;
     std::vector<double> times;
     optivol::Image img;
-    for (int i = 0; i < repeat; ++i) {
-      renderer.render_into(img, s.tf, s.camera, s.options, &st);
-      times.push_back(st.seconds);
+    double setup = 0;
+    if (s.mesh) {
+      const optivol::MeshRenderer renderer(s.mesh, s.options.threads);
+      setup = renderer.setup_seconds();
+      for (int i = 0; i < repeat; ++i) {
+        renderer.render_into(img, s.tf, s.camera, s.options, &st);
+        times.push_back(st.seconds);
+      }
+    } else {
+      const optivol::GridRenderer renderer(s.volume, s.options.threads);
+      for (int i = 0; i < repeat; ++i) {
+        renderer.render_into(img, s.tf, s.camera, s.options, &st);
+        times.push_back(st.seconds);
+      }
     }
     optivol::write_image(img, s.output);
     if (stats) {
@@ -229,10 +260,10 @@ int main(int argc, char** argv) {
       std::sort(sorted.begin(), sorted.end());
       const double median = sorted[sorted.size() / 2];
       std::printf(
-          "{\"seconds\": %.6f, \"first_seconds\": %.6f, \"frames\": %d, \"samples\": %llu, \"rays\": %llu, "
-          "\"samples_per_second\": %.6g}\n",
-          median, times.front(), repeat, (unsigned long long)st.samples, (unsigned long long)st.rays,
-          median > 0 ? double(st.samples) / median : 0.0);
+          "{\"seconds\": %.6f, \"first_seconds\": %.6f, \"setup_seconds\": %.6f, \"frames\": %d, "
+          "\"samples\": %llu, \"rays\": %llu, \"samples_per_second\": %.6g, \"rays_per_second\": %.6g}\n",
+          median, times.front(), setup, repeat, (unsigned long long)st.samples, (unsigned long long)st.rays,
+          median > 0 ? double(st.samples) / median : 0.0, median > 0 ? double(st.rays) / median : 0.0);
     }
     return 0;
   } catch (const optivol::Error& e) {

@@ -10,9 +10,10 @@
 //   E = c_f - c_b T + (c_b - c_f) J0.
 // J0 and J1 are evaluated in double precision in three regimes so that none
 // loses more than a few digits (the tests sweep a, b over 1e-6 .. 1e3):
-//  - thin, max(a, b) <= 1/4: a series in Delta = b - a over the moments
-//    M_j(a) = integral_0^1 x^j exp(-a x), all terms bounded (|Delta| <= 1/4);
-//  - near-constant, |Delta| < 1e-3: the same series, three terms;
+//  - thin, max(a, b) <= 1/4: a double power series in a and Delta = b - a,
+//    every term bounded (|Delta/2| <= 1/8), truncated at 1e-10;
+//  - near-constant, |Delta| < 1e-3: a series in Delta over the moments
+//    M_j(a) = integral_0^1 x^j exp(-a x), three terms;
 //  - otherwise the completed square, J0 = (2/r) (G(u0) - T G(u1)) with
 //    r = sqrt(2 |Delta|), u = a / r, b / r and G = G+ (Delta > 0) or G-
 //    (Delta < 0) of math/special.h; both terms are positive with T < 0.89, so
@@ -32,34 +33,87 @@ struct LinearMoments {
 };
 
 namespace detail {
-// J_k = sum_n (-Delta/2)^n / n! M_{k + 2n}(a), k = 0, 1, with n < terms.
-// Moments by downward recurrence M_{j-1} = (a M_j + exp(-a)) / j, stable for
-// a <= j, started from M_K = exp(-a) sum_i a^i K! / (K + 1 + i)!; or, for
-// a >= 1 (near-constant regime only, K <= 5), upward from M_0 = (1 - e^-a)/a,
-// M_j = (j M_{j-1} - e^-a) / a, which amplifies rounding by at most 5!.
-template <int kTerms>
-OPTIVOL_HD inline void delta_series(double a, double delta, LinearMoments& m) {
-  constexpr int K = 2 * kTerms - 1;
+// 1/j for the recurrences (divisions would dominate the series' cost).
+struct Reciprocals {
+  double r[64];  // 1/j; r[0] unused
+  constexpr Reciprocals() : r() {
+    r[0] = 0;
+    for (int j = 1; j < 64; ++j) r[j] = 1.0 / double(j);
+  }
+};
+inline constexpr Reciprocals kInv{};
+
+// Thin segments (a, b <= 1/4): the double series
+//   J_k = sum_n (-Delta/2)^n / n! sum_i (-a)^i / i! / (2n + i + k + 1),
+// from exp(-phi) = exp(-a x) exp(-Delta x^2 / 2) expanded in both factors and
+// integrated term by term. |Delta/2| <= 1/8 and a <= 1/4: the tails after
+// n = 6 and i = 9 are below 1e-10 and 3e-13 relative (float output needs
+// 1e-7). The loops keep one accumulator per n (8 lanes, the last unused) so
+// that the additions do not form one serial chain.
+constexpr int kThinN = 8, kThinI = 10;
+struct ThinTable {
+  double t[2][kThinI][kThinN];  // 1 / (2n + i + k + 1)
+  constexpr ThinTable() : t() {
+    for (int k = 0; k < 2; ++k)
+      for (int i = 0; i < kThinI; ++i)
+        for (int n = 0; n < kThinN; ++n) t[k][i][n] = 1.0 / double(2 * n + i + k + 1);
+  }
+};
+inline constexpr ThinTable kThin{};
+
+OPTIVOL_HD inline void thin_series(double a, double delta, LinearMoments& m) {
+  double qn[kThinN];
+  const double q = -0.5 * delta;
+  qn[0] = 1.0;
+  for (int n = 1; n < kThinN; ++n) qn[n] = n < kThinN - 1 ? qn[n - 1] * q * kInv.r[n] : 0.0;
+  double S0[kThinN] = {}, S1[kThinN] = {};
+  double ci = 1.0;
+  for (int i = 0; i < kThinI; ++i) {
+    for (int n = 0; n < kThinN; ++n) {
+      S0[n] += ci * kThin.t[0][i][n];
+      S1[n] += ci * kThin.t[1][i][n];
+    }
+    ci *= -a * kInv.r[i + 1];
+  }
+  // Pairwise reduction over n (its terms fall like 4^-n / n!).
+  double r0[kThinN / 2], r1[kThinN / 2];
+  for (int n = 0; n < kThinN / 2; ++n) {
+    r0[n] = qn[2 * n] * S0[2 * n] + qn[2 * n + 1] * S0[2 * n + 1];
+    r1[n] = qn[2 * n] * S1[2 * n] + qn[2 * n + 1] * S1[2 * n + 1];
+  }
+  m.J0 = (r0[0] + r0[1]) + (r0[2] + r0[3]);
+  m.J1 = (r1[0] + r1[1]) + (r1[2] + r1[3]);
+}
+
+// Near-constant segments (|Delta| < 1e-3, max(a, b) > 1/2): three terms of
+// the series in Delta over the moments M_j(a) = integral_0^1 x^j exp(-a x),
+// by downward recurrence M_{j-1} = (a M_j + exp(-a)) / j for a < 1 (stable:
+// errors shrink by a/j), started from M_5 = exp(-a) sum_i a^i 5! / (6 + i)!;
+// upward M_j = (j M_{j-1} - e^-a) / a from M_0 = (1 - e^-a)/a for a >= 1,
+// which amplifies rounding by at most 5!.
+OPTIVOL_HD inline void near_constant_series(double a, double delta, LinearMoments& m) {
+  constexpr int kTerms = 3, K = 2 * kTerms - 1;
   double M[K + 1];
   const double ea = std::exp(-a);
   if (a < 1.0) {
-    double term = 1.0 / double(K + 1), sum = term;
-    for (int i = 1; i < 40 && term > 1e-18 * sum; ++i) {
-      term *= a / double(K + 1 + i);
+    double term = kInv.r[K + 1], sum = term;
+    for (int i = 1; i <= 16; ++i) {
+      term *= a * kInv.r[K + 1 + i];
       sum += term;
     }
     M[K] = ea * sum;
-    for (int j = K; j > 0; --j) M[j - 1] = (a * M[j] + ea) / double(j);
+    for (int j = K; j > 0; --j) M[j - 1] = (a * M[j] + ea) * kInv.r[j];
   } else {
-    M[0] = -std::expm1(-a) / a;
-    for (int j = 1; j <= K; ++j) M[j] = (double(j) * M[j - 1] - ea) / a;
+    const double ia = 1.0 / a;
+    M[0] = -std::expm1(-a) * ia;
+    for (int j = 1; j <= K; ++j) M[j] = (double(j) * M[j - 1] - ea) * ia;
   }
   double c = 1.0, J0 = 0.0, J1 = 0.0;
   const double q = -0.5 * delta;
   for (int n = 0; n < kTerms; ++n) {
     J0 += c * M[2 * n];
     J1 += c * M[2 * n + 1];
-    c *= q / double(n + 1);
+    c *= q * kInv.r[n + 1];
   }
   m.J0 = J0;
   m.J1 = J1;
@@ -72,11 +126,10 @@ OPTIVOL_HD inline LinearMoments linear_moments(double a, double b) {
   const double delta = b - a;
   m.T = std::exp(-0.5 * (a + b));
   if (a <= 0.25 && b <= 0.25) {
-    // |Delta/2| <= 1/8: the n-th term is below 8^-n / n!, 2e-16 at n = 10.
-    detail::delta_series<11>(a, delta, m);
+    detail::thin_series(a, delta, m);
   } else if (std::fabs(delta) < 1e-3) {
     // |Delta/2|^3 / 3! < 2e-11 relative: three terms.
-    detail::delta_series<3>(a, delta, m);
+    detail::near_constant_series(a, delta, m);
   } else {
     const double r = std::sqrt(2.0 * std::fabs(delta));
     const double u0 = a / r, u1 = b / r;

@@ -17,7 +17,9 @@ std::vector<ComponentSpec> make_components() {
        "relative to the scene file.",
        {
            P{"volume", ParamType::String, "(required)",
-             "volume file: .json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk"},
+             "volume file: a grid (.json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk) or a "
+             "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx); see 'optivol formats'"},
+           P{"field", ParamType::String, "(the first)", "meshes: the point or cell field to render"},
            P{"tf", ParamType::PathOrObject, "(required)",
              "transfer function: a file or an inline object (see 'optivol help tf')"},
            P{"tf_unit_distance", ParamType::Number, "1",
@@ -26,13 +28,20 @@ std::vector<ComponentSpec> make_components() {
              "camera: a file or an inline object (see 'optivol help camera')"},
            P{"scheme",
              ParamType::Choice,
-             "exact",
-             "segment integration scheme (survey §2.2-2.3)",
+             "exact (grids), linear (meshes)",
+             "segment integration scheme (survey §2.2-2.5; 'optivol help NAME'); grids: riemann, exact, taylor; "
+             "meshes: constant, linear, preintegrated, gauss, riemann, exact (sub-stepped by step)",
              -1e300,
              1e300,
-             {"riemann", "exact", "taylor"}},
-           P{"step", ParamType::Number, "half the smallest spacing", "ray-marching step in world units (0: default)", 0,
-             1e30},
+             {"riemann", "exact", "taylor", "constant", "linear", "preintegrated", "gauss"}},
+           P{"gauss_points", ParamType::Integer, "4", "scheme gauss: Gauss-Legendre nodes per segment", 1, 16},
+           P{"preint_size", ParamType::Integer, "128", "scheme preintegrated: scalar samples per table axis", 2, 1024},
+           P{"preint_lengths", ParamType::Integer, "64", "scheme preintegrated: segment-length samples", 2, 1024},
+           P{"isovalues", ParamType::Array, "[]",
+             "meshes: isosurfaces at these values, exact in each linear tet, in the TF colour (at most 8)"},
+           P{"iso_opacity", ParamType::Number, "1", "opacity of each isosurface", 0, 1},
+           P{"step", ParamType::Number, "half the smallest spacing (grids), a quarter of the mean edge (meshes)",
+             "ray-marching step in world units; on meshes the sub-step of riemann and exact (0: default)", 0, 1e30},
            P{"size", ParamType::Size, "[512, 512]", "image width and height in pixels", 1, 65536},
            P{"background", ParamType::Vec3, "[0, 0, 0]", "background radiance B (linear RGB) of survey eq. 2", 0, 1e30},
            P{"samples", ParamType::Integer, "1", "samples per pixel: jittered ray starts, averaged", 1, 65536},
@@ -123,6 +132,21 @@ std::vector<ComponentSpec> make_components() {
   c.push_back({"exact",
                "survey §2.3 Iteration B: E += T c (1 - exp(-tau ds)), T *= exp(-tau ds) with the segment's mean tau "
                "and C; exact for piecewise-constant media.",
+               {}});
+  c.push_back({"constant",
+               "meshes, survey §2.3: Iteration B on each tet segment with the mean of its end optical properties.",
+               {}});
+  c.push_back({"linear",
+               "meshes, survey §2.4: the Williams-Max closed form for tau and colour linear along the segment, the "
+               "segment cut at the TF breakpoints: exact for linear tets and a piecewise-linear TF.",
+               {}});
+  c.push_back({"preintegrated",
+               "meshes, survey §2.5: the Roettger-Kraus-Ertl table of (E, T) by front scalar, back scalar and length, "
+               "built incrementally (Weiler et al.); size from preint_size and preint_lengths.",
+               {}});
+  c.push_back({"gauss",
+               "meshes, survey §2.5: gauss_points-point Gauss-Legendre quadrature of the emission along each segment, "
+               "with the optical depth to each node by the same rule.",
                {}});
   c.push_back({"taylor",
                "survey §2.2 eq. 4: alpha = min(tau ds, 1), E += T c alpha, T *= 1 - alpha, as texture-slicing hardware "

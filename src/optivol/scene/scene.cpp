@@ -48,6 +48,13 @@ Camera parse_camera(const json& j, const Camera& base, const std::string& source
   return c;
 }
 
+Bbox scene_bounds(const Scene& s) {
+  if (s.volume) return s.volume->bounds();
+  Vec3 lo(3e38f), hi(-3e38f);
+  for (const Vec3& p : s.mesh->points) lo = vmin(lo, p), hi = vmax(hi, p);
+  return {lo, hi};
+}
+
 Scene load_scene(const SceneInput& in) {
   json merged = json::object();
   std::map<std::string, std::string> origin;
@@ -78,7 +85,11 @@ Scene load_scene(const SceneInput& in) {
 
   Scene s;
   if (!merged.contains("volume")) fail(where("volume"), "no volume given (key 'volume' or --volume)");
-  s.volume = read_volume(resolve("volume", merged["volume"].get<std::string>()));
+  const std::string vpath = resolve("volume", merged["volume"].get<std::string>());
+  if (is_mesh_file(vpath))
+    s.mesh = read_mesh(vpath);
+  else
+    s.volume = read_volume(vpath);
 
   if (!merged.contains("tf")) fail(where("tf"), "no transfer function given (key 'tf' or --tf)");
   const float unit = merged.contains("tf_unit_distance") ? merged["tf_unit_distance"].get<float>() : 1.0f;
@@ -88,7 +99,7 @@ Scene load_scene(const SceneInput& in) {
   else
     s.tf = parse_transfer_function(tfj.dump(), where("tf") + ": key 'tf'", unit);
 
-  s.camera = frame_box(s.volume->bounds());
+  s.camera = frame_box(scene_bounds(s));
   if (merged.contains("camera")) {
     const json& cj = merged["camera"];
     if (cj.is_string()) {
@@ -118,6 +129,27 @@ Scene load_scene(const SceneInput& in) {
   if (merged.contains("empty_space_skipping")) o.empty_space_skipping = merged["empty_space_skipping"].get<bool>();
   if (merged.contains("jitter")) o.jitter = merged["jitter"].get<bool>();
   if (merged.contains("simd")) o.simd = merged["simd"].get<bool>();
+  if (merged.contains("field")) o.field = merged["field"].get<std::string>();
+  if (merged.contains("gauss_points")) o.gauss_points = merged["gauss_points"].get<int>();
+  if (merged.contains("preint_size")) o.preint_size = merged["preint_size"].get<int>();
+  if (merged.contains("preint_lengths")) o.preint_lengths = merged["preint_lengths"].get<int>();
+  if (merged.contains("iso_opacity")) o.iso_opacity = merged["iso_opacity"].get<float>();
+  if (merged.contains("isovalues")) {
+    for (const json& v : merged["isovalues"]) {
+      if (!v.is_number()) fail(where("isovalues"), "key 'isovalues': entries must be numbers");
+      o.isovalues.push_back(v.get<float>());
+    }
+    if (o.isovalues.size() > 8) fail(where("isovalues"), "key 'isovalues': at most 8 isovalues");
+  }
+  // Keys that apply to one kind of data only are errors on the other.
+  auto only = [&](const char* key, bool ok, const char* kind) {
+    if (merged.contains(key) && !ok) fail(where(key), std::string("key '") + key + "' applies to " + kind + " only");
+  };
+  const bool mesh = s.mesh != nullptr;
+  for (const char* k : {"field", "isovalues", "iso_opacity"}) only(k, mesh, "meshes");
+  for (const char* k :
+       {"classify", "interpolation", "order", "samples", "seed", "jitter", "empty_space_skipping", "simd"})
+    only(k, !mesh, "grids");
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());
   return s;
 }

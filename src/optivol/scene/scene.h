@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "optivol/field/tet_mesh.h"
 #include "optivol/field/volume.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render.h"
@@ -15,7 +16,8 @@
 namespace optivol {
 
 struct Scene {
-  std::shared_ptr<Volume> volume;
+  std::shared_ptr<Volume> volume;  // a regular grid, or
+  std::shared_ptr<TetMesh> mesh;   // a tetrahedral mesh (exactly one is set)
   TransferFunction tf;
   Camera camera;
   RenderOptions options;
@@ -30,6 +32,9 @@ struct SceneInput {
 
 // Reads and validates everything; throws optivol::Error naming the file/flag and key.
 Scene load_scene(const SceneInput& in);
+
+// Bounds of the scene's volume or mesh.
+Bbox scene_bounds(const Scene& s);
 
 // A camera framing the whole box from -y with +z up (used when none is given).
 Camera frame_box(const Bbox& box, float view_angle = 30.0f);

@@ -81,29 +81,25 @@ OPTIVOL_HD OPTIVOL_INLINE RayFrame ray_frame(const Ray& r) {
   return {r.o, d, u, cross(d, u)};
 }
 
-// A point seen from the ray: p = P - o (float, the geometry all predicates
-// are exact on), m = p x d and the bound of its terms, in double.
+// A point seen from the ray: p = P - o (float: the geometry all predicates
+// are exact on), m = p x d and ma, the magnitudes of m's terms (its
+// rounding bound).
 struct WalkVertex {
   int32_t id;
-  Vec3 p;
-  double m[3], ma[3];
   float f;
+  Vec3 p, m, ma;
 };
 
 OPTIVOL_HD OPTIVOL_INLINE WalkVertex walk_vertex(const TetMeshView& mesh, int32_t id, const RayFrame& r) {
   const MeshPoint& q = mesh.points[id];
   WalkVertex w;
   w.id = id;
-  w.p = Vec3(q.x - r.o.x, q.y - r.o.y, q.z - r.o.z);
   w.f = q.f;
-  const double px = w.p.x, py = w.p.y, pz = w.p.z, dx = r.d.x, dy = r.d.y, dz = r.d.z;
-  // Products of two floats are exact in double: one rounding per component.
-  w.m[0] = py * dz - pz * dy;
-  w.m[1] = pz * dx - px * dz;
-  w.m[2] = px * dy - py * dx;
-  w.ma[0] = std::fabs(py * dz) + std::fabs(pz * dy);
-  w.ma[1] = std::fabs(pz * dx) + std::fabs(px * dz);
-  w.ma[2] = std::fabs(px * dy) + std::fabs(py * dx);
+  w.p = Vec3(q.x - r.o.x, q.y - r.o.y, q.z - r.o.z);
+  const Vec3 p = w.p, d = r.d;
+  w.m = cross(p, d);
+  w.ma = Vec3(std::fabs(p.y * d.z) + std::fabs(p.z * d.y), std::fabs(p.z * d.x) + std::fabs(p.x * d.z),
+              std::fabs(p.x * d.y) + std::fabs(p.y * d.x));
   return w;
 }
 
@@ -115,9 +111,9 @@ OPTIVOL_HD OPTIVOL_INLINE void two_sum(double a, double b, double& s, double& e)
 }
 
 // Exact sign of p . (q x d) for float p, q, d: six products p_a q_b d_c, each
-// exact as a double pair (p_a q_b is exact; the product with d_c splits by
-// FMA), summed into a nonoverlapping expansion (Shewchuk 1997) whose largest
-// nonzero component has the sign of the sum.
+// exact as a double pair (p_a q_b is exact in double; the product with d_c
+// splits by FMA), summed into a nonoverlapping expansion (Shewchuk 1997)
+// whose largest nonzero component has the sign of the sum.
 OPTIVOL_HD inline int exact_sign(Vec3 p, Vec3 q, Vec3 d) {
   const double a[6] = {double(p.x) * q.y,  -double(p.x) * q.z, double(p.y) * q.z,
                        -double(p.y) * q.x, double(p.z) * q.x,  -double(p.z) * q.y};
@@ -137,35 +133,44 @@ OPTIVOL_HD inline int exact_sign(Vec3 p, Vec3 q, Vec3 d) {
     if (h[k] != 0.0) return h[k] > 0.0 ? 1 : -1;
   return 0;
 }
-}  // namespace detail
 
-// e(p, q) = d . (p x q) = p . (q x d), antisymmetric, evaluated from the
-// smaller id so that an edge gets the same value wherever it is met. Its sign
-// is exact: the double value when it exceeds its rounding bound (4 ulps of the
-// sum of the terms' magnitudes; 1e-15 leaves a factor 2), else the expansion.
-// An exact zero (ray meeting the edge's line) takes the sign it has for the
-// ray moved by eps u + eps^2 v: e - eps (q - p).v + eps^2 (q - p).u. That is a
-// real line, so all decisions stay those of one line in general position.
-OPTIVOL_HD inline double edge_product(const WalkVertex& p, const WalkVertex& q, const RayFrame& r) {
-  if (p.id > q.id) return -edge_product(q, p, r);
-  const double e = double(p.p.x) * q.m[0] + double(p.p.y) * q.m[1] + double(p.p.z) * q.m[2];
-  const double bound = 1e-15 * (std::fabs(double(p.p.x)) * q.ma[0] + std::fabs(double(p.p.y)) * q.ma[1] +
-                                std::fabs(double(p.p.z)) * q.ma[2]);
-  if (std::fabs(e) > bound) return e;
-  int s = detail::exact_sign(p.p, q.p, r.d);
+// The slow path of edge_product: exact sign, and for an exact zero (the ray
+// meets the edge's line) the sign for the ray moved by eps u + eps^2 v,
+// e - eps (q - p).v + eps^2 (q - p).u. p has the smaller id.
+OPTIVOL_HD inline float edge_product_exact(const WalkVertex& p, const WalkVertex& q, const RayFrame& r, float e) {
+  int s = exact_sign(p.p, q.p, r.d);
   if (s == 0) {
     const Vec3 dq = q.p - p.p;
     const float rv = dot(dq, r.v), ru = dot(dq, r.u);
     s = rv != 0.0f ? (rv > 0.0f ? -1 : 1) : (ru >= 0.0f ? 1 : -1);
   }
-  return s > 0 ? (e > 1e-300 ? e : 1e-300) : (e < -1e-300 ? e : -1e-300);
+  // The value only weighs barycentric sums: keep it when its sign is right.
+  return s > 0 ? (e > 0.0f ? e : FLT_MIN) : (e < 0.0f ? e : -FLT_MIN);
+}
+}  // namespace detail
+
+// e(p, q) = d . (p x q) = p . (q x d), antisymmetric, evaluated from the
+// smaller id so that an edge gets the same value wherever it is met. Its sign
+// is exact: the float value when it exceeds its rounding bound (the cross
+// product rounds each component once, the dot product three times: under 6
+// ulps of the sum of the terms' magnitudes; 8 is used), else the exact
+// expansion; an exact zero takes the sign of a symbolically perturbed ray. So
+// all decisions are those of one real line in general position.
+OPTIVOL_HD OPTIVOL_INLINE float edge_product(const WalkVertex& p, const WalkVertex& q, const RayFrame& r) {
+  const bool swap = p.id > q.id;
+  const WalkVertex& a = swap ? q : p;
+  const WalkVertex& b = swap ? p : q;
+  float e = dot(a.p, b.m);
+  const float bound = 4.8e-7f * (std::fabs(a.p.x) * b.ma.x + std::fabs(a.p.y) * b.ma.y + std::fabs(a.p.z) * b.ma.z);
+  if (!(std::fabs(e) > bound)) e = detail::edge_product_exact(a, b, r, e);
+  return swap ? -e : e;
 }
 
 // The face (A, B, C) through which the ray enters a tet: e(A,B), e(B,C),
 // e(C,A) > 0, with the parameter and scalar of the crossing.
 struct WalkFace {
   WalkVertex a, b, c;
-  double eab, ebc, eca;
+  float eab, ebc, eca;
   int32_t tet;
   float t, f;
 };
@@ -196,45 +201,56 @@ OPTIVOL_HD OPTIVOL_INLINE bool slab(const BvhNode& n, Vec3 o, Vec3 inv, float t_
 }  // namespace detail
 
 // The first boundary face the ray enters with t > t_lo (and t >= 0).
-// Returns false when there is none.
-OPTIVOL_HD inline bool first_entry(const TetMeshView& mesh, const Ray& ray, float t_lo, WalkFace& out) {
+// Returns false when there is none. Nearer children are visited first, and
+// nodes starting beyond the best hit so far are skipped.
+OPTIVOL_HD inline bool first_entry(const TetMeshView& mesh, const Ray& ray, const RayFrame& fr, float t_lo,
+                                   WalkFace& out) {
   if (!mesh.nodes) return false;
-  const RayFrame fr = ray_frame(ray);
   const Vec3 o = ray.o, d = ray.d;
   const Vec3 inv(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
   float best = FLT_MAX;
   bool found = false;
   int32_t stack[64];
   int sp = 0;
-  stack[sp++] = 0;
   const float lo = t_lo > 0.0f ? t_lo : 0.0f;
+  float tn;
+  if (!detail::slab(mesh.nodes[0], o, inv, lo, best, tn)) return false;
+  stack[sp++] = 0;
   while (sp > 0) {
-    const BvhNode& n = mesh.nodes[stack[--sp]];
-    float tn;
-    // Boxes are padded at build time, so rounding here never drops a face.
-    if (!detail::slab(n, o, inv, lo, best, tn)) continue;
+    const int32_t ni = stack[--sp];
+    const BvhNode& n = mesh.nodes[ni];
     if (n.count == 0) {
-      const int32_t self = int32_t(&n - mesh.nodes);
-      stack[sp++] = n.first;
-      stack[sp++] = self + 1;
+      // Boxes are padded at build time, so rounding here never drops a face.
+      float t_l, t_r;
+      const bool hl = detail::slab(mesh.nodes[ni + 1], o, inv, lo, best, t_l);
+      const bool hr = detail::slab(mesh.nodes[n.first], o, inv, lo, best, t_r);
+      if (hl && hr) {
+        const bool left_first = t_l <= t_r;
+        stack[sp++] = left_first ? n.first : ni + 1;
+        stack[sp++] = left_first ? ni + 1 : n.first;
+      } else if (hl) {
+        stack[sp++] = ni + 1;
+      } else if (hr) {
+        stack[sp++] = n.first;
+      }
       continue;
     }
+    if (found && !detail::slab(n, o, inv, lo, best, tn)) continue;
     for (int32_t i = n.first; i < n.first + n.count; ++i) {
       const BoundaryFace& bf = mesh.faces[i];
       const WalkVertex a = walk_vertex(mesh, bf.v[0], fr);
       const WalkVertex b = walk_vertex(mesh, bf.v[1], fr);
-      const double eab = edge_product(a, b, fr);
-      if (!(eab > 0.0)) continue;
+      const float eab = edge_product(a, b, fr);
+      if (!(eab > 0.0f)) continue;
       const WalkVertex c = walk_vertex(mesh, bf.v[2], fr);
-      const double ebc = edge_product(b, c, fr);
-      if (!(ebc > 0.0)) continue;
-      const double eca = edge_product(c, a, fr);
-      if (!(eca > 0.0)) continue;
+      const float ebc = edge_product(b, c, fr);
+      if (!(ebc > 0.0f)) continue;
+      const float eca = edge_product(c, a, fr);
+      if (!(eca > 0.0f)) continue;
       // Barycentric weights of the crossing: e(B,C) for A, e(C,A) for B, e(A,B) for C.
-      const double s = 1.0 / (ebc + eca + eab);
-      const float wa = float(ebc * s), wb = float(eca * s), wc = float(eab * s);
-      const Vec3 p = a.p * wa + b.p * wb + c.p * wc;
-      const float t = dot(p, d);
+      const float s = 1.0f / (ebc + eca + eab);
+      const float wa = ebc * s, wb = eca * s, wc = eab * s;
+      const float t = dot(a.p * wa + b.p * wb + c.p * wc, d);
       if (!(t > t_lo) || t < 0.0f || t >= best) continue;
       best = t;
       found = true;
@@ -252,86 +268,88 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
   WalkStats st;
   const RayFrame fr = ray_frame(ray);
   const Vec3 d = ray.d;
-  WalkFace cur;
+  WalkFace entry;
   float t_lo = -FLT_MAX;
   int32_t steps = 0;
-  while (first_entry(mesh, ray, t_lo, cur)) {
+  while (first_entry(mesh, ray, fr, t_lo, entry)) {
     ++st.entries;
-    const float t_entry = cur.t;
+    const float t_entry = entry.t;
+    // The entry face's points A, B, C live in slots v[ia], v[ib], v[ic]; the
+    // fourth slot takes each new apex, so no vertex is copied twice.
+    WalkVertex v[4] = {entry.a, entry.b, entry.c, entry.a};
+    int ia = 0, ib = 1, ic = 2, ifree = 3;
+    float eab = entry.eab, ebc = entry.ebc, eca = entry.eca;
+    int32_t tet = entry.tet;
+    float t = entry.t, f = entry.f;
     for (;;) {
       if (++steps > mesh.max_steps) {
         st.aborted = true;
         return st;
       }
-      const TetRecord& r = mesh.tets[cur.tet];
-      // Local slots of A, B, C, and the apex D (the fourth point).
-      int ia = 0, ib = 0, ic = 0, id = 0;
+      const TetRecord& r = mesh.tets[tet];
+      // Local slots of A, B, C in this tet; the apex D is the fourth point.
+      const int32_t ida = v[ia].id, idb = v[ib].id, idc = v[ic].id;
+      int la = 0, lb = 0, lc = 0, ld = 0;
       for (int k = 0; k < 4; ++k) {
-        const int32_t v = r.v[k];
-        if (v == cur.a.id)
-          ia = k;
-        else if (v == cur.b.id)
-          ib = k;
-        else if (v == cur.c.id)
-          ic = k;
+        const int32_t x = r.v[k];
+        if (x == ida)
+          la = k;
+        else if (x == idb)
+          lb = k;
+        else if (x == idc)
+          lc = k;
         else
-          id = k;
+          ld = k;
       }
-      const WalkVertex D = walk_vertex(mesh, r.v[id], fr);
-      const double xa = edge_product(D, cur.a, fr), xb = edge_product(D, cur.b, fr), xc = edge_product(D, cur.c, fr);
+      WalkVertex& D = v[ifree];
+      D = walk_vertex(mesh, r.v[ld], fr);
+      const WalkVertex &A = v[ia], &B = v[ib], &C = v[ic];
+      const float xa = edge_product(D, A, fr), xb = edge_product(D, B, fr), xc = edge_product(D, C, fr);
       // The exit face is ABD iff e(B,D) > 0 and e(D,A) > 0 (with e(A,B) > 0
       // from the entry), i.e. xa > 0 > xb; likewise BCD and CAD.
       int exit;
-      if (xa > 0.0 && xb < 0.0)
+      if (xa > 0.0f && xb < 0.0f)
         exit = 0;
-      else if (xb > 0.0 && xc < 0.0)
+      else if (xb > 0.0f && xc < 0.0f)
         exit = 1;
-      else if (xc > 0.0 && xa < 0.0)
+      else if (xc > 0.0f && xa < 0.0f)
         exit = 2;
       else {
         // (+,+,+) or (-,-,-): no line gives these, so exact signs never do;
         // kept as a guard (a degenerate tet), taking the face whose
         // condition fails by the least.
         ++st.ties;
-        if (xa > 0.0)
+        if (xa > 0.0f)
           exit = (xa <= xb && xa <= xc) ? 2 : (xb <= xc ? 0 : 1);
         else
           exit = (-xa <= -xb && -xa <= -xc) ? 0 : (-xb <= -xc ? 1 : 2);
       }
-      WalkFace next;
-      double w0, w1, w2;
-      int opposite;
+      // Exit face (X, Y, D) with products e(X,Y), e(Y,D), e(D,X), opposite Z;
+      // barycentric weights e(Y,D) for X, e(D,X) for Y, e(X,Y) for D.
+      int sx, sy, sz, lz;
+      float exy, eyd, edx;
       if (exit == 0) {  // ABD, opposite C
-        w0 = -xb, w1 = xa, w2 = cur.eab;
-        next = {cur.a, cur.b, D, cur.eab, -xb, xa, 0, 0, 0};
-        opposite = ic;
+        sx = ia, sy = ib, sz = ic, lz = lc, exy = eab, eyd = -xb, edx = xa;
       } else if (exit == 1) {  // BCD, opposite A
-        w0 = -xc, w1 = xb, w2 = cur.ebc;
-        next = {cur.b, cur.c, D, cur.ebc, -xc, xb, 0, 0, 0};
-        opposite = ia;
+        sx = ib, sy = ic, sz = ia, lz = la, exy = ebc, eyd = -xc, edx = xb;
       } else {  // CAD, opposite B
-        w0 = -xa, w1 = xc, w2 = cur.eca;
-        next = {cur.c, cur.a, D, cur.eca, -xa, xc, 0, 0, 0};
-        opposite = ib;
+        sx = ic, sy = ia, sz = ib, lz = lb, exy = eca, eyd = -xa, edx = xc;
       }
-      w0 = w0 > 0.0 ? w0 : 0.0;
-      w1 = w1 > 0.0 ? w1 : 0.0;
-      w2 = w2 > 0.0 ? w2 : 0.0;
-      const double sum = w0 + w1 + w2;
-      float t_out = cur.t, f_out = cur.f;
-      if (sum > 0.0) {
-        const double s = 1.0 / sum;
-        const float u0 = float(w0 * s), u1 = float(w1 * s), u2 = float(w2 * s);
-        t_out = dot(next.a.p * u0 + next.b.p * u1 + D.p * u2, d);
-        f_out = next.a.f * u0 + next.b.f * u1 + D.f * u2;
+      const float w0 = eyd > 0.0f ? eyd : 0.0f, w1 = edx > 0.0f ? edx : 0.0f, w2 = exy > 0.0f ? exy : 0.0f;
+      const float sum = w0 + w1 + w2;
+      float t_out = t, f_out = f;
+      if (sum > 0.0f) {
+        const float s = 1.0f / sum;
+        const float u0 = w0 * s, u1 = w1 * s, u2 = w2 * s;
+        t_out = dot(v[sx].p * u0 + v[sy].p * u1 + D.p * u2, d);
+        f_out = v[sx].f * u0 + v[sy].f * u1 + D.f * u2;
       }
-      t_out = t_out > cur.t ? t_out : cur.t;  // never backwards
+      t_out = t_out > t ? t_out : t;  // never backwards
       ++st.segments;
-      const bool go = mesh.cell_scalar
-                          ? on_segment(cur.t, t_out, mesh.cell_scalar[cur.tet], mesh.cell_scalar[cur.tet], cur.tet)
-                          : on_segment(cur.t, t_out, cur.f, f_out, cur.tet);
+      const bool go = mesh.cell_scalar ? on_segment(t, t_out, mesh.cell_scalar[tet], mesh.cell_scalar[tet], tet)
+                                       : on_segment(t, t_out, f, f_out, tet);
       if (!go) return st;
-      const int32_t nt = r.nb[opposite];
+      const int32_t nt = r.nb[lz];
       if (nt < 0) {
         // Left through a boundary face: look for the next entry beyond here,
         // but not at or before this component's entry (a sliver thinner than
@@ -340,10 +358,13 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
         t_lo = t_lo > t_entry ? t_lo : t_entry;
         break;
       }
-      next.tet = nt;
-      next.t = t_out;
-      next.f = f_out;
-      cur = next;
+      // The new entry face is (X, Y, D): D takes Z's slot role, Z's slot is free.
+      const int slot_d = ifree;
+      ia = sx, ib = sy, ic = slot_d, ifree = sz;
+      eab = exy, ebc = eyd, eca = edx;
+      tet = nt;
+      t = t_out;
+      f = f_out;
     }
   }
   return st;

@@ -240,9 +240,16 @@ int main(int argc, char** argv) {
     std::vector<double> times;
     optivol::Image img;
     double setup = 0;
+    std::string mesh_stats;
     if (s.mesh) {
       const optivol::MeshRenderer renderer(s.mesh, s.options.threads);
       setup = renderer.setup_seconds();
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    ", \"tets\": %zu, \"adjacency_seconds\": %.6f, \"render_bytes\": %zu, \"bytes_per_tet\": %.1f",
+                    s.mesh->tets.size(), s.mesh->finalize_seconds(), renderer.bytes(),
+                    double(renderer.bytes()) / double(s.mesh->tets.size()));
+      mesh_stats = buf;
       for (int i = 0; i < repeat; ++i) {
         renderer.render_into(img, s.tf, s.camera, s.options, &st);
         times.push_back(st.seconds);
@@ -261,9 +268,10 @@ int main(int argc, char** argv) {
       const double median = sorted[sorted.size() / 2];
       std::printf(
           "{\"seconds\": %.6f, \"first_seconds\": %.6f, \"setup_seconds\": %.6f, \"frames\": %d, "
-          "\"samples\": %llu, \"rays\": %llu, \"samples_per_second\": %.6g, \"rays_per_second\": %.6g}\n",
+          "\"samples\": %llu, \"rays\": %llu, \"samples_per_second\": %.6g, \"rays_per_second\": %.6g%s}\n",
           median, times.front(), setup, repeat, (unsigned long long)st.samples, (unsigned long long)st.rays,
-          median > 0 ? double(st.samples) / median : 0.0, median > 0 ? double(st.rays) / median : 0.0);
+          median > 0 ? double(st.samples) / median : 0.0, median > 0 ? double(st.rays) / median : 0.0,
+          mesh_stats.c_str());
     }
     return 0;
   } catch (const optivol::Error& e) {

@@ -443,13 +443,13 @@ TEST(MeshRenderer, IsosurfacesSitAtTheExactCrossing) {
 
 // Chord of a ray through a closed triangulated surface: all crossings in
 // double precision (Möller–Trumbore), sorted, paired.
-double brute_force_chord(const Ray& r, const TetMesh& m, const std::vector<BoundaryFace>& faces) {
+double brute_force_chord(const Ray& r, const std::vector<Vec3>& points, const std::vector<BoundaryFace>& faces) {
   std::vector<double> ts;
   const double o[3] = {r.o.x, r.o.y, r.o.z}, d[3] = {r.d.x, r.d.y, r.d.z};
   for (const BoundaryFace& f : faces) {
     double p[3][3];
     for (int k = 0; k < 3; ++k)
-      for (int a = 0; a < 3; ++a) p[k][a] = m.points[size_t(f.v[k])][a];
+      for (int a = 0; a < 3; ++a) p[k][a] = points[size_t(f.v[k])][a];
     double e1[3], e2[3], s[3], h[3], q[3];
     for (int a = 0; a < 3; ++a) e1[a] = p[1][a] - p[0][a], e2[a] = p[2][a] - p[0][a], s[a] = o[a] - p[0][a];
     h[0] = d[1] * e2[2] - d[2] * e2[1], h[1] = d[2] * e2[0] - d[0] * e2[2], h[2] = d[0] * e2[1] - d[1] * e2[0];
@@ -497,7 +497,7 @@ TEST(MeshRenderer, RealMeshesRenderWithoutHoles) {
     int covered = 0, bad = 0;
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) {
-        const double want = brute_force_chord(v.ray(x, y, n, n), *mesh, mr.bvh().faces);
+        const double want = brute_force_chord(v.ray(x, y, n, n), mr.positions(), mr.bvh().faces);
         const double got = -std::log(1.0 - double(img.pixel(x, y)[3])) * diag;
         covered += want > 0;
         if (std::fabs(got - want) > 1e-4 * diag) ++bad;
@@ -529,6 +529,38 @@ TEST(MeshRenderer, OptionsAreValidatedForMeshes) {
   o = mesh_options(4, 4, "gauss");
   o.gauss_points = 40;
   fails_with(o, "gauss_points");
+}
+
+}  // namespace
+}  // namespace optivol
+
+namespace optivol {
+namespace {
+
+TEST(MeshRenderer, EmptySpaceSkippingIsExact) {
+  // Blobs on a tetrahedralized grid with a TF that is zero below 0.1: rays
+  // walk only the tets where the TF is not zero, entering them through the
+  // boundary of that region. The image must equal the full walk's to float
+  // rounding, with far fewer segments; and an isosurface in the TF's empty
+  // range must keep its tets.
+  auto vol = test::unit_volume(17, test::blobs);
+  const MeshRenderer r(tetrahedralize(*vol, GridSplit::Alternating5));
+  const TransferFunction tf = test::blob_tf();
+  const Camera cam = test::oblique_camera();
+  RenderOptions o = mesh_options(48, 48, "linear");
+  RenderStats skip, full;
+  const Image a = r.render(tf, cam, o, &skip);
+  o.empty_space_skipping = false;
+  const Image b = r.render(tf, cam, o, &full);
+  EXPECT_LT(test::max_abs_diff(a, b), 1e-5);
+  EXPECT_LT(skip.samples, full.samples / 2);
+  EXPECT_EQ(skip.aborted_rays, 0u);
+  o.isovalues = {0.05f};  // where the TF is zero
+  const Image c = r.render(tf, cam, o);
+  o.empty_space_skipping = true;
+  const Image d = r.render(tf, cam, o);
+  EXPECT_LT(test::max_abs_diff(c, d), 1e-5);
+  EXPECT_GT(test::max_abs_diff(a, d), 0.1);  // the surface is there
 }
 
 }  // namespace

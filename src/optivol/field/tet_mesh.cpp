@@ -1,6 +1,7 @@
 #include "optivol/field/tet_mesh.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "optivol/error.h"
@@ -80,6 +81,7 @@ std::vector<float> TetMesh::expand_cell_field(const std::vector<float>& per_inpu
 }
 
 void TetMesh::finalize() {
+  const auto t0 = std::chrono::steady_clock::now();
   const size_t np = points.size();
   for (size_t t = 0; t < tets.size(); ++t)
     for (int32_t p : tets[t])
@@ -152,6 +154,7 @@ void TetMesh::finalize() {
     else
       ++m_quality.negative;
   }
+  m_finalize_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace optivol

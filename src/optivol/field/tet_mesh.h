@@ -59,6 +59,8 @@ class TetMesh {
   const std::vector<std::array<int32_t, 4>>& neighbors() const { return m_neighbors; }
   size_t boundary_faces() const { return m_boundary_faces; }
   const MeshQuality& quality() const { return m_quality; }
+  // Wall time of the last finalize() (adjacency, checks, quality).
+  double finalize_seconds() const { return m_finalize_seconds; }
   const std::string& source() const { return m_source; }
   // Input cells without volume (points, lines, surfaces) that a reader skipped.
   size_t skipped_cells() const { return m_skipped; }
@@ -77,6 +79,7 @@ class TetMesh {
   int32_t m_cells = 0;
   size_t m_boundary_faces = 0;
   size_t m_skipped = 0;
+  double m_finalize_seconds = 0;
   MeshQuality m_quality;
 };
 

@@ -56,27 +56,84 @@ void with_mesh_scheme(MeshScheme s, Fn&& fn) {
 }
 }  // namespace
 
+namespace {
+// Interleaves the low 21 bits of x, y, z (Morton order).
+uint64_t spread(uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+}  // namespace
+
 MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m_mesh(std::move(mesh)) {
   const auto t0 = std::chrono::steady_clock::now();
   const TetMesh& m = *m_mesh;
   if (m.tets.empty()) fail(m.source(), "the mesh has no tetrahedra to render");
   if (m.neighbors().size() != m.tets.size()) fail(m.source(), "the mesh was not finalized (no adjacency)");
-  const size_t nt = m.tets.size();
+  if (m.tets.size() > size_t(INT32_MAX) || m.points.size() > size_t(INT32_MAX))
+    fail(m.source(), "the mesh is too large for 32-bit tet and point indices");
+  const size_t nt = m.tets.size(), np = m.points.size();
+  Vec3 lo(FLT_MAX), hi(-FLT_MAX);
+  for (const Vec3& p : m.points) lo = vmin(lo, p), hi = vmax(hi, p);
+  m_bounds = {lo, hi};
+  const Vec3 ext = hi - lo;
+  const float scale = 2097151.0f / std::max({ext.x, ext.y, ext.z, 1e-30f});
+  auto key = [&](Vec3 p) {
+    const Vec3 q = (p - lo) * scale;
+    return spread(uint64_t(q.x)) | spread(uint64_t(q.y)) << 1 | spread(uint64_t(q.z)) << 2;
+  };
+  // Points, then tets (by centroid) along the Morton curve.
+  std::vector<std::pair<uint64_t, uint32_t>> order(np);
+  parallel_for((np + 4095) / 4096, threads, [&](size_t blk) {
+    for (size_t i = blk * 4096; i < std::min(np, (blk + 1) * 4096); ++i) order[i] = {key(m.points[i]), uint32_t(i)};
+  });
+  parallel_sort(order, threads);
+  m_point_order.resize(np);
+  m_positions.resize(np);
+  std::vector<int32_t> pmap(np);
+  for (size_t i = 0; i < np; ++i) {
+    m_point_order[i] = order[i].second;
+    pmap[order[i].second] = int32_t(i);
+    m_positions[i] = m.points[order[i].second];
+  }
+  order.resize(nt);
+  parallel_for((nt + 4095) / 4096, threads, [&](size_t blk) {
+    for (size_t t = blk * 4096; t < std::min(nt, (blk + 1) * 4096); ++t) {
+      Vec3 c;
+      for (int k = 0; k < 4; ++k) c += m.points[size_t(m.tets[t][size_t(k)])];
+      order[t] = {key(c * 0.25f), uint32_t(t)};
+    }
+  });
+  parallel_sort(order, threads);
+  m_tet_order.resize(nt);
+  std::vector<int32_t> tmap(nt);
+  for (size_t i = 0; i < nt; ++i) {
+    m_tet_order[i] = order[i].second;
+    tmap[order[i].second] = int32_t(i);
+  }
+  std::vector<std::pair<uint64_t, uint32_t>>().swap(order);
+
   m_tets.resize(nt);
   std::vector<double> edge_sum(nt);
   std::vector<float> edge_max(nt);
   parallel_for((nt + 4095) / 4096, threads, [&](size_t blk) {
     for (size_t t = blk * 4096; t < std::min(nt, (blk + 1) * 4096); ++t) {
       TetRecord& r = m_tets[t];
+      const size_t src = m_tet_order[t];
       for (int k = 0; k < 4; ++k) {
-        r.v[k] = m.tets[t][size_t(k)];
-        r.nb[k] = m.neighbors()[t][size_t(k)];
+        r.v[k] = pmap[size_t(m.tets[src][size_t(k)])];
+        const int32_t nb = m.neighbors()[src][size_t(k)];
+        r.nb[k] = nb < 0 ? -1 : tmap[size_t(nb)];
       }
       double s = 0;
       float mx = 0;
       for (int a = 0; a < 4; ++a)
         for (int b = a + 1; b < 4; ++b) {
-          const float l = length(m.points[size_t(r.v[a])] - m.points[size_t(r.v[b])]);
+          const float l = length(m_positions[size_t(r.v[a])] - m_positions[size_t(r.v[b])]);
           s += l;
           mx = std::max(mx, l);
         }
@@ -102,19 +159,16 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
       for (int j = 0, k = 0; j < 4; ++j)
         if (j != i) f.v[k++] = m_tets[t].v[j];
       f.tet = int32_t(t);
-      const Vec3 a = m.points[size_t(f.v[0])], b = m.points[size_t(f.v[1])], c = m.points[size_t(f.v[2])];
-      if (TetMesh::signed_volume(a, b, c, m.points[size_t(m_tets[t].v[i])]) < 0) std::swap(f.v[1], f.v[2]);
+      const Vec3 a = m_positions[size_t(f.v[0])], b = m_positions[size_t(f.v[1])], c = m_positions[size_t(f.v[2])];
+      if (TetMesh::signed_volume(a, b, c, m_positions[size_t(m_tets[t].v[i])]) < 0) std::swap(f.v[1], f.v[2]);
       faces.push_back(f);
     }
-  m_bvh = build_boundary_bvh(std::move(faces), m.points);
-  Vec3 lo(FLT_MAX), hi(-FLT_MAX);
-  for (const Vec3& p : m.points) lo = vmin(lo, p), hi = vmax(hi, p);
-  m_bounds = {lo, hi};
+  m_bvh = build_boundary_bvh(std::move(faces), m_positions);
   m_setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 size_t MeshRenderer::bytes() const {
-  return m_tets.size() * sizeof(TetRecord) + m_mesh->points.size() * sizeof(MeshPoint) +
+  return m_tets.size() * sizeof(TetRecord) + m_positions.size() * sizeof(MeshPoint) +
          m_bvh.faces.size() * sizeof(BoundaryFace) + m_bvh.nodes.size() * sizeof(BvhNode);
 }
 
@@ -137,12 +191,15 @@ const MeshRenderer::FieldData& MeshRenderer::field(const std::string& name) cons
   auto d = std::make_unique<FieldData>();
   d->name = f->name;
   d->per_cell = f->per_cell;
-  d->points.resize(m.points.size());
-  for (size_t i = 0; i < m.points.size(); ++i) {
-    const Vec3 p = m.points[i];
-    d->points[i] = {p.x, p.y, p.z, f->per_cell ? 0.0f : f->values[i]};
+  d->points.resize(m_positions.size());
+  for (size_t i = 0; i < m_positions.size(); ++i) {
+    const Vec3 p = m_positions[i];
+    d->points[i] = {p.x, p.y, p.z, f->per_cell ? 0.0f : f->values[m_point_order[i]]};
   }
-  if (f->per_cell) d->cell = f->values.data();
+  if (f->per_cell) {
+    d->cell.resize(m_tet_order.size());
+    for (size_t t = 0; t < m_tet_order.size(); ++t) d->cell[t] = f->values[m_tet_order[t]];
+  }
   const auto [lo, hi] = std::minmax_element(f->values.begin(), f->values.end());
   d->lo = *lo;
   d->hi = *hi;
@@ -155,7 +212,7 @@ TetMeshView MeshRenderer::view(const std::string& name) const {
   TetMeshView v;
   v.tets = m_tets.data();
   v.points = f.points.data();
-  v.cell_scalar = f.cell;
+  v.cell_scalar = f.per_cell ? f.cell.data() : nullptr;
   v.faces = m_bvh.faces.data();
   v.nodes = m_bvh.nodes.empty() ? nullptr : m_bvh.nodes.data();
   v.ntets = int32_t(m_tets.size());
@@ -207,6 +264,7 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.iso = o.isovalues;
   f.iso_opacity = o.iso_opacity;
   f.progress = o.progress;
+  f.skip_empty = o.empty_space_skipping;
   return f;
 }
 
@@ -248,6 +306,62 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     optics.pre = m_pre.table->view();
   }
 
+  if (f.skip_empty &&
+      (m_empty.empty.empty() || m_empty.points != tf.points() || m_empty.premultiplied != tf.premultiplied() ||
+       m_empty.field != fd.name || m_empty.iso != f.iso)) {
+    const size_t nt = m_tets.size();
+    m_empty.empty.assign(nt, 0);
+    parallel_for((nt + 4095) / 4096, f.threads, [&](size_t blk) {
+      for (size_t t = blk * 4096; t < std::min(nt, (blk + 1) * 4096); ++t) {
+        float lo, hi;
+        if (fd.per_cell) {
+          lo = hi = fd.cell[t];
+        } else {
+          lo = hi = fd.points[size_t(m_tets[t].v[0])].f;
+          for (int k = 1; k < 4; ++k) {
+            const float x = fd.points[size_t(m_tets[t].v[k])].f;
+            lo = std::min(lo, x);
+            hi = std::max(hi, x);
+          }
+        }
+        bool empty = tf.is_zero(lo, hi);
+        for (float v : f.iso) empty = empty && !(v >= lo && v <= hi);
+        m_empty.empty[t] = empty ? 1 : 0;
+      }
+    });
+    m_empty.empty_count = size_t(std::count(m_empty.empty.begin(), m_empty.empty.end(), uint8_t(1)));
+    // The region's boundary: faces of non-empty tets toward the mesh boundary
+    // or an empty tet, ordered to face into their tet as the mesh's own.
+    std::vector<BoundaryFace> faces;
+    if (m_empty.empty_count > 0)
+      for (size_t t = 0; t < nt; ++t) {
+        if (m_empty.empty[t]) continue;
+        for (int i = 0; i < 4; ++i) {
+          const int32_t nb = m_tets[t].nb[i];
+          if (nb >= 0 && !m_empty.empty[size_t(nb)]) continue;
+          BoundaryFace bf;
+          for (int j = 0, k = 0; j < 4; ++j)
+            if (j != i) bf.v[k++] = m_tets[t].v[j];
+          bf.tet = int32_t(t);
+          const Vec3 a = m_positions[size_t(bf.v[0])], b = m_positions[size_t(bf.v[1])],
+                     c = m_positions[size_t(bf.v[2])];
+          if (TetMesh::signed_volume(a, b, c, m_positions[size_t(m_tets[t].v[i])]) < 0) std::swap(bf.v[1], bf.v[2]);
+          faces.push_back(bf);
+        }
+      }
+    m_empty.bvh = build_boundary_bvh(std::move(faces), m_positions);
+    m_empty.points = tf.points();
+    m_empty.premultiplied = tf.premultiplied();
+    m_empty.field = fd.name;
+    m_empty.iso = f.iso;
+  }
+  TetMeshView walk = mesh;
+  if (f.skip_empty && m_empty.empty_count > 0) {
+    walk.inactive = m_empty.empty.data();
+    walk.faces = m_empty.bvh.faces.data();
+    walk.nodes = m_empty.bvh.nodes.empty() ? nullptr : m_empty.bvh.nodes.data();
+  }
+
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
   const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
   struct TileStats {
@@ -266,8 +380,9 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
         for (int x = x0; x < x1; ++x) {
           const Ray ray = cam.ray(x, y, f.width, f.height);
           Accum a;
-          const WalkStats w = walk_mesh(mesh, ray, [&](float ta, float tb, float fa, float fb, int32_t) {
-            mesh_segment_iso<S>(optics, tb - ta, fa, fb, a);
+          OpticalCache oc;
+          const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t) {
+            mesh_segment_iso<S>(optics, tb - ta, fa, fb, a, oc);
             return !(a.T < thr);
           });
           s.segments += w.segments;

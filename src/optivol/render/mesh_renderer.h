@@ -31,6 +31,7 @@ struct MeshFrame {
   std::vector<float> iso;
   float iso_opacity = 1;
   bool progress = false;
+  bool skip_empty = true;
 };
 
 class MeshRenderer {
@@ -50,7 +51,11 @@ class MeshRenderer {
   size_t bytes() const;
   float longest_edge() const { return m_l_max; }
   float mean_edge() const { return m_l_mean; }
+  // Boundary faces and BVH over the renderer's point ids (see positions()).
   const BoundaryBvh& bvh() const { return m_bvh; }
+  // Point positions in the renderer's order: tets and points are reordered
+  // along a Morton curve so that a ray's consecutive cells share cache lines.
+  const std::vector<Vec3>& positions() const { return m_positions; }
   // The view of the named field (empty: the first); for tests and tools.
   TetMeshView view(const std::string& field) const;
 
@@ -59,13 +64,16 @@ class MeshRenderer {
     std::string name;
     bool per_cell = false;
     std::vector<MeshPoint> points;  // positions + this field (point fields)
-    const float* cell = nullptr;    // cell fields: the mesh's values
+    std::vector<float> cell;        // cell fields, in the renderer's tet order
     float lo = 0, hi = 0;
   };
   const FieldData& field(const std::string& name) const;
 
   std::shared_ptr<const TetMesh> m_mesh;
-  std::vector<TetRecord> m_tets;
+  std::vector<TetRecord> m_tets;        // Morton order
+  std::vector<Vec3> m_positions;        // Morton order
+  std::vector<uint32_t> m_point_order;  // renderer point -> mesh point
+  std::vector<uint32_t> m_tet_order;    // renderer tet -> mesh tet
   BoundaryBvh m_bvh;
   Bbox m_bounds;
   float m_l_max = 0, m_l_mean = 0;
@@ -80,6 +88,20 @@ class MeshRenderer {
     std::unique_ptr<PreintegrationTable> table;
   };
   mutable PreCache m_pre;
+  // Empty-space skipping, for the last TF, field and isovalues: tets where the
+  // TF is zero over the tet's scalar range (and no isovalue lies in it) emit
+  // nothing and attenuate nothing, so rays walk only the other tets, entering
+  // them through the boundary of that region (its own BVH). Exact.
+  struct EmptyCache {
+    std::vector<TfPoint> points;
+    bool premultiplied = false;
+    std::string field;
+    std::vector<float> iso;
+    std::vector<uint8_t> empty;
+    size_t empty_count = 0;
+    BoundaryBvh bvh;  // boundary of the non-empty tets
+  };
+  mutable EmptyCache m_empty;
 };
 
 }  // namespace optivol

@@ -109,23 +109,41 @@ OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, f
   piece(k1, f_prev, f1, (1.0f - s_prev) * D);
 }
 
+// The optical properties at the last segment's back end: a ray's next segment
+// starts at that very scalar, so the TF is evaluated once per point.
+struct OpticalCache {
+  float f = 0;
+  Optical o;
+  bool valid = false;
+  OPTIVOL_HD OPTIVOL_INLINE Optical at(const TransferFunctionView& tf, float v) {
+    if (!(valid && f == v)) {
+      f = v;
+      o = tf(v);
+      valid = true;
+    }
+    return o;
+  }
+};
+
 template <MeshScheme S>
-OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, float f1, Accum& a) {
+OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, float f1, Accum& a, OpticalCache& oc) {
   if (!(D > 0.0f)) return;
   const TransferFunctionView& tf = m.tf;
   if constexpr (S == MeshScheme::Linear) {
     linear_segment(tf, D, f0, f1, a);
   } else if constexpr (S == MeshScheme::Constant) {
-    const SegmentResult r = Exact::integrate({D, f0, f1, tf(f0), tf(f1)});
+    const Optical o0 = oc.at(tf, f0);
+    const Optical o1 = oc.at(tf, f1);
+    const SegmentResult r = Exact::integrate({D, f0, f1, o0, o1});
     composite(a, r.E, r.T);
   } else if constexpr (S == MeshScheme::Riemann || S == MeshScheme::Exact) {
     const float fn = ceilf(D / m.substep);
     const int32_t n = fn < 1.0f ? 1 : (fn > 1e6f ? 1000000 : int32_t(fn));
     const float h = D / float(n), df = (f1 - f0) / float(n);
-    Optical front = tf(f0);
+    Optical front = oc.at(tf, f0);
     for (int32_t i = 1; i <= n; ++i) {
       const float fb = i == n ? f1 : f0 + df * float(i);
-      const Optical back = tf(fb);
+      const Optical back = i == n ? oc.at(tf, f1) : tf(fb);
       const Segment seg{h, fb - df, fb, front, back};
       const SegmentResult r = S == MeshScheme::Riemann ? Riemann::integrate(seg) : Exact::integrate(seg);
       composite(a, r.E, r.T);
@@ -166,9 +184,9 @@ OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, floa
 // order. A crossing belongs to the segment where (f >= v) changes, so a
 // crossing exactly at a shared face is composited once.
 template <MeshScheme S>
-OPTIVOL_HD inline void mesh_segment_iso(const MeshOptics& m, float D, float f0, float f1, Accum& a) {
+OPTIVOL_HD inline void mesh_segment_iso(const MeshOptics& m, float D, float f0, float f1, Accum& a, OpticalCache& oc) {
   if (m.niso == 0) {
-    mesh_segment<S>(m, D, f0, f1, a);
+    mesh_segment<S>(m, D, f0, f1, a, oc);
     return;
   }
   float xs[8];
@@ -190,13 +208,13 @@ OPTIVOL_HD inline void mesh_segment_iso(const MeshOptics& m, float D, float f0, 
   }
   float x_prev = 0.0f, f_prev = f0;
   for (int32_t i = 0; i < nx; ++i) {
-    mesh_segment<S>(m, (xs[i] - x_prev) * D, f_prev, vs[i], a);
+    mesh_segment<S>(m, (xs[i] - x_prev) * D, f_prev, vs[i], a, oc);
     const Rgb c = m.tf.color(vs[i]);
     composite(a, c * m.iso_opacity, 1.0f - m.iso_opacity);
     x_prev = xs[i];
     f_prev = vs[i];
   }
-  mesh_segment<S>(m, (1.0f - x_prev) * D, f_prev, f1, a);
+  mesh_segment<S>(m, (1.0f - x_prev) * D, f_prev, f1, a, oc);
 }
 
 }  // namespace optivol

@@ -72,7 +72,7 @@ std::vector<ComponentSpec> make_components() {
            P{"ert_threshold", ParamType::Number, "0.001",
              "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},
            P{"empty_space_skipping", ParamType::Bool, "true",
-             "skip macrocells where the TF is zero (exact: the image is unchanged)"},
+             "skip space where the TF is zero (grids: macrocells; meshes: tets); exact: the image is unchanged"},
            P{"jitter", ParamType::Bool, "true",
              "jitter each ray's first sample from (pixel, sample, seed) against wood-grain artefacts"},
            P{"simd", ParamType::Bool, "true",

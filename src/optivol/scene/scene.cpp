@@ -147,8 +147,7 @@ Scene load_scene(const SceneInput& in) {
   };
   const bool mesh = s.mesh != nullptr;
   for (const char* k : {"field", "isovalues", "iso_opacity"}) only(k, mesh, "meshes");
-  for (const char* k :
-       {"classify", "interpolation", "order", "samples", "seed", "jitter", "empty_space_skipping", "simd"})
+  for (const char* k : {"classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
     only(k, !mesh, "grids");
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());
   return s;

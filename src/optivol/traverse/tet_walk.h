@@ -63,6 +63,10 @@ struct TetMeshView {
   const float* cell_scalar = nullptr;  // non-null: one value per tet (constant in the tet)
   const BoundaryFace* faces = nullptr;
   const BvhNode* nodes = nullptr;
+  // Empty-space skipping: tets marked here are outside the walked region; the
+  // faces toward them are boundary faces of that region, and `faces`/`nodes`
+  // hold the region's boundary.
+  const uint8_t* inactive = nullptr;
   int32_t ntets = 0;
   int32_t max_steps = 0;  // walk guard: a ray visits each tet at most about once
 };
@@ -287,20 +291,19 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
         return st;
       }
       const TetRecord& r = mesh.tets[tet];
-      // Local slots of A, B, C in this tet; the apex D is the fourth point.
+#if !defined(__CUDA_ARCH__)
+      // The next tet is one of these: start loading them while this one is
+      // worked on (the walk is bound by memory latency on large meshes).
+      for (int k = 0; k < 4; ++k)
+        if (r.nb[k] >= 0) __builtin_prefetch(&mesh.tets[r.nb[k]]);
+#endif
+      // Local slots of A, B, C in this tet; the apex D is the fourth point
+      // (slots sum to 6). Branch-free: which slot matches is unpredictable.
       const int32_t ida = v[ia].id, idb = v[ib].id, idc = v[ic].id;
-      int la = 0, lb = 0, lc = 0, ld = 0;
-      for (int k = 0; k < 4; ++k) {
-        const int32_t x = r.v[k];
-        if (x == ida)
-          la = k;
-        else if (x == idb)
-          lb = k;
-        else if (x == idc)
-          lc = k;
-        else
-          ld = k;
-      }
+      const int la = (r.v[1] == ida) + 2 * (r.v[2] == ida) + 3 * (r.v[3] == ida);
+      const int lb = (r.v[1] == idb) + 2 * (r.v[2] == idb) + 3 * (r.v[3] == idb);
+      const int lc = (r.v[1] == idc) + 2 * (r.v[2] == idc) + 3 * (r.v[3] == idc);
+      const int ld = 6 - la - lb - lc;
       WalkVertex& D = v[ifree];
       D = walk_vertex(mesh, r.v[ld], fr);
       const WalkVertex &A = v[ia], &B = v[ib], &C = v[ic];
@@ -350,7 +353,7 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
                                        : on_segment(t, t_out, f, f_out, tet);
       if (!go) return st;
       const int32_t nt = r.nb[lz];
-      if (nt < 0) {
+      if (nt < 0 || (mesh.inactive && mesh.inactive[nt])) {
         // Left through a boundary face: look for the next entry beyond here,
         // but not at or before this component's entry (a sliver thinner than
         // the rounding must not be entered twice).

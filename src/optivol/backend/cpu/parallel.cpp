@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 
 namespace optivol {
@@ -15,6 +16,11 @@ void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn) 
       for (size_t i = r.begin(); i != r.end(); ++i) fn(i);
     });
   });
+}
+
+void parallel_sort(std::vector<std::pair<uint64_t, uint32_t>>& items, int threads) {
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] { tbb::parallel_sort(items.begin(), items.end()); });
 }
 
 }  // namespace optivol

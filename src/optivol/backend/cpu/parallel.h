@@ -2,7 +2,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <utility>
+#include <vector>
 
 namespace optivol {
 
@@ -11,5 +14,9 @@ namespace optivol {
 void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn);
 
 int hardware_threads();
+
+// Sorts (key, value) pairs by key, then value, in parallel (deterministic:
+// the order is total).
+void parallel_sort(std::vector<std::pair<uint64_t, uint32_t>>& items, int threads);
 
 }  // namespace optivol

@@ -120,7 +120,8 @@ int main(int argc, char** argv) {
 
   auto* render = app.add_subcommand("render", "render a volume to an image");
   std::string scene_path, volume, tf, camera, scheme, step, size, background, samples, seed, threads, classify,
-      interpolation, order, ert, output, tf_unit, field, gauss_points, preint_size, preint_lengths, iso, iso_opacity;
+      interpolation, order, ert, output, tf_unit, field, method, gauss_points, preint_size, preint_lengths, iso,
+      iso_opacity;
   int repeat = 1;
   bool stats = false, quiet = false, no_jitter = false, no_skip = false, no_simd = false;
   render->add_option("scene", scene_path, "scene file (JSON); flags override its keys")->check(CLI::ExistingFile);
@@ -132,6 +133,7 @@ int main(int argc, char** argv) {
                      "grids: riemann | exact | taylor; meshes: constant | linear | preintegrated | gauss | riemann | "
                      "exact");
   render->add_option("--field", field, "meshes: point or cell field to render (default: the first)");
+  render->add_option("--method", method, "meshes: raycast | projected");
   render->add_option("--gauss-points", gauss_points, "scheme gauss: nodes per segment (1-16)");
   render->add_option("--preint-size", preint_size, "scheme preintegrated: scalar samples per table axis");
   render->add_option("--preint-lengths", preint_lengths, "scheme preintegrated: length samples");
@@ -217,6 +219,7 @@ int main(int argc, char** argv) {
     if (no_simd) set("simd", "--no-simd", false);
     if (!output.empty()) set("output", "-o", output);
     if (!field.empty()) set("field", "--field", field);
+    if (!method.empty()) set("method", "--method", method);
     if (!gauss_points.empty()) set("gauss_points", "--gauss-points", integer(gauss_points, "--gauss-points"));
     if (!preint_size.empty()) set("preint_size", "--preint-size", integer(preint_size, "--preint-size"));
     if (!preint_lengths.empty()) set("preint_lengths", "--preint-lengths", integer(preint_lengths, "--preint-lengths"));

@@ -36,6 +36,7 @@ struct RenderOptions {
   bool simd = true;       // CPU packet kernel where it applies (same image within float rounding)
   // Tetrahedral meshes (issue 3).
   std::string field;             // point or cell field to render (empty: the first)
+  std::string method;            // raycast (cell traversal) | projected (projected tetrahedra); empty: raycast
   int gauss_points = 4;          // scheme gauss: Gauss–Legendre nodes per segment
   int preint_size = 128;         // scheme preintegrated: scalar samples per axis
   int preint_lengths = 64;       // and length samples

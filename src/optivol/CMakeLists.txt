@@ -5,7 +5,7 @@ add_library(optivol_core STATIC
   util/error.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp
   field/volume.cpp field/tet_mesh.cpp field/tetrahedralize.cpp
   optics/transfer_function.cpp
-  render/camera.cpp render/grid_renderer.cpp render/mesh_renderer.cpp render/preintegration.cpp
+  render/camera.cpp render/grid_renderer.cpp render/mesh_renderer.cpp render/projected_tetrahedra.cpp render/preintegration.cpp
   traverse/bvh.cpp
   backend/cpu/parallel.cpp
   scene/params.cpp scene/scene.cpp
@@ -13,7 +13,8 @@ add_library(optivol_core STATIC
   io/image_io.cpp)
 # The mesh walk's edge products must round identically wherever they are
 # computed (traverse/tet_walk.h): no fused multiply-adds chosen per call site.
-set_source_files_properties(render/mesh_renderer.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(render/mesh_renderer.cpp render/projected_tetrahedra.cpp PROPERTIES COMPILE_OPTIONS
+  -ffp-contract=off)
 target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE ZLIB::ZLIB PNG::PNG)

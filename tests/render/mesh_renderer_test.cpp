@@ -565,3 +565,123 @@ TEST(MeshRenderer, EmptySpaceSkippingIsExact) {
 
 }  // namespace
 }  // namespace optivol
+
+namespace optivol {
+namespace {
+
+// ---- Projected tetrahedra ----
+
+// Per-pixel difference statistics between two images (RGB and alpha).
+struct Diff {
+  double max = 0, mean = 0;
+  size_t over = 0;  // pixels with a channel off by more than 1e-3
+};
+Diff diff(const Image& a, const Image& b) {
+  Diff d;
+  const size_t n = size_t(a.width) * size_t(a.height);
+  for (size_t i = 0; i < n; ++i) {
+    double m = 0;
+    for (int c = 0; c < 4; ++c) m = std::max(m, std::fabs(double(a.rgba[i * 4 + c]) - double(b.rgba[i * 4 + c])));
+    d.max = std::max(d.max, m);
+    d.mean += m / double(n);
+    d.over += m > 1e-3;
+  }
+  return d;
+}
+
+TEST(ProjectedTetrahedra, EqualsTheRayCasterOnConvexAndNonConvexMeshes) {
+  // Same segments, same scheme: the images agree to float rounding (the
+  // per-fragment depth and scalar are interpolated perspective-correctly,
+  // which is exact on each tet face, but rounds differently from the walk's
+  // barycentric weights), 1e-4 here. Meshes: the linear cube (perspective,
+  // kinked TF), a U and a block with a cavity (rays leave and re-enter).
+  const TransferFunction kinked = kinked_tf(false);
+  RenderOptions o = mesh_options(40, 40, "linear");
+  RenderOptions p = o;
+  p.method = "projected";
+  {
+    const MeshRenderer r(linear_cube(3));
+    const Diff d = diff(r.render(kinked, cube_camera(), o), r.render(kinked, cube_camera(), p));
+    EXPECT_LT(d.max, 1e-4);
+  }
+  Camera side;
+  side.position = Vec3(-6.0f, 1.7f, 3.1f);
+  side.focal_point = Vec3(2.0f, 2.1f, 2.4f);
+  side.view_up = Vec3(0, 0, 1);
+  side.view_angle = 40;
+  const LatticeMesh u = lattice(4, [](int i, int, int k) { return !(i >= 1 && i <= 2 && k >= 2); });
+  const LatticeMesh hole = lattice(4, [](int i, int j, int k) { return !(i == 1 && j >= 1 && j <= 2 && k == 2); });
+  const TransferFunction tau({{0.0f, 0.9f, 0.5f, 0.2f, 0.4f}, {2.0f, 0.9f, 0.5f, 0.2f, 0.4f}}, false);
+  for (const LatticeMesh* L : {&u, &hole}) {
+    const MeshRenderer r(L->mesh);
+    const Diff d = diff(r.render(tau, side, o), r.render(tau, side, p));
+    EXPECT_LT(d.max, 1e-4);
+  }
+}
+
+TEST(ProjectedTetrahedra, EqualsTheRayCasterOnARealNonConvexMesh) {
+  // disk_out_ref (a hole where the disk is) with its temperature TF. The
+  // rasterizer snaps vertices to 1/4096 pixel, so a pixel centre within
+  // 1/8192 pixel of a silhouette edge may be covered differently from the ray
+  // caster's exact predicates, taking or missing one tet's whole chord:
+  // allow 0.01% of pixels above 1e-3 and a mean difference below 1e-5.
+  const std::string path = test::data_dir() + "/disk_out_ref.ex2";
+  ASSERT_TRUE(std::ifstream(path).good()) << "run scripts/fetch-data.sh";
+  const MeshRenderer r(read_mesh(path));
+  const TransferFunction tf =
+      load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-temperature.json");
+  Camera cam;
+  cam.position = Vec3(34, -30, 14);
+  cam.focal_point = Vec3(0, 0, 0.5f);
+  cam.view_up = Vec3(0, 0, 1);
+  RenderOptions o = mesh_options(160, 160, "linear");
+  o.field = "Temp";
+  RenderOptions p = o;
+  p.method = "projected";
+  const Diff d = diff(r.render(tf, cam, o), r.render(tf, cam, p));
+  EXPECT_LT(d.mean, 1e-5);
+  EXPECT_LE(d.over, size_t(160 * 160 / 10000 + 1));
+}
+
+TEST(ProjectedTetrahedra, VisibilityCyclesAreReported) {
+  // Three thin sticks in a pinwheel: each lies over the next where they
+  // cross, so no back-to-front order exists. The projected method must say
+  // so; the ray caster, which needs no order, renders them.
+  auto m = std::make_shared<TetMesh>("pinwheel");
+  const float r = 0.5f, L = 1.5f, w = 0.2f;
+  for (int k = 0; k < 3; ++k) {
+    const float th = 2.0943951f * float(k);
+    const Vec3 d(std::cos(th), std::sin(th), 0), n(-std::sin(th), std::cos(th), 0);
+    const Vec3 c = n * r;
+    const Vec3 a = c - d * L + Vec3(0, 0, -1), b = c + d * L + Vec3(0, 0, 1);  // z from -1 to 1 along the stick
+    const int32_t base = int32_t(m->points.size());
+    m->points.push_back(a + n * w);
+    m->points.push_back(a - n * w);
+    m->points.push_back(b + Vec3(0, 0, w));
+    m->points.push_back(b - Vec3(0, 0, w));
+    m->add_tetrahedron({base, base + 1, base + 2, base + 3});
+  }
+  m->fields.push_back({"one", false, std::vector<float>(m->points.size(), 1.0f)});
+  m->finalize();
+  const MeshRenderer mr(m);
+  Camera top;
+  top.position = Vec3(0, 0, 5);
+  top.focal_point = Vec3(0, 0, 0);
+  top.view_up = Vec3(0, 1, 0);
+  top.parallel_scale = 2.0f;
+  RenderOptions o = mesh_options(160, 160, "linear");
+  const Image img = mr.render(unit_tau_tf(), top, o);
+  double alpha = 0;
+  for (int i = 0; i < 160 * 160; ++i) alpha += img.rgba[size_t(i) * 4 + 3];
+  EXPECT_GT(alpha, 50.0);
+  o.method = "projected";
+  try {
+    mr.render(unit_tau_tf(), top, o);
+    ADD_FAILURE() << "expected a visibility cycle";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("visibility cycle"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace optivol

@@ -43,17 +43,6 @@ void gauss_legendre(int n, double* x, double* w) {
   }
 }
 
-template <class Fn>
-void with_mesh_scheme(MeshScheme s, Fn&& fn) {
-  switch (s) {
-    case MeshScheme::Constant: fn(std::integral_constant<MeshScheme, MeshScheme::Constant>{}); break;
-    case MeshScheme::Linear: fn(std::integral_constant<MeshScheme, MeshScheme::Linear>{}); break;
-    case MeshScheme::Preintegrated: fn(std::integral_constant<MeshScheme, MeshScheme::Preintegrated>{}); break;
-    case MeshScheme::Gauss: fn(std::integral_constant<MeshScheme, MeshScheme::Gauss>{}); break;
-    case MeshScheme::Riemann: fn(std::integral_constant<MeshScheme, MeshScheme::Riemann>{}); break;
-    case MeshScheme::Exact: fn(std::integral_constant<MeshScheme, MeshScheme::Exact>{}); break;
-  }
-}
 }  // namespace
 
 namespace {
@@ -265,6 +254,8 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.iso_opacity = o.iso_opacity;
   f.progress = o.progress;
   f.skip_empty = o.empty_space_skipping;
+  f.projected =
+      pick<bool>(o.method.empty() ? "raycast" : o.method, "method", {{"raycast", false}, {"projected", true}});
   return f;
 }
 
@@ -360,6 +351,10 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     walk.inactive = m_empty.empty.data();
     walk.faces = m_empty.bvh.faces.data();
     walk.nodes = m_empty.bvh.nodes.empty() ? nullptr : m_empty.bvh.nodes.data();
+  }
+  if (f.projected) {
+    render_projected(img, f, cam, walk, optics, stats);
+    return;
   }
 
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);

@@ -1,4 +1,5 @@
-// Host side of rendering a tetrahedral mesh by cell traversal (issue 3):
+// Host side of rendering a tetrahedral mesh (issue 3), by cell traversal or by
+// projected tetrahedra (render/projected_tetrahedra.cpp):
 // set-up builds the per-tet records (points + neighbours), the inward-ordered
 // boundary faces and their BVH once; per frame it decodes the options, picks
 // the field (cached), builds the pre-integration table when that scheme is
@@ -32,6 +33,7 @@ struct MeshFrame {
   float iso_opacity = 1;
   bool progress = false;
   bool skip_empty = true;
+  bool projected = false;  // method projected (else raycast)
 };
 
 class MeshRenderer {
@@ -68,6 +70,10 @@ class MeshRenderer {
     float lo = 0, hi = 0;
   };
   const FieldData& field(const std::string& name) const;
+  // Projected tetrahedra (render/projected_tetrahedra.cpp), on the same
+  // region and optics as the ray caster.
+  void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,
+                        const MeshOptics& optics, RenderStats* stats) const;
 
   std::shared_ptr<const TetMesh> m_mesh;
   std::vector<TetRecord> m_tets;        // Morton order

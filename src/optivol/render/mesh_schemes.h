@@ -17,6 +17,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/linear.h"
@@ -215,6 +216,19 @@ OPTIVOL_HD inline void mesh_segment_iso(const MeshOptics& m, float D, float f0, 
     f_prev = vs[i];
   }
   mesh_segment<S>(m, (1.0f - x_prev) * D, f_prev, f1, a, oc);
+}
+
+// Calls fn(std::integral_constant<MeshScheme, s>{}) (kernels are templates on the scheme).
+template <class Fn>
+void with_mesh_scheme(MeshScheme s, Fn&& fn) {
+  switch (s) {
+    case MeshScheme::Constant: fn(std::integral_constant<MeshScheme, MeshScheme::Constant>{}); break;
+    case MeshScheme::Linear: fn(std::integral_constant<MeshScheme, MeshScheme::Linear>{}); break;
+    case MeshScheme::Preintegrated: fn(std::integral_constant<MeshScheme, MeshScheme::Preintegrated>{}); break;
+    case MeshScheme::Gauss: fn(std::integral_constant<MeshScheme, MeshScheme::Gauss>{}); break;
+    case MeshScheme::Riemann: fn(std::integral_constant<MeshScheme, MeshScheme::Riemann>{}); break;
+    case MeshScheme::Exact: fn(std::integral_constant<MeshScheme, MeshScheme::Exact>{}); break;
+  }
 }
 
 }  // namespace optivol

@@ -20,6 +20,13 @@ std::vector<ComponentSpec> make_components() {
              "volume file: a grid (.json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk) or a "
              "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx); see 'optivol formats'"},
            P{"field", ParamType::String, "(the first)", "meshes: the point or cell field to render"},
+           P{"method",
+             ParamType::Choice,
+             "raycast",
+             "meshes: raycast (cell traversal) or projected (projected tetrahedra, visibility-sorted, back to front)",
+             -1e300,
+             1e300,
+             {"raycast", "projected"}},
            P{"tf", ParamType::PathOrObject, "(required)",
              "transfer function: a file or an inline object (see 'optivol help tf')"},
            P{"tf_unit_distance", ParamType::Number, "1",

@@ -130,6 +130,7 @@ Scene load_scene(const SceneInput& in) {
   if (merged.contains("jitter")) o.jitter = merged["jitter"].get<bool>();
   if (merged.contains("simd")) o.simd = merged["simd"].get<bool>();
   if (merged.contains("field")) o.field = merged["field"].get<std::string>();
+  if (merged.contains("method")) o.method = merged["method"].get<std::string>();
   if (merged.contains("gauss_points")) o.gauss_points = merged["gauss_points"].get<int>();
   if (merged.contains("preint_size")) o.preint_size = merged["preint_size"].get<int>();
   if (merged.contains("preint_lengths")) o.preint_lengths = merged["preint_lengths"].get<int>();
@@ -146,7 +147,7 @@ Scene load_scene(const SceneInput& in) {
     if (merged.contains(key) && !ok) fail(where(key), std::string("key '") + key + "' applies to " + kind + " only");
   };
   const bool mesh = s.mesh != nullptr;
-  for (const char* k : {"field", "isovalues", "iso_opacity"}) only(k, mesh, "meshes");
+  for (const char* k : {"field", "method", "isovalues", "iso_opacity"}) only(k, mesh, "meshes");
   for (const char* k : {"classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
     only(k, !mesh, "grids");
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());

@@ -264,6 +264,45 @@ OPTIVOL_HD inline bool first_entry(const TetMeshView& mesh, const Ray& ray, cons
   return found;
 }
 
+// Every boundary face the ray crosses at t >= 0, in no particular order:
+// on_hit(t, tet, entering) (entering: into `tet`; else leaving it). The same
+// exact predicates as first_entry, so a ray through an edge or vertex crosses
+// exactly one face there.
+template <class OnHit>
+OPTIVOL_HD inline void boundary_crossings(const TetMeshView& mesh, const Ray& ray, OnHit&& on_hit) {
+  if (!mesh.nodes) return;
+  const RayFrame fr = ray_frame(ray);
+  const Vec3 o = ray.o, d = ray.d;
+  const Vec3 inv(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
+  int32_t stack[64];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp > 0) {
+    const int32_t ni = stack[--sp];
+    const BvhNode& n = mesh.nodes[ni];
+    float tn;
+    if (!detail::slab(n, o, inv, 0.0f, FLT_MAX, tn)) continue;
+    if (n.count == 0) {
+      stack[sp++] = n.first;
+      stack[sp++] = ni + 1;
+      continue;
+    }
+    for (int32_t i = n.first; i < n.first + n.count; ++i) {
+      const BoundaryFace& bf = mesh.faces[i];
+      const WalkVertex a = walk_vertex(mesh, bf.v[0], fr);
+      const WalkVertex b = walk_vertex(mesh, bf.v[1], fr);
+      const WalkVertex c = walk_vertex(mesh, bf.v[2], fr);
+      const float eab = edge_product(a, b, fr), ebc = edge_product(b, c, fr), eca = edge_product(c, a, fr);
+      const bool in = eab > 0.0f && ebc > 0.0f && eca > 0.0f;
+      const bool out = eab < 0.0f && ebc < 0.0f && eca < 0.0f;
+      if (!in && !out) continue;
+      const float s = 1.0f / (ebc + eca + eab);
+      const float t = dot(a.p * (ebc * s) + b.p * (eca * s) + c.p * (eab * s), d);
+      if (t >= 0.0f) on_hit(t, bf.tet, in);
+    }
+  }
+}
+
 // Walks the ray through the mesh from t = 0, calling
 // on_segment(t_front, t_back, f_front, f_back, tet) -> bool (false stops the
 // walk: early ray termination). Segments come in order along the ray.

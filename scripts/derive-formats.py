@@ -161,6 +161,34 @@ if missing("disk_out_ref_reference.json"):
     assert len(grids) == 1, len(grids)
     mesh_reference(grids[0], "disk_out_ref_reference.json")
 
+# fire_ug in the other mesh formats, by independent writers: meshio (Gmsh 2.2
+# and 4.1, ASCII and binary, point fields as $NodeData) and VTK's legacy
+# writer (ASCII and big-endian binary UNSTRUCTURED_GRID). Each is checked
+# against fire_ug_reference.json.
+if missing("fire_ug_v22.msh", "fire_ug_v22_binary.msh", "fire_ug_v41.msh", "fire_ug_v41_binary.msh",
+           "fire_ug_ascii.vtk", "fire_ug_binary.vtk"):
+    import meshio
+    r = vtk.vtkXMLUnstructuredGridReader()
+    r.SetFileName(out("fire_ug.vtu"))
+    r.Update()
+    g = r.GetOutput()
+    for name, binary in (("fire_ug_ascii.vtk", False), ("fire_ug_binary.vtk", True)):
+        w = vtk.vtkUnstructuredGridWriter()
+        w.SetFileName(out(name) + ".part")
+        w.SetInputData(g)
+        if binary:
+            w.SetFileTypeToBinary()
+        else:
+            w.SetFileTypeToASCII()
+        w.Write()
+        os.replace(out(name) + ".part", out(name))
+    m = meshio.read(out("fire_ug.vtu"))
+    m.cell_data = {}
+    for name, fmt, binary in (("fire_ug_v22.msh", "gmsh22", False), ("fire_ug_v22_binary.msh", "gmsh22", True),
+                              ("fire_ug_v41.msh", "gmsh", False), ("fire_ug_v41_binary.msh", "gmsh", True)):
+        meshio.write(out(name) + ".part", m, file_format=fmt, binary=binary)
+        os.replace(out(name) + ".part", out(name))
+
 # hyper.dx (dxsamples): counts, data range and boundary faces, from the header
 # offsets and numpy's own face counting.
 if missing("hyper_reference.json"):

@@ -9,7 +9,7 @@ add_library(optivol_core STATIC
   traverse/bvh.cpp
   backend/cpu/parallel.cpp
   scene/params.cpp scene/scene.cpp
-  io/formats.cpp io/header_text.cpp io/payload.cpp io/raw_sidecar.cpp io/nrrd.cpp io/nifti.cpp io/metaimage.cpp io/opendx.cpp
+  io/formats.cpp io/header_text.cpp io/payload.cpp io/raw_sidecar.cpp io/nrrd.cpp io/nifti.cpp io/metaimage.cpp io/opendx.cpp io/gmsh.cpp
   io/image_io.cpp)
 # The mesh walk's edge products must round identically wherever they are
 # computed (traverse/tet_walk.h): no fused multiply-adds chosen per call site.

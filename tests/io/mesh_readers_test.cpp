@@ -18,7 +18,9 @@ namespace {
 
 std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
 
-void check_against_reference(const std::string& file, const std::string& ref_file) {
+// `tol`: relative tolerance of field values (1e-6: float rounding; text
+// writers that print 6 significant digits need 1e-5).
+void check_against_reference(const std::string& file, const std::string& ref_file, double tol = 1e-6) {
   SCOPED_TRACE(file);
   ASSERT_TRUE(std::ifstream(data(ref_file)).good()) << "run scripts/fetch-data.sh";
   const auto ref = nlohmann::json::parse(read_text_file(data(ref_file)));
@@ -52,12 +54,57 @@ void check_against_reference(const std::string& file, const std::string& ref_fil
       lo = std::fmin(lo, x);
       hi = std::fmax(hi, x);
     }
-    EXPECT_NEAR(lo, it.value()[0].get<double>(), 1e-6 * (1 + std::fabs(it.value()[0].get<double>()))) << it.key();
-    EXPECT_NEAR(hi, it.value()[1].get<double>(), 1e-6 * (1 + std::fabs(it.value()[1].get<double>()))) << it.key();
+    EXPECT_NEAR(lo, it.value()[0].get<double>(), tol * (1 + std::fabs(it.value()[0].get<double>()))) << it.key();
+    EXPECT_NEAR(hi, it.value()[1].get<double>(), tol * (1 + std::fabs(it.value()[1].get<double>()))) << it.key();
   }
 }
 
 TEST(MeshReaders, FireUgVtu) { check_against_reference("fire_ug.vtu", "fire_ug_reference.json"); }
+
+// The same mesh written by independent writers (scripts/derive-formats.py):
+// VTK's legacy writer (ASCII, and binary, which the legacy format stores
+// big-endian) and meshio's Gmsh writers (2.2 and 4.1, ASCII and binary, point
+// fields as $NodeData: the vector uvw arrives as its magnitude).
+TEST(MeshReaders, FireUgLegacyVtk) {
+  check_against_reference("fire_ug_ascii.vtk", "fire_ug_reference.json", 1e-5);
+  check_against_reference("fire_ug_binary.vtk", "fire_ug_reference.json");
+}
+
+TEST(MeshReaders, FireUgGmsh) {
+  for (const char* f : {"fire_ug_v22.msh", "fire_ug_v22_binary.msh", "fire_ug_v41.msh", "fire_ug_v41_binary.msh"})
+    check_against_reference(f, "fire_ug_reference.json");
+}
+
+TEST(MeshReaders, GmshBadFiles) {
+  // Truncated binary data, a lying node count, and an element naming a node
+  // that does not exist: each an error naming the file, never a crash.
+  const std::string bin = read_text_file(data("fire_ug_v41_binary.msh"));
+  const std::string t1 = ::testing::TempDir() + "/short.msh";
+  std::ofstream(t1, std::ios::binary) << bin.substr(0, bin.size() / 2);
+  const std::string ascii = read_text_file(data("fire_ug_v22.msh"));
+  const std::string t2 = ::testing::TempDir() + "/lying.msh";
+  {
+    std::string s = ascii;
+    const size_t p = s.find("$Nodes\n12323\n");
+    ASSERT_NE(p, std::string::npos);
+    s.replace(p, 13, "$Nodes\n99999");
+    std::ofstream(t2, std::ios::binary) << s;
+  }
+  const std::string t3 = ::testing::TempDir() + "/dangling.msh";
+  std::ofstream(t3) << "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0 0\n2 1 0 0\n3 0 1 0\n$EndNodes\n"
+                       "$Elements\n1\n1 4 0 1 2 3 7\n$EndElements\n";
+  for (const auto& [path, what] :
+       {std::pair<std::string, std::string>{t1, "past the end"}, {t2, "short.msh"}, {t3, "node 7"}}) {
+    try {
+      read_mesh(path);
+      ADD_FAILURE() << "expected an error for " << path;
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(path), std::string::npos) << msg;
+      if (path != t2) EXPECT_NE(msg.find(what), std::string::npos) << msg;
+    }
+  }
+}
 
 TEST(MeshReaders, DiskOutRefExodus) { check_against_reference("disk_out_ref.ex2", "disk_out_ref_reference.json"); }
 

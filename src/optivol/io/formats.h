@@ -79,6 +79,7 @@ std::shared_ptr<Volume> read_nrrd(const std::string& path);
 std::shared_ptr<Volume> read_nifti(const std::string& path);
 std::shared_ptr<Volume> read_metaimage(const std::string& path);
 std::shared_ptr<TetMesh> read_opendx(const std::string& path);
+std::shared_ptr<TetMesh> read_gmsh(const std::string& path);
 void write_png(const Image& image, const std::string& path);
 void write_pfm(const Image& image, const std::string& path);
 

@@ -117,3 +117,59 @@ TEST(Cli, InfoHelpAndFormats) {
 }
 
 }  // namespace
+
+namespace {
+
+const std::string kDiskTf = std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-temperature.json";
+
+TEST(Cli, RendersMeshesWithBothMethodsAndTheirOptions) {
+  // disk_out_ref.ex2 through the same CLI as grids: field, schemes, method.
+  const std::string vol = optivol::test::data_dir() + "/disk_out_ref.ex2";
+  for (const char* extra :
+       {"--scheme linear", "--scheme preintegrated --preint-size 32", "--scheme gauss --gauss-points 3",
+        "--method projected", "--iso 600,800 --iso-opacity 0.4"}) {
+    const std::string out = tmp("cli_mesh.pfm");
+    std::remove(out.c_str());
+    const Result r = run("render --volume " + vol + " --field Temp --tf " + kDiskTf + " --size 24x24 --stats --quiet " +
+                         extra + " -o " + out);
+    EXPECT_EQ(r.code, 0) << extra << "\n" << r.out;
+    EXPECT_NE(r.out.find("\"tets\": 44832"), std::string::npos) << r.out;
+    EXPECT_TRUE(std::ifstream(out).good()) << extra;
+  }
+}
+
+TEST(Cli, MeshErrorsNameTheProblemAndWriteNothing) {
+  const std::string vol = optivol::test::data_dir() + "/disk_out_ref.ex2";
+  const std::string out = tmp("cli_mesh_bad.png");
+  std::remove(out.c_str());
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c :
+       {Case{"--field Pressure", "no field 'Pressure' (fields: Temp"},
+        Case{"--scheme taylor", "unknown scheme 'taylor'"}, Case{"--classify pre", "'classify' applies to grids only"},
+        Case{"--method splat", "'splat' is not one of raycast, projected"}}) {
+    const Result r =
+        run("render --volume " + vol + " --tf " + kDiskTf + " --size 8x8 --quiet " + c.args + " -o " + out);
+    EXPECT_EQ(r.code, 1) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.message), std::string::npos) << c.args << "\n" << r.out;
+    EXPECT_FALSE(std::ifstream(out).good()) << c.args;
+  }
+  // A mesh file whose element names a node that does not exist.
+  const std::string bad = tmp("dangling.msh");
+  write(bad,
+        "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\n1 0 0 0\n2 1 0 0\n3 0 1 0\n$EndNodes\n"
+        "$Elements\n1\n1 4 0 1 2 3 9\n$EndElements\n");
+  const Result r = run("render --volume " + bad + " --tf " + kDiskTf + " --quiet -o " + out);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("dangling.msh"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("node 9"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(out).good());
+  // info on a mesh: counts, fields, boundary.
+  const Result i = run("info " + optivol::test::data_dir() + "/fire_ug_v41_binary.msh");
+  EXPECT_EQ(i.code, 0) << i.out;
+  EXPECT_NE(i.out.find("62772"), std::string::npos) << i.out;
+  EXPECT_NE(i.out.find("uvw_magnitude"), std::string::npos) << i.out;
+}
+
+}  // namespace

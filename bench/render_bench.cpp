@@ -1,5 +1,6 @@
 // Google Benchmark: render time and samples per second of the grid renderer
-// (issue 2 §6). Results are printed, not asserted.
+// (issue 2 §6) and rays and segments per second of the mesh renderer (issue 3
+// §5). Results are printed, not asserted.
 //   build/release/bench/optivol_bench [--benchmark_repetitions=5]
 #include <benchmark/benchmark.h>
 
@@ -7,8 +8,10 @@
 #include <fstream>
 
 #include "bench_scenes.h"
+#include "optivol/field/tetrahedralize.h"
 #include "optivol/io/formats.h"
 #include "optivol/render/grid_renderer.h"
+#include "optivol/render/mesh_renderer.h"
 
 using namespace optivol;
 
@@ -63,8 +66,80 @@ void BM_Mri(benchmark::State& state, std::string file, std::string tf_file, Vec3
   run(state, r, tf, cam, o);
 }
 
+void run_mesh(benchmark::State& state, const MeshRenderer& r, const TransferFunction& tf, const Camera& cam,
+              RenderOptions o) {
+  RenderStats st;
+  uint64_t segments = 0, rays = 0;
+  Image img;
+  r.render_into(img, tf, cam, o, &st);  // warm-up: per-TF empty-space region, tables
+  for (auto _ : state) {
+    r.render_into(img, tf, cam, o, &st);
+    benchmark::DoNotOptimize(img.rgba.data());
+    segments += st.samples;
+    rays += st.rays;
+  }
+  state.counters["segments_per_s"] = benchmark::Counter(double(segments), benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] = benchmark::Counter(double(rays), benchmark::Counter::kIsRate);
+  state.counters["setup_s"] = r.setup_seconds() + r.mesh().finalize_seconds();
+  state.counters["bytes_per_tet"] = double(r.bytes()) / double(r.mesh().tets.size());
+}
+
+// The blob field on 65^3 points, 5 tets per cell: 1,310,720 tets.
+void BM_MeshBlobs65(benchmark::State& state, std::string scheme, std::string method, bool skip) {
+  static const MeshRenderer r(tetrahedralize(*bench::blob_volume(65), GridSplit::Alternating5));
+  RenderOptions o;
+  o.width = o.height = 512;
+  o.scheme = scheme;
+  o.method = method;
+  o.empty_space_skipping = skip;
+  run_mesh(state, r, bench::blob_tf(), bench::blob_camera(), o);
+}
+
+// mayavi2's disk_out_ref.ex2: 7472 hexahedra -> 44,832 tets, temperature.
+void BM_MeshDisk(benchmark::State& state, std::string scheme, std::string method) {
+  const std::string path = std::string(OPTIVOL_SOURCE_DIR) + "/data/cache/disk_out_ref.ex2";
+  if (!std::ifstream(path).good()) {
+    state.SkipWithError("run scripts/fetch-data.sh first");
+    return;
+  }
+  static const MeshRenderer r(read_mesh(path));
+  const TransferFunction tf =
+      load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-temperature.json");
+  Camera cam;
+  cam.position = Vec3(34, -30, 14);
+  cam.focal_point = Vec3(0, 0, 0.5f);
+  cam.view_up = Vec3(0, 0, 1);
+  RenderOptions o;
+  o.width = o.height = 512;
+  o.field = "Temp";
+  o.scheme = scheme;
+  o.method = method;
+  run_mesh(state, r, tf, cam, o);
+}
+
 }  // namespace
 
+BENCHMARK_CAPTURE(BM_MeshBlobs65, linear, std::string("linear"), std::string("raycast"), true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_MeshBlobs65, preintegrated, std::string("preintegrated"), std::string("raycast"), true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_MeshBlobs65, constant, std::string("constant"), std::string("raycast"), true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_MeshBlobs65, linear_no_skip, std::string("linear"), std::string("raycast"), false)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_MeshBlobs65, linear_projected, std::string("linear"), std::string("projected"), true)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_MeshDisk, linear, std::string("linear"), std::string("raycast"))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_MeshDisk, linear_projected, std::string("linear"), std::string("projected"))
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_Blobs128, exact, std::string("exact"), true, 1e-3f)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Blobs128, riemann, std::string("riemann"), true, 1e-3f)
     ->Unit(benchmark::kMillisecond)

@@ -685,3 +685,48 @@ TEST(ProjectedTetrahedra, VisibilityCyclesAreReported) {
 
 }  // namespace
 }  // namespace optivol
+
+namespace optivol {
+namespace {
+
+TEST(MeshRenderer, ZeroVolumeTetsAreReportedAndWalkedThrough) {
+  // Two square pyramids on the quad (a, b, c, d) in z = 0, the upper one cut
+  // along the diagonal ac, the lower one along bd, glued by the flat tet
+  // (a, b, c, d): a conforming mesh with one zero-volume cell. Rays cross the
+  // flat tet with a zero-length segment; every chord must match brute-force
+  // intersection with the boundary, and the quality count must report it.
+  auto m = std::make_shared<TetMesh>("sliver");
+  m->points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(0.5f, 0.5f, 1), Vec3(0.5f, 0.5f, -1)};
+  m->add_tetrahedron({0, 1, 2, 4});  // upper pyramid, diagonal 0-2
+  m->add_tetrahedron({0, 2, 3, 4});
+  m->add_tetrahedron({0, 1, 3, 5});  // lower pyramid, diagonal 1-3
+  m->add_tetrahedron({1, 2, 3, 5});
+  m->add_tetrahedron({0, 1, 2, 3});  // flat
+  m->fields.push_back({"one", false, std::vector<float>(m->points.size(), 1.0f)});
+  m->finalize();
+  EXPECT_EQ(m->quality().degenerate, 1u);
+  EXPECT_EQ(m->boundary_faces(), 8u);
+  const MeshRenderer mr(m);
+  Camera cam;
+  cam.position = Vec3(1.9f, -2.3f, 2.7f);
+  cam.focal_point = Vec3(0.5f, 0.5f, 0);
+  cam.view_up = Vec3(0, 0, 1);
+  cam.view_angle = 40;
+  const int n = 40;
+  RenderStats st;
+  const Image img = mr.render(unit_tau_tf(), cam, mesh_options(n, n, "linear"), &st);
+  EXPECT_EQ(st.aborted_rays, 0u);
+  const CameraView v = cam.view();
+  int covered = 0;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const double want = brute_force_chord(v.ray(x, y, n, n), mr.positions(), mr.bvh().faces);
+      const double got = -std::log(1.0 - double(img.pixel(x, y)[3]));
+      covered += want > 0;
+      EXPECT_NEAR(got, want, 1e-5) << x << " " << y;
+    }
+  EXPECT_GT(covered, 100);
+}
+
+}  // namespace
+}  // namespace optivol

@@ -730,3 +730,23 @@ TEST(MeshRenderer, ZeroVolumeTetsAreReportedAndWalkedThrough) {
 
 }  // namespace
 }  // namespace optivol
+
+namespace optivol {
+namespace {
+
+TEST(MeshRenderer, PerspectiveCameraInsideTheMesh) {
+  // The eye inside a U-shaped block: every ray starts in the eye's tet, its
+  // first segment clipped at the eye, and leaves and re-enters through the
+  // notch. The chord is measured from the eye (t >= 0) through the cells.
+  const LatticeMesh u = lattice(4, [](int i, int, int k) { return !(i >= 1 && i <= 2 && k >= 2); });
+  const MeshRenderer mr(u.mesh);
+  Camera cam;
+  cam.position = Vec3(0.37f, 2.21f, 3.13f);  // in the left arm
+  cam.focal_point = Vec3(3.5f, 1.9f, 2.6f);
+  cam.view_up = Vec3(0, 0, 1);
+  cam.view_angle = 100;
+  expect_chords(mr, u, cam, 36, 36, 2e-5);
+}
+
+}  // namespace
+}  // namespace optivol

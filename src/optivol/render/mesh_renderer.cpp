@@ -156,6 +156,32 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
   m_setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+int32_t MeshRenderer::locate(Vec3 p) const {
+  // Brute force once per frame (a few ms per million tets): barycentric
+  // signs in double, a tet whose four signed volumes with p agree.
+  const size_t nt = m_tets.size();
+  std::vector<int32_t> found(nt > 0 ? (nt + 65535) / 65536 : 0, -1);
+  parallel_for(found.size(), 0, [&](size_t blk) {
+    for (size_t t = blk * 65536; t < std::min(nt, (blk + 1) * 65536); ++t) {
+      const TetRecord& r = m_tets[t];
+      const Vec3 a = m_positions[size_t(r.v[0])], b = m_positions[size_t(r.v[1])], c = m_positions[size_t(r.v[2])],
+                 d = m_positions[size_t(r.v[3])];
+      const double v = TetMesh::signed_volume(a, b, c, d);
+      if (v == 0) continue;
+      const double s0 = TetMesh::signed_volume(p, b, c, d), s1 = TetMesh::signed_volume(a, p, c, d),
+                   s2 = TetMesh::signed_volume(a, b, p, d), s3 = TetMesh::signed_volume(a, b, c, p);
+      const bool in = v > 0 ? (s0 >= 0 && s1 >= 0 && s2 >= 0 && s3 >= 0) : (s0 <= 0 && s1 <= 0 && s2 <= 0 && s3 <= 0);
+      if (in) {
+        found[blk] = int32_t(t);
+        break;
+      }
+    }
+  });
+  for (int32_t t : found)
+    if (t >= 0) return t;
+  return -1;
+}
+
 size_t MeshRenderer::bytes() const {
   return m_tets.size() * sizeof(TetRecord) + m_positions.size() * sizeof(MeshPoint) +
          m_bvh.faces.size() * sizeof(BoundaryFace) + m_bvh.nodes.size() * sizeof(BvhNode);
@@ -355,6 +381,24 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   if (f.projected) {
     render_projected(img, f, cam, walk, optics, stats);
     return;
+  }
+  // A perspective eye inside the walked region starts every ray in its tet.
+  if (!cam.orthographic && m_bounds.lo.x <= cam.position.x && cam.position.x <= m_bounds.hi.x &&
+      m_bounds.lo.y <= cam.position.y && cam.position.y <= m_bounds.hi.y && m_bounds.lo.z <= cam.position.z &&
+      cam.position.z <= m_bounds.hi.z) {
+    const int32_t t = locate(cam.position);
+    if (t >= 0 && !(walk.inactive && walk.inactive[t])) {
+      walk.start_tet = t;
+      const TetRecord& r = m_tets[size_t(t)];
+      for (int i = 0; i < 4; ++i) {
+        int32_t* fv = walk.start_faces[i];
+        for (int j = 0, k = 0; j < 4; ++j)
+          if (j != i) fv[k++] = r.v[j];
+        if (TetMesh::signed_volume(m_positions[size_t(fv[0])], m_positions[size_t(fv[1])], m_positions[size_t(fv[2])],
+                                   m_positions[size_t(r.v[i])]) < 0)
+          std::swap(fv[1], fv[2]);
+      }
+    }
   }
 
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);

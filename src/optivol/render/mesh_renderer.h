@@ -70,6 +70,8 @@ class MeshRenderer {
     float lo = 0, hi = 0;
   };
   const FieldData& field(const std::string& name) const;
+  // The tet holding p (-1: none), by brute force.
+  int32_t locate(Vec3 p) const;
   // Projected tetrahedra (render/projected_tetrahedra.cpp), on the same
   // region and optics as the ray caster.
   void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,

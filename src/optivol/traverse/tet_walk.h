@@ -67,6 +67,10 @@ struct TetMeshView {
   // faces toward them are boundary faces of that region, and `faces`/`nodes`
   // hold the region's boundary.
   const uint8_t* inactive = nullptr;
+  // A perspective camera inside the mesh: the tet holding the eye (every ray
+  // starts there), and its faces ordered to face into it; -1: outside.
+  int32_t start_tet = -1;
+  int32_t start_faces[4][3] = {};
   int32_t ntets = 0;
   int32_t max_steps = 0;  // walk guard: a ray visits each tet at most about once
 };
@@ -314,7 +318,33 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
   WalkFace entry;
   float t_lo = -FLT_MAX;
   int32_t steps = 0;
-  while (first_entry(mesh, ray, fr, t_lo, entry)) {
+  // From inside the start tet: the face where the ray's line enters it (all
+  // three products positive, behind the eye), so the walk begins as if the
+  // ray had come from there; segments are clipped to t >= 0 below.
+  bool have_start = false;
+  if (mesh.start_tet >= 0) {
+    for (int i = 0; i < 4 && !have_start; ++i) {
+      const WalkVertex a = walk_vertex(mesh, mesh.start_faces[i][0], fr);
+      const WalkVertex b = walk_vertex(mesh, mesh.start_faces[i][1], fr);
+      const WalkVertex c = walk_vertex(mesh, mesh.start_faces[i][2], fr);
+      const float eab = edge_product(a, b, fr), ebc = edge_product(b, c, fr), eca = edge_product(c, a, fr);
+      if (!(eab > 0.0f && ebc > 0.0f && eca > 0.0f)) continue;
+      const float s = 1.0f / (ebc + eca + eab);
+      const float wa = ebc * s, wb = eca * s, wc = eab * s;
+      entry = {a,
+               b,
+               c,
+               eab,
+               ebc,
+               eca,
+               mesh.start_tet,
+               dot(a.p * wa + b.p * wb + c.p * wc, d),
+               a.f * wa + b.f * wb + c.f * wc};
+      have_start = true;
+    }
+  }
+  while (have_start || first_entry(mesh, ray, fr, t_lo, entry)) {
+    have_start = false;
     ++st.entries;
     const float t_entry = entry.t;
     // The entry face's points A, B, C live in slots v[ia], v[ib], v[ic]; the
@@ -388,9 +418,17 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
       }
       t_out = t_out > t ? t_out : t;  // never backwards
       ++st.segments;
-      const bool go = mesh.cell_scalar ? on_segment(t, t_out, mesh.cell_scalar[tet], mesh.cell_scalar[tet], tet)
-                                       : on_segment(t, t_out, f, f_out, tet);
-      if (!go) return st;
+      if (t_out > 0.0f) {
+        // Behind the eye (a start inside the mesh): clip at t = 0.
+        float ta = t, fa = f;
+        if (ta < 0.0f) {
+          fa = f + (f_out - f) * (-ta / (t_out - ta));
+          ta = 0.0f;
+        }
+        const bool go = mesh.cell_scalar ? on_segment(ta, t_out, mesh.cell_scalar[tet], mesh.cell_scalar[tet], tet)
+                                         : on_segment(ta, t_out, fa, f_out, tet);
+        if (!go) return st;
+      }
       const int32_t nt = r.nb[lz];
       if (nt < 0 || (mesh.inactive && mesh.inactive[nt])) {
         // Left through a boundary face: look for the next entry beyond here,

@@ -21,11 +21,12 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 
 import numpy as np
 import vtk
 from vtk.util import numpy_support
+
+from vtk_common import read_pfm, render_timed
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build", help="optivol build folder (e.g. build/release)")
@@ -49,15 +50,6 @@ W = H = 512
 n = meta["dims"][0]
 h = meta["spacing"][0]
 step = 0.5 * h
-
-
-def read_pfm(path):
-    with open(path, "rb") as f:
-        assert f.readline().strip() == b"PF"
-        w, hh = map(int, f.readline().split())
-        scale = float(f.readline())
-        data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4").reshape(hh, w, 3)
-    return data[::-1].astype(np.float64)  # PFM rows are bottom-up
 
 
 def optivol(step_, out, extra=()):
@@ -109,34 +101,7 @@ mapper.SetInputData(img)
 mapper.SetAutoAdjustSampleDistances(0)
 mapper.SetSampleDistance(step)
 mapper.SetNumberOfThreads(os.cpu_count())
-volume = vtk.vtkVolume()
-volume.SetMapper(mapper)
-volume.SetProperty(prop)
-ren = vtk.vtkRenderer()
-ren.SetBackground(0, 0, 0)
-ren.AddVolume(volume)
-c = ren.GetActiveCamera()
-c.SetPosition(*cam["position"])
-c.SetFocalPoint(*cam["focal_point"])
-c.SetViewUp(*cam["view_up"])
-c.SetViewAngle(cam["view_angle"])
-ren.ResetCameraClippingRange()
-win = vtk.vtkRenderWindow()
-win.SetOffScreenRendering(1)
-win.SetSize(W, H)
-win.AddRenderer(ren)
-vtk_times = []
-for i in range(args.frames + 1):
-    volume.Modified()
-    t0 = time.perf_counter()
-    win.Render()
-    vtk_times.append(time.perf_counter() - t0)
-grab = vtk.vtkWindowToImageFilter()
-grab.SetInput(win)
-grab.SetInputBufferTypeToRGB()
-grab.ReadFrontBufferOff()
-grab.Update()
-vimg = numpy_support.vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3)[::-1] / 255.0
+vtk_times, vimg = render_timed(mapper, prop, cam, W, H, args.frames)
 
 
 def err(a):

@@ -23,11 +23,12 @@ import os
 import statistics
 import subprocess
 import tempfile
-import time
 
 import numpy as np
 import vtk
 from vtk.util import numpy_support
+
+from vtk_common import read_pfm, render_timed
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build", help="optivol build folder (e.g. build/release)")
@@ -66,15 +67,6 @@ wr.SetDataModeToAppended()
 wr.EncodeAppendedDataOff()
 wr.Write()
 ntets = ug.GetNumberOfCells()
-
-
-def read_pfm(path):
-    with open(path, "rb") as f:
-        assert f.readline().strip() == b"PF"
-        w, hh = map(int, f.readline().split())
-        scale = float(f.readline())
-        data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4").reshape(hh, w, 3)
-    return data[::-1].astype(np.float64)
 
 
 def optivol(volume, tf, camera, out, extra=()):
@@ -123,34 +115,7 @@ prop.ShadeOff()
 
 def vtk_render(mapper):
     mapper.SetInputData(ug)
-    volume = vtk.vtkVolume()
-    volume.SetMapper(mapper)
-    volume.SetProperty(prop)
-    ren = vtk.vtkRenderer()
-    ren.SetBackground(0, 0, 0)
-    ren.AddVolume(volume)
-    c = ren.GetActiveCamera()
-    c.SetPosition(*cam["position"])
-    c.SetFocalPoint(*cam["focal_point"])
-    c.SetViewUp(*cam["view_up"])
-    c.SetViewAngle(cam["view_angle"])
-    ren.ResetCameraClippingRange()
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.SetSize(W, H)
-    win.AddRenderer(ren)
-    times = []
-    for i in range(args.frames + 1):
-        volume.Modified()
-        t0 = time.perf_counter()
-        win.Render()
-        times.append(time.perf_counter() - t0)
-    grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    im = numpy_support.vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(H, W, 3)[::-1] / 255.0
+    times, im = render_timed(mapper, prop, cam, W, H, args.frames)
     return {"first_frame_seconds": times[0], "seconds_median": statistics.median(times[1:]),
             "rms_vs_optivol_linear": rms(im)}
 

@@ -208,3 +208,22 @@ if missing("hyper_reference.json"):
     atomic_write("hyper_reference.json", json.dumps({
         "points": int(pos.shape[0]), "tets": int(con.shape[0]), "boundary_faces": int((counts == 1).sum()),
         "max_face_share": int(counts.max()), "function_range": [float(data.min()), float(data.max())]}).encode())
+
+# irregular.dx (dxsamples): a small tetrahedral field with inline ("data
+# follows") text arrays, read here by splitting the text.
+if missing("irregular_reference.json"):
+    import re
+    text = open(out("irregular.dx")).read()
+    arrays = {}
+    for m in re.finditer(r"object (\d+) class array type (\w+) rank (\d+)(?: shape (\d+))? items (\d+) data follows\n",
+                         text):
+        oid, typ, rank, shape, items = m.groups()
+        k = int(items) * int(shape or 1)
+        nums = re.sub(r"#[^\n]*", "", text[m.end():]).split()[:k]
+        arrays[oid] = np.array([float(x) for x in nums]).reshape(int(items), int(shape or 1))
+    pos, con, data = arrays["1"], arrays["2"].astype(int), arrays["3"]
+    faces = np.sort(np.concatenate([con[:, [1, 2, 3]], con[:, [0, 2, 3]], con[:, [0, 1, 3]], con[:, [0, 1, 2]]]), axis=1)
+    _, counts = np.unique(faces, axis=0, return_counts=True)
+    atomic_write("irregular_reference.json", json.dumps({
+        "points": int(pos.shape[0]), "tets": int(con.shape[0]), "boundary_faces": int((counts == 1).sum()),
+        "data_range": [float(data.min()), float(data.max())]}).encode())

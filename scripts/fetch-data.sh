@@ -30,4 +30,5 @@ fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/heart.vtk heart.vtk
 fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/fire_ug.vtu fire_ug.vtu
 fetch mayavi2 usr/lib/python3/dist-packages/mayavi/tests/data/disk_out_ref.ex2 disk_out_ref.ex2
 fetch dxsamples usr/share/dx/samples/data/hyper.dx hyper.dx
+fetch dxsamples usr/share/dx/samples/data/irregular.dx irregular.dx
 /usr/bin/python3 "$root/scripts/derive-formats.py" "$cache"

@@ -135,6 +135,21 @@ TEST(MeshReaders, OpenDxHyper) {
   }
 }
 
+TEST(MeshReaders, OpenDxInlineTextArrays) {
+  // dxsamples' irregular.dx: positions, connections and data as "data
+  // follows" text, against Python's own split of the same text.
+  ASSERT_TRUE(std::ifstream(data("irregular_reference.json")).good()) << "run scripts/fetch-data.sh";
+  const auto ref = nlohmann::json::parse(read_text_file(data("irregular_reference.json")));
+  const auto m = read_mesh(data("irregular.dx"));
+  EXPECT_EQ(m->points.size(), ref["points"].get<size_t>());
+  EXPECT_EQ(m->tets.size(), ref["tets"].get<size_t>());
+  EXPECT_EQ(m->boundary_faces(), ref["boundary_faces"].get<size_t>());
+  ASSERT_EQ(m->fields.size(), 1u);
+  const auto [lo, hi] = std::minmax_element(m->fields[0].values.begin(), m->fields[0].values.end());
+  EXPECT_FLOAT_EQ(*lo, ref["data_range"][0].get<float>());
+  EXPECT_FLOAT_EQ(*hi, ref["data_range"][1].get<float>());
+}
+
 TEST(MeshReaders, FormatSniffingAndBadFiles) {
   EXPECT_FALSE(is_mesh_file(data("heart.vtk")));  // legacy image data stays a volume
   EXPECT_TRUE(is_mesh_file(data("fire_ug.vtu")));

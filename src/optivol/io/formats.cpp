@@ -85,8 +85,11 @@ void register_core_formats(FormatRegistry& r) {
       "nifti", {".nii", ".nii.gz", ".hdr"}, "NIfTI-1 (single file or .hdr/.img pair), scl_slope/inter", read_nifti});
   r.add(VolumeFormat{
       "metaimage", {".mha", ".mhd"}, "MetaImage (ITK), local or detached data, zlib compression", read_metaimage});
-  r.add(MeshFormat{
-      "opendx", {".dx"}, "OpenDX native file with a tetrahedral field (binary arrays)", nullptr, read_opendx});
+  r.add(MeshFormat{"opendx",
+                   {".dx"},
+                   "OpenDX native file with a tetrahedral field (binary or inline text arrays)",
+                   nullptr,
+                   read_opendx});
   r.add(MeshFormat{
       "gmsh", {".msh"}, "Gmsh mesh, format 2.2 or 4.1, ASCII or binary, with $NodeData", nullptr, read_gmsh});
   r.add(ImageFormat{"png", {".png"}, "8-bit sRGB-encoded PNG", write_png});

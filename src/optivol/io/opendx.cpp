@@ -1,8 +1,9 @@
 // OpenDX native files (.dx) holding tetrahedral fields, as in Debian's
 // dxsamples (hyper.dx): a text header of objects -- arrays with
-// "type float|int rank R shape S items N msb|lsb ieee data OFFSET", and fields
-// naming their "positions", "connections" and "data" components -- then "end"
-// and a binary section that the offsets point into. There is no OpenDX
+// "type float|int rank R shape S items N msb|lsb ieee data OFFSET" (or
+// "data follows" with the values inline as text), and fields naming their
+// "positions", "connections" and "data" components -- then "end" and a binary
+// section that the offsets point into. There is no OpenDX
 // library for C++ in Debian; the format is small enough to read here (see
 // docs/design.md).
 #include <algorithm>
@@ -23,7 +24,9 @@ struct DxArray {
   int rank = 0, shape = 1;
   int64_t items = 0;
   bool msb = false;
-  int64_t offset = -1;
+  int64_t offset = -1;  // into the binary section; -1 for inline arrays
+  bool inline_data = false;
+  std::vector<float> values;  // inline ("data follows") arrays
   std::string element_type, dep;
 };
 
@@ -90,14 +93,32 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
           if (t[i] == "items") a.items = parse_integer(t[i + 1], where);
           if (t[i] == "data") {
             if (t[i + 1] == "follows")
-              fail(path, "object " + current + ": inline ('data follows') arrays are not supported");
-            a.offset = parse_integer(t[i + 1], where);
+              a.inline_data = true;
+            else
+              a.offset = parse_integer(t[i + 1], where);
           }
         }
         a.msb = std::find(t.begin(), t.end(), "msb") != t.end();
-        if (std::find(t.begin(), t.end(), "ieee") == t.end() && std::find(t.begin(), t.end(), "binary") == t.end())
-          fail(path, "object " + current + ": only binary (ieee) arrays are supported");
         if (a.items < 0 || a.shape < 1 || a.shape > 16) fail(path, "object " + current + ": bad items or shape");
+        if (a.inline_data) {
+          // The values follow as text, items x shape numbers across lines.
+          const size_t count = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape);
+          if (count > n) fail(path, "object " + current + ": more inline values than the file has bytes");
+          a.values.reserve(count);
+          const std::string where = path + ": object " + current + " data";
+          while (a.values.size() < count) {
+            if (pos >= n) fail(path, "object " + current + ": the file ends inside its inline data");
+            const auto words = tokens(next_line(p, n, pos));
+            if (!words.empty() && words[0][0] == '#') continue;
+            for (const auto& w : words) a.values.push_back(float(parse_number(w, where)));
+          }
+          if (a.values.size() != count)
+            fail(path, "object " + current + ": " + std::to_string(a.values.size()) + " inline values for " +
+                           std::to_string(count));
+        } else if (std::find(t.begin(), t.end(), "ieee") == t.end() &&
+                   std::find(t.begin(), t.end(), "binary") == t.end()) {
+          fail(path, "object " + current + ": only binary (ieee) or inline text arrays are supported");
+        }
         arrays[current] = a;
       } else if (current_is_field) {
         fields[current];
@@ -115,6 +136,7 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
   if (!ended) fail(path, "no 'end' line closing the OpenDX header");
   // Every array must lie inside the file, used or not: a short file is truncated.
   for (const auto& [id, a] : arrays) {
+    if (a.inline_data) continue;
     const size_t bytes = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape) * 4;
     if (a.offset < 0 || data_start + size_t(a.offset) > n || bytes > n - data_start - size_t(a.offset))
       fail(path, "object " + id + ": " + std::to_string(bytes) + " bytes at offset " + std::to_string(a.offset) +
@@ -126,6 +148,7 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
     const auto it = arrays.find(id);
     if (it == arrays.end()) fail(path, "a field references object " + id + ", which is not an array");
     const DxArray& a = it->second;
+    if (a.inline_data) return a.values;
     const size_t count = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape);  // in the file: checked above
     std::vector<float> out(count);
     const char* src = p + data_start + size_t(a.offset);

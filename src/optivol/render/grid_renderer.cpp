@@ -22,20 +22,15 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.classify =
       pick<Classification>(o.classify, "classify", {{"post", Classification::Post}, {"pre", Classification::Pre}});
   f.ea.front_to_back = pick<bool>(o.order, "order", {{"front-to-back", true}, {"back-to-front", false}});
-  if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
-    fail("size", "image size must be between 1x1 and 65536x65536");
+  check_common_options(o);
   if (o.samples < 1 || o.samples > 65536) fail("samples", "samples per pixel must be in [1, 65536]");
-  if (!(o.ert_threshold >= 0 && o.ert_threshold < 1)) fail("ert_threshold", "must be in [0, 1)");
   const Vec3 sp = v.geometry().spacing;
   const float min_spacing = std::fmin(sp.x, std::fmin(sp.y, sp.z));
   float step = o.step > 0 ? o.step : 0.5f * min_spacing;
-  if (!std::isfinite(o.step)) fail("step", "step must be finite");
   const Bbox b = v.bounds();
   const float diag = length(b.hi - b.lo);
   if (diag / step > 1e7f)
     fail("step", "step " + std::to_string(step) + " is absurdly small for this volume (over 1e7 steps per ray)");
-  for (float c : o.background)
-    if (!std::isfinite(c) || c < 0) fail("background", "background colour must be finite and >= 0");
   f.ea.march.dt = step;
   f.ea.march.skip_empty = o.empty_space_skipping;
   f.ea.ert_threshold = o.ert_threshold;
@@ -48,7 +43,6 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.threads = o.threads;
   f.progress = o.progress;
   f.simd = o.simd;
-  if (o.threads < 0) fail("threads", "threads must be >= 0");
   return f;
 }
 

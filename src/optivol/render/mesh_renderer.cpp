@@ -16,33 +16,33 @@ constexpr int kTile = 16;
 
 // Gauss–Legendre nodes and weights on [0, 1] by Newton's iteration on P_n
 // (to double precision in a few steps from the Chebyshev-like start).
+// P_n(z) and P_{n-1}(z) by the three-term recurrence.
+void legendre(int n, double z, double& pn, double& pn1) {
+  double p0 = 1, p1 = z;
+  for (int k = 2; k <= n; ++k) {
+    const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+    p0 = p1;
+    p1 = p2;
+  }
+  pn = p1;
+  pn1 = p0;
+}
+
 void gauss_legendre(int n, double* x, double* w) {
   for (int i = 0; i < n; ++i) {
-    double z = std::cos(3.14159265358979323846 * (i + 0.75) / (n + 0.5)), dp = 1;
+    double z = std::cos(3.14159265358979323846 * (i + 0.75) / (n + 0.5)), p, q;
     for (int it = 0; it < 100; ++it) {
-      double p0 = 1, p1 = z;
-      for (int k = 2; k <= n; ++k) {
-        const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-        p0 = p1;
-        p1 = p2;
-      }
-      dp = n * (z * p1 - p0) / (z * z - 1);
-      const double dz = p1 / dp;
+      legendre(n, z, p, q);
+      const double dz = p / (n * (z * p - q) / (z * z - 1));
       z -= dz;
       if (std::fabs(dz) < 1e-16) break;
     }
-    double p0 = 1, p1 = z;
-    for (int k = 2; k <= n; ++k) {
-      const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-      p0 = p1;
-      p1 = p2;
-    }
-    dp = n * (z * p1 - p0) / (z * z - 1);
+    legendre(n, z, p, q);
+    const double dp = n * (z * p - q) / (z * z - 1);
     x[i] = 0.5 * (1 - z);
     w[i] = 1.0 / ((1 - z * z) * dp * dp);  // 2 / ((1 - z^2) P'^2), halved for [0, 1]
   }
 }
-
 }  // namespace
 
 namespace {
@@ -244,30 +244,24 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
                                {"gauss", MeshScheme::Gauss},
                                {"riemann", MeshScheme::Riemann},
                                {"exact", MeshScheme::Exact}});
-  if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
-    fail("size", "image size must be between 1x1 and 65536x65536");
+  check_common_options(o);
   if (o.order != "front-to-back")
     fail("order", "meshes are ray cast front to back; order '" + o.order + "' applies to grids");
   if (o.classify != "post") fail("classify", "meshes interpolate the scalar (post-classification) only");
   if (o.interpolation != "trilinear")
     fail("interpolation", "meshes interpolate linearly inside each tet; '" + o.interpolation + "' applies to grids");
   if (o.samples != 1) fail("samples", "meshes are integrated without sampling noise: samples must be 1");
-  if (!(o.ert_threshold >= 0 && o.ert_threshold < 1)) fail("ert_threshold", "must be in [0, 1)");
   if (o.gauss_points < 1 || o.gauss_points > 16) fail("gauss_points", "must be in [1, 16]");
-  if (!std::isfinite(o.step) || o.step < 0) fail("step", "step must be finite and >= 0");
   f.substep = o.step > 0 ? o.step : 0.25f * m_l_mean;
   if (f.scheme == MeshScheme::Riemann || f.scheme == MeshScheme::Exact) {
     const float diag = length(m_bounds.hi - m_bounds.lo);
     if (diag / f.substep > 1e7f)
       fail("step", "step " + std::to_string(f.substep) + " is absurdly small for this mesh (over 1e7 per ray)");
   }
-  for (float c : o.background)
-    if (!std::isfinite(c) || c < 0) fail("background", "background colour must be finite and >= 0");
   if (o.isovalues.size() > 8) fail("isovalues", "at most 8 isovalues");
   for (float v : o.isovalues)
     if (!std::isfinite(v)) fail("isovalues", "isovalues must be finite");
   if (!(o.iso_opacity >= 0 && o.iso_opacity <= 1)) fail("iso_opacity", "must be in [0, 1]");
-  if (o.threads < 0) fail("threads", "threads must be >= 0");
   f.width = o.width;
   f.height = o.height;
   f.threads = o.threads;

@@ -1,4 +1,4 @@
-// Decoding of named options into enums, shared by the renderers.
+// Decoding and checking of the render options the renderers share.
 #pragma once
 
 #include <initializer_list>
@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "optivol/error.h"
+#include "optivol/render.h"
 
 namespace optivol {
 
@@ -19,5 +20,9 @@ E pick(const std::string& value, const char* key, std::initializer_list<std::pai
   }
   fail(key, "unknown " + std::string(key) + " '" + value + "' (expected " + names + ")");
 }
+
+// Image size, early-termination threshold, step, background and threads:
+// the checks every renderer makes; throws naming the option.
+void check_common_options(const RenderOptions& o);
 
 }  // namespace optivol

@@ -132,6 +132,16 @@ int main(int argc, char** argv) {
   render->add_option("--scheme", scheme,
                      "grids: riemann | exact | taylor; meshes: constant | linear | preintegrated | gauss | riemann | "
                      "exact");
+  std::string shading, gradient, kd, ks, shininess, glow;
+  std::vector<std::string> lights;
+  render->add_option("--shading", shading, "none | lambert | phong | blinn-phong (grids)");
+  render->add_option("--light", lights,
+                     "headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; repeat for several lights");
+  render->add_option("--gradient", gradient, "central | forward | sobel | zucker-hummel");
+  render->add_option("--kd", kd, "diffuse reflectance");
+  render->add_option("--ks", ks, "specular reflectance");
+  render->add_option("--shininess", shininess, "specular exponent");
+  render->add_option("--glow", glow, "fraction of the unlit source term kept");
   render->add_option("--field", field, "meshes: point or cell field to render (default: the first)");
   render->add_option("--method", method, "meshes: raycast | projected");
   render->add_option("--gauss-points", gauss_points, "scheme gauss: nodes per segment (1-16)");
@@ -219,6 +229,13 @@ int main(int argc, char** argv) {
     if (no_simd) set("simd", "--no-simd", false);
     if (!output.empty()) set("output", "-o", output);
     if (!field.empty()) set("field", "--field", field);
+    if (!shading.empty()) set("shading", "--shading", shading);
+    if (!gradient.empty()) set("gradient", "--gradient", gradient);
+    if (!kd.empty()) set("kd", "--kd", number(kd, "--kd"));
+    if (!ks.empty()) set("ks", "--ks", number(ks, "--ks"));
+    if (!shininess.empty()) set("shininess", "--shininess", number(shininess, "--shininess"));
+    if (!glow.empty()) set("glow", "--glow", number(glow, "--glow"));
+    if (!lights.empty()) set("lights", "--light", lights);
     if (!method.empty()) set("method", "--method", method);
     if (!gauss_points.empty()) set("gauss_points", "--gauss-points", integer(gauss_points, "--gauss-points"));
     if (!preint_size.empty()) set("preint_size", "--preint-size", integer(preint_size, "--preint-size"));

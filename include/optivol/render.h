@@ -34,6 +34,12 @@ struct RenderOptions {
   std::array<float, 3> background{0, 0, 0};
   bool progress = false;  // progress bar on stderr for renders over a second
   bool simd = true;       // CPU packet kernel where it applies (same image within float rounding)
+  // Local illumination (issue 4; grids, post-classification).
+  std::string shading = "none";      // none | lambert | phong | blinn-phong
+  std::vector<std::string> lights;   // headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; none: a headlight
+  std::string gradient = "central";  // central | forward | sobel | zucker-hummel
+  float kd = 0.8f, ks = 0.2f, shininess = 32.0f;
+  float glow = 0.15f;  // fraction of the unlit source term kept (c_g)
   // Tetrahedral meshes (issue 3).
   std::string field;             // point or cell field to render (empty: the first)
   std::string method;            // raycast (cell traversal) | projected (projected tetrahedra); empty: raycast

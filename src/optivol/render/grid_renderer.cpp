@@ -43,6 +43,25 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.threads = o.threads;
   f.progress = o.progress;
   f.simd = o.simd;
+  f.shading.model = pick<ShadingModel>(o.shading, "shading",
+                                       {{"none", ShadingModel::None},
+                                        {"lambert", ShadingModel::Lambert},
+                                        {"phong", ShadingModel::Phong},
+                                        {"blinn-phong", ShadingModel::BlinnPhong}});
+  f.gradient = pick<GradientEstimator>(o.gradient, "gradient",
+                                       {{"central", GradientEstimator::Central},
+                                        {"forward", GradientEstimator::Forward},
+                                        {"sobel", GradientEstimator::Sobel},
+                                        {"zucker-hummel", GradientEstimator::ZuckerHummel}});
+  if (!(o.kd >= 0 && o.ks >= 0 && o.kd + o.ks <= 1.0f + 1e-6f))
+    fail("kd", "kd and ks must be >= 0 with kd + ks <= 1 (energy conservation)");
+  if (!(o.shininess >= 0 && o.shininess <= 1e4f)) fail("shininess", "must be in [0, 10000]");
+  if (!(o.glow >= 0 && o.glow <= 1e3f)) fail("glow", "must be in [0, 1000]");
+  f.shading.brdf = {o.kd, o.ks, o.shininess};
+  f.shading.glow = o.glow;
+  f.shading.lights = make_light_set(o.lights, "lights");
+  if (f.shading.model != ShadingModel::None && f.classify != Classification::Post)
+    fail("shading", "shading needs post-classification (the gradient of the scalar)");
   return f;
 }
 
@@ -125,6 +144,33 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
   }
 }
 
+GradientView GridRenderer::gradients(GradientEstimator e) const {
+  std::lock_guard<std::mutex> lock(m_grad_mutex);
+  const Volume& v = *m_volume;
+  if (!m_grad || m_grad_estimator != e) {
+    auto g = std::make_shared<std::vector<Vec3>>(v.sample_count());
+    const auto& d = v.geometry().dims;
+    const Vec3 inv(1.0f / v.geometry().spacing.x, 1.0f / v.geometry().spacing.y, 1.0f / v.geometry().spacing.z);
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const GridView<T> gv = v.view<T>();
+      parallel_for(size_t(d[2]), 0, [&](size_t k) {
+        for (int64_t j = 0; j < d[1]; ++j)
+          for (int64_t i = 0; i < d[0]; ++i)
+            (*g)[gv.index(int(i), int(j), int(k))] = grid_gradient(gv, int(i), int(j), int(k), e) * inv;
+      });
+    });
+    m_grad = g;
+    m_grad_estimator = e;
+  }
+  GradientView gv;
+  gv.data = m_grad->data();
+  gv.nx = int32_t(v.geometry().dims[0]);
+  gv.ny = int32_t(v.geometry().dims[1]);
+  gv.nz = int32_t(v.geometry().dims[2]);
+  return gv;
+}
+
 Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                            RenderStats* stats) const {
   Image img;
@@ -159,7 +205,24 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   const int tiles = ((f.width + kTile - 1) / kTile) * ((f.height + kTile - 1) / kTile);
   Progress progress(size_t(tiles), f.progress);
 
-  if (f.classify == Classification::Post) {
+  if (f.classify == Classification::Post && f.shading.model != ShadingModel::None) {
+    // Shaded: the scalar kernel with the shaded source term (survey §3).
+    Macrocells mc = m_ranges;
+    mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
+    job.macrocells = mc.view();
+    job.active = active_pixels(job, geom);
+    job.packets = false;
+    const GradientView grad = gradients(f.gradient);
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      with_interpolation(f.interpolation, [&](auto itag) {
+        constexpr Interpolation I = decltype(itag)::value;
+        ShadedClassifier<PostClassifier<T, I>> cls{{v.view<T>(), tfv}, grad, f.shading, geom.origin, geom.spacing};
+        with_scheme(f.scheme,
+                    [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
+      });
+    });
+  } else if (f.classify == Classification::Post) {
     Macrocells mc = m_ranges;
     mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
     job.macrocells = mc.view();

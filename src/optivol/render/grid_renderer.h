@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "optivol/field/volume.h"
+#include "optivol/light/shade.h"
 #include "optivol/optics/classify.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render.h"
@@ -30,6 +31,8 @@ struct GridFrame {
   bool jitter = true;
   bool progress = false;
   bool simd = true;
+  ShadingSetup shading;
+  GradientEstimator gradient = GradientEstimator::Central;
 };
 GridFrame decode_options(const RenderOptions& o, const Volume& v);
 
@@ -59,6 +62,15 @@ class GridRenderer {
   };
   mutable std::mutex m_pre_mutex;
   mutable std::unique_ptr<PreClassified> m_pre;
+  // World-unit gradients at the grid points for the last estimator (12 bytes
+  // per sample), built on the first shaded frame.
+  mutable std::mutex m_grad_mutex;
+  mutable std::shared_ptr<std::vector<Vec3>> m_grad;
+  mutable GradientEstimator m_grad_estimator = GradientEstimator::Central;
+
+ public:
+  // The gradient volume (built if needed); for tests and tools.
+  GradientView gradients(GradientEstimator e) const;
 };
 
 }  // namespace optivol

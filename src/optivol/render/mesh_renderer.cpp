@@ -245,6 +245,7 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
                                {"riemann", MeshScheme::Riemann},
                                {"exact", MeshScheme::Exact}});
   check_common_options(o);
+  if (o.shading != "none") fail("shading", "shading on tetrahedral meshes is not built yet (grids only)");
   if (o.order != "front-to-back")
     fail("order", "meshes are ray cast front to back; order '" + o.order + "' applies to grids");
   if (o.classify != "post") fail("classify", "meshes interpolate the scalar (post-classification) only");

@@ -5,6 +5,7 @@
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/io/header_text.h"
+#include "optivol/light/lights.h"
 #include "optivol/scene/params.h"
 #include "optivol/util/mapped_file.h"
 
@@ -129,6 +130,20 @@ Scene load_scene(const SceneInput& in) {
   if (merged.contains("empty_space_skipping")) o.empty_space_skipping = merged["empty_space_skipping"].get<bool>();
   if (merged.contains("jitter")) o.jitter = merged["jitter"].get<bool>();
   if (merged.contains("simd")) o.simd = merged["simd"].get<bool>();
+  if (merged.contains("shading")) o.shading = merged["shading"].get<std::string>();
+  if (merged.contains("gradient")) o.gradient = merged["gradient"].get<std::string>();
+  if (merged.contains("kd")) o.kd = merged["kd"].get<float>();
+  if (merged.contains("ks")) o.ks = merged["ks"].get<float>();
+  if (merged.contains("shininess")) o.shininess = merged["shininess"].get<float>();
+  if (merged.contains("glow")) o.glow = merged["glow"].get<float>();
+  if (merged.contains("lights")) {
+    for (const json& l : merged["lights"]) {
+      if (!l.is_string()) fail(where("lights"), "key 'lights': entries must be strings such as \"headlight\"");
+      o.lights.push_back(l.get<std::string>());
+    }
+    if (o.lights.size() > 8) fail(where("lights"), "key 'lights': at most 8 lights");
+    for (const std::string& l : o.lights) parse_light(l, where("lights"));
+  }
   if (merged.contains("field")) o.field = merged["field"].get<std::string>();
   if (merged.contains("method")) o.method = merged["method"].get<std::string>();
   if (merged.contains("gauss_points")) o.gauss_points = merged["gauss_points"].get<int>();
@@ -148,6 +163,7 @@ Scene load_scene(const SceneInput& in) {
   };
   const bool mesh = s.mesh != nullptr;
   for (const char* k : {"field", "method", "isovalues", "iso_opacity"}) only(k, mesh, "meshes");
+  for (const char* k : {"shading", "lights", "gradient", "kd", "ks", "shininess", "glow"}) only(k, !mesh, "grids");
   for (const char* k : {"classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
     only(k, !mesh, "grids");
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());

@@ -51,7 +51,12 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
       return out;
     }
   }
-  return emission_absorption<Scheme>(cls, job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+  if constexpr (requires { cls.bind(ray); }) {
+    // Classifiers that depend on the ray (shading: the eye direction).
+    return emission_absorption<Scheme>(cls.bind(ray), job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+  } else {
+    return emission_absorption<Scheme>(cls, job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+  }
 }
 
 constexpr int kTile = 16;

@@ -1,0 +1,115 @@
+// Gradient estimators on regular grids (survey §3.1; Möller et al. 1997):
+// the gradient at grid points by a finite-difference operator, and between
+// them the trilinear interpolation of those (so every estimator is continuous
+// and exact for linear fields). Results are in world units: d f / d x per
+// world unit, anisotropic spacing included.
+//  - central: (f[i+1] - f[i-1]) / 2h, one-sided at the faces; second order,
+//    exact for quadratics at grid points;
+//  - forward: (f[i+1] - f[i]) / h (backward at the last sample); first order;
+//  - sobel: the 3x3x3 Sobel operator, central differences smoothed by
+//    (1, 2, 1) in the two other axes;
+//  - zucker-hummel: the 3x3x3 Zucker–Hummel operator, each of the 26
+//    neighbours weighted by its direction cosine along the axis.
+// The 3D operators are normalized to be exact for linear fields; being
+// symmetric, they are exact for quadratics at interior grid points too.
+#pragma once
+
+#include <cmath>
+
+#include "optivol/field/grid.h"
+
+namespace optivol {
+
+enum class GradientEstimator : uint8_t { Central, Forward, Sobel, ZuckerHummel };
+
+namespace detail {
+template <class T>
+OPTIVOL_HD inline float at_clamped(const GridView<T>& g, int i, int j, int k) {
+  i = i < 0 ? 0 : (i > g.nx - 1 ? g.nx - 1 : i);
+  j = j < 0 ? 0 : (j > g.ny - 1 ? g.ny - 1 : j);
+  k = k < 0 ? 0 : (k > g.nz - 1 ? g.nz - 1 : k);
+  return g.at(i, j, k);
+}
+
+// d/dx in index units by central differences, one-sided at the faces.
+template <class T>
+OPTIVOL_HD inline float central_1d(const GridView<T>& g, int i, int j, int k, int axis) {
+  const int n = axis == 0 ? g.nx : (axis == 1 ? g.ny : g.nz);
+  const int c = axis == 0 ? i : (axis == 1 ? j : k);
+  auto f = [&](int d) { return g.at(axis == 0 ? i + d : i, axis == 1 ? j + d : j, axis == 2 ? k + d : k); };
+  if (c == 0) return f(1) - f(0);
+  if (c == n - 1) return f(0) - f(-1);
+  return 0.5f * (f(1) - f(-1));
+}
+}  // namespace detail
+
+// Gradient at grid point (i, j, k) in index units (per sample step).
+template <class T>
+OPTIVOL_HD inline Vec3 grid_gradient(const GridView<T>& g, int i, int j, int k, GradientEstimator e) {
+  Vec3 r;
+  switch (e) {
+    case GradientEstimator::Central:
+      for (int a = 0; a < 3; ++a) r[a] = detail::central_1d(g, i, j, k, a);
+      break;
+    case GradientEstimator::Forward: {
+      const int n[3] = {g.nx, g.ny, g.nz}, c[3] = {i, j, k};
+      for (int a = 0; a < 3; ++a) {
+        const int d[3] = {a == 0, a == 1, a == 2};
+        r[a] = c[a] + 1 < n[a] ? g.at(i + d[0], j + d[1], k + d[2]) - g.at(i, j, k)
+                               : g.at(i, j, k) - g.at(i - d[0], j - d[1], k - d[2]);
+      }
+      break;
+    }
+    case GradientEstimator::Sobel:
+    case GradientEstimator::ZuckerHummel: {
+      // Sum over the 26 neighbours of w(d) f(p + d) per axis, normalized by
+      // sum w(d) d_axis so that f = x gives exactly 1. Near faces the clamped
+      // neighbours make it one-sided (and no longer exact).
+      float s[3] = {0, 0, 0}, norm[3] = {0, 0, 0};
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int d[3] = {dx, dy, dz};
+            const float v = detail::at_clamped(g, i + dx, j + dy, k + dz);
+            const float len = std::sqrt(float(dx * dx + dy * dy + dz * dz));
+            for (int a = 0; a < 3; ++a) {
+              if (d[a] == 0) continue;
+              float w;
+              if (e == GradientEstimator::Sobel) {
+                const int o1 = d[(a + 1) % 3], o2 = d[(a + 2) % 3];
+                w = float(d[a]) * float(2 - o1 * o1) * float(2 - o2 * o2);
+              } else {
+                w = float(d[a]) / len;
+              }
+              s[a] += w * v;
+              norm[a] += w * float(d[a]);
+            }
+          }
+      for (int a = 0; a < 3; ++a) r[a] = s[a] / norm[a];
+      break;
+    }
+  }
+  return r;
+}
+
+// A gradient volume: one world-unit gradient per grid point, trilinearly
+// interpolated at voxel coordinates u.
+struct GradientView {
+  const Vec3* data = nullptr;
+  int32_t nx = 0, ny = 0, nz = 0;
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 at(Vec3 u) const {
+    int i, j, k;
+    float fx, fy, fz;
+    GridView<float>::cell(u.x, nx, i, fx);
+    GridView<float>::cell(u.y, ny, j, fy);
+    GridView<float>::cell(u.z, nz, k, fz);
+    const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny);
+    const Vec3* p = data + (size_t(i) + sy * size_t(j) + sz * size_t(k));
+    auto lerp3 = [](Vec3 a, Vec3 b, float w) { return a + (b - a) * w; };
+    const Vec3 c00 = lerp3(p[0], p[1], fx), c10 = lerp3(p[sy], p[sy + 1], fx);
+    const Vec3 c01 = lerp3(p[sz], p[sz + 1], fx), c11 = lerp3(p[sz + sy], p[sz + sy + 1], fx);
+    return lerp3(lerp3(c00, c10, fy), lerp3(c01, c11, fy), fz);
+  }
+};
+
+}  // namespace optivol

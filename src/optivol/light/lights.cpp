@@ -1,0 +1,59 @@
+#include "optivol/light/lights.h"
+
+#include <cmath>
+
+#include "optivol/error.h"
+#include "optivol/io/header_text.h"
+
+namespace optivol {
+
+Light parse_light(const std::string& spec, const std::string& where) {
+  Light l;
+  auto bad = [&](const std::string& why) {
+    fail(where, "light '" + spec + "': " + why + " (expected headlight, directional:DX,DY,DZ[:I] or point:X,Y,Z[:I])");
+  };
+  const auto c1 = spec.find(':');
+  const std::string kind = spec.substr(0, c1);
+  if (kind == "headlight") {
+    if (c1 != std::string::npos) {
+      l.intensity = Rgb(float(parse_number(spec.substr(c1 + 1), where)));
+    }
+  } else if (kind == "directional" || kind == "point") {
+    if (c1 == std::string::npos) bad("no coordinates");
+    const std::string rest = spec.substr(c1 + 1);
+    const auto c2 = rest.find(':');
+    const std::string xyz = rest.substr(0, c2);
+    std::vector<float> v;
+    size_t pos = 0;
+    while (pos <= xyz.size()) {
+      const size_t comma = xyz.find(',', pos);
+      v.push_back(float(parse_number(xyz.substr(pos, comma - pos), where)));
+      if (comma == std::string::npos) break;
+      pos = comma + 1;
+    }
+    if (v.size() != 3) bad("needs three coordinates");
+    l.v = Vec3(v[0], v[1], v[2]);
+    if (c2 != std::string::npos) l.intensity = Rgb(float(parse_number(rest.substr(c2 + 1), where)));
+    if (kind == "directional") {
+      l.kind = LightKind::Directional;
+      if (!(length(l.v) > 0)) bad("the direction is zero");
+      l.v = normalize(l.v);
+    } else {
+      l.kind = LightKind::Point;
+    }
+  } else {
+    bad("unknown kind '" + kind + "'");
+  }
+  if (!(l.intensity.x >= 0) || !std::isfinite(l.intensity.x)) bad("intensity must be finite and >= 0");
+  return l;
+}
+
+LightSet make_light_set(const std::vector<std::string>& specs, const std::string& where) {
+  if (specs.size() > size_t(kMaxLights)) fail(where, "at most " + std::to_string(kMaxLights) + " lights");
+  LightSet s;
+  for (const auto& sp : specs) s.light[s.n++] = parse_light(sp, where);
+  if (s.n == 0) s.light[s.n++] = Light{};  // a headlight by default
+  return s;
+}
+
+}  // namespace optivol

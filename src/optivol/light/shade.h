@@ -1,0 +1,65 @@
+// The shaded source term (survey §3): C = tau c becomes
+//   C (glow + sum_i E_i pi f_r(n, l_i, v) max(0, n . l_i)),
+// the glow keeping a fraction of the unlit emission (c_g) and each light
+// adding the light the sample's particles reflect (c_r), with the TF colour c
+// as their albedo. n is the normalized gradient, turned toward the eye
+// (two-sided: a volume's isosurfaces are seen from both sides). Where the
+// gradient vanishes there is no surface to reflect from and only the glow
+// remains.
+#pragma once
+
+#include "optivol/light/brdf.h"
+#include "optivol/light/gradient.h"
+#include "optivol/light/lights.h"
+#include "optivol/optics/optical.h"
+
+namespace optivol {
+
+struct ShadingSetup {
+  ShadingModel model = ShadingModel::None;
+  BrdfParams brdf;
+  LightSet lights;
+  float glow = 0.15f;
+};
+
+OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view) {
+  const float gl = length(grad);
+  Rgb L(s.glow);
+  if (!(gl > 0.0f)) return L;
+  Vec3 n = grad / (-gl);  // toward decreasing values: out of a dense object
+  if (dot(n, view) < 0.0f) n = -n;
+  constexpr float pi = 3.14159265358979f;
+  for (int32_t i = 0; i < s.lights.n; ++i) {
+    const Light& li = s.lights.light[i];
+    const Vec3 l = li.to_light(p, view);
+    const float c = dot(n, l);
+    if (c <= 0.0f) continue;
+    L += li.intensity * (pi * brdf(s.model, s.brdf, n, l, view) * c);
+  }
+  return L;
+}
+
+// A classifier (optics/classify.h) with the shaded source term; bound to a
+// ray's eye direction per ray (trace_grid_ray calls bind).
+template <class Base>
+struct ShadedClassifier {
+  Base base;
+  GradientView grad;
+  ShadingSetup shading;
+  Vec3 origin, spacing;  // voxel -> world
+  Vec3 view{0, 0, 1};    // unit, toward the eye
+
+  OPTIVOL_HD OPTIVOL_INLINE ShadedClassifier bind(const Ray& r) const {
+    ShadedClassifier c = *this;
+    c.view = -r.d;
+    return c;
+  }
+  OPTIVOL_HD OPTIVOL_INLINE void eval(Vec3 u, float& f, Optical& o) const {
+    base.eval(u, f, o);
+    if (o.C.x == 0.0f && o.C.y == 0.0f && o.C.z == 0.0f) return;
+    const Rgb L = reflected(shading, grad.at(u), origin + u * spacing, view);
+    o.C = o.C * L;
+  }
+};
+
+}  // namespace optivol

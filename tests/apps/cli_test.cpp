@@ -173,3 +173,25 @@ TEST(Cli, MeshErrorsNameTheProblemAndWriteNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, ShadingFlags) {
+  const std::string out = tmp("cli_shaded.pfm");
+  std::remove(out.c_str());
+  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                       " --size 16x16 --quiet --shading blinn-phong --light headlight --light directional:1,0,0:0.5"
+                       " --gradient sobel --ks 0.3 --kd 0.6 --shininess 20 --glow 0.1 -o " +
+                       out);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(std::ifstream(out).good());
+  const std::string bad = tmp("cli_shaded_bad.png");
+  std::remove(bad.c_str());
+  const Result e = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                       " --size 8x8 --quiet --shading lambert --light spot:1,2,3 -o " + bad);
+  EXPECT_EQ(e.code, 1) << e.out;
+  EXPECT_NE(e.out.find("unknown kind 'spot'"), std::string::npos) << e.out;
+  EXPECT_FALSE(std::ifstream(bad).good());
+}
+
+}  // namespace

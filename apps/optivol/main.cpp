@@ -132,9 +132,9 @@ int main(int argc, char** argv) {
   render->add_option("--scheme", scheme,
                      "grids: riemann | exact | taylor; meshes: constant | linear | preintegrated | gauss | riemann | "
                      "exact");
-  std::string shading, gradient, kd, ks, shininess, glow;
+  std::string shading, gradient, kd, ks, shininess, glow, microfacet, roughness, f0;
   std::vector<std::string> lights;
-  render->add_option("--shading", shading, "none | lambert | phong | blinn-phong (grids)");
+  render->add_option("--shading", shading, "none | lambert | phong | blinn-phong | cook-torrance (grids)");
   render->add_option("--light", lights,
                      "headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; repeat for several lights");
   render->add_option("--gradient", gradient, "central | forward | sobel | zucker-hummel");
@@ -142,6 +142,9 @@ int main(int argc, char** argv) {
   render->add_option("--ks", ks, "specular reflectance");
   render->add_option("--shininess", shininess, "specular exponent");
   render->add_option("--glow", glow, "fraction of the unlit source term kept");
+  render->add_option("--microfacet", microfacet, "cook-torrance: ggx | beckmann");
+  render->add_option("--roughness", roughness, "cook-torrance: roughness alpha");
+  render->add_option("--f0", f0, "cook-torrance: Fresnel reflectance at normal incidence");
   render->add_option("--field", field, "meshes: point or cell field to render (default: the first)");
   render->add_option("--method", method, "meshes: raycast | projected");
   render->add_option("--gauss-points", gauss_points, "scheme gauss: nodes per segment (1-16)");
@@ -235,6 +238,9 @@ int main(int argc, char** argv) {
     if (!ks.empty()) set("ks", "--ks", number(ks, "--ks"));
     if (!shininess.empty()) set("shininess", "--shininess", number(shininess, "--shininess"));
     if (!glow.empty()) set("glow", "--glow", number(glow, "--glow"));
+    if (!microfacet.empty()) set("microfacet", "--microfacet", microfacet);
+    if (!roughness.empty()) set("roughness", "--roughness", number(roughness, "--roughness"));
+    if (!f0.empty()) set("f0", "--f0", number(f0, "--f0"));
     if (!lights.empty()) set("lights", "--light", lights);
     if (!method.empty()) set("method", "--method", method);
     if (!gauss_points.empty()) set("gauss_points", "--gauss-points", integer(gauss_points, "--gauss-points"));

@@ -39,7 +39,9 @@ struct RenderOptions {
   std::vector<std::string> lights;   // headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; none: a headlight
   std::string gradient = "central";  // central | forward | sobel | zucker-hummel
   float kd = 0.8f, ks = 0.2f, shininess = 32.0f;
-  float glow = 0.15f;  // fraction of the unlit source term kept (c_g)
+  float glow = 0.15f;              // fraction of the unlit source term kept (c_g)
+  std::string microfacet = "ggx";  // cook-torrance: ggx | beckmann
+  float roughness = 0.3f, f0 = 0.04f;
   // Tetrahedral meshes (issue 3).
   std::string field;             // point or cell field to render (empty: the first)
   std::string method;            // raycast (cell traversal) | projected (projected tetrahedra); empty: raycast

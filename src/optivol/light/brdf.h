@@ -1,4 +1,5 @@
-// Reflection models on the normalized gradient (survey §3.1–3.2), as BRDFs
+// Reflection models on the normalized gradient (survey §3.1–3.2; Cook–Torrance
+// below), as BRDFs
 // f_r(l, v) in 1/sr for unit vectors n (normal), l (to the light) and v (to
 // the eye). All are reciprocal and energy-conserving (directional albedo
 // <= 1 when kd + ks <= 1):
@@ -17,11 +18,52 @@
 
 namespace optivol {
 
-enum class ShadingModel : uint8_t { None, Lambert, Phong, BlinnPhong };
+enum class ShadingModel : uint8_t { None, Lambert, Phong, BlinnPhong, CookTorrance };
+enum class Microfacet : uint8_t { GGX, Beckmann };
 
 struct BrdfParams {
   float kd = 0.8f, ks = 0.2f, shininess = 32.0f;
+  // Cook–Torrance: microfacet distribution D, its roughness alpha, and the
+  // Fresnel reflectance at normal incidence F0 (Schlick).
+  Microfacet distribution = Microfacet::GGX;
+  float roughness = 0.3f, f0 = 0.04f;
 };
+
+// Cook–Torrance (Cook & Torrance 1982; Walter et al. 2007):
+//   f = kd / pi + ks D(h) G(l, v) F(v.h) / (4 (n.l)(n.v)),
+// D = GGX or Beckmann with roughness alpha, G the separable Smith shadowing
+// of that D (exact Lambda for GGX, Walter's rational fit for Beckmann), F
+// Schlick's approximation. Reciprocal; the microfacet term's albedo is below
+// 1 (single scattering loses energy at grazing angles).
+OPTIVOL_HD inline float cook_torrance_specular(const BrdfParams& p, Vec3 n, Vec3 l, Vec3 v) {
+  constexpr float pi = 3.14159265358979f;
+  const float nl = dot(n, l), nv = dot(n, v);
+  if (nl <= 0.0f || nv <= 0.0f) return 0.0f;
+  const Vec3 hs = l + v;
+  const float hl = length(hs);
+  if (!(hl > 0.0f)) return 0.0f;
+  const Vec3 h = hs / hl;
+  const float nh = dot(n, h), vh = dot(v, h);
+  const float a = p.roughness > 1e-4f ? p.roughness : 1e-4f, a2 = a * a;
+  float D, G;
+  if (p.distribution == Microfacet::GGX) {
+    const float d = nh * nh * (a2 - 1.0f) + 1.0f;
+    D = a2 / (pi * d * d);
+    auto g1 = [&](float c) { return 2.0f * c / (c + std::sqrt(a2 + (1.0f - a2) * c * c)); };
+    G = g1(nl) * g1(nv);
+  } else {
+    const float c2 = nh * nh, t2 = (1.0f - c2) / c2;
+    D = std::exp(-t2 / a2) / (pi * a2 * c2 * c2);
+    auto g1 = [&](float c) {
+      const float b = c / (a * std::sqrt(1.0f - c * c) + 1e-30f);
+      return b < 1.6f ? (3.535f * b + 2.181f * b * b) / (1.0f + 2.276f * b + 2.577f * b * b) : 1.0f;
+    };
+    G = g1(nl) * g1(nv);
+  }
+  const float m = 1.0f - (vh > 0.0f ? vh : 0.0f);
+  const float F = p.f0 + (1.0f - p.f0) * (m * m * m * m * m);
+  return D * G * F / (4.0f * nl * nv);
+}
 
 OPTIVOL_HD inline float brdf(ShadingModel m, const BrdfParams& p, Vec3 n, Vec3 l, Vec3 v) {
   constexpr float inv_pi = 0.31830988618f;
@@ -43,6 +85,7 @@ OPTIVOL_HD inline float brdf(ShadingModel m, const BrdfParams& p, Vec3 n, Vec3 l
       const float spec = c > 0.0f ? norm * std::pow(c, s) : 0.0f;
       return p.kd * inv_pi + p.ks * spec;
     }
+    case ShadingModel::CookTorrance: return p.kd * inv_pi + p.ks * cook_torrance_specular(p, n, l, v);
   }
   return 0.0f;
 }

@@ -47,7 +47,8 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
                                        {{"none", ShadingModel::None},
                                         {"lambert", ShadingModel::Lambert},
                                         {"phong", ShadingModel::Phong},
-                                        {"blinn-phong", ShadingModel::BlinnPhong}});
+                                        {"blinn-phong", ShadingModel::BlinnPhong},
+                                        {"cook-torrance", ShadingModel::CookTorrance}});
   f.gradient = pick<GradientEstimator>(o.gradient, "gradient",
                                        {{"central", GradientEstimator::Central},
                                         {"forward", GradientEstimator::Forward},
@@ -57,7 +58,15 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
     fail("kd", "kd and ks must be >= 0 with kd + ks <= 1 (energy conservation)");
   if (!(o.shininess >= 0 && o.shininess <= 1e4f)) fail("shininess", "must be in [0, 10000]");
   if (!(o.glow >= 0 && o.glow <= 1e3f)) fail("glow", "must be in [0, 1000]");
-  f.shading.brdf = {o.kd, o.ks, o.shininess};
+  if (!(o.roughness > 0 && o.roughness <= 1)) fail("roughness", "must be in (0, 1]");
+  if (!(o.f0 >= 0 && o.f0 <= 1)) fail("f0", "must be in [0, 1]");
+  f.shading.brdf = {
+      o.kd,
+      o.ks,
+      o.shininess,
+      pick<Microfacet>(o.microfacet, "microfacet", {{"ggx", Microfacet::GGX}, {"beckmann", Microfacet::Beckmann}}),
+      o.roughness,
+      o.f0};
   f.shading.glow = o.glow;
   f.shading.lights = make_light_set(o.lights, "lights");
   if (f.shading.model != ShadingModel::None && f.classify != Classification::Post)

@@ -132,9 +132,11 @@ int main(int argc, char** argv) {
   render->add_option("--scheme", scheme,
                      "grids: riemann | exact | taylor; meshes: constant | linear | preintegrated | gauss | riemann | "
                      "exact");
-  std::string shading, gradient, kd, ks, shininess, glow, microfacet, roughness, f0;
+  std::string shading, gradient, kd, ks, shininess, glow, microfacet, roughness, f0, g_aniso;
   std::vector<std::string> lights;
-  render->add_option("--shading", shading, "none | lambert | phong | blinn-phong | cook-torrance (grids)");
+  render->add_option("--shading", shading,
+                     "none | lambert | phong | blinn-phong | cook-torrance | isotropic | hg | schlick | rayleigh | "
+                     "lambert-sphere (grids)");
   render->add_option("--light", lights,
                      "headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; repeat for several lights");
   render->add_option("--gradient", gradient, "central | forward | sobel | zucker-hummel");
@@ -145,6 +147,7 @@ int main(int argc, char** argv) {
   render->add_option("--microfacet", microfacet, "cook-torrance: ggx | beckmann");
   render->add_option("--roughness", roughness, "cook-torrance: roughness alpha");
   render->add_option("--f0", f0, "cook-torrance: Fresnel reflectance at normal incidence");
+  render->add_option("--g", g_aniso, "hg, schlick: phase-function anisotropy");
   render->add_option("--field", field, "meshes: point or cell field to render (default: the first)");
   render->add_option("--method", method, "meshes: raycast | projected");
   render->add_option("--gauss-points", gauss_points, "scheme gauss: nodes per segment (1-16)");
@@ -241,6 +244,7 @@ int main(int argc, char** argv) {
     if (!microfacet.empty()) set("microfacet", "--microfacet", microfacet);
     if (!roughness.empty()) set("roughness", "--roughness", number(roughness, "--roughness"));
     if (!f0.empty()) set("f0", "--f0", number(f0, "--f0"));
+    if (!g_aniso.empty()) set("g", "--g", number(g_aniso, "--g"));
     if (!lights.empty()) set("lights", "--light", lights);
     if (!method.empty()) set("method", "--method", method);
     if (!gauss_points.empty()) set("gauss_points", "--gauss-points", integer(gauss_points, "--gauss-points"));

@@ -42,6 +42,7 @@ struct RenderOptions {
   float glow = 0.15f;              // fraction of the unlit source term kept (c_g)
   std::string microfacet = "ggx";  // cook-torrance: ggx | beckmann
   float roughness = 0.3f, f0 = 0.04f;
+  float g = 0.0f;  // hg, schlick: anisotropy (mean cosine)
   // Tetrahedral meshes (issue 3).
   std::string field;             // point or cell field to render (empty: the first)
   std::string method;            // raycast (cell traversal) | projected (projected tetrahedra); empty: raycast

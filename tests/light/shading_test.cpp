@@ -10,6 +10,8 @@
 #include "optivol/light/brdf.h"
 #include "optivol/light/gradient.h"
 #include "optivol/light/lights.h"
+#include "optivol/light/phase.h"
+#include "optivol/light/shade.h"
 #include "optivol/render/grid_renderer.h"
 #include "test_util.h"
 
@@ -191,6 +193,81 @@ TEST(Brdf, CookTorranceIsReciprocalBelowUnitAlbedoAndItsDistributionsNormalized)
         EXPECT_GT(albedo, 0.3) << int(d) << " " << a << " " << th;
       }
     }
+}
+
+const PhaseFunction kPhases[] = {PhaseFunction::Isotropic, PhaseFunction::HenyeyGreenstein, PhaseFunction::Schlick,
+                                 PhaseFunction::Rayleigh, PhaseFunction::LambertSphere};
+
+TEST(Phase, NormalizedAndHenyeyGreensteinMeanCosineIsG) {
+  // integral over the sphere = 2 pi integral_{-1}^{1} p(mu) dmu = 1 (midpoint
+  // rule on 20000 cells: HG at g = 0.9 peaks at mu = 1 with a width of about
+  // (1 - g)^2, resolved by 1e-4 cells to 1e-3). HG's mean cosine is g.
+  for (PhaseFunction f : kPhases)
+    for (float g : {-0.6f, 0.0f, 0.3f, 0.9f}) {
+      double norm = 0, mean = 0;
+      const int N = 20000;
+      for (int i = 0; i < N; ++i) {
+        const double mu = -1 + (i + 0.5) * 2.0 / N;
+        const double p = phase(f, g, float(mu)) * 2 * M_PI * 2.0 / N;
+        norm += p;
+        mean += mu * p;
+      }
+      EXPECT_NEAR(norm, 1.0, 2e-3) << int(f) << " " << g;
+      if (f == PhaseFunction::HenyeyGreenstein) EXPECT_NEAR(mean, g, 2e-3);
+      if (f == PhaseFunction::Isotropic || f == PhaseFunction::Rayleigh) EXPECT_NEAR(mean, 0.0, 1e-6);
+    }
+}
+
+TEST(Phase, SamplersPassChiSquare) {
+  // 200,000 draws of cos(theta) in 20 bins against the bin probabilities of
+  // p: chi^2 with 19 degrees of freedom stays below 43.8 (p = 0.001) for a
+  // correct sampler; a wrong one (e.g. the sign of g flipped) exceeds it by
+  // orders of magnitude.
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> u(0, 1);
+  auto more = [&] { return u(rng); };
+  for (PhaseFunction f : kPhases)
+    for (float g : {-0.5f, 0.4f, 0.8f}) {
+      const int B = 20, N = 200000;
+      std::vector<double> count(B, 0), expect(B, 0);
+      for (int i = 0; i < N; ++i) {
+        const float c = sample_phase_cos(f, g, u(rng), more);
+        ASSERT_TRUE(c >= -1.0001f && c <= 1.0001f) << c;
+        count[size_t(std::min(B - 1, int((c + 1) * 0.5f * B)))] += 1;
+      }
+      for (int b = 0; b < B; ++b) {
+        const int M = 2000;
+        for (int k = 0; k < M; ++k) {
+          const double mu = -1 + (b + (k + 0.5) / M) * 2.0 / B;
+          expect[size_t(b)] += phase(f, g, float(mu)) * 2 * M_PI * (2.0 / B / M) * N;
+        }
+      }
+      double chi2 = 0;
+      for (int b = 0; b < B; ++b)
+        chi2 += (count[size_t(b)] - expect[size_t(b)]) * (count[size_t(b)] - expect[size_t(b)]) / expect[size_t(b)];
+      EXPECT_LT(chi2, 43.8) << int(f) << " " << g;
+    }
+}
+
+TEST(Phase, LightsASampleFromBehindWhereASurfaceModelCannot) {
+  // The eye looks along -z (view = +z); a light behind the sample travels
+  // toward the eye (+z). A surface facing the eye is not lit by it (Lambert:
+  // only the glow), a phase function is, by E 4 pi p(cos 0): forward
+  // scattering for HG with g > 0 exceeds the isotropic E.
+  ShadingSetup s;
+  s.glow = 0;
+  s.lights.n = 1;
+  s.lights.light[0].kind = LightKind::Directional;
+  s.lights.light[0].v = Vec3(0, 0, 1);
+  const Vec3 view(0, 0, 1), grad(0, 0, -1);  // normal toward the eye
+  s.model = ShadingModel::Lambert;
+  EXPECT_EQ(reflected(s, grad, Vec3(), view).x, 0.0f);
+  s.use_phase = true;
+  s.phase = PhaseFunction::Isotropic;
+  EXPECT_NEAR(reflected(s, grad, Vec3(), view).x, 1.0f, 1e-6f);
+  s.phase = PhaseFunction::HenyeyGreenstein;
+  s.g = 0.5f;
+  EXPECT_NEAR(reflected(s, grad, Vec3(), view).x, (1 - 0.25f) / std::pow(0.25f, 1.5f), 1e-3f);
 }
 
 TEST(Lights, ParseAndReportErrors) {

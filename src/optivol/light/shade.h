@@ -11,6 +11,7 @@
 #include "optivol/light/brdf.h"
 #include "optivol/light/gradient.h"
 #include "optivol/light/lights.h"
+#include "optivol/light/phase.h"
 #include "optivol/optics/optical.h"
 
 namespace optivol {
@@ -20,11 +21,26 @@ struct ShadingSetup {
   BrdfParams brdf;
   LightSet lights;
   float glow = 0.15f;
+  // A phase function instead of a surface model (survey §3.3): no normal;
+  // each light adds E 4 pi p(cos theta), theta between its travel direction
+  // and the direction to the eye, so an isotropic medium reflects E.
+  bool use_phase = false;
+  PhaseFunction phase = PhaseFunction::Isotropic;
+  float g = 0.0f;
 };
 
 OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view) {
-  const float gl = length(grad);
   Rgb L(s.glow);
+  if (s.use_phase) {
+    constexpr float four_pi = 12.5663706f;
+    for (int32_t i = 0; i < s.lights.n; ++i) {
+      const Light& li = s.lights.light[i];
+      const Vec3 l = li.to_light(p, view);
+      L += li.intensity * (four_pi * phase(s.phase, s.g, -dot(l, view)));
+    }
+    return L;
+  }
+  const float gl = length(grad);
   if (!(gl > 0.0f)) return L;
   Vec3 n = grad / (-gl);  // toward decreasing values: out of a dense object
   if (dot(n, view) < 0.0f) n = -n;
@@ -57,7 +73,8 @@ struct ShadedClassifier {
   OPTIVOL_HD OPTIVOL_INLINE void eval(Vec3 u, float& f, Optical& o) const {
     base.eval(u, f, o);
     if (o.C.x == 0.0f && o.C.y == 0.0f && o.C.z == 0.0f) return;
-    const Rgb L = reflected(shading, grad.at(u), origin + u * spacing, view);
+    const Vec3 g = shading.use_phase ? Vec3() : grad.at(u);
+    const Rgb L = reflected(shading, g, origin + u * spacing, view);
     o.C = o.C * L;
   }
 };

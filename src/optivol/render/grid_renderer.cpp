@@ -43,12 +43,31 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.threads = o.threads;
   f.progress = o.progress;
   f.simd = o.simd;
-  f.shading.model = pick<ShadingModel>(o.shading, "shading",
-                                       {{"none", ShadingModel::None},
-                                        {"lambert", ShadingModel::Lambert},
-                                        {"phong", ShadingModel::Phong},
-                                        {"blinn-phong", ShadingModel::BlinnPhong},
-                                        {"cook-torrance", ShadingModel::CookTorrance}});
+  // Surface models (on the gradient) and phase functions (§3.3).
+  const int sm = pick<int>(o.shading, "shading",
+                           {{"none", 0},
+                            {"lambert", 1},
+                            {"phong", 2},
+                            {"blinn-phong", 3},
+                            {"cook-torrance", 4},
+                            {"isotropic", 10},
+                            {"hg", 11},
+                            {"schlick", 12},
+                            {"rayleigh", 13},
+                            {"lambert-sphere", 14}});
+  if (sm < 10) {
+    const ShadingModel m[5] = {ShadingModel::None, ShadingModel::Lambert, ShadingModel::Phong, ShadingModel::BlinnPhong,
+                               ShadingModel::CookTorrance};
+    f.shading.model = m[sm];
+  } else {
+    const PhaseFunction ph[5] = {PhaseFunction::Isotropic, PhaseFunction::HenyeyGreenstein, PhaseFunction::Schlick,
+                                 PhaseFunction::Rayleigh, PhaseFunction::LambertSphere};
+    f.shading.model = ShadingModel::Lambert;  // shaded path on; the phase function decides
+    f.shading.use_phase = true;
+    f.shading.phase = ph[sm - 10];
+  }
+  if (!(o.g > -1 && o.g < 1)) fail("g", "the phase function's anisotropy g must be in (-1, 1)");
+  f.shading.g = o.g;
   f.gradient = pick<GradientEstimator>(o.gradient, "gradient",
                                        {{"central", GradientEstimator::Central},
                                         {"forward", GradientEstimator::Forward},
@@ -221,7 +240,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     job.macrocells = mc.view();
     job.active = active_pixels(job, geom);
     job.packets = false;
-    const GradientView grad = gradients(f.gradient);
+    const GradientView grad = f.shading.use_phase ? GradientView{} : gradients(f.gradient);
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
       with_interpolation(f.interpolation, [&](auto itag) {

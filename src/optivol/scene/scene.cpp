@@ -139,6 +139,7 @@ Scene load_scene(const SceneInput& in) {
   if (merged.contains("microfacet")) o.microfacet = merged["microfacet"].get<std::string>();
   if (merged.contains("roughness")) o.roughness = merged["roughness"].get<float>();
   if (merged.contains("f0")) o.f0 = merged["f0"].get<float>();
+  if (merged.contains("g")) o.g = merged["g"].get<float>();
   if (merged.contains("lights")) {
     for (const json& l : merged["lights"]) {
       if (!l.is_string()) fail(where("lights"), "key 'lights': entries must be strings such as \"headlight\"");
@@ -167,7 +168,7 @@ Scene load_scene(const SceneInput& in) {
   const bool mesh = s.mesh != nullptr;
   for (const char* k : {"field", "method", "isovalues", "iso_opacity"}) only(k, mesh, "meshes");
   for (const char* k :
-       {"shading", "lights", "gradient", "kd", "ks", "shininess", "glow", "microfacet", "roughness", "f0"})
+       {"shading", "lights", "gradient", "kd", "ks", "shininess", "glow", "microfacet", "roughness", "f0", "g"})
     only(k, !mesh, "grids");
   for (const char* k : {"classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
     only(k, !mesh, "grids");

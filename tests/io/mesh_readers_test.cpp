@@ -101,7 +101,9 @@ TEST(MeshReaders, GmshBadFiles) {
     } catch (const Error& e) {
       const std::string msg = e.what();
       EXPECT_NE(msg.find(path), std::string::npos) << msg;
-      if (path != t2) EXPECT_NE(msg.find(what), std::string::npos) << msg;
+      if (path != t2) {
+        EXPECT_NE(msg.find(what), std::string::npos) << msg;
+      }
     }
   }
 }

@@ -19,11 +19,7 @@ using optivol::fail;
 
 std::vector<float> parse_floats(const std::string& s, char sep, size_t n, const std::string& flag) {
   std::vector<float> out;
-  std::stringstream in(s);
-  std::string part;
-  while (std::getline(in, part, sep)) {
-    out.push_back(float(optivol::parse_number(part, "command line (" + flag + ")")));
-  }
+  for (double v : optivol::parse_number_list(s, sep, "command line (" + flag + ")")) out.push_back(float(v));
   if (out.size() != n)
     fail("command line (" + flag + ")", "expected " + std::to_string(n) + " values, got '" + s + "'");
   return out;

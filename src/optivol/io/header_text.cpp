@@ -32,6 +32,14 @@ std::vector<std::string> split_ws(const std::string& s) {
   return out;
 }
 
+std::vector<double> parse_number_list(const std::string& s, char sep, const std::string& where) {
+  std::vector<double> out;
+  std::stringstream in(s);
+  std::string part;
+  while (std::getline(in, part, sep)) out.push_back(parse_number(part, where));
+  return out;
+}
+
 double parse_number(const std::string& s, const std::string& where) {
   errno = 0;
   char* end = nullptr;

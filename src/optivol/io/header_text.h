@@ -14,6 +14,8 @@ std::vector<std::string> split_ws(const std::string& s);
 // Parses a number; throws naming `where` (file and field).
 double parse_number(const std::string& s, const std::string& where);
 long long parse_integer(const std::string& s, const std::string& where);
+// Numbers separated by `sep` ("1,2,3"); throws naming `where`.
+std::vector<double> parse_number_list(const std::string& s, char sep, const std::string& where);
 // Directory of `path` joined with a relative `name` (absolute names pass through).
 std::string sibling_path(const std::string& path, const std::string& name);
 

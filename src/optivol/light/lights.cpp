@@ -23,16 +23,11 @@ Light parse_light(const std::string& spec, const std::string& where) {
     const std::string rest = spec.substr(c1 + 1);
     const auto c2 = rest.find(':');
     const std::string xyz = rest.substr(0, c2);
-    std::vector<float> v;
-    size_t pos = 0;
-    while (pos <= xyz.size()) {
-      const size_t comma = xyz.find(',', pos);
-      v.push_back(float(parse_number(xyz.substr(pos, comma - pos), where)));
-      if (comma == std::string::npos) break;
-      pos = comma + 1;
-    }
+    // A trailing comma names an empty number (the list parser drops it).
+    if (!xyz.empty() && xyz.back() == ',') parse_number("", where);
+    const std::vector<double> v = parse_number_list(xyz, ',', where);
     if (v.size() != 3) bad("needs three coordinates");
-    l.v = Vec3(v[0], v[1], v[2]);
+    l.v = Vec3(float(v[0]), float(v[1]), float(v[2]));
     if (c2 != std::string::npos) l.intensity = Rgb(float(parse_number(rest.substr(c2 + 1), where)));
     if (kind == "directional") {
       l.kind = LightKind::Directional;

@@ -46,6 +46,15 @@ void gauss_legendre(int n, double* x, double* w) {
 }  // namespace
 
 namespace {
+// fn(i) for i in [0, n) in parallel, in blocks of 4096 (the per-item cost is
+// too small for one task each).
+template <class Fn>
+void parallel_blocks(size_t n, int threads, Fn&& fn) {
+  parallel_for((n + 4095) / 4096, threads, [&](size_t blk) {
+    for (size_t i = blk * 4096; i < std::min(n, (blk + 1) * 4096); ++i) fn(i);
+  });
+}
+
 // Interleaves the low 21 bits of x, y, z (Morton order).
 uint64_t spread(uint64_t v) {
   v &= 0x1fffff;
@@ -77,9 +86,7 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
   };
   // Points, then tets (by centroid) along the Morton curve.
   std::vector<std::pair<uint64_t, uint32_t>> order(np);
-  parallel_for((np + 4095) / 4096, threads, [&](size_t blk) {
-    for (size_t i = blk * 4096; i < std::min(np, (blk + 1) * 4096); ++i) order[i] = {key(m.points[i]), uint32_t(i)};
-  });
+  parallel_blocks(np, threads, [&](size_t i) { order[i] = {key(m.points[i]), uint32_t(i)}; });
   parallel_sort(order, threads);
   m_point_order.resize(np);
   m_positions.resize(np);
@@ -90,12 +97,10 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
     m_positions[i] = m.points[order[i].second];
   }
   order.resize(nt);
-  parallel_for((nt + 4095) / 4096, threads, [&](size_t blk) {
-    for (size_t t = blk * 4096; t < std::min(nt, (blk + 1) * 4096); ++t) {
-      Vec3 c;
-      for (int k = 0; k < 4; ++k) c += m.points[size_t(m.tets[t][size_t(k)])];
-      order[t] = {key(c * 0.25f), uint32_t(t)};
-    }
+  parallel_blocks(nt, threads, [&](size_t t) {
+    Vec3 c;
+    for (int k = 0; k < 4; ++k) c += m.points[size_t(m.tets[t][size_t(k)])];
+    order[t] = {key(c * 0.25f), uint32_t(t)};
   });
   parallel_sort(order, threads);
   m_tet_order.resize(nt);
@@ -109,26 +114,24 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
   m_tets.resize(nt);
   std::vector<double> edge_sum(nt);
   std::vector<float> edge_max(nt);
-  parallel_for((nt + 4095) / 4096, threads, [&](size_t blk) {
-    for (size_t t = blk * 4096; t < std::min(nt, (blk + 1) * 4096); ++t) {
-      TetRecord& r = m_tets[t];
-      const size_t src = m_tet_order[t];
-      for (int k = 0; k < 4; ++k) {
-        r.v[k] = pmap[size_t(m.tets[src][size_t(k)])];
-        const int32_t nb = m.neighbors()[src][size_t(k)];
-        r.nb[k] = nb < 0 ? -1 : tmap[size_t(nb)];
-      }
-      double s = 0;
-      float mx = 0;
-      for (int a = 0; a < 4; ++a)
-        for (int b = a + 1; b < 4; ++b) {
-          const float l = length(m_positions[size_t(r.v[a])] - m_positions[size_t(r.v[b])]);
-          s += l;
-          mx = std::max(mx, l);
-        }
-      edge_sum[t] = s / 6;
-      edge_max[t] = mx;
+  parallel_blocks(nt, threads, [&](size_t t) {
+    TetRecord& r = m_tets[t];
+    const size_t src = m_tet_order[t];
+    for (int k = 0; k < 4; ++k) {
+      r.v[k] = pmap[size_t(m.tets[src][size_t(k)])];
+      const int32_t nb = m.neighbors()[src][size_t(k)];
+      r.nb[k] = nb < 0 ? -1 : tmap[size_t(nb)];
     }
+    double s = 0;
+    float mx = 0;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        const float l = length(m_positions[size_t(r.v[a])] - m_positions[size_t(r.v[b])]);
+        s += l;
+        mx = std::max(mx, l);
+      }
+    edge_sum[t] = s / 6;
+    edge_max[t] = mx;
   });
   double mean = 0;
   for (size_t t = 0; t < nt; ++t) {
@@ -136,32 +139,43 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
     m_l_max = std::max(m_l_max, edge_max[t]);
   }
   m_l_mean = float(mean / double(nt));
-  // Boundary faces, ordered so that (b - a) x (c - a) points to the tet's
-  // fourth point: a ray entering the tet through the face then has all three
-  // edge products positive (traverse/tet_walk.h).
-  std::vector<BoundaryFace> faces;
-  faces.reserve(m.boundary_faces());
-  for (size_t t = 0; t < nt; ++t)
-    for (int i = 0; i < 4; ++i) {
-      if (m_tets[t].nb[i] >= 0) continue;
-      BoundaryFace f;
-      for (int j = 0, k = 0; j < 4; ++j)
-        if (j != i) f.v[k++] = m_tets[t].v[j];
-      f.tet = int32_t(t);
-      const Vec3 a = m_positions[size_t(f.v[0])], b = m_positions[size_t(f.v[1])], c = m_positions[size_t(f.v[2])];
-      if (TetMesh::signed_volume(a, b, c, m_positions[size_t(m_tets[t].v[i])]) < 0) std::swap(f.v[1], f.v[2]);
-      faces.push_back(f);
-    }
-  m_bvh = build_boundary_bvh(std::move(faces), m_positions);
+  m_bvh = build_boundary_bvh(region_boundary(nullptr), m_positions);
   m_setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-int32_t MeshRenderer::locate(Vec3 p) const {
+BoundaryFace MeshRenderer::inward_face(size_t t, int i) const {
+  // The face opposite vertex i, ordered so that (b - a) x (c - a) points to
+  // that vertex: a ray entering the tet through the face then has all three
+  // edge products positive (traverse/tet_walk.h).
+  BoundaryFace f;
+  for (int j = 0, k = 0; j < 4; ++j)
+    if (j != i) f.v[k++] = m_tets[t].v[j];
+  f.tet = int32_t(t);
+  const Vec3 a = m_positions[size_t(f.v[0])], b = m_positions[size_t(f.v[1])], c = m_positions[size_t(f.v[2])];
+  if (TetMesh::signed_volume(a, b, c, m_positions[size_t(m_tets[t].v[i])]) < 0) std::swap(f.v[1], f.v[2]);
+  return f;
+}
+
+std::vector<BoundaryFace> MeshRenderer::region_boundary(const uint8_t* inactive) const {
+  // Faces of walked tets toward the mesh boundary or an inactive tet.
+  std::vector<BoundaryFace> faces;
+  for (size_t t = 0; t < m_tets.size(); ++t) {
+    if (inactive && inactive[t]) continue;
+    for (int i = 0; i < 4; ++i) {
+      const int32_t nb = m_tets[t].nb[i];
+      if (nb >= 0 && !(inactive && inactive[size_t(nb)])) continue;
+      faces.push_back(inward_face(t, i));
+    }
+  }
+  return faces;
+}
+
+int32_t MeshRenderer::locate(Vec3 p, int threads) const {
   // Brute force once per frame (a few ms per million tets): barycentric
   // signs in double, a tet whose four signed volumes with p agree.
   const size_t nt = m_tets.size();
   std::vector<int32_t> found(nt > 0 ? (nt + 65535) / 65536 : 0, -1);
-  parallel_for(found.size(), 0, [&](size_t blk) {
+  parallel_for(found.size(), threads, [&](size_t blk) {
     for (size_t t = blk * 65536; t < std::min(nt, (blk + 1) * 65536); ++t) {
       const TetRecord& r = m_tets[t];
       const Vec3 a = m_positions[size_t(r.v[0])], b = m_positions[size_t(r.v[1])], c = m_positions[size_t(r.v[2])],
@@ -323,45 +337,26 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
        m_empty.field != fd.name || m_empty.iso != f.iso)) {
     const size_t nt = m_tets.size();
     m_empty.empty.assign(nt, 0);
-    parallel_for((nt + 4095) / 4096, f.threads, [&](size_t blk) {
-      for (size_t t = blk * 4096; t < std::min(nt, (blk + 1) * 4096); ++t) {
-        float lo, hi;
-        if (fd.per_cell) {
-          lo = hi = fd.cell[t];
-        } else {
-          lo = hi = fd.points[size_t(m_tets[t].v[0])].f;
-          for (int k = 1; k < 4; ++k) {
-            const float x = fd.points[size_t(m_tets[t].v[k])].f;
-            lo = std::min(lo, x);
-            hi = std::max(hi, x);
-          }
+    parallel_blocks(nt, f.threads, [&](size_t t) {
+      float lo, hi;
+      if (fd.per_cell) {
+        lo = hi = fd.cell[t];
+      } else {
+        lo = hi = fd.points[size_t(m_tets[t].v[0])].f;
+        for (int k = 1; k < 4; ++k) {
+          const float x = fd.points[size_t(m_tets[t].v[k])].f;
+          lo = std::min(lo, x);
+          hi = std::max(hi, x);
         }
-        bool empty = tf.is_zero(lo, hi);
-        for (float v : f.iso) empty = empty && !(v >= lo && v <= hi);
-        m_empty.empty[t] = empty ? 1 : 0;
       }
+      bool empty = tf.is_zero(lo, hi);
+      for (float v : f.iso) empty = empty && !(v >= lo && v <= hi);
+      m_empty.empty[t] = empty ? 1 : 0;
     });
     m_empty.empty_count = size_t(std::count(m_empty.empty.begin(), m_empty.empty.end(), uint8_t(1)));
-    // The region's boundary: faces of non-empty tets toward the mesh boundary
-    // or an empty tet, ordered to face into their tet as the mesh's own.
-    std::vector<BoundaryFace> faces;
-    if (m_empty.empty_count > 0)
-      for (size_t t = 0; t < nt; ++t) {
-        if (m_empty.empty[t]) continue;
-        for (int i = 0; i < 4; ++i) {
-          const int32_t nb = m_tets[t].nb[i];
-          if (nb >= 0 && !m_empty.empty[size_t(nb)]) continue;
-          BoundaryFace bf;
-          for (int j = 0, k = 0; j < 4; ++j)
-            if (j != i) bf.v[k++] = m_tets[t].v[j];
-          bf.tet = int32_t(t);
-          const Vec3 a = m_positions[size_t(bf.v[0])], b = m_positions[size_t(bf.v[1])],
-                     c = m_positions[size_t(bf.v[2])];
-          if (TetMesh::signed_volume(a, b, c, m_positions[size_t(m_tets[t].v[i])]) < 0) std::swap(bf.v[1], bf.v[2]);
-          faces.push_back(bf);
-        }
-      }
-    m_empty.bvh = build_boundary_bvh(std::move(faces), m_positions);
+    // The walked region's boundary, with its own BVH.
+    m_empty.bvh = m_empty.empty_count > 0 ? build_boundary_bvh(region_boundary(m_empty.empty.data()), m_positions)
+                                          : BoundaryBvh{};
     m_empty.points = tf.points();
     m_empty.premultiplied = tf.premultiplied();
     m_empty.field = fd.name;
@@ -381,18 +376,10 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   if (!cam.orthographic && m_bounds.lo.x <= cam.position.x && cam.position.x <= m_bounds.hi.x &&
       m_bounds.lo.y <= cam.position.y && cam.position.y <= m_bounds.hi.y && m_bounds.lo.z <= cam.position.z &&
       cam.position.z <= m_bounds.hi.z) {
-    const int32_t t = locate(cam.position);
+    const int32_t t = locate(cam.position, f.threads);
     if (t >= 0 && !(walk.inactive && walk.inactive[t])) {
       walk.start_tet = t;
-      const TetRecord& r = m_tets[size_t(t)];
-      for (int i = 0; i < 4; ++i) {
-        int32_t* fv = walk.start_faces[i];
-        for (int j = 0, k = 0; j < 4; ++j)
-          if (j != i) fv[k++] = r.v[j];
-        if (TetMesh::signed_volume(m_positions[size_t(fv[0])], m_positions[size_t(fv[1])], m_positions[size_t(fv[2])],
-                                   m_positions[size_t(r.v[i])]) < 0)
-          std::swap(fv[1], fv[2]);
-      }
+      for (int i = 0; i < 4; ++i) walk.start_faces[i] = inward_face(size_t(t), i);
     }
   }
 

@@ -70,8 +70,12 @@ class MeshRenderer {
     float lo = 0, hi = 0;
   };
   const FieldData& field(const std::string& name) const;
+  // The face of tet t opposite vertex slot i, ordered to face into t.
+  BoundaryFace inward_face(size_t t, int i) const;
+  // The boundary of the walked tets (all, or those not marked inactive).
+  std::vector<BoundaryFace> region_boundary(const uint8_t* inactive) const;
   // The tet holding p (-1: none), by brute force.
-  int32_t locate(Vec3 p) const;
+  int32_t locate(Vec3 p, int threads) const;
   // Projected tetrahedra (render/projected_tetrahedra.cpp), on the same
   // region and optics as the ray caster.
   void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,

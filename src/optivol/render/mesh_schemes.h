@@ -72,11 +72,6 @@ struct MeshOptics {
   float iso_opacity = 1;
 };
 
-OPTIVOL_HD OPTIVOL_INLINE void composite(Accum& a, Rgb E, float T) {
-  a.L += E * a.T;
-  a.T *= T;
-}
-
 // The linear scheme on one segment: cut at the TF breakpoints between f0 and
 // f1, each piece by the Williams–Max closed form.
 OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, float f0, float f1, Accum& a) {
@@ -89,7 +84,7 @@ OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, f
     const float ca[3] = {p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db};
     const float cb[3] = {p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db};
     const LinearSegmentResult r = williams_max(len, ta, tb, ca, cb, tf.premultiplied);
-    composite(a, Rgb(float(r.E[0]), float(r.E[1]), float(r.E[2])), float(r.T));
+    composite_behind(a, {Rgb(float(r.E[0]), float(r.E[1]), float(r.E[2])), float(r.T)});
   };
   const int32_t k0 = tf.piece_index(f0), k1 = tf.piece_index(f1);
   if (k0 == k1) {
@@ -136,7 +131,7 @@ OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, floa
     const Optical o0 = oc.at(tf, f0);
     const Optical o1 = oc.at(tf, f1);
     const SegmentResult r = Exact::integrate({D, f0, f1, o0, o1});
-    composite(a, r.E, r.T);
+    composite_behind(a, r);
   } else if constexpr (S == MeshScheme::Riemann || S == MeshScheme::Exact) {
     const float fn = ceilf(D / m.substep);
     const int32_t n = fn < 1.0f ? 1 : (fn > 1e6f ? 1000000 : int32_t(fn));
@@ -147,7 +142,7 @@ OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, floa
       const Optical back = i == n ? oc.at(tf, f1) : tf(fb);
       const Segment seg{h, fb - df, fb, front, back};
       const SegmentResult r = S == MeshScheme::Riemann ? Riemann::integrate(seg) : Exact::integrate(seg);
-      composite(a, r.E, r.T);
+      composite_behind(a, r);
       front = back;
     }
   } else if constexpr (S == MeshScheme::Gauss) {
@@ -167,7 +162,7 @@ OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, floa
       E[1] += w * double(o.C.y);
       E[2] += w * double(o.C.z);
     }
-    composite(a, Rgb(float(E[0] * D), float(E[1] * D), float(E[2] * D)), float(std::exp(-double(D) * depth)));
+    composite_behind(a, {Rgb(float(E[0] * D), float(E[1] * D), float(E[2] * D)), float(std::exp(-double(D) * depth))});
   } else if constexpr (S == MeshScheme::Preintegrated) {
     // Segments longer than the table's range are cut into equal pieces.
     const float fn = ceilf(D / m.pre.l_max);
@@ -176,7 +171,7 @@ OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, floa
     for (int32_t i = 0; i < n; ++i) {
       const float fa = f0 + df * float(i), fb = i + 1 == n ? f1 : fa + df;
       const SegmentResult r = m.pre.lookup(fa, fb, h);
-      composite(a, r.E, r.T);
+      composite_behind(a, r);
     }
   }
 }
@@ -211,7 +206,7 @@ OPTIVOL_HD inline void mesh_segment_iso(const MeshOptics& m, float D, float f0, 
   for (int32_t i = 0; i < nx; ++i) {
     mesh_segment<S>(m, (xs[i] - x_prev) * D, f_prev, vs[i], a, oc);
     const Rgb c = m.tf.color(vs[i]);
-    composite(a, c * m.iso_opacity, 1.0f - m.iso_opacity);
+    composite_behind(a, {c * m.iso_opacity, 1.0f - m.iso_opacity});
     x_prev = xs[i];
     f_prev = vs[i];
   }

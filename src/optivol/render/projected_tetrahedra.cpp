@@ -325,6 +325,13 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
       const int bx0 = int(b % size_t(tx)) * kPtTile, by0 = int(b / size_t(tx)) * kPtTile;
       const int bx1 = std::min(bx0 + kPtTile, W), by1 = std::min(by0 + kPtTile, H);
       std::vector<Accum> acc(size_t(kPtTile) * kPtTile);
+      // Distance along each pixel's ray per unit of view depth (once per
+      // pixel, not per fragment).
+      std::vector<double> per_z(size_t(kPtTile) * kPtTile, 1.0);
+      if (!cam.orthographic)
+        for (int y = by0; y < by1; ++y)
+          for (int x = bx0; x < bx1; ++x)
+            per_z[size_t(y - by0) * kPtTile + size_t(x - bx0)] = 1.0 / double(dot(cam.ray(x, y, W, H).d, F));
       for (Accum& a : acc) a.L = f.background;
       uint64_t frags = 0;
       for (const auto& tri : bins[b]) {
@@ -364,16 +371,13 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
               ff = (l0 * A.ff / A.zf + l1 * B.ff / B.zf + l2 * C.ff / C.zf) * zf;
               fb = (l0 * A.fb / A.zb + l1 * B.fb / B.zb + l2 * C.fb / C.zb) * zb;
             }
-            // Distance along the pixel's ray per unit of view depth.
-            const Ray ray = cam.ray(x, y, W, H);
-            const double per_z = cam.orthographic ? 1.0 : 1.0 / double(dot(ray.d, F));
-            const float D = float(std::max(0.0, (zb - zf) * per_z));
+            const size_t pix = size_t(y - by0) * kPtTile + size_t(x - bx0);
+            const float D = float(std::max(0.0, (zb - zf) * per_z[pix]));
             Accum seg;
             OpticalCache oc;
             mesh_segment_iso<S>(optics, D, float(ff), float(fb), seg, oc);
-            Accum& a = acc[size_t(y - by0) * kPtTile + size_t(x - bx0)];
-            a.L = seg.L + a.L * seg.T;  // back to front: this fragment is in front
-            a.T *= seg.T;
+            Accum& a = acc[pix];
+            composite_in_front(a, {seg.L, seg.T});  // back to front: this fragment is in front
             ++frags;
           }
       }

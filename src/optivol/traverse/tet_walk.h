@@ -70,7 +70,7 @@ struct TetMeshView {
   // A perspective camera inside the mesh: the tet holding the eye (every ray
   // starts there), and its faces ordered to face into it; -1: outside.
   int32_t start_tet = -1;
-  int32_t start_faces[4][3] = {};
+  BoundaryFace start_faces[4] = {};
   int32_t ntets = 0;
   int32_t max_steps = 0;  // walk guard: a ray visits each tet at most about once
 };
@@ -190,6 +190,35 @@ struct WalkStats {
   bool aborted = false;  // the step guard fired
 };
 
+// The point where the ray crosses triangle (a, b, c), from its edge products:
+// barycentric weights e(B,C) for A, e(C,A) for B, e(A,B) for C; its ray
+// parameter t and interpolated scalar f.
+OPTIVOL_HD OPTIVOL_INLINE void face_crossing(const WalkVertex& a, const WalkVertex& b, const WalkVertex& c, float eab,
+                                             float ebc, float eca, Vec3 d, float& t, float& f) {
+  const float s = 1.0f / (ebc + eca + eab);
+  const float wa = ebc * s, wb = eca * s, wc = eab * s;
+  t = dot(a.p * wa + b.p * wb + c.p * wc, d);
+  f = a.f * wa + b.f * wb + c.f * wc;
+}
+
+// Whether the ray's line enters bf's tet through bf (all three products
+// positive; bf faces into its tet), with the crossing in `out`.
+OPTIVOL_HD OPTIVOL_INLINE bool enters_face(const TetMeshView& mesh, const BoundaryFace& bf, const RayFrame& fr,
+                                           WalkFace& out) {
+  const WalkVertex a = walk_vertex(mesh, bf.v[0], fr);
+  const WalkVertex b = walk_vertex(mesh, bf.v[1], fr);
+  const float eab = edge_product(a, b, fr);
+  if (!(eab > 0.0f)) return false;
+  const WalkVertex c = walk_vertex(mesh, bf.v[2], fr);
+  const float ebc = edge_product(b, c, fr);
+  if (!(ebc > 0.0f)) return false;
+  const float eca = edge_product(c, a, fr);
+  if (!(eca > 0.0f)) return false;
+  out = {a, b, c, eab, ebc, eca, bf.tet, 0, 0};
+  face_crossing(a, b, c, eab, ebc, eca, fr.d, out.t, out.f);
+  return true;
+}
+
 namespace detail {
 OPTIVOL_HD OPTIVOL_INLINE bool slab(const BvhNode& n, Vec3 o, Vec3 inv, float t_lo, float t_hi, float& t_near) {
   float t0 = t_lo, t1 = t_hi;
@@ -245,24 +274,12 @@ OPTIVOL_HD inline bool first_entry(const TetMeshView& mesh, const Ray& ray, cons
     }
     if (found && !detail::slab(n, o, inv, lo, best, tn)) continue;
     for (int32_t i = n.first; i < n.first + n.count; ++i) {
-      const BoundaryFace& bf = mesh.faces[i];
-      const WalkVertex a = walk_vertex(mesh, bf.v[0], fr);
-      const WalkVertex b = walk_vertex(mesh, bf.v[1], fr);
-      const float eab = edge_product(a, b, fr);
-      if (!(eab > 0.0f)) continue;
-      const WalkVertex c = walk_vertex(mesh, bf.v[2], fr);
-      const float ebc = edge_product(b, c, fr);
-      if (!(ebc > 0.0f)) continue;
-      const float eca = edge_product(c, a, fr);
-      if (!(eca > 0.0f)) continue;
-      // Barycentric weights of the crossing: e(B,C) for A, e(C,A) for B, e(A,B) for C.
-      const float s = 1.0f / (ebc + eca + eab);
-      const float wa = ebc * s, wb = eca * s, wc = eab * s;
-      const float t = dot(a.p * wa + b.p * wb + c.p * wc, d);
-      if (!(t > t_lo) || t < 0.0f || t >= best) continue;
-      best = t;
+      WalkFace hit;
+      if (!enters_face(mesh, mesh.faces[i], fr, hit)) continue;
+      if (!(hit.t > t_lo) || hit.t < 0.0f || hit.t >= best) continue;
+      best = hit.t;
       found = true;
-      out = {a, b, c, eab, ebc, eca, bf.tet, t, a.f * wa + b.f * wb + c.f * wc};
+      out = hit;
     }
   }
   return found;
@@ -300,8 +317,8 @@ OPTIVOL_HD inline void boundary_crossings(const TetMeshView& mesh, const Ray& ra
       const bool in = eab > 0.0f && ebc > 0.0f && eca > 0.0f;
       const bool out = eab < 0.0f && ebc < 0.0f && eca < 0.0f;
       if (!in && !out) continue;
-      const float s = 1.0f / (ebc + eca + eab);
-      const float t = dot(a.p * (ebc * s) + b.p * (eca * s) + c.p * (eab * s), d);
+      float t, f;
+      face_crossing(a, b, c, eab, ebc, eca, d, t, f);
       if (t >= 0.0f) on_hit(t, bf.tet, in);
     }
   }
@@ -323,25 +340,7 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
   // ray had come from there; segments are clipped to t >= 0 below.
   bool have_start = false;
   if (mesh.start_tet >= 0) {
-    for (int i = 0; i < 4 && !have_start; ++i) {
-      const WalkVertex a = walk_vertex(mesh, mesh.start_faces[i][0], fr);
-      const WalkVertex b = walk_vertex(mesh, mesh.start_faces[i][1], fr);
-      const WalkVertex c = walk_vertex(mesh, mesh.start_faces[i][2], fr);
-      const float eab = edge_product(a, b, fr), ebc = edge_product(b, c, fr), eca = edge_product(c, a, fr);
-      if (!(eab > 0.0f && ebc > 0.0f && eca > 0.0f)) continue;
-      const float s = 1.0f / (ebc + eca + eab);
-      const float wa = ebc * s, wb = eca * s, wc = eab * s;
-      entry = {a,
-               b,
-               c,
-               eab,
-               ebc,
-               eca,
-               mesh.start_tet,
-               dot(a.p * wa + b.p * wb + c.p * wc, d),
-               a.f * wa + b.f * wb + c.f * wc};
-      have_start = true;
-    }
+    for (int i = 0; i < 4 && !have_start; ++i) have_start = enters_face(mesh, mesh.start_faces[i], fr, entry);
   }
   while (have_start || first_entry(mesh, ray, fr, t_lo, entry)) {
     have_start = false;

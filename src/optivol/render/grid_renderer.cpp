@@ -233,29 +233,14 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   const int tiles = ((f.width + kTile - 1) / kTile) * ((f.height + kTile - 1) / kTile);
   Progress progress(size_t(tiles), f.progress);
 
-  if (f.classify == Classification::Post && f.shading.model != ShadingModel::None) {
-    // Shaded: the scalar kernel with the shaded source term (survey §3).
+  if (f.classify == Classification::Post) {
     Macrocells mc = m_ranges;
     mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
     job.macrocells = mc.view();
     job.active = active_pixels(job, geom);
-    job.packets = false;
-    const GradientView grad = f.shading.use_phase ? GradientView{} : gradients(f.gradient);
-    with_dtype(v.dtype(), [&](auto tag) {
-      using T = decltype(tag);
-      with_interpolation(f.interpolation, [&](auto itag) {
-        constexpr Interpolation I = decltype(itag)::value;
-        ShadedClassifier<PostClassifier<T, I>> cls{{v.view<T>(), tfv}, grad, f.shading, geom.origin, geom.spacing};
-        with_scheme(f.scheme,
-                    [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
-      });
-    });
-  } else if (f.classify == Classification::Post) {
-    Macrocells mc = m_ranges;
-    mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
-    job.macrocells = mc.view();
-    job.active = active_pixels(job, geom);
-    job.packets = f.simd && m_packets_ok;
+    // Shaded frames (survey §3) take the scalar kernel with the shaded source term.
+    const bool shaded = f.shading.model != ShadingModel::None;
+    job.packets = f.simd && m_packets_ok && !shaded;
     if (job.packets && f.interpolation == Interpolation::Trilinear) {
       // The packet kernel reads float32: the volume itself or its float copy.
       GridView<float> g = v.view<float>();
@@ -264,13 +249,20 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       with_scheme(f.scheme,
                   [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
     } else {
+      const GradientView grad = shaded && !f.shading.use_phase ? gradients(f.gradient) : GradientView{};
       with_dtype(v.dtype(), [&](auto tag) {
         using T = decltype(tag);
         with_interpolation(f.interpolation, [&](auto itag) {
           constexpr Interpolation I = decltype(itag)::value;
-          PostClassifier<T, I> cls{v.view<T>(), tfv};
-          with_scheme(f.scheme,
-                      [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
+          const PostClassifier<T, I> post{v.view<T>(), tfv};
+          auto run = [&](const auto& cls) {
+            with_scheme(f.scheme,
+                        [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
+          };
+          if (shaded)
+            run(ShadedClassifier<PostClassifier<T, I>>{post, grad, f.shading, geom.origin, geom.spacing});
+          else
+            run(post);
         });
       });
     }

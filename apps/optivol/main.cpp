@@ -201,6 +201,16 @@ int main(int argc, char** argv) {
                      "isosurfaces at these values, comma-separated (grids: exact surfaces of the trilinear "
                      "interpolant)");
   render->add_option("--iso-opacity", iso_opacity, "opacity of each isosurface (default 1)");
+  std::string refraction, refraction_index, refraction_indices, refraction_depth;
+  render->add_option("--refraction", refraction,
+                     "none | continuous (rays bent by the index field, the ray equation) | snell (interfaces at "
+                     "the isovalues, Fresnel weights)");
+  render->add_option("--refraction-index", refraction_index,
+                     "refraction continuous: the index TF, VALUE:N,VALUE:N,... ascending in value");
+  render->add_option("--refraction-indices", refraction_indices,
+                     "refraction snell: N0,N1,... the index below, between and above the isovalues");
+  render->add_option("--refraction-depth", refraction_depth,
+                     "refraction snell: interface events where both branches are followed (0-16, default 6)");
   render->add_option("--step", step, "step in world units");
   render->add_option("--size", size, "WxH");
   render->add_option("--background", background, "R,G,B (linear)");
@@ -334,6 +344,27 @@ int main(int argc, char** argv) {
     if (!preint_size.empty()) set("preint_size", "--preint-size", integer(preint_size, "--preint-size"));
     if (!preint_lengths.empty()) set("preint_lengths", "--preint-lengths", integer(preint_lengths, "--preint-lengths"));
     if (!iso_opacity.empty()) set("iso_opacity", "--iso-opacity", number(iso_opacity, "--iso-opacity"));
+    if (!refraction.empty()) set("refraction", "--refraction", refraction);
+    if (!refraction_depth.empty())
+      set("refraction_depth", "--refraction-depth", integer(refraction_depth, "--refraction-depth"));
+    if (!refraction_indices.empty()) {
+      const size_t n = size_t(std::count(refraction_indices.begin(), refraction_indices.end(), ',')) + 1;
+      nlohmann::json a = nlohmann::json::array();
+      for (float v : parse_floats(refraction_indices, ',', n, "--refraction-indices")) a.push_back(v);
+      set("refraction_indices", "--refraction-indices", a);
+    }
+    if (!refraction_index.empty()) {
+      // VALUE:N pairs, comma-separated.
+      nlohmann::json a = nlohmann::json::array();
+      size_t start = 0;
+      while (start <= refraction_index.size()) {
+        const size_t end = std::min(refraction_index.find(',', start), refraction_index.size());
+        const auto p = parse_floats(refraction_index.substr(start, end - start), ':', 2, "--refraction-index");
+        a.push_back({p[0], p[1]});
+        start = end + 1;
+      }
+      set("refraction_index", "--refraction-index", a);
+    }
     if (!iso.empty()) {
       const size_t n = size_t(std::count(iso.begin(), iso.end(), ',')) + 1;
       nlohmann::json a = nlohmann::json::array();

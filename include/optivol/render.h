@@ -83,6 +83,16 @@ struct RenderOptions {
   int preint_lengths = 64;       // and length samples
   std::vector<float> isovalues;  // opaque or semi-transparent isosurfaces, in ray order
   float iso_opacity = 1.0f;      // opacity of each isosurface
+  // Refraction (survey §3.4, grids): none | continuous (rays bent by the
+  // index field n(f(x)), the ray equation) | snell (interfaces at the
+  // isovalues, Fresnel-weighted reflection and refraction). continuous:
+  // [[value, n], ...] ascending in value, piecewise linear; snell: the index
+  // of each region below, between and above the sorted isovalues; the
+  // interface events at which both branches are followed.
+  std::string refraction = "none";
+  std::vector<std::array<float, 2>> refraction_index;
+  std::vector<float> refraction_indices;
+  int refraction_depth = 6;
 };
 
 struct RenderStats {

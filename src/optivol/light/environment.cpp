@@ -40,6 +40,9 @@ Environment::Environment(int w, int h, std::vector<float> rgb, float shininess, 
 
 void Environment::prefilter(int w, int h, const std::vector<float>& rgb, float shininess, PhaseFunction phase, float g,
                             bool use_phase) {
+  m_radiance = rgb;
+  m_rw = w;
+  m_rh = h;
   // Resample to 128 x 64 (bilinear), with each texel's solid angle.
   const LatLongView src{rgb.data(), w, h};
   const int rw = 128, rh = 64;
@@ -97,6 +100,7 @@ EnvironmentView Environment::view(float intensity) const {
   v.diffuse = {m_diffuse.data(), m_dw, m_dh};
   v.specular = {m_specular.data(), m_sw, m_sh};
   if (!m_phase.empty()) v.phase = {m_phase.data(), m_dw, m_dh};
+  v.radiance = {m_radiance.data(), m_rw, m_rh};
   v.intensity = intensity;
   return v;
 }

@@ -51,6 +51,7 @@ struct LatLongView {
 // The prefiltered maps a frame reads (data owned by Environment).
 struct EnvironmentView {
   LatLongView diffuse, specular, phase;
+  LatLongView radiance;  // the map itself, unfiltered: what refracted paths leaving the volume see
   float intensity = 1;
   bool on() const { return diffuse.rgb != nullptr; }
 };
@@ -67,8 +68,8 @@ class Environment {
  private:
   void prefilter(int w, int h, const std::vector<float>& rgb, float shininess, PhaseFunction phase, float g,
                  bool use_phase);
-  std::vector<float> m_diffuse, m_specular, m_phase;
-  int m_dw = 0, m_dh = 0, m_sw = 0, m_sh = 0;
+  std::vector<float> m_diffuse, m_specular, m_phase, m_radiance;
+  int m_dw = 0, m_dh = 0, m_sw = 0, m_sh = 0, m_rw = 0, m_rh = 0;
 };
 
 }  // namespace optivol

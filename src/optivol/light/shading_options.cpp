@@ -79,11 +79,13 @@ std::shared_ptr<const BrdfTable> ShadingCache::get(const std::string& source, bo
 void ShadingCache::bind(ShadingSetup& s, const RenderOptions& o, std::shared_ptr<const BrdfTable> keep[2],
                         std::shared_ptr<const Environment>& env) const {
   if (!o.environment.empty()) {
-    if (s.model == ShadingModel::None || s.model == ShadingModel::BrdfTable || s.model == ShadingModel::Gooch ||
-        s.model == ShadingModel::Vicinity)
+    // Refracted paths see the map itself when they leave the volume.
+    const bool refraction = o.refraction != "none";
+    if ((s.model == ShadingModel::None && !refraction) || s.model == ShadingModel::BrdfTable ||
+        s.model == ShadingModel::Gooch || s.model == ShadingModel::Vicinity)
       fail("environment",
            "environment lighting is built for lambert, phong, blinn-phong, cook-torrance and the "
-           "phase functions");
+           "phase functions (and as the sky of refraction)");
     if (!(o.environment_intensity >= 0 && o.environment_intensity < 1e30f))
       fail("environment_intensity", "must be finite and >= 0");
     // The specular lobe's exponent: shininess, or from Cook–Torrance's

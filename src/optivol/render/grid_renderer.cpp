@@ -12,6 +12,7 @@
 #include "optivol/integrate/taylor.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/render/grid_iso.h"
+#include "optivol/render/grid_refraction.h"
 #include "optivol/render/pick.h"
 
 namespace optivol {
@@ -107,6 +108,54 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
       fail("isovalues",
            "exact isosurfaces are those of the trilinear interpolant: they need interpolation trilinear and "
            "post-classification");
+  }
+  f.refraction = pick<int>(o.refraction, "refraction", {{"none", 0}, {"continuous", 1}, {"snell", 2}});
+  if (f.refraction == 0) {
+    if (!o.refraction_index.empty()) fail("refraction_index", "needs refraction continuous");
+    if (!o.refraction_indices.empty()) fail("refraction_indices", "needs refraction snell");
+  } else {
+    const char* key = "refraction";
+    if (f.shading.model != ShadingModel::None || f.tf2d || f.presence.kind != PresenceKind::None ||
+        f.shading.silhouette > 0 || o.lighting_tf)
+      fail(key,
+           "refraction integrates emission and absorption (the 1D TF) along bent paths: not with shading, tf2d, "
+           "presence, silhouette or a lighting TF");
+    if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
+      fail(key, "refraction samples the trilinear interpolant: it needs interpolation trilinear and post-classification");
+    if (!f.ea.front_to_back) fail(key, "refraction follows paths from the eye: it needs order front-to-back");
+    if (o.refraction_depth < 0 || o.refraction_depth > 16) fail("refraction_depth", "must be in [0, 16]");
+    f.refraction_depth = o.refraction_depth;
+    auto check_n = [](const char* k, float n) {
+      if (!(n > 0 && n <= 100)) fail(k, "a refractive index must be in (0, 100], got " + std::to_string(n));
+    };
+    if (f.refraction == 1) {
+      if (!o.refraction_indices.empty()) fail("refraction_indices", "belongs to refraction snell, not continuous");
+      if (!f.isovalues.empty()) fail("isovalues", "refraction continuous has no interfaces: not with isovalues");
+      if (o.refraction_index.empty() || o.refraction_index.size() > 4096)
+        fail("refraction_index", "refraction continuous needs the index TF, 1 to 4096 [value, n] points");
+      for (size_t i = 0; i < o.refraction_index.size(); ++i) {
+        const float v = o.refraction_index[i][0];
+        if (!std::isfinite(v)) fail("refraction_index", "values must be finite");
+        if (i > 0 && !(v >= o.refraction_index[i - 1][0]))
+          fail("refraction_index", "values must be ascending (point " + std::to_string(i) + ")");
+        check_n("refraction_index", o.refraction_index[i][1]);
+        f.index_value.push_back(v);
+        f.index_n.push_back(o.refraction_index[i][1]);
+      }
+    } else {
+      if (!o.refraction_index.empty()) fail("refraction_index", "belongs to refraction continuous, not snell");
+      if (f.isovalues.empty()) fail("isovalues", "refraction snell needs the interfaces: one or more isovalues");
+      for (size_t i = 1; i < f.isovalues.size(); ++i)
+        if (!(f.isovalues[i] > f.isovalues[i - 1]))
+          fail("isovalues", "refraction snell needs ascending isovalues (the regions between them)");
+      if (o.refraction_indices.size() != f.isovalues.size() + 1)
+        fail("refraction_indices", "refraction snell needs one index per region: " +
+                                       std::to_string(f.isovalues.size() + 1) + " for " +
+                                       std::to_string(f.isovalues.size()) + " isovalue(s), got " +
+                                       std::to_string(o.refraction_indices.size()));
+      for (float n : o.refraction_indices) check_n("refraction_indices", n);
+      f.region_n = o.refraction_indices;
+    }
   }
   if (halo(f.interpolation) > 0 && f.classify != Classification::Post)
     fail("interpolation", "the cubic filters reconstruct the scalar: they need post-classification");
@@ -342,18 +391,50 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                           (shaded && !f.shading.use_phase && f.shading.model != ShadingModel::Vicinity);
   // The shading normal's source: the estimator's volume, on the fly, or the
   // B-spline derivative.
-  auto gradient_source = [&](const GridView<float>& g) {
+  auto gradient_source = [&](const GridView<float>& g, bool need) {
     GradientSource grad;
     grad.grid = g;
     grad.estimator = f.gradient;
     grad.mode = f.gradient_mode;
-    if (needs_grad && grad.mode == GradientSource::Mode::Stored) {
+    if (need && grad.mode == GradientSource::Mode::Stored) {
       grad.stored = gradients(f.gradient, &gradient_seconds);
       gradient_bytes = v.sample_count() * sizeof(Vec3);
     }
     return grad;
   };
-  if (!f.isovalues.empty()) {
+  if (f.refraction != 0) {
+    // Refraction (render/grid_refraction.h): whole bent paths per ray, every
+    // pixel traced (paths may leave toward the sky from anywhere).
+    Macrocells mc = m_ranges;
+    mc.classify([&](float lo, float hi) {
+      for (float iv : f.isovalues)
+        if (iv >= lo && iv <= hi) return false;
+      return true;
+    });
+    job.macrocells = mc.view();
+    job.active = f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
+    const GridView<float> g = float_view();
+    with_scheme(f.scheme, [&](auto scheme) {
+      RefractionTracer<decltype(scheme)> tr;
+      tr.mode = f.refraction == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
+      tr.grid = g;
+      tr.tf = tfv;
+      tr.grad = gradient_source(g, true);  // grad n, or the interfaces' normals
+      tr.dt = f.ea.march.dt;
+      tr.ert_threshold = f.ea.ert_threshold;
+      tr.index = {f.index_value.data(), f.index_n.data(), int32_t(f.index_value.size())};
+      tr.iso = f.isovalues.data();
+      tr.niso = int32_t(f.isovalues.size());
+      tr.region_n = f.region_n.data();
+      tr.mc = job.macrocells;
+      tr.depth = f.refraction_depth;
+      if (f.shading.env.on()) {
+        tr.sky = f.shading.env.radiance;
+        tr.sky_intensity = f.shading.env.intensity;
+      }
+      samples = render_grid_tiles<decltype(scheme)>(tr, job, img, &progress);
+    });
+  } else if (!f.isovalues.empty()) {
     // Exact isosurfaces: macrocells whose range holds no isovalue are empty.
     Macrocells mc = m_ranges;
     mc.classify([&](float lo, float hi) {
@@ -373,7 +454,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     tr.opacity = f.iso_opacity;
     tr.shaded = shaded;
     tr.shading = f.shading;
-    tr.grad = gradient_source(tr.grid);
+    tr.grad = gradient_source(tr.grid, needs_grad);
     tr.ert_threshold = f.ea.front_to_back ? f.ea.ert_threshold : 0.0f;
     samples = render_grid_tiles<Exact>(tr, job, img, &progress);
   } else if (f.classify == Classification::Post) {
@@ -397,7 +478,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                   [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
     } else if (surface || cubic) {
       const GridView<float> g = float_view();
-      const GradientSource grad = gradient_source(g);
+      const GradientSource grad = gradient_source(g, needs_grad);
       Presence presence = f.presence;
       if (presence.kind == PresenceKind::Boundary && !(presence.g_ref > 0)) presence.g_ref = max_gradient(f.gradient);
       std::vector<uint8_t> contour;

@@ -42,6 +42,11 @@ struct GridFrame {
   // Exact isosurface mode (render/grid_iso.h) when not empty.
   std::vector<float> isovalues;
   float iso_opacity = 1;
+  // Refraction (render/grid_refraction.h): mode 0 none, 1 continuous, 2
+  // snell; the index TF's points (continuous), the regions' indices (snell).
+  int refraction = 0;
+  std::vector<float> index_value, index_n, region_n;
+  int refraction_depth = 6;
 };
 GridFrame decode_options(const RenderOptions& o, const Volume& v);
 

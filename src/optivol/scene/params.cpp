@@ -139,6 +139,27 @@ std::vector<ComponentSpec> make_components() {
              "in each linear tet, inside the volume integral; grids: the exact crossings of the trilinear "
              "interpolant (a cubic per cell), rendered as surfaces alone"},
            P{"iso_opacity", ParamType::Number, "1", "opacity of each isosurface", 0, 1},
+           P{"refraction",
+             ParamType::Choice,
+             "none",
+             "refraction (survey §3.4, grids): continuous bends rays in the index field n(f(x)) by the ray "
+             "equation d/ds(n dx/ds) = grad n (leapfrog steps of length step); snell makes the isovalues "
+             "interfaces between regions of constant index, with Fresnel-weighted reflection and refraction. The "
+             "volume is integrated (emission-absorption, 1D TF) along the bent paths; paths leaving the volume see "
+             "the environment map, or the background",
+             -1e300,
+             1e300,
+             {"none", "continuous", "snell"}},
+           P{"refraction_index", ParamType::Array, "(required by continuous)",
+             "refraction continuous: the index as a transfer function, [[value, n], ...] ascending in value, "
+             "piecewise linear, clamped outside"},
+           P{"refraction_indices", ParamType::Array, "(required by snell)",
+             "refraction snell: the index of each region, [n_0, ..., n_k] for k ascending isovalues (n_0 below the "
+             "first)"},
+           P{"refraction_depth", ParamType::Integer, "6",
+             "refraction snell: interface events at which both the reflected and the refracted path are followed; "
+             "beyond, the likelier one carries the whole weight",
+             0, 16},
            P{"step", ParamType::Number, "half the smallest spacing (grids), a quarter of the mean edge (meshes)",
              "ray-marching step in world units; on meshes the sub-step of riemann and exact (0: default)", 0, 1e30},
            P{"size", ParamType::Size, "[512, 512]", "image width and height in pixels", 1, 65536},

@@ -205,6 +205,21 @@ Scene load_scene(const SceneInput& in) {
     }
     if (o.isovalues.size() > 8) fail(where("isovalues"), "key 'isovalues': at most 8 isovalues");
   }
+  if (merged.contains("refraction")) o.refraction = merged["refraction"].get<std::string>();
+  if (merged.contains("refraction_depth")) o.refraction_depth = merged["refraction_depth"].get<int>();
+  if (merged.contains("refraction_index")) {
+    for (const json& p : merged["refraction_index"]) {
+      if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
+        fail(where("refraction_index"), "key 'refraction_index': entries must be [value, n] pairs of numbers");
+      o.refraction_index.push_back({p[0].get<float>(), p[1].get<float>()});
+    }
+  }
+  if (merged.contains("refraction_indices")) {
+    for (const json& v : merged["refraction_indices"]) {
+      if (!v.is_number()) fail(where("refraction_indices"), "key 'refraction_indices': entries must be numbers");
+      o.refraction_indices.push_back(v.get<float>());
+    }
+  }
   // Keys that apply to one kind of data only are errors on the other.
   auto only = [&](const char* key, bool ok, const char* kind) {
     if (merged.contains(key) && !ok) fail(where(key), std::string("key '") + key + "' applies to " + kind + " only");
@@ -214,7 +229,8 @@ Scene load_scene(const SceneInput& in) {
   // Shading keys apply to both; these need a grid's gradient estimators.
   for (const char* k :
        {"gradient_storage", "presence", "presence_value", "presence_width", "presence_gradient", "presence_opacity",
-        "tf2d", "silhouette", "silhouette_exponent", "vicinity_radius", "lighting_tf"})
+        "tf2d", "silhouette", "silhouette_exponent", "vicinity_radius", "lighting_tf", "refraction",
+        "refraction_index", "refraction_indices", "refraction_depth"})
     only(k, !mesh, "grids");
   for (const char* k : {"classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
     only(k, !mesh, "grids");

@@ -246,4 +246,46 @@ TEST(Cli, TfAuto) {
   EXPECT_FALSE(std::ifstream(tf2).good());
 }
 
+TEST(Cli, RefractionFlags) {
+  // Both index models render; each bad combination names its key, exits 1
+  // and writes nothing.
+  const std::string heart = " --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf + " --size 8x8 --quiet";
+  const std::string out = tmp("cli_refraction.pfm");
+  std::remove(out.c_str());
+  const Result c = run("render" + heart + " --refraction continuous --refraction-index 0:1,255:1.4 -o " + out);
+  EXPECT_EQ(c.code, 0) << c.out;
+  EXPECT_TRUE(std::ifstream(out).good());
+  std::remove(out.c_str());
+  const Result s =
+      run("render" + heart + " --refraction snell --iso 40,120 --refraction-indices 1,1.33,1.5 --refraction-depth 3 -o " +
+          out);
+  EXPECT_EQ(s.code, 0) << s.out;
+  EXPECT_TRUE(std::ifstream(out).good());
+  const std::string bad = tmp("cli_refraction_bad.png");
+  const std::pair<std::string, std::string> cases[] = {
+      {" --refraction snell --iso 40 --refraction-indices 1,1.3,1.5", "one index per region: 2 for 1 isovalue(s), got 3"},
+      {" --refraction snell --refraction-indices 1,1.3", "needs the interfaces"},
+      {" --refraction snell --iso 120,40 --refraction-indices 1,1.3,1.5", "ascending isovalues"},
+      {" --refraction snell --iso 40 --refraction-indices 1,-2", "(0, 100]"},
+      {" --refraction continuous --refraction-index 10:1,5:1.2", "ascending (point 1)"},
+      {" --refraction continuous --refraction-index 10-1", "--refraction-index"},
+      {" --refraction continuous", "needs the index TF"},
+      {" --refraction continuous --refraction-index 0:1,255:1.4 --shading lambert", "not with shading"},
+      {" --refraction-index 0:1,255:1.4", "needs refraction continuous"},
+      {" --refraction prism", "refraction"},
+  };
+  for (const auto& [flags, msg] : cases) {
+    std::remove(bad.c_str());
+    const Result e = run("render" + heart + flags + " -o " + bad);
+    EXPECT_EQ(e.code, 1) << flags << "\n" << e.out;
+    EXPECT_NE(e.out.find(msg), std::string::npos) << flags << "\n" << e.out;
+    EXPECT_FALSE(std::ifstream(bad).good()) << flags;
+  }
+  // Grids only: a mesh scene with the key is an error naming it.
+  const Result m = run("render --volume " + optivol::test::data_dir() +
+                       "/disk_out_ref.ex2 --tf " + kTf + " --size 8x8 --quiet --refraction snell -o " + bad);
+  EXPECT_EQ(m.code, 1) << m.out;
+  EXPECT_NE(m.out.find("'refraction' applies to grids only"), std::string::npos) << m.out;
+}
+
 }  // namespace

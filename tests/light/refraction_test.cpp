@@ -9,6 +9,7 @@
 #include "optivol/integrate/exact.h"
 #include "optivol/light/refraction.h"
 #include "optivol/render/grid_refraction.h"
+#include "optivol/render/grid_renderer.h"
 #include "optivol/traverse/macrocell.h"
 #include "test_util.h"
 
@@ -341,6 +342,40 @@ TEST(Refraction, CatenaryInALinearIndexConvergesSecondOrder) {
     }
     EXPECT_GT(err[0] / err[2], 10.0);
   }
+}
+
+// Through the renderer (options, decoding, the tracer in the tile loop): one
+// orthographic ray along +x through f = x with tau(f) = 4 f and a grey
+// colour c, an interface at x = 0.5 met at normal incidence. The front half
+// has optical depth 0.5 (T_a), the back half 1.5 (T_b), E = c (1 - T) on
+// each (constant colour, exact scheme), and the pixel is
+//   L = E_a + T_a [R (E_a + T_a B) + (1 - R) (E_b + T_b B)],
+//   T = T_a (R T_a + (1 - R) T_b),  R = ((n1 - n2) / (n1 + n2))^2,
+// the reflected path crossing the front half again. With n1 = n2 (R = 0) it
+// is the straight-ray integral, as is the continuous model with a uniform n.
+TEST(Refraction, RendererMatchesTheClosedFormAtNormalIncidence) {
+  const auto v = test::unit_volume(33, [](float x, float, float) { return x; });
+  const float c = 0.5f, B = 0.2f;
+  const TransferFunction tf({{0, c, c, c, 0}, {1, c, c, c, 4}}, false);
+  RenderOptions o = test::exact_options();
+  o.background = {B, B, B};
+  const double Ta = std::exp(-0.5), Tb = std::exp(-1.5), Ea = c * (1 - Ta), Eb = c * (1 - Tb);
+  const Image straight = render(*v, tf, test::x_axis_camera(), o);
+  EXPECT_NEAR(straight.pixel(0, 0)[0], Ea + Ta * (Eb + Tb * B), 1e-5);
+  for (float n2 : {1.0f, 1.5f, 2.4f}) {
+    RenderOptions r = o;
+    r.refraction = "snell";
+    r.isovalues = {0.5f};
+    r.refraction_indices = {1.0f, n2};
+    const Image img = render(*v, tf, test::x_axis_camera(), r);
+    const double R = std::pow((1.0 - n2) / (1.0 + n2), 2);
+    EXPECT_NEAR(img.pixel(0, 0)[0], Ea + Ta * (R * (Ea + Ta * B) + (1 - R) * (Eb + Tb * B)), 1e-5) << n2;
+    EXPECT_NEAR(1.0f - img.pixel(0, 0)[3], Ta * (R * Ta + (1 - R) * Tb), 1e-5) << n2;
+  }
+  RenderOptions u = o;
+  u.refraction = "continuous";
+  u.refraction_index = {{0.0f, 1.33f}};
+  EXPECT_NEAR(render(*v, tf, test::x_axis_camera(), u).pixel(0, 0)[0], straight.pixel(0, 0)[0], 1e-5);
 }
 
 }  // namespace

@@ -137,6 +137,28 @@ std::vector<Case> cases() {
                  o.isovalues = {40, 100};
                  o.iso_opacity = 0.6f;
                })});
+  // Refraction (§3.4): glass blobs (Snell interfaces at 0.3, n = 1.5) and a
+  // graded index n = 1 + 0.5 f, under a faint TF so the bent paths show.
+  auto refracted = [](std::function<void(RenderOptions&)> set) {
+    return [set] {
+      const TransferFunction tf({{0, 0, 0, 0, 0}, {0.2f, 0, 0, 0, 0}, {0.3f, 0.2f, 0.5f, 0.9f, 0.6f},
+                                 {1, 0.9f, 0.5f, 0.2f, 2.0f}},
+                                false);
+      RenderOptions o = options64();
+      set(o);
+      return render(*blobs, tf, test::oblique_camera(), o);
+    };
+  };
+  c.push_back({"refraction_snell", refracted([](RenderOptions& o) {
+                 o.refraction = "snell";
+                 o.isovalues = {0.3f};
+                 o.refraction_indices = {1.0f, 1.5f};
+               })});
+  c.push_back({"refraction_continuous", refracted([](RenderOptions& o) {
+                 o.refraction = "continuous";
+                 o.refraction_index = {{0.0f, 1.0f}, {1.0f, 1.5f}};
+                 o.gradient = "bspline";
+               })});
   c.push_back({"tf_auto", [] {
                  const TfAuto a = tf_auto(*head()->v, {}, "ch2");
                  RenderOptions o = options64();

@@ -32,3 +32,7 @@ fetch mayavi2 usr/lib/python3/dist-packages/mayavi/tests/data/disk_out_ref.ex2 d
 fetch dxsamples usr/share/dx/samples/data/hyper.dx hyper.dx
 fetch dxsamples usr/share/dx/samples/data/irregular.dx irregular.dx
 /usr/bin/python3 "$root/scripts/derive-formats.py" "$cache"
+# A synthetic checkered sky (lat-long PFM) for the refraction example scene,
+# where the checks seen through the volume show how the paths bend.
+[ -s "$cache/checker-sky.pfm" ] ||
+  /usr/bin/python3 "$root/scripts/make-sky.py" "$cache/checker-sky.pfm" --checks 48 --size 768x384

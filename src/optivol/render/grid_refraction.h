@@ -58,6 +58,9 @@ struct RefractionTracer {
   const float* region_n = nullptr;
   MacrocellView mc;
   int32_t depth = 6;
+  // snell: macrocells where the TF is zero, skipped by the straight pieces
+  // (exact: they add nothing); none: every piece is sampled whole.
+  MacrocellView mc_tf;
   // The sky: radiance of the paths that leave (off: the background).
   LatLongView sky;
   float sky_intensity = 1;
@@ -191,18 +194,20 @@ struct RefractionTracer {
           return false;
         });
       const float t_end = q_hit >= 0 ? float(t_hit) : e;
-      // Emission–absorption along the straight piece, in equal steps of at
-      // most dt.
+      // Emission–absorption along the straight piece: over each run of
+      // macrocells where the TF is not zero (all of it without a mask), in
+      // equal steps of at most dt. Elsewhere tau = C = 0 exactly.
       float w = b.w;
-      const float len = t_end - a;
-      const int32_t nseg = len > 0.0f ? int32_t(std::ceil(len / dt)) : 0;
       bool dropped = false;
-      if (nseg > 0) {
+      auto integrate = [&](float ra, float rb) {
+        const float len = rb - ra;
+        const int32_t nseg = len > 0.0f ? int32_t(std::ceil(len / dt)) : 0;
+        if (nseg == 0) return true;
         const float ds = len / float(nseg);
-        float fa = scalar(b.o + b.d * a);
+        float fa = scalar(b.o + b.d * ra);
         Optical oa = tf(fa);
         for (int32_t s = 1; s <= nseg; ++s) {
-          const float fb = scalar(b.o + b.d * (a + ds * float(s)));
+          const float fb = scalar(b.o + b.d * (ra + ds * float(s)));
           const Optical ob = tf(fb);
           Segment seg;
           seg.ds = ds;
@@ -218,9 +223,16 @@ struct RefractionTracer {
           oa = ob;
           if (w < ert_threshold) {
             dropped = true;
-            break;
+            return false;
           }
         }
+        return true;
+      };
+      if (t_end > a) {
+        if (mc_tf.empty)
+          walk_macrocells<true>(mc_tf, u0, du, a, t_end, integrate);
+        else
+          integrate(a, t_end);
       }
       if (dropped) continue;
       if (q_hit < 0) {

@@ -414,8 +414,11 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     job.macrocells = mc.view();
     job.active = f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
     const GridView<float> g = float_view();
+    Macrocells mc_tf = m_ranges;
+    mc_tf.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
     with_scheme(f.scheme, [&](auto scheme) {
       RefractionTracer<decltype(scheme)> tr;
+      if (f.ea.march.skip_empty) tr.mc_tf = mc_tf.view();
       tr.mode = f.refraction == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
       tr.grid = g;
       tr.tf = tfv;

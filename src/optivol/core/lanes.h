@@ -6,6 +6,7 @@
 // so each formula exists once.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 
@@ -32,6 +33,12 @@ struct Lanes<float> {
     std::memcpy(&f, &i, sizeof f);
     return f;
   }
+  OPTIVOL_HD static OPTIVOL_INLINE I bits(float f) {
+    I i;
+    std::memcpy(&i, &f, sizeof i);
+    return i;
+  }
+  OPTIVOL_HD static OPTIVOL_INLINE float sqrt(float x) { return std::sqrt(x); }
   OPTIVOL_HD static OPTIVOL_INLINE float min(float a, float b) { return a < b ? a : b; }
   OPTIVOL_HD static OPTIVOL_INLINE float max(float a, float b) { return a > b ? a : b; }
   OPTIVOL_HD static OPTIVOL_INLINE float gather(const float* p, I i) { return p[i]; }

@@ -59,4 +59,36 @@ OPTIVOL_HD OPTIVOL_INLINE F one_minus_exp_neg(F x) {
   return L::select(x < L::splat(0.25f), one_minus_exp_series(x), L::splat(1.0f) - exp_neg(x));
 }
 
+// ln(x) for normal x > 0, relative error < 2e-7 (absolute < 1e-7 near 1):
+// x = m 2^e with m in [sqrt(1/2), sqrt(2)), ln x = e ln 2 + ln m, and
+// ln m = 2 atanh(s), s = (m - 1)/(m + 1), |s| < 0.1716, by its series to s^9
+// (first omitted term 2 s^11 / 11 < 7e-10).
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE F log_pos(F x) {
+  using L = Lanes<F>;
+  const typename L::I b = L::bits(x);
+  typename L::I e = ((b >> 23) & L::splat_i(0xff)) - L::splat_i(127);
+  F m = L::from_bits((b & L::splat_i(0x7fffff)) | L::splat_i(0x3f800000));  // [1, 2)
+  const typename L::M big = m > L::splat(1.41421356f);
+  m = L::select(big, m * L::splat(0.5f), m);
+  e = L::select_i(big, e + L::splat_i(1), e);
+  const F s = (m - L::splat(1.0f)) / (m + L::splat(1.0f)), s2 = s * s;
+  F p = L::splat(2.0f / 9.0f);
+  p = p * s2 + L::splat(2.0f / 7.0f);
+  p = p * s2 + L::splat(2.0f / 5.0f);
+  p = p * s2 + L::splat(2.0f / 3.0f);
+  p = p * s2 + L::splat(2.0f);
+  return L::to_float(e) * L::splat(0.693147180559945f) + s * p;
+}
+
+// c^s for c in (0, 1] and s >= 0 (the specular lobes' cos^s): exp(-s (-ln c)),
+// relative error below 3e-7 + 2.6e-7 max(s, |s ln c|); 0 for c <= 0.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE F pow_unit(F c, F s) {
+  using L = Lanes<F>;
+  const typename L::M pos = c > L::splat(0.0f);
+  const F lc = log_pos(L::select(pos, c, L::splat(1.0f)));
+  return L::select(pos, exp_neg(-(s * lc)), L::splat(0.0f));
+}
+
 }  // namespace optivol

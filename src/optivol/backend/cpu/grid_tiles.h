@@ -10,12 +10,21 @@
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/core/rng.h"
 #include "optivol/image.h"
+#include "optivol/light/shade.h"
 #include "optivol/optics/classify.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/emission_absorption.h"
 #include "optivol/util/progress.h"
 
 namespace optivol {
+
+// The shaded classifier whose model has a lane form (light/shade_lanes.h),
+// with the precomputed gradient volume: shaded on the packet kernel where it
+// applies, by the scalar classifier (its base) elsewhere.
+struct PacketShadedClassifier : ShadedClassifier<PostClassifier<float, Interpolation::Trilinear>> {
+  const float* grad_data = nullptr;  // GradientView::data as x y z floats
+};
+static_assert(sizeof(Vec3) == 3 * sizeof(float), "the packet kernel reads gradients as packed floats");
 
 struct GridJob {
   CameraView camera;
@@ -51,6 +60,22 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
                            [&](const RayLattice& lat, int64_t ka, int64_t kb) {
                              return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold,
                                                                     a, out.samples);
+                           });
+        out.L = a.L + job.ea.background * a.T;
+        out.T = a.T;
+        return out;
+      }
+    }
+    if constexpr (std::is_same_v<Cls, PacketShadedClassifier>) {
+      if (job.packets && job.ea.front_to_back) {
+        // Shaded samples on the packet kernel (light/shade_lanes.h).
+        Accum a;
+        RayRadiance out;
+        const PacketShading sh{cls.grad_data, ray_shading(cls.shading, -ray.d, cls.origin, cls.spacing)};
+        march_ranges<true>(job.macrocells, job.box, to_voxel, ray, jitter, job.ea.march,
+                           [&](const RayLattice& lat, int64_t ka, int64_t kb) {
+                             return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb,
+                                                                    job.ea.ert_threshold, a, out.samples, sh);
                            });
         out.L = a.L + job.ea.background * a.T;
         out.T = a.T;

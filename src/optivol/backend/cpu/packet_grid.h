@@ -10,9 +10,11 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "optivol/backend/cpu/simd.h"
 #include "optivol/field/grid.h"
+#include "optivol/light/shade_lanes.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/composite.h"
 #include "optivol/traverse/grid_march.h"
@@ -21,8 +23,13 @@ namespace optivol {
 
 using PL = Lanes<V16f>;
 
-// Trilinear reconstruction on 16 lanes (same clamping as GridView::cell).
-OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, V16f uz) {
+// The cells and fractions of 16 voxel positions (same clamping as
+// GridView::cell): b is the index of each cell's first corner.
+struct CellLanes {
+  V16i b;
+  V16f fx, fy, fz;
+};
+OPTIVOL_INLINE CellLanes cell_lanes(int32_t nx, int32_t ny, int32_t nz, V16f ux, V16f uy, V16f uz) {
   auto cell = [](V16f u, int32_t n, V16i& i, V16f& f) {
     V16i ii = PL::trunc(u);
     ii = ii < 0 ? PL::splat_i(0) : ii;
@@ -31,22 +38,43 @@ OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, 
     f = u - PL::to_float(ii);
   };
   V16i i, j, k;
-  V16f fx, fy, fz;
-  cell(ux, g.nx, i, fx);
-  cell(uy, g.ny, j, fy);
-  cell(uz, g.nz, k, fz);
-  const int32_t sy = g.nx, sz = g.nx * g.ny;
-  const V16i b = i + j * sy + k * sz;
-  const float* p = g.data;
-  const V16f c000 = PL::gather(p, b), c100 = PL::gather(p, b + 1);
-  const V16f c010 = PL::gather(p, b + sy), c110 = PL::gather(p, b + (sy + 1));
-  const V16f c001 = PL::gather(p, b + sz), c101 = PL::gather(p, b + (sz + 1));
-  const V16f c011 = PL::gather(p, b + (sz + sy)), c111 = PL::gather(p, b + (sz + sy + 1));
-  const V16f c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
-  const V16f c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
-  const V16f c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
-  return c0 + fz * (c1 - c0);
+  CellLanes c;
+  cell(ux, nx, i, c.fx);
+  cell(uy, ny, j, c.fy);
+  cell(uz, nz, k, c.fz);
+  c.b = i + j * nx + k * (nx * ny);
+  return c;
 }
+
+// Trilinear interpolation of the float array p (nx by ny slices, `stride`
+// floats per grid point) at the cells c: the grid's samples (stride 1) or one
+// component of the gradient volume (stride 3), in GridView::trilinear's and
+// GradientView::at's order of operations.
+OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, int32_t stride, const CellLanes& c) {
+  const int32_t sy = nx, sz = nx * ny;
+  const V16i b = c.b * stride;
+  const V16f c000 = PL::gather(p, b), c100 = PL::gather(p, b + stride);
+  const V16f c010 = PL::gather(p, b + sy * stride), c110 = PL::gather(p, b + (sy + 1) * stride);
+  const V16f c001 = PL::gather(p, b + sz * stride), c101 = PL::gather(p, b + (sz + 1) * stride);
+  const V16f c011 = PL::gather(p, b + (sz + sy) * stride), c111 = PL::gather(p, b + (sz + sy + 1) * stride);
+  const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
+  const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
+  const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
+  return c0 + c.fz * (c1 - c0);
+}
+
+// Trilinear reconstruction on 16 lanes.
+OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, V16f uz) {
+  return interpolate_lanes(g.data, g.nx, g.ny, 1, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz));
+}
+
+// The packet kernel's shading: none, or the lane source term of
+// light/shade_lanes.h with the precomputed gradient volume.
+struct NoPacketShading {};
+struct PacketShading {
+  const float* grad = nullptr;  // the gradient volume, x y z per grid point (world units)
+  RayShading ray;
+};
 
 // TransferFunctionView::operator() on 16 lanes.
 OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f& tau, Rgb3<V16f>& C) {
@@ -93,10 +121,10 @@ OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f&
 
 // Integrates the segments of samples ka..kb of one lattice, front to back,
 // into `a`; returns false when early ray termination stopped the ray.
-template <class Scheme>
+template <class Scheme, class Shading = NoPacketShading>
 OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const TransferFunctionView& tf,
                                             const RayLattice& lat, int64_t ka, int64_t kb, float ert_threshold,
-                                            Accum& a, uint64_t& samples) {
+                                            Accum& a, uint64_t& samples, const Shading& shading = {}) {
   constexpr int W = PL::width;
   float prev_t = 0, prev_tau = 0, prev_r = 0, prev_g = 0, prev_b = 0;
   bool have_prev = false;
@@ -112,7 +140,19 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     const V16f ux = lat.u0.x + lat.du.x * t, uy = lat.u0.y + lat.du.y * t, uz = lat.u0.z + lat.du.z * t;
     V16f tau;
     Rgb3<V16f> C;
-    classify_lanes(tf, trilinear_lanes(g, ux, uy, uz), tau, C);
+    const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
+    classify_lanes(tf, interpolate_lanes(g.data, g.nx, g.ny, 1, cells), tau, C);
+    if constexpr (std::is_same_v<Shading, PacketShading>) {
+      // Survey §3: the source term lit at each sample, unless all are dark.
+      bool dark = true;
+      for (int l = 0; l < PL::width; ++l) dark &= C.r[l] == 0.0f && C.g[l] == 0.0f && C.b[l] == 0.0f;
+      if (!dark) {
+        const V16f gx = interpolate_lanes(shading.grad, g.nx, g.ny, 3, cells);
+        const V16f gy = interpolate_lanes(shading.grad + 1, g.nx, g.ny, 3, cells);
+        const V16f gz = interpolate_lanes(shading.grad + 2, g.nx, g.ny, 3, cells);
+        shade_lanes(shading.ray, gx, gy, gz, ux, uy, uz, C);
+      }
+    }
     samples += uint64_t(n);
     // Segment l joins sample l-1 (lane 0: the last sample of the previous packet) and sample l.
     const V16f t_f = PL::shift_in(t, prev_t);

@@ -192,7 +192,7 @@ TEST(Cli, ShadingFlags) {
   EXPECT_EQ(e.code, 1) << e.out;
   EXPECT_NE(e.out.find("unknown kind 'spot'"), std::string::npos) << e.out;
   EXPECT_FALSE(std::ifstream(bad).good());
-  // The gradient storage is reported: a precomputed volume (12 bytes per
+  // The gradient storage is reported: a precomputed volume (8 bytes per
   // sample), none on the fly; the B-spline derivative cannot be precomputed.
   const Result pre = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
                          " --size 8x8 --quiet --stats --shading lambert --gradient regression -o " + out);

@@ -120,9 +120,10 @@ TEST(Gradient, RegressionIsExactForLinearFieldsUpToTheFaces) {
 
 TEST(Gradient, OnTheFlyEqualsPrecomputed) {
   // The same estimator at the same 8 grid points, interpolated with the same
-  // operations: the precomputed volume only stores what the on-the-fly path
-  // recomputes, so the two agree to float rounding (FMA contraction may
-  // differ between the two code paths: a few ulps of values of order 1).
+  // operations; the precomputed volume stores them in half precision relative
+  // to the largest component s (light/gradient.h), each rounded by at most
+  // 2^-12 s, and interpolation is a convex combination: the two agree within
+  // sqrt(3) 2^-12 s, plus float rounding (a few ulps of values of order 1).
   const auto v = test::unit_volume(17, test::blobs);
   const GridRenderer r(v);
   for (GradientEstimator e : {GradientEstimator::Central, GradientEstimator::Sobel, GradientEstimator::Regression}) {
@@ -134,7 +135,7 @@ TEST(Gradient, OnTheFlyEqualsPrecomputed) {
     for (const Vec3& u : interior_points(17, 300, 3)) {
       const Vec3 a = stored.at(u), b = fly.at(u);
       const float scale = std::max(1.0f, length(a));
-      EXPECT_LE(length(a - b), 1e-5f * scale) << int(e);
+      EXPECT_LE(length(a - b), std::sqrt(3.0f) * std::ldexp(stored.stored.scale, -12) + 1e-5f * scale) << int(e);
     }
   }
 }

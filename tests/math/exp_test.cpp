@@ -1,9 +1,13 @@
 // The inline exponentials against libm in double precision.
 #include "optivol/math/exp.h"
 
+#include "optivol/core/half.h"
+
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace optivol {
 namespace {
@@ -60,6 +64,41 @@ TEST(Exp, LogAndUnitPowerAgainstLibm) {
   }
   EXPECT_EQ(pow_unit(0.0f, 8.0f), 0.0f);
   EXPECT_EQ(pow_unit(-0.5f, 8.0f), 0.0f);
+}
+
+// core/half.h: every finite half converts to its exact float and back; floats
+// round to nearest, ties to even, as the compiler's own _Float16 conversion
+// does (checked on a dense sweep of normal, subnormal and overflowing
+// magnitudes, and at every tie between two halves).
+TEST(Half, RoundTripsEveryHalfAndRoundsToNearestEven) {
+  for (uint32_t h = 0; h < 0x10000u; ++h) {
+    if ((h & 0x7c00u) == 0x7c00u) continue;  // inf, NaN
+    const float f = half_to_float(uint16_t(h));
+    ASSERT_EQ(float_to_half(f), h) << h;
+#ifdef __FLT16_MAX__
+    ASSERT_EQ(f, float(std::bit_cast<_Float16>(uint16_t(h)))) << h;
+#endif
+  }
+  EXPECT_EQ(half_to_float(0x3c00), 1.0f);
+  EXPECT_EQ(half_to_float(0x0001), std::ldexp(1.0f, -24));
+  EXPECT_EQ(half_to_float(0x7bff), 65504.0f);
+  EXPECT_EQ(float_to_half(1e6f), 0x7c00);  // overflow: infinity
+  EXPECT_EQ(float_to_half(-0.0f), 0x8000);
+  // Ties: the midpoint between consecutive halves goes to the even one.
+  for (uint32_t h = 1; h < 0x7bffu; h += 7) {
+    const double mid = 0.5 * (double(half_to_float(uint16_t(h))) + double(half_to_float(uint16_t(h + 1))));
+    const uint16_t r = float_to_half(float(mid));
+    if (float(mid) == mid) {
+      EXPECT_EQ(r, (h & 1u) ? h + 1 : h) << h;
+    }
+  }
+#ifdef __FLT16_MAX__
+  for (double x = 1e-9; x < 1e5; x *= 1.000731) {
+    const float f = float(x);
+    ASSERT_EQ(float_to_half(f), std::bit_cast<uint16_t>(_Float16(f))) << f;
+    ASSERT_EQ(float_to_half(-f), std::bit_cast<uint16_t>(_Float16(-f))) << f;
+  }
+#endif
 }
 
 }  // namespace

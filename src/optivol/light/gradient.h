@@ -25,6 +25,7 @@
 
 #include <cmath>
 
+#include "optivol/core/half.h"
 #include "optivol/field/grid.h"
 
 namespace optivol {
@@ -139,10 +140,20 @@ OPTIVOL_HD inline Vec3 grid_gradient(const GridView<T>& g, int i, int j, int k, 
 }
 
 // A gradient volume: one world-unit gradient per grid point, trilinearly
-// interpolated at voxel coordinates u.
+// interpolated at voxel coordinates u. Stored in half precision, 8 bytes per
+// grid point (x, y, z and a zero, so that a point is one aligned 64-bit word
+// for the packet kernel's gathers), as g / scale with scale the largest
+// component magnitude, so every stored value lies in [-1, 1]: each component
+// is rounded to 11 significant bits (relative 2^-11 = 4.9e-4; normals within
+// about 5e-4 rad), far below the estimators' own error on real data.
 struct GradientView {
-  const Vec3* data = nullptr;
+  const uint16_t* data = nullptr;  // 4 halves per grid point
   int32_t nx = 0, ny = 0, nz = 0;
+  float scale = 1;
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 point(size_t i) const {
+    const uint16_t* q = data + 4 * i;
+    return Vec3(half_to_float(q[0]), half_to_float(q[1]), half_to_float(q[2]));
+  }
   OPTIVOL_HD OPTIVOL_INLINE Vec3 at(Vec3 u) const {
     int i, j, k;
     float fx, fy, fz;
@@ -150,18 +161,19 @@ struct GradientView {
     GridView<float>::cell(u.y, ny, j, fy);
     GridView<float>::cell(u.z, nz, k, fz);
     const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny);
-    const Vec3* p = data + (size_t(i) + sy * size_t(j) + sz * size_t(k));
-    auto lerp3 = [](Vec3 a, Vec3 b, float w) { return a + (b - a) * w; };
-    const Vec3 c00 = lerp3(p[0], p[1], fx), c10 = lerp3(p[sy], p[sy + 1], fx);
-    const Vec3 c01 = lerp3(p[sz], p[sz + 1], fx), c11 = lerp3(p[sz + sy], p[sz + sy + 1], fx);
-    return lerp3(lerp3(c00, c10, fy), lerp3(c01, c11, fy), fz);
+    const size_t b = size_t(i) + sy * size_t(j) + sz * size_t(k);
+    auto lerp3 = [](Vec3 a, Vec3 c, float w) { return a + (c - a) * w; };
+    const Vec3 c00 = lerp3(point(b), point(b + 1), fx), c10 = lerp3(point(b + sy), point(b + sy + 1), fx);
+    const Vec3 c01 = lerp3(point(b + sz), point(b + sz + 1), fx);
+    const Vec3 c11 = lerp3(point(b + sz + sy), point(b + sz + sy + 1), fx);
+    return lerp3(lerp3(c00, c10, fy), lerp3(c01, c11, fy), fz) * scale;
   }
 };
 
 // Where a shaded sample's gradient comes from (world units), chosen per
-// frame: the precomputed gradient volume (12 bytes per sample), the same
-// estimator computed on the fly at the cell's 8 grid points and interpolated
-// (no memory; the same values within float rounding), or the B-spline
+// frame: the precomputed gradient volume (8 bytes per sample, half
+// precision), the same estimator computed on the fly at the cell's 8 grid
+// points and interpolated (no memory, float precision), or the B-spline
 // derivative at the sample.
 struct GradientSource {
   enum class Mode : uint8_t { Stored, OnTheFly, BSpline };

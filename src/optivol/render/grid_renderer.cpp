@@ -11,11 +11,20 @@
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
 #include "optivol/light/shading_options.h"
-#include "optivol/render/grid_iso.h"
-#include "optivol/render/grid_refraction.h"
+#include "optivol/render/grid_instances.h"
 #include "optivol/render/pick.h"
 
 namespace optivol {
+
+// The kernels are instantiated in render/grid_tiles_*.cpp.
+OPTIVOL_GRID_TILES_FLOAT(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_INT(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_SHADED(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_SHADED_BSPLINE(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_SHADED_CATMULL_ROM(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_PACKET_SHADED(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_CUBIC(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_TRACE(OPTIVOL_GRID_TILES_EXTERN)
 
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   GridFrame f;
@@ -159,6 +168,11 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   }
   if (halo(f.interpolation) > 0 && f.classify != Classification::Post)
     fail("interpolation", "the cubic filters reconstruct the scalar: they need post-classification");
+  // Exact isosurfaces and refraction take few gradients per ray and want
+  // them in float precision: auto computes them on the fly there (the
+  // precomputed volume is half precision, light/gradient.h).
+  if (storage == 0 && f.gradient_mode == GradientSource::Mode::Stored && (!f.isovalues.empty() || f.refraction != 0))
+    f.gradient_mode = GradientSource::Mode::OnTheFly;
   return f;
 }
 
@@ -301,7 +315,8 @@ float GridRenderer::max_gradient(GradientEstimator e) const {
   const GradientView g = gradients(e);
   const size_t n = m_volume->sample_count();
   float m = 0;
-  for (size_t i = 0; i < n; ++i) m = std::fmax(m, length(g.data[i]));
+  for (size_t i = 0; i < n; ++i) m = std::fmax(m, length(g.point(i)));
+  m *= g.scale;
   return m > 0 ? m : 1.0f;
 }
 
@@ -323,7 +338,7 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds) const
   if (seconds) *seconds = 0;
   if (!m_grad || m_grad_estimator != e) {
     const auto t0 = std::chrono::steady_clock::now();
-    auto g = std::make_shared<std::vector<Vec3>>(v.sample_count());
+    std::vector<Vec3> g(v.sample_count());
     const auto& d = v.geometry().dims;
     const Vec3 inv(1.0f / v.geometry().spacing.x, 1.0f / v.geometry().spacing.y, 1.0f / v.geometry().spacing.z);
     with_dtype(v.dtype(), [&](auto tag) {
@@ -332,15 +347,33 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds) const
       parallel_for(size_t(d[2]), 0, [&](size_t k) {
         for (int64_t j = 0; j < d[1]; ++j)
           for (int64_t i = 0; i < d[0]; ++i)
-            (*g)[gv.index(int(i), int(j), int(k))] = grid_gradient(gv, int(i), int(j), int(k), e) * inv;
+            g[gv.index(int(i), int(j), int(k))] = grid_gradient(gv, int(i), int(j), int(k), e) * inv;
       });
     });
-    m_grad = g;
+    // Half precision relative to the largest component (gradient.h).
+    float m = 0;
+    for (const Vec3& a : g) m = std::fmax(m, std::fmax(std::fabs(a.x), std::fmax(std::fabs(a.y), std::fabs(a.z))));
+    if (!std::isfinite(m)) fail(v.source(), "the gradient is not finite (infinite or NaN samples)");
+    const float scale = m > 0 ? m : 1.0f, inv_scale = 1.0f / scale;
+    auto h = std::make_shared<std::vector<uint16_t>>(4 * g.size());
+    parallel_for(size_t(d[2]), 0, [&](size_t k) {
+      const size_t slice = size_t(d[0]) * size_t(d[1]);
+      for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
+        uint16_t* q = h->data() + 4 * i;
+        q[0] = float_to_half(g[i].x * inv_scale);
+        q[1] = float_to_half(g[i].y * inv_scale);
+        q[2] = float_to_half(g[i].z * inv_scale);
+        q[3] = 0;
+      }
+    });
+    m_grad = h;
+    m_grad_scale = scale;
     m_grad_estimator = e;
     if (seconds) *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   GradientView gv;
   gv.data = m_grad->data();
+  gv.scale = m_grad_scale;
   gv.nx = int32_t(v.geometry().dims[0]);
   gv.ny = int32_t(v.geometry().dims[1]);
   gv.nz = int32_t(v.geometry().dims[2]);
@@ -399,7 +432,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     grad.mode = f.gradient_mode;
     if (need && grad.mode == GradientSource::Mode::Stored) {
       grad.stored = gradients(f.gradient, &gradient_seconds);
-      gradient_bytes = v.sample_count() * sizeof(Vec3);
+      gradient_bytes = v.sample_count() * 4 * sizeof(uint16_t);
     }
     return grad;
   };
@@ -514,7 +547,8 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
             s.shading = f.shading;
             s.origin = geom.origin;
             s.spacing = geom.spacing;
-            s.grad_data = &grad.stored.data->x;
+            s.grad_data = grad.stored.data;
+            s.grad_scale = grad.stored.scale;
             job.packets = true;
             run(s);
             return;

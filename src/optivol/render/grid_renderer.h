@@ -93,10 +93,12 @@ class GridRenderer {
   };
   mutable std::mutex m_pre_mutex;
   mutable std::unique_ptr<PreClassified> m_pre;
-  // World-unit gradients at the grid points for the last estimator (12 bytes
-  // per sample), built on the first shaded frame.
+  // World-unit gradients at the grid points for the last estimator, in half
+  // precision (8 bytes per sample: light/gradient.h), built on the first
+  // shaded frame.
   mutable std::mutex m_grad_mutex;
-  mutable std::shared_ptr<std::vector<Vec3>> m_grad;
+  mutable std::shared_ptr<std::vector<uint16_t>> m_grad;
+  mutable float m_grad_scale = 1;
   mutable GradientEstimator m_grad_estimator = GradientEstimator::Central;
 
  public:

@@ -22,9 +22,9 @@ namespace optivol {
 // with the precomputed gradient volume: shaded on the packet kernel where it
 // applies, by the scalar classifier (its base) elsewhere.
 struct PacketShadedClassifier : ShadedClassifier<PostClassifier<float, Interpolation::Trilinear>> {
-  const float* grad_data = nullptr;  // GradientView::data as x y z floats
+  const uint16_t* grad_data = nullptr;  // GradientView::data: x y z 0 halves per grid point
+  float grad_scale = 1;
 };
-static_assert(sizeof(Vec3) == 3 * sizeof(float), "the packet kernel reads gradients as packed floats");
 
 struct GridJob {
   CameraView camera;
@@ -71,7 +71,7 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
         // Shaded samples on the packet kernel (light/shade_lanes.h).
         Accum a;
         RayRadiance out;
-        const PacketShading sh{cls.grad_data, ray_shading(cls.shading, -ray.d, cls.origin, cls.spacing)};
+        const PacketShading sh{cls.grad_data, cls.grad_scale, ray_shading(cls.shading, -ray.d, cls.origin, cls.spacing)};
         march_ranges<true>(job.macrocells, job.box, to_voxel, ray, jitter, job.ea.march,
                            [&](const RayLattice& lat, int64_t ka, int64_t kb) {
                              return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb,

@@ -14,6 +14,7 @@
 
 #include "optivol/backend/cpu/simd.h"
 #include "optivol/field/grid.h"
+#include "optivol/light/gradient.h"
 #include "optivol/light/shade_lanes.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/composite.h"
@@ -50,13 +51,47 @@ OPTIVOL_INLINE CellLanes cell_lanes(int32_t nx, int32_t ny, int32_t nz, V16f ux,
 // floats per grid point) at the cells c: the grid's samples (stride 1) or one
 // component of the gradient volume (stride 3), in GridView::trilinear's and
 // GradientView::at's order of operations.
-OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, int32_t stride, const CellLanes& c) {
+// Lanes off in `m` read nothing and give 0.
+OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, int32_t stride, const CellLanes& c,
+                                      V16i m) {
   const int32_t sy = nx, sz = nx * ny;
+#if defined(__AVX512F__)
+  if (stride == 1) {
+    // x-neighbours are adjacent floats: one 64-bit gather per 8 lanes loads
+    // both, then even and odd floats separate them (the same values, half
+    // the gathered elements).
+    const __m512i b = reinterpret_cast<__m512i>(c.b);
+    const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
+    const __m256i b_lo = _mm512_castsi512_si256(b), b_hi = _mm512_extracti64x4_epi64(b, 1);
+    const __mmask8 k_lo = __mmask8(k & 0xff), k_hi = __mmask8(k >> 8);
+    const __m512i even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
+    const __m512i odd = _mm512_set_epi32(31, 29, 27, 25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
+    auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
+      const __m256i off = _mm256_set1_epi32(o);
+      const __m512 a = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
+          _mm512_setzero_si512(), k_lo, _mm256_add_epi32(b_lo, off), reinterpret_cast<const long long*>(p), 4));
+      const __m512 d = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
+          _mm512_setzero_si512(), k_hi, _mm256_add_epi32(b_hi, off), reinterpret_cast<const long long*>(p), 4));
+      x0 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, even, d));
+      x1 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, odd, d));
+    };
+    V16f c000, c100, c010, c110, c001, c101, c011, c111;
+    pair(0, c000, c100);
+    pair(sy, c010, c110);
+    pair(sz, c001, c101);
+    pair(sz + sy, c011, c111);
+    const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
+    const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
+    const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
+    return c0 + c.fz * (c1 - c0);
+  }
+#endif
   const V16i b = c.b * stride;
-  const V16f c000 = PL::gather(p, b), c100 = PL::gather(p, b + stride);
-  const V16f c010 = PL::gather(p, b + sy * stride), c110 = PL::gather(p, b + (sy + 1) * stride);
-  const V16f c001 = PL::gather(p, b + sz * stride), c101 = PL::gather(p, b + (sz + 1) * stride);
-  const V16f c011 = PL::gather(p, b + (sz + sy) * stride), c111 = PL::gather(p, b + (sz + sy + 1) * stride);
+  auto g = [&](V16i i) { return PL::gather_masked(p, i, m); };
+  const V16f c000 = g(b), c100 = g(b + stride);
+  const V16f c010 = g(b + sy * stride), c110 = g(b + (sy + 1) * stride);
+  const V16f c001 = g(b + sz * stride), c101 = g(b + (sz + 1) * stride);
+  const V16f c011 = g(b + (sz + sy) * stride), c111 = g(b + (sz + sy + 1) * stride);
   const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
   const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
   const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
@@ -65,14 +100,106 @@ OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, in
 
 // Trilinear reconstruction on 16 lanes.
 OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, V16f uz) {
-  return interpolate_lanes(g.data, g.nx, g.ny, 1, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz));
+  return interpolate_lanes(g.data, g.nx, g.ny, 1, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz), PL::splat_i(-1));
+}
+
+// The gradient volume (light/gradient.h: x y z 0 halves per grid point, times
+// `scale`) interpolated at the cells c, for the lanes set in m (others 0), in
+// GradientView::at's order of operations. Each corner is one 64-bit gather
+// per 8 lanes, converted to floats with the hardware instruction, and the
+// interpolation runs on the interleaved (x, y, z, 0) layout, 4 lanes per
+// register; one shuffle at the end separates the components.
+OPTIVOL_INLINE void gradient_lanes(const uint16_t* data, int32_t nx, int32_t ny, float scale, const CellLanes& c,
+                                   V16i m, V16f& gx, V16f& gy, V16f& gz) {
+  const int32_t sy = nx, sz = nx * ny;
+#if defined(__AVX512F__)
+  const __m512i b = reinterpret_cast<__m512i>(c.b);
+  const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
+  const __m256i b_lo = _mm512_castsi512_si256(b), b_hi = _mm512_extracti64x4_epi64(b, 1);
+  const __mmask8 k_lo = __mmask8(k & 0xff), k_hi = __mmask8(k >> 8);
+  // One corner at offset o: 4 registers, lanes 4q..4q+3 in register q.
+  struct Q {
+    __m512 v[4];
+  };
+  auto corner = [&](int32_t o) {
+    const __m256i off = _mm256_set1_epi32(o);
+    const __m512i a = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), k_lo, _mm256_add_epi32(b_lo, off),
+                                                  reinterpret_cast<const long long*>(data), 8);
+    const __m512i d = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), k_hi, _mm256_add_epi32(b_hi, off),
+                                                  reinterpret_cast<const long long*>(data), 8);
+    Q q;
+    q.v[0] = _mm512_cvtph_ps(_mm512_castsi512_si256(a));
+    q.v[1] = _mm512_cvtph_ps(_mm512_extracti64x4_epi64(a, 1));
+    q.v[2] = _mm512_cvtph_ps(_mm512_castsi512_si256(d));
+    q.v[3] = _mm512_cvtph_ps(_mm512_extracti64x4_epi64(d, 1));
+    return q;
+  };
+  // Each lane's weight repeated over its 4 components.
+  auto spread = [](V16f w, Q& out) {
+    for (int r = 0; r < 4; ++r) {
+      const __m512i idx = _mm512_set_epi32(4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 2, 4 * r + 2,
+                                           4 * r + 2, 4 * r + 2, 4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r,
+                                           4 * r, 4 * r, 4 * r);
+      out.v[r] = _mm512_permutexvar_ps(idx, reinterpret_cast<__m512>(w));
+    }
+  };
+  Q wx, wy, wz;
+  spread(c.fx, wx);
+  spread(c.fy, wy);
+  spread(c.fz, wz);
+  auto lerp = [](const Q& a, const Q& d, const Q& w) {
+    Q r;
+    for (int i = 0; i < 4; ++i) r.v[i] = _mm512_add_ps(a.v[i], _mm512_mul_ps(_mm512_sub_ps(d.v[i], a.v[i]), w.v[i]));
+    return r;
+  };
+  const Q c00 = lerp(corner(0), corner(1), wx), c10 = lerp(corner(sy), corner(sy + 1), wx);
+  const Q c01 = lerp(corner(sz), corner(sz + 1), wx), c11 = lerp(corner(sz + sy), corner(sz + sy + 1), wx);
+  const Q r = lerp(lerp(c00, c10, wy), lerp(c01, c11, wy), wz);
+  // Separate the components: x of lanes 0-7 and y of lanes 0-7 from
+  // registers 0 and 1, the same from 2 and 3, then join the halves.
+  const __m512i pick_xy = _mm512_set_epi32(29, 25, 21, 17, 13, 9, 5, 1, 28, 24, 20, 16, 12, 8, 4, 0);
+  const __m512i pick_z = _mm512_set_epi32(30, 26, 22, 18, 14, 10, 6, 2, 30, 26, 22, 18, 14, 10, 6, 2);
+  const __m512 xy01 = _mm512_permutex2var_ps(r.v[0], pick_xy, r.v[1]);
+  const __m512 xy23 = _mm512_permutex2var_ps(r.v[2], pick_xy, r.v[3]);
+  const __m512 z01 = _mm512_permutex2var_ps(r.v[0], pick_z, r.v[1]);
+  const __m512 z23 = _mm512_permutex2var_ps(r.v[2], pick_z, r.v[3]);
+  const __m512i lo = _mm512_set_epi32(23, 22, 21, 20, 19, 18, 17, 16, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i hi = _mm512_set_epi32(31, 30, 29, 28, 27, 26, 25, 24, 15, 14, 13, 12, 11, 10, 9, 8);
+  gx = reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, lo, xy23)) * scale;
+  gy = reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, hi, xy23)) * scale;
+  gz = reinterpret_cast<V16f>(_mm512_permutex2var_ps(z01, lo, z23)) * scale;
+#else
+  GradientView v;
+  v.data = data;
+  v.nx = nx;
+  v.ny = ny;
+  v.scale = scale;
+  (void)sy;
+  (void)sz;
+  for (int l = 0; l < PL::width; ++l) {
+    // The same interpolation one lane at a time (at() on the lane's cell).
+    Vec3 g;
+    if (m[l]) {
+      const size_t b = size_t(c.b[l]), y = size_t(nx), z = size_t(nx) * size_t(ny);
+      auto lerp3 = [](Vec3 a, Vec3 d, float w) { return a + (d - a) * w; };
+      const Vec3 c00 = lerp3(v.point(b), v.point(b + 1), c.fx[l]), c10 = lerp3(v.point(b + y), v.point(b + y + 1), c.fx[l]);
+      const Vec3 c01 = lerp3(v.point(b + z), v.point(b + z + 1), c.fx[l]);
+      const Vec3 c11 = lerp3(v.point(b + z + y), v.point(b + z + y + 1), c.fx[l]);
+      g = lerp3(lerp3(c00, c10, c.fy[l]), lerp3(c01, c11, c.fy[l]), c.fz[l]) * scale;
+    }
+    gx[l] = g.x;
+    gy[l] = g.y;
+    gz[l] = g.z;
+  }
+#endif
 }
 
 // The packet kernel's shading: none, or the lane source term of
 // light/shade_lanes.h with the precomputed gradient volume.
 struct NoPacketShading {};
 struct PacketShading {
-  const float* grad = nullptr;  // the gradient volume, x y z per grid point (world units)
+  const uint16_t* grad = nullptr;  // the gradient volume (light/gradient.h)
+  float grad_scale = 1;
   RayShading ray;
 };
 
@@ -141,15 +268,17 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     V16f tau;
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
-    classify_lanes(tf, interpolate_lanes(g.data, g.nx, g.ny, 1, cells), tau, C);
+    const V16i in_range = kk < float(kb + 1);  // lanes past kb repeat t_out
+    classify_lanes(tf, interpolate_lanes(g.data, g.nx, g.ny, 1, cells, in_range), tau, C);
     if constexpr (std::is_same_v<Shading, PacketShading>) {
-      // Survey §3: the source term lit at each sample, unless all are dark.
-      bool dark = true;
-      for (int l = 0; l < PL::width; ++l) dark &= C.r[l] == 0.0f && C.g[l] == 0.0f && C.b[l] == 0.0f;
-      if (!dark) {
-        const V16f gx = interpolate_lanes(shading.grad, g.nx, g.ny, 3, cells);
-        const V16f gy = interpolate_lanes(shading.grad + 1, g.nx, g.ny, 3, cells);
-        const V16f gz = interpolate_lanes(shading.grad + 2, g.nx, g.ny, 3, cells);
+      // Survey §3: the source term lit at each sample that has one; dark
+      // lanes and lanes past the range read no gradient.
+      const V16i lit = in_range & ((C.r != 0.0f) | (C.g != 0.0f) | (C.b != 0.0f));
+      bool any = false;
+      for (int l = 0; l < PL::width; ++l) any |= lit[l] != 0;
+      if (any) {
+        V16f gx, gy, gz;
+        gradient_lanes(shading.grad, g.nx, g.ny, shading.grad_scale, cells, lit, gx, gy, gz);
         shade_lanes(shading.ray, gx, gy, gz, ux, uy, uz, C);
       }
     }

@@ -1,0 +1,63 @@
+// The kernel instantiations of the grid renderer, one (scheme, classifier)
+// pair each, split over several translation units so that they compile in
+// parallel (render/grid_tiles_*.cpp define them; grid_renderer.cpp declares
+// them extern and only dispatches). Each list is an X-macro: X(Scheme, Cls).
+#pragma once
+
+#include "optivol/backend/cpu/grid_tiles.h"
+#include "optivol/integrate/exact.h"
+#include "optivol/integrate/riemann.h"
+#include "optivol/integrate/taylor.h"
+#include "optivol/render/grid_iso.h"
+#include "optivol/render/grid_refraction.h"
+
+namespace optivol {
+
+template <class T, Interpolation I>
+using Post = PostClassifier<T, I>;
+using PostU8Tri = Post<uint8_t, Interpolation::Trilinear>;
+using PostU8Near = Post<uint8_t, Interpolation::Nearest>;
+using PostI16Tri = Post<int16_t, Interpolation::Trilinear>;
+using PostI16Near = Post<int16_t, Interpolation::Nearest>;
+using PostU16Tri = Post<uint16_t, Interpolation::Trilinear>;
+using PostU16Near = Post<uint16_t, Interpolation::Nearest>;
+using PostF32Tri = Post<float, Interpolation::Trilinear>;
+using PostF32Near = Post<float, Interpolation::Nearest>;
+using PostF32BSpline = Post<float, Interpolation::BSpline>;
+using PostF32CatmullRom = Post<float, Interpolation::CatmullRom>;
+using PreTri = PreClassifier<Interpolation::Trilinear>;
+using PreNear = PreClassifier<Interpolation::Nearest>;
+using ShadedTri = ShadedClassifier<PostF32Tri>;
+using ShadedNear = ShadedClassifier<PostF32Near>;
+using ShadedBSpline = ShadedClassifier<PostF32BSpline>;
+using ShadedCatmullRom = ShadedClassifier<PostF32CatmullRom>;
+using RefractionRiemann = RefractionTracer<Riemann>;
+using RefractionExact = RefractionTracer<Exact>;
+using RefractionTaylor = RefractionTracer<Taylor>;
+
+}  // namespace optivol
+
+#define OPTIVOL_FOR_SCHEMES(X, C) X(Riemann, C) X(Exact, C) X(Taylor, C)
+// float32 post-classification, trilinear and nearest (the SIMD packet kernel).
+#define OPTIVOL_GRID_TILES_FLOAT(X) OPTIVOL_FOR_SCHEMES(X, PostF32Tri) OPTIVOL_FOR_SCHEMES(X, PostF32Near)
+// Integer post-classification and pre-classification.
+#define OPTIVOL_GRID_TILES_INT(X)                                                                         \
+  OPTIVOL_FOR_SCHEMES(X, PostU8Tri)                                                                       \
+  OPTIVOL_FOR_SCHEMES(X, PostU8Near) OPTIVOL_FOR_SCHEMES(X, PostI16Tri) OPTIVOL_FOR_SCHEMES(X, PostI16Near) \
+      OPTIVOL_FOR_SCHEMES(X, PostU16Tri) OPTIVOL_FOR_SCHEMES(X, PostU16Near) OPTIVOL_FOR_SCHEMES(X, PreTri)   \
+          OPTIVOL_FOR_SCHEMES(X, PreNear)
+// Shading (scalar and packet), over four translation units (the shaded
+// classifier is the heaviest to compile), and the cubic filters.
+#define OPTIVOL_GRID_TILES_SHADED(X) OPTIVOL_FOR_SCHEMES(X, ShadedTri) OPTIVOL_FOR_SCHEMES(X, ShadedNear)
+#define OPTIVOL_GRID_TILES_SHADED_BSPLINE(X) OPTIVOL_FOR_SCHEMES(X, ShadedBSpline)
+#define OPTIVOL_GRID_TILES_SHADED_CATMULL_ROM(X) OPTIVOL_FOR_SCHEMES(X, ShadedCatmullRom)
+#define OPTIVOL_GRID_TILES_PACKET_SHADED(X) OPTIVOL_FOR_SCHEMES(X, PacketShadedClassifier)
+#define OPTIVOL_GRID_TILES_CUBIC(X) OPTIVOL_FOR_SCHEMES(X, PostF32BSpline) OPTIVOL_FOR_SCHEMES(X, PostF32CatmullRom)
+// Whole-ray tracers: exact isosurfaces and refraction.
+#define OPTIVOL_GRID_TILES_TRACE(X) \
+  X(Exact, IsoSurfaceTracer) X(Riemann, RefractionRiemann) X(Exact, RefractionExact) X(Taylor, RefractionTaylor)
+
+#define OPTIVOL_GRID_TILES_EXTERN(S, C) \
+  extern template uint64_t render_grid_tiles<S, C>(const C&, const GridJob&, Image&, Progress*);
+#define OPTIVOL_GRID_TILES_DEFINE(S, C) \
+  template uint64_t render_grid_tiles<S, C>(const C&, const GridJob&, Image&, Progress*);

@@ -257,13 +257,14 @@ TEST(Cli, RefractionFlags) {
   EXPECT_TRUE(std::ifstream(out).good());
   std::remove(out.c_str());
   const Result s =
-      run("render" + heart + " --refraction snell --iso 40,120 --refraction-indices 1,1.33,1.5 --refraction-depth 3 -o " +
-          out);
+      run("render" + heart +
+          " --refraction snell --iso 40,120 --refraction-indices 1,1.33,1.5 --refraction-depth 3 -o " + out);
   EXPECT_EQ(s.code, 0) << s.out;
   EXPECT_TRUE(std::ifstream(out).good());
   const std::string bad = tmp("cli_refraction_bad.png");
   const std::pair<std::string, std::string> cases[] = {
-      {" --refraction snell --iso 40 --refraction-indices 1,1.3,1.5", "one index per region: 2 for 1 isovalue(s), got 3"},
+      {" --refraction snell --iso 40 --refraction-indices 1,1.3,1.5",
+       "one index per region: 2 for 1 isovalue(s), got 3"},
       {" --refraction snell --refraction-indices 1,1.3", "needs the interfaces"},
       {" --refraction snell --iso 120,40 --refraction-indices 1,1.3,1.5", "ascending isovalues"},
       {" --refraction snell --iso 40 --refraction-indices 1,-2", "(0, 100]"},
@@ -282,8 +283,8 @@ TEST(Cli, RefractionFlags) {
     EXPECT_FALSE(std::ifstream(bad).good()) << flags;
   }
   // Grids only: a mesh scene with the key is an error naming it.
-  const Result m = run("render --volume " + optivol::test::data_dir() +
-                       "/disk_out_ref.ex2 --tf " + kTf + " --size 8x8 --quiet --refraction snell -o " + bad);
+  const Result m = run("render --volume " + optivol::test::data_dir() + "/disk_out_ref.ex2 --tf " + kTf +
+                       " --size 8x8 --quiet --refraction snell -o " + bad);
   EXPECT_EQ(m.code, 1) << m.out;
   EXPECT_NE(m.out.find("'refraction' applies to grids only"), std::string::npos) << m.out;
 }

@@ -1,5 +1,7 @@
 // Refraction (survey §3.4): Snell's law, Fresnel weights, the ray equation
 // and the grid tracer of both index models, each against a closed form.
+#include "optivol/light/refraction.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include <vector>
 
 #include "optivol/integrate/exact.h"
-#include "optivol/light/refraction.h"
 #include "optivol/render/grid_refraction.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/traverse/macrocell.h"
@@ -38,7 +39,7 @@ TEST(Refraction, SnellsLawVectorForm) {
           ASSERT_EQ(through, !tir) << n1 << " -> " << n2 << " at " << a << " deg";
           if (!through) continue;
           EXPECT_NEAR(length(t), 1.0f, 1e-6f);
-          EXPECT_LT(dot(t, nrm), 0.0f);                  // continues through the interface
+          EXPECT_LT(dot(t, nrm), 0.0f);                     // continues through the interface
           EXPECT_NEAR(dot(t, cross(d, nrm)), 0.0f, 1e-6f);  // in the plane of incidence
           EXPECT_NEAR(n1 * length(cross(d, nrm)), n2 * length(cross(t, nrm)), 2e-6f);
         }
@@ -141,9 +142,11 @@ struct Scene {
     tr.niso = int32_t(iso.size());
     tr.region_n = regions.data();
     const GridView<float> g = tr.grid;
-    mc = Macrocells(g.nx, g.ny, g.nz, [g](size_t i) { return g.data[i]; }, [](size_t n, auto&& fn) {
-      for (size_t i = 0; i < n; ++i) fn(i);
-    });
+    mc = Macrocells(
+        g.nx, g.ny, g.nz, [g](size_t i) { return g.data[i]; },
+        [](size_t n, auto&& fn) {
+          for (size_t i = 0; i < n; ++i) fn(i);
+        });
     mc.classify([&](float lo, float hi) {
       for (float q : iso)
         if (q >= lo && q <= hi) return false;

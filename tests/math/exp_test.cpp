@@ -1,13 +1,13 @@
 // The inline exponentials against libm in double precision.
 #include "optivol/math/exp.h"
 
-#include "optivol/core/half.h"
-
 #include <gtest/gtest.h>
 
 #include <bit>
 #include <cmath>
 #include <cstdint>
+
+#include "optivol/core/half.h"
 
 namespace optivol {
 namespace {

@@ -141,9 +141,8 @@ std::vector<Case> cases() {
   // graded index n = 1 + 0.5 f, under a faint TF so the bent paths show.
   auto refracted = [](std::function<void(RenderOptions&)> set) {
     return [set] {
-      const TransferFunction tf({{0, 0, 0, 0, 0}, {0.2f, 0, 0, 0, 0}, {0.3f, 0.2f, 0.5f, 0.9f, 0.6f},
-                                 {1, 0.9f, 0.5f, 0.2f, 2.0f}},
-                                false);
+      const TransferFunction tf(
+          {{0, 0, 0, 0, 0}, {0.2f, 0, 0, 0, 0}, {0.3f, 0.2f, 0.5f, 0.9f, 0.6f}, {1, 0.9f, 0.5f, 0.2f, 2.0f}}, false);
       RenderOptions o = options64();
       set(o);
       return render(*blobs, tf, test::oblique_camera(), o);

@@ -35,8 +35,7 @@ struct RayShading {
 
 // Whether the packet term applies to this setup (else: the scalar classifier).
 inline bool shading_has_lanes(const ShadingSetup& s) {
-  return (s.model == ShadingModel::Lambert || s.model == ShadingModel::Phong ||
-          s.model == ShadingModel::BlinnPhong) &&
+  return (s.model == ShadingModel::Lambert || s.model == ShadingModel::Phong || s.model == ShadingModel::BlinnPhong) &&
          !s.use_phase && !s.env.on() && s.silhouette == 0.0f;
 }
 

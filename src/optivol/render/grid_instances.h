@@ -37,27 +37,42 @@ using RefractionTaylor = RefractionTracer<Taylor>;
 
 }  // namespace optivol
 
+// clang-format off
 #define OPTIVOL_FOR_SCHEMES(X, C) X(Riemann, C) X(Exact, C) X(Taylor, C)
 // float32 post-classification, trilinear and nearest (the SIMD packet kernel).
-#define OPTIVOL_GRID_TILES_FLOAT(X) OPTIVOL_FOR_SCHEMES(X, PostF32Tri) OPTIVOL_FOR_SCHEMES(X, PostF32Near)
+#define OPTIVOL_GRID_TILES_FLOAT(X) \
+  OPTIVOL_FOR_SCHEMES(X, PostF32Tri) \
+  OPTIVOL_FOR_SCHEMES(X, PostF32Near)
 // Integer post-classification and pre-classification.
-#define OPTIVOL_GRID_TILES_INT(X)                                                                         \
-  OPTIVOL_FOR_SCHEMES(X, PostU8Tri)                                                                       \
-  OPTIVOL_FOR_SCHEMES(X, PostU8Near) OPTIVOL_FOR_SCHEMES(X, PostI16Tri) OPTIVOL_FOR_SCHEMES(X, PostI16Near) \
-      OPTIVOL_FOR_SCHEMES(X, PostU16Tri) OPTIVOL_FOR_SCHEMES(X, PostU16Near) OPTIVOL_FOR_SCHEMES(X, PreTri)   \
-          OPTIVOL_FOR_SCHEMES(X, PreNear)
+#define OPTIVOL_GRID_TILES_INT(X) \
+  OPTIVOL_FOR_SCHEMES(X, PostU8Tri) \
+  OPTIVOL_FOR_SCHEMES(X, PostU8Near) \
+  OPTIVOL_FOR_SCHEMES(X, PostI16Tri) \
+  OPTIVOL_FOR_SCHEMES(X, PostI16Near) \
+  OPTIVOL_FOR_SCHEMES(X, PostU16Tri) \
+  OPTIVOL_FOR_SCHEMES(X, PostU16Near) \
+  OPTIVOL_FOR_SCHEMES(X, PreTri) \
+  OPTIVOL_FOR_SCHEMES(X, PreNear)
 // Shading (scalar and packet), over four translation units (the shaded
 // classifier is the heaviest to compile), and the cubic filters.
-#define OPTIVOL_GRID_TILES_SHADED(X) OPTIVOL_FOR_SCHEMES(X, ShadedTri) OPTIVOL_FOR_SCHEMES(X, ShadedNear)
+#define OPTIVOL_GRID_TILES_SHADED(X) \
+  OPTIVOL_FOR_SCHEMES(X, ShadedTri) \
+  OPTIVOL_FOR_SCHEMES(X, ShadedNear)
 #define OPTIVOL_GRID_TILES_SHADED_BSPLINE(X) OPTIVOL_FOR_SCHEMES(X, ShadedBSpline)
 #define OPTIVOL_GRID_TILES_SHADED_CATMULL_ROM(X) OPTIVOL_FOR_SCHEMES(X, ShadedCatmullRom)
 #define OPTIVOL_GRID_TILES_PACKET_SHADED(X) OPTIVOL_FOR_SCHEMES(X, PacketShadedClassifier)
-#define OPTIVOL_GRID_TILES_CUBIC(X) OPTIVOL_FOR_SCHEMES(X, PostF32BSpline) OPTIVOL_FOR_SCHEMES(X, PostF32CatmullRom)
+#define OPTIVOL_GRID_TILES_CUBIC(X) \
+  OPTIVOL_FOR_SCHEMES(X, PostF32BSpline) \
+  OPTIVOL_FOR_SCHEMES(X, PostF32CatmullRom)
 // Whole-ray tracers: exact isosurfaces and refraction.
 #define OPTIVOL_GRID_TILES_TRACE(X) \
-  X(Exact, IsoSurfaceTracer) X(Riemann, RefractionRiemann) X(Exact, RefractionExact) X(Taylor, RefractionTaylor)
+  X(Exact, IsoSurfaceTracer) \
+  X(Riemann, RefractionRiemann) \
+  X(Exact, RefractionExact) \
+  X(Taylor, RefractionTaylor)
 
 #define OPTIVOL_GRID_TILES_EXTERN(S, C) \
   extern template uint64_t render_grid_tiles<S, C>(const C&, const GridJob&, Image&, Progress*);
 #define OPTIVOL_GRID_TILES_DEFINE(S, C) \
   template uint64_t render_grid_tiles<S, C>(const C&, const GridJob&, Image&, Progress*);
+// clang-format on

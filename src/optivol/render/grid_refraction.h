@@ -169,8 +169,9 @@ struct RefractionTracer {
     int32_t r0 = 0;
     while (r0 < niso && f0 >= iso[r0]) ++r0;
     stack[sp++] = {x0, ray.d, 1.0f, r0, 0, 0};
-    const float min_sp = grid.spacing.x < grid.spacing.y ? (grid.spacing.x < grid.spacing.z ? grid.spacing.x : grid.spacing.z)
-                                                         : (grid.spacing.y < grid.spacing.z ? grid.spacing.y : grid.spacing.z);
+    const float min_sp = grid.spacing.x < grid.spacing.y
+                             ? (grid.spacing.x < grid.spacing.z ? grid.spacing.x : grid.spacing.z)
+                             : (grid.spacing.y < grid.spacing.z ? grid.spacing.y : grid.spacing.z);
     const float eps = 1e-3f * min_sp;  // a new piece starts past the interface it leaves
     float T_out = 0;
     Rgb L;

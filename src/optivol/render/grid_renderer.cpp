@@ -130,7 +130,8 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
            "refraction integrates emission and absorption (the 1D TF) along bent paths: not with shading, tf2d, "
            "presence, silhouette or a lighting TF");
     if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
-      fail(key, "refraction samples the trilinear interpolant: it needs interpolation trilinear and post-classification");
+      fail(key,
+           "refraction samples the trilinear interpolant: it needs interpolation trilinear and post-classification");
     if (!f.ea.front_to_back) fail(key, "refraction follows paths from the eye: it needs order front-to-back");
     if (o.refraction_depth < 0 || o.refraction_depth > 16) fail("refraction_depth", "must be in [0, 16]");
     f.refraction_depth = o.refraction_depth;
@@ -158,10 +159,10 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
         if (!(f.isovalues[i] > f.isovalues[i - 1]))
           fail("isovalues", "refraction snell needs ascending isovalues (the regions between them)");
       if (o.refraction_indices.size() != f.isovalues.size() + 1)
-        fail("refraction_indices", "refraction snell needs one index per region: " +
-                                       std::to_string(f.isovalues.size() + 1) + " for " +
-                                       std::to_string(f.isovalues.size()) + " isovalue(s), got " +
-                                       std::to_string(o.refraction_indices.size()));
+        fail("refraction_indices",
+             "refraction snell needs one index per region: " + std::to_string(f.isovalues.size() + 1) + " for " +
+                 std::to_string(f.isovalues.size()) + " isovalue(s), got " +
+                 std::to_string(o.refraction_indices.size()));
       for (float n : o.refraction_indices) check_n("refraction_indices", n);
       f.region_n = o.refraction_indices;
     }
@@ -446,7 +447,8 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       return true;
     });
     job.macrocells = mc.view();
-    job.active = f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
+    job.active =
+        f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
     const GridView<float> g = float_view();
     Macrocells mc_tf = m_ranges;
     mc_tf.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });

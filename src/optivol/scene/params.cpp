@@ -71,7 +71,8 @@ std::vector<ComponentSpec> make_components() {
            P{"gradient_storage",
              ParamType::Choice,
              "auto",
-             "precomputed: a gradient volume (8 bytes per sample, half precision, built once per estimator); on-the-fly: the "
+             "precomputed: a gradient volume (8 bytes per sample, half precision, built once per estimator); "
+             "on-the-fly: the "
              "estimator at the cell's 8 grid points per sample (no memory); auto: precomputed, bspline on the fly",
              -1e300,
              1e300,

@@ -137,9 +137,9 @@ OPTIVOL_INLINE void gradient_lanes(const uint16_t* data, int32_t nx, int32_t ny,
   // Each lane's weight repeated over its 4 components.
   auto spread = [](V16f w, Q& out) {
     for (int r = 0; r < 4; ++r) {
-      const __m512i idx = _mm512_set_epi32(4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 2, 4 * r + 2,
-                                           4 * r + 2, 4 * r + 2, 4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r,
-                                           4 * r, 4 * r, 4 * r);
+      const __m512i idx =
+          _mm512_set_epi32(4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 2, 4 * r + 2, 4 * r + 2, 4 * r + 2,
+                           4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r, 4 * r, 4 * r, 4 * r);
       out.v[r] = _mm512_permutexvar_ps(idx, reinterpret_cast<__m512>(w));
     }
   };
@@ -182,7 +182,8 @@ OPTIVOL_INLINE void gradient_lanes(const uint16_t* data, int32_t nx, int32_t ny,
     if (m[l]) {
       const size_t b = size_t(c.b[l]), y = size_t(nx), z = size_t(nx) * size_t(ny);
       auto lerp3 = [](Vec3 a, Vec3 d, float w) { return a + (d - a) * w; };
-      const Vec3 c00 = lerp3(v.point(b), v.point(b + 1), c.fx[l]), c10 = lerp3(v.point(b + y), v.point(b + y + 1), c.fx[l]);
+      const Vec3 c00 = lerp3(v.point(b), v.point(b + 1), c.fx[l]),
+                 c10 = lerp3(v.point(b + y), v.point(b + y + 1), c.fx[l]);
       const Vec3 c01 = lerp3(v.point(b + z), v.point(b + z + 1), c.fx[l]);
       const Vec3 c11 = lerp3(v.point(b + z + y), v.point(b + z + y + 1), c.fx[l]);
       g = lerp3(lerp3(c00, c10, c.fy[l]), lerp3(c01, c11, c.fy[l]), c.fz[l]) * scale;

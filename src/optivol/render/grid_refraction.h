@@ -78,17 +78,18 @@ struct RefractionTracer {
   // of a path leaving at x in direction d with weight w (tests record them).
   template <class Leave>
   OPTIVOL_HD inline RayRadiance trace_with(const Bbox& box, const Ray& ray, Leave&& leave) const {
-    return mode == RefractionMode::Snell ? trace_snell(box, ray, leave) : trace_continuous(box, ray, leave);
+    float t_in, t_out;
+    if (!intersect(box, ray, t_in, t_out) || !(t_in < t_out)) {
+      RayRadiance out;
+      out.L = leave(ray.o, ray.d, 1.0f);  // misses the volume
+      return out;
+    }
+    return mode == RefractionMode::Snell ? trace_snell(box, ray, t_in, leave) : trace_continuous(box, ray, t_in, leave);
   }
 
   template <class Leave>
-  OPTIVOL_HD inline RayRadiance trace_continuous(const Bbox& box, const Ray& ray, Leave& leave) const {
+  OPTIVOL_HD inline RayRadiance trace_continuous(const Bbox& box, const Ray& ray, float t_in, Leave& leave) const {
     RayRadiance out;
-    float t_in, t_out;
-    if (!intersect(box, ray, t_in, t_out) || !(t_in < t_out)) {
-      out.L = leave(ray.o, ray.d, 1.0f);
-      return out;
-    }
     auto field = [&](Vec3 x, float& n, Vec3& gn) {
       const Vec3 u = to_voxel(x);
       float dn;
@@ -126,13 +127,7 @@ struct RefractionTracer {
       }
       const float f1 = scalar(x1);
       const Optical o1 = tf(f1);
-      Segment seg;
-      seg.ds = ds;
-      seg.f_front = f0;
-      seg.f_back = f1;
-      seg.front = o0;
-      seg.back = o1;
-      composite_behind(acc, Scheme::integrate(seg));
+      composite_behind(acc, Scheme::integrate(Segment{ds, f0, f1, o0, o1}));
       ++out.samples;
       x = x1;
       v = v1;
@@ -150,13 +145,8 @@ struct RefractionTracer {
   }
 
   template <class Leave>
-  OPTIVOL_HD inline RayRadiance trace_snell(const Bbox& box, const Ray& ray, Leave& leave) const {
+  OPTIVOL_HD inline RayRadiance trace_snell(const Bbox& box, const Ray& ray, float t_in, Leave& leave) const {
     RayRadiance out;
-    float t_in, t_out;
-    if (!intersect(box, ray, t_in, t_out) || !(t_in < t_out)) {
-      out.L = leave(ray.o, ray.d, 1.0f);
-      return out;
-    }
     struct Branch {
       Vec3 o, d;
       float w;
@@ -210,13 +200,7 @@ struct RefractionTracer {
         for (int32_t s = 1; s <= nseg; ++s) {
           const float fb = scalar(b.o + b.d * (ra + ds * float(s)));
           const Optical ob = tf(fb);
-          Segment seg;
-          seg.ds = ds;
-          seg.f_front = fa;
-          seg.f_back = fb;
-          seg.front = oa;
-          seg.back = ob;
-          const SegmentResult r = Scheme::integrate(seg);
+          const SegmentResult r = Scheme::integrate(Segment{ds, fa, fb, oa, ob});
           L += r.E * w;
           w *= r.T;
           ++out.samples;

@@ -437,15 +437,21 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     }
     return grad;
   };
-  if (f.refraction != 0) {
-    // Refraction (render/grid_refraction.h): whole bent paths per ray, every
-    // pixel traced (paths may leave toward the sky from anywhere).
+  // Macrocells whose range holds no isovalue are empty (exact isosurfaces,
+  // refraction's interfaces).
+  auto iso_mask = [&] {
     Macrocells mc = m_ranges;
     mc.classify([&](float lo, float hi) {
       for (float iv : f.isovalues)
         if (iv >= lo && iv <= hi) return false;
       return true;
     });
+    return mc;
+  };
+  if (f.refraction != 0) {
+    // Refraction (render/grid_refraction.h): whole bent paths per ray, every
+    // pixel traced (paths may leave toward the sky from anywhere).
+    const Macrocells mc = iso_mask();
     job.macrocells = mc.view();
     job.active =
         f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
@@ -474,13 +480,8 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       samples = render_grid_tiles<decltype(scheme)>(tr, job, img, &progress);
     });
   } else if (!f.isovalues.empty()) {
-    // Exact isosurfaces: macrocells whose range holds no isovalue are empty.
-    Macrocells mc = m_ranges;
-    mc.classify([&](float lo, float hi) {
-      for (float iv : f.isovalues)
-        if (iv >= lo && iv <= hi) return false;
-      return true;
-    });
+    // Exact isosurfaces.
+    const Macrocells mc = iso_mask();
     job.macrocells = mc.view();
     job.ea.march.skip_empty = true;  // the tracer walks the mask; active pixels from the occupied box
     job.active = active_pixels(job, geom);

@@ -28,8 +28,8 @@ struct Lanes<V16f> {
   static OPTIVOL_INLINE I select_i(M m, I a, I b) { return m ? a : b; }
   static OPTIVOL_INLINE I trunc(V16f x) { return __builtin_convertvector(x, I); }
   static OPTIVOL_INLINE V16f to_float(I i) { return __builtin_convertvector(i, V16f); }
-  static OPTIVOL_INLINE V16f from_bits(I i) { return reinterpret_cast<V16f&>(i); }
-  static OPTIVOL_INLINE I bits(V16f f) { return reinterpret_cast<I&>(f); }
+  static OPTIVOL_INLINE V16f from_bits(I i) { return reinterpret_cast<V16f>(i); }  // same size: the bits
+  static OPTIVOL_INLINE I bits(V16f f) { return reinterpret_cast<I>(f); }
   static OPTIVOL_INLINE V16f sqrt(V16f x) {
 #if defined(__AVX512F__)
     return reinterpret_cast<V16f>(_mm512_sqrt_ps(reinterpret_cast<__m512>(x)));

@@ -160,8 +160,11 @@ struct GradientView {
     GridView<float>::cell(u.x, nx, i, fx);
     GridView<float>::cell(u.y, ny, j, fy);
     GridView<float>::cell(u.z, nz, k, fz);
+    return at_cell(size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k)), fx, fy, fz);
+  }
+  // The interpolation in the cell whose first corner is grid point b.
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 at_cell(size_t b, float fx, float fy, float fz) const {
     const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny);
-    const size_t b = size_t(i) + sy * size_t(j) + sz * size_t(k);
     auto lerp3 = [](Vec3 a, Vec3 c, float w) { return a + (c - a) * w; };
     const Vec3 c00 = lerp3(point(b), point(b + 1), fx), c10 = lerp3(point(b + sy), point(b + sy + 1), fx);
     const Vec3 c01 = lerp3(point(b + sz), point(b + sz + 1), fx);

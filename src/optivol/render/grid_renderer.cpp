@@ -257,7 +257,6 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
   // 32-bit lane indices address base + nx*ny + nx + 1 at most.
   const size_t reach = v.sample_count() + size_t(d[0]) * size_t(d[1]) + size_t(d[0]) + 1;
   m_packets_ok = reach < (size_t(1) << 31);
-  m_packet_reach = reach;
   if (m_packets_ok && v.dtype() != DType::F32) {
     m_float_copy = std::make_shared<std::vector<float>>(v.sample_count());
     float* out = m_float_copy->data();
@@ -520,11 +519,11 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       const GridView<float> g = float_view();
       const GradientSource grad = gradient_source(g, needs_grad);
       // Shading on the packet kernel: a model with a lane form, precomputed
-      // gradients (3 floats per sample, addressed with 32-bit lanes), and
-      // nothing else that reads the gradient.
-      const bool packet_shading = f.simd && m_packets_ok && 3 * m_packet_reach < (size_t(1) << 31) && shaded &&
-                                  shading_has_lanes(f.shading) && !f.tf2d && f.presence.kind == PresenceKind::None &&
-                                  !options.lighting_tf && f.interpolation == Interpolation::Trilinear &&
+      // gradients (one 64-bit word per grid point, indexed like the samples),
+      // and nothing else that reads the gradient.
+      const bool packet_shading = f.simd && m_packets_ok && shaded && shading_has_lanes(f.shading) && !f.tf2d &&
+                                  f.presence.kind == PresenceKind::None && !options.lighting_tf &&
+                                  f.interpolation == Interpolation::Trilinear &&
                                   grad.mode == GradientSource::Mode::Stored && grad.stored.data != nullptr;
       Presence presence = f.presence;
       if (presence.kind == PresenceKind::Boundary && !(presence.g_ref > 0)) presence.g_ref = max_gradient(f.gradient);
@@ -544,16 +543,8 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
         };
         if constexpr (I == Interpolation::Trilinear) {
           if (packet_shading) {
-            PacketShadedClassifier s;
-            s.base = post;
-            s.grad = grad;
-            s.shading = f.shading;
-            s.origin = geom.origin;
-            s.spacing = geom.spacing;
-            s.grad_data = grad.stored.data;
-            s.grad_scale = grad.stored.scale;
             job.packets = true;
-            run(s);
+            run(PacketShadedClassifier{{post, grad, f.shading, geom.origin, geom.spacing}});
             return;
           }
         }

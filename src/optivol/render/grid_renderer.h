@@ -83,7 +83,6 @@ class GridRenderer {
   // gathers 32-bit floats (null for float32 volumes or when too large).
   std::shared_ptr<std::vector<float>> m_float_copy;
   bool m_packets_ok = false;  // the volume is addressable with 32-bit lane indices
-  size_t m_packet_reach = 0;  // the largest sample index a packet's trilinear gathers read, plus one
   // Pre-classified grid of the last TF (recomputed when the TF changes).
   struct PreClassified {
     std::vector<TfPoint> points;

@@ -19,12 +19,9 @@
 namespace optivol {
 
 // The shaded classifier whose model has a lane form (light/shade_lanes.h),
-// with the precomputed gradient volume: shaded on the packet kernel where it
-// applies, by the scalar classifier (its base) elsewhere.
-struct PacketShadedClassifier : ShadedClassifier<PostClassifier<float, Interpolation::Trilinear>> {
-  const uint16_t* grad_data = nullptr;  // GradientView::data: x y z 0 halves per grid point
-  float grad_scale = 1;
-};
+// with the precomputed gradient volume (grad.stored): shaded on the packet
+// kernel where it applies, by the scalar classifier (its base) elsewhere.
+struct PacketShadedClassifier : ShadedClassifier<PostClassifier<float, Interpolation::Trilinear>> {};
 
 struct GridJob {
   CameraView camera;
@@ -71,8 +68,7 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
         // Shaded samples on the packet kernel (light/shade_lanes.h).
         Accum a;
         RayRadiance out;
-        const PacketShading sh{cls.grad_data, cls.grad_scale,
-                               ray_shading(cls.shading, -ray.d, cls.origin, cls.spacing)};
+        const PacketShading sh{cls.grad.stored, ray_shading(cls.shading, -ray.d, cls.origin, cls.spacing)};
         march_ranges<true>(job.macrocells, job.box, to_voxel, ray, jitter, job.ea.march,
                            [&](const RayLattice& lat, int64_t ka, int64_t kb) {
                              return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb,

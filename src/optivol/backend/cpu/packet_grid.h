@@ -47,51 +47,40 @@ OPTIVOL_INLINE CellLanes cell_lanes(int32_t nx, int32_t ny, int32_t nz, V16f ux,
   return c;
 }
 
-// Trilinear interpolation of the float array p (nx by ny slices, `stride`
-// floats per grid point) at the cells c: the grid's samples (stride 1) or one
-// component of the gradient volume (stride 3), in GridView::trilinear's and
-// GradientView::at's order of operations.
-// Lanes off in `m` read nothing and give 0.
-OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, int32_t stride, const CellLanes& c,
-                                      V16i m) {
+// Trilinear interpolation of the grid's samples p (nx by ny slices) at the
+// cells c, in GridView::trilinear's order of operations. Lanes off in `m`
+// read nothing and give 0.
+OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, const CellLanes& c, V16i m) {
   const int32_t sy = nx, sz = nx * ny;
+  V16f c000, c100, c010, c110, c001, c101, c011, c111;
 #if defined(__AVX512F__)
-  if (stride == 1) {
-    // x-neighbours are adjacent floats: one 64-bit gather per 8 lanes loads
-    // both, then even and odd floats separate them (the same values, half
-    // the gathered elements).
-    const __m512i b = reinterpret_cast<__m512i>(c.b);
-    const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
-    const __m256i b_lo = _mm512_castsi512_si256(b), b_hi = _mm512_extracti64x4_epi64(b, 1);
-    const __mmask8 k_lo = __mmask8(k & 0xff), k_hi = __mmask8(k >> 8);
-    const __m512i even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
-    const __m512i odd = _mm512_set_epi32(31, 29, 27, 25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
-    auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
-      const __m256i off = _mm256_set1_epi32(o);
-      const __m512 a = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
-          _mm512_setzero_si512(), k_lo, _mm256_add_epi32(b_lo, off), reinterpret_cast<const long long*>(p), 4));
-      const __m512 d = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
-          _mm512_setzero_si512(), k_hi, _mm256_add_epi32(b_hi, off), reinterpret_cast<const long long*>(p), 4));
-      x0 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, even, d));
-      x1 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, odd, d));
-    };
-    V16f c000, c100, c010, c110, c001, c101, c011, c111;
-    pair(0, c000, c100);
-    pair(sy, c010, c110);
-    pair(sz, c001, c101);
-    pair(sz + sy, c011, c111);
-    const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
-    const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
-    const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
-    return c0 + c.fz * (c1 - c0);
-  }
+  // x-neighbours are adjacent floats: one 64-bit gather per 8 lanes loads
+  // both, then even and odd floats separate them (the same values, half the
+  // gathered elements).
+  const __m512i b = reinterpret_cast<__m512i>(c.b);
+  const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
+  const __m256i b_lo = _mm512_castsi512_si256(b), b_hi = _mm512_extracti64x4_epi64(b, 1);
+  const __mmask8 k_lo = __mmask8(k & 0xff), k_hi = __mmask8(k >> 8);
+  const __m512i even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
+  const __m512i odd = _mm512_set_epi32(31, 29, 27, 25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
+  auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
+    const __m256i off = _mm256_set1_epi32(o);
+    const __m512 a = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
+        _mm512_setzero_si512(), k_lo, _mm256_add_epi32(b_lo, off), reinterpret_cast<const long long*>(p), 4));
+    const __m512 d = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
+        _mm512_setzero_si512(), k_hi, _mm256_add_epi32(b_hi, off), reinterpret_cast<const long long*>(p), 4));
+    x0 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, even, d));
+    x1 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, odd, d));
+  };
+  pair(0, c000, c100);
+  pair(sy, c010, c110);
+  pair(sz, c001, c101);
+  pair(sz + sy, c011, c111);
+#else
+  auto g = [&](int32_t o) { return PL::gather_masked(p, c.b + o, m); };
+  c000 = g(0), c100 = g(1), c010 = g(sy), c110 = g(sy + 1);
+  c001 = g(sz), c101 = g(sz + 1), c011 = g(sz + sy), c111 = g(sz + sy + 1);
 #endif
-  const V16i b = c.b * stride;
-  auto g = [&](V16i i) { return PL::gather_masked(p, i, m); };
-  const V16f c000 = g(b), c100 = g(b + stride);
-  const V16f c010 = g(b + sy * stride), c110 = g(b + (sy + 1) * stride);
-  const V16f c001 = g(b + sz * stride), c101 = g(b + (sz + 1) * stride);
-  const V16f c011 = g(b + (sz + sy) * stride), c111 = g(b + (sz + sy + 1) * stride);
   const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
   const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
   const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
@@ -100,7 +89,7 @@ OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, in
 
 // Trilinear reconstruction on 16 lanes.
 OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, V16f uz) {
-  return interpolate_lanes(g.data, g.nx, g.ny, 1, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz), PL::splat_i(-1));
+  return interpolate_lanes(g.data, g.nx, g.ny, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz), PL::splat_i(-1));
 }
 
 // The gradient volume (light/gradient.h: x y z 0 halves per grid point, times
@@ -109,10 +98,11 @@ OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, 
 // per 8 lanes, converted to floats with the hardware instruction, and the
 // interpolation runs on the interleaved (x, y, z, 0) layout, 4 lanes per
 // register; one shuffle at the end separates the components.
-OPTIVOL_INLINE void gradient_lanes(const uint16_t* data, int32_t nx, int32_t ny, float scale, const CellLanes& c,
-                                   V16i m, V16f& gx, V16f& gy, V16f& gz) {
-  const int32_t sy = nx, sz = nx * ny;
+OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V16i m, V16f& gx, V16f& gy, V16f& gz) {
 #if defined(__AVX512F__)
+  const uint16_t* data = v.data;
+  const float scale = v.scale;
+  const int32_t sy = v.nx, sz = v.nx * v.ny;
   const __m512i b = reinterpret_cast<__m512i>(c.b);
   const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
   const __m256i b_lo = _mm512_castsi512_si256(b), b_hi = _mm512_extracti64x4_epi64(b, 1);
@@ -169,25 +159,8 @@ OPTIVOL_INLINE void gradient_lanes(const uint16_t* data, int32_t nx, int32_t ny,
   gy = reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, hi, xy23)) * scale;
   gz = reinterpret_cast<V16f>(_mm512_permutex2var_ps(z01, lo, z23)) * scale;
 #else
-  GradientView v;
-  v.data = data;
-  v.nx = nx;
-  v.ny = ny;
-  v.scale = scale;
-  (void)sy;
-  (void)sz;
   for (int l = 0; l < PL::width; ++l) {
-    // The same interpolation one lane at a time (at() on the lane's cell).
-    Vec3 g;
-    if (m[l]) {
-      const size_t b = size_t(c.b[l]), y = size_t(nx), z = size_t(nx) * size_t(ny);
-      auto lerp3 = [](Vec3 a, Vec3 d, float w) { return a + (d - a) * w; };
-      const Vec3 c00 = lerp3(v.point(b), v.point(b + 1), c.fx[l]),
-                 c10 = lerp3(v.point(b + y), v.point(b + y + 1), c.fx[l]);
-      const Vec3 c01 = lerp3(v.point(b + z), v.point(b + z + 1), c.fx[l]);
-      const Vec3 c11 = lerp3(v.point(b + z + y), v.point(b + z + y + 1), c.fx[l]);
-      g = lerp3(lerp3(c00, c10, c.fy[l]), lerp3(c01, c11, c.fy[l]), c.fz[l]) * scale;
-    }
+    const Vec3 g = m[l] ? v.at_cell(size_t(c.b[l]), c.fx[l], c.fy[l], c.fz[l]) : Vec3();
     gx[l] = g.x;
     gy[l] = g.y;
     gz[l] = g.z;
@@ -199,8 +172,7 @@ OPTIVOL_INLINE void gradient_lanes(const uint16_t* data, int32_t nx, int32_t ny,
 // light/shade_lanes.h with the precomputed gradient volume.
 struct NoPacketShading {};
 struct PacketShading {
-  const uint16_t* grad = nullptr;  // the gradient volume (light/gradient.h)
-  float grad_scale = 1;
+  GradientView grad;  // the precomputed gradient volume
   RayShading ray;
 };
 
@@ -270,7 +242,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
     const V16i in_range = kk < float(kb + 1);  // lanes past kb repeat t_out
-    classify_lanes(tf, interpolate_lanes(g.data, g.nx, g.ny, 1, cells, in_range), tau, C);
+    classify_lanes(tf, interpolate_lanes(g.data, g.nx, g.ny, cells, in_range), tau, C);
     if constexpr (std::is_same_v<Shading, PacketShading>) {
       // Survey §3: the source term lit at each sample that has one; dark
       // lanes and lanes past the range read no gradient.
@@ -279,7 +251,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
       for (int l = 0; l < PL::width; ++l) any |= lit[l] != 0;
       if (any) {
         V16f gx, gy, gz;
-        gradient_lanes(shading.grad, g.nx, g.ny, shading.grad_scale, cells, lit, gx, gy, gz);
+        gradient_lanes(shading.grad, cells, lit, gx, gy, gz);
         shade_lanes(shading.ray, gx, gy, gz, ux, uy, uz, C);
       }
     }

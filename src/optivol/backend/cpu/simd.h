@@ -50,16 +50,11 @@ struct Lanes<V16f> {
 #endif
   }
   // The same for the lanes where m is set (others 0): masked-off lanes load
-  // nothing, which saves the memory traffic of partly filled packets.
+  // nothing (the portable path of the packet kernel's trilinear gathers).
   static OPTIVOL_INLINE V16f gather_masked(const float* p, I i, M m) {
-#if defined(__AVX512F__)
-    const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
-    return reinterpret_cast<V16f>(_mm512_mask_i32gather_ps(_mm512_setzero_ps(), k, reinterpret_cast<__m512i>(i), p, 4));
-#else
     V16f r;
     for (int l = 0; l < 16; ++l) r[l] = m[l] ? p[i[l]] : 0.0f;
     return r;
-#endif
   }
   static OPTIVOL_INLINE I gather_i(const int32_t* p, I i) {
 #if defined(__AVX512F__)

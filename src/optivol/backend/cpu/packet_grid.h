@@ -54,23 +54,32 @@ OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, co
   const int32_t sy = nx, sz = nx * ny;
   V16f c000, c100, c010, c110, c001, c101, c011, c111;
 #if defined(__AVX512F__)
-  // x-neighbours are adjacent floats: one 64-bit gather per 8 lanes loads
-  // both, then even and odd floats separate them (the same values, half the
-  // gathered elements).
-  const __m512i b = reinterpret_cast<__m512i>(c.b);
-  const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
-  const __m256i b_lo = _mm512_castsi512_si256(b), b_hi = _mm512_extracti64x4_epi64(b, 1);
-  const __mmask8 k_lo = __mmask8(k & 0xff), k_hi = __mmask8(k >> 8);
-  const __m512i even = _mm512_set_epi32(30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
-  const __m512i odd = _mm512_set_epi32(31, 29, 27, 25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
+  // x-neighbours are adjacent floats: each lane loads the pair as one 8-byte
+  // load (gathers cost about as much per instruction as 8 such loads), four
+  // lanes to a register, 128 bits each; two rounds of permutes separate the
+  // corners. Lanes off in m load their (valid, clamped) cells like the
+  // others, and are cleared at the end.
+  alignas(64) int32_t bi[16];
+  _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
+  const __m512i pick4 = _mm512_set_epi32(29, 25, 21, 17, 13, 9, 5, 1, 28, 24, 20, 16, 12, 8, 4, 0);
+  const __m512i lo = _mm512_set_epi32(23, 22, 21, 20, 19, 18, 17, 16, 7, 6, 5, 4, 3, 2, 1, 0);
+  const __m512i hi = _mm512_set_epi32(31, 30, 29, 28, 27, 26, 25, 24, 15, 14, 13, 12, 11, 10, 9, 8);
   auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
-    const __m256i off = _mm256_set1_epi32(o);
-    const __m512 a = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
-        _mm512_setzero_si512(), k_lo, _mm256_add_epi32(b_lo, off), reinterpret_cast<const long long*>(p), 4));
-    const __m512 d = _mm512_castsi512_ps(_mm512_mask_i32gather_epi64(
-        _mm512_setzero_si512(), k_hi, _mm256_add_epi32(b_hi, off), reinterpret_cast<const long long*>(p), 4));
-    x0 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, even, d));
-    x1 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(a, odd, d));
+    auto load = [&](int l) {
+      return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + (size_t(bi[l]) + size_t(o))));
+    };
+    __m512 q[4];
+    for (int r = 0; r < 4; ++r) {
+      __m512i z = _mm512_castsi128_si512(load(4 * r));
+      z = _mm512_inserti32x4(z, load(4 * r + 1), 1);
+      z = _mm512_inserti32x4(z, load(4 * r + 2), 2);
+      z = _mm512_inserti32x4(z, load(4 * r + 3), 3);
+      q[r] = _mm512_castsi512_ps(z);
+    }
+    // Corner o of lanes 0-7, then corner o + 1 of lanes 0-7; the same for 8-15.
+    const __m512 t01 = _mm512_permutex2var_ps(q[0], pick4, q[1]), t23 = _mm512_permutex2var_ps(q[2], pick4, q[3]);
+    x0 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(t01, lo, t23));
+    x1 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(t01, hi, t23));
   };
   pair(0, c000, c100);
   pair(sy, c010, c110);
@@ -84,7 +93,11 @@ OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, co
   const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
   const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
   const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
+#if defined(__AVX512F__)
+  return m ? c0 + c.fz * (c1 - c0) : PL::splat(0.0f);
+#else
   return c0 + c.fz * (c1 - c0);
+#endif
 }
 
 // Trilinear reconstruction on 16 lanes.
@@ -94,35 +107,38 @@ OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, 
 
 // The gradient volume (light/gradient.h: x y z 0 halves per grid point, times
 // `scale`) interpolated at the cells c, for the lanes set in m (others 0), in
-// GradientView::at's order of operations. Each corner is one 64-bit gather
-// per 8 lanes, converted to floats with the hardware instruction, and the
-// interpolation runs on the interleaved (x, y, z, 0) layout, 4 lanes per
-// register; one shuffle at the end separates the components.
+// GradientView::at's order of operations. A corner's x-neighbour is the next
+// 8 bytes, so each lane loads its four x-pairs as 16-byte loads (gathers cost
+// about as much per instruction as 8 such loads, whatever their width), the
+// halves are converted with the hardware instruction, and the interpolation
+// runs on the interleaved (x, y, z, 0) layout, 4 lanes per register; one
+// shuffle at the end separates the components.
 OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V16i m, V16f& gx, V16f& gy, V16f& gz) {
 #if defined(__AVX512F__)
   const uint16_t* data = v.data;
   const float scale = v.scale;
   const int32_t sy = v.nx, sz = v.nx * v.ny;
-  const __m512i b = reinterpret_cast<__m512i>(c.b);
-  const __mmask16 k = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
-  const __m256i b_lo = _mm512_castsi512_si256(b), b_hi = _mm512_extracti64x4_epi64(b, 1);
-  const __mmask8 k_lo = __mmask8(k & 0xff), k_hi = __mmask8(k >> 8);
-  // One corner at offset o: 4 registers, lanes 4q..4q+3 in register q.
+  alignas(64) int32_t bi[16];
+  _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
+  // Corners o and o + 1: 4 registers each, lanes 4q..4q+3 in register q.
   struct Q {
     __m512 v[4];
   };
-  auto corner = [&](int32_t o) {
-    const __m256i off = _mm256_set1_epi32(o);
-    const __m512i a = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), k_lo, _mm256_add_epi32(b_lo, off),
-                                                  reinterpret_cast<const long long*>(data), 8);
-    const __m512i d = _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), k_hi, _mm256_add_epi32(b_hi, off),
-                                                  reinterpret_cast<const long long*>(data), 8);
-    Q q;
-    q.v[0] = _mm512_cvtph_ps(_mm512_castsi512_si256(a));
-    q.v[1] = _mm512_cvtph_ps(_mm512_extracti64x4_epi64(a, 1));
-    q.v[2] = _mm512_cvtph_ps(_mm512_castsi512_si256(d));
-    q.v[3] = _mm512_cvtph_ps(_mm512_extracti64x4_epi64(d, 1));
-    return q;
+  auto pair = [&](int32_t o, Q& q0, Q& q1) {
+    auto load = [&](int l) {
+      return _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + 4 * (size_t(bi[l]) + size_t(o))));
+    };
+    for (int r = 0; r < 4; ++r) {
+      __m512i z = _mm512_castsi128_si512(load(4 * r));
+      z = _mm512_inserti32x4(z, load(4 * r + 1), 1);
+      z = _mm512_inserti32x4(z, load(4 * r + 2), 2);
+      z = _mm512_inserti32x4(z, load(4 * r + 3), 3);
+      // Lanes 4r, 4r+1 as (corner o, corner o+1) each, then 4r+2, 4r+3.
+      const __m512 a = _mm512_cvtph_ps(_mm512_castsi512_si256(z));
+      const __m512 d = _mm512_cvtph_ps(_mm512_extracti64x4_epi64(z, 1));
+      q0.v[r] = _mm512_shuffle_f32x4(a, d, _MM_SHUFFLE(2, 0, 2, 0));
+      q1.v[r] = _mm512_shuffle_f32x4(a, d, _MM_SHUFFLE(3, 1, 3, 1));
+    }
   };
   // Each lane's weight repeated over its 4 components.
   auto spread = [](V16f w, Q& out) {
@@ -142,8 +158,15 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
     for (int i = 0; i < 4; ++i) r.v[i] = _mm512_add_ps(a.v[i], _mm512_mul_ps(_mm512_sub_ps(d.v[i], a.v[i]), w.v[i]));
     return r;
   };
-  const Q c00 = lerp(corner(0), corner(1), wx), c10 = lerp(corner(sy), corner(sy + 1), wx);
-  const Q c01 = lerp(corner(sz), corner(sz + 1), wx), c11 = lerp(corner(sz + sy), corner(sz + sy + 1), wx);
+  Q a0, a1;
+  pair(0, a0, a1);
+  const Q c00 = lerp(a0, a1, wx);
+  pair(sy, a0, a1);
+  const Q c10 = lerp(a0, a1, wx);
+  pair(sz, a0, a1);
+  const Q c01 = lerp(a0, a1, wx);
+  pair(sz + sy, a0, a1);
+  const Q c11 = lerp(a0, a1, wx);
   const Q r = lerp(lerp(c00, c10, wy), lerp(c01, c11, wy), wz);
   // Separate the components: x of lanes 0-7 and y of lanes 0-7 from
   // registers 0 and 1, the same from 2 and 3, then join the halves.
@@ -155,9 +178,12 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
   const __m512 z23 = _mm512_permutex2var_ps(r.v[2], pick_z, r.v[3]);
   const __m512i lo = _mm512_set_epi32(23, 22, 21, 20, 19, 18, 17, 16, 7, 6, 5, 4, 3, 2, 1, 0);
   const __m512i hi = _mm512_set_epi32(31, 30, 29, 28, 27, 26, 25, 24, 15, 14, 13, 12, 11, 10, 9, 8);
-  gx = reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, lo, xy23)) * scale;
-  gy = reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, hi, xy23)) * scale;
-  gz = reinterpret_cast<V16f>(_mm512_permutex2var_ps(z01, lo, z23)) * scale;
+  // Lanes off in m read their (valid, clamped) cells like the others, and are
+  // cleared here.
+  const V16f zero = PL::splat(0.0f);
+  gx = m ? reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, lo, xy23)) * scale : zero;
+  gy = m ? reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, hi, xy23)) * scale : zero;
+  gz = m ? reinterpret_cast<V16f>(_mm512_permutex2var_ps(z01, lo, z23)) * scale : zero;
 #else
   for (int l = 0; l < PL::width; ++l) {
     const Vec3 g = m[l] ? v.at_cell(size_t(c.b[l]), c.fx[l], c.fy[l], c.fz[l]) : Vec3();
@@ -179,27 +205,44 @@ struct PacketShading {
 // TransferFunctionView::operator() on 16 lanes.
 OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f& tau, Rgb3<V16f>& C) {
   const V16i below = !(v >= tf.x0);  // also NaN
-  V16f fb = (v - tf.x0) * tf.inv_w;
-  fb = fb < 0.0f ? PL::splat(0.0f) : fb;
-  V16i b = PL::trunc(fb);
-  b = b > tf.nbins - 1 ? PL::splat_i(tf.nbins - 1) : b;
-  // Neighbouring samples of a smooth field usually fall in one piece: find
-  // lane 0's piece with scalar code and, if every lane lies in its interval,
-  // broadcast that piece instead of gathering the table.
-  const float v0 = v[0];
-  const int32_t k0 = tf.piece_index(v0);
-  const float lo = k0 > 0 ? tf.x[k0 - 1] : -INFINITY, hi = tf.x[k0];  // piece k covers [x[k-1], x[k])
-  bool same = true;
-  const V16i inside = (v >= lo) & (v < hi);
-  for (int l = 0; l < PL::width; ++l) same &= inside[l] != 0;
-  if (same) {
-    const TfPiece& q = tf.piece[k0];
-    const V16f d = v - q.x0;
-    tau = q.tau0 + d * q.dtau;
-    C.r = q.r0 + d * q.dr;
-    C.g = q.g0 + d * q.dg;
-    C.b = q.b0 + d * q.db;
+  // Neighbouring samples of a smooth field span few pieces: piece_index is
+  // monotone, so every lane's piece lies between those of the smallest and
+  // the largest lane, k_lo..k_hi. For a short span each lane picks its piece
+  // by comparisons with the breakpoints between (piece j covers
+  // [x[j-1], x[j]); the last j with x[j-1] <= v wins, as piece_index counts
+  // them) and the pieces' coefficients are broadcast, not gathered. Lanes
+  // below the first breakpoint, and NaN, take piece 0 as piece_index does.
+  constexpr int32_t kSelectSpan = 4;  // pieces beyond the first, then gathers
+  const V16f vc = below ? PL::splat(-INFINITY) : v;
+  const int32_t k_lo = tf.piece_index(PL::hmin(vc)), k_hi = tf.piece_index(PL::hmax(vc));
+  if (k_hi - k_lo <= kSelectSpan) {
+    const TfPiece& q = tf.piece[k_lo];
+    V16f x0 = PL::splat(q.x0), tau0 = PL::splat(q.tau0), dtau = PL::splat(q.dtau);
+    V16f r0 = PL::splat(q.r0), dr = PL::splat(q.dr), g0 = PL::splat(q.g0), dg = PL::splat(q.dg);
+    V16f b0 = PL::splat(q.b0), db = PL::splat(q.db);
+    for (int32_t j = k_lo + 1; j <= k_hi; ++j) {
+      const V16i m = vc >= tf.x[j - 1];
+      const TfPiece& p = tf.piece[j];
+      x0 = m ? p.x0 : x0;
+      tau0 = m ? p.tau0 : tau0;
+      dtau = m ? p.dtau : dtau;
+      r0 = m ? p.r0 : r0;
+      dr = m ? p.dr : dr;
+      g0 = m ? p.g0 : g0;
+      dg = m ? p.dg : dg;
+      b0 = m ? p.b0 : b0;
+      db = m ? p.db : db;
+    }
+    const V16f d = v - x0;
+    tau = tau0 + d * dtau;
+    C.r = r0 + d * dr;
+    C.g = g0 + d * dg;
+    C.b = b0 + d * db;
   } else {
+    V16f fb = (v - tf.x0) * tf.inv_w;
+    fb = fb < 0.0f ? PL::splat(0.0f) : fb;
+    V16i b = PL::trunc(fb);
+    b = b > tf.nbins - 1 ? PL::splat_i(tf.nbins - 1) : b;
     V16i k = PL::gather_i(tf.bin, b);
     for (int32_t s = 0; s < tf.scan; ++s) k -= PL::gather(tf.x, k) <= v;  // true is -1
     k = below ? PL::splat_i(0) : k;

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "optivol/backend/cpu/simd.h"
 #include "optivol/error.h"
 #include "test_util.h"
 
@@ -138,11 +141,38 @@ TEST(StepSize, PhysicalUnitsMakeTheImageIndependentOfGridResolution) {
       0.03);
 }
 
+TEST(Simd, LaneReductions) {
+  // sum, hmin and hmax reduce every lane, whatever its position: values are
+  // small integers (exact in float), so the pairwise sum must equal the
+  // serial one exactly.
+  using PL = Lanes<V16f>;
+  for (int hot = 0; hot < 16; ++hot) {
+    V16f a;
+    float serial = 0;
+    for (int l = 0; l < 16; ++l) {
+      a[l] = float((l * 5) % 16) - 4.0f;
+      serial += a[l];
+    }
+    a[hot] = 1000.0f + float(hot);
+    serial += a[hot] - (float((hot * 5) % 16) - 4.0f);
+    EXPECT_EQ(PL::sum(a), serial);
+    EXPECT_EQ(PL::hmax(a), 1000.0f + float(hot));
+    a[hot] = -1000.0f - float(hot);
+    EXPECT_EQ(PL::hmin(a), -1000.0f - float(hot));
+  }
+  // -inf (the kernel's stand-in for NaN and values below the TF) is a lane like any other.
+  V16f b = PL::splat(0.5f);
+  b[3] = -INFINITY;
+  EXPECT_EQ(PL::hmin(b), -INFINITY);
+  EXPECT_EQ(PL::hmax(b), 0.5f);
+}
+
 TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   // The packet kernel evaluates the same formulas (the schemes' lanes
-  // functions, the same exponentials, the same compositing order); only the
-  // compiler's FMA contraction may differ between the two, ~1 ulp per
-  // operation, so images agree to 1e-5 absolute over ~100 segments.
+  // functions, the same exponentials, the transfer function's own pieces);
+  // only the order of the compositing sums (per lane, then pairwise) and the
+  // compiler's FMA contraction differ, ~1 ulp per operation, so images agree
+  // to 1e-5 absolute over ~100 segments.
   auto f32 = unit_volume(37, test::blobs);
   GridGeometry g = f32->geometry();
   auto bytes = std::make_shared<std::vector<uint8_t>>(f32->sample_count());
@@ -152,6 +182,16 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   TransferFunction steppy({{20, 0, 0, 0, 0}, {60, 1, 0, 0, 6}, {60, 0, 1, 0, 2}, {61, 0, 0, 1, 12}, {200, 1, 1, 1, 20}},
                           false);
   TransferFunction premul({{0.1f, 0, 0, 0, 0}, {0.5f, 0.5f, 2, 1, 0}, {1, 1, 1, 1, 10}}, true);
+  // For float32 (the packet kernel's own type): 14 narrow pieces and a step,
+  // so that a packet's lanes span from one piece (broadcast) through a few
+  // (chosen by comparisons) to more than 5 (gathered from the table).
+  std::vector<TfPoint> narrow;
+  for (int i = 0; i < 12; ++i) {
+    const float x = 0.1f + 0.06f * float(i);
+    narrow.push_back({x, float(i % 3) * 0.4f, float(i % 2), 0.5f, float((i * 7) % 11)});
+    if (i == 5) narrow.push_back({x, 1, 1, 1, 18});  // a step at x
+  }
+  TransferFunction narrow_tf(narrow, false);
   struct Case {
     const Volume* v;
     const TransferFunction* tf;
@@ -160,7 +200,8 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   };
   const TransferFunction bt = blob_tf();
   for (const Case& c : {Case{f32.get(), &bt, "exact", 1e-3f}, Case{f32.get(), &bt, "riemann", 0.0f},
-                        Case{f32.get(), &premul, "taylor", 1e-2f}, Case{&u8, &steppy, "exact", 1e-3f},
+                        Case{f32.get(), &premul, "taylor", 1e-2f}, Case{f32.get(), &narrow_tf, "exact", 0.0f},
+                        Case{f32.get(), &narrow_tf, "riemann", 1e-3f}, Case{&u8, &steppy, "exact", 1e-3f},
                         Case{&u8, &steppy, "taylor", 0.0f}}) {
     RenderOptions o = blob_options(32);
     o.scheme = c.scheme;

@@ -272,6 +272,15 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
   float prev_t = 0, prev_tau = 0, prev_r = 0, prev_g = 0, prev_b = 0;
   bool have_prev = false;
   alignas(64) float E_r[W], E_g[W], E_b[W], T_s[W];
+  // The packets' weighted emissions, summed per lane and reduced once, when
+  // the range ends (the reduction of 16 lanes costs more than a packet's
+  // other compositing).
+  V16f L_r = PL::splat(0.0f), L_g = L_r, L_b = L_r;
+  auto flush = [&] {
+    a.L.x += PL::sum(L_r);
+    a.L.y += PL::sum(L_g);
+    a.L.z += PL::sum(L_b);
+  };
   for (int64_t k = ka; k <= kb; k += W) {
     const int n = kb - k + 1 < W ? int(kb - k + 1) : W;
     // Sample parameters, as RayLattice::t_of.
@@ -316,13 +325,14 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     const V16f incl = PL::prefix_product(T);
     if (!(a.T * incl[n - 1] < ert_threshold)) {
       const V16f w = valid ? PL::shift_by<1>(incl, 1.0f) * a.T : PL::splat(0.0f);
-      a.L.x += PL::sum(E.r * w);
-      a.L.y += PL::sum(E.g * w);
-      a.L.z += PL::sum(E.b * w);
+      L_r += E.r * w;
+      L_g += E.g * w;
+      L_b += E.b * w;
       a.T *= incl[n - 1];
     } else {
       // This packet ends the ray: composite serially to stop at the exact
       // segment where T falls below the threshold, as emission_absorption does.
+      flush();
       *reinterpret_cast<V16f*>(E_r) = E.r;
       *reinterpret_cast<V16f*>(E_g) = E.g;
       *reinterpret_cast<V16f*>(E_b) = E.b;
@@ -342,6 +352,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     prev_b = C.b[n - 1];
     have_prev = true;
   }
+  flush();
   return true;
 }
 

@@ -85,21 +85,26 @@ struct Lanes<V16f> {
     a *= shift_by<8>(a, 1.0f);
     return a;
   }
-  static OPTIVOL_INLINE float sum(V16f a) {
-    float s = 0;
-    for (int l = 0; l < 16; ++l) s += a[l];
-    return s;
-  }
-  // Smallest and largest lane (a tree of 4 steps; NaN lanes may or may not
-  // be dropped, so callers replace them first).
-  static OPTIVOL_INLINE float hmin(V16f a) {
-    a = min(a, __builtin_shuffle(a, I{8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7}));
-    a = min(a, __builtin_shuffle(a, I{4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11}));
-    a = min(a, __builtin_shuffle(a, I{2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13}));
-    a = min(a, __builtin_shuffle(a, I{1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14}));
+  // A reduction of the lanes by op, as a tree of 4 steps.
+  template <class Op>
+  static OPTIVOL_INLINE float reduce(V16f a, Op op) {
+    a = op(a, __builtin_shuffle(a, I{8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7}));
+    a = op(a, __builtin_shuffle(a, I{4, 5, 6, 7, 0, 1, 2, 3, 12, 13, 14, 15, 8, 9, 10, 11}));
+    a = op(a, __builtin_shuffle(a, I{2, 3, 0, 1, 6, 7, 4, 5, 10, 11, 8, 9, 14, 15, 12, 13}));
+    a = op(a, __builtin_shuffle(a, I{1, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14}));
     return a[0];
   }
-  static OPTIVOL_INLINE float hmax(V16f a) { return -hmin(-a); }
+  static OPTIVOL_INLINE float sum(V16f a) {
+    return reduce(a, [](V16f x, V16f y) { return x + y; });
+  }
+  // Smallest and largest lane (NaN lanes may or may not be dropped, so
+  // callers replace them first).
+  static OPTIVOL_INLINE float hmin(V16f a) {
+    return reduce(a, [](V16f x, V16f y) { return min(x, y); });
+  }
+  static OPTIVOL_INLINE float hmax(V16f a) {
+    return reduce(a, [](V16f x, V16f y) { return max(x, y); });
+  }
   static OPTIVOL_INLINE V16f iota() { return V16f{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15}; }
 };
 

@@ -57,12 +57,16 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
       t_delta = 3.0e38f;
     }
   };
-  int32_t sx, sy, sz;
-  float tx, ty, tz, dx, dy, dz;
-  axis(o.x, v.x, cx, sx, tx, dx);
-  axis(o.y, v.y, cy, sy, ty, dy);
-  axis(o.z, v.z, cz, sz, tz, dz);
-  const int64_t ix = sx, iy = int64_t(sy) * mc.mx, iz = int64_t(sz) * mc.mx * mc.my;
+  // Per axis in small arrays indexed by the stepping axis: the step is then
+  // branch-free (which axis steps next is data-dependent and would be
+  // mispredicted often).
+  int32_t step[3], cell[3] = {cx, cy, cz};
+  const int32_t count[3] = {mc.mx, mc.my, mc.mz};
+  float t_max[3], t_delta[3];
+  axis(o.x, v.x, cx, step[0], t_max[0], t_delta[0]);
+  axis(o.y, v.y, cy, step[1], t_max[1], t_delta[1]);
+  axis(o.z, v.z, cz, step[2], t_max[2], t_delta[2]);
+  const int64_t stride[3] = {step[0], int64_t(step[1]) * mc.mx, int64_t(step[2]) * mc.mx * mc.my};
   int64_t idx = int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz));
   auto flush = [&](float ra, float rb) {
     return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
@@ -70,8 +74,9 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
   bool in_run = false;
   for (;;) {
+    const float tx = t_max[0], ty = t_max[1], tz = t_max[2];
     const int ax = tx < ty ? (tx < tz ? 0 : 2) : (ty < tz ? 1 : 2);
-    const float tm = ax == 0 ? tx : (ax == 1 ? ty : tz);
+    const float tm = t_max[ax];
     const float te = tm < L ? tm : L;
     if (!mc.empty[idx]) {
       if (!in_run) run_a = tc;
@@ -83,22 +88,11 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
     }
     if (te >= L) break;
     tc = te;
-    if (ax == 0) {
-      cx += sx;
-      if (cx < 0 || cx >= mc.mx) break;
-      idx += ix;
-      tx += dx;
-    } else if (ax == 1) {
-      cy += sy;
-      if (cy < 0 || cy >= mc.my) break;
-      idx += iy;
-      ty += dy;
-    } else {
-      cz += sz;
-      if (cz < 0 || cz >= mc.mz) break;
-      idx += iz;
-      tz += dz;
-    }
+    const int32_t c = cell[ax] + step[ax];
+    if (uint32_t(c) >= uint32_t(count[ax])) break;
+    cell[ax] = c;
+    idx += stride[ax];
+    t_max[ax] = tm + t_delta[ax];
   }
   if (in_run) flush(run_a, L);
 }

@@ -17,16 +17,18 @@ namespace {
 // Every model with a lane form, with directional, point and head lights, on
 // random gradients (including zero and back-facing ones) and positions: the
 // factor C'/C equals reflected() within 1e-5 relative (floored at 1e-3). The
-// only difference is cos^s by pow_unit instead of std::pow (relative error
-// below 3e-7 + 2.6e-7 s |ln c|: 1e-5 where cos^s is still above 1e-3 of the
-// lobe's peak at s = 32); the rest is the same float arithmetic up to order.
+// only difference is cos^s instead of std::pow: by repeated squaring for
+// whole s up to 64 (relative error below (s - 1) 6e-8), by pow_unit
+// otherwise (below 3e-7 + 2.6e-7 s |ln c|: 1e-5 where cos^s is still above
+// 1e-3 of the lobe's peak at s = 32); the rest is the same float arithmetic
+// up to order. Shininess 12.5 takes pow_unit, the others squaring.
 TEST(ShadeLanes, EqualsTheScalarSourceTerm) {
   ShadingSetup s;
   s.lights = make_light_set({"headlight:0.3", "directional:-1,-0.4,-0.5:0.8", "point:0.2,1.5,2:0.6"}, "test");
   s.glow = 0.15f;
   s.brdf.kd = 0.7f;
   s.brdf.ks = 0.3f;
-  for (float shin : {1.0f, 8.0f, 32.0f})
+  for (float shin : {0.0f, 1.0f, 8.0f, 12.5f, 32.0f, 63.0f})
     for (ShadingModel m : {ShadingModel::Lambert, ShadingModel::Phong, ShadingModel::BlinnPhong}) {
       s.model = m;
       s.brdf.shininess = shin;

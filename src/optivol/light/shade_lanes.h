@@ -9,6 +9,7 @@
 // checks the whole term against the scalar one (1e-5 relative).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "optivol/integrate/segment.h"
@@ -23,6 +24,7 @@ namespace optivol {
 struct RayShading {
   ShadingModel model = ShadingModel::BlinnPhong;
   float kd_over_pi = 0, ks = 0, s = 1, spec_norm = 0, glow = 0;
+  int32_t s_whole = -1;  // s when it is a whole number up to kMaxWholeShininess, else -1
   Vec3 view;
   Vec3 origin, spacing;  // voxel -> world, for point lights
   int32_t n = 0;
@@ -32,6 +34,25 @@ struct RayShading {
     Rgb E;
   } light[kMaxLights];
 };
+
+// The lobes' cos^s by repeated squaring for whole exponents up to this (the
+// usual shininess values): about log2(s) + popcount(s) products, with a
+// relative error below (s - 1) 6e-8 (each product rounds once and squaring
+// doubles the error so far), under 4e-6; pow_unit (log and exp) otherwise.
+constexpr int32_t kMaxWholeShininess = 64;
+
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE F lobe_power(F c, const RayShading& r) {
+  using L = Lanes<F>;
+  if (r.s_whole < 0) return pow_unit(c, L::splat(r.s));
+  const typename L::M pos = c > L::splat(0.0f);
+  F x = L::select(pos, c, L::splat(0.0f)), p = L::splat(1.0f);
+  for (int32_t e = r.s_whole; e != 0; e >>= 1) {
+    if (e & 1) p = p * x;
+    if (e > 1) x = x * x;
+  }
+  return L::select(pos, p, L::splat(0.0f));  // 0 for c <= 0, as pow_unit
+}
 
 // Whether the packet term applies to this setup (else: the scalar classifier).
 inline bool shading_has_lanes(const ShadingSetup& s) {
@@ -47,6 +68,7 @@ inline RayShading ray_shading(const ShadingSetup& s, Vec3 view, Vec3 origin, Vec
   r.ks = s.brdf.ks;
   r.s = s.brdf.shininess;
   const float sh = s.brdf.shininess;
+  if (sh >= 0.0f && sh <= float(kMaxWholeShininess) && sh == std::floor(sh)) r.s_whole = int32_t(sh);
   r.spec_norm = s.model == ShadingModel::Phong
                     ? (sh + 2.0f) * 0.5f * inv_pi
                     : (sh + 2.0f) * (sh + 4.0f) * 0.125f * inv_pi / (std::exp2(-0.5f * sh) + sh);
@@ -112,7 +134,7 @@ OPTIVOL_HD OPTIVOL_INLINE void shade_lanes(const RayShading& r, F gx, F gy, F gz
       // Mirror of l about n, against the eye.
       const F two_c = c + c;
       const F cr = (nx * two_c - lx) * r.view.x + (ny * two_c - ly) * r.view.y + (nz * two_c - lz) * r.view.z;
-      f = f + L::splat(r.ks * r.spec_norm) * pow_unit(cr, L::splat(r.s));
+      f = f + L::splat(r.ks * r.spec_norm) * lobe_power(cr, r);
     } else if (r.model == ShadingModel::BlinnPhong) {
       F hx, hy, hz;
       if (li.point) {
@@ -129,7 +151,7 @@ OPTIVOL_HD OPTIVOL_INLINE void shade_lanes(const RayShading& r, F gx, F gy, F gz
         hz = L::splat(li.h.z);
       }
       const F ch = nx * hx + ny * hy + nz * hz;
-      f = f + L::splat(r.ks * r.spec_norm) * pow_unit(ch, L::splat(r.s));
+      f = f + L::splat(r.ks * r.spec_norm) * lobe_power(ch, r);
     }
     const F term = L::select(has & (c > zero), f * c * L::splat(pi), zero);
     Lr = Lr + term * li.E.x;

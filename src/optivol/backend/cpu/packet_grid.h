@@ -333,6 +333,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
       // This packet ends the ray: composite serially to stop at the exact
       // segment where T falls below the threshold, as emission_absorption does.
       flush();
+      L_r = L_g = L_b = PL::splat(0.0f);  // (the ray may go on, if rounding kept T above the threshold)
       *reinterpret_cast<V16f*>(E_r) = E.r;
       *reinterpret_cast<V16f*>(E_g) = E.g;
       *reinterpret_cast<V16f*>(E_b) = E.b;

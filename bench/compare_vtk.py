@@ -13,6 +13,10 @@ interpolation, fixed sample distance, no shading. The error of each image is
 measured against an optivol render with a 16x finer step (the converged
 integral), as RMS and max over pixels of linear RGB.
 Prints medians of the per-frame times (VTK: frames after the first).
+With --rounds N the two renderers take turns N times (optivol's frames, then
+VTK's, each round), and the speedup reported is the median of the N rounds'
+ratios: the machine's load changes over seconds, and turns that close
+together see nearly the same load.
 
 With --shade both shade with a headlight: VTK's Phong-style shading
 (ambient 0.15, diffuse 0.8, specular 0.2, power 32) against optivol's
@@ -44,6 +48,8 @@ ap.add_argument("--sweep", action="store_true",
                 help="also time optivol at steps of 2, 4, 8, 16 and 32 half-voxels and report each error, "
                      "to compare at equal error")
 ap.add_argument("--shade", action="store_true", help="shaded renders (headlight, Blinn-Phong / VTK Phong)")
+ap.add_argument("--rounds", type=int, default=1,
+                help="alternate the two renderers this many times; report the median of the rounds' ratios")
 args = ap.parse_args()
 shade_args = ["--shading", "blinn-phong", "--kd", "0.8", "--ks", "0.2", "--shininess", "32", "--glow", "0.15"] \
     if args.shade else []
@@ -77,8 +83,6 @@ ref = read_pfm(ref_path)
 # optivol timings: one process renders `frames` frames (loading excluded) and
 # reports the median, as VTK's frames after the first below.
 ov_path = os.path.join(tmp, "ov.pfm")
-ov_stats = optivol(step * args.step_factor, ov_path, ["--repeat", str(args.frames + 1), *shade_args])
-ov = read_pfm(ov_path)
 
 # VTK
 raw = np.fromfile(os.path.join(tmp, "blobs128.raw"), dtype="<f4")
@@ -117,7 +121,12 @@ mapper.SetInputData(img)
 mapper.SetAutoAdjustSampleDistances(0)
 mapper.SetSampleDistance(step)
 mapper.SetNumberOfThreads(os.cpu_count())
-vtk_times, vimg = render_timed(mapper, prop, cam, W, H, args.frames)
+rounds = []
+for _ in range(max(1, args.rounds)):
+    ov_stats = optivol(step * args.step_factor, ov_path, ["--repeat", str(args.frames + 1), *shade_args])
+    vtk_times, vimg = render_timed(mapper, prop, cam, W, H, args.frames)
+    rounds.append((ov_stats["seconds"], statistics.median(vtk_times[1:])))
+ov = read_pfm(ov_path)
 
 
 def err(a):
@@ -141,14 +150,16 @@ res = {
     "machine_cores": os.cpu_count(),
     "shaded": args.shade,
     "optivol_step": step * args.step_factor, "vtk_step": step,
-    "optivol_seconds_median": ov_stats["seconds"],
+    "optivol_seconds_median": statistics.median(r[0] for r in rounds),
     "optivol_first_frame_seconds": ov_stats["first_seconds"],
-    "vtk_seconds_median": statistics.median(vtk_times[1:]),
+    "vtk_seconds_median": statistics.median(r[1] for r in rounds),
     "vtk_first_frame_seconds": vtk_times[0],
     "optivol_rms_error": err(ov)[0], "optivol_max_error": err(ov)[1],
     "vtk_rms_error": err(vimg)[0], "vtk_max_error": err(vimg)[1],
 }
-res["speedup_vtk_over_optivol"] = res["vtk_seconds_median"] / res["optivol_seconds_median"]
+res["speedup_vtk_over_optivol"] = statistics.median(v / o for o, v in rounds)
+if len(rounds) > 1:
+    res["rounds"] = [{"optivol_seconds": o, "vtk_seconds": v, "speedup": v / o} for o, v in rounds]
 if args.sweep:
     rows = []
     for f in (2, 4, 8, 16, 32):

@@ -159,17 +159,15 @@ int main(int argc, char** argv) {
   render->add_option(
       "--shading", shading,
       "none | lambert | phong | blinn-phong | cook-torrance | brdf-table | gooch | vicinity | isotropic | hg | "
-      "schlick | "
-      "rayleigh | "
-      "lambert-sphere (grids)");
+      "schlick | rayleigh | lambert-sphere (vicinity: grids only)");
   render->add_option("--light", lights,
                      "headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; repeat for several lights");
   render->add_option("--gradient", gradient, "central | forward | sobel | zucker-hummel | regression | bspline");
   render->add_option("--gradient-storage", gradient_storage, "auto | precomputed | on-the-fly");
   render->add_option("--lighting-tf", lighting_tf, "grids: Lum & Ma lighting transfer function file");
   render->add_option("--vicinity-radius", vicinity_radius, "shading vicinity: occluder search radius (samples)");
-  render->add_option("--silhouette", silhouette, "grids: silhouette enhancement strength k_ss");
-  render->add_option("--silhouette-exponent", silhouette_exponent, "grids: silhouette exponent k_se");
+  render->add_option("--silhouette", silhouette, "silhouette enhancement strength k_ss");
+  render->add_option("--silhouette-exponent", silhouette_exponent, "silhouette exponent k_se");
   render->add_option("--environment", environment, "lat-long PFM environment map lighting the samples");
   render->add_option("--environment-intensity", environment_intensity, "scale of the environment map");
   render->add_option("--brdf", brdf_src,

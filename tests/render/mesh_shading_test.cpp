@@ -1,6 +1,7 @@
-// Local illumination on tetrahedral meshes (issue 4 §1-2): per-cell and
-// least-squares vertex gradients against analytic gradients, and shaded
-// mesh renders against the cosine law.
+// Local illumination on tetrahedral meshes (issue 4 §1-2, §3.4): per-cell and
+// least-squares vertex gradients against analytic gradients, shaded mesh
+// renders against the cosine law, silhouettes and Gooch shading against
+// their closed forms on a linear field.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -82,6 +83,69 @@ TEST(MeshShading, LinearFieldFollowsTheCosineLaw) {
   EXPECT_THROW(r.render(tf, cam, o), Error);
   o.method = "raycast";
   o.gradient = "sobel";
+  EXPECT_THROW(r.render(tf, cam, o), Error);
+}
+
+TEST(MeshShading, SilhouettesScaleTheOpticalDepthInClosedForm) {
+  // Orthographic along z on f = (x + y + z)/3: |n.v| = 1/sqrt(3) everywhere,
+  // so silhouettes multiply tau and C by the one constant
+  // k = 1 + k_ss (1 - 1/sqrt(3))^k_se. The image must equal the unenhanced
+  // one of a TF with tau times k (C = tau c scales with it): the two
+  // integrals are the same up to float rounding of the segment lengths
+  // (1e-5 on radiances below 1).
+  const MeshRenderer r(mesh_of(4, [](float x, float y, float z) { return (x + y + z) / 3; }));
+  Camera cam = test::axis_camera();
+  cam.parallel_scale = 0.4f;
+  const float kss = 3.0f, kse = 2.0f;
+  const float k = 1.0f + kss * std::pow(1.0f - 1.0f / std::sqrt(3.0f), kse);
+  const TransferFunction tf({{0.0f, 1, 0.6f, 0.3f, 2}, {1.0f, 0.3f, 0.6f, 1, 2}}, false);
+  const TransferFunction tf_k({{0.0f, 1, 0.6f, 0.3f, 2 * k}, {1.0f, 0.3f, 0.6f, 1, 2 * k}}, false);
+  RenderOptions o = test::exact_options(12, 12);
+  o.scheme = "linear";
+  const Image want = r.render(tf_k, cam, o);
+  o.silhouette = kss;
+  o.silhouette_exponent = kse;
+  for (const char* g : {"cell", "vertex"}) {
+    o.gradient = g;
+    const Image got = r.render(tf, cam, o);
+    EXPECT_LE(test::max_abs_diff(got, want), 1e-5) << g;
+  }
+  EXPECT_GT(want.pixel(6, 6)[3], r.render(tf, cam, test::exact_options(12, 12)).pixel(6, 6)[3] + 0.05f)
+      << "the enhancement must show";
+  o.method = "projected";
+  EXPECT_THROW(r.render(tf, cam, o), Error);
+}
+
+TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
+  // Gooch's colour is C' = A C + B tau with A = glow + E (0.6 t + 0.2 (1 - t))
+  // and B = E (t y + (1 - t) b), y = (0.4, 0.4, 0), b = (0, 0, 0.4), and
+  // t = (1 + n.l)/2. With a headlight along z on f = (x + y + z)/3, n.l =
+  // 1/sqrt(3) everywhere, so each pixel must be A L + B alpha, L and alpha
+  // the unshaded pixel's radiance and opacity (int tau T = 1 - T): exact up
+  // to float rounding, 1e-5.
+  const MeshRenderer r(mesh_of(4, [](float x, float y, float z) { return (x + y + z) / 3; }));
+  Camera cam = test::axis_camera();
+  cam.parallel_scale = 0.4f;
+  const TransferFunction tf({{0.0f, 1, 0.6f, 0.3f, 2}, {1.0f, 0.3f, 0.6f, 1, 2}}, false);
+  RenderOptions o = test::exact_options(12, 12);
+  o.scheme = "linear";
+  const Image plain = r.render(tf, cam, o);
+  o.shading = "gooch";
+  o.glow = 0.1f;
+  o.lights = {"headlight:0.8"};
+  const float t = 0.5f * (1.0f + 1.0f / std::sqrt(3.0f)), E = 0.8f;
+  const Rgb A(o.glow + E * (0.6f * t + 0.2f * (1 - t)));
+  const Rgb B = (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1 - t)) * E;
+  for (const char* g : {"cell", "vertex"}) {
+    o.gradient = g;
+    const Image lit = r.render(tf, cam, o);
+    for (int y = 0; y < 12; ++y)
+      for (int x = 0; x < 12; ++x) {
+        const float* p = plain.pixel(x, y);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit.pixel(x, y)[c], A[c] * p[c] + B[c] * p[3], 1e-5f) << g;
+      }
+  }
+  o.shading = "vicinity";
   EXPECT_THROW(r.render(tf, cam, o), Error);
 }
 

@@ -338,8 +338,9 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   check_common_options(o);
   f.shading = decode_shading(o);
   f.shaded = f.shading.model != ShadingModel::None;
-  if (f.shading.model == ShadingModel::Gooch || f.shading.model == ShadingModel::Vicinity || o.silhouette > 0)
-    fail("shading", "gooch, vicinity and silhouettes are built for grids only");
+  if (f.shading.model == ShadingModel::Vicinity)
+    fail("shading", "vicinity shading is built for grids only (its occlusion volume is a grid's)");
+  f.silhouette = f.shading.silhouette > 0;
   f.vertex_gradient =
       pick<bool>(o.gradient.empty() ? "cell" : o.gradient, "gradient", {{"cell", false}, {"vertex", true}});
   if (o.tf2d || o.presence != "none" || o.gradient_storage != "auto")
@@ -376,8 +377,9 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.skip_empty = o.empty_space_skipping;
   f.projected =
       pick<bool>(o.method.empty() ? "raycast" : o.method, "method", {{"raycast", false}, {"projected", true}});
-  if (f.shaded && f.projected)
-    fail("shading", "shading on meshes is built for method raycast; projected tetrahedra composite unshaded");
+  if ((f.shaded || f.silhouette) && f.projected)
+    fail(f.shaded ? "shading" : "silhouette",
+         "shading on meshes is built for method raycast; projected tetrahedra composite unshaded");
   return f;
 }
 
@@ -465,8 +467,10 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   std::shared_ptr<const Environment> env;
   m_tables.bind(shading, options, tables, env);
   const Vec3* grad = nullptr;
-  if (f.shaded && !shading.use_phase) {
-    if (fd.per_cell) fail("shading", "shading needs a point field: a cell field is constant in each tet (no gradient)");
+  if ((f.shaded && !shading.use_phase) || f.silhouette) {
+    if (fd.per_cell)
+      fail(f.shaded ? "shading" : "silhouette",
+           "needs a point field: a cell field is constant in each tet (no gradient)");
     grad = gradients(fd.name, f.vertex_gradient).data();
   }
   const bool vertex = f.vertex_gradient;
@@ -516,17 +520,40 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           Accum a;
           OpticalCache oc;
           const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
-            if (!f.shaded) {
+            if (!f.shaded && !f.silhouette) {
               mesh_segment_iso<S>(optics, tb - ta, fa, fb, a, oc);
             } else {
-              // The segment's emission times the light its particles
-              // reflect, L(n) at the segment's midpoint: exact for cell
-              // gradients under directional lights (n and L constant).
+              // Light and silhouettes from the gradient at the segment's
+              // midpoint: exact for cell gradients under directional lights
+              // (n and L constant along the segment).
+              const Vec3 pm = ray.o + ray.d * (0.5f * (ta + tb)), view = -ray.d;
+              const Vec3 g = gradient_at(t, pm);
+              float ds = tb - ta;
+              if (f.silhouette) {
+                // Ebert & Rheingans: tau and C times k = 1 + k_ss (1 - |n.v|)^k_se.
+                // Scaling both by a constant k is the segment integrated over
+                // k ds (the optical depth and the emission along it scale alike).
+                const float gl = length(g);
+                if (gl > 0.0f) {
+                  const float c = 1.0f - std::fabs(dot(g, view)) / gl;
+                  ds *= 1.0f + shading.silhouette * std::pow(c > 0.0f ? c : 0.0f, shading.silhouette_exponent);
+                }
+              }
               Accum s;
-              mesh_segment_iso<S>(optics, tb - ta, fa, fb, s, oc);
-              const Vec3 pm = ray.o + ray.d * (0.5f * (ta + tb));
-              const Rgb L = reflected(shading, gradient_at(t, pm), pm, -ray.d);
-              a.L += s.L * L * a.T;
+              mesh_segment_iso<S>(optics, ds, fa, fb, s, oc);
+              if (shading.model == ShadingModel::Gooch) {
+                // Gooch's colour is linear in the sample's (tau, C):
+                // C' = A C + B tau. Along the segment, int C T = s.L and
+                // int tau T = 1 - s.T, so its radiance is A s.L + B (1 - s.T).
+                const Rgb A = gooch(shading, g, pm, view, Optical{0.0f, Rgb(1.0f)});
+                const Rgb B = gooch(shading, g, pm, view, Optical{1.0f, Rgb(0.0f)});
+                a.L += (A * s.L + B * (1.0f - s.T)) * a.T;
+              } else if (f.shaded) {
+                // The segment's emission times the light its particles reflect.
+                a.L += s.L * reflected(shading, g, pm, view) * a.T;
+              } else {
+                a.L += s.L * a.T;
+              }
               a.T *= s.T;
             }
             return !(a.T < thr);

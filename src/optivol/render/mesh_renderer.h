@@ -38,7 +38,7 @@ struct MeshFrame {
   // Local illumination (survey §3): the source term C becomes C L(n), the
   // normal from each tet's gradient or from least-squares vertex gradients.
   ShadingSetup shading;
-  bool shaded = false, vertex_gradient = false;
+  bool shaded = false, vertex_gradient = false, silhouette = false;
 };
 
 class MeshRenderer {

@@ -29,14 +29,14 @@ std::vector<ComponentSpec> make_components() {
              {"none", "lambert", "phong", "blinn-phong", "cook-torrance", "brdf-table", "gooch", "vicinity",
               "isotropic", "hg", "schlick", "rayleigh", "lambert-sphere"}},
            P{"silhouette", ParamType::Number, "0",
-             "grids: silhouette enhancement k_ss: opacity times 1 + k_ss (1 - |n.v|)^k_se (Ebert & Rheingans)", 0, 1e3},
+             "silhouette enhancement k_ss: opacity times 1 + k_ss (1 - |n.v|)^k_se (Ebert & Rheingans)", 0, 1e3},
            P{"lighting_tf", ParamType::PathOrObject, "(none)",
              "grids, surface models: Lum & Ma's lighting transfer function: {\"distance\": d, \"primitives\": "
              "[shapes of tf2d in the (f_low, f_high) plane of the values at +-d along the gradient, each with "
              "\"diffuse\" and \"specular\" weights]}"},
            P{"vicinity_radius", ParamType::Integer, "4",
              "grids, shading vicinity: how far (samples) a denser neighbour occludes (Stewart)", 1, 64},
-           P{"silhouette_exponent", ParamType::Number, "4", "grids: silhouette exponent k_se", 1e-6, 1e3},
+           P{"silhouette_exponent", ParamType::Number, "4", "silhouette exponent k_se", 1e-6, 1e3},
            P{"brdf", ParamType::String, "cook-torrance",
              "shading brdf-table: the tabulated BRDF: lambert, phong, blinn-phong, cook-torrance (with kd, ks, ...), "
              "hanrahan-krueger (layer of albedo kd, optical thickness layer_tau, HG g) or merl:PATH (a measured MERL "

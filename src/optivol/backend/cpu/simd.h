@@ -42,7 +42,10 @@ struct Lanes<V16f> {
   static OPTIVOL_INLINE V16f max(V16f a, V16f b) { return a > b ? a : b; }
   static OPTIVOL_INLINE V16f gather(const float* p, I i) {
 #if defined(__AVX512F__)
-    return reinterpret_cast<V16f>(_mm512_i32gather_ps(reinterpret_cast<__m512i>(i), p, 4));
+    // (The masked form with a zero source: GCC 12's unmasked one starts from
+    // an undefined register and warns -Wmaybe-uninitialized.)
+    return reinterpret_cast<V16f>(
+        _mm512_mask_i32gather_ps(_mm512_setzero_ps(), __mmask16(0xffff), reinterpret_cast<__m512i>(i), p, 4));
 #else
     V16f r;
     for (int l = 0; l < 16; ++l) r[l] = p[i[l]];
@@ -58,7 +61,8 @@ struct Lanes<V16f> {
   }
   static OPTIVOL_INLINE I gather_i(const int32_t* p, I i) {
 #if defined(__AVX512F__)
-    return reinterpret_cast<I>(_mm512_i32gather_epi32(reinterpret_cast<__m512i>(i), p, 4));
+    return reinterpret_cast<I>(
+        _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff), reinterpret_cast<__m512i>(i), p, 4));
 #else
     I r;
     for (int l = 0; l < 16; ++l) r[l] = p[i[l]];

@@ -18,6 +18,26 @@ std::shared_ptr<TetMesh> mesh_of(int n, const std::function<float(float, float, 
   return tetrahedralize(*test::unit_volume(n + 1, f), GridSplit::Kuhn6, "f");
 }
 
+// The shading tests' scene: f = (x + y + z)/3 on a 4^3-cell Kuhn mesh, seen
+// orthographically along +z (every normal at 1/sqrt(3) to the view), 12x12
+// pixels, `linear`, and a two-point TF (tau 2 per unit, scaled by tau_scale).
+struct LinearScene {
+  MeshRenderer r{mesh_of(4, [](float x, float y, float z) { return (x + y + z) / 3; })};
+  Camera cam = [] {
+    Camera c = test::axis_camera();
+    c.parallel_scale = 0.4f;
+    return c;
+  }();
+  static TransferFunction tf(float tau_scale = 1) {
+    return TransferFunction({{0.0f, 1, 0.6f, 0.3f, 2 * tau_scale}, {1.0f, 0.3f, 0.6f, 1, 2 * tau_scale}}, false);
+  }
+  static RenderOptions options() {
+    RenderOptions o = test::exact_options(12, 12);
+    o.scheme = "linear";
+    return o;
+  }
+};
+
 TEST(MeshGradient, CellAndVertexGradientsAreExactForLinearFieldsAndConverge) {
   // A linear field is its own linear interpolant: each tet's gradient is
   // exact, and the least-squares fit at every vertex (edges of a linear field
@@ -59,12 +79,11 @@ TEST(MeshShading, LinearFieldFollowsTheCosineLaw) {
   // (1,1,1)/sqrt(3), so Lambert (kd 1, glow 0) gives the unshaded image
   // times 1/sqrt(3) exactly (cell gradients exact; vertex gradients too, the
   // field being linear); a light from behind every surface gives black.
-  const MeshRenderer r(mesh_of(4, [](float x, float y, float z) { return (x + y + z) / 3; }));
-  const TransferFunction tf({{0.0f, 1, 0.6f, 0.3f, 2}, {1.0f, 0.3f, 0.6f, 1, 2}}, false);
-  Camera cam = test::axis_camera();
-  cam.parallel_scale = 0.4f;
-  RenderOptions o = test::exact_options(12, 12);
-  o.scheme = "linear";
+  const LinearScene sc;
+  const MeshRenderer& r = sc.r;
+  const Camera& cam = sc.cam;
+  const TransferFunction tf = LinearScene::tf();
+  RenderOptions o = LinearScene::options();
   const Image plain = r.render(tf, cam, o);
   o.shading = "lambert";
   o.kd = 1;
@@ -93,15 +112,13 @@ TEST(MeshShading, SilhouettesScaleTheOpticalDepthInClosedForm) {
   // one of a TF with tau times k (C = tau c scales with it): the two
   // integrals are the same up to float rounding of the segment lengths
   // (1e-5 on radiances below 1).
-  const MeshRenderer r(mesh_of(4, [](float x, float y, float z) { return (x + y + z) / 3; }));
-  Camera cam = test::axis_camera();
-  cam.parallel_scale = 0.4f;
+  const LinearScene sc;
+  const MeshRenderer& r = sc.r;
+  const Camera& cam = sc.cam;
   const float kss = 3.0f, kse = 2.0f;
   const float k = 1.0f + kss * std::pow(1.0f - 1.0f / std::sqrt(3.0f), kse);
-  const TransferFunction tf({{0.0f, 1, 0.6f, 0.3f, 2}, {1.0f, 0.3f, 0.6f, 1, 2}}, false);
-  const TransferFunction tf_k({{0.0f, 1, 0.6f, 0.3f, 2 * k}, {1.0f, 0.3f, 0.6f, 1, 2 * k}}, false);
-  RenderOptions o = test::exact_options(12, 12);
-  o.scheme = "linear";
+  const TransferFunction tf = LinearScene::tf(), tf_k = LinearScene::tf(k);
+  RenderOptions o = LinearScene::options();
   const Image want = r.render(tf_k, cam, o);
   o.silhouette = kss;
   o.silhouette_exponent = kse;
@@ -110,7 +127,7 @@ TEST(MeshShading, SilhouettesScaleTheOpticalDepthInClosedForm) {
     const Image got = r.render(tf, cam, o);
     EXPECT_LE(test::max_abs_diff(got, want), 1e-5) << g;
   }
-  EXPECT_GT(want.pixel(6, 6)[3], r.render(tf, cam, test::exact_options(12, 12)).pixel(6, 6)[3] + 0.05f)
+  EXPECT_GT(want.pixel(6, 6)[3], r.render(tf, cam, LinearScene::options()).pixel(6, 6)[3] + 0.05f)
       << "the enhancement must show";
   o.method = "projected";
   EXPECT_THROW(r.render(tf, cam, o), Error);
@@ -123,12 +140,11 @@ TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
   // 1/sqrt(3) everywhere, so each pixel must be A L + B alpha, L and alpha
   // the unshaded pixel's radiance and opacity (int tau T = 1 - T): exact up
   // to float rounding, 1e-5.
-  const MeshRenderer r(mesh_of(4, [](float x, float y, float z) { return (x + y + z) / 3; }));
-  Camera cam = test::axis_camera();
-  cam.parallel_scale = 0.4f;
-  const TransferFunction tf({{0.0f, 1, 0.6f, 0.3f, 2}, {1.0f, 0.3f, 0.6f, 1, 2}}, false);
-  RenderOptions o = test::exact_options(12, 12);
-  o.scheme = "linear";
+  const LinearScene sc;
+  const MeshRenderer& r = sc.r;
+  const Camera& cam = sc.cam;
+  const TransferFunction tf = LinearScene::tf();
+  RenderOptions o = LinearScene::options();
   const Image plain = r.render(tf, cam, o);
   o.shading = "gooch";
   o.glow = 0.1f;

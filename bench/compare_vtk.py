@@ -80,8 +80,6 @@ ref_path = os.path.join(tmp, "ref.pfm")
 optivol(step / 16, ref_path, ["--ert", "0", "--no-jitter", *shade_args])
 ref = read_pfm(ref_path)
 
-# optivol timings: one process renders `frames` frames (loading excluded) and
-# reports the median, as VTK's frames after the first below.
 ov_path = os.path.join(tmp, "ov.pfm")
 
 # VTK
@@ -121,6 +119,9 @@ mapper.SetInputData(img)
 mapper.SetAutoAdjustSampleDistances(0)
 mapper.SetSampleDistance(step)
 mapper.SetNumberOfThreads(os.cpu_count())
+# Each round: optivol in one process renders `frames` frames (loading
+# excluded) and reports their median; then VTK's median of its frames after
+# the first.
 rounds = []
 for _ in range(max(1, args.rounds)):
     ov_stats = optivol(step * args.step_factor, ov_path, ["--repeat", str(args.frames + 1), *shade_args])

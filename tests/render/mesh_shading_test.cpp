@@ -36,6 +36,7 @@ struct LinearScene {
     o.scheme = "linear";
     return o;
   }
+  Image render(const TransferFunction& t, const RenderOptions& o) const { return r.render(t, cam, o); }
 };
 
 TEST(MeshGradient, CellAndVertexGradientsAreExactForLinearFieldsAndConverge) {
@@ -80,29 +81,27 @@ TEST(MeshShading, LinearFieldFollowsTheCosineLaw) {
   // times 1/sqrt(3) exactly (cell gradients exact; vertex gradients too, the
   // field being linear); a light from behind every surface gives black.
   const LinearScene sc;
-  const MeshRenderer& r = sc.r;
-  const Camera& cam = sc.cam;
   const TransferFunction tf = LinearScene::tf();
   RenderOptions o = LinearScene::options();
-  const Image plain = r.render(tf, cam, o);
+  const Image plain = sc.render(tf, o);
   o.shading = "lambert";
   o.kd = 1;
   o.ks = 0;
   o.glow = 0;
   for (const char* g : {"cell", "vertex"}) {
     o.gradient = g;
-    const Image lit = r.render(tf, cam, o);
+    const Image lit = sc.render(tf, o);
     for (int y = 0; y < 12; ++y)
       for (int x = 0; x < 12; ++x)
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit.pixel(x, y)[c], plain.pixel(x, y)[c] / std::sqrt(3.0f), 1e-5f) << g;
   }
   o.lights = {"directional:0,0,-1"};  // travelling toward the eye: behind every surface
-  EXPECT_LT(r.render(tf, cam, o).pixel(6, 6)[0], 1e-7f);
+  EXPECT_LT(sc.render(tf, o).pixel(6, 6)[0], 1e-7f);
   o.method = "projected";
-  EXPECT_THROW(r.render(tf, cam, o), Error);
+  EXPECT_THROW(sc.render(tf, o), Error);
   o.method = "raycast";
   o.gradient = "sobel";
-  EXPECT_THROW(r.render(tf, cam, o), Error);
+  EXPECT_THROW(sc.render(tf, o), Error);
 }
 
 TEST(MeshShading, SilhouettesScaleTheOpticalDepthInClosedForm) {
@@ -113,24 +112,22 @@ TEST(MeshShading, SilhouettesScaleTheOpticalDepthInClosedForm) {
   // integrals are the same up to float rounding of the segment lengths
   // (1e-5 on radiances below 1).
   const LinearScene sc;
-  const MeshRenderer& r = sc.r;
-  const Camera& cam = sc.cam;
   const float kss = 3.0f, kse = 2.0f;
   const float k = 1.0f + kss * std::pow(1.0f - 1.0f / std::sqrt(3.0f), kse);
   const TransferFunction tf = LinearScene::tf(), tf_k = LinearScene::tf(k);
   RenderOptions o = LinearScene::options();
-  const Image want = r.render(tf_k, cam, o);
+  const Image want = sc.render(tf_k, o);
   o.silhouette = kss;
   o.silhouette_exponent = kse;
   for (const char* g : {"cell", "vertex"}) {
     o.gradient = g;
-    const Image got = r.render(tf, cam, o);
+    const Image got = sc.render(tf, o);
     EXPECT_LE(test::max_abs_diff(got, want), 1e-5) << g;
   }
-  EXPECT_GT(want.pixel(6, 6)[3], r.render(tf, cam, LinearScene::options()).pixel(6, 6)[3] + 0.05f)
+  EXPECT_GT(want.pixel(6, 6)[3], sc.render(tf, LinearScene::options()).pixel(6, 6)[3] + 0.05f)
       << "the enhancement must show";
   o.method = "projected";
-  EXPECT_THROW(r.render(tf, cam, o), Error);
+  EXPECT_THROW(sc.render(tf, o), Error);
 }
 
 TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
@@ -141,11 +138,9 @@ TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
   // the unshaded pixel's radiance and opacity (int tau T = 1 - T): exact up
   // to float rounding, 1e-5.
   const LinearScene sc;
-  const MeshRenderer& r = sc.r;
-  const Camera& cam = sc.cam;
   const TransferFunction tf = LinearScene::tf();
   RenderOptions o = LinearScene::options();
-  const Image plain = r.render(tf, cam, o);
+  const Image plain = sc.render(tf, o);
   o.shading = "gooch";
   o.glow = 0.1f;
   o.lights = {"headlight:0.8"};
@@ -154,7 +149,7 @@ TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
   const Rgb B = (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1 - t)) * E;
   for (const char* g : {"cell", "vertex"}) {
     o.gradient = g;
-    const Image lit = r.render(tf, cam, o);
+    const Image lit = sc.render(tf, o);
     for (int y = 0; y < 12; ++y)
       for (int x = 0; x < 12; ++x) {
         const float* p = plain.pixel(x, y);
@@ -162,7 +157,7 @@ TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
       }
   }
   o.shading = "vicinity";
-  EXPECT_THROW(r.render(tf, cam, o), Error);
+  EXPECT_THROW(sc.render(tf, o), Error);
 }
 
 }  // namespace

@@ -71,20 +71,36 @@ float vicinity_at(const GridView<T>& g, int i, int j, int k, int radius) {
 //   C' = glow C + sum_i E_i (t (tau y + beta C) + (1 - t) (tau b + alpha C)),
 // y = (0.4, 0.4, 0) yellow, b = (0, 0, 0.4) blue, alpha = 0.2, beta = 0.6
 // (their constants), C = tau c the unlit source term. A sample without a
-// gradient keeps its glow.
-OPTIVOL_HD inline Rgb gooch(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, const Optical& o) {
-  Rgb out = o.C * s.glow;
+// gradient keeps its glow. C' is linear in (tau, C): C' = A C + B tau, and
+// gooch_terms gives A and B (meshes integrate each term over a segment).
+OPTIVOL_HD inline void gooch_terms(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, Rgb& A, Rgb& B) {
+  A = Rgb(s.glow);
+  B = Rgb(0.0f);
   const float gl = length(grad);
-  if (!(gl > 0.0f)) return out;
+  if (!(gl > 0.0f)) return;
   Vec3 n = grad / (-gl);
   if (dot(n, view) < 0.0f) n = -n;
-  const Rgb warm = Rgb(0.4f, 0.4f, 0.0f) * o.tau + o.C * 0.6f, cool = Rgb(0.0f, 0.0f, 0.4f) * o.tau + o.C * 0.2f;
   for (int32_t i = 0; i < s.lights.n; ++i) {
     const Light& li = s.lights.light[i];
     const float t = 0.5f * (1.0f + dot(n, li.to_light(p, view)));
-    out += li.intensity * (warm * t + cool * (1.0f - t));
+    A += li.intensity * (0.6f * t + 0.2f * (1.0f - t));
+    B += li.intensity * (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1.0f - t));
   }
-  return out;
+}
+
+OPTIVOL_HD inline Rgb gooch(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, const Optical& o) {
+  Rgb A, B;
+  gooch_terms(s, grad, p, view, A, B);
+  return A * o.C + B * o.tau;
+}
+
+// Silhouette enhancement (Ebert & Rheingans 2000): tau and C times
+// 1 + k_ss (1 - |n . v|)^k_se, more opacity where the surface is seen edge-on
+// (1 when off or without a gradient); gl = |grad|.
+OPTIVOL_HD inline float silhouette_factor(const ShadingSetup& s, Vec3 grad, float gl, Vec3 view) {
+  if (!(s.silhouette > 0.0f && gl > 0.0f)) return 1.0f;
+  const float c = 1.0f - std::fabs(dot(grad, view)) / gl;
+  return 1.0f + s.silhouette * std::pow(c > 0.0f ? c : 0.0f, s.silhouette_exponent);
 }
 
 OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view) {
@@ -265,12 +281,7 @@ struct ShadedClassifier {
       p = presence(f, gl);
     }
     float k = presence.opacity ? p : 1.0f;
-    if (shading.silhouette > 0.0f && gl > 0.0f) {
-      // Silhouette enhancement (Ebert & Rheingans 2000): more opacity where
-      // the surface is seen edge-on, 1 + k_ss (1 - |n . v|)^k_se.
-      const float c = 1.0f - std::fabs(dot(g, view)) / gl;
-      k *= 1.0f + shading.silhouette * std::pow(c > 0.0f ? c : 0.0f, shading.silhouette_exponent);
-    }
+    k *= silhouette_factor(shading, g, gl, view);
     if (scales_tau) {
       o.tau *= k;
       o.C = o.C * k;

@@ -528,25 +528,17 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
               // (n and L constant along the segment).
               const Vec3 pm = ray.o + ray.d * (0.5f * (ta + tb)), view = -ray.d;
               const Vec3 g = gradient_at(t, pm);
-              float ds = tb - ta;
-              if (f.silhouette) {
-                // Ebert & Rheingans: tau and C times k = 1 + k_ss (1 - |n.v|)^k_se.
-                // Scaling both by a constant k is the segment integrated over
-                // k ds (the optical depth and the emission along it scale alike).
-                const float gl = length(g);
-                if (gl > 0.0f) {
-                  const float c = 1.0f - std::fabs(dot(g, view)) / gl;
-                  ds *= 1.0f + shading.silhouette * std::pow(c > 0.0f ? c : 0.0f, shading.silhouette_exponent);
-                }
-              }
+              // Silhouettes scale tau and C by one k: the segment integrated
+              // over k ds (the optical depth and the emission scale alike).
+              const float ds = (tb - ta) * (f.silhouette ? silhouette_factor(shading, g, length(g), view) : 1.0f);
               Accum s;
               mesh_segment_iso<S>(optics, ds, fa, fb, s, oc);
               if (shading.model == ShadingModel::Gooch) {
-                // Gooch's colour is linear in the sample's (tau, C):
-                // C' = A C + B tau. Along the segment, int C T = s.L and
-                // int tau T = 1 - s.T, so its radiance is A s.L + B (1 - s.T).
-                const Rgb A = gooch(shading, g, pm, view, Optical{0.0f, Rgb(1.0f)});
-                const Rgb B = gooch(shading, g, pm, view, Optical{1.0f, Rgb(0.0f)});
+                // Gooch's colour is C' = A C + B tau. Along the segment,
+                // int C T = s.L and int tau T = 1 - s.T, so its radiance is
+                // A s.L + B (1 - s.T).
+                Rgb A, B;
+                gooch_terms(shading, g, pm, view, A, B);
                 a.L += (A * s.L + B * (1.0f - s.T)) * a.T;
               } else if (f.shaded) {
                 // The segment's emission times the light its particles reflect.

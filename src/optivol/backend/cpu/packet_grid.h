@@ -47,9 +47,27 @@ OPTIVOL_INLINE CellLanes cell_lanes(int32_t nx, int32_t ny, int32_t nz, V16f ux,
   return c;
 }
 
+#if defined(__AVX512F__)
+// One 128-bit load(l) for each of lanes first..first+3, as one register.
+template <class Load>
+OPTIVOL_INLINE __m512i four_lanes(Load&& load, int first) {
+  __m512i z = _mm512_castsi128_si512(load(first));
+  z = _mm512_inserti32x4(z, load(first + 1), 1);
+  z = _mm512_inserti32x4(z, load(first + 2), 2);
+  return _mm512_inserti32x4(z, load(first + 3), 3);
+}
+// Lanes 0-7 of a then 0-7 of b (join_lo), or lanes 8-15 of each (join_hi).
+OPTIVOL_INLINE __m512 join_lo(__m512 a, __m512 b) {
+  return _mm512_permutex2var_ps(a, _mm512_set_epi32(23, 22, 21, 20, 19, 18, 17, 16, 7, 6, 5, 4, 3, 2, 1, 0), b);
+}
+OPTIVOL_INLINE __m512 join_hi(__m512 a, __m512 b) {
+  return _mm512_permutex2var_ps(a, _mm512_set_epi32(31, 30, 29, 28, 27, 26, 25, 24, 15, 14, 13, 12, 11, 10, 9, 8), b);
+}
+#endif
+
 // Trilinear interpolation of the grid's samples p (nx by ny slices) at the
 // cells c, in GridView::trilinear's order of operations. Lanes off in `m`
-// read nothing and give 0.
+// give 0.
 OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, const CellLanes& c, V16i m) {
   const int32_t sy = nx, sz = nx * ny;
   V16f c000, c100, c010, c110, c001, c101, c011, c111;
@@ -62,24 +80,16 @@ OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, co
   alignas(64) int32_t bi[16];
   _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
   const __m512i pick4 = _mm512_set_epi32(29, 25, 21, 17, 13, 9, 5, 1, 28, 24, 20, 16, 12, 8, 4, 0);
-  const __m512i lo = _mm512_set_epi32(23, 22, 21, 20, 19, 18, 17, 16, 7, 6, 5, 4, 3, 2, 1, 0);
-  const __m512i hi = _mm512_set_epi32(31, 30, 29, 28, 27, 26, 25, 24, 15, 14, 13, 12, 11, 10, 9, 8);
   auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
     auto load = [&](int l) {
       return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + (size_t(bi[l]) + size_t(o))));
     };
     __m512 q[4];
-    for (int r = 0; r < 4; ++r) {
-      __m512i z = _mm512_castsi128_si512(load(4 * r));
-      z = _mm512_inserti32x4(z, load(4 * r + 1), 1);
-      z = _mm512_inserti32x4(z, load(4 * r + 2), 2);
-      z = _mm512_inserti32x4(z, load(4 * r + 3), 3);
-      q[r] = _mm512_castsi512_ps(z);
-    }
+    for (int r = 0; r < 4; ++r) q[r] = _mm512_castsi512_ps(four_lanes(load, 4 * r));
     // Corner o of lanes 0-7, then corner o + 1 of lanes 0-7; the same for 8-15.
     const __m512 t01 = _mm512_permutex2var_ps(q[0], pick4, q[1]), t23 = _mm512_permutex2var_ps(q[2], pick4, q[3]);
-    x0 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(t01, lo, t23));
-    x1 = reinterpret_cast<V16f>(_mm512_permutex2var_ps(t01, hi, t23));
+    x0 = reinterpret_cast<V16f>(join_lo(t01, t23));
+    x1 = reinterpret_cast<V16f>(join_hi(t01, t23));
   };
   pair(0, c000, c100);
   pair(sy, c010, c110);
@@ -93,11 +103,7 @@ OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, co
   const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
   const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
   const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
-#if defined(__AVX512F__)
   return m ? c0 + c.fz * (c1 - c0) : PL::splat(0.0f);
-#else
-  return c0 + c.fz * (c1 - c0);
-#endif
 }
 
 // Trilinear reconstruction on 16 lanes.
@@ -129,10 +135,7 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
       return _mm_loadu_si128(reinterpret_cast<const __m128i*>(data + 4 * (size_t(bi[l]) + size_t(o))));
     };
     for (int r = 0; r < 4; ++r) {
-      __m512i z = _mm512_castsi128_si512(load(4 * r));
-      z = _mm512_inserti32x4(z, load(4 * r + 1), 1);
-      z = _mm512_inserti32x4(z, load(4 * r + 2), 2);
-      z = _mm512_inserti32x4(z, load(4 * r + 3), 3);
+      const __m512i z = four_lanes(load, 4 * r);
       // Lanes 4r, 4r+1 as (corner o, corner o+1) each, then 4r+2, 4r+3.
       const __m512 a = _mm512_cvtph_ps(_mm512_castsi512_si256(z));
       const __m512 d = _mm512_cvtph_ps(_mm512_extracti64x4_epi64(z, 1));
@@ -176,14 +179,12 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
   const __m512 xy23 = _mm512_permutex2var_ps(r.v[2], pick_xy, r.v[3]);
   const __m512 z01 = _mm512_permutex2var_ps(r.v[0], pick_z, r.v[1]);
   const __m512 z23 = _mm512_permutex2var_ps(r.v[2], pick_z, r.v[3]);
-  const __m512i lo = _mm512_set_epi32(23, 22, 21, 20, 19, 18, 17, 16, 7, 6, 5, 4, 3, 2, 1, 0);
-  const __m512i hi = _mm512_set_epi32(31, 30, 29, 28, 27, 26, 25, 24, 15, 14, 13, 12, 11, 10, 9, 8);
   // Lanes off in m read their (valid, clamped) cells like the others, and are
   // cleared here.
   const V16f zero = PL::splat(0.0f);
-  gx = m ? reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, lo, xy23)) * scale : zero;
-  gy = m ? reinterpret_cast<V16f>(_mm512_permutex2var_ps(xy01, hi, xy23)) * scale : zero;
-  gz = m ? reinterpret_cast<V16f>(_mm512_permutex2var_ps(z01, lo, z23)) * scale : zero;
+  gx = m ? reinterpret_cast<V16f>(join_lo(xy01, xy23)) * scale : zero;
+  gy = m ? reinterpret_cast<V16f>(join_hi(xy01, xy23)) * scale : zero;
+  gz = m ? reinterpret_cast<V16f>(join_lo(z01, z23)) * scale : zero;
 #else
   for (int l = 0; l < PL::width; ++l) {
     const Vec3 g = m[l] ? v.at_cell(size_t(c.b[l]), c.fx[l], c.fy[l], c.fz[l]) : Vec3();
@@ -280,6 +281,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     a.L.x += PL::sum(L_r);
     a.L.y += PL::sum(L_g);
     a.L.z += PL::sum(L_b);
+    L_r = L_g = L_b = PL::splat(0.0f);  // (the ray may go on after the serial path)
   };
   for (int64_t k = ka; k <= kb; k += W) {
     const int n = kb - k + 1 < W ? int(kb - k + 1) : W;
@@ -333,7 +335,6 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
       // This packet ends the ray: composite serially to stop at the exact
       // segment where T falls below the threshold, as emission_absorption does.
       flush();
-      L_r = L_g = L_b = PL::splat(0.0f);  // (the ray may go on, if rounding kept T above the threshold)
       *reinterpret_cast<V16f*>(E_r) = E.r;
       *reinterpret_cast<V16f*>(E_g) = E.g;
       *reinterpret_cast<V16f*>(E_b) = E.b;

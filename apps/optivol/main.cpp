@@ -159,12 +159,12 @@ int main(int argc, char** argv) {
   render->add_option(
       "--shading", shading,
       "none | lambert | phong | blinn-phong | cook-torrance | brdf-table | gooch | vicinity | isotropic | hg | "
-      "schlick | rayleigh | lambert-sphere (vicinity: grids only)");
+      "schlick | rayleigh | lambert-sphere");
   render->add_option("--light", lights,
                      "headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; repeat for several lights");
   render->add_option("--gradient", gradient, "central | forward | sobel | zucker-hummel | regression | bspline");
   render->add_option("--gradient-storage", gradient_storage, "auto | precomputed | on-the-fly");
-  render->add_option("--lighting-tf", lighting_tf, "grids: Lum & Ma lighting transfer function file");
+  render->add_option("--lighting-tf", lighting_tf, "Lum & Ma lighting transfer function file");
   render->add_option("--vicinity-radius", vicinity_radius, "shading vicinity: occluder search radius (samples)");
   render->add_option("--silhouette", silhouette, "silhouette enhancement strength k_ss");
   render->add_option("--silhouette-exponent", silhouette_exponent, "silhouette exponent k_se");
@@ -176,7 +176,7 @@ int main(int argc, char** argv) {
   render->add_option("--brdf-samples", brdf_samples, "brdf-table: theta samples (4x in phi)");
   render->add_option("--layer-tau", layer_tau, "hanrahan-krueger: optical thickness of the layer");
   render->add_option("--kt", kt, "btdf lambert: diffuse transmittance");
-  render->add_option("--tf2d", tf2d, "grids: 2D transfer function file (value x gradient magnitude)");
+  render->add_option("--tf2d", tf2d, "2D transfer function file (value x gradient magnitude)");
   render->add_option("--presence", presence, "surface presence: none | iso | boundary (Levoy) | contour (Kraus)");
   render->add_option("--presence-value", presence_value, "presence iso: the isovalue");
   render->add_option("--presence-width", presence_width, "presence iso: shell half-thickness (world units)");

@@ -125,9 +125,10 @@ const std::string kDiskTf = std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-t
 TEST(Cli, RendersMeshesWithBothMethodsAndTheirOptions) {
   // disk_out_ref.ex2 through the same CLI as grids: field, schemes, method.
   const std::string vol = optivol::test::data_dir() + "/disk_out_ref.ex2";
-  for (const char* extra :
-       {"--scheme linear", "--scheme preintegrated --preint-size 32", "--scheme gauss --gauss-points 3",
-        "--method projected", "--iso 600,800 --iso-opacity 0.4"}) {
+  for (const char* extra : {"--scheme linear", "--scheme preintegrated --preint-size 32",
+                            "--scheme gauss --gauss-points 3", "--method projected", "--iso 600,800 --iso-opacity 0.4",
+                            "--shading blinn-phong --presence boundary --gradient vertex",
+                            "--shading vicinity --vicinity-radius 2", "--shading lambert --method projected"}) {
     const std::string out = tmp("cli_mesh.pfm");
     std::remove(out.c_str());
     const Result r = run("render --volume " + vol + " --field Temp --tf " + kDiskTf + " --size 24x24 --stats --quiet " +
@@ -148,7 +149,8 @@ TEST(Cli, MeshErrorsNameTheProblemAndWriteNothing) {
   for (const Case& c :
        {Case{"--field Pressure", "no field 'Pressure' (fields: Temp"},
         Case{"--scheme taylor", "unknown scheme 'taylor'"}, Case{"--classify pre", "'classify' applies to grids only"},
-        Case{"--method splat", "'splat' is not one of raycast, projected"}}) {
+        Case{"--method splat", "'splat' is not one of raycast, projected"},
+        Case{"--presence iso --scheme linear", "meshes sample it with scheme gauss, riemann, exact or constant"}}) {
     const Result r =
         run("render --volume " + vol + " --tf " + kDiskTf + " --size 8x8 --quiet " + c.args + " -o " + out);
     EXPECT_EQ(r.code, 1) << c.args << "\n" << r.out;

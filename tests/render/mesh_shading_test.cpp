@@ -95,11 +95,13 @@ TEST(MeshShading, LinearFieldFollowsTheCosineLaw) {
       for (int x = 0; x < 12; ++x)
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit.pixel(x, y)[c], plain.pixel(x, y)[c] / std::sqrt(3.0f), 1e-5f) << g;
   }
+  // Projected tetrahedra shade each fragment's segment the same way: the
+  // images agree to the rasterizer's float rounding (1e-4, as unshaded).
+  RenderOptions p = o;
+  p.method = "projected";
+  EXPECT_LE(test::max_abs_diff(sc.render(tf, p), sc.render(tf, o)), 1e-4);
   o.lights = {"directional:0,0,-1"};  // travelling toward the eye: behind every surface
   EXPECT_LT(sc.render(tf, o).pixel(6, 6)[0], 1e-7f);
-  o.method = "projected";
-  EXPECT_THROW(sc.render(tf, o), Error);
-  o.method = "raycast";
   o.gradient = "sobel";
   EXPECT_THROW(sc.render(tf, o), Error);
 }
@@ -127,7 +129,7 @@ TEST(MeshShading, SilhouettesScaleTheOpticalDepthInClosedForm) {
   EXPECT_GT(want.pixel(6, 6)[3], sc.render(tf, LinearScene::options()).pixel(6, 6)[3] + 0.05f)
       << "the enhancement must show";
   o.method = "projected";
-  EXPECT_THROW(sc.render(tf, o), Error);
+  EXPECT_LE(test::max_abs_diff(sc.render(tf, o), want), 1e-4) << "projected tetrahedra";
 }
 
 TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
@@ -156,8 +158,11 @@ TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
         for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit.pixel(x, y)[c], A[c] * p[c] + B[c] * p[3], 1e-5f) << g;
       }
   }
-  o.shading = "vicinity";
-  EXPECT_THROW(sc.render(tf, o), Error);
+  o.method = "projected";
+  o.gradient = "vertex";
+  const Image pt = sc.render(tf, o);
+  o.method = "raycast";
+  EXPECT_LE(test::max_abs_diff(pt, sc.render(tf, o)), 1e-4) << "projected tetrahedra";
 }
 
 }  // namespace

@@ -214,23 +214,22 @@ struct Presence {
   }
 };
 
-// A classifier (optics/classify.h) for everything that needs the gradient:
-// a 2D transfer function in (value, |gradient|) replacing the base's TF,
-// surface presence, and the shaded source term. Bound to a ray's eye
-// direction per ray (trace_grid_ray calls bind).
-template <class Base>
-struct ShadedClassifier {
-  Base base;
-  GradientSource grad;
+// Everything after a sample's base classification that reads the gradient,
+// shared by grids and meshes: a 2D transfer function in (value, |gradient|)
+// replacing the base TF, surface presence, silhouettes and the shaded source
+// term. The field-specific reads come from a probe, called only when needed:
+//   gradient()          the world-unit gradient at the sample;
+//   position()          the sample's world point;
+//   contour()           Kraus' presence from the values half a step before
+//                       and after the sample along the ray;
+//   vicinity()          Stewart's unoccluded fraction at the sample;
+//   across(g, gl, d, fa, fb)  the values at +-d along the gradient.
+struct SurfaceTerms {
   ShadingSetup shading;
-  Vec3 origin, spacing;  // voxel -> world
-  Vec3 view{0, 0, 1};    // unit, toward the eye
-  bool lit = true;       // shading.model != None
+  bool lit = true;  // shading.model != None
   bool use_tf2d = false;
   TransferFunction2DView tf2d;
   Presence presence;
-  // ShadingModel::Vicinity: the unoccluded fraction at the grid points.
-  GridView<float> vicinity;
   // Lum & Ma's lighting transfer function (gradient-aligned sampling): the
   // values at +-distance along the gradient pick diffuse and specular
   // weights w from the (f_low, f_high) plane; outside every primitive (and
@@ -239,6 +238,73 @@ struct ShadedClassifier {
   bool use_ltf = false;
   TransferFunction2DView ltf;
   float ltf_distance = 1;
+
+  // o: the base TF's optical properties at value f; view: unit, toward the
+  // eye. With light false only tau is final (the optical depth's nodes).
+  template <class Probe>
+  OPTIVOL_HD OPTIVOL_INLINE void apply(float f, Optical& o, Vec3 view, const Probe& probe, bool light = true) const {
+    const bool scales_tau = presence.opacity || shading.silhouette > 0.0f;
+    const bool need_grad = use_tf2d || presence.kind != PresenceKind::None || shading.silhouette > 0.0f ||
+                           (lit && !shading.use_phase && shading.model != ShadingModel::Vicinity);
+    Vec3 g;
+    if (use_tf2d) {
+      g = probe.gradient();
+      o = tf2d(f, length(g));
+    }
+    const bool dark = o.C.x == 0.0f && o.C.y == 0.0f && o.C.z == 0.0f;
+    if (dark && (!scales_tau || o.tau == 0.0f)) return;
+    if (!light && !scales_tau) return;
+    if (need_grad && !use_tf2d) g = probe.gradient();
+    const float gl = length(g);
+    const float p = presence.kind == PresenceKind::Contour ? probe.contour() : presence(f, gl);
+    float k = presence.opacity ? p : 1.0f;
+    k *= silhouette_factor(shading, g, gl, view);
+    if (scales_tau) {
+      o.tau *= k;
+      o.C = o.C * k;
+    }
+    if (!light || !lit || dark) return;
+    if (shading.model == ShadingModel::Vicinity) {
+      // Stewart's vicinity shading: uniform diffuse light of intensity 1
+      // reaching the sample from its unoccluded directions.
+      const float L = shading.glow + shading.brdf.kd * probe.vicinity();
+      o.C = o.C * ((1.0f - p) + L * p);
+      return;
+    }
+    const Vec3 x = probe.position();
+    if (shading.model == ShadingModel::Gooch) {
+      o.C = o.C * (1.0f - p) + gooch(shading, g, x, view, o) * p;
+      return;
+    }
+    if (use_ltf && gl > 0.0f) {
+      float fa, fb;
+      probe.across(g, gl, ltf_distance, fa, fb);
+      const Optical w = ltf(fa < fb ? fa : fb, fa < fb ? fb : fa);
+      const float rest = 1.0f - (w.tau < 1.0f ? w.tau : 1.0f);
+      ShadingSetup s = shading;
+      s.brdf.kd *= w.C.x + rest;
+      s.brdf.ks *= w.C.y + rest;
+      const Rgb L = reflected(s, g, x, view);
+      o.C = o.C * (Rgb(1.0f - p) + L * p);
+      return;
+    }
+    const Rgb L = reflected(shading, g, x, view);
+    o.C = o.C * (Rgb(1.0f - p) + L * p);
+  }
+};
+
+// A classifier (optics/classify.h) for everything that needs the gradient:
+// the base classifier's sample followed by SurfaceTerms, probing the grid.
+// Bound to a ray's eye direction per ray (trace_grid_ray calls bind).
+template <class Base>
+struct ShadedClassifier {
+  Base base;
+  GradientSource grad;
+  SurfaceTerms terms;
+  Vec3 origin, spacing;  // voxel -> world
+  Vec3 view{0, 0, 1};    // unit, toward the eye
+  // ShadingModel::Vicinity: the unoccluded fraction at the grid points.
+  GridView<float> vicinity;
   // Presence contour: half the marching step (world units), and that half
   // step along this ray in voxel units (set by bind).
   float half_dt = 0;
@@ -256,66 +322,30 @@ struct ShadedClassifier {
     auto c = [](float a, int n) { return a < 0.0f ? 0.0f : (a > float(n - 1) ? float(n - 1) : a); };
     return Vec3(c(q.x, gg.nx), c(q.y, gg.ny), c(q.z, gg.nz));
   }
+  OPTIVOL_HD OPTIVOL_INLINE float value(Vec3 u) const {
+    float f;
+    Optical unused;
+    base.eval(inside(u), f, unused);
+    return f;
+  }
+  struct Probe {
+    const ShadedClassifier& c;
+    Vec3 u;  // voxel coordinates
+    OPTIVOL_HD OPTIVOL_INLINE Vec3 gradient() const { return c.grad.at(u); }
+    OPTIVOL_HD OPTIVOL_INLINE Vec3 position() const { return c.origin + u * c.spacing; }
+    OPTIVOL_HD OPTIVOL_INLINE float contour() const {
+      return c.terms.presence.contour(c.value(u - c.half_step), c.value(u + c.half_step));
+    }
+    OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return c.vicinity.trilinear(u); }
+    OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 g, float gl, float d, float& fa, float& fb) const {
+      const Vec3 step = g * (d / gl) * c.grad.grid.inv_spacing;  // voxel units
+      fa = c.value(u + step);
+      fb = c.value(u - step);
+    }
+  };
   OPTIVOL_HD OPTIVOL_INLINE void eval(Vec3 u, float& f, Optical& o) const {
     base.eval(u, f, o);
-    const bool scales_tau = presence.opacity || shading.silhouette > 0.0f;
-    const bool need_grad = use_tf2d || presence.kind != PresenceKind::None || shading.silhouette > 0.0f ||
-                           (lit && !shading.use_phase && shading.model != ShadingModel::Vicinity);
-    Vec3 g;
-    if (use_tf2d) {
-      g = grad.at(u);
-      o = tf2d(f, length(g));
-    }
-    const bool dark = o.C.x == 0.0f && o.C.y == 0.0f && o.C.z == 0.0f;
-    if (dark && (!scales_tau || o.tau == 0.0f)) return;
-    if (need_grad && !use_tf2d) g = grad.at(u);
-    const float gl = length(g);
-    float p;
-    if (presence.kind == PresenceKind::Contour) {
-      float fa, fb;
-      Optical unused;
-      base.eval(inside(u - half_step), fa, unused);
-      base.eval(inside(u + half_step), fb, unused);
-      p = presence.contour(fa, fb);
-    } else {
-      p = presence(f, gl);
-    }
-    float k = presence.opacity ? p : 1.0f;
-    k *= silhouette_factor(shading, g, gl, view);
-    if (scales_tau) {
-      o.tau *= k;
-      o.C = o.C * k;
-    }
-    if (!lit || dark) return;
-    const Vec3 x = origin + u * spacing;
-    if (shading.model == ShadingModel::Vicinity) {
-      // Stewart's vicinity shading: uniform diffuse light of intensity 1
-      // reaching the sample from its unoccluded directions.
-      const float L = shading.glow + shading.brdf.kd * vicinity.trilinear(u);
-      o.C = o.C * ((1.0f - p) + L * p);
-      return;
-    }
-    if (shading.model == ShadingModel::Gooch) {
-      o.C = o.C * (1.0f - p) + gooch(shading, g, x, view, o) * p;
-      return;
-    }
-    if (use_ltf && gl > 0.0f) {
-      const Vec3 d = g * (ltf_distance / gl) * grad.grid.inv_spacing;  // voxel units
-      float fa, fb;
-      Optical unused;
-      base.eval(inside(u + d), fa, unused);
-      base.eval(inside(u - d), fb, unused);
-      const Optical w = ltf(fa < fb ? fa : fb, fa < fb ? fb : fa);
-      const float rest = 1.0f - (w.tau < 1.0f ? w.tau : 1.0f);
-      ShadingSetup s = shading;
-      s.brdf.kd *= w.C.x + rest;
-      s.brdf.ks *= w.C.y + rest;
-      const Rgb L = reflected(s, g, x, view);
-      o.C = o.C * (Rgb(1.0f - p) + L * p);
-      return;
-    }
-    const Rgb L = reflected(shading, g, x, view);
-    o.C = o.C * (Rgb(1.0f - p) + L * p);
+    terms.apply(f, o, view, Probe{*this, u});
   }
 };
 

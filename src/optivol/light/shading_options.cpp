@@ -8,6 +8,34 @@
 
 namespace optivol {
 
+Presence decode_presence(const RenderOptions& o, float default_width) {
+  Presence p;
+  p.kind = pick<PresenceKind>(o.presence, "presence",
+                              {{"none", PresenceKind::None},
+                               {"iso", PresenceKind::Iso},
+                               {"boundary", PresenceKind::Boundary},
+                               {"contour", PresenceKind::Contour}});
+  if (!std::isfinite(o.presence_value)) fail("presence_value", "must be finite");
+  if (!(o.presence_width >= 0 && o.presence_width < 1e30f)) fail("presence_width", "must be >= 0 (0: the spacing)");
+  if (!(o.presence_gradient >= 0 && o.presence_gradient < 1e30f))
+    fail("presence_gradient", "must be >= 0 (0: the volume's largest gradient magnitude)");
+  p.value = o.presence_value;
+  p.width = o.presence_width > 0 ? o.presence_width : default_width;
+  p.g_ref = o.presence_gradient;  // 0: resolved per frame from the gradients
+  p.opacity = o.presence_opacity;
+  return p;
+}
+
+void check_lighting_tf(const RenderOptions& o, const ShadingSetup& s) {
+  if (!o.lighting_tf) return;
+  if (s.model == ShadingModel::None || s.use_phase || s.model == ShadingModel::Gooch ||
+      s.model == ShadingModel::Vicinity || s.model == ShadingModel::BrdfTable)
+    fail("lighting_tf", "weights kd and ks: it needs a surface model (lambert, phong, blinn-phong, cook-torrance)");
+  if (!o.isovalues.empty()) fail("lighting_tf", "not with exact isosurfaces");
+  if (!(o.lighting_tf_distance >= 0 && o.lighting_tf_distance < 1e30f))
+    fail("lighting_tf_distance", "must be >= 0 (0: the default distance)");
+}
+
 ShadingSetup decode_shading(const RenderOptions& o) {
   ShadingSetup s;
   // Surface models (on the gradient) and phase functions (§3.3).

@@ -16,6 +16,12 @@ namespace optivol {
 
 // Throws optivol::Error naming the bad option. Tables are not filled in.
 ShadingSetup decode_shading(const RenderOptions& o);
+// Surface presence; width 0 in the options becomes default_width (a grid's
+// spacing, a mesh's mean edge). g_ref stays 0 when not given (resolved per
+// frame from the largest gradient magnitude).
+Presence decode_presence(const RenderOptions& o, float default_width);
+// The lighting TF's pairing with the shading model and isosurfaces.
+void check_lighting_tf(const RenderOptions& o, const ShadingSetup& s);
 
 class ShadingCache {
  public:

@@ -80,27 +80,11 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   }
   if (f.shading.model != ShadingModel::None && f.classify != Classification::Post)
     fail("shading", "shading needs post-classification (the gradient of the scalar)");
-  f.presence.kind = pick<PresenceKind>(o.presence, "presence",
-                                       {{"none", PresenceKind::None},
-                                        {"iso", PresenceKind::Iso},
-                                        {"boundary", PresenceKind::Boundary},
-                                        {"contour", PresenceKind::Contour}});
-  if (!std::isfinite(o.presence_value)) fail("presence_value", "must be finite");
-  if (!(o.presence_width >= 0 && o.presence_width < 1e30f)) fail("presence_width", "must be >= 0 (0: the spacing)");
-  if (!(o.presence_gradient >= 0 && o.presence_gradient < 1e30f))
-    fail("presence_gradient", "must be >= 0 (0: the volume's largest gradient magnitude)");
-  f.presence.value = o.presence_value;
-  f.presence.width = o.presence_width > 0 ? o.presence_width : min_spacing;
-  f.presence.g_ref = o.presence_gradient;  // 0: resolved per frame from the gradient volume
-  f.presence.opacity = o.presence_opacity;
+  f.presence = decode_presence(o, min_spacing);
   f.tf2d = o.tf2d != nullptr;
   if ((f.tf2d || f.presence.kind != PresenceKind::None) && f.classify != Classification::Post)
     fail(f.tf2d ? "tf2d" : "presence", "needs post-classification (the gradient of the scalar)");
-  if (o.lighting_tf &&
-      (f.shading.model == ShadingModel::None || f.shading.use_phase || f.shading.model == ShadingModel::Gooch ||
-       f.shading.model == ShadingModel::Vicinity || f.shading.model == ShadingModel::BrdfTable))
-    fail("lighting_tf", "weights kd and ks: it needs a surface model (lambert, phong, blinn-phong, cook-torrance)");
-  if (o.lighting_tf && !o.isovalues.empty()) fail("lighting_tf", "not with exact isosurfaces");
+  check_lighting_tf(o, f.shading);
   if (o.vicinity_radius < 1 || o.vicinity_radius > 64) fail("vicinity_radius", "must be in [1, 64] samples");
   f.isovalues = o.isovalues;
   f.iso_opacity = o.iso_opacity;
@@ -544,24 +528,24 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
         if constexpr (I == Interpolation::Trilinear) {
           if (packet_shading) {
             job.packets = true;
-            run(PacketShadedClassifier{{post, grad, f.shading, geom.origin, geom.spacing}});
+            run(PacketShadedClassifier{{post, grad, {f.shading}, geom.origin, geom.spacing}});
             return;
           }
         }
         if (surface) {
-          ShadedClassifier<PostClassifier<float, I>> s{post, grad, f.shading, geom.origin, geom.spacing};
-          s.lit = shaded;
-          s.presence = presence;
-          s.use_tf2d = f.tf2d;
-          if (f.tf2d) s.tf2d = options.tf2d->view();
+          ShadedClassifier<PostClassifier<float, I>> s{post, grad, {f.shading}, geom.origin, geom.spacing};
+          s.terms.lit = shaded;
+          s.terms.presence = presence;
+          s.terms.use_tf2d = f.tf2d;
+          if (f.tf2d) s.terms.tf2d = options.tf2d->view();
           if (f.shading.model == ShadingModel::Vicinity) s.vicinity = vicinity(options.vicinity_radius);
           s.half_dt = 0.5f * f.ea.march.dt;
           if (options.lighting_tf) {
-            s.use_ltf = true;
-            s.ltf = options.lighting_tf->view();
+            s.terms.use_ltf = true;
+            s.terms.ltf = options.lighting_tf->view();
             const Vec3 sp = v.geometry().spacing;
-            s.ltf_distance = options.lighting_tf_distance > 0 ? options.lighting_tf_distance
-                                                              : std::fmin(sp.x, std::fmin(sp.y, sp.z));
+            s.terms.ltf_distance = options.lighting_tf_distance > 0 ? options.lighting_tf_distance
+                                                                    : std::fmin(sp.x, std::fmin(sp.y, sp.z));
           }
           run(s);
         } else {

@@ -66,6 +66,19 @@ uint64_t spread(uint64_t v) {
   v = (v | v << 2) & 0x1249249249249249ULL;
   return v;
 }
+
+bool same_primitives(const std::vector<Tf2dPrimitive>& a, const std::vector<Tf2dPrimitive>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const Tf2dPrimitive &p = a[i], &q = b[i];
+    if (p.shape != q.shape || p.tau != q.tau || p.color.x != q.color.x || p.color.y != q.color.y ||
+        p.color.z != q.color.z || p.v_lo != q.v_lo || p.v_hi != q.v_hi)
+      return false;
+    for (int k = 0; k < 2; ++k)
+      if (p.a[k] != q.a[k] || p.b[k] != q.b[k] || p.c[k] != q.c[k]) return false;
+  }
+  return true;
+}
 }  // namespace
 
 MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m_mesh(std::move(mesh)) {
@@ -313,6 +326,50 @@ const std::vector<Vec3>& MeshRenderer::gradients(const std::string& name, bool v
   return m_grad.g;
 }
 
+const std::vector<float>& MeshRenderer::vicinity(const std::string& name, int radius) const {
+  const FieldData& fd = field(name);
+  if (fd.per_cell) fail("shading", "vicinity shading needs a point field (a cell field has no per-point value)");
+  if (m_vicinity.field == fd.name && m_vicinity.radius == radius) return m_vicinity.v;
+  const size_t np = m_positions.size();
+  // A tet of each point: the walk to its samples starts there.
+  std::vector<int32_t> home(np, -1);
+  for (size_t t = 0; t < m_tets.size(); ++t)
+    for (int32_t v : m_tets[t].v) home[size_t(v)] = int32_t(t);
+  const MeshLocator loc{m_tets.data(), fd.points.data()};
+  const float h = m_l_mean, tie = 1e-6f * (fd.hi - fd.lo);
+  std::vector<float> out(np, 1.0f);
+  parallel_blocks(np, 0, [&](size_t i) {
+    if (home[i] < 0) return;  // a point of no tet: nothing occludes it
+    const Vec3 p = m_positions[i];
+    const float v = fd.points[i].f;
+    int open = 0;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!dx && !dy && !dz) continue;
+          const Vec3 d = Vec3(float(dx), float(dy), float(dz)) * h;
+          int32_t t = home[i];
+          bool hit = false;
+          for (int m = 1; m <= radius && !hit; ++m) {
+            float f;
+            if (!loc.value(p + d * float(m), t, f)) break;  // left the mesh (as the grid's edge)
+            hit = f > v + tie;
+          }
+          open += hit ? 0 : 1;
+        }
+    out[i] = float(open) / 26.0f;
+  });
+  m_vicinity = {fd.name, radius, std::move(out)};
+  return m_vicinity.v;
+}
+
+bool MeshRenderer::value_at(const std::string& name, Vec3 p, float& f) const {
+  const FieldData& fd = field(name);
+  if (fd.per_cell) fail(m_mesh->source(), "value_at reads a point field");
+  int32_t t = 0;
+  return MeshLocator{m_tets.data(), fd.points.data()}.value(p, t, f);
+}
+
 TetMeshView MeshRenderer::view(const std::string& name) const {
   const FieldData& f = field(name);
   TetMeshView v;
@@ -328,24 +385,44 @@ TetMeshView MeshRenderer::view(const std::string& name) const {
 
 MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   MeshFrame f;
-  f.scheme = pick<MeshScheme>(o.scheme.empty() ? "linear" : o.scheme, "scheme",
+  check_common_options(o);
+  f.shading = decode_shading(o);
+  f.shaded = f.shading.model != ShadingModel::None;
+  f.silhouette = f.shading.silhouette > 0;
+  f.vertex_gradient =
+      pick<bool>(o.gradient.empty() ? "cell" : o.gradient, "gradient", {{"cell", false}, {"vertex", true}});
+  if (o.gradient_storage != "auto")
+    fail("gradient_storage", "applies to grids only (meshes shade with their cell or vertex gradients)");
+  f.presence = decode_presence(o, m_l_mean);
+  f.tf2d = o.tf2d != nullptr;
+  f.lighting_tf = o.lighting_tf != nullptr;
+  check_lighting_tf(o, f.shading);
+  if (o.vicinity_radius < 1 || o.vicinity_radius > 64) fail("vicinity_radius", "must be in [1, 64] samples");
+  f.vicinity_radius = o.vicinity_radius;
+  f.ltf_distance = o.lighting_tf_distance > 0 ? o.lighting_tf_distance : m_l_mean;
+  // A 2D TF, presence, a lighting TF or vicinity make the source term a
+  // function of more than the scalar: the segment is sampled (gauss default).
+  f.sampled =
+      f.tf2d || f.presence.kind != PresenceKind::None || f.lighting_tf || f.shading.model == ShadingModel::Vicinity;
+  f.scheme = pick<MeshScheme>(o.scheme.empty() ? (f.sampled ? "gauss" : "linear") : o.scheme, "scheme",
                               {{"constant", MeshScheme::Constant},
                                {"linear", MeshScheme::Linear},
                                {"preintegrated", MeshScheme::Preintegrated},
                                {"gauss", MeshScheme::Gauss},
                                {"riemann", MeshScheme::Riemann},
                                {"exact", MeshScheme::Exact}});
-  check_common_options(o);
-  f.shading = decode_shading(o);
-  f.shaded = f.shading.model != ShadingModel::None;
-  if (f.shading.model == ShadingModel::Vicinity)
-    fail("shading", "vicinity shading is built for grids only (its occlusion volume is a grid's)");
-  f.silhouette = f.shading.silhouette > 0;
-  f.vertex_gradient =
-      pick<bool>(o.gradient.empty() ? "cell" : o.gradient, "gradient", {{"cell", false}, {"vertex", true}});
-  if (o.tf2d || o.presence != "none" || o.gradient_storage != "auto")
-    fail(o.tf2d ? "tf2d" : (o.presence != "none" ? "presence" : "gradient_storage"),
-         "applies to grids only (meshes shade with their cell or vertex gradients)");
+  if (f.sampled && !samples_source(f.scheme))
+    fail("scheme", std::string(f.tf2d ? "a 2D TF"
+                                      : (f.presence.kind != PresenceKind::None
+                                             ? "presence"
+                                             : (f.lighting_tf ? "a lighting TF" : "vicinity shading"))) +
+                       " makes the source term depend on more than the scalar: meshes sample it with scheme gauss, "
+                       "riemann, exact or constant, not '" +
+                       o.scheme + "'");
+  if (f.sampled && !o.isovalues.empty())
+    fail("isovalues",
+         "exact isosurfaces take their colour from the 1D TF and are shaded with surface models, phase functions or "
+         "gooch: not with tf2d, presence or vicinity");
   if (o.order != "front-to-back")
     fail("order", "meshes are ray cast front to back; order '" + o.order + "' applies to grids");
   if (o.classify != "post") fail("classify", "meshes interpolate the scalar (post-classification) only");
@@ -377,9 +454,6 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.skip_empty = o.empty_space_skipping;
   f.projected =
       pick<bool>(o.method.empty() ? "raycast" : o.method, "method", {{"raycast", false}, {"projected", true}});
-  if ((f.shaded || f.silhouette) && f.projected)
-    fail(f.shaded ? "shading" : "silhouette",
-         "shading on meshes is built for method raycast; projected tetrahedra composite unshaded");
   return f;
 }
 
@@ -421,9 +495,12 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     optics.pre = m_pre.table->view();
   }
 
+  // A 2D TF replaces the 1D TF (its zero set decides); presence, lighting
+  // TFs, silhouettes and shading only scale the 1D TF's tau and C.
+  const std::vector<Tf2dPrimitive> prims = f.tf2d ? options.tf2d->primitives() : std::vector<Tf2dPrimitive>{};
   if (f.skip_empty &&
       (m_empty.empty.empty() || m_empty.points != tf.points() || m_empty.premultiplied != tf.premultiplied() ||
-       m_empty.field != fd.name || m_empty.iso != f.iso)) {
+       m_empty.field != fd.name || m_empty.iso != f.iso || !same_primitives(m_empty.tf2d, prims))) {
     const size_t nt = m_tets.size();
     m_empty.empty.assign(nt, 0);
     parallel_blocks(nt, f.threads, [&](size_t t) {
@@ -438,7 +515,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           hi = std::max(hi, x);
         }
       }
-      bool empty = tf.is_zero(lo, hi);
+      bool empty = f.tf2d ? options.tf2d->is_zero(lo, hi) : tf.is_zero(lo, hi);
       for (float v : f.iso) empty = empty && !(v >= lo && v <= hi);
       m_empty.empty[t] = empty ? 1 : 0;
     });
@@ -450,6 +527,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     m_empty.premultiplied = tf.premultiplied();
     m_empty.field = fd.name;
     m_empty.iso = f.iso;
+    m_empty.tf2d = prims;
   }
   TetMeshView walk = mesh;
   if (f.skip_empty && m_empty.empty_count > 0) {
@@ -457,38 +535,53 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     walk.faces = m_empty.bvh.faces.data();
     walk.nodes = m_empty.bvh.nodes.empty() ? nullptr : m_empty.bvh.nodes.data();
   }
-  if (f.projected) {
-    render_projected(img, f, cam, walk, optics, stats);
-    return;
-  }
-  // Shading: the gradients and, for brdf-table, the tables.
-  ShadingSetup shading = f.shading;
+  // Shading: the gradients, the tables of brdf-table, the vicinity.
+  MeshShading sh;
+  std::vector<uint8_t> contour;
+  sh.shading = f.shading;
+  sh.shaded = f.shaded;
+  sh.silhouette = f.silhouette;
+  sh.sampled = f.sampled;
   std::shared_ptr<const BrdfTable> tables[2];
   std::shared_ptr<const Environment> env;
-  m_tables.bind(shading, options, tables, env);
-  const Vec3* grad = nullptr;
-  if ((f.shaded && !shading.use_phase) || f.silhouette) {
-    if (fd.per_cell)
-      fail(f.shaded ? "shading" : "silhouette",
-           "needs a point field: a cell field is constant in each tet (no gradient)");
-    grad = gradients(fd.name, f.vertex_gradient).data();
+  m_tables.bind(sh.shading, options, tables, env);
+  sh.loc = {m_tets.data(), fd.points.data()};
+  sh.vertex = f.vertex_gradient;
+  if (f.shaded || f.silhouette || f.sampled) {
+    const char* key =
+        f.tf2d ? "tf2d" : (f.presence.kind != PresenceKind::None ? "presence" : (f.shaded ? "shading" : "silhouette"));
+    if (fd.per_cell) fail(key, "needs a point field: a cell field is constant in each tet (no gradient)");
+    const bool needs_grad = (f.shaded && !sh.shading.use_phase && f.shading.model != ShadingModel::Vicinity) ||
+                            f.silhouette || f.tf2d || f.presence.kind != PresenceKind::None;
+    if (needs_grad) sh.grad = gradients(fd.name, f.vertex_gradient).data();
   }
-  const bool vertex = f.vertex_gradient;
-  // The normal's gradient at world point p in tet t.
-  auto gradient_at = [&](int32_t t, Vec3 p) {
-    if (!grad) return Vec3();
-    if (!vertex) return grad[t];
-    const TetRecord& r = m_tets[size_t(t)];
-    const Vec3 p0 = m_positions[size_t(r.v[0])];
-    const Vec3 e1 = m_positions[size_t(r.v[1])] - p0, e2 = m_positions[size_t(r.v[2])] - p0,
-               e3 = m_positions[size_t(r.v[3])] - p0, q = p - p0;
-    // Barycentric coordinates by Cramer's rule.
-    const float det = dot(e1, cross(e2, e3));
-    if (!(std::fabs(det) > 0)) return grad[size_t(r.v[0])];
-    const float l1 = dot(q, cross(e2, e3)) / det, l2 = dot(e1, cross(q, e3)) / det, l3 = dot(e1, cross(e2, q)) / det;
-    return grad[size_t(r.v[0])] * (1.0f - l1 - l2 - l3) + grad[size_t(r.v[1])] * l1 + grad[size_t(r.v[2])] * l2 +
-           grad[size_t(r.v[3])] * l3;
-  };
+  if (f.sampled) {
+    SurfaceTerms& st = sh.terms;
+    st.shading = sh.shading;
+    st.lit = f.shaded;
+    st.use_tf2d = f.tf2d;
+    if (f.tf2d) st.tf2d = options.tf2d->view();
+    st.presence = f.presence;
+    if (st.presence.kind == PresenceKind::Boundary && !(st.presence.g_ref > 0)) {
+      // Levoy's normalization: the largest gradient magnitude over the mesh.
+      float g_max = 0;
+      for (const Vec3& g : gradients(fd.name, f.vertex_gradient)) g_max = std::fmax(g_max, length(g));
+      st.presence.g_ref = g_max > 0 ? g_max : 1.0f;
+    }
+    if (st.presence.kind == PresenceKind::Contour) {
+      contour = contour_table(st.presence.value, fd.lo, fd.hi > fd.lo ? fd.hi : fd.lo + 1, 256);
+      st.presence.contour = {contour.data(), 256, fd.lo, 256.0f / (fd.hi > fd.lo ? fd.hi - fd.lo : 1.0f)};
+    }
+    st.use_ltf = f.lighting_tf;
+    if (f.lighting_tf) st.ltf = options.lighting_tf->view();
+    st.ltf_distance = f.ltf_distance;
+    if (f.shading.model == ShadingModel::Vicinity) sh.vicinity = vicinity(fd.name, f.vicinity_radius).data();
+    sh.half_dt = 0.5f * f.substep;
+  }
+  if (f.projected) {
+    render_projected(img, f, cam, walk, optics, sh, stats);
+    return;
+  }
   // A perspective eye inside the walked region starts every ray in its tet.
   if (!cam.orthographic && m_bounds.lo.x <= cam.position.x && cam.position.x <= m_bounds.hi.x &&
       m_bounds.lo.y <= cam.position.y && cam.position.y <= m_bounds.hi.y && m_bounds.lo.z <= cam.position.z &&
@@ -520,34 +613,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           Accum a;
           OpticalCache oc;
           const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
-            if (!f.shaded && !f.silhouette) {
-              mesh_segment_iso<S>(optics, tb - ta, fa, fb, a, oc);
-            } else {
-              // Light and silhouettes from the gradient at the segment's
-              // midpoint: exact for cell gradients under directional lights
-              // (n and L constant along the segment).
-              const Vec3 pm = ray.o + ray.d * (0.5f * (ta + tb)), view = -ray.d;
-              const Vec3 g = gradient_at(t, pm);
-              // Silhouettes scale tau and C by one k: the segment integrated
-              // over k ds (the optical depth and the emission scale alike).
-              const float ds = (tb - ta) * (f.silhouette ? silhouette_factor(shading, g, length(g), view) : 1.0f);
-              Accum s;
-              mesh_segment_iso<S>(optics, ds, fa, fb, s, oc);
-              if (shading.model == ShadingModel::Gooch) {
-                // Gooch's colour is C' = A C + B tau. Along the segment,
-                // int C T = s.L and int tau T = 1 - s.T, so its radiance is
-                // A s.L + B (1 - s.T).
-                Rgb A, B;
-                gooch_terms(shading, g, pm, view, A, B);
-                a.L += (A * s.L + B * (1.0f - s.T)) * a.T;
-              } else if (f.shaded) {
-                // The segment's emission times the light its particles reflect.
-                a.L += s.L * reflected(shading, g, pm, view) * a.T;
-              } else {
-                a.L += s.L * a.T;
-              }
-              a.T *= s.T;
-            }
+            sh.segment<S>(optics, ray, t, ta, tb, fa, fb, a, oc);
             return !(a.T < thr);
           });
           s.segments += w.segments;

@@ -14,9 +14,11 @@
 #include "optivol/field/tet_mesh.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/optics/transfer_function.h"
+#include "optivol/optics/transfer_function_2d.h"
 #include "optivol/render.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/mesh_schemes.h"
+#include "optivol/render/mesh_shading.h"
 #include "optivol/render/preintegration.h"
 #include "optivol/traverse/bvh.h"
 
@@ -39,6 +41,12 @@ struct MeshFrame {
   // normal from each tet's gradient or from least-squares vertex gradients.
   ShadingSetup shading;
   bool shaded = false, vertex_gradient = false, silhouette = false;
+  // The sampled models (render/mesh_shading.h): a 2D TF, surface presence
+  // (width default: the mean edge), a lighting TF, vicinity shading.
+  Presence presence;
+  bool tf2d = false, lighting_tf = false, sampled = false;
+  float ltf_distance = 0;  // default: the mean edge
+  int vicinity_radius = 4;
 };
 
 class MeshRenderer {
@@ -84,7 +92,7 @@ class MeshRenderer {
   // Projected tetrahedra (render/projected_tetrahedra.cpp), on the same
   // region and optics as the ray caster.
   void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,
-                        const MeshOptics& optics, RenderStats* stats) const;
+                        const MeshOptics& optics, const MeshShading& shading, RenderStats* stats) const;
 
   std::shared_ptr<const TetMesh> m_mesh;
   std::vector<TetRecord> m_tets;        // Morton order
@@ -114,6 +122,7 @@ class MeshRenderer {
     bool premultiplied = false;
     std::string field;
     std::vector<float> iso;
+    std::vector<Tf2dPrimitive> tf2d;
     std::vector<uint8_t> empty;
     size_t empty_count = 0;
     BoundaryBvh bvh;  // boundary of the non-empty tets
@@ -127,12 +136,28 @@ class MeshRenderer {
   };
   mutable GradCache m_grad;
   mutable ShadingCache m_tables;
+  struct VicinityCache {
+    std::string field;
+    int radius = 0;
+    std::vector<float> v;
+  };
+  mutable VicinityCache m_vicinity;
 
  public:
   // World-unit gradients of the named point field: each tet's own (the
   // gradient of its linear interpolant), or at each point the least-squares
   // fit over the edges of its tets; for tests. Call with no render running.
   const std::vector<Vec3>& gradients(const std::string& field, bool vertex) const;
+  // Stewart's vicinity (survey §3.4) at every point of the named point field,
+  // in the renderer's point order: the fraction of the 26 lattice directions
+  // (offsets in {-1, 0, 1}^3 times the mean edge) along which none of the
+  // first `radius` samples inside the mesh is denser than the point, by more
+  // than float rounding of the interpolation (1e-6 of the field's range). The
+  // samples are located by a walk from a tet of the point. Call with no
+  // render running.
+  const std::vector<float>& vicinity(const std::string& field, int radius) const;
+  // The point field at world point p (false: outside the mesh), for tests.
+  bool value_at(const std::string& field, Vec3 p, float& f) const;
 };
 
 }  // namespace optivol

@@ -121,48 +121,55 @@ struct OpticalCache {
   }
 };
 
-template <MeshScheme S>
-OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, float f1, Accum& a, OpticalCache& oc) {
+// Whether a scheme samples the source term (works with any optical function
+// along the segment); linear and preintegrated need a 1D TF of the scalar.
+constexpr bool samples_source(MeshScheme s) { return s != MeshScheme::Linear && s != MeshScheme::Preintegrated; }
+
+// A segment of length D whose optical properties at fraction x in [0, 1]
+// are at(x, light) (light false: only tau is needed), by a sampling scheme:
+// the same rules as mesh_segment with at(x) in place of tf(f0 + x (f1 - f0)).
+template <MeshScheme S, class At>
+OPTIVOL_HD inline void sampled_segment(const MeshOptics& m, float D, const At& at, Accum& a) {
+  static_assert(samples_source(S), "linear and preintegrated integrate a 1D TF of the scalar");
   if (!(D > 0.0f)) return;
-  const TransferFunctionView& tf = m.tf;
-  if constexpr (S == MeshScheme::Linear) {
-    linear_segment(tf, D, f0, f1, a);
-  } else if constexpr (S == MeshScheme::Constant) {
-    const Optical o0 = oc.at(tf, f0);
-    const Optical o1 = oc.at(tf, f1);
-    const SegmentResult r = Exact::integrate({D, f0, f1, o0, o1});
-    composite_behind(a, r);
+  if constexpr (S == MeshScheme::Constant) {
+    composite_behind(a, Exact::integrate({D, 0.0f, 1.0f, at(0.0f, true), at(1.0f, true)}));
   } else if constexpr (S == MeshScheme::Riemann || S == MeshScheme::Exact) {
     const float fn = ceilf(D / m.substep);
     const int32_t n = fn < 1.0f ? 1 : (fn > 1e6f ? 1000000 : int32_t(fn));
-    const float h = D / float(n), df = (f1 - f0) / float(n);
-    Optical front = oc.at(tf, f0);
+    const float h = D / float(n), inv = 1.0f / float(n);
+    Optical front = at(0.0f, true);
     for (int32_t i = 1; i <= n; ++i) {
-      const float fb = i == n ? f1 : f0 + df * float(i);
-      const Optical back = i == n ? oc.at(tf, f1) : tf(fb);
-      const Segment seg{h, fb - df, fb, front, back};
-      const SegmentResult r = S == MeshScheme::Riemann ? Riemann::integrate(seg) : Exact::integrate(seg);
-      composite_behind(a, r);
+      const Optical back = at(i == n ? 1.0f : float(i) * inv, true);
+      const Segment seg{h, 0.0f, 0.0f, front, back};
+      composite_behind(a, S == MeshScheme::Riemann ? Riemann::integrate(seg) : Exact::integrate(seg));
       front = back;
     }
-  } else if constexpr (S == MeshScheme::Gauss) {
-    // E = D sum_i w_i C(x_i) exp(-phi(x_i)), phi(x) = x D sum_j w_j tau(x x_j):
-    // exact for polynomial integrands of degree 2n - 1.
-    const float df = f1 - f0;
+  } else {
+    // E = D sum_i w_i C(x_i) exp(-phi(x_i)), phi(x) = x D sum_j w_j tau(x x_j).
     double depth = 0.0;
-    for (int32_t j = 0; j < m.gauss_n; ++j) depth += m.gauss_w[j] * double(tf(f0 + df * float(m.gauss_x[j])).tau);
+    for (int32_t j = 0; j < m.gauss_n; ++j) depth += m.gauss_w[j] * double(at(float(m.gauss_x[j]), false).tau);
     double E[3] = {0, 0, 0};
     for (int32_t i = 0; i < m.gauss_n; ++i) {
       const double xi = m.gauss_x[i];
       double phi = 0.0;
-      for (int32_t j = 0; j < m.gauss_n; ++j) phi += m.gauss_w[j] * double(tf(f0 + df * float(xi * m.gauss_x[j])).tau);
-      const Optical o = tf(f0 + df * float(xi));
+      for (int32_t j = 0; j < m.gauss_n; ++j) phi += m.gauss_w[j] * double(at(float(xi * m.gauss_x[j]), false).tau);
+      const Optical o = at(float(xi), true);
       const double w = m.gauss_w[i] * std::exp(-xi * double(D) * phi);
       E[0] += w * double(o.C.x);
       E[1] += w * double(o.C.y);
       E[2] += w * double(o.C.z);
     }
     composite_behind(a, {Rgb(float(E[0] * D), float(E[1] * D), float(E[2] * D)), float(std::exp(-double(D) * depth))});
+  }
+}
+
+template <MeshScheme S>
+OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, float f1, Accum& a, OpticalCache& oc) {
+  if (!(D > 0.0f)) return;
+  const TransferFunctionView& tf = m.tf;
+  if constexpr (S == MeshScheme::Linear) {
+    linear_segment(tf, D, f0, f1, a);
   } else if constexpr (S == MeshScheme::Preintegrated) {
     // Segments longer than the table's range are cut into equal pieces.
     const float fn = ceilf(D / m.pre.l_max);
@@ -173,6 +180,13 @@ OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, floa
       const SegmentResult r = m.pre.lookup(fa, fb, h);
       composite_behind(a, r);
     }
+  } else {
+    // The sampling schemes on the TF of the linear scalar; the ends through
+    // the cache (a ray's next segment starts at this one's back value).
+    const float df = f1 - f0;
+    sampled_segment<S>(
+        m, D, [&](float x, bool) { return x == 0.0f ? oc.at(tf, f0) : (x == 1.0f ? oc.at(tf, f1) : tf(f0 + df * x)); },
+        a);
   }
 }
 

@@ -55,6 +55,13 @@ struct StCorner {
   float zf, ff, zb, fb;
 };
 
+// A triangle and the tet it was split from (its shading reads the tet's gradient).
+struct StTriangle {
+  std::array<StCorner, 3> c;
+  int32_t tet;
+  const StCorner& operator[](size_t i) const { return c[i]; }
+};
+
 struct Relation {
   int32_t before, after;  // `before` is composited first (it is behind)
   bool operator<(const Relation& o) const { return before != o.before ? before < o.before : after < o.after; }
@@ -85,7 +92,7 @@ bool top_left(int64_t ax, int64_t ay, int64_t bx, int64_t by) {
 }  // namespace
 
 void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,
-                                    const MeshOptics& optics, RenderStats* stats) const {
+                                    const MeshOptics& optics, const MeshShading& shading, RenderStats* stats) const {
   const auto t0 = std::chrono::steady_clock::now();
   const int W = f.width, H = f.height;
   const size_t np = m_positions.size(), nt = m_tets.size();
@@ -194,7 +201,7 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
 
   // 2. Shirley–Tuchman triangles, binned to tiles in visibility order.
   const int tx = (W + kPtTile - 1) / kPtTile, ty = (H + kPtTile - 1) / kPtTile;
-  std::vector<std::vector<std::array<StCorner, 3>>> bins(size_t(tx) * size_t(ty));
+  std::vector<std::vector<StTriangle>> bins(size_t(tx) * size_t(ty));
   const Vec3 F = cam.forward;
   size_t triangles = 0;
   for (const int32_t t : order) {
@@ -310,7 +317,7 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
       if (px0 > px1 || py0 > py1) continue;  // covers no pixel centre
       const int x0 = int(px0) / kPtTile, x1 = int(px1) / kPtTile, y0 = int(py0) / kPtTile, y1 = int(py1) / kPtTile;
       for (int by = y0; by <= y1; ++by)
-        for (int bx = x0; bx <= x1; ++bx) bins[size_t(by) * size_t(tx) + size_t(bx)].push_back(tri);
+        for (int bx = x0; bx <= x1; ++bx) bins[size_t(by) * size_t(tx) + size_t(bx)].push_back({tri, t});
       ++triangles;
     }
   }
@@ -318,6 +325,7 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
   // 3. Rasterize each tile's triangles in order; composite back to front.
   if (img.width != W || img.height != H) img = Image::uninitialized(W, H);
   std::vector<uint64_t> tile_frags(bins.size(), 0);
+  const bool lit = shading.shaded || shading.silhouette || shading.sampled;
   Progress progress(bins.size(), f.progress);
   with_mesh_scheme(f.scheme, [&](auto tag) {
     constexpr MeshScheme S = decltype(tag)::value;
@@ -375,7 +383,15 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
             const float D = float(std::max(0.0, (zb - zf) * per_z[pix]));
             Accum seg;
             OpticalCache oc;
-            mesh_segment_iso<S>(optics, D, float(ff), float(fb), seg, oc);
+            if (lit) {
+              // The ray caster's segment: ray parameters from the depths
+              // (perspective: along the normalized ray; orthographic: the
+              // view depth from the image plane).
+              const float ta = float(zf * per_z[pix]);
+              shading.segment<S>(optics, cam.ray(x, y, W, H), tri.tet, ta, ta + D, float(ff), float(fb), seg, oc);
+            } else {
+              mesh_segment_iso<S>(optics, D, float(ff), float(fb), seg, oc);
+            }
             Accum& a = acc[pix];
             composite_in_front(a, {seg.L, seg.T});  // back to front: this fragment is in front
             ++frags;

@@ -226,10 +226,9 @@ Scene load_scene(const SceneInput& in) {
   };
   const bool mesh = s.mesh != nullptr;
   for (const char* k : {"field", "method"}) only(k, mesh, "meshes");
-  // Shading keys apply to both; these need a grid's gradient estimators.
-  for (const char* k : {"gradient_storage", "presence", "presence_value", "presence_width", "presence_gradient",
-                        "presence_opacity", "tf2d", "vicinity_radius", "lighting_tf", "refraction", "refraction_index",
-                        "refraction_indices", "refraction_depth"})
+  // Shading, presence and the 2D and lighting TFs apply to both; these need
+  // a grid (its gradient volume, its bent-path marcher).
+  for (const char* k : {"gradient_storage", "refraction", "refraction_index", "refraction_indices", "refraction_depth"})
     only(k, !mesh, "grids");
   for (const char* k : {"classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
     only(k, !mesh, "grids");

@@ -68,7 +68,7 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
         // Shaded samples on the packet kernel (light/shade_lanes.h).
         Accum a;
         RayRadiance out;
-        const PacketShading sh{cls.grad.stored, ray_shading(cls.shading, -ray.d, cls.origin, cls.spacing)};
+        const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing)};
         march_ranges<true>(job.macrocells, job.box, to_voxel, ray, jitter, job.ea.march,
                            [&](const RayLattice& lat, int64_t ka, int64_t kb) {
                              return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb,

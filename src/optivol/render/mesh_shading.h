@@ -1,0 +1,172 @@
+// Local illumination on tetrahedral meshes (survey §3), shared by the ray
+// caster and projected tetrahedra: one segment (tet t, ray parameters ta..tb,
+// scalars fa..fb) shaded and composited.
+//  - Closed forms (no 2D TF, presence, lighting TF or vicinity): the light a
+//    segment's particles reflect, Gooch's two terms and the silhouette factor
+//    from the gradient at the segment's midpoint, exact for cell gradients
+//    under directional lights (n and L constant along the segment).
+//  - Sampled: a 2D TF, surface presence, Lum & Ma's lighting TF or Stewart's
+//    vicinity make the source term a function of more than the scalar, and
+//    the segment is integrated by sampling it (gauss, riemann, exact or
+//    constant), each sample classified by SurfaceTerms with this mesh's probe.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "optivol/light/shade.h"
+#include "optivol/render/mesh_schemes.h"
+#include "optivol/traverse/tet_walk.h"
+
+namespace optivol {
+
+// Barycentric coordinates and point location in a tet mesh.
+struct MeshLocator {
+  const TetRecord* tets = nullptr;
+  const MeshPoint* points = nullptr;
+  int32_t max_steps = 1024;  // walk guard (a visibility walk may cycle on non-Delaunay meshes)
+
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 pos(int32_t v) const {
+    const MeshPoint& m = points[v];
+    return Vec3(m.x, m.y, m.z);
+  }
+  // l[i]: the weight of vertex slot i at p (sum 1; all >= 0 inside). False
+  // for a degenerate tet.
+  OPTIVOL_HD OPTIVOL_INLINE bool barycentric(int32_t t, Vec3 p, float l[4]) const {
+    const TetRecord& r = tets[t];
+    const Vec3 p0 = pos(r.v[0]);
+    const Vec3 e1 = pos(r.v[1]) - p0, e2 = pos(r.v[2]) - p0, e3 = pos(r.v[3]) - p0, q = p - p0;
+    const float det = dot(e1, cross(e2, e3));
+    if (!(std::fabs(det) > 0.0f)) return false;
+    l[1] = dot(q, cross(e2, e3)) / det;
+    l[2] = dot(e1, cross(q, e3)) / det;
+    l[3] = dot(e1, cross(e2, q)) / det;
+    l[0] = 1.0f - l[1] - l[2] - l[3];
+    return true;
+  }
+  // The point field at p by a visibility walk from tet t (Devillers, Pion &
+  // Teillaud 2002): step across the face of the most negative weight until
+  // all are >= 0 (within rounding). t becomes the tet reached. Returns false
+  // when the walk leaves the mesh (p is outside it, or beyond a concavity);
+  // f is then the last tet's value at p with its weights clamped to >= 0.
+  OPTIVOL_HD inline bool value(Vec3 p, int32_t& t, float& f) const {
+    float l[4] = {1, 0, 0, 0};
+    bool inside = false;
+    for (int32_t s = 0; s < max_steps; ++s) {
+      if (!barycentric(t, p, l)) {
+        l[0] = 1, l[1] = l[2] = l[3] = 0;
+        break;
+      }
+      int32_t i = 0;
+      for (int32_t k = 1; k < 4; ++k)
+        if (l[k] < l[i]) i = k;
+      if (l[i] >= -1e-6f) {
+        inside = true;
+        break;
+      }
+      const int32_t nb = tets[t].nb[i];
+      if (nb < 0) break;
+      t = nb;
+    }
+    float sum = 0.0f;
+    for (float& w : l) sum += (w = w > 0.0f ? w : 0.0f);
+    f = 0.0f;
+    for (int32_t k = 0; k < 4; ++k) f += l[k] / sum * points[tets[t].v[k]].f;
+    return inside;
+  }
+  // Per-point data a interpolated linearly at p in tet t.
+  template <class T>
+  OPTIVOL_HD OPTIVOL_INLINE T interpolate(const T* a, int32_t t, Vec3 p) const {
+    float l[4];
+    const TetRecord& r = tets[t];
+    if (!barycentric(t, p, l)) return a[r.v[0]];
+    return a[r.v[0]] * l[0] + a[r.v[1]] * l[1] + a[r.v[2]] * l[2] + a[r.v[3]] * l[3];
+  }
+};
+
+struct MeshShading {
+  ShadingSetup shading;
+  bool shaded = false, silhouette = false;
+  // Sampled models: terms.tf2d/presence/ltf, or shading.model Vicinity.
+  bool sampled = false;
+  SurfaceTerms terms;
+  MeshLocator loc;
+  const Vec3* grad = nullptr;  // per tet, or per point when vertex
+  bool vertex = false;
+  const float* vicinity = nullptr;  // per point: the unoccluded fraction
+  float half_dt = 0;                // presence contour: half a step (world)
+
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 gradient_at(int32_t t, Vec3 p) const {
+    if (!grad) return Vec3();
+    if (!vertex) return grad[t];
+    return loc.interpolate(grad, t, p);
+  }
+
+  // SurfaceTerms' probe at world point p of tet t, f varying along the ray
+  // by slope per world unit (the tet's linear interpolant).
+  struct Probe {
+    const MeshShading& s;
+    int32_t t;
+    Vec3 p;
+    float f, slope;
+    OPTIVOL_HD OPTIVOL_INLINE Vec3 gradient() const { return s.gradient_at(t, p); }
+    OPTIVOL_HD OPTIVOL_INLINE Vec3 position() const { return p; }
+    OPTIVOL_HD OPTIVOL_INLINE float contour() const {
+      const float h = slope * s.half_dt;
+      return s.terms.presence.contour(f - h, f + h);
+    }
+    OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return s.loc.interpolate(s.vicinity, t, p); }
+    OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 g, float gl, float d, float& fa, float& fb) const {
+      const Vec3 step = g * (d / gl);
+      int32_t ta = t, tb = t;
+      s.loc.value(p + step, ta, fa);
+      s.loc.value(p - step, tb, fb);
+    }
+  };
+
+  // The segment composited behind a.
+  template <MeshScheme S>
+  OPTIVOL_HD inline void segment(const MeshOptics& m, const Ray& ray, int32_t t, float ta, float tb, float fa, float fb,
+                                 Accum& a, OpticalCache& oc) const {
+    if constexpr (samples_source(S)) {  // decode pairs sampled models with these schemes only
+      if (sampled) {
+        const float D = tb - ta;
+        if (!(D > 0.0f)) return;
+        const float slope = (fb - fa) / D;
+        const Vec3 view = -ray.d;
+        auto at = [&](float x, bool light) {
+          const float f = fa + (fb - fa) * x;
+          Optical o = m.tf(f);
+          terms.apply(f, o, view, Probe{*this, t, ray.o + ray.d * (ta + D * x), f, slope}, light);
+          return o;
+        };
+        sampled_segment<S>(m, D, at, a);
+        return;
+      }
+    }
+    if (!shaded && !silhouette) {
+      mesh_segment_iso<S>(m, tb - ta, fa, fb, a, oc);
+      return;
+    }
+    const Vec3 pm = ray.o + ray.d * (0.5f * (ta + tb)), view = -ray.d;
+    const Vec3 g = gradient_at(t, pm);
+    // Silhouettes scale tau and C by one k: the segment integrated over k ds
+    // (the optical depth and the emission scale alike).
+    const float ds = (tb - ta) * (silhouette ? silhouette_factor(shading, g, length(g), view) : 1.0f);
+    Accum s;
+    mesh_segment_iso<S>(m, ds, fa, fb, s, oc);
+    if (shading.model == ShadingModel::Gooch) {
+      // Gooch's colour is C' = A C + B tau. Along the segment, int C T = s.L
+      // and int tau T = 1 - s.T, so its radiance is A s.L + B (1 - s.T).
+      Rgb A, B;
+      gooch_terms(shading, g, pm, view, A, B);
+      s.L = A * s.L + B * (1.0f - s.T);
+    } else if (shaded) {
+      // The segment's emission times the light its particles reflect.
+      s.L = s.L * reflected(shading, g, pm, view);
+    }
+    composite_behind(a, {s.L, s.T});
+  }
+};
+
+}  // namespace optivol

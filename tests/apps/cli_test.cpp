@@ -284,11 +284,20 @@ TEST(Cli, RefractionFlags) {
     EXPECT_NE(e.out.find(msg), std::string::npos) << flags << "\n" << e.out;
     EXPECT_FALSE(std::ifstream(bad).good()) << flags;
   }
-  // Grids only: a mesh scene with the key is an error naming it.
-  const Result m = run("render --volume " + optivol::test::data_dir() + "/disk_out_ref.ex2 --tf " + kTf +
-                       " --size 8x8 --quiet --refraction snell -o " + bad);
+  // Meshes refract too, with the same checks; projected tetrahedra do not.
+  const std::string disk = " --volume " + optivol::test::data_dir() + "/disk_out_ref.ex2 --field Temp --tf " + kTf;
+  const Result m = run("render" + disk + " --size 8x8 --quiet --refraction snell -o " + bad);
   EXPECT_EQ(m.code, 1) << m.out;
-  EXPECT_NE(m.out.find("'refraction' applies to grids only"), std::string::npos) << m.out;
+  EXPECT_NE(m.out.find("refraction snell needs the interfaces"), std::string::npos) << m.out;
+  const std::string snell = " --size 8x8 --quiet --refraction snell --iso 500 --refraction-indices 1,1.3";
+  const Result p = run("render" + disk + snell + " --method projected -o " + bad);
+  EXPECT_EQ(p.code, 1) << p.out;
+  EXPECT_NE(p.out.find("it needs method raycast"), std::string::npos) << p.out;
+  EXPECT_FALSE(std::ifstream(bad).good());
+  const Result ok = run("render" + disk + snell + " -o " + bad);
+  EXPECT_EQ(ok.code, 0) << ok.out;
+  EXPECT_TRUE(std::ifstream(bad).good());
+  std::remove(bad.c_str());
 }
 
 }  // namespace

@@ -36,6 +36,54 @@ void check_lighting_tf(const RenderOptions& o, const ShadingSetup& s) {
     fail("lighting_tf_distance", "must be >= 0 (0: the default distance)");
 }
 
+RefractionSetup decode_refraction(const RenderOptions& o) {
+  RefractionSetup r;
+  r.mode = pick<int>(o.refraction, "refraction", {{"none", 0}, {"continuous", 1}, {"snell", 2}});
+  if (r.mode == 0) {
+    if (!o.refraction_index.empty()) fail("refraction_index", "needs refraction continuous");
+    if (!o.refraction_indices.empty()) fail("refraction_indices", "needs refraction snell");
+    return r;
+  }
+  if (o.shading != "none" || o.tf2d || o.presence != "none" || o.silhouette > 0 || o.lighting_tf)
+    fail("refraction",
+         "refraction integrates emission and absorption (the 1D TF) along bent paths: not with shading, tf2d, "
+         "presence, silhouette or a lighting TF");
+  if (o.refraction_depth < 0 || o.refraction_depth > 16) fail("refraction_depth", "must be in [0, 16]");
+  r.depth = o.refraction_depth;
+  auto check_n = [](const char* k, float n) {
+    if (!(n > 0 && n <= 100)) fail(k, "a refractive index must be in (0, 100], got " + std::to_string(n));
+  };
+  const std::vector<float>& iso = o.isovalues;
+  if (r.mode == 1) {
+    if (!o.refraction_indices.empty()) fail("refraction_indices", "belongs to refraction snell, not continuous");
+    if (!iso.empty()) fail("isovalues", "refraction continuous has no interfaces: not with isovalues");
+    if (o.refraction_index.empty() || o.refraction_index.size() > 4096)
+      fail("refraction_index", "refraction continuous needs the index TF, 1 to 4096 [value, n] points");
+    for (size_t i = 0; i < o.refraction_index.size(); ++i) {
+      const float v = o.refraction_index[i][0];
+      if (!std::isfinite(v)) fail("refraction_index", "values must be finite");
+      if (i > 0 && !(v >= o.refraction_index[i - 1][0]))
+        fail("refraction_index", "values must be ascending (point " + std::to_string(i) + ")");
+      check_n("refraction_index", o.refraction_index[i][1]);
+      r.index_value.push_back(v);
+      r.index_n.push_back(o.refraction_index[i][1]);
+    }
+  } else {
+    if (!o.refraction_index.empty()) fail("refraction_index", "belongs to refraction continuous, not snell");
+    if (iso.empty()) fail("isovalues", "refraction snell needs the interfaces: one or more isovalues");
+    for (size_t i = 1; i < iso.size(); ++i)
+      if (!(iso[i] > iso[i - 1]))
+        fail("isovalues", "refraction snell needs ascending isovalues (the regions between them)");
+    if (o.refraction_indices.size() != iso.size() + 1)
+      fail("refraction_indices", "refraction snell needs one index per region: " + std::to_string(iso.size() + 1) +
+                                     " for " + std::to_string(iso.size()) + " isovalue(s), got " +
+                                     std::to_string(o.refraction_indices.size()));
+    for (float n : o.refraction_indices) check_n("refraction_indices", n);
+    r.region_n = o.refraction_indices;
+  }
+  return r;
+}
+
 ShadingSetup decode_shading(const RenderOptions& o) {
   ShadingSetup s;
   // Surface models (on the gradient) and phase functions (§3.3).

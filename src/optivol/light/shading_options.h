@@ -7,6 +7,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "optivol/light/brdf_table.h"
 #include "optivol/light/shade.h"
@@ -20,6 +21,14 @@ ShadingSetup decode_shading(const RenderOptions& o);
 // spacing, a mesh's mean edge). g_ref stays 0 when not given (resolved per
 // frame from the largest gradient magnitude).
 Presence decode_presence(const RenderOptions& o, float default_width);
+// Refraction (light/refraction.h): mode 0 none, 1 continuous (the index TF
+// as [value, n] points), 2 snell (the isovalues' regions' indices); checked
+// against the options it excludes. Renderer-specific checks stay with each.
+struct RefractionSetup {
+  int mode = 0, depth = 6;
+  std::vector<float> index_value, index_n, region_n;
+};
+RefractionSetup decode_refraction(const RenderOptions& o);
 // The lighting TF's pairing with the shading model and isosurfaces.
 void check_lighting_tf(const RenderOptions& o, const ShadingSetup& s);
 

@@ -102,54 +102,18 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
            "exact isosurfaces are those of the trilinear interpolant: they need interpolation trilinear and "
            "post-classification");
   }
-  f.refraction = pick<int>(o.refraction, "refraction", {{"none", 0}, {"continuous", 1}, {"snell", 2}});
-  if (f.refraction == 0) {
-    if (!o.refraction_index.empty()) fail("refraction_index", "needs refraction continuous");
-    if (!o.refraction_indices.empty()) fail("refraction_indices", "needs refraction snell");
-  } else {
+  const RefractionSetup refr = decode_refraction(o);
+  f.refraction = refr.mode;
+  f.refraction_depth = refr.depth;
+  f.index_value = refr.index_value;
+  f.index_n = refr.index_n;
+  f.region_n = refr.region_n;
+  if (f.refraction != 0) {
     const char* key = "refraction";
-    if (f.shading.model != ShadingModel::None || f.tf2d || f.presence.kind != PresenceKind::None ||
-        f.shading.silhouette > 0 || o.lighting_tf)
-      fail(key,
-           "refraction integrates emission and absorption (the 1D TF) along bent paths: not with shading, tf2d, "
-           "presence, silhouette or a lighting TF");
     if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
       fail(key,
            "refraction samples the trilinear interpolant: it needs interpolation trilinear and post-classification");
     if (!f.ea.front_to_back) fail(key, "refraction follows paths from the eye: it needs order front-to-back");
-    if (o.refraction_depth < 0 || o.refraction_depth > 16) fail("refraction_depth", "must be in [0, 16]");
-    f.refraction_depth = o.refraction_depth;
-    auto check_n = [](const char* k, float n) {
-      if (!(n > 0 && n <= 100)) fail(k, "a refractive index must be in (0, 100], got " + std::to_string(n));
-    };
-    if (f.refraction == 1) {
-      if (!o.refraction_indices.empty()) fail("refraction_indices", "belongs to refraction snell, not continuous");
-      if (!f.isovalues.empty()) fail("isovalues", "refraction continuous has no interfaces: not with isovalues");
-      if (o.refraction_index.empty() || o.refraction_index.size() > 4096)
-        fail("refraction_index", "refraction continuous needs the index TF, 1 to 4096 [value, n] points");
-      for (size_t i = 0; i < o.refraction_index.size(); ++i) {
-        const float v = o.refraction_index[i][0];
-        if (!std::isfinite(v)) fail("refraction_index", "values must be finite");
-        if (i > 0 && !(v >= o.refraction_index[i - 1][0]))
-          fail("refraction_index", "values must be ascending (point " + std::to_string(i) + ")");
-        check_n("refraction_index", o.refraction_index[i][1]);
-        f.index_value.push_back(v);
-        f.index_n.push_back(o.refraction_index[i][1]);
-      }
-    } else {
-      if (!o.refraction_index.empty()) fail("refraction_index", "belongs to refraction continuous, not snell");
-      if (f.isovalues.empty()) fail("isovalues", "refraction snell needs the interfaces: one or more isovalues");
-      for (size_t i = 1; i < f.isovalues.size(); ++i)
-        if (!(f.isovalues[i] > f.isovalues[i - 1]))
-          fail("isovalues", "refraction snell needs ascending isovalues (the regions between them)");
-      if (o.refraction_indices.size() != f.isovalues.size() + 1)
-        fail("refraction_indices",
-             "refraction snell needs one index per region: " + std::to_string(f.isovalues.size() + 1) + " for " +
-                 std::to_string(f.isovalues.size()) + " isovalue(s), got " +
-                 std::to_string(o.refraction_indices.size()));
-      for (float n : o.refraction_indices) check_n("refraction_indices", n);
-      f.region_n = o.refraction_indices;
-    }
   }
   if (halo(f.interpolation) > 0 && f.classify != Classification::Post)
     fail("interpolation", "the cubic filters reconstruct the scalar: they need post-classification");

@@ -7,6 +7,7 @@
 
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
+#include "optivol/render/mesh_refraction.h"
 #include "optivol/render/pick.h"
 #include "optivol/util/progress.h"
 
@@ -158,16 +159,9 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
 }
 
 BoundaryFace MeshRenderer::inward_face(size_t t, int i) const {
-  // The face opposite vertex i, ordered so that (b - a) x (c - a) points to
-  // that vertex: a ray entering the tet through the face then has all three
+  // Ordered so that a ray entering the tet through the face has all three
   // edge products positive (traverse/tet_walk.h).
-  BoundaryFace f;
-  for (int j = 0, k = 0; j < 4; ++j)
-    if (j != i) f.v[k++] = m_tets[t].v[j];
-  f.tet = int32_t(t);
-  const Vec3 a = m_positions[size_t(f.v[0])], b = m_positions[size_t(f.v[1])], c = m_positions[size_t(f.v[2])];
-  if (TetMesh::signed_volume(a, b, c, m_positions[size_t(m_tets[t].v[i])]) < 0) std::swap(f.v[1], f.v[2]);
-  return f;
+  return optivol::inward_face(m_tets[t], int32_t(t), i, [&](int32_t v) { return m_positions[size_t(v)]; });
 }
 
 std::vector<BoundaryFace> MeshRenderer::region_boundary(const uint8_t* inactive) const {
@@ -454,6 +448,9 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.skip_empty = o.empty_space_skipping;
   f.projected =
       pick<bool>(o.method.empty() ? "raycast" : o.method, "method", {{"raycast", false}, {"projected", true}});
+  f.refraction = decode_refraction(o);
+  if (f.refraction.mode != 0 && f.projected)
+    fail("refraction", "refraction follows bent paths from the eye: it needs method raycast");
   return f;
 }
 
@@ -582,6 +579,13 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_projected(img, f, cam, walk, optics, sh, stats);
     return;
   }
+  if (f.refraction.mode != 0) {
+    if (fd.per_cell) fail("refraction", "needs a point field: a cell field is constant in each tet (no gradient)");
+    sh.grad = gradients(fd.name, f.vertex_gradient).data();
+    optics.niso = 0;  // the isovalues are interfaces, not surfaces
+    render_refracted(img, f, cam, mesh, optics, sh, stats);
+    return;
+  }
   // A perspective eye inside the walked region starts every ray in its tet.
   if (!cam.orthographic && m_bounds.lo.x <= cam.position.x && cam.position.x <= m_bounds.hi.x &&
       m_bounds.lo.y <= cam.position.y && cam.position.y <= m_bounds.hi.y && m_bounds.lo.z <= cam.position.z &&
@@ -639,6 +643,64 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       stats->ties += s.ties;
       stats->aborted_rays += s.aborted;
     }
+    stats->rays = uint64_t(f.width) * uint64_t(f.height);
+  }
+}
+
+void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& mesh,
+                                    const MeshOptics& optics, const MeshShading& geo, RenderStats* stats) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  // A perspective eye inside the mesh starts every path in its tet.
+  int32_t eye_tet = -1;
+  if (!cam.orthographic && m_bounds.lo.x <= cam.position.x && cam.position.x <= m_bounds.hi.x &&
+      m_bounds.lo.y <= cam.position.y && cam.position.y <= m_bounds.hi.y && m_bounds.lo.z <= cam.position.z &&
+      cam.position.z <= m_bounds.hi.z)
+    eye_tet = locate(cam.position, f.threads);
+  const RefractionSetup& rs = f.refraction;
+  const EnvironmentView& env = geo.shading.env;
+  if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
+  const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
+  std::vector<uint64_t> samples(size_t(tx) * size_t(ty), 0);
+  Progress progress(samples.size(), f.progress);
+  with_mesh_scheme(f.scheme, [&](auto tag) {
+    MeshRefractionTracer<decltype(tag)::value> tr;
+    tr.mode = rs.mode == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
+    tr.mesh = mesh;
+    tr.mesh.start_tet = -1;
+    tr.optics = optics;
+    tr.geo = geo;
+    tr.dt = f.substep;
+    tr.diag = length(m_bounds.hi - m_bounds.lo);
+    tr.ert_threshold = f.ert_threshold;
+    tr.index = {rs.index_value.data(), rs.index_n.data(), int32_t(rs.index_value.size())};
+    tr.iso = f.iso.data();
+    tr.niso = int32_t(f.iso.size());
+    tr.region_n = rs.region_n.data();
+    tr.depth = rs.depth;
+    tr.eps = 1e-4f * m_l_mean;
+    auto leave = [&](Vec3 d, float) { return env.radiance.rgb ? env.radiance(d) * env.intensity : f.background; };
+    parallel_for(samples.size(), f.threads, [&](size_t tile) {
+      const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
+      const int x1 = std::min(x0 + kTile, f.width), y1 = std::min(y0 + kTile, f.height);
+      uint64_t n = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          const RayRadiance r = tr.trace(cam.ray(x, y, f.width, f.height), eye_tet, leave);
+          n += r.samples;
+          float* p = img.pixel(x, y);
+          p[0] = r.L.x;
+          p[1] = r.L.y;
+          p[2] = r.L.z;
+          p[3] = 1.0f - r.T;
+        }
+      samples[tile] = n;
+      progress.add(1);
+    });
+  });
+  if (stats) {
+    *stats = {};
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (uint64_t n : samples) stats->samples += n;
     stats->rays = uint64_t(f.width) * uint64_t(f.height);
   }
 }

@@ -47,6 +47,8 @@ struct MeshFrame {
   bool tf2d = false, lighting_tf = false, sampled = false;
   float ltf_distance = 0;  // default: the mean edge
   int vicinity_radius = 4;
+  // Refraction (render/mesh_refraction.h); the isovalues are its interfaces.
+  RefractionSetup refraction;
 };
 
 class MeshRenderer {
@@ -93,6 +95,9 @@ class MeshRenderer {
   // region and optics as the ray caster.
   void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,
                         const MeshOptics& optics, const MeshShading& shading, RenderStats* stats) const;
+  // Refraction: bent paths per pixel over the whole mesh.
+  void render_refracted(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& mesh,
+                        const MeshOptics& optics, const MeshShading& geo, RenderStats* stats) const;
 
   std::shared_ptr<const TetMesh> m_mesh;
   std::vector<TetRecord> m_tets;        // Morton order

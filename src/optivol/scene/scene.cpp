@@ -226,11 +226,9 @@ Scene load_scene(const SceneInput& in) {
   };
   const bool mesh = s.mesh != nullptr;
   for (const char* k : {"field", "method"}) only(k, mesh, "meshes");
-  // Shading, presence and the 2D and lighting TFs apply to both; these need
-  // a grid (its gradient volume, its bent-path marcher).
-  for (const char* k : {"gradient_storage", "refraction", "refraction_index", "refraction_indices", "refraction_depth"})
-    only(k, !mesh, "grids");
-  for (const char* k : {"classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
+  // Shading, presence, the 2D and lighting TFs and refraction apply to both;
+  // meshes have no gradient volume to store.
+  for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
     only(k, !mesh, "grids");
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());
   return s;

@@ -1,0 +1,269 @@
+// Refraction on tetrahedral meshes (survey §3.4; Rodgman & Chen 2001, Li &
+// Mueller 2005), the two models of render/grid_refraction.h on a mesh:
+//  - continuous: n(x) = n(f(x)) through the index TF, grad n = n'(f) grad f
+//    with the cell or vertex gradients; the path follows the ray equation
+//    with the same leapfrog step in sigma (light/refraction.h). Each step's
+//    chord is walked through the tets it crosses (traverse/tet_walk.h from
+//    the tet the chord starts in) and integrated per tet segment by the
+//    frame's scheme, so a straight path is the ray caster's integral exactly.
+//  - snell: the isovalues are interfaces between regions of constant index.
+//    Paths are straight within a region; f is linear in each tet, so the
+//    crossing is exact on the segment. There the path splits into the
+//    reflected and refracted branches, weighted by the Fresnel reflectance R
+//    and 1 - R (all reflected under total internal reflection); the first
+//    `depth` splits follow both, beyond it the likelier branch carries the
+//    whole weight.
+// A path leaving the mesh sees the environment map's radiance in its
+// direction, or the background; the pixel's T is the weight of the paths
+// that left. The mesh boundary is not an interface. A bent (continuous) path
+// whose chord ends outside the mesh leaves there: gaps of a non-convex mesh
+// are crossed by straight (snell) pieces only.
+#pragma once
+
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+
+#include "optivol/light/environment.h"
+#include "optivol/light/refraction.h"
+#include "optivol/render/emission_absorption.h"
+#include "optivol/render/grid_refraction.h"
+#include "optivol/render/mesh_shading.h"
+
+namespace optivol {
+
+// The face of tet r opposite slot i, ordered to face into the tet (its
+// normal (b - a) x (c - a) toward the fourth point); pos(id) gives a point.
+template <class Pos>
+inline BoundaryFace inward_face(const TetRecord& r, int32_t tet, int i, const Pos& pos) {
+  BoundaryFace f;
+  for (int j = 0, k = 0; j < 4; ++j)
+    if (j != i) f.v[k++] = r.v[j];
+  f.tet = tet;
+  const Vec3 a = pos(f.v[0]), b = pos(f.v[1]), c = pos(f.v[2]), d = pos(r.v[i]);
+  const double ux = double(b.x) - a.x, uy = double(b.y) - a.y, uz = double(b.z) - a.z;
+  const double vx = double(c.x) - a.x, vy = double(c.y) - a.y, vz = double(c.z) - a.z;
+  const double wx = double(d.x) - a.x, wy = double(d.y) - a.y, wz = double(d.z) - a.z;
+  if ((uy * vz - uz * vy) * wx + (uz * vx - ux * vz) * wy + (ux * vy - uy * vx) * wz < 0) {
+    const int32_t t = f.v[1];
+    f.v[1] = f.v[2];
+    f.v[2] = t;
+  }
+  return f;
+}
+
+template <MeshScheme S>
+struct MeshRefractionTracer {
+  RefractionMode mode = RefractionMode::Snell;
+  TetMeshView mesh;  // the whole mesh (interfaces may lie where the TF is zero)
+  MeshOptics optics;
+  MeshShading geo;  // the gradients and the point locator
+  float dt = 1;     // continuous: arc length per step
+  float diag = 1;   // the mesh's bounding diagonal (step guard)
+  float ert_threshold = 0;
+  IndexMapView index;
+  const float* iso = nullptr;
+  int32_t niso = 0;
+  const float* region_n = nullptr;
+  int32_t depth = 6;
+  float eps = 1e-6f;  // a new piece starts past the interface it leaves
+
+  // Where a straight piece ended.
+  struct PieceEnd {
+    bool inside = false;   // stopped inside the mesh (at t_max or an interface)
+    bool hit = false;      // at an interface, into region `to`
+    bool dropped = false;  // early termination: the path's weight ran out
+    float t = 0;           // the last segment's back (the exit, when it left)
+    int32_t tet = -1, to = 0;
+  };
+
+  // The mesh walked from inside tet (tet < 0: entering from outside).
+  TetMeshView from(int32_t tet) const {
+    TetMeshView v = mesh;
+    v.start_tet = tet;
+    auto pos = [&](int32_t id) { return geo.loc.pos(id); };
+    if (tet >= 0)
+      for (int i = 0; i < 4; ++i) v.start_faces[i] = inward_face(mesh.tets[tet], tet, i, pos);
+    return v;
+  }
+
+  // The straight piece from o along unit d, from tet `tet` (or entering the
+  // mesh when tet < 0), up to t_max, composited into acc. region >= 0: stop
+  // at the first point past t_min where f leaves that region's bracket
+  // (region -1: take the region of the first segment's front).
+  PieceEnd piece(Vec3 o, Vec3 d, int32_t tet, float t_max, int32_t& region, float t_min, Accum& acc) const {
+    PieceEnd end;
+    OpticalCache oc;
+    walk_mesh(from(tet), Ray{o, d}, [&](float ta, float tb, float fa, float fb, int32_t t) {
+      if (ta >= t_max) {
+        end.inside = true;
+        return false;
+      }
+      const bool cut = tb >= t_max;
+      if (cut) {
+        fb = tb > ta ? fa + (fb - fa) * ((t_max - ta) / (tb - ta)) : fb;
+        tb = t_max;
+      }
+      if (mode == RefractionMode::Snell) {
+        if (region < 0) {
+          region = 0;
+          while (region < niso && fa >= iso[region]) ++region;
+        }
+        // Leaving [lo, hi) upward through hi or downward through lo.
+        float tc = FLT_MAX, vc = 0;
+        int32_t to = region;
+        auto cross = [&](float val, int32_t r) {
+          const float s = (val - fa) / (fb - fa), t_x = ta + s * (tb - ta);
+          if (s >= 0.0f && s <= 1.0f && t_x >= t_min && t_x < tc) tc = t_x, vc = val, to = r;
+        };
+        if (region < niso && fb >= iso[region] && fb > fa) cross(iso[region], region + 1);
+        if (region > 0 && fb < iso[region - 1] && fb < fa) cross(iso[region - 1], region - 1);
+        if (tc < FLT_MAX) {
+          mesh_segment<S>(optics, tc - ta, fa, vc, acc, oc);
+          end = {true, true, false, tc, t, to};
+          return false;
+        }
+      }
+      mesh_segment<S>(optics, tb - ta, fa, fb, acc, oc);
+      end = {cut, false, false, tb, t, region};
+      if (cut) return false;
+      end.dropped = acc.T < ert_threshold;
+      return !end.dropped;
+    });
+    return end;
+  }
+
+  // The path integral of `ray`; leave(d, w) is the radiance of a path leaving
+  // the mesh in direction d with weight w.
+  template <class Leave>
+  RayRadiance trace(const Ray& ray, int32_t start_tet, Leave&& leave) const {
+    return mode == RefractionMode::Snell ? snell(ray, start_tet, leave) : continuous(ray, start_tet, leave);
+  }
+
+  template <class Leave>
+  RayRadiance continuous(const Ray& ray, int32_t start_tet, Leave& leave) const {
+    RayRadiance out;
+    // The entry: the first segment along the straight ray.
+    bool entered = false;
+    float t_in = 0, f_in = 0;
+    int32_t tet = -1;
+    walk_mesh(from(start_tet), ray, [&](float ta, float, float fa, float, int32_t t) {
+      entered = true;
+      t_in = ta;
+      f_in = fa;
+      tet = t;
+      return false;
+    });
+    if (!entered) {
+      out.L = leave(ray.d, 1.0f);
+      return out;
+    }
+    auto field = [&](Vec3 x, float& n, Vec3& gn, int32_t& t) {
+      float f;
+      geo.loc.value(x, t, f);
+      float dn;
+      n = index.eval(f, dn);
+      gn = dn != 0.0f ? geo.gradient_at(t, x) * dn : Vec3();
+    };
+    Vec3 x = ray.o + ray.d * t_in;
+    Vec3 vel = ray.d * index(f_in);
+    Accum acc;
+    const float max_steps = 16.0f * (diag / dt) + 64.0f;
+    bool left = false;
+    for (float k = 0; k < max_steps; k += 1.0f) {
+      const float n = length(vel);
+      Vec3 x1 = x, v1 = vel;
+      int32_t tm = tet;
+      ray_equation_step(x1, v1, dt / n, [&](Vec3 p, float& nn, Vec3& gn) { field(p, nn, gn, tm); });
+      const Vec3 chord = x1 - x;
+      const float ds = length(chord);
+      if (!(ds > 0.0f)) break;
+      const Vec3 dir = chord / ds;
+      int32_t none = 0;
+      const PieceEnd e = piece(x, dir, tet, ds, none, 0.0f, acc);
+      out.samples += 1;
+      if (e.dropped) {
+        left = true;
+        break;
+      }
+      if (!e.inside) {
+        // Left the mesh within the chord: v there by linear interpolation.
+        vel = vel + (v1 - vel) * (e.tet >= 0 ? e.t / ds : 0.0f);
+        left = true;
+        break;
+      }
+      x = x1;
+      vel = v1;
+      tet = e.tet;
+      if (acc.T < ert_threshold) {
+        left = true;
+        break;
+      }
+    }
+    out.L = acc.L;
+    if (left) out.L += leave(normalize(vel), acc.T) * acc.T;
+    out.T = left ? acc.T : 0.0f;  // a trapped path sends nothing out
+    return out;
+  }
+
+  template <class Leave>
+  RayRadiance snell(const Ray& ray, int32_t start_tet, Leave& leave) const {
+    RayRadiance out;
+    struct Branch {
+      Vec3 o, d;
+      float w;
+      int32_t tet, region, depth, events;
+    };
+    Branch stack[kMaxRefractionDepth + 2];
+    int32_t sp = 0;
+    stack[sp++] = {ray.o, ray.d, 1.0f, start_tet, -1, 0, 0};
+    float T_out = 0;
+    Rgb L;
+    while (sp > 0) {
+      const Branch b = stack[--sp];
+      Accum acc;
+      acc.T = b.w;
+      int32_t region = b.region;
+      const PieceEnd e = piece(b.o, b.d, b.tet, FLT_MAX, region, b.events > 0 ? eps : 0.0f, acc);
+      L += acc.L;
+      const float w = acc.T;
+      if (e.dropped) continue;
+      if (!e.hit) {
+        L += leave(b.d, w) * w;
+        T_out += w;
+        continue;
+      }
+      const Vec3 x = b.o + b.d * e.t;
+      const int32_t r_to = e.to;
+      if (b.events >= 4 * kMaxRefractionDepth) continue;  // a trapped path (total reflection) sends nothing out
+      Vec3 nrm = geo.gradient_at(e.tet, x);
+      const float gl = length(nrm);
+      if (!(gl > 0.0f)) {
+        stack[sp++] = {x, b.d, w, e.tet, r_to, b.depth, b.events + 1};  // no normal: straight on
+        continue;
+      }
+      nrm = nrm / gl;
+      if (dot(nrm, b.d) > 0.0f) nrm = -nrm;
+      const float n1 = region_n[region], n2 = region_n[r_to];
+      const float R = fresnel_dielectric(-dot(b.d, nrm), n1, n2);
+      const Vec3 dr = reflect_dir(b.d, nrm);
+      Vec3 dt_dir;
+      const bool through = refract_dir(b.d, nrm, n1, n2, dt_dir);
+      if (!through) {
+        stack[sp++] = {x, dr, w, e.tet, region, b.depth, b.events + 1};
+      } else if (b.depth < depth) {
+        stack[sp++] = {x, dr, w * R, e.tet, region, b.depth + 1, b.events + 1};
+        stack[sp++] = {x, dt_dir, w * (1.0f - R), e.tet, r_to, b.depth + 1, b.events + 1};
+      } else if (R > 0.5f) {
+        stack[sp++] = {x, dr, w, e.tet, region, b.depth, b.events + 1};
+      } else {
+        stack[sp++] = {x, dt_dir, w, e.tet, r_to, b.depth, b.events + 1};
+      }
+    }
+    out.L = L;
+    out.T = T_out;
+    return out;
+  }
+};
+
+}  // namespace optivol

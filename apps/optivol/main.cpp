@@ -162,7 +162,8 @@ int main(int argc, char** argv) {
       "schlick | rayleigh | lambert-sphere");
   render->add_option("--light", lights,
                      "headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; repeat for several lights");
-  render->add_option("--gradient", gradient, "central | forward | sobel | zucker-hummel | regression | bspline");
+  render->add_option("--gradient", gradient,
+                     "grids: central | forward | sobel | zucker-hummel | regression | bspline; meshes: cell | vertex");
   render->add_option("--gradient-storage", gradient_storage, "auto | precomputed | on-the-fly");
   render->add_option("--lighting-tf", lighting_tf, "Lum & Ma lighting transfer function file");
   render->add_option("--vicinity-radius", vicinity_radius, "shading vicinity: occluder search radius (samples)");

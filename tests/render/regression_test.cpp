@@ -164,22 +164,60 @@ std::vector<Case> cases() {
                  o.shading = "blinn-phong";
                  return head()->r.render(a.tf, head()->cam, o);
                }});
-  c.push_back({"mesh_shaded_vertex", [] {
-                 static const MeshRenderer r(read_mesh(test::data_dir() + "/disk_out_ref.ex2"));
-                 const auto tf =
-                     load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-temperature.json");
-                 Camera cam;
-                 cam.position = Vec3(34, -30, 14);
-                 cam.focal_point = Vec3(0, 0, 0.5f);
-                 cam.view_up = Vec3(0, 0, 1);
-                 RenderOptions o = options64();
-                 o.field = "Temp";
+  // disk_out_ref's temperature, shaded (issue 4 on meshes): each model on
+  // the ray caster, projected tetrahedra shaded, and refraction.
+  auto disk = [](std::function<void(RenderOptions&)> set) {
+    return [set] {
+      static const MeshRenderer r(read_mesh(test::data_dir() + "/disk_out_ref.ex2"));
+      const auto tf = load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-temperature.json");
+      Camera cam;
+      cam.position = Vec3(34, -30, 14);
+      cam.focal_point = Vec3(0, 0, 0.5f);
+      cam.view_up = Vec3(0, 0, 1);
+      RenderOptions o = options64();
+      o.field = "Temp";
+      o.lights = {"directional:-1,-0.5,-0.6"};
+      set(o);
+      return r.render(tf, cam, o);
+    };
+  };
+  c.push_back({"mesh_shaded_vertex", disk([](RenderOptions& o) {
                  o.scheme = "linear";
                  o.shading = "blinn-phong";
                  o.gradient = "vertex";
-                 o.lights = {"directional:-1,-0.5,-0.6"};
-                 return r.render(tf, cam, o);
-               }});
+               })});
+  c.push_back({"mesh_projected_shaded", disk([](RenderOptions& o) {
+                 o.method = "projected";
+                 o.shading = "blinn-phong";
+               })});
+  c.push_back({"mesh_tf2d_presence", disk([](RenderOptions& o) {
+                 o.tf2d = std::make_shared<TransferFunction2D>(parse_transfer_function_2d(
+                     R"({"primitives": [
+                       {"shape": "gaussian", "center": [700, 250], "sigma": [150, 120], "color": [1, 0.6, 0.2], "tau": 1},
+                       {"shape": "rectangle", "value": [800, 914], "gradient": [0, 60], "color": [0.9, 0.9, 1], "tau": 0.5}]})",
+                     "mesh_tf2d"));
+                 o.presence = "boundary";
+                 o.shading = "blinn-phong";
+                 o.gradient = "vertex";
+               })});
+  c.push_back({"mesh_vicinity", disk([](RenderOptions& o) {
+                 o.shading = "vicinity";
+                 o.vicinity_radius = 2;
+               })});
+  c.push_back({"mesh_lighting_tf", disk([](RenderOptions& o) {
+                 o.shading = "lambert";
+                 // The cool side of the disk's hot boundary keeps a fifth of kd.
+                 o.lighting_tf = std::make_shared<TransferFunction2D>(parse_lighting_transfer_function(
+                     R"({"distance": 0.5, "primitives": [{"shape": "rectangle", "value": [250, 500],
+                         "gradient": [600, 1000], "diffuse": 0.2, "specular": 0}]})",
+                     "mesh_ltf", o.lighting_tf_distance));
+               })});
+  c.push_back({"mesh_refraction_snell", disk([](RenderOptions& o) {
+                 o.scheme = "linear";
+                 o.refraction = "snell";
+                 o.isovalues = {600};
+                 o.refraction_indices = {1.0f, 1.4f};
+               })});
   return c;
 }
 

@@ -240,9 +240,9 @@ struct SurfaceTerms {
   float ltf_distance = 1;
 
   // o: the base TF's optical properties at value f; view: unit, toward the
-  // eye. With light false only tau is final (the optical depth's nodes).
+  // eye.
   template <class Probe>
-  OPTIVOL_HD OPTIVOL_INLINE void apply(float f, Optical& o, Vec3 view, const Probe& probe, bool light = true) const {
+  OPTIVOL_HD OPTIVOL_INLINE void apply(float f, Optical& o, Vec3 view, const Probe& probe) const {
     const bool scales_tau = presence.opacity || shading.silhouette > 0.0f;
     const bool need_grad = use_tf2d || presence.kind != PresenceKind::None || shading.silhouette > 0.0f ||
                            (lit && !shading.use_phase && shading.model != ShadingModel::Vicinity);
@@ -253,7 +253,6 @@ struct SurfaceTerms {
     }
     const bool dark = o.C.x == 0.0f && o.C.y == 0.0f && o.C.z == 0.0f;
     if (dark && (!scales_tau || o.tau == 0.0f)) return;
-    if (!light && !scales_tau) return;
     if (need_grad && !use_tf2d) g = probe.gradient();
     const float gl = length(g);
     const float p = presence.kind == PresenceKind::Contour ? probe.contour() : presence(f, gl);
@@ -263,7 +262,7 @@ struct SurfaceTerms {
       o.tau *= k;
       o.C = o.C * k;
     }
-    if (!light || !lit || dark) return;
+    if (!lit || dark) return;
     if (shading.model == ShadingModel::Vicinity) {
       // Stewart's vicinity shading: uniform diffuse light of intensity 1
       // reaching the sample from its unoccluded directions.

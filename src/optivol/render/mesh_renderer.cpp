@@ -30,7 +30,7 @@ void legendre(int n, double z, double& pn, double& pn1) {
   pn1 = p0;
 }
 
-void gauss_legendre(int n, double* x, double* w) {
+void gauss_legendre(int n, double* x, double* w, double* a) {
   for (int i = 0; i < n; ++i) {
     double z = std::cos(3.14159265358979323846 * (i + 0.75) / (n + 0.5)), p, q;
     for (int it = 0; it < 100; ++it) {
@@ -44,6 +44,20 @@ void gauss_legendre(int n, double* x, double* w) {
     x[i] = 0.5 * (1 - z);
     w[i] = 1.0 / ((1 - z * z) * dp * dp);  // 2 / ((1 - z^2) P'^2), halved for [0, 1]
   }
+  // a[i][j] = int_0^{x_i} l_j(s) ds, l_j the Lagrange basis on the nodes (a
+  // polynomial of degree n - 1: the same rule on [0, x_i] is exact).
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      double sum = 0;
+      for (int k = 0; k < n; ++k) {
+        const double s = x[i] * x[k];
+        double l = 1;
+        for (int q = 0; q < n; ++q)
+          if (q != j) l *= (s - x[q]) / (x[j] - x[q]);
+        sum += w[k] * l;
+      }
+      a[i * 16 + j] = x[i] * sum;
+    }
 }
 }  // namespace
 
@@ -474,7 +488,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   optics.tf = tf.view();
   optics.substep = f.substep;
   optics.gauss_n = f.gauss_n;
-  gauss_legendre(f.gauss_n, optics.gauss_x, optics.gauss_w);
+  gauss_legendre(f.gauss_n, optics.gauss_x, optics.gauss_w, optics.gauss_a);
   optics.iso = f.iso.data();
   optics.niso = int32_t(f.iso.size());
   optics.iso_opacity = f.iso_opacity;

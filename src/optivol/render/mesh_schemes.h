@@ -7,8 +7,11 @@
 //                   the segment is cut at the TF's breakpoints, where tau and
 //                   the colour are linear along each piece (Williams, Max & Stein);
 //  - preintegrated: the Röttger–Kraus–Ertl table (f_front, f_back, D);
-//  - gauss:         n-point Gauss–Legendre for the emission integral, with the
-//                   optical depth to each node by the same rule on [0, x_i];
+//  - gauss:         n-point Gauss–Legendre for the emission integral, the
+//                   optical depth to each node the integral of the
+//                   polynomial through the n nodes' tau (exact for tau of
+//                   degree n - 1 along the segment; the whole segment's depth
+//                   for degree 2n - 1): n samples per segment;
 //  - riemann/exact: Iteration A / B on sub-steps no longer than `substep`.
 // Isosurfaces: the exact crossing of each isovalue on the linear segment cuts
 // it, and a surface of opacity iso_opacity in the TF colour at the isovalue is
@@ -66,6 +69,9 @@ struct MeshOptics {
   float substep = 0;  // riemann / exact
   int32_t gauss_n = 0;
   double gauss_x[16] = {}, gauss_w[16] = {};  // nodes and weights on [0, 1]
+  // gauss_a[i * 16 + j] = int_0^{x_i} l_j: the depth to node i from the
+  // samples at the nodes (l_j their Lagrange basis).
+  double gauss_a[16 * 16] = {};
   PreintegratedView pre;
   const float* iso = nullptr;  // isovalues
   int32_t niso = 0;
@@ -126,39 +132,43 @@ struct OpticalCache {
 constexpr bool samples_source(MeshScheme s) { return s != MeshScheme::Linear && s != MeshScheme::Preintegrated; }
 
 // A segment of length D whose optical properties at fraction x in [0, 1]
-// are at(x, light) (light false: only tau is needed), by a sampling scheme:
+// are at(x), by a sampling scheme:
 // the same rules as mesh_segment with at(x) in place of tf(f0 + x (f1 - f0)).
 template <MeshScheme S, class At>
 OPTIVOL_HD inline void sampled_segment(const MeshOptics& m, float D, const At& at, Accum& a) {
   static_assert(samples_source(S), "linear and preintegrated integrate a 1D TF of the scalar");
   if (!(D > 0.0f)) return;
   if constexpr (S == MeshScheme::Constant) {
-    composite_behind(a, Exact::integrate({D, 0.0f, 1.0f, at(0.0f, true), at(1.0f, true)}));
+    composite_behind(a, Exact::integrate({D, 0.0f, 1.0f, at(0.0f), at(1.0f)}));
   } else if constexpr (S == MeshScheme::Riemann || S == MeshScheme::Exact) {
     const float fn = ceilf(D / m.substep);
     const int32_t n = fn < 1.0f ? 1 : (fn > 1e6f ? 1000000 : int32_t(fn));
     const float h = D / float(n), inv = 1.0f / float(n);
-    Optical front = at(0.0f, true);
+    Optical front = at(0.0f);
     for (int32_t i = 1; i <= n; ++i) {
-      const Optical back = at(i == n ? 1.0f : float(i) * inv, true);
+      const Optical back = at(i == n ? 1.0f : float(i) * inv);
       const Segment seg{h, 0.0f, 0.0f, front, back};
       composite_behind(a, S == MeshScheme::Riemann ? Riemann::integrate(seg) : Exact::integrate(seg));
       front = back;
     }
   } else {
-    // E = D sum_i w_i C(x_i) exp(-phi(x_i)), phi(x) = x D sum_j w_j tau(x x_j).
+    // E = D sum_i w_i C(x_i) exp(-phi(x_i)), phi(x_i) = D sum_j a_ij tau(x_j):
+    // the optical properties at the n nodes only, the depth to each node
+    // the integral of their interpolating polynomial.
+    Optical o[16];
     double depth = 0.0;
-    for (int32_t j = 0; j < m.gauss_n; ++j) depth += m.gauss_w[j] * double(at(float(m.gauss_x[j]), false).tau);
+    for (int32_t j = 0; j < m.gauss_n; ++j) {
+      o[j] = at(float(m.gauss_x[j]));
+      depth += m.gauss_w[j] * double(o[j].tau);
+    }
     double E[3] = {0, 0, 0};
     for (int32_t i = 0; i < m.gauss_n; ++i) {
-      const double xi = m.gauss_x[i];
       double phi = 0.0;
-      for (int32_t j = 0; j < m.gauss_n; ++j) phi += m.gauss_w[j] * double(at(float(xi * m.gauss_x[j]), false).tau);
-      const Optical o = at(float(xi), true);
-      const double w = m.gauss_w[i] * std::exp(-xi * double(D) * phi);
-      E[0] += w * double(o.C.x);
-      E[1] += w * double(o.C.y);
-      E[2] += w * double(o.C.z);
+      for (int32_t j = 0; j < m.gauss_n; ++j) phi += m.gauss_a[i * 16 + j] * double(o[j].tau);
+      const double w = m.gauss_w[i] * std::exp(-double(D) * phi);
+      E[0] += w * double(o[i].C.x);
+      E[1] += w * double(o[i].C.y);
+      E[2] += w * double(o[i].C.z);
     }
     composite_behind(a, {Rgb(float(E[0] * D), float(E[1] * D), float(E[2] * D)), float(std::exp(-double(D) * depth))});
   }
@@ -185,8 +195,7 @@ OPTIVOL_HD inline void mesh_segment(const MeshOptics& m, float D, float f0, floa
     // the cache (a ray's next segment starts at this one's back value).
     const float df = f1 - f0;
     sampled_segment<S>(
-        m, D, [&](float x, bool) { return x == 0.0f ? oc.at(tf, f0) : (x == 1.0f ? oc.at(tf, f1) : tf(f0 + df * x)); },
-        a);
+        m, D, [&](float x) { return x == 0.0f ? oc.at(tf, f0) : (x == 1.0f ? oc.at(tf, f1) : tf(f0 + df * x)); }, a);
   }
 }
 

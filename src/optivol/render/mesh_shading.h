@@ -102,22 +102,24 @@ struct MeshShading {
     return loc.interpolate(grad, t, p);
   }
 
-  // SurfaceTerms' probe at world point p of tet t, f varying along the ray
-  // by slope per world unit (the tet's linear interpolant).
+  // SurfaceTerms' probe at world point p of tet t: the gradient g and the
+  // vicinity vis there (both linear along a segment: barycentric weights
+  // are affine in p), f varying along the ray by slope per world unit (the
+  // tet's linear interpolant).
   struct Probe {
     const MeshShading& s;
     int32_t t;
-    Vec3 p;
-    float f, slope;
-    OPTIVOL_HD OPTIVOL_INLINE Vec3 gradient() const { return s.gradient_at(t, p); }
+    Vec3 p, g;
+    float f, slope, vis;
+    OPTIVOL_HD OPTIVOL_INLINE Vec3 gradient() const { return g; }
     OPTIVOL_HD OPTIVOL_INLINE Vec3 position() const { return p; }
     OPTIVOL_HD OPTIVOL_INLINE float contour() const {
       const float h = slope * s.half_dt;
       return s.terms.presence.contour(f - h, f + h);
     }
-    OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return s.loc.interpolate(s.vicinity, t, p); }
-    OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 g, float gl, float d, float& fa, float& fb) const {
-      const Vec3 step = g * (d / gl);
+    OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return vis; }
+    OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 gr, float gl, float d, float& fa, float& fb) const {
+      const Vec3 step = gr * (d / gl);
       int32_t ta = t, tb = t;
       s.loc.value(p + step, ta, fa);
       s.loc.value(p - step, tb, fb);
@@ -133,11 +135,15 @@ struct MeshShading {
         const float D = tb - ta;
         if (!(D > 0.0f)) return;
         const float slope = (fb - fa) / D;
-        const Vec3 view = -ray.d;
-        auto at = [&](float x, bool light) {
+        const Vec3 view = -ray.d, pa = ray.o + ray.d * ta, pb = ray.o + ray.d * tb;
+        // The gradient and vicinity at the ends, linear in between.
+        const Vec3 ga = gradient_at(t, pa), dg = gradient_at(t, pb) - ga;
+        const float va = vicinity ? loc.interpolate(vicinity, t, pa) : 0.0f;
+        const float dv = vicinity ? loc.interpolate(vicinity, t, pb) - va : 0.0f;
+        auto at = [&](float x) {
           const float f = fa + (fb - fa) * x;
           Optical o = m.tf(f);
-          terms.apply(f, o, view, Probe{*this, t, ray.o + ray.d * (ta + D * x), f, slope}, light);
+          terms.apply(f, o, view, Probe{*this, t, pa + (pb - pa) * x, ga + dg * x, f, slope, va + dv * x});
           return o;
         };
         sampled_segment<S>(m, D, at, a);

@@ -118,11 +118,13 @@ struct MeshShading {
       return s.terms.presence.contour(f - h, f + h);
     }
     OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return vis; }
+    // The walks start from where the segment's previous sample's ended
+    // (hint[0], hint[1]: the next point is near), at first the sample's tet.
+    int32_t* hint;
     OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 gr, float gl, float d, float& fa, float& fb) const {
       const Vec3 step = gr * (d / gl);
-      int32_t ta = t, tb = t;
-      s.loc.value(p + step, ta, fa);
-      s.loc.value(p - step, tb, fb);
+      s.loc.value(p + step, hint[0], fa);
+      s.loc.value(p - step, hint[1], fb);
     }
   };
 
@@ -140,10 +142,11 @@ struct MeshShading {
         const Vec3 ga = gradient_at(t, pa), dg = gradient_at(t, pb) - ga;
         const float va = vicinity ? loc.interpolate(vicinity, t, pa) : 0.0f;
         const float dv = vicinity ? loc.interpolate(vicinity, t, pb) - va : 0.0f;
+        int32_t hint[2] = {t, t};
         auto at = [&](float x) {
           const float f = fa + (fb - fa) * x;
           Optical o = m.tf(f);
-          terms.apply(f, o, view, Probe{*this, t, pa + (pb - pa) * x, ga + dg * x, f, slope, va + dv * x});
+          terms.apply(f, o, view, Probe{*this, t, pa + (pb - pa) * x, ga + dg * x, f, slope, va + dv * x, hint});
           return o;
         };
         sampled_segment<S>(m, D, at, a);

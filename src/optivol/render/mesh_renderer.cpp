@@ -637,28 +637,20 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           s.segments += w.segments;
           s.ties += w.ties;
           s.aborted += w.aborted ? 1 : 0;
-          float* p = img.pixel(x, y);
-          const Rgb L = a.L + f.background * a.T;
-          p[0] = L.x;
-          p[1] = L.y;
-          p[2] = L.z;
-          p[3] = 1.0f - a.T;
+          mesh_detail::put(img, x, y, a.L + f.background * a.T, a.T);
         }
       ts[tile] = s;
       progress.add(1);
     });
   });
-  const auto t1 = std::chrono::steady_clock::now();
-  if (stats) {
-    *stats = {};
-    stats->seconds = std::chrono::duration<double>(t1 - t0).count();
+  uint64_t segments = 0;
+  for (const TileStats& s : ts) segments += s.segments;
+  mesh_detail::frame_stats(stats, t0, segments, f.width, f.height);
+  if (stats)
     for (const TileStats& s : ts) {
-      stats->samples += s.segments;
       stats->ties += s.ties;
       stats->aborted_rays += s.aborted;
     }
-    stats->rays = uint64_t(f.width) * uint64_t(f.height);
-  }
 }
 
 void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& mesh,
@@ -701,22 +693,15 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
         for (int x = x0; x < x1; ++x) {
           const RayRadiance r = tr.trace(cam.ray(x, y, f.width, f.height), eye_tet, leave);
           n += r.samples;
-          float* p = img.pixel(x, y);
-          p[0] = r.L.x;
-          p[1] = r.L.y;
-          p[2] = r.L.z;
-          p[3] = 1.0f - r.T;
+          mesh_detail::put(img, x, y, r.L, r.T);
         }
       samples[tile] = n;
       progress.add(1);
     });
   });
-  if (stats) {
-    *stats = {};
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (uint64_t n : samples) stats->samples += n;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height);
-  }
+  uint64_t total = 0;
+  for (uint64_t n : samples) total += n;
+  mesh_detail::frame_stats(stats, t0, total, f.width, f.height);
 }
 
 }  // namespace optivol

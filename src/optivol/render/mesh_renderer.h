@@ -6,6 +6,7 @@
 // asked for (cached per TF), and walks one ray per pixel in parallel tiles.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -50,6 +51,25 @@ struct MeshFrame {
   // Refraction (render/mesh_refraction.h); the isovalues are its interfaces.
   RefractionSetup refraction;
 };
+
+namespace mesh_detail {
+// A pixel's radiance and opacity 1 - T.
+inline void put(Image& img, int x, int y, Rgb L, float T) {
+  float* p = img.pixel(x, y);
+  p[0] = L.x;
+  p[1] = L.y;
+  p[2] = L.z;
+  p[3] = 1.0f - T;
+}
+// The frame's stats: time since t0, samples (or segments, fragments), rays.
+inline void frame_stats(RenderStats* st, std::chrono::steady_clock::time_point t0, uint64_t samples, int w, int h) {
+  if (!st) return;
+  *st = {};
+  st->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  st->samples = samples;
+  st->rays = uint64_t(w) * uint64_t(h);
+}
+}  // namespace mesh_detail
 
 class MeshRenderer {
  public:

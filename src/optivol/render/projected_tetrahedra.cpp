@@ -400,22 +400,15 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
       for (int y = by0; y < by1; ++y)
         for (int x = bx0; x < bx1; ++x) {
           const Accum& a = acc[size_t(y - by0) * kPtTile + size_t(x - bx0)];
-          float* p = img.pixel(x, y);
-          p[0] = a.L.x;
-          p[1] = a.L.y;
-          p[2] = a.L.z;
-          p[3] = 1.0f - a.T;
+          mesh_detail::put(img, x, y, a.L, a.T);
         }
       tile_frags[b] = frags;
       progress.add(1);
     });
   });
-  if (stats) {
-    *stats = {};
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (uint64_t n : tile_frags) stats->samples += n;
-    stats->rays = uint64_t(W) * uint64_t(H);
-  }
+  uint64_t frags = 0;
+  for (uint64_t n : tile_frags) frags += n;
+  mesh_detail::frame_stats(stats, t0, frags, W, H);
   (void)triangles;
 }
 

@@ -22,7 +22,7 @@ std::vector<ComponentSpec> make_components() {
            P{"shading",
              ParamType::Choice,
              "none",
-             "local illumination (survey §3, grids): the source term tau c becomes tau c (glow + sum of the light "
+             "local illumination (survey §3): the source term tau c becomes tau c (glow + sum of the light "
              "each light's reflection model returns)",
              -1e300,
              1e300,
@@ -31,11 +31,12 @@ std::vector<ComponentSpec> make_components() {
            P{"silhouette", ParamType::Number, "0",
              "silhouette enhancement k_ss: opacity times 1 + k_ss (1 - |n.v|)^k_se (Ebert & Rheingans)", 0, 1e3},
            P{"lighting_tf", ParamType::PathOrObject, "(none)",
-             "grids, surface models: Lum & Ma's lighting transfer function: {\"distance\": d, \"primitives\": "
+             "surface models: Lum & Ma's lighting transfer function (meshes: the values found by point location): "
+             "{\"distance\": d, \"primitives\": "
              "[shapes of tf2d in the (f_low, f_high) plane of the values at +-d along the gradient, each with "
              "\"diffuse\" and \"specular\" weights]}"},
            P{"vicinity_radius", ParamType::Integer, "4",
-             "grids, shading vicinity: how far (samples) a denser neighbour occludes (Stewart)", 1, 64},
+             "shading vicinity: how far (samples; meshes: mean edges) a denser neighbour occludes (Stewart)", 1, 64},
            P{"silhouette_exponent", ParamType::Number, "4", "silhouette exponent k_se", 1e-6, 1e3},
            P{"brdf", ParamType::String, "cook-torrance",
              "shading brdf-table: the tabulated BRDF: lambert, phong, blinn-phong, cook-torrance (with kd, ks, ...), "
@@ -101,7 +102,8 @@ std::vector<ComponentSpec> make_components() {
            P{"tf", ParamType::PathOrObject, "(required unless tf2d)",
              "transfer function: a file or an inline object (see 'optivol help tf')"},
            P{"tf2d", ParamType::PathOrObject, "(none)",
-             "grids: a 2D transfer function in (value, gradient magnitude), replacing tf: {\"primitives\": "
+             "a 2D transfer function in (value, gradient magnitude), replacing tf (meshes: sampled per segment): "
+             "{\"primitives\": "
              "[{\"shape\": \"rectangle\", \"value\": [v0, v1], \"gradient\": [g0, g1], \"color\": [r, g, b], "
              "\"tau\": t}, triangle with \"vertices\", gaussian with \"center\" and \"sigma\" (cut at 3 sigma)]}"},
            P{"presence",
@@ -115,7 +117,9 @@ std::vector<ComponentSpec> make_components() {
              {"none", "iso", "boundary", "contour"}},
            P{"presence_value", ParamType::Number, "0", "presence iso: the isovalue f_v", -1e30, 1e30},
            P{"presence_width", ParamType::Number, "0",
-             "presence iso: half-thickness r of the shell, world units (0: the smallest spacing)", 0, 1e30},
+             "presence iso: half-thickness r of the shell, world units (0: the smallest spacing; meshes: the mean "
+             "edge)",
+             0, 1e30},
            P{"presence_gradient", ParamType::Number, "0",
              "presence boundary: gradient magnitude of full presence (0: the volume's largest)", 0, 1e30},
            P{"presence_opacity", ParamType::Bool, "false",
@@ -126,7 +130,7 @@ std::vector<ComponentSpec> make_components() {
              "camera: a file or an inline object (see 'optivol help camera')"},
            P{"scheme",
              ParamType::Choice,
-             "exact (grids), linear (meshes)",
+             "exact (grids), linear (meshes; gauss with tf2d, presence, lighting_tf or vicinity)",
              "segment integration scheme (survey §2.2-2.5; 'optivol help NAME'); grids: riemann, exact, taylor; "
              "meshes: constant, linear, preintegrated, gauss, riemann, exact (sub-stepped by step)",
              -1e300,
@@ -143,7 +147,8 @@ std::vector<ComponentSpec> make_components() {
            P{"refraction",
              ParamType::Choice,
              "none",
-             "refraction (survey §3.4, grids): continuous bends rays in the index field n(f(x)) by the ray "
+             "refraction (survey §3.4; meshes: method raycast): continuous bends rays in the index field n(f(x)) by "
+             "the ray "
              "equation d/ds(n dx/ds) = grad n (leapfrog steps of length step); snell makes the isovalues "
              "interfaces between regions of constant index, with Fresnel-weighted reflection and refraction. The "
              "volume is integrated (emission-absorption, 1D TF) along the bent paths; paths leaving the volume see "

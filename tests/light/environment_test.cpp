@@ -75,8 +75,75 @@ TEST(Environment, UniformSkyAddsItsRadianceToALambertianSample) {
   o.environment = path + ".missing.pfm";
   EXPECT_THROW(r.render(tf, cam, o), Error);
   o.environment = path;
-  o.shading = "gooch";
+  o.shading = "vicinity";  // lit by its own uniform sky
   EXPECT_THROW(r.render(tf, cam, o), Error);
+}
+
+TEST(Environment, MedianCutLightsPartitionTheSkysEnergy) {
+  // A uniform sky L0 = 1: the 32 regions tile the sphere, so their
+  // intensities (1/pi) int L dw sum to 4 (float sums of 8192 texels, 1e-4).
+  const Environment u(64, 32, sky(64, 32, Rgb(1), Rgb(1)), 32, PhaseFunction::Isotropic, 0, false);
+  ASSERT_EQ(u.lights().size(), size_t(kEnvLights));
+  double total = 0, lo = 1e30, hi = 0;
+  for (const Light& l : u.lights()) {
+    total += l.intensity.y;
+    lo = std::min(lo, double(l.intensity.y));
+    hi = std::max(hi, double(l.intensity.y));
+    EXPECT_NEAR(length(l.v), 1.0f, 1e-5f);
+  }
+  EXPECT_NEAR(total, 4.0, 1e-4);
+  // Equal energy up to the texel rows and columns a cut cannot split (a
+  // region after five cuts holds about 256 texels, its cut lines 8 to 16
+  // apart): 1.14 measured, 1.5 allowed.
+  EXPECT_LT(hi / lo, 1.5) << hi / lo;
+}
+
+TEST(Environment, ASunLightsTablesAndGoochLikeADirectionalLight) {
+  // A black sky with one bright texel (at theta 60.5, phi 178.6 degrees, the
+  // eye's side of f = x seen along +x) of radiance pi / dw: median cut gives
+  // one light from that texel's centre with intensity 1 (the resampling's
+  // bilinear weights leak 1e-6 of it to neighbours). brdf-table and gooch
+  // lit by it must equal the same models under that directional light of
+  // intensity 1 (1e-4 relative: the leak and float rounding).
+  const int w = 128, h = 64, tx = 63, ty = 21;
+  const double pi = 3.14159265358979323846;
+  const double th0 = ty * pi / h, th1 = (ty + 1) * pi / h, dw = (2 * pi / w) * (std::cos(th0) - std::cos(th1));
+  std::vector<float> rgb(size_t(w) * h * 3, 0.0f);
+  for (int c = 0; c < 3; ++c) rgb[(size_t(ty) * w + tx) * 3 + c] = float(pi / dw);
+  Image img(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 4; ++c) img.pixel(x, y)[c] = c < 3 ? rgb[(size_t(y) * w + x) * 3 + c] : 1.0f;
+  const std::string path = std::string(::testing::TempDir()) + "optivol_sun.pfm";
+  write_image(img, path);
+  const double th = (ty + 0.5) * pi / h, ph = (tx + 0.5) * 2 * pi / w;
+  const Vec3 to_sun(float(std::sin(th) * std::cos(ph)), float(std::sin(th) * std::sin(ph)), float(std::cos(th)));
+  const Environment env(path, 32, PhaseFunction::Isotropic, 0, false);
+  double E = 0;
+  for (const Light& l : env.lights()) E += l.intensity.y;
+  EXPECT_NEAR(E, 1.0, 1e-4);
+  char light[160];
+  std::snprintf(light, sizeof light, "directional:%.9g,%.9g,%.9g:1", -to_sun.x, -to_sun.y, -to_sun.z);
+
+  const GridRenderer r(test::unit_volume(9, [](float x, float, float) { return x; }));
+  const TransferFunction tf = test::grey_slab_tf();
+  const Camera cam = test::x_axis_camera();
+  for (const char* model : {"brdf-table", "gooch"}) {
+    RenderOptions o = test::exact_options();
+    o.shading = model;
+    o.brdf = "lambert";
+    o.kd = 1;
+    o.ks = 0;
+    o.glow = 0;
+    o.lights = {light};
+    const Image want = r.render(tf, cam, o);
+    o.lights = {"headlight:0"};  // the sky alone
+    o.environment = path;
+    const Image got = r.render(tf, cam, o);
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(got.pixel(0, 0)[c], want.pixel(0, 0)[c], 1e-4 * want.pixel(0, 0)[c]) << model;
+    EXPECT_GT(want.pixel(0, 0)[0], 0.05f) << model << ": the sun must light the sample";
+  }
 }
 
 }  // namespace

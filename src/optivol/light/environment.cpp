@@ -90,9 +90,74 @@ void Environment::prefilter(int w, int h, const std::vector<float>& rgb, float s
         return c > 0 ? (s + 1) / (2 * kPi) * std::pow(c, s) : 0.0;
       },
       m_specular);
+  median_cut(rw, rh, dir, rad, dw);
   if (use_phase)
     convolve(
         m_dw, m_dh, [phase, g](Vec3 v, Vec3 w) { return double(optivol::phase(phase, g, -dot(w, v))); }, m_phase);
+}
+
+void Environment::median_cut(int rw, int rh, const std::vector<Vec3>& dir, const std::vector<Rgb>& rad,
+                             const std::vector<double>& dw) {
+  std::vector<double> e(dir.size());
+  for (size_t i = 0; i < e.size(); ++i) e[i] = (0.2126 * rad[i].x + 0.7152 * rad[i].y + 0.0722 * rad[i].z) * dw[i];
+  struct Region {
+    int x0, x1, y0, y1;
+  };
+  std::vector<Region> regions{{0, rw, 0, rh}};
+  for (int level = 1; level < kEnvLights; level *= 2) {
+    std::vector<Region> next;
+    for (const Region& r : regions) {
+      // The longer angular side: width at the middle row's sin(theta).
+      const double th = (0.5 * (r.y0 + r.y1)) * kPi / rh;
+      const double wide = (r.x1 - r.x0) * (2 * kPi / rw) * std::sin(th), tall = (r.y1 - r.y0) * (kPi / rh);
+      const bool along_x = (wide >= tall && r.x1 - r.x0 > 1) || r.y1 - r.y0 < 2;
+      const int n = along_x ? r.x1 - r.x0 : r.y1 - r.y0;
+      if (n < 2) {
+        next.push_back(r);
+        continue;
+      }
+      std::vector<double> line(size_t(n), 0.0);
+      for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x) line[size_t(along_x ? x - r.x0 : y - r.y0)] += e[size_t(y) * rw + size_t(x)];
+      double total = 0;
+      for (double v : line) total += v;
+      // The cut k in [1, n - 1] whose left energy is nearest half.
+      int k = 1;
+      double left = line[0], best = std::fabs(left - 0.5 * total);
+      for (int j = 2; j < n; ++j) {
+        left += line[size_t(j - 1)];
+        if (std::fabs(left - 0.5 * total) < best) best = std::fabs(left - 0.5 * total), k = j;
+      }
+      if (along_x) {
+        next.push_back({r.x0, r.x0 + k, r.y0, r.y1});
+        next.push_back({r.x0 + k, r.x1, r.y0, r.y1});
+      } else {
+        next.push_back({r.x0, r.x1, r.y0, r.y0 + k});
+        next.push_back({r.x0, r.x1, r.y0 + k, r.y1});
+      }
+    }
+    regions = std::move(next);
+  }
+  m_lights.clear();
+  for (const Region& r : regions) {
+    double c[3] = {0, 0, 0}, E[3] = {0, 0, 0};
+    for (int y = r.y0; y < r.y1; ++y)
+      for (int x = r.x0; x < r.x1; ++x) {
+        const size_t i = size_t(y) * rw + size_t(x);
+        const double wgt = (rad[i].x + rad[i].y + rad[i].z) * dw[i];
+        for (int a = 0; a < 3; ++a) {
+          c[a] += wgt * dir[i][a];
+          E[a] += rad[i][a] * dw[i] / kPi;
+        }
+      }
+    const Vec3 d{float(c[0]), float(c[1]), float(c[2])};
+    if (!(E[0] + E[1] + E[2] > 0) || !(length(d) > 0)) continue;
+    Light l;
+    l.kind = LightKind::Directional;
+    l.v = -normalize(d);  // the direction the light travels
+    l.intensity = Rgb(float(E[0]), float(E[1]), float(E[2]));
+    m_lights.push_back(l);
+  }
 }
 
 EnvironmentView Environment::view(float intensity) const {
@@ -101,6 +166,8 @@ EnvironmentView Environment::view(float intensity) const {
   v.specular = {m_specular.data(), m_sw, m_sh};
   if (!m_phase.empty()) v.phase = {m_phase.data(), m_dw, m_dh};
   v.radiance = {m_radiance.data(), m_rw, m_rh};
+  v.lights = m_lights.data();
+  v.nlights = int32_t(m_lights.size());
   v.intensity = intensity;
   return v;
 }

@@ -12,6 +12,14 @@
 //              as a light of intensity L0 gives with the lights' 4 pi p).
 // Prefiltering is a brute-force sum over a 128 x 64 resampling of the map
 // (solid-angle weighted), exact for a uniform map to float rounding.
+// Models with no prefiltered lobe (tabulated BRDFs, Gooch) see the map as
+// kEnvLights directional lights by Debevec's median cut (2005): the map is
+// split recursively, each region across its longer angular side at the
+// median of its energy (luminance times solid angle), into regions of equal
+// energy; each becomes a light from its energy centroid with intensity
+// (1/pi) int_region L dw, the irradiance it sends (a Lambertian sample then
+// reflects kd sum_k E_k max(0, n.l_k), kd D(n) in the limit).
+constexpr int kEnvLights = 32;
 #pragma once
 
 #include <cmath>
@@ -20,6 +28,7 @@
 #include <vector>
 
 #include "optivol/core/vec.h"
+#include "optivol/light/lights.h"
 #include "optivol/light/phase.h"
 
 namespace optivol {
@@ -51,7 +60,9 @@ struct LatLongView {
 // The prefiltered maps a frame reads (data owned by Environment).
 struct EnvironmentView {
   LatLongView diffuse, specular, phase;
-  LatLongView radiance;  // the map itself, unfiltered: what refracted paths leaving the volume see
+  LatLongView radiance;           // the map itself, unfiltered: what refracted paths leaving the volume see
+  const Light* lights = nullptr;  // the median-cut lights (directional)
+  int32_t nlights = 0;
   float intensity = 1;
   bool on() const { return diffuse.rgb != nullptr; }
 };
@@ -64,11 +75,16 @@ class Environment {
   // From radiance samples already in memory (tests).
   Environment(int w, int h, std::vector<float> rgb, float shininess, PhaseFunction phase, float g, bool use_phase);
   EnvironmentView view(float intensity) const;
+  // The median-cut lights, for tests.
+  const std::vector<Light>& lights() const { return m_lights; }
 
  private:
   void prefilter(int w, int h, const std::vector<float>& rgb, float shininess, PhaseFunction phase, float g,
                  bool use_phase);
+  void median_cut(int rw, int rh, const std::vector<Vec3>& dir, const std::vector<Rgb>& rad,
+                  const std::vector<double>& dw);
   std::vector<float> m_diffuse, m_specular, m_phase, m_radiance;
+  std::vector<Light> m_lights;
   int m_dw = 0, m_dh = 0, m_sw = 0, m_sh = 0, m_rw = 0, m_rh = 0;
 };
 

@@ -80,12 +80,14 @@ OPTIVOL_HD inline void gooch_terms(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec
   if (!(gl > 0.0f)) return;
   Vec3 n = grad / (-gl);
   if (dot(n, view) < 0.0f) n = -n;
-  for (int32_t i = 0; i < s.lights.n; ++i) {
-    const Light& li = s.lights.light[i];
+  auto light = [&](const Light& li, float scale) {
     const float t = 0.5f * (1.0f + dot(n, li.to_light(p, view)));
-    A += li.intensity * (0.6f * t + 0.2f * (1.0f - t));
-    B += li.intensity * (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1.0f - t));
-  }
+    A += li.intensity * ((0.6f * t + 0.2f * (1.0f - t)) * scale);
+    B += li.intensity * (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1.0f - t)) * scale;
+  };
+  for (int32_t i = 0; i < s.lights.n; ++i) light(s.lights.light[i], 1.0f);
+  // An environment map as its median-cut lights.
+  for (int32_t i = 0; i < s.env.nlights; ++i) light(s.env.lights[i], s.env.intensity);
 }
 
 OPTIVOL_HD inline Rgb gooch(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, const Optical& o) {
@@ -120,7 +122,7 @@ OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 v
   Vec3 n = grad / (-gl);  // toward decreasing values: out of a dense object
   if (dot(n, view) < 0.0f) n = -n;
   constexpr float pi = 3.14159265358979f;
-  if (s.env.on()) {
+  if (s.env.on() && s.model != ShadingModel::BrdfTable) {
     // Prefiltered diffuse about n, and the specular lobe about the mirror
     // direction of the eye (Lambert: diffuse only).
     Rgb e = s.env.diffuse(n) * s.brdf.kd;
@@ -129,18 +131,20 @@ OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 v
   }
   if (s.model == ShadingModel::BrdfTable) {
     const Vec3 vl = to_local(n, view);
-    for (int32_t i = 0; i < s.lights.n; ++i) {
-      const Light& li = s.lights.light[i];
+    auto light = [&](const Light& li, float scale) {
       const Vec3 l = li.to_light(p, view);
       const float c = dot(n, l);
       if (c > 0.0f) {
-        L += li.intensity * s.table.lookup(to_local(n, l), vl) * (pi * c);
+        L += li.intensity * s.table.lookup(to_local(n, l), vl) * (pi * c * scale);
       } else if (c < 0.0f && s.btdf.data) {
         // From behind: the BTDF, its incident direction mirrored to the front.
         const Vec3 m = to_local(n, l);
-        L += li.intensity * s.btdf.lookup(Vec3(m.x, m.y, -m.z), vl) * (pi * -c);
+        L += li.intensity * s.btdf.lookup(Vec3(m.x, m.y, -m.z), vl) * (pi * -c * scale);
       }
-    }
+    };
+    for (int32_t i = 0; i < s.lights.n; ++i) light(s.lights.light[i], 1.0f);
+    // An environment map as its median-cut lights (no prefiltered lobe fits a table).
+    for (int32_t i = 0; i < s.env.nlights; ++i) light(s.env.lights[i], s.env.intensity);
     return L;
   }
   for (int32_t i = 0; i < s.lights.n; ++i) {

@@ -157,11 +157,10 @@ void ShadingCache::bind(ShadingSetup& s, const RenderOptions& o, std::shared_ptr
   if (!o.environment.empty()) {
     // Refracted paths see the map itself when they leave the volume.
     const bool refraction = o.refraction != "none";
-    if ((s.model == ShadingModel::None && !refraction) || s.model == ShadingModel::BrdfTable ||
-        s.model == ShadingModel::Gooch || s.model == ShadingModel::Vicinity)
+    if ((s.model == ShadingModel::None && !refraction) || s.model == ShadingModel::Vicinity)
       fail("environment",
-           "environment lighting is built for lambert, phong, blinn-phong, cook-torrance and the "
-           "phase functions (and as the sky of refraction)");
+           "environment lighting needs a shading model that takes light (vicinity shading is lit by its own uniform "
+           "sky), or refraction (the sky its paths see)");
     if (!(o.environment_intensity >= 0 && o.environment_intensity < 1e30f))
       fail("environment_intensity", "must be finite and >= 0");
     // The specular lobe's exponent: shininess, or from Cook–Torrance's

@@ -59,6 +59,29 @@ TEST(MeshSurface, PointLocationWalksToTheTetHoldingThePoint) {
   EXPECT_FALSE(r.value_at("f", Vec3(0.5f, -0.2f, 0.5f), f));
 }
 
+TEST(MeshSurface, ValuesAcrossTheSurfaceStopAtTheBoundary) {
+  // The lighting TF's neighbour values: inside the mesh the field there
+  // (f = x: 1e-5); beyond the face x = 1 the value where the segment leaves
+  // the mesh, 1, whatever tet the visibility walk starts from (it stops at
+  // the boundary; the exact walk along the segment decides).
+  const MeshRenderer r(mesh_of(4, [](float x, float, float) { return x; }));
+  MeshShading s;
+  s.mesh = r.view("f");
+  s.loc = {s.mesh.tets, s.mesh.points};
+  const Vec3 p(0.8f, 0.43f, 0.37f);
+  int32_t t = 0;
+  float f;
+  ASSERT_TRUE(s.loc.value(p, t, f));
+  for (int32_t start : {t, int32_t(0), s.mesh.ntets - 1}) {
+    int32_t hint = start;
+    EXPECT_NEAR(s.value_toward(p, t, Vec3(-1, 0, 0), 0.5f, hint), 0.3f, 1e-5f);
+    hint = start;
+    EXPECT_NEAR(s.value_toward(p, t, Vec3(1, 0, 0), 0.5f, hint), 1.0f, 1e-5f) << start;
+    hint = start;
+    EXPECT_NEAR(s.value_toward(p, t, normalize(Vec3(1, 1, 0)), 2.0f, hint), 1.0f, 1e-5f) << start;
+  }
+}
+
 TEST(MeshSurface, TwoDimensionalTfClassifiesByValueAndGradientMagnitude) {
   // A Gaussian in (v, g) centred on (0.5, 1), sigma (1/6, 0.2), cut at 3
   // sigma: on f = x (g = 1) its weight along the ray is exp(-(s - 1/2)^2 /

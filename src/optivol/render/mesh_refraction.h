@@ -32,26 +32,6 @@
 
 namespace optivol {
 
-// The face of tet r opposite slot i, ordered to face into the tet (its
-// normal (b - a) x (c - a) toward the fourth point); pos(id) gives a point.
-template <class Pos>
-inline BoundaryFace inward_face(const TetRecord& r, int32_t tet, int i, const Pos& pos) {
-  BoundaryFace f;
-  for (int j = 0, k = 0; j < 4; ++j)
-    if (j != i) f.v[k++] = r.v[j];
-  f.tet = tet;
-  const Vec3 a = pos(f.v[0]), b = pos(f.v[1]), c = pos(f.v[2]), d = pos(r.v[i]);
-  const double ux = double(b.x) - a.x, uy = double(b.y) - a.y, uz = double(b.z) - a.z;
-  const double vx = double(c.x) - a.x, vy = double(c.y) - a.y, vz = double(c.z) - a.z;
-  const double wx = double(d.x) - a.x, wy = double(d.y) - a.y, wz = double(d.z) - a.z;
-  if ((uy * vz - uz * vy) * wx + (uz * vx - ux * vz) * wy + (ux * vy - uy * vx) * wz < 0) {
-    const int32_t t = f.v[1];
-    f.v[1] = f.v[2];
-    f.v[2] = t;
-  }
-  return f;
-}
-
 template <MeshScheme S>
 struct MeshRefractionTracer {
   RefractionMode mode = RefractionMode::Snell;
@@ -77,15 +57,7 @@ struct MeshRefractionTracer {
     int32_t tet = -1, to = 0;
   };
 
-  // The mesh walked from inside tet (tet < 0: entering from outside).
-  TetMeshView from(int32_t tet) const {
-    TetMeshView v = mesh;
-    v.start_tet = tet;
-    auto pos = [&](int32_t id) { return geo.loc.pos(id); };
-    if (tet >= 0)
-      for (int i = 0; i < 4; ++i) v.start_faces[i] = inward_face(mesh.tets[tet], tet, i, pos);
-    return v;
-  }
+  TetMeshView from(int32_t tet) const { return walk_from(mesh, tet); }
 
   // The straight piece from o along unit d, from tet `tet` (or entering the
   // mesh when tet < 0), up to t_max, composited into acc. region >= 0: stop

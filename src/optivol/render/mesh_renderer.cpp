@@ -557,6 +557,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   std::shared_ptr<const Environment> env;
   m_tables.bind(sh.shading, options, tables, env);
   sh.loc = {m_tets.data(), fd.points.data()};
+  sh.mesh = mesh;
   sh.vertex = f.vertex_gradient;
   if (f.shaded || f.silhouette || f.sampled) {
     const char* key =
@@ -630,8 +631,9 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           const Ray ray = cam.ray(x, y, f.width, f.height);
           Accum a;
           OpticalCache oc;
+          int32_t hint[2] = {-1, -1};
           const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
-            sh.segment<S>(optics, ray, t, ta, tb, fa, fb, a, oc);
+            sh.segment<S>(optics, ray, t, ta, tb, fa, fb, a, oc, hint);
             return !(a.T < thr);
           });
           s.segments += w.segments;

@@ -84,6 +84,40 @@ struct MeshLocator {
   }
 };
 
+// The face of tet r opposite slot i, ordered to face into the tet (its
+// normal (b - a) x (c - a) toward the fourth point); pos(id) gives a point.
+template <class Pos>
+inline BoundaryFace inward_face(const TetRecord& r, int32_t tet, int i, const Pos& pos) {
+  BoundaryFace f;
+  for (int j = 0, k = 0; j < 4; ++j)
+    if (j != i) f.v[k++] = r.v[j];
+  f.tet = tet;
+  const Vec3 a = pos(f.v[0]), b = pos(f.v[1]), c = pos(f.v[2]), d = pos(r.v[i]);
+  const double ux = double(b.x) - a.x, uy = double(b.y) - a.y, uz = double(b.z) - a.z;
+  const double vx = double(c.x) - a.x, vy = double(c.y) - a.y, vz = double(c.z) - a.z;
+  const double wx = double(d.x) - a.x, wy = double(d.y) - a.y, wz = double(d.z) - a.z;
+  if ((uy * vz - uz * vy) * wx + (uz * vx - ux * vz) * wy + (ux * vy - uy * vx) * wz < 0) {
+    const int32_t t = f.v[1];
+    f.v[1] = f.v[2];
+    f.v[2] = t;
+  }
+  return f;
+}
+
+// The mesh walked by traverse/tet_walk.h from inside tet (tet < 0: rays
+// enter from outside through the boundary BVH).
+inline TetMeshView walk_from(const TetMeshView& mesh, int32_t tet) {
+  TetMeshView v = mesh;
+  v.start_tet = tet;
+  auto pos = [&](int32_t id) {
+    const MeshPoint& m = mesh.points[id];
+    return Vec3(m.x, m.y, m.z);
+  };
+  if (tet >= 0)
+    for (int i = 0; i < 4; ++i) v.start_faces[i] = inward_face(mesh.tets[tet], tet, i, pos);
+  return v;
+}
+
 struct MeshShading {
   ShadingSetup shading;
   bool shaded = false, silhouette = false;
@@ -94,7 +128,38 @@ struct MeshShading {
   const Vec3* grad = nullptr;  // per tet, or per point when vertex
   bool vertex = false;
   const float* vicinity = nullptr;  // per point: the unoccluded fraction
+  TetMeshView mesh;                 // the whole mesh, for the exact walk to a point
   float half_dt = 0;                // presence contour: half a step (world)
+
+  // The field at p + dist u (u unit), p in tet t. The visibility walk from
+  // `hint` finds it when it can; where it stops at the boundary (the point
+  // is outside, or beyond a concavity) the exact walk along the segment from
+  // p decides: the value there if the segment reaches it without leaving
+  // the mesh, else the value where the segment first leaves it (a point
+  // across a gap is not looked through to). Either way the result does not
+  // depend on where the walk started. hint becomes the tet found.
+  OPTIVOL_HD inline float value_toward(Vec3 p, int32_t t, Vec3 u, float dist, int32_t& hint) const {
+    float f;
+    if (loc.value(p + u * dist, hint, f)) return f;
+    hint = t;
+    f = 0.0f;
+    bool any = false;
+    TetMeshView v = walk_from(mesh, t);
+    v.nodes = nullptr;  // no re-entry: the walk ends where the segment leaves the mesh
+    walk_mesh(v, Ray{p, u}, [&](float ta, float tb, float fa, float fb, int32_t tet) {
+      if (!any) f = fa;
+      any = true;
+      if (tb >= dist) {
+        f = tb > ta ? fa + (fb - fa) * ((dist - ta) / (tb - ta)) : fb;
+        hint = tet;
+        return false;
+      }
+      f = fb;
+      return true;
+    });
+    if (!any) loc.value(p, hint, f);  // p itself on the boundary, facing out: its own value
+    return f;
+  }
 
   OPTIVOL_HD OPTIVOL_INLINE Vec3 gradient_at(int32_t t, Vec3 p) const {
     if (!grad) return Vec3();
@@ -118,20 +183,22 @@ struct MeshShading {
       return s.terms.presence.contour(f - h, f + h);
     }
     OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return vis; }
-    // The walks start from where the segment's previous sample's ended
-    // (hint[0], hint[1]: the next point is near), at first the sample's tet.
+    // The walks start where the previous sample's ended (hint[0], hint[1]:
+    // the next point is near), at first from the sample's tet.
     int32_t* hint;
     OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 gr, float gl, float d, float& fa, float& fb) const {
-      const Vec3 step = gr * (d / gl);
-      s.loc.value(p + step, hint[0], fa);
-      s.loc.value(p - step, hint[1], fb);
+      const Vec3 u = gr / gl;
+      fa = s.value_toward(p, t, u, d, hint[0]);
+      fb = s.value_toward(p, t, -u, d, hint[1]);
     }
   };
 
-  // The segment composited behind a.
+  // The segment composited behind a. ray_hint: where the lighting TF's two
+  // walks of the ray's previous sample ended ({-1, -1} at the ray's start;
+  // null: each segment starts them from its tet).
   template <MeshScheme S>
   OPTIVOL_HD inline void segment(const MeshOptics& m, const Ray& ray, int32_t t, float ta, float tb, float fa, float fb,
-                                 Accum& a, OpticalCache& oc) const {
+                                 Accum& a, OpticalCache& oc, int32_t* ray_hint = nullptr) const {
     if constexpr (samples_source(S)) {  // decode pairs sampled models with these schemes only
       if (sampled) {
         const float D = tb - ta;
@@ -142,7 +209,9 @@ struct MeshShading {
         const Vec3 ga = gradient_at(t, pa), dg = gradient_at(t, pb) - ga;
         const float va = vicinity ? loc.interpolate(vicinity, t, pa) : 0.0f;
         const float dv = vicinity ? loc.interpolate(vicinity, t, pb) - va : 0.0f;
-        int32_t hint[2] = {t, t};
+        int32_t local[2] = {t, t};
+        int32_t* hint = ray_hint ? ray_hint : local;
+        if (hint[0] < 0) hint[0] = hint[1] = t;
         auto at = [&](float x) {
           const float f = fa + (fb - fa) * x;
           Optical o = m.tf(f);

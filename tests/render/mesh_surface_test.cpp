@@ -253,7 +253,9 @@ TEST(MeshSurface, VicinityCountsTheOpenLatticeDirections) {
     const auto& b = bowl.vicinity("f", radius);
     const auto& bp = bowl.positions();
     for (size_t i = 0; i < bp.size(); ++i)
-      if (length(bp[i] - Vec3(0.5f)) < 1e-6f) EXPECT_EQ(b[i], sign > 0 ? 0.0f : 1.0f);
+      if (length(bp[i] - Vec3(0.5f)) < 1e-6f) {
+        EXPECT_EQ(b[i], sign > 0 ? 0.0f : 1.0f);
+      }
   }
 }
 

@@ -135,9 +135,10 @@ struct MeshShading {
   // `hint` finds it when it can; where it stops at the boundary (the point
   // is outside, or beyond a concavity) the exact walk along the segment from
   // p decides: the value there if the segment reaches it without leaving
-  // the mesh, else the value where the segment first leaves it (a point
-  // across a gap is not looked through to). Either way the result does not
-  // depend on where the walk started. hint becomes the tet found.
+  // the mesh, else the value where the segment first leaves it. So the
+  // result does not depend on where the walk started, except for a point
+  // across a gap of a non-convex mesh, which a walk from one side may reach
+  // around the gap and one from another may not. hint becomes the tet found.
   OPTIVOL_HD inline float value_toward(Vec3 p, int32_t t, Vec3 u, float dist, int32_t& hint) const {
     float f;
     if (loc.value(p + u * dist, hint, f)) return f;

@@ -87,6 +87,37 @@ OPTIVOL_HD inline float fresnel_dielectric(float cos_i, float eta_i, float eta_t
   return 0.5f * (rs * rs + rp * rp);
 }
 
+// A path of direction d and weight w meeting an interface with gradient g
+// (either orientation; the normal is turned to face the path) from index n1
+// into n2: branch(dir, weight, crossed, split) for each path that goes on.
+// Under total internal reflection all of it is reflected; otherwise, with
+// `split` (Whitted, while the splits last) the reflected and refracted paths
+// take R and 1 - R (Fresnel), else the likelier one takes all. Without a
+// normal the path goes straight on (crossed).
+template <class Branch>
+OPTIVOL_HD inline void interface_split(Vec3 d, Vec3 g, float n1, float n2, float w, bool split, Branch&& branch) {
+  const float gl = length(g);
+  if (!(gl > 0.0f)) {
+    branch(d, w, true, false);
+    return;
+  }
+  Vec3 nrm = g / gl;
+  if (dot(nrm, d) > 0.0f) nrm = -nrm;
+  const float R = fresnel_dielectric(-dot(d, nrm), n1, n2);
+  const Vec3 dr = reflect_dir(d, nrm);
+  Vec3 dt;
+  if (!refract_dir(d, nrm, n1, n2, dt)) {
+    branch(dr, w, false, false);
+  } else if (split) {
+    branch(dr, w * R, false, true);
+    branch(dt, w * (1.0f - R), true, true);
+  } else if (R > 0.5f) {
+    branch(dr, w, false, false);
+  } else {
+    branch(dt, w, true, false);
+  }
+}
+
 // One leapfrog step of the ray equation in sigma (see the top): half a drift,
 // a kick by grad(n^2/2) = n grad n at the midpoint, half a drift. `field(x,
 // n, grad_n)` writes n and grad n at x. The arc length covered is about

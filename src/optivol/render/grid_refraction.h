@@ -229,30 +229,11 @@ struct RefractionTracer {
       // The interface: normal from the gradient, facing the incoming path.
       const Vec3 x = b.o + b.d * float(t_hit);
       const int32_t r_to = b.region <= q_hit ? q_hit + 1 : q_hit;
-      Vec3 nrm = grad.at(to_voxel(x));
-      const float gl = length(nrm);
       if (b.events >= 4 * kMaxRefractionDepth) continue;  // a trapped path (total reflection) sends nothing out
-      if (!(gl > 0.0f)) {
-        stack[sp++] = {x, b.d, w, r_to, b.depth, b.events + 1};  // no normal: straight on
-        continue;
-      }
-      nrm = nrm / gl;
-      if (dot(nrm, b.d) > 0.0f) nrm = -nrm;
-      const float n1 = region_n[b.region], n2 = region_n[r_to];
-      const float R = fresnel_dielectric(-dot(b.d, nrm), n1, n2);
-      const Vec3 dr = reflect_dir(b.d, nrm);
-      Vec3 dt_dir;
-      const bool through = refract_dir(b.d, nrm, n1, n2, dt_dir);
-      if (!through) {
-        stack[sp++] = {x, dr, w, b.region, b.depth, b.events + 1};
-      } else if (b.depth < depth) {
-        stack[sp++] = {x, dr, w * R, b.region, b.depth + 1, b.events + 1};
-        stack[sp++] = {x, dt_dir, w * (1.0f - R), r_to, b.depth + 1, b.events + 1};
-      } else if (R > 0.5f) {
-        stack[sp++] = {x, dr, w, b.region, b.depth, b.events + 1};
-      } else {
-        stack[sp++] = {x, dt_dir, w, r_to, b.depth, b.events + 1};
-      }
+      interface_split(b.d, grad.at(to_voxel(x)), region_n[b.region], region_n[r_to], w, b.depth < depth,
+                      [&](Vec3 dir, float wt, bool crossed, bool split) {
+                        stack[sp++] = {x, dir, wt, crossed ? r_to : b.region, b.depth + (split ? 1 : 0), b.events + 1};
+                      });
     }
     out.L = L;
     out.T = T_out;

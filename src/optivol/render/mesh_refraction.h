@@ -208,29 +208,11 @@ struct MeshRefractionTracer {
       const Vec3 x = b.o + b.d * e.t;
       const int32_t r_to = e.to;
       if (b.events >= 4 * kMaxRefractionDepth) continue;  // a trapped path (total reflection) sends nothing out
-      Vec3 nrm = geo.gradient_at(e.tet, x);
-      const float gl = length(nrm);
-      if (!(gl > 0.0f)) {
-        stack[sp++] = {x, b.d, w, e.tet, r_to, b.depth, b.events + 1};  // no normal: straight on
-        continue;
-      }
-      nrm = nrm / gl;
-      if (dot(nrm, b.d) > 0.0f) nrm = -nrm;
-      const float n1 = region_n[region], n2 = region_n[r_to];
-      const float R = fresnel_dielectric(-dot(b.d, nrm), n1, n2);
-      const Vec3 dr = reflect_dir(b.d, nrm);
-      Vec3 dt_dir;
-      const bool through = refract_dir(b.d, nrm, n1, n2, dt_dir);
-      if (!through) {
-        stack[sp++] = {x, dr, w, e.tet, region, b.depth, b.events + 1};
-      } else if (b.depth < depth) {
-        stack[sp++] = {x, dr, w * R, e.tet, region, b.depth + 1, b.events + 1};
-        stack[sp++] = {x, dt_dir, w * (1.0f - R), e.tet, r_to, b.depth + 1, b.events + 1};
-      } else if (R > 0.5f) {
-        stack[sp++] = {x, dr, w, e.tet, region, b.depth, b.events + 1};
-      } else {
-        stack[sp++] = {x, dt_dir, w, e.tet, r_to, b.depth, b.events + 1};
-      }
+      interface_split(b.d, geo.gradient_at(e.tet, x), region_n[region], region_n[r_to], w, b.depth < depth,
+                      [&](Vec3 dir, float wt, bool crossed, bool split) {
+                        stack[sp++] = {x,           dir, wt, e.tet, crossed ? r_to : region, b.depth + (split ? 1 : 0),
+                                       b.events + 1};
+                      });
     }
     out.L = L;
     out.T = T_out;

@@ -15,6 +15,7 @@ struct Vec3 {
   OPTIVOL_HD constexpr explicit Vec3(float s) : x(s), y(s), z(s) {}
   OPTIVOL_HD constexpr float operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
   OPTIVOL_HD constexpr float& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
+  OPTIVOL_HD constexpr bool operator==(const Vec3&) const = default;
 };
 
 OPTIVOL_HD constexpr Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }

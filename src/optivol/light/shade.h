@@ -198,6 +198,12 @@ inline std::vector<uint8_t> contour_table(float f_v, float lo, float hi, int32_t
     }
   return t;
 }
+// Kraus' table over the data range [lo, hi] (a flat range widened to one
+// unit) in 256 bins, filled into `storage`, and its view.
+inline ContourTable make_contour_table(std::vector<uint8_t>& storage, float f_v, float lo, float hi) {
+  storage = contour_table(f_v, lo, hi > lo ? hi : lo + 1, 256);
+  return {storage.data(), 256, lo, 256.0f / (hi > lo ? hi - lo : 1.0f)};
+}
 struct Presence {
   PresenceKind kind = PresenceKind::None;
   float value = 0, width = 1, g_ref = 1;

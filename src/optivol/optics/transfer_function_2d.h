@@ -33,6 +33,7 @@ struct Tf2dPrimitive {
   Rgb color;
   float tau = 0;
   float v_lo = 0, v_hi = 0;  // support in v
+  bool operator==(const Tf2dPrimitive&) const = default;
 
   OPTIVOL_HD OPTIVOL_INLINE float weight(float v, float g) const {
     if (!(v >= v_lo && v <= v_hi)) return 0.0f;

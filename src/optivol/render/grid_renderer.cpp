@@ -478,9 +478,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       std::vector<uint8_t> contour;
       if (presence.kind == PresenceKind::Contour) {
         // Kraus' table over the data range, 256 bins.
-        const float lo = m_ranges.lo_min(), hi = m_ranges.hi_max();
-        contour = contour_table(presence.value, lo, hi > lo ? hi : lo + 1, 256);
-        presence.contour = {contour.data(), 256, lo, 256.0f / (hi > lo ? hi - lo : 1.0f)};
+        presence.contour = make_contour_table(contour, presence.value, m_ranges.lo_min(), m_ranges.hi_max());
       }
       with_any_interpolation(f.interpolation, [&](auto itag) {
         constexpr Interpolation I = decltype(itag)::value;

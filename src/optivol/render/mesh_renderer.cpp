@@ -82,18 +82,6 @@ uint64_t spread(uint64_t v) {
   return v;
 }
 
-bool same_primitives(const std::vector<Tf2dPrimitive>& a, const std::vector<Tf2dPrimitive>& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i) {
-    const Tf2dPrimitive &p = a[i], &q = b[i];
-    if (p.shape != q.shape || p.tau != q.tau || p.color.x != q.color.x || p.color.y != q.color.y ||
-        p.color.z != q.color.z || p.v_lo != q.v_lo || p.v_hi != q.v_hi)
-      return false;
-    for (int k = 0; k < 2; ++k)
-      if (p.a[k] != q.a[k] || p.b[k] != q.b[k] || p.c[k] != q.c[k]) return false;
-  }
-  return true;
-}
 }  // namespace
 
 MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m_mesh(std::move(mesh)) {
@@ -216,6 +204,14 @@ int32_t MeshRenderer::locate(Vec3 p, int threads) const {
   for (int32_t t : found)
     if (t >= 0) return t;
   return -1;
+}
+
+int32_t MeshRenderer::eye_tet(const CameraView& cam, int threads) const {
+  if (cam.orthographic) return -1;
+  const Vec3 e = cam.position;
+  const Vec3 lo = m_bounds.lo, hi = m_bounds.hi;
+  if (!(lo.x <= e.x && e.x <= hi.x && lo.y <= e.y && e.y <= hi.y && lo.z <= e.z && e.z <= hi.z)) return -1;
+  return locate(e, threads);
 }
 
 size_t MeshRenderer::bytes() const {
@@ -511,7 +507,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   const std::vector<Tf2dPrimitive> prims = f.tf2d ? options.tf2d->primitives() : std::vector<Tf2dPrimitive>{};
   if (f.skip_empty &&
       (m_empty.empty.empty() || m_empty.points != tf.points() || m_empty.premultiplied != tf.premultiplied() ||
-       m_empty.field != fd.name || m_empty.iso != f.iso || !same_primitives(m_empty.tf2d, prims))) {
+       m_empty.field != fd.name || m_empty.iso != f.iso || m_empty.tf2d != prims)) {
     const size_t nt = m_tets.size();
     m_empty.empty.assign(nt, 0);
     parallel_blocks(nt, f.threads, [&](size_t t) {
@@ -549,13 +545,13 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   // Shading: the gradients, the tables of brdf-table, the vicinity.
   MeshShading sh;
   std::vector<uint8_t> contour;
-  sh.shading = f.shading;
-  sh.shaded = f.shaded;
-  sh.silhouette = f.silhouette;
+  SurfaceTerms& st = sh.terms;
+  st.shading = f.shading;
+  st.lit = f.shaded;
   sh.sampled = f.sampled;
   std::shared_ptr<const BrdfTable> tables[2];
   std::shared_ptr<const Environment> env;
-  m_tables.bind(sh.shading, options, tables, env);
+  m_tables.bind(st.shading, options, tables, env);
   sh.loc = {m_tets.data(), fd.points.data()};
   sh.mesh = mesh;
   sh.vertex = f.vertex_gradient;
@@ -563,14 +559,11 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     const char* key =
         f.tf2d ? "tf2d" : (f.presence.kind != PresenceKind::None ? "presence" : (f.shaded ? "shading" : "silhouette"));
     if (fd.per_cell) fail(key, "needs a point field: a cell field is constant in each tet (no gradient)");
-    const bool needs_grad = (f.shaded && !sh.shading.use_phase && f.shading.model != ShadingModel::Vicinity) ||
+    const bool needs_grad = (f.shaded && !st.shading.use_phase && f.shading.model != ShadingModel::Vicinity) ||
                             f.silhouette || f.tf2d || f.presence.kind != PresenceKind::None;
     if (needs_grad) sh.grad = gradients(fd.name, f.vertex_gradient).data();
   }
   if (f.sampled) {
-    SurfaceTerms& st = sh.terms;
-    st.shading = sh.shading;
-    st.lit = f.shaded;
     st.use_tf2d = f.tf2d;
     if (f.tf2d) st.tf2d = options.tf2d->view();
     st.presence = f.presence;
@@ -581,8 +574,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       st.presence.g_ref = g_max > 0 ? g_max : 1.0f;
     }
     if (st.presence.kind == PresenceKind::Contour) {
-      contour = contour_table(st.presence.value, fd.lo, fd.hi > fd.lo ? fd.hi : fd.lo + 1, 256);
-      st.presence.contour = {contour.data(), 256, fd.lo, 256.0f / (fd.hi > fd.lo ? fd.hi - fd.lo : 1.0f)};
+      st.presence.contour = make_contour_table(contour, st.presence.value, fd.lo, fd.hi);
     }
     st.use_ltf = f.lighting_tf;
     if (f.lighting_tf) st.ltf = options.lighting_tf->view();
@@ -602,15 +594,8 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     return;
   }
   // A perspective eye inside the walked region starts every ray in its tet.
-  if (!cam.orthographic && m_bounds.lo.x <= cam.position.x && cam.position.x <= m_bounds.hi.x &&
-      m_bounds.lo.y <= cam.position.y && cam.position.y <= m_bounds.hi.y && m_bounds.lo.z <= cam.position.z &&
-      cam.position.z <= m_bounds.hi.z) {
-    const int32_t t = locate(cam.position, f.threads);
-    if (t >= 0 && !(walk.inactive && walk.inactive[t])) {
-      walk.start_tet = t;
-      for (int i = 0; i < 4; ++i) walk.start_faces[i] = inward_face(size_t(t), i);
-    }
-  }
+  const int32_t eye = eye_tet(cam, f.threads);
+  if (eye >= 0 && !(walk.inactive && walk.inactive[eye])) walk = walk_from(walk, eye);
 
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
   const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
@@ -659,13 +644,9 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
                                     const MeshOptics& optics, const MeshShading& geo, RenderStats* stats) const {
   const auto t0 = std::chrono::steady_clock::now();
   // A perspective eye inside the mesh starts every path in its tet.
-  int32_t eye_tet = -1;
-  if (!cam.orthographic && m_bounds.lo.x <= cam.position.x && cam.position.x <= m_bounds.hi.x &&
-      m_bounds.lo.y <= cam.position.y && cam.position.y <= m_bounds.hi.y && m_bounds.lo.z <= cam.position.z &&
-      cam.position.z <= m_bounds.hi.z)
-    eye_tet = locate(cam.position, f.threads);
+  const int32_t eye = eye_tet(cam, f.threads);
   const RefractionSetup& rs = f.refraction;
-  const EnvironmentView& env = geo.shading.env;
+  const EnvironmentView& env = geo.terms.shading.env;
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
   const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
   std::vector<uint64_t> samples(size_t(tx) * size_t(ty), 0);
@@ -693,7 +674,7 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
       uint64_t n = 0;
       for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
-          const RayRadiance r = tr.trace(cam.ray(x, y, f.width, f.height), eye_tet, leave);
+          const RayRadiance r = tr.trace(cam.ray(x, y, f.width, f.height), eye, leave);
           n += r.samples;
           mesh_detail::put(img, x, y, r.L, r.T);
         }

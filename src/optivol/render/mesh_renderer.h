@@ -111,6 +111,8 @@ class MeshRenderer {
   std::vector<BoundaryFace> region_boundary(const uint8_t* inactive) const;
   // The tet holding p (-1: none), by brute force.
   int32_t locate(Vec3 p, int threads) const;
+  // The tet holding a perspective camera's eye (-1: orthographic, or outside).
+  int32_t eye_tet(const CameraView& cam, int threads) const;
   // Projected tetrahedra (render/projected_tetrahedra.cpp), on the same
   // region and optics as the ray caster.
   void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,

@@ -119,11 +119,11 @@ inline TetMeshView walk_from(const TetMeshView& mesh, int32_t tet) {
 }
 
 struct MeshShading {
-  ShadingSetup shading;
-  bool shaded = false, silhouette = false;
+  // The shading setup (terms.shading) and whether it lights (terms.lit), for
+  // both paths; the rest of terms for the sampled one.
+  SurfaceTerms terms;
   // Sampled models: terms.tf2d/presence/ltf, or shading.model Vicinity.
   bool sampled = false;
-  SurfaceTerms terms;
   MeshLocator loc;
   const Vec3* grad = nullptr;  // per tet, or per point when vertex
   bool vertex = false;
@@ -223,7 +223,9 @@ struct MeshShading {
         return;
       }
     }
-    if (!shaded && !silhouette) {
+    const ShadingSetup& shading = terms.shading;
+    const bool silhouette = shading.silhouette > 0.0f;
+    if (!terms.lit && !silhouette) {
       mesh_segment_iso<S>(m, tb - ta, fa, fb, a, oc);
       return;
     }
@@ -240,7 +242,7 @@ struct MeshShading {
       Rgb A, B;
       gooch_terms(shading, g, pm, view, A, B);
       s.L = A * s.L + B * (1.0f - s.T);
-    } else if (shaded) {
+    } else if (terms.lit) {
       // The segment's emission times the light its particles reflect.
       s.L = s.L * reflected(shading, g, pm, view);
     }

@@ -37,6 +37,13 @@ struct LinearScene {
     return o;
   }
   Image render(const TransferFunction& t, const RenderOptions& o) const { return r.render(t, cam, o); }
+  // Every pixel's colour channel c of `got` against want(plain pixel, c).
+  template <class Want>
+  static void expect_pixels(const Image& got, const Image& plain, Want want, float tol, const char* what) {
+    for (int y = 0; y < 12; ++y)
+      for (int x = 0; x < 12; ++x)
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(got.pixel(x, y)[c], want(plain.pixel(x, y), c), tol) << what;
+  }
 };
 
 TEST(MeshGradient, CellAndVertexGradientsAreExactForLinearFieldsAndConverge) {
@@ -90,10 +97,8 @@ TEST(MeshShading, LinearFieldFollowsTheCosineLaw) {
   o.glow = 0;
   for (const char* g : {"cell", "vertex"}) {
     o.gradient = g;
-    const Image lit = sc.render(tf, o);
-    for (int y = 0; y < 12; ++y)
-      for (int x = 0; x < 12; ++x)
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit.pixel(x, y)[c], plain.pixel(x, y)[c] / std::sqrt(3.0f), 1e-5f) << g;
+    LinearScene::expect_pixels(
+        sc.render(tf, o), plain, [](const float* p, int c) { return p[c] / std::sqrt(3.0f); }, 1e-5f, g);
   }
   // Projected tetrahedra shade each fragment's segment the same way: the
   // images agree to the rasterizer's float rounding (1e-4, as unshaded).
@@ -151,12 +156,8 @@ TEST(MeshShading, GoochIsLinearInTheSegmentsRadianceAndOpacity) {
   const Rgb B = (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1 - t)) * E;
   for (const char* g : {"cell", "vertex"}) {
     o.gradient = g;
-    const Image lit = sc.render(tf, o);
-    for (int y = 0; y < 12; ++y)
-      for (int x = 0; x < 12; ++x) {
-        const float* p = plain.pixel(x, y);
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit.pixel(x, y)[c], A[c] * p[c] + B[c] * p[3], 1e-5f) << g;
-      }
+    LinearScene::expect_pixels(
+        sc.render(tf, o), plain, [&](const float* p, int c) { return A[c] * p[c] + B[c] * p[3]; }, 1e-5f, g);
   }
   o.method = "projected";
   o.gradient = "vertex";

@@ -210,6 +210,24 @@ int main(int argc, char** argv) {
                      "refraction snell: N0,N1,... the index below, between and above the isovalues");
   render->add_option("--refraction-depth", refraction_depth,
                      "refraction snell: interface events where both branches are followed (0-16, default 6)");
+  std::string estimator, max_depth, time_limit, target_error, error_out, exposure, phase, g1, g2, hg_weight,
+      emission_scale, light_sampling;
+  render->add_option("--estimator", estimator,
+                     "emission (emission-absorption, local models) | path (unbiased path tracer, survey eq. 5-6) | "
+                     "single (shadowed single scattering)");
+  render->add_option("--max-depth", max_depth, "path: most scattering events per path (default 64)");
+  render->add_option("--time-limit", time_limit, "path, single: stop at the pass that crosses S seconds");
+  render->add_option("--target-error", target_error,
+                     "path, single: stop once the RMS over pixels of the standard error of the mean is <= E");
+  render->add_option("--error-out", error_out, "path, single: write the standard-error image here");
+  render->add_option("--exposure", exposure, "path, single: scale of the developed image");
+  render->add_option("--phase", phase,
+                     "path, single: isotropic | hg | schlick | rayleigh | lambert-sphere | double-hg");
+  render->add_option("--g1", g1, "double-hg: first lobe's g");
+  render->add_option("--g2", g2, "double-hg: second lobe's g");
+  render->add_option("--hg-weight", hg_weight, "double-hg: first lobe's weight");
+  render->add_option("--emission-scale", emission_scale, "path, single: scale of the TF's emission");
+  render->add_option("--light-sampling", light_sampling, "path: mis | nee | phase");
   render->add_option("--step", step, "step in world units");
   render->add_option("--size", size, "WxH");
   render->add_option("--background", background, "R,G,B (linear)");
@@ -364,6 +382,17 @@ int main(int argc, char** argv) {
       }
       set("refraction_index", "--refraction-index", a);
     }
+    if (!estimator.empty()) set("estimator", "--estimator", estimator);
+    if (!max_depth.empty()) set("max_depth", "--max-depth", integer(max_depth, "--max-depth"));
+    if (!time_limit.empty()) set("time_limit", "--time-limit", number(time_limit, "--time-limit"));
+    if (!target_error.empty()) set("target_error", "--target-error", number(target_error, "--target-error"));
+    if (!exposure.empty()) set("exposure", "--exposure", number(exposure, "--exposure"));
+    if (!phase.empty()) set("phase", "--phase", phase);
+    if (!g1.empty()) set("g1", "--g1", number(g1, "--g1"));
+    if (!g2.empty()) set("g2", "--g2", number(g2, "--g2"));
+    if (!hg_weight.empty()) set("hg_weight", "--hg-weight", number(hg_weight, "--hg-weight"));
+    if (!emission_scale.empty()) set("emission_scale", "--emission-scale", number(emission_scale, "--emission-scale"));
+    if (!light_sampling.empty()) set("light_sampling", "--light-sampling", light_sampling);
     if (!iso.empty()) {
       const size_t n = size_t(std::count(iso.begin(), iso.end(), ',')) + 1;
       nlohmann::json a = nlohmann::json::array();
@@ -376,6 +405,12 @@ int main(int argc, char** argv) {
     // Check the output format before spending time on the render.
     optivol::FormatRegistry::instance().image_format_for(s.output);
     s.options.progress = !quiet;
+    if (!error_out.empty()) {
+      if (s.options.estimator == "emission")
+        fail("command line (--error-out)", "the standard-error image comes from the path and single estimators");
+      optivol::FormatRegistry::instance().image_format_for(error_out);
+      s.options.error_image = true;
+    }
     // One renderer for all frames: per-volume preparation (macrocell ranges;
     // for meshes the tet records and the boundary BVH) is done once, as an
     // interactive viewer would.
@@ -413,6 +448,13 @@ int main(int argc, char** argv) {
       }
     }
     optivol::write_image(img, s.output);
+    if (st.error_image) optivol::write_image(*st.error_image, error_out);
+    if (s.options.estimator != "emission") {
+      char buf[200];
+      std::snprintf(buf, sizeof buf, ", \"samples_per_pixel\": %d, \"std_error\": %.6g, \"non_finite\": %llu",
+                    st.samples_per_pixel, st.std_error, (unsigned long long)st.non_finite);
+      extra_stats += buf;
+    }
     if (stats) {
       std::vector<double> sorted = times;
       std::sort(sorted.begin(), sorted.end());

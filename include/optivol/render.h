@@ -93,6 +93,25 @@ struct RenderOptions {
   std::vector<std::array<float, 2>> refraction_index;
   std::vector<float> refraction_indices;
   int refraction_depth = 6;
+  // The estimator (issue 12): emission (emission-absorption and every local
+  // model above), path (unbiased Monte Carlo solution of survey eq. 5–6) or
+  // single (shadowed single scattering, survey §4.2).
+  std::string estimator = "emission";
+  // Scattering estimators: the largest number of scattering events per path;
+  // stopping rules besides `samples` (a time budget in seconds, a target RMS
+  // standard error; 0: unused), whether to fill RenderStats::error_image, a
+  // scale of the developed image; the phase function (isotropic | hg |
+  // schlick | rayleigh | lambert-sphere | double-hg, with g, or g1, g2 and
+  // hg_weight); the emission TF's scale; light sampling (mis | nee | phase).
+  int max_depth = 64;
+  double time_limit = 0;
+  float target_error = 0;
+  bool error_image = false;
+  float exposure = 1;
+  std::string phase = "isotropic";
+  float g1 = 0, g2 = 0, hg_weight = 0.5f;
+  float emission_scale = 1;
+  std::string light_sampling = "mis";
 };
 
 struct RenderStats {
@@ -105,6 +124,13 @@ struct RenderStats {
   // the seconds this frame spent building it (0 when cached).
   uint64_t gradient_bytes = 0;
   double gradient_seconds = 0;
+  // Scattering estimators: samples per pixel taken, the film's RMS standard
+  // error (render/film.h), non-finite samples dropped, and the standard-error
+  // image when RenderOptions::error_image is set.
+  int samples_per_pixel = 0;
+  double std_error = 0;
+  uint64_t non_finite = 0;
+  std::shared_ptr<Image> error_image;
   double samples_per_second() const { return seconds > 0 ? double(samples) / seconds : 0; }
 };
 

@@ -10,8 +10,8 @@
 #include "optivol/light/brdf.h"
 #include "optivol/light/gradient.h"
 #include "optivol/light/lights.h"
-#include "optivol/light/phase.h"
 #include "optivol/light/shade.h"
+#include "optivol/optics/phase.h"
 #include "optivol/render/grid_renderer.h"
 #include "test_util.h"
 

@@ -21,6 +21,11 @@ struct GridGeometry {
   std::array<int64_t, 3> dims{0, 0, 0};
   Vec3 spacing{1, 1, 1};
   Vec3 origin{0, 0, 0};
+  // Direction cosines (row-major, columns the world directions of the index
+  // axes), as VTK's and ITK's direction matrix: index (i, j, k) sits at
+  // origin + D diag(spacing) (i, j, k). Identity for axis-aligned grids.
+  std::array<float, 9> direction{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  bool axis_aligned() const { return direction == std::array<float, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}; }
 };
 
 // Checks dims (each >= 2, product without overflow, below a sane memory bound),

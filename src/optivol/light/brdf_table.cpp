@@ -5,7 +5,7 @@
 
 #include "optivol/error.h"
 #include "optivol/light/brdf.h"
-#include "optivol/light/phase.h"
+#include "optivol/optics/phase.h"
 
 namespace optivol {
 

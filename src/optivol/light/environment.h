@@ -29,7 +29,7 @@ constexpr int kEnvLights = 32;
 
 #include "optivol/core/vec.h"
 #include "optivol/light/lights.h"
-#include "optivol/light/phase.h"
+#include "optivol/optics/phase.h"
 
 namespace optivol {
 

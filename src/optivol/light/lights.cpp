@@ -7,16 +7,27 @@
 
 namespace optivol {
 
+namespace {
+// I or R,G,B.
+Rgb parse_intensity(const std::string& s, const std::string& where) {
+  const std::vector<double> v = parse_number_list(s, ',', where);
+  if (v.size() == 1) return Rgb(float(v[0]));
+  if (v.size() == 3) return Rgb(float(v[0]), float(v[1]), float(v[2]));
+  fail(where, "light intensity '" + s + "': expected I or R,G,B");
+}
+}  // namespace
+
 Light parse_light(const std::string& spec, const std::string& where) {
   Light l;
   auto bad = [&](const std::string& why) {
-    fail(where, "light '" + spec + "': " + why + " (expected headlight, directional:DX,DY,DZ[:I] or point:X,Y,Z[:I])");
+    fail(where, "light '" + spec + "': " + why +
+                    " (expected headlight[:I], directional:DX,DY,DZ[:I] or point:X,Y,Z[:I], I a number or R,G,B)");
   };
   const auto c1 = spec.find(':');
   const std::string kind = spec.substr(0, c1);
   if (kind == "headlight") {
     if (c1 != std::string::npos) {
-      l.intensity = Rgb(float(parse_number(spec.substr(c1 + 1), where)));
+      l.intensity = parse_intensity(spec.substr(c1 + 1), where);
     }
   } else if (kind == "directional" || kind == "point") {
     if (c1 == std::string::npos) bad("no coordinates");
@@ -28,7 +39,7 @@ Light parse_light(const std::string& spec, const std::string& where) {
     const std::vector<double> v = parse_number_list(xyz, ',', where);
     if (v.size() != 3) bad("needs three coordinates");
     l.v = Vec3(float(v[0]), float(v[1]), float(v[2]));
-    if (c2 != std::string::npos) l.intensity = Rgb(float(parse_number(rest.substr(c2 + 1), where)));
+    if (c2 != std::string::npos) l.intensity = parse_intensity(rest.substr(c2 + 1), where);
     if (kind == "directional") {
       l.kind = LightKind::Directional;
       if (!(length(l.v) > 0)) bad("the direction is zero");
@@ -39,7 +50,8 @@ Light parse_light(const std::string& spec, const std::string& where) {
   } else {
     bad("unknown kind '" + kind + "'");
   }
-  if (!(l.intensity.x >= 0) || !std::isfinite(l.intensity.x)) bad("intensity must be finite and >= 0");
+  for (int c = 0; c < 3; ++c)
+    if (!(l.intensity[c] >= 0) || !std::isfinite(l.intensity[c])) bad("intensity must be finite and >= 0");
   return l;
 }
 

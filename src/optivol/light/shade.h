@@ -15,8 +15,8 @@
 #include "optivol/light/environment.h"
 #include "optivol/light/gradient.h"
 #include "optivol/light/lights.h"
-#include "optivol/light/phase.h"
 #include "optivol/optics/optical.h"
+#include "optivol/optics/phase.h"
 #include "optivol/optics/transfer_function_2d.h"
 
 namespace optivol {

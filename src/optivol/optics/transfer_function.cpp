@@ -95,6 +95,14 @@ bool TransferFunction::is_zero(float lo, float hi) const {
   return true;
 }
 
+float TransferFunction::max_tau(float lo, float hi) const {
+  const TransferFunctionView v = view();
+  float m = std::fmax(v(lo).tau, v(hi).tau);
+  for (const TfPoint& p : m_points)
+    if (p.value > lo && p.value < hi) m = std::fmax(m, p.tau);
+  return m;
+}
+
 namespace {
 using nlohmann::json;
 
@@ -127,7 +135,24 @@ TransferFunction parse_native(const json& j, const std::string& source) {
     p.tau = number(pts[i][4], source, key + "[4]");
     points.push_back(p);
   }
-  return TransferFunction(std::move(points), premul, source);
+  TransferFunction tf(std::move(points), premul, source);
+  if (j.contains("emission")) {
+    const json& e = j["emission"];
+    if (!e.is_array() || e.empty()) fail(source, "'emission' must be a non-empty array of [value, r, g, b]");
+    std::vector<TfPoint> ep;
+    for (size_t i = 0; i < e.size(); ++i) {
+      const std::string key = "emission[" + std::to_string(i) + "]";
+      if (!e[i].is_array() || e[i].size() != 4) fail(source, "'" + key + "' must be [value, r, g, b]");
+      TfPoint p{};
+      p.value = number(e[i][0], source, key + "[0]");
+      p.r = number(e[i][1], source, key + "[1]");
+      p.g = number(e[i][2], source, key + "[2]");
+      p.b = number(e[i][3], source, key + "[3]");
+      ep.push_back(p);
+    }
+    tf.set_emission(std::make_shared<TransferFunction>(std::move(ep), false, source + " (emission)"));
+  }
+  return tf;
 }
 
 // ParaView colormap JSON: [{"RGBPoints": [x, r, g, b, ...], "Points": [x, a,

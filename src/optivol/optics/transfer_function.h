@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,15 @@ class TransferFunction {
   // linear, so checking the ends and the breakpoints inside suffices). Used to
   // mark empty space.
   bool is_zero(float lo, float hi) const;
+  // The largest tau over [lo, hi] (exact: tau is piecewise linear, so its
+  // maximum is at an end or a breakpoint inside). The majorant of a region
+  // whose interpolated values stay within [lo, hi].
+  float max_tau(float lo, float hi) const;
+  // The optional emission TF ("emission": [[v, r, g, b], ...]): radiance Le
+  // per unit optical depth (source tau Le) for the scattering estimators;
+  // its colour channel holds Le (tau unused). Null when none was given.
+  const TransferFunction* emission() const { return m_emission.get(); }
+  void set_emission(std::shared_ptr<const TransferFunction> e) { m_emission = std::move(e); }
   // Evaluates at v (host convenience, same code as the kernels).
   Optical operator()(float v) const { return view()(v); }
 
@@ -100,6 +110,7 @@ class TransferFunction {
   std::vector<int32_t> m_bins;
   float m_x0 = 0, m_inv_w = 0;
   int32_t m_scan = 1;
+  std::shared_ptr<const TransferFunction> m_emission;
 };
 
 // Reads a TF file: optivol's {"points": [[v, r, g, b, tau], ...], "color":

@@ -17,9 +17,14 @@ struct CameraView {
   bool orthographic = false;
 
   OPTIVOL_HD OPTIVOL_INLINE Ray ray(int i, int j, int width, int height) const {
+    return ray_at(float(i) + 0.5f, float(j) + 0.5f, width, height);
+  }
+  // The ray through image point (px, py) in pixel units (pixel (i, j) covers
+  // [i, i + 1) x [j, j + 1); its centre is ray(i, j)).
+  OPTIVOL_HD OPTIVOL_INLINE Ray ray_at(float px, float py, int width, int height) const {
     const float aspect = float(width) / float(height);
-    const float x = 2.0f * (float(i) + 0.5f) / float(width) - 1.0f;
-    const float y = 1.0f - 2.0f * (float(j) + 0.5f) / float(height);
+    const float x = 2.0f * px / float(width) - 1.0f;
+    const float y = 1.0f - 2.0f * py / float(height);
     if (orthographic) {
       const Vec3 o = position + right * (x * parallel_scale * aspect) + up * (y * parallel_scale);
       return {o, forward};

@@ -338,6 +338,14 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
 void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
+  if (options.estimator != "emission") {
+    render_scattering(img, tf, camera, options, stats);
+    return;
+  }
+  if (!v.geometry().axis_aligned())
+    fail(v.source(),
+         "a rotated grid (direction matrix not the identity) is rendered by the scattering estimators "
+         "(path, single) only, so far");
   GridFrame f = decode_options(options, v);
   GridJob job;
   job.camera = camera.view();

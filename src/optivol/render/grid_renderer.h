@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "optivol/core/affine.h"
 #include "optivol/field/volume.h"
 #include "optivol/light/shade.h"
 #include "optivol/light/shading_options.h"
@@ -59,8 +60,19 @@ class GridRenderer {
   void render_into(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                    RenderStats* stats = nullptr) const;
   const Volume& volume() const { return *m_volume; }
+  // The index-to-world placement: origin + D diag(spacing) index.
+  Affine3 index_to_world() const;
 
  private:
+  // The scattering estimators (render/grid_scattering.cpp).
+  void render_scattering(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                         RenderStats* stats) const;
+  // Per-macrocell majorants of tau for the last TF (cached).
+  mutable std::mutex m_maj_mutex;
+  mutable std::vector<TfPoint> m_maj_points;
+  mutable Interpolation m_maj_interp = Interpolation::Trilinear;
+  mutable std::vector<float> m_majorant;
+  const std::vector<float>& majorants(const TransferFunction& tf, Interpolation interp, int threads) const;
   std::shared_ptr<const Volume> m_volume;
   Macrocells m_ranges;  // scalar ranges per macrocell (TF-independent)
   // The same for the cubic filters (B-spline, Catmull–Rom: a halo and a

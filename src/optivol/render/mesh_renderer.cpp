@@ -473,6 +473,10 @@ Image MeshRenderer::render(const TransferFunction& tf, const Camera& camera, con
 
 void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
+  if (options.estimator != "emission") {
+    render_scattering(img, tf, camera, options, stats);
+    return;
+  }
   const MeshFrame f = decode(options);
   const CameraView cam = camera.view();
   std::lock_guard<std::mutex> lock(m_mutex);

@@ -117,6 +117,9 @@ class MeshRenderer {
   // region and optics as the ray caster.
   void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,
                         const MeshOptics& optics, const MeshShading& shading, RenderStats* stats) const;
+  // The scattering estimators (render/mesh_scattering.cpp).
+  void render_scattering(Image& img, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                         RenderStats* stats) const;
   // Refraction: bent paths per pixel over the whole mesh.
   void render_refracted(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& mesh,
                         const MeshOptics& optics, const MeshShading& geo, RenderStats* stats) const;
@@ -169,6 +172,13 @@ class MeshRenderer {
     std::vector<float> v;
   };
   mutable VicinityCache m_vicinity;
+  // Per-tet majorants of tau for the last TF and field (scattering estimators).
+  struct MajorantCache {
+    std::vector<TfPoint> points;
+    std::string field;
+    std::vector<float> maj;
+  };
+  mutable MajorantCache m_majorant;
 
  public:
   // World-unit gradients of the named point field: each tet's own (the

@@ -84,40 +84,6 @@ struct MeshLocator {
   }
 };
 
-// The face of tet r opposite slot i, ordered to face into the tet (its
-// normal (b - a) x (c - a) toward the fourth point); pos(id) gives a point.
-template <class Pos>
-inline BoundaryFace inward_face(const TetRecord& r, int32_t tet, int i, const Pos& pos) {
-  BoundaryFace f;
-  for (int j = 0, k = 0; j < 4; ++j)
-    if (j != i) f.v[k++] = r.v[j];
-  f.tet = tet;
-  const Vec3 a = pos(f.v[0]), b = pos(f.v[1]), c = pos(f.v[2]), d = pos(r.v[i]);
-  const double ux = double(b.x) - a.x, uy = double(b.y) - a.y, uz = double(b.z) - a.z;
-  const double vx = double(c.x) - a.x, vy = double(c.y) - a.y, vz = double(c.z) - a.z;
-  const double wx = double(d.x) - a.x, wy = double(d.y) - a.y, wz = double(d.z) - a.z;
-  if ((uy * vz - uz * vy) * wx + (uz * vx - ux * vz) * wy + (ux * vy - uy * vx) * wz < 0) {
-    const int32_t t = f.v[1];
-    f.v[1] = f.v[2];
-    f.v[2] = t;
-  }
-  return f;
-}
-
-// The mesh walked by traverse/tet_walk.h from inside tet (tet < 0: rays
-// enter from outside through the boundary BVH).
-inline TetMeshView walk_from(const TetMeshView& mesh, int32_t tet) {
-  TetMeshView v = mesh;
-  v.start_tet = tet;
-  auto pos = [&](int32_t id) {
-    const MeshPoint& m = mesh.points[id];
-    return Vec3(m.x, m.y, m.z);
-  };
-  if (tet >= 0)
-    for (int i = 0; i < 4; ++i) v.start_faces[i] = inward_face(mesh.tets[tet], tet, i, pos);
-  return v;
-}
-
 struct MeshShading {
   // The shading setup (terms.shading) and whether it lights (terms.lit), for
   // both paths; the rest of terms for the sampled one.

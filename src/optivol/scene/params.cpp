@@ -170,7 +170,52 @@ std::vector<ComponentSpec> make_components() {
              "ray-marching step in world units; on meshes the sub-step of riemann and exact (0: default)", 0, 1e30},
            P{"size", ParamType::Size, "[512, 512]", "image width and height in pixels", 1, 65536},
            P{"background", ParamType::Vec3, "[0, 0, 0]", "background radiance B (linear RGB) of survey eq. 2", 0, 1e30},
-           P{"samples", ParamType::Integer, "1", "samples per pixel: jittered ray starts, averaged", 1, 65536},
+           P{"samples", ParamType::Integer, "1",
+             "samples per pixel: emission: jittered ray starts, averaged (grids); path, single: the film's sample "
+             "count (with time_limit or target_error: a cap, when above 1)",
+             1, 16777216},
+           P{"estimator",
+             ParamType::Choice,
+             "emission",
+             "emission: emission-absorption with every local model (survey §2-3); path: unbiased Monte Carlo "
+             "solution of eq. 5-6 (delta tracking, NEE + phase sampling by MIS, Russian roulette); single: "
+             "shadowed single scattering (survey §4.2). In path and single the TF colour is the single-scattering "
+             "albedo and tau the extinction",
+             -1e300,
+             1e300,
+             {"emission", "path", "single"}},
+           P{"max_depth", ParamType::Integer, "64",
+             "path: the most scattering events per path (64: Russian roulette ends nearly every path of an "
+             "albedo below 1 sooner; albedo-1 media need long paths, and 64 bounds the cost of a stuck one)",
+             0, 100000},
+           P{"time_limit", ParamType::Number, "0",
+             "path, single: stop after the pass that crosses this many seconds (0: none); the sample count then "
+             "depends on the machine",
+             0, 1e9},
+           P{"target_error", ParamType::Number, "0",
+             "path, single: stop once the RMS over pixels of the standard error of the mean (channel-averaged) "
+             "is at most this, checked after each pass from 8 samples per pixel (0: none)",
+             0, 1e30},
+           P{"exposure", ParamType::Number, "1", "path, single: scale of the developed image", 0, 1e30},
+           P{"phase",
+             ParamType::Choice,
+             "isotropic",
+             "path, single: the phase function (g: hg, schlick; double-hg: g1, g2, hg_weight)",
+             -1e300,
+             1e300,
+             {"isotropic", "hg", "schlick", "rayleigh", "lambert-sphere", "double-hg"}},
+           P{"g1", ParamType::Number, "0", "double-hg: the first lobe's g", -0.999, 0.999},
+           P{"g2", ParamType::Number, "0", "double-hg: the second lobe's g", -0.999, 0.999},
+           P{"hg_weight", ParamType::Number, "0.5", "double-hg: the first lobe's weight", 0, 1},
+           P{"emission_scale", ParamType::Number, "1", "path, single: scale of the TF's emission", 0, 1e30},
+           P{"light_sampling",
+             ParamType::Choice,
+             "mis",
+             "path: mis (NEE and phase sampling, balance heuristic), nee (NEE only), phase (phase sampling only: "
+             "delta lights then add nothing)",
+             -1e300,
+             1e300,
+             {"mis", "nee", "phase"}},
            P{"seed", ParamType::Integer, "0", "seed of the per-pixel jitter", 0, 9.2e18},
            P{"threads", ParamType::Integer, "0", "worker threads (0: all cores); the image does not depend on it", 0,
              4096},
@@ -231,6 +276,10 @@ std::vector<ComponentSpec> make_components() {
                      -1e300,
                      1e300,
                      {"particle", "premultiplied"}},
+                   P{"emission", ParamType::Array, "(none)",
+                     "scattering estimators (path, single): [[value, r, g, b], ...], the emitted radiance Le per "
+                     "unit optical depth (source tau Le, so it scales with density like the emission-absorption "
+                     "source), piecewise linear in the value; times emission_scale"},
                    P{"name", ParamType::String, "", "free text"},
                    P{"doc", ParamType::String, "", "free text"},
                }});

@@ -192,6 +192,17 @@ Scene load_scene(const SceneInput& in) {
     if (o.lights.size() > 8) fail(where("lights"), "key 'lights': at most 8 lights");
     for (const std::string& l : o.lights) parse_light(l, where("lights"));
   }
+  if (merged.contains("estimator")) o.estimator = merged["estimator"].get<std::string>();
+  if (merged.contains("max_depth")) o.max_depth = merged["max_depth"].get<int>();
+  if (merged.contains("time_limit")) o.time_limit = merged["time_limit"].get<double>();
+  if (merged.contains("target_error")) o.target_error = merged["target_error"].get<float>();
+  if (merged.contains("exposure")) o.exposure = merged["exposure"].get<float>();
+  if (merged.contains("phase")) o.phase = merged["phase"].get<std::string>();
+  if (merged.contains("g1")) o.g1 = merged["g1"].get<float>();
+  if (merged.contains("g2")) o.g2 = merged["g2"].get<float>();
+  if (merged.contains("hg_weight")) o.hg_weight = merged["hg_weight"].get<float>();
+  if (merged.contains("emission_scale")) o.emission_scale = merged["emission_scale"].get<float>();
+  if (merged.contains("light_sampling")) o.light_sampling = merged["light_sampling"].get<std::string>();
   if (merged.contains("field")) o.field = merged["field"].get<std::string>();
   if (merged.contains("method")) o.method = merged["method"].get<std::string>();
   if (merged.contains("gauss_points")) o.gauss_points = merged["gauss_points"].get<int>();
@@ -228,8 +239,15 @@ Scene load_scene(const SceneInput& in) {
   for (const char* k : {"field", "method"}) only(k, mesh, "meshes");
   // Shading, presence, the 2D and lighting TFs and refraction apply to both;
   // meshes have no gradient volume to store.
-  for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "samples", "seed", "jitter", "simd"})
+  for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "jitter", "simd"})
     only(k, !mesh, "grids");
+  // Meshes take one emission-absorption sample per pixel; the scattering
+  // estimators take any number on both.
+  for (const char* k : {"samples", "seed"}) only(k, !mesh || o.estimator != "emission", "grids (emission)");
+  if (o.estimator == "emission")
+    for (const char* k : {"max_depth", "time_limit", "target_error", "exposure", "phase", "g1", "g2", "hg_weight",
+                          "emission_scale", "light_sampling"})
+      only(k, false, "the path and single estimators");
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());
   return s;
 }

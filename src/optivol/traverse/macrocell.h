@@ -98,6 +98,12 @@ class Macrocells {
                     Vec3(float((hi[0] + 1) * kMacro), float((hi[1] + 1) * kMacro), float((hi[2] + 1) * kMacro))};
     }
   }
+  // Per-macrocell value ranges (x fastest) and the macrocell grid's size.
+  const std::vector<float>& lo() const { return m_lo; }
+  const std::vector<float>& hi() const { return m_hi; }
+  int32_t mx() const { return m_mx; }
+  int32_t my() const { return m_my; }
+  int32_t mz() const { return m_mz; }
   MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
   size_t size() const { return m_lo.size(); }
   // The value range of the whole grid.

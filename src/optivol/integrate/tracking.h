@@ -1,0 +1,73 @@
+// Free-flight tracking against a medium's majorants (survey §4; Woodcock
+// delta tracking, Novák et al. 2014 ratio tracking, in pbrt-v4's null-
+// scattering formulation of Miller et al. 2019). Works on any medium with
+// for_each_majorant / at / Hint (medium/grid_medium.h, medium/mesh_medium.h).
+//
+// Majorants are grey (the maximum over channels), so the majorant
+// transmittance T_maj and the pdf of a tentative collision, sigma_maj T_maj,
+// are the same in every channel: their ratios, which pbrt-v4 carries, are 1
+// or 1 / sigma_maj and are folded in below.
+#pragma once
+
+#include <cmath>
+
+#include "optivol/core/ray.h"
+#include "optivol/core/sampler.h"
+#include "optivol/spectrum/spectrum.h"
+
+namespace optivol {
+
+// The tentative collisions of a Poisson process of rate sigma_maj along
+// [0, tmax] of the ray: fn(segment, t, properties) -> bool (false stops).
+// Memorylessness lets a draw past a majorant interval's end restart at the
+// next interval with its own rate. Returns true when the ray passed tmax (or
+// left the medium) without being stopped.
+template <class Medium, class Fn>
+OPTIVOL_HD bool sample_collisions(const Medium& m, const Ray& ray, float tmax, typename Medium::Hint h, Sampler& s,
+                                  Fn&& fn) {
+  bool stopped = false;
+  m.for_each_majorant(ray, tmax, h, [&](const typename Medium::Segment& seg) {
+    if (!(seg.sigma_maj > 0.0f)) return true;
+    const float inv = 1.0f / seg.sigma_maj;
+    float t = seg.t0;
+    for (;;) {
+      t -= std::log(1.0f - s.next()) * inv;  // 1 - u in (0, 1]
+      if (!(t < seg.t1)) return true;
+      if (!fn(seg, t, m.at(seg, t))) {
+        stopped = true;
+        return false;
+      }
+    }
+  });
+  return !stopped;
+}
+
+// Transmittance between the ray's origin and tmax by ratio tracking, with the
+// path-space ratios r_u (of the unidirectional strategy that would have
+// delta-tracked the same segment) that multiple importance sampling needs.
+struct TransmittanceEstimate {
+  RgbSpectrum T{1.0f}, r_u{1.0f};
+};
+
+template <class Medium>
+OPTIVOL_HD TransmittanceEstimate ratio_tracking(const Medium& m, const Ray& ray, float tmax, typename Medium::Hint h,
+                                                Sampler& s) {
+  TransmittanceEstimate e;
+  sample_collisions(m, ray, tmax, h, s, [&](const typename Medium::Segment& seg, float, const auto& p) {
+    const RgbSpectrum sigma_n = clamp_zero(RgbSpectrum(seg.sigma_maj) - p.sigma_t);
+    const float inv = 1.0f / seg.sigma_maj;
+    e.T *= sigma_n * inv;
+    e.r_u *= sigma_n * inv;
+    // Russian roulette on a small estimate (unbiased: survivors are reweighted).
+    if (e.T.max_component() < 0.05f) {
+      if (s.next() < 0.75f)
+        e.T = RgbSpectrum(0.0f);
+      else
+        e.T *= 4.0f;
+    }
+    return !e.T.is_zero();
+  });
+  return e;
+}
+
+}  // namespace optivol

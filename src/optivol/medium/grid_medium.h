@@ -1,0 +1,95 @@
+// The grid medium (DESIGN.md §2, Medium): what the scattering estimators see
+// of a regular grid. Its placement is a full index-to-world affine, so nothing
+// downstream assumes an axis-aligned grid: a ray is mapped into index space
+// once (o' = A^-1 (o - t), d' = A^-1 d, not renormalised, so the ray
+// parameter stays world distance), and every query runs there.
+//
+// Majorants: the grid is covered by macrocells of kMacro^3 cells
+// (traverse/macrocell.h); the trilinear (or nearest) reconstruction inside a
+// macrocell stays within the range [lo, hi] of its vertices, so
+// sigma_maj = max tau over [lo, hi] bounds sigma_t there exactly (the TF's
+// maximum over a range: TransferFunction::max_tau). A 3D DDA over the
+// macrocells yields the majorant intervals (t0, t1, sigma_maj) in ray order.
+#pragma once
+
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+
+#include "optivol/core/affine.h"
+#include "optivol/field/grid.h"
+#include "optivol/optics/optical_properties.h"
+#include "optivol/traverse/macrocell.h"
+
+namespace optivol {
+
+template <class T, Interpolation I = Interpolation::Trilinear>
+struct GridMedium {
+  GridView<T> grid;                 // samples; its origin and spacing are not used (the affine places it)
+  Affine3 world_to_index;           // A^-1
+  const float* majorant = nullptr;  // per macrocell, mx * my * mz
+  int32_t mx = 0, my = 0, mz = 0;
+  ScatteringTfView optics;
+
+  struct Segment {
+    float t0, t1, sigma_maj;
+    Vec3 o, d;  // the ray in index space
+  };
+  struct Hint {};  // a grid locates points by arithmetic
+
+  OPTIVOL_HD Hint hint(const Segment&, float) const { return {}; }
+  OPTIVOL_HD Hint camera_hint() const { return {}; }
+
+  OPTIVOL_HD OPTIVOL_INLINE OpticalProperties<RgbSpectrum> at(const Segment& s, float t) const {
+    return optics(grid.template sample<I>(s.o + s.d * t));
+  }
+
+  // Calls fn(segment) -> bool (false stops) for the majorant intervals of
+  // [0, tmax] along `ray` (world space, |d| = 1), in order.
+  template <class Fn>
+  OPTIVOL_HD void for_each_majorant(const Ray& ray, float tmax, Hint, Fn&& fn) const {
+    const Vec3 o = world_to_index(ray.o), d = world_to_index.linear(ray.d);
+    const Bbox box{Vec3(0, 0, 0), Vec3(float(grid.nx - 1), float(grid.ny - 1), float(grid.nz - 1))};
+    float t0, t1;
+    if (!intersect(box, Ray{o, d}, t0, t1)) return;
+    t1 = t1 < tmax ? t1 : tmax;
+    if (!(t0 < t1)) return;
+    const int32_t m[3] = {mx, my, mz};
+    int32_t c[3], step[3];
+    float next[3], delta[3];
+    const Vec3 p = o + d * t0;
+    for (int a = 0; a < 3; ++a) {
+      int32_t ca = int32_t(std::floor(p[a])) >> kMacroShift;
+      ca = ca < 0 ? 0 : (ca >= m[a] ? m[a] - 1 : ca);
+      c[a] = ca;
+      if (d[a] > 0.0f) {
+        step[a] = 1;
+        next[a] = (float((ca + 1) * kMacro) - o[a]) / d[a];
+        delta[a] = float(kMacro) / d[a];
+      } else if (d[a] < 0.0f) {
+        step[a] = -1;
+        next[a] = (float(ca * kMacro) - o[a]) / d[a];
+        delta[a] = -float(kMacro) / d[a];
+      } else {
+        step[a] = 0;
+        next[a] = FLT_MAX;
+        delta[a] = FLT_MAX;
+      }
+    }
+    float t = t0;
+    for (;;) {
+      const int a = next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
+      float te = next[a] < t1 ? next[a] : t1;
+      te = te > t ? te : t;
+      const size_t mi = size_t(c[0]) + size_t(mx) * (size_t(c[1]) + size_t(my) * size_t(c[2]));
+      if (te > t && !fn(Segment{t, te, majorant[mi], o, d})) return;
+      if (te >= t1) return;
+      t = te;
+      c[a] += step[a];
+      if (c[a] < 0 || c[a] >= m[a]) return;
+      next[a] += delta[a];
+    }
+  }
+};
+
+}  // namespace optivol

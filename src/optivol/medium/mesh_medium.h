@@ -1,0 +1,59 @@
+// The tetrahedral-mesh medium (DESIGN.md §2, Medium): what the scattering
+// estimators see of a mesh, through the same interface as the grid medium
+// (medium/grid_medium.h). A ray's majorant intervals are its cell segments
+// from the exact walk (traverse/tet_walk.h), each with its tet's majorant:
+// the scalar is linear in a tet, so it stays within the range of the tet's
+// four point values and sigma_maj = max tau over that range bounds sigma_t
+// exactly. A point on a segment is queried by interpolating the segment's end
+// values (exact: barycentric weights are affine along the ray). A ray that
+// starts inside the mesh (a scattering or shadow ray) starts its walk in the
+// tet where its origin was found, handed over as the Hint.
+#pragma once
+
+#include <cstdint>
+
+#include "optivol/optics/optical_properties.h"
+#include "optivol/traverse/tet_walk.h"
+
+namespace optivol {
+
+struct MeshMedium {
+  TetMeshView mesh;                 // start_tet unused: hints and the camera's eye_tet start walks inside
+  const float* majorant = nullptr;  // per tet, renderer order
+  int32_t eye_tet = -1;             // the tet holding a perspective eye (-1: outside)
+  ScatteringTfView optics;
+
+  struct Segment {
+    float t0, t1, sigma_maj;
+    float f0, f1;
+    int32_t tet;
+  };
+  struct Hint {
+    int32_t tet = -1;  // the tet holding the ray's origin (-1: outside; enter through the boundary)
+  };
+
+  OPTIVOL_HD Hint hint(const Segment& s, float) const { return {s.tet}; }
+  OPTIVOL_HD Hint camera_hint() const { return {eye_tet}; }
+
+  OPTIVOL_HD OPTIVOL_INLINE OpticalProperties<RgbSpectrum> at(const Segment& s, float t) const {
+    const float len = s.t1 - s.t0;
+    const float w = len > 0.0f ? (t - s.t0) / len : 0.0f;
+    return optics(s.f0 + (s.f1 - s.f0) * w);
+  }
+
+  template <class Fn>
+  OPTIVOL_HD void for_each_majorant(const Ray& ray, float tmax, Hint h, Fn&& fn) const {
+    const TetMeshView v = walk_from(mesh, h.tet);
+    walk_mesh(v, ray, [&](float ta, float tb, float fa, float fb, int32_t tet) {
+      if (!(ta < tmax)) return false;
+      if (tb > tmax) {
+        fb = fa + (fb - fa) * ((tmax - ta) / (tb - ta));
+        tb = tmax;
+      }
+      if (!(tb > ta)) return true;
+      return fn(Segment{ta, tb, majorant[tet], fa, fb, tet});
+    });
+  }
+};
+
+}  // namespace optivol

@@ -1,0 +1,92 @@
+// The scattering estimators on a regular grid: the grid medium
+// (medium/grid_medium.h) over the volume's samples, placed by its full
+// index-to-world affine, with per-macrocell majorants of the TF's tau.
+#include <cmath>
+
+#include "optivol/backend/cpu/parallel.h"
+#include "optivol/error.h"
+#include "optivol/medium/grid_medium.h"
+#include "optivol/render/grid_renderer.h"
+#include "optivol/render/pick.h"
+#include "optivol/render/scattering_render.h"
+
+namespace optivol {
+
+Affine3 GridRenderer::index_to_world() const {
+  const GridGeometry& g = m_volume->geometry();
+  Affine3 a;
+  const float s[3] = {g.spacing.x, g.spacing.y, g.spacing.z};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) a.m[3 * r + c] = g.direction[size_t(3 * r + c)] * s[c];
+  a.t = g.origin;
+  return a;
+}
+
+const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, Interpolation interp, int threads) const {
+  // Caller holds m_maj_mutex.
+  if (m_majorant.empty() || m_maj_points != tf.points() || m_maj_interp != interp) {
+    const Macrocells& mc = ranges(interp);
+    m_majorant.resize(mc.size());
+    const std::vector<float>& lo = mc.lo();
+    const std::vector<float>& hi = mc.hi();
+    const size_t n = mc.size(), block = 4096;
+    parallel_for((n + block - 1) / block, threads, [&](size_t b) {
+      for (size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) m_majorant[i] = tf.max_tau(lo[i], hi[i]);
+    });
+    m_maj_points = tf.points();
+    m_maj_interp = interp;
+  }
+  return m_majorant;
+}
+
+namespace {
+template <class Fn>
+void with_dtype_of(DType t, Fn&& fn) {
+  switch (t) {
+    case DType::U8: fn(uint8_t{}); break;
+    case DType::I16: fn(int16_t{}); break;
+    case DType::U16: fn(uint16_t{}); break;
+    case DType::F32: fn(float{}); break;
+  }
+}
+}  // namespace
+
+void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, const Camera& camera,
+                                     const RenderOptions& options, RenderStats* stats) const {
+  check_common_options(options);
+  const CameraView cam = camera.view();
+  ScatteringFrame f;
+  decode_scattering(options, cam, tf, f);
+  const Interpolation interp =
+      pick<Interpolation>(options.interpolation, "interpolation",
+                          {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});
+  if (options.classify != "post") fail("classify", "the scattering estimators classify after interpolation (post)");
+  bool ok = false;
+  const Affine3 to_index = index_to_world().inverse(&ok);
+  if (!ok) fail(m_volume->source(), "the index-to-world placement is singular");
+  std::lock_guard<std::mutex> lock(m_maj_mutex);
+  const std::vector<float>& maj = majorants(tf, interp, options.threads);
+  const Macrocells& mc = ranges(interp);
+  const Volume& v = *m_volume;
+  with_dtype_of(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    auto run = [&](auto itag) {
+      constexpr Interpolation I = decltype(itag)::value;
+      GridMedium<T, I> m;
+      m.grid = v.view<T>();
+      m.world_to_index = to_index;
+      m.majorant = maj.data();
+      m.mx = mc.mx();
+      m.my = mc.my();
+      m.mz = mc.mz();
+      m.optics = f.optics;
+      render_scattering_passes(m, cam, f, out, stats);
+    };
+    if (interp == Interpolation::Trilinear)
+      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
+    else
+      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+  });
+}
+
+}  // namespace optivol

@@ -1,0 +1,57 @@
+// The scattering estimators on a tetrahedral mesh: the mesh medium
+// (medium/mesh_medium.h) over the exact cell walk, with per-tet majorants of
+// the TF's tau. Compiled with -ffp-contract=off like every walk
+// (traverse/tet_walk.h).
+#include <algorithm>
+
+#include "optivol/backend/cpu/parallel.h"
+#include "optivol/error.h"
+#include "optivol/medium/mesh_medium.h"
+#include "optivol/render/mesh_renderer.h"
+#include "optivol/render/pick.h"
+#include "optivol/render/scattering_render.h"
+
+namespace optivol {
+
+void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, const Camera& camera,
+                                     const RenderOptions& options, RenderStats* stats) const {
+  check_common_options(options);
+  const CameraView cam = camera.view();
+  ScatteringFrame f;
+  decode_scattering(options, cam, tf, f);
+  if (!options.method.empty() && options.method != "raycast")
+    fail("method", "the scattering estimators trace rays through the cells (method raycast)");
+  std::lock_guard<std::mutex> lock(m_mutex);
+  const TetMeshView mesh = view(options.field);
+  const FieldData& fd = field(options.field);
+  if (m_majorant.maj.empty() || m_majorant.points != tf.points() || m_majorant.field != fd.name) {
+    const size_t nt = m_tets.size(), block = 4096;
+    m_majorant.maj.resize(nt);
+    parallel_for((nt + block - 1) / block, options.threads, [&](size_t b) {
+      for (size_t t = b * block; t < std::min(nt, (b + 1) * block); ++t) {
+        float lo, hi;
+        if (fd.per_cell) {
+          lo = hi = fd.cell[t];
+        } else {
+          lo = hi = fd.points[size_t(m_tets[t].v[0])].f;
+          for (int k = 1; k < 4; ++k) {
+            const float x = fd.points[size_t(m_tets[t].v[k])].f;
+            lo = std::min(lo, x);
+            hi = std::max(hi, x);
+          }
+        }
+        m_majorant.maj[t] = tf.max_tau(lo, hi);
+      }
+    });
+    m_majorant.points = tf.points();
+    m_majorant.field = fd.name;
+  }
+  MeshMedium m;
+  m.mesh = mesh;
+  m.majorant = m_majorant.maj.data();
+  m.eye_tet = eye_tet(cam, options.threads);
+  m.optics = f.optics;
+  render_scattering_passes(m, cam, f, img, stats);
+}
+
+}  // namespace optivol

@@ -1,0 +1,98 @@
+#include "optivol/render/scattering_render.h"
+
+#include <cmath>
+
+#include "optivol/error.h"
+#include "optivol/optics/transfer_function.h"
+#include "optivol/render/pick.h"
+
+namespace optivol {
+
+void decode_scattering(const RenderOptions& o, const CameraView& cam, const TransferFunction& tf, ScatteringFrame& f) {
+  f.single = pick<bool>(o.estimator, "estimator", {{"path", false}, {"single", true}});
+  if (tf.premultiplied())
+    fail("tf",
+         "the scattering estimators read the TF colour as the single-scattering albedo, and a premultiplied colour C "
+         "(albedo C / tau) can exceed 1: give the TF with \"color\": \"particle\"");
+  for (const TfPoint& p : tf.points())
+    if (p.r > 1 || p.g > 1 || p.b > 1)
+      fail("tf",
+           "the TF colour is the single-scattering albedo in the scattering estimators: it must lie in [0, 1] "
+           "(a point at value " +
+               std::to_string(p.value) + " has a larger channel)");
+  if (o.shading != "none")
+    fail("shading",
+         "local shading belongs to the emission estimator; the scattering estimators light the medium "
+         "with their phase function (key 'phase')");
+  if (!o.isovalues.empty()) fail("isovalues", "isosurfaces belong to the emission estimator");
+  if (o.refraction != "none") fail("refraction", "refraction belongs to the emission estimator");
+  if (o.tf2d || o.lighting_tf || o.presence != "none")
+    fail(o.tf2d ? "tf2d" : (o.lighting_tf ? "lighting_tf" : "presence"),
+         "the scattering estimators classify by the 1D TF only");
+  if (o.max_depth < 0 || o.max_depth > 100000) fail("max_depth", "must be in [0, 100000]");
+  if (o.samples < 1 || o.samples > 1 << 24) fail("samples", "samples per pixel must be in [1, 2^24]");
+  if (!(o.time_limit >= 0) || !std::isfinite(o.time_limit)) fail("time_limit", "must be finite and >= 0 seconds");
+  if (!(o.target_error >= 0) || !std::isfinite(o.target_error)) fail("target_error", "must be finite and >= 0");
+  if (!(o.exposure >= 0) || !std::isfinite(o.exposure)) fail("exposure", "must be finite and >= 0");
+  if (!(o.emission_scale >= 0) || !std::isfinite(o.emission_scale)) fail("emission_scale", "must be finite and >= 0");
+  auto check_g = [](float g, const char* key) {
+    if (!(g > -1 && g < 1)) fail(key, "an anisotropy must lie in (-1, 1)");
+  };
+  Phase& ph = f.su.phase;
+  ph.kind = pick<PhaseKind>(o.phase, "phase",
+                            {{"isotropic", PhaseKind::Isotropic},
+                             {"hg", PhaseKind::HenyeyGreenstein},
+                             {"schlick", PhaseKind::Schlick},
+                             {"rayleigh", PhaseKind::Rayleigh},
+                             {"lambert-sphere", PhaseKind::LambertSphere},
+                             {"double-hg", PhaseKind::DoubleHG}});
+  if (ph.kind == PhaseKind::DoubleHG) {
+    check_g(o.g1, "g1");
+    check_g(o.g2, "g2");
+    if (!(o.hg_weight >= 0 && o.hg_weight <= 1)) fail("hg_weight", "the first lobe's weight must lie in [0, 1]");
+    ph.g = o.g1;
+    ph.g2 = o.g2;
+    ph.weight = o.hg_weight;
+  } else {
+    check_g(o.g, "g");
+    ph.g = o.g;
+  }
+  f.su.max_depth = o.max_depth;
+  f.su.sampling =
+      pick<LightSampling>(o.light_sampling, "light_sampling",
+                          {{"mis", LightSampling::Mis}, {"nee", LightSampling::Nee}, {"phase", LightSampling::Phase}});
+  // Lights: a headlight is a directional light along the view direction.
+  const LightSet ls = make_light_set(o.lights, "lights");
+  f.lights.clear();
+  for (int i = 0; i < ls.n; ++i) {
+    Light l = ls.light[i];
+    if (l.kind == LightKind::Headlight) {
+      l.kind = LightKind::Directional;
+      l.v = cam.forward;
+    }
+    f.lights.push_back(l);
+  }
+  f.su.lights = f.lights.data();
+  f.su.nlights = int32_t(f.lights.size());
+  if (!o.environment.empty())
+    f.env = std::make_shared<EnvMap>(EnvMap::load(o.environment, o.environment_intensity));
+  else
+    f.env = std::make_shared<EnvMap>(Rgb(o.background[0], o.background[1], o.background[2]));
+  f.su.env = f.env->view();
+  f.optics.tf = tf.view();
+  f.optics.emission = tf.emission() ? tf.emission()->view() : TransferFunctionView{};
+  f.optics.emission_scale = o.emission_scale;
+  f.width = o.width;
+  f.height = o.height;
+  f.threads = o.threads;
+  const bool open_ended = o.time_limit > 0 || o.target_error > 0;
+  f.max_samples = open_ended && o.samples <= 1 ? (1 << 24) : o.samples;
+  f.time_limit = o.time_limit;
+  f.target_error = o.target_error;
+  f.seed = o.seed;
+  f.exposure = o.exposure;
+  f.progress = o.progress;
+  f.error_image = o.error_image;
+}
+
+}  // namespace optivol

@@ -1,0 +1,429 @@
+// The scattering estimators (issue 12): the path tracer and shadowed single
+// scattering against closed forms, each other, and the white furnace, on grids
+// and meshes. Statistical tests compare means over blocks of pixels (or the
+// whole image) with a chi^2 or a z bound whose variance comes from the film's
+// own per-pixel sample variances (independent samples), never 3 sigma per
+// pixel over thousands of pixels.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "optivol/error.h"
+#include "optivol/field/tetrahedralize.h"
+#include "optivol/render/film.h"
+#include "optivol/render/grid_renderer.h"
+#include "optivol/render/mesh_renderer.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Orthographic, looking down -z at the unit square [0,1]^2 (image x along +x).
+Camera top_camera() {
+  Camera c;
+  c.position = Vec3(0.5f, 0.5f, 3);
+  c.focal_point = Vec3(0.5f, 0.5f, 0.5f);
+  c.view_up = Vec3(0, 1, 0);
+  c.parallel_scale = 0.5f;
+  return c;
+}
+
+RenderOptions scatter_options(const char* estimator, int size, int spp) {
+  RenderOptions o;
+  o.estimator = estimator;
+  o.width = o.height = size;
+  o.samples = spp;
+  o.error_image = true;
+  o.lights = {"directional:0,0,-1:0"};  // no delta light unless a test sets one
+  o.threads = 2;
+  return o;
+}
+
+struct Rendered {
+  Image mean, se;
+  RenderStats st;
+};
+
+Rendered render_grid(const std::shared_ptr<Volume>& v, const TransferFunction& tf, const Camera& cam,
+                     const RenderOptions& o) {
+  GridRenderer r(v);
+  Rendered out;
+  r.render_into(out.mean, tf, cam, o, &out.st);
+  out.se = *out.st.error_image;
+  return out;
+}
+
+// Means and variances of the mean over square blocks of bs x bs pixels, channel c.
+struct Blocks {
+  std::vector<double> mean, var;
+};
+Blocks blocks(const Rendered& r, int bs, int c) {
+  Blocks b;
+  for (int by = 0; by + bs <= r.mean.height; by += bs)
+    for (int bx = 0; bx + bs <= r.mean.width; bx += bs) {
+      double m = 0, v = 0;
+      for (int y = by; y < by + bs; ++y)
+        for (int x = bx; x < bx + bs; ++x) {
+          m += r.mean.pixel(x, y)[c];
+          v += double(r.se.pixel(x, y)[c]) * r.se.pixel(x, y)[c];
+        }
+      const double n = double(bs) * bs;
+      b.mean.push_back(m / n);
+      b.var.push_back(v / (n * n));
+    }
+  return b;
+}
+// chi^2 of two independent estimates of the same block means; k degrees of
+// freedom (blocks of 64 pixels x many samples: the block means are close to
+// normal by the CLT). E = k, sd = sqrt(2k); the bound k + 5 sqrt(2k) fails by
+// chance with probability well under 1e-4.
+double chi2(const Blocks& a, const Blocks& b) {
+  double s = 0;
+  for (size_t i = 0; i < a.mean.size(); ++i) {
+    const double d = a.mean[i] - b.mean[i];
+    s += d * d / (a.var[i] + b.var[i]);
+  }
+  return s;
+}
+double chi2_bound(size_t k) { return double(k) + 5.0 * std::sqrt(2.0 * double(k)); }
+// Against exact expected block means.
+double chi2_exact(const Blocks& a, const std::vector<double>& expect) {
+  double s = 0;
+  for (size_t i = 0; i < a.mean.size(); ++i) {
+    const double d = a.mean[i] - expect[i];
+    s += d * d / a.var[i];
+  }
+  return s;
+}
+
+std::shared_ptr<Volume> uniform_box(int n = 5) {
+  return test::unit_volume(n, [](float, float, float) { return 1.0f; });
+}
+TransferFunction constant_tf(float albedo, float sigma) {
+  return TransferFunction({{0, albedo, albedo, albedo, sigma}, {1, albedo, albedo, albedo, sigma}}, false);
+}
+
+// White furnace: albedo 1 in a uniform environment of radiance 1 conserves
+// energy, so every pixel's expected radiance is exactly 1, whatever the
+// density field and phase function (no early termination; Russian roulette
+// only). The mean over all pixels is tested within 4 standard errors (the
+// pixels are independent, so the variance of the mean is sum se_i^2 / N^2).
+TEST(PathTracer, WhiteFurnace) {
+  const auto v = test::unit_volume(24, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const TransferFunction tf({{0, 1, 1, 1, 0}, {1, 1, 1, 1, 40}}, false);
+  for (const char* phase : {"isotropic", "hg"}) {
+    for (const char* sampling : {"mis", "phase"}) {
+      RenderOptions o = scatter_options("path", 32, 16);
+      o.background = {1, 1, 1};
+      o.phase = phase;
+      o.g = 0.7f;
+      o.light_sampling = sampling;
+      o.max_depth = 100000;
+      const Rendered r = render_grid(v, tf, top_camera(), o);
+      double m = 0, var = 0;
+      const double n = 32.0 * 32.0;
+      for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x)
+          for (int c = 0; c < 3; ++c) {
+            m += r.mean.pixel(x, y)[c] / (3 * n);
+            var += double(r.se.pixel(x, y)[c]) * r.se.pixel(x, y)[c] / (9 * n * n);
+          }
+      EXPECT_NEAR(m, 1.0, 4 * std::sqrt(var) + 1e-6) << phase << " " << sampling;
+    }
+  }
+}
+
+// Single scattering of a homogeneous unit cube seen from +z, lit by a
+// directional light travelling +x: a camera ray at x crosses depth 1, the
+// light reaches every point of it through x of medium, and the scattering
+// angle is 90 degrees, so L(x) = a p(0) E e^{-sigma x} (1 - e^{-sigma}). A
+// pixel averages this over its x range. Tested per block of columns by chi^2.
+TEST(SingleScatter, HomogeneousCubeClosedForm) {
+  const float a = 0.8f, sigma = 1.5f, E = 2.0f, g = 0.4f;
+  const int size = 32;
+  for (const char* est : {"single", "path"}) {
+    RenderOptions o = scatter_options(est, size, 32);
+    o.lights = {"directional:1,0,0:2"};
+    o.phase = "hg";
+    o.g = g;
+    o.max_depth = 1;
+    const Rendered r = render_grid(uniform_box(), constant_tf(a, sigma), top_camera(), o);
+    const double p0 = (1 - g * g) / (4 * kPi * std::pow(1 + g * g, 1.5));
+    const Blocks b = blocks(r, 8, 1);
+    std::vector<double> expect;
+    for (int by = 0; by < size; by += 8)
+      for (int bx = 0; bx < size; bx += 8) {
+        const double x0 = double(bx) / size, x1 = double(bx + 8) / size;
+        const double avg = (std::exp(-sigma * x0) - std::exp(-sigma * x1)) / (sigma * (x1 - x0));
+        expect.push_back(a * p0 * E * avg * (1 - std::exp(-sigma)));
+      }
+    EXPECT_LT(chi2_exact(b, expect), chi2_bound(b.mean.size())) << est;
+    // Magnitude, not only shape: the brightest block within 4 of its
+    // standard errors, which are themselves below 3% of it (so the bound bites).
+    EXPECT_NEAR(b.mean[0], expect[0], 4 * std::sqrt(b.var[0])) << est;
+    EXPECT_LT(std::sqrt(b.var[0]), 0.03 * expect[0]) << est;
+  }
+}
+
+// Emission only (albedo 0, emission TF Le): L = Le (1 - e^{-sigma}) through
+// the unit cube (source sigma_t Le), on both estimators.
+TEST(Scattering, EmissionClosedForm) {
+  TransferFunction tf = constant_tf(0.0f, 2.0f);
+  tf.set_emission(std::make_shared<TransferFunction>(
+      std::vector<TfPoint>{{0, 0.5f, 1.0f, 2.0f, 0}, {1, 0.5f, 1.0f, 2.0f, 0}}, false));
+  for (const char* est : {"single", "path"}) {
+    RenderOptions o = scatter_options(est, 16, 16);
+    o.emission_scale = 1.5f;
+    const Rendered r = render_grid(uniform_box(), tf, top_camera(), o);
+    const double k = 1.5 * (1 - std::exp(-2.0));
+    for (int c = 0; c < 3; ++c) {
+      const Blocks b = blocks(r, 16, c);
+      const double le = c == 0 ? 0.5 : (c == 1 ? 1.0 : 2.0);
+      EXPECT_NEAR(b.mean[0], le * k, 4 * std::sqrt(b.var[0]) + 1e-5) << est << " channel " << c;
+    }
+  }
+}
+
+// Under an environment map (which phase sampling can hit), NEE only, phase
+// sampling only and MIS estimate the same image.
+TEST(PathTracer, NeePhaseAndMisAgree) {
+  const auto v = test::unit_volume(16, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const TransferFunction tf({{0, 0.7f, 0.8f, 0.9f, 0}, {1, 0.7f, 0.8f, 0.9f, 12}}, false);
+  std::vector<float> sky(16 * 8 * 3);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 16; ++x)
+      for (int c = 0; c < 3; ++c) sky[size_t((y * 16 + x) * 3 + c)] = (y < 3 ? 2.0f : 0.3f) + (x == 5 ? 4.0f : 0.0f);
+  const std::string path = ::testing::TempDir() + "/scatter_sky.pfm";
+  Image img(16, 8);
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 16; ++x)
+      for (int c = 0; c < 3; ++c) img.pixel(x, y)[c] = sky[size_t((y * 16 + x) * 3 + c)];
+  write_image(img, path);
+  Rendered r[3];
+  const char* modes[3] = {"mis", "nee", "phase"};
+  for (int i = 0; i < 3; ++i) {
+    RenderOptions o = scatter_options("path", 32, 48);
+    o.environment = path;
+    o.phase = "hg";
+    o.g = 0.3f;
+    o.light_sampling = modes[i];
+    o.seed = uint64_t(i) * 7919;
+    r[i] = render_grid(v, tf, top_camera(), o);
+  }
+  for (int c = 0; c < 3; ++c) {
+    const Blocks m = blocks(r[0], 8, c), n = blocks(r[1], 8, c), p = blocks(r[2], 8, c);
+    EXPECT_LT(chi2(m, n), chi2_bound(m.mean.size())) << "mis vs nee, channel " << c;
+    EXPECT_LT(chi2(m, p), chi2_bound(m.mean.size())) << "mis vs phase, channel " << c;
+  }
+  // MIS is no worse than either strategy alone by more than noise in its error.
+  EXPECT_LT(r[0].st.std_error, 1.2 * std::min(r[1].st.std_error, r[2].st.std_error));
+}
+
+// The path tracer at max_depth 1 is shadowed single scattering.
+TEST(PathTracer, DepthOneIsSingleScattering) {
+  const auto v = test::unit_volume(16, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const TransferFunction tf({{0, 0.9f, 0.6f, 0.3f, 0}, {1, 0.9f, 0.6f, 0.3f, 15}}, false);
+  Rendered r[2];
+  for (int i = 0; i < 2; ++i) {
+    RenderOptions o = scatter_options(i ? "single" : "path", 32, 48);
+    o.lights = {"directional:1,-1,-1:3", "point:0.5,0.5,1.5:0.5"};
+    o.background = {0.2f, 0.2f, 0.3f};
+    o.phase = "double-hg";
+    o.g1 = 0.6f;
+    o.g2 = -0.3f;
+    o.hg_weight = 0.7f;
+    o.max_depth = 1;
+    o.seed = uint64_t(i) + 11;
+    r[i] = render_grid(v, tf, top_camera(), o);
+  }
+  for (int c = 0; c < 3; ++c) {
+    const Blocks a = blocks(r[0], 8, c), b = blocks(r[1], 8, c);
+    EXPECT_LT(chi2(a, b), chi2_bound(a.mean.size())) << "channel " << c;
+  }
+}
+
+// The grid and the mesh medium of the same homogeneous box give the same
+// image (multiple scattering, a directional light and a sky).
+TEST(PathTracer, GridAndMeshMediaAgree) {
+  const auto v = uniform_box(4);
+  const auto mesh = tetrahedralize(*v, GridSplit::Kuhn6);
+  const TransferFunction tf = constant_tf(0.9f, 3.0f);
+  RenderOptions o = scatter_options("path", 32, 32);
+  o.lights = {"directional:1,0.5,-1:2"};
+  o.background = {0.5f, 0.5f, 0.5f};
+  o.phase = "hg";
+  o.g = 0.5f;
+  const Rendered g = render_grid(v, tf, top_camera(), o);
+  MeshRenderer mr(mesh);
+  Rendered m;
+  o.seed = 99;
+  mr.render_into(m.mean, tf, top_camera(), o, &m.st);
+  m.se = *m.st.error_image;
+  for (int c = 0; c < 3; ++c) {
+    const Blocks a = blocks(g, 8, c), b = blocks(m, 8, c);
+    EXPECT_LT(chi2(a, b), chi2_bound(a.mean.size())) << "channel " << c;
+  }
+}
+
+// A rotated grid (a non-axis-aligned affine) against the same field on an
+// axis-aligned grid, and both against the closed form. The field is
+// f = z (world), which trilinear interpolation reproduces exactly on any
+// affine grid; the TF makes the slab 0.3 <= z <= 0.7 a homogeneous medium,
+// inside both grids' boxes where the camera looks. Lit from above
+// (travelling -z) and seen from above, single scattering is backscatter
+// through equal light and view depths: L = a p(-1) E (1 - e^{-2 sigma D}) / 2
+// with D = 0.4.
+TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
+  const float sigma = 2.0f, a = 0.6f, E = 1.5f;
+  const TransferFunction tf({{0.29f, a, a, a, 0}, {0.3f, a, a, a, sigma}, {0.7f, a, a, a, sigma}, {0.71f, a, a, a, 0}},
+                            false);
+  // Axis-aligned: [0, 1]^3.
+  const auto flat = test::unit_volume(21, [](float, float, float z) { return z; });
+  // Rotated: a cube of side 1.8 about (0.5, 0.5, 0.5), turned 30 degrees
+  // about z and 20 about x, so it contains the unit cube.
+  const int n = 19;
+  const double az = 30 * kPi / 180, ax = 20 * kPi / 180;
+  const double Rz[9] = {std::cos(az), -std::sin(az), 0, std::sin(az), std::cos(az), 0, 0, 0, 1};
+  const double Rx[9] = {1, 0, 0, 0, std::cos(ax), -std::sin(ax), 0, std::sin(ax), std::cos(ax)};
+  GridGeometry geo;
+  geo.dims = {n, n, n};
+  const float h = 1.8f / float(n - 1);
+  geo.spacing = Vec3(h, h, h);
+  double R[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      R[3 * i + j] = 0;
+      for (int k = 0; k < 3; ++k) R[3 * i + j] += Rx[3 * i + k] * Rz[3 * k + j];
+    }
+  for (int k = 0; k < 9; ++k) geo.direction[size_t(k)] = float(R[k]);
+  // origin = centre - R (0.9, 0.9, 0.9)
+  Vec3 half(0.9f, 0.9f, 0.9f);
+  const Vec3 rh(float(R[0] * 0.9 + R[1] * 0.9 + R[2] * 0.9), float(R[3] * 0.9 + R[4] * 0.9 + R[5] * 0.9),
+                float(R[6] * 0.9 + R[7] * 0.9 + R[8] * 0.9));
+  geo.origin = Vec3(0.5f, 0.5f, 0.5f) - rh;
+  (void)half;
+  auto samples = std::make_shared<std::vector<float>>(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double u[3] = {i * h, j * h, k * h};
+        const double z = geo.origin.z + R[6] * u[0] + R[7] * u[1] + R[8] * u[2];
+        (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] = float(z);
+      }
+  const auto rotated = make_float_volume(geo, samples, "rotated");
+  // The camera sees the window [0.25, 0.75]^2 of the unit cube's top.
+  Camera cam = top_camera();
+  cam.parallel_scale = 0.25f;
+  RenderOptions o = scatter_options("single", 32, 32);
+  o.lights = {"directional:0,0,-1:1.5"};
+  const Rendered rf = render_grid(flat, tf, cam, o);
+  o.seed = 5;
+  const Rendered rr = render_grid(rotated, tf, cam, o);
+  const double expect = a * (1 / (4 * kPi)) * E * (1 - std::exp(-2 * sigma * 0.4)) / 2;
+  const Blocks bf = blocks(rf, 8, 0), br = blocks(rr, 8, 0);
+  EXPECT_LT(chi2(bf, br), chi2_bound(bf.mean.size()));
+  EXPECT_LT(chi2_exact(br, std::vector<double>(br.mean.size(), expect)), chi2_bound(br.mean.size()));
+  // The emission estimator refuses the rotated grid (it does not read the affine yet).
+  RenderOptions e;
+  e.width = e.height = 8;
+  GridRenderer r(rotated);
+  EXPECT_THROW(r.render(tf, cam, e), Error);
+}
+
+// The standard-error image matches the spread of independent runs: over K
+// runs with different seeds, the empirical variance of each pixel's mean,
+// summed over pixels, against the sum of the predicted se^2 (averaged over
+// runs). E[ratio] = 1; with 1024 pixels x (K - 1) = 7 degrees of freedom the
+// ratio's relative spread is about sqrt(2 / 7168) = 1.7% for light-tailed
+// samples; 15% leaves room for the heavier tails of path throughputs.
+TEST(PathTracer, StandardErrorMatchesSpread) {
+  const auto v = test::unit_volume(16, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const TransferFunction tf({{0, 0.8f, 0.8f, 0.8f, 0}, {1, 0.8f, 0.8f, 0.8f, 10}}, false);
+  const int K = 8, size = 32;
+  std::vector<double> sum(size * size, 0), sum2(size * size, 0), pred(size * size, 0);
+  for (int k = 0; k < K; ++k) {
+    RenderOptions o = scatter_options("path", size, 8);
+    o.lights = {"directional:0,-1,-1:2"};
+    o.background = {0.3f, 0.3f, 0.3f};
+    o.seed = uint64_t(1000 + k);
+    const Rendered r = render_grid(v, tf, top_camera(), o);
+    for (int i = 0; i < size * size; ++i) {
+      const double m = r.mean.rgba[size_t(4 * i + 1)], s = r.se.rgba[size_t(4 * i + 1)];
+      sum[size_t(i)] += m;
+      sum2[size_t(i)] += m * m;
+      pred[size_t(i)] += s * s / K;
+    }
+  }
+  double emp = 0, prd = 0;
+  for (int i = 0; i < size * size; ++i) {
+    const double mean = sum[size_t(i)] / K;
+    emp += (sum2[size_t(i)] - K * mean * mean) / (K - 1);
+    prd += pred[size_t(i)];
+  }
+  EXPECT_NEAR(emp / prd, 1.0, 0.15);
+}
+
+// Deterministic per (pixel, sample, seed): the same image on 1 and 2 threads.
+TEST(PathTracer, SameImageOnAnyThreadCount) {
+  const auto v = test::unit_volume(12, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const TransferFunction tf({{0, 0.8f, 0.8f, 0.8f, 0}, {1, 0.8f, 0.8f, 0.8f, 10}}, false);
+  RenderOptions o = scatter_options("path", 24, 4);
+  o.lights = {"headlight"};
+  o.threads = 1;
+  const Rendered a = render_grid(v, tf, top_camera(), o);
+  o.threads = 2;
+  const Rendered b = render_grid(v, tf, top_camera(), o);
+  EXPECT_EQ(a.mean.rgba, b.mean.rgba);
+}
+
+// Welford's running mean and variance against the two-pass formulas.
+TEST(Film, WelfordMatchesTwoPass) {
+  Film f(2, 1);
+  const float xs[6] = {1.0f, 4.0f, 2.5f, -1.0f, 7.0f, 3.0f};
+  double m = 0, v = 0;
+  for (float x : xs) {
+    f.add(1, 0, RgbSpectrum(x));
+    m += x / 6.0;
+  }
+  for (float x : xs) v += (x - m) * (x - m) / 5.0;
+  EXPECT_NEAR(f.mean(1, 0)[0], m, 1e-6);
+  EXPECT_NEAR(f.variance(1, 0)[2], v, 1e-5);
+  EXPECT_EQ(f.count(0, 0), 0u);
+  EXPECT_EQ(f.count(1, 0), 6u);
+  // RMS over the two pixels of sqrt(var / n); pixel 0 has no samples (0).
+  EXPECT_NEAR(f.rms_error(), std::sqrt(v / 6.0 / 2.0), 1e-6);
+}
+
+// The stopping rules: a target error stops at whole passes once reached,
+// and a larger target stops sooner.
+TEST(Film, TargetErrorStops) {
+  const auto v = uniform_box();
+  RenderOptions o = scatter_options("single", 16, 1);
+  o.lights = {"directional:1,0,0:2"};
+  o.target_error = 0.01f;
+  const Rendered a = render_grid(v, constant_tf(0.8f, 1.5f), top_camera(), o);
+  EXPECT_LE(a.st.std_error, 0.01);
+  EXPECT_GE(a.st.samples_per_pixel, 8);
+  o.target_error = 0.04f;
+  const Rendered b = render_grid(v, constant_tf(0.8f, 1.5f), top_camera(), o);
+  EXPECT_LT(b.st.samples_per_pixel, a.st.samples_per_pixel);
+}
+
+TEST(Scattering, RefusesWhatItCannotRead) {
+  const auto v = uniform_box();
+  GridRenderer r(v);
+  RenderOptions o = scatter_options("path", 8, 1);
+  const TransferFunction premul({{0, 0.5f, 0.5f, 0.5f, 1}, {1, 0.5f, 0.5f, 0.5f, 1}}, true);
+  EXPECT_THROW(r.render(premul, top_camera(), o), Error);
+  EXPECT_THROW(r.render(constant_tf(1.5f, 1), top_camera(), o), Error);  // albedo > 1
+  o.phase = "nonsense";
+  EXPECT_THROW(r.render(constant_tf(0.5f, 1), top_camera(), o), Error);
+  o.phase = "hg";
+  o.g = 1.0f;
+  EXPECT_THROW(r.render(constant_tf(0.5f, 1), top_camera(), o), Error);
+}
+
+}  // namespace
+}  // namespace optivol

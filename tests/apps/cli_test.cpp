@@ -301,3 +301,41 @@ TEST(Cli, RefractionFlags) {
 }
 
 }  // namespace
+
+// The scattering estimators from the command line: the film's samples per
+// pixel and error in --stats, the standard-error image on request, and clear
+// refusals with no image written.
+TEST(Cli, PathTracesWithErrorImage) {
+  const std::string out = tmp("cli_path.pfm"), err = tmp("cli_path_err.pfm");
+  std::remove(out.c_str());
+  std::remove(err.c_str());
+  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                       " --size 16x16 --estimator path --samples 3 --light directional:0,0,-1:1,0.5,0.25 "
+                       "--phase double-hg --g1 0.5 --g2 -0.2 --hg-weight 0.8 --stats --quiet --error-out " +
+                       err + " -o " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("\"samples_per_pixel\": 3"), std::string::npos) << r.out;
+  const optivol::Image e = optivol::read_pfm(err);
+  EXPECT_EQ(e.width, 16);
+  EXPECT_TRUE(std::ifstream(out).good());
+}
+
+TEST(Cli, ScatteringRefusals) {
+  const std::string out = tmp("cli_refused.png");
+  std::remove(out.c_str());
+  const std::string base =
+      "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf + " --size 8x8 --quiet ";
+  for (const std::string& bad :
+       {std::string("--estimator bogus"), std::string("--estimator path --phase nope"),
+        std::string("--estimator single --shading lambert"), std::string("--error-out ") + tmp("e.pfm"),
+        std::string("--max-depth 3"), std::string("--estimator path --g 1.5")}) {
+    const Result r = run(base + bad + " -o " + out);
+    EXPECT_EQ(r.code, 1) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("error"), std::string::npos) << r.out;
+    EXPECT_FALSE(std::ifstream(out).good()) << bad;
+  }
+  // Meshes take samples and seeds in the scattering estimators.
+  const Result m = run("render " + std::string(OPTIVOL_SOURCE_DIR) +
+                       "/scenes/disk_out_ref.json --estimator single --samples 2 --size 8x8 --quiet -o " + out);
+  EXPECT_EQ(m.code, 0) << m.out;
+}

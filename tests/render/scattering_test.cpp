@@ -8,8 +8,10 @@
 
 #include <cmath>
 
+#include "optivol/core/sampler.h"
 #include "optivol/error.h"
 #include "optivol/field/tetrahedralize.h"
+#include "optivol/optics/phase_function.h"
 #include "optivol/render/film.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/render/mesh_renderer.h"
@@ -423,6 +425,33 @@ TEST(Scattering, RefusesWhatItCannotRead) {
   o.phase = "hg";
   o.g = 1.0f;
   EXPECT_THROW(r.render(constant_tf(0.5f, 1), top_camera(), o), Error);
+}
+
+// Double Henyey–Greenstein: normalised (midpoint rule in cos theta over
+// 20000 cells, error far below 1e-4 for these smooth lobes), sampled with mean
+// cosine w g1 + (1 - w) g2 (each lobe's mean cosine is its g; 4 standard
+// errors of 2e5 draws, sd of a cosine <= 1), about the given axis.
+TEST(PhaseValue, DoubleHenyeyGreensteinIsNormalisedAndSampledExactly) {
+  Phase p;
+  p.kind = PhaseKind::DoubleHG;
+  p.g = 0.7f;
+  p.g2 = -0.4f;
+  p.weight = 0.65f;
+  double integral = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) integral += 2 * kPi * eval(p, float(-1 + (i + 0.5) * 2.0 / n)) * (2.0 / n);
+  EXPECT_NEAR(integral, 1.0, 1e-4);
+  const Vec3 axis = normalize(Vec3(0.3f, -0.5f, 0.8f));
+  Sampler s(1, 2, 3);
+  double mean = 0;
+  const int N = 200000;
+  for (int i = 0; i < N; ++i) {
+    const float u1 = s.next(), u2 = s.next(), u3 = s.next();
+    const Vec3 w = sample_phase(p, axis, u1, u2, u3, s);
+    ASSERT_NEAR(length(w), 1.0f, 1e-5f);
+    mean += dot(w, axis) / N;
+  }
+  EXPECT_NEAR(mean, 0.65 * 0.7 + 0.35 * -0.4, 4 / std::sqrt(double(N)));
 }
 
 }  // namespace

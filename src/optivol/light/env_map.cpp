@@ -67,16 +67,30 @@ EnvMap::EnvMap(int w, int h, std::vector<float> rgb, float scale, const std::str
   }
 }
 
-EnvMap EnvMap::load(const std::string& path, float scale) {
+std::vector<float> read_latlong(const std::string& path, int& w, int& h) {
   const ImageFormat& fmt = FormatRegistry::instance().image_format_for(path);
   if (!fmt.read) fail(path, "environment maps are linear HDR: read from PFM or EXR, not " + fmt.name);
   const Image img = fmt.read(path);
   if (img.width < 4 || img.height < 2) fail(path, "an environment map needs at least 4 x 2 pixels");
-  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3);
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x)
-      for (int c = 0; c < 3; ++c) rgb[(size_t(y) * size_t(img.width) + size_t(x)) * 3 + size_t(c)] = img.pixel(x, y)[c];
-  return EnvMap(img.width, img.height, std::move(rgb), scale, path);
+  w = img.width;
+  h = img.height;
+  std::vector<float> rgb(size_t(w) * size_t(h) * 3);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const float v = img.pixel(x, y)[c];
+        if (!std::isfinite(v) || v < 0)
+          fail(path, "environment radiance must be finite and >= 0 (pixel " + std::to_string(x) + ", " +
+                         std::to_string(y) + ")");
+        rgb[(size_t(y) * size_t(w) + size_t(x)) * 3 + size_t(c)] = v;
+      }
+  return rgb;
+}
+
+EnvMap EnvMap::load(const std::string& path, float scale) {
+  int w = 0, h = 0;
+  std::vector<float> rgb = read_latlong(path, w, h);
+  return EnvMap(w, h, std::move(rgb), scale, path);
 }
 
 EnvMapView EnvMap::view() const {

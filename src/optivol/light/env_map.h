@@ -94,6 +94,10 @@ OPTIVOL_HD inline Vec3 EnvMapView::sample(float u1, float u2, float u3, float u4
   return Vec3(r * std::cos(ph), r * std::sin(ph), z);
 }
 
+// Reads a lat-long PFM or EXR as w x h RGB texels (row 0 at +z); throws
+// naming the file for other formats, tiny maps and negative or non-finite radiance.
+std::vector<float> read_latlong(const std::string& path, int& w, int& h);
+
 // Host owner of a map's texels and sampling tables.
 class EnvMap {
  public:

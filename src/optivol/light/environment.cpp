@@ -3,6 +3,7 @@
 #include "optivol/error.h"
 #include "optivol/image.h"
 #include "optivol/io/formats.h"
+#include "optivol/light/env_map.h"
 
 namespace optivol {
 
@@ -16,21 +17,9 @@ Vec3 texel_dir(int x, int y, int w, int h) {
 }  // namespace
 
 Environment::Environment(const std::string& path, float shininess, PhaseFunction phase, float g, bool use_phase) {
-  const ImageFormat& fmt = FormatRegistry::instance().image_format_for(path);
-  if (!fmt.read) fail(path, "environment maps are linear HDR: read from PFM or EXR, not " + fmt.name);
-  const Image img = fmt.read(path);
-  if (img.width < 4 || img.height < 2) fail(path, "an environment map needs at least 4 x 2 pixels");
-  std::vector<float> rgb(size_t(img.width) * size_t(img.height) * 3);
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x)
-      for (int c = 0; c < 3; ++c) {
-        const float v = img.pixel(x, y)[c];
-        if (!std::isfinite(v) || v < 0)
-          fail(path, "environment radiance must be finite and >= 0 (pixel " + std::to_string(x) + ", " +
-                         std::to_string(y) + ")");
-        rgb[(size_t(y) * size_t(img.width) + size_t(x)) * 3 + size_t(c)] = v;
-      }
-  prefilter(img.width, img.height, rgb, shininess, phase, g, use_phase);
+  int w = 0, h = 0;
+  const std::vector<float> rgb = read_latlong(path, w, h);
+  prefilter(w, h, rgb, shininess, phase, g, use_phase);
 }
 
 Environment::Environment(int w, int h, std::vector<float> rgb, float shininess, PhaseFunction phase, float g,

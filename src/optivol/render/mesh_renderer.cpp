@@ -374,6 +374,19 @@ bool MeshRenderer::value_at(const std::string& name, Vec3 p, float& f) const {
   return MeshLocator{m_tets.data(), fd.points.data()}.value(p, t, f);
 }
 
+void MeshRenderer::tet_range(const FieldData& fd, size_t t, float& lo, float& hi) const {
+  if (fd.per_cell) {
+    lo = hi = fd.cell[t];
+    return;
+  }
+  lo = hi = fd.points[size_t(m_tets[t].v[0])].f;
+  for (int k = 1; k < 4; ++k) {
+    const float x = fd.points[size_t(m_tets[t].v[k])].f;
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+  }
+}
+
 TetMeshView MeshRenderer::view(const std::string& name) const {
   const FieldData& f = field(name);
   TetMeshView v;
@@ -516,16 +529,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     m_empty.empty.assign(nt, 0);
     parallel_blocks(nt, f.threads, [&](size_t t) {
       float lo, hi;
-      if (fd.per_cell) {
-        lo = hi = fd.cell[t];
-      } else {
-        lo = hi = fd.points[size_t(m_tets[t].v[0])].f;
-        for (int k = 1; k < 4; ++k) {
-          const float x = fd.points[size_t(m_tets[t].v[k])].f;
-          lo = std::min(lo, x);
-          hi = std::max(hi, x);
-        }
-      }
+      tet_range(fd, t, lo, hi);
       bool empty = f.tf2d ? options.tf2d->is_zero(lo, hi) : tf.is_zero(lo, hi);
       for (float v : f.iso) empty = empty && !(v >= lo && v <= hi);
       m_empty.empty[t] = empty ? 1 : 0;

@@ -105,6 +105,8 @@ class MeshRenderer {
     float lo = 0, hi = 0;
   };
   const FieldData& field(const std::string& name) const;
+  // The range of the field's values over tet t (its four point values, or its cell value).
+  void tet_range(const FieldData& fd, size_t t, float& lo, float& hi) const;
   // The face of tet t opposite vertex slot i, ordered to face into t.
   BoundaryFace inward_face(size_t t, int i) const;
   // The boundary of the walked tets (all, or those not marked inactive).

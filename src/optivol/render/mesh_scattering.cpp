@@ -30,16 +30,7 @@ void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, con
     parallel_for((nt + block - 1) / block, options.threads, [&](size_t b) {
       for (size_t t = b * block; t < std::min(nt, (b + 1) * block); ++t) {
         float lo, hi;
-        if (fd.per_cell) {
-          lo = hi = fd.cell[t];
-        } else {
-          lo = hi = fd.points[size_t(m_tets[t].v[0])].f;
-          for (int k = 1; k < 4; ++k) {
-            const float x = fd.points[size_t(m_tets[t].v[k])].f;
-            lo = std::min(lo, x);
-            hi = std::max(hi, x);
-          }
-        }
+        tet_range(fd, t, lo, hi);
         m_majorant.maj[t] = tf.max_tau(lo, hi);
       }
     });

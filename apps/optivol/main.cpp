@@ -140,7 +140,7 @@ int main(int argc, char** argv) {
       interpolation, order, ert, output, tf_unit, field, method, gauss_points, preint_size, preint_lengths, iso,
       iso_opacity;
   int repeat = 1;
-  bool stats = false, quiet = false, no_jitter = false, no_skip = false, no_simd = false;
+  bool stats = false, quiet = false, shadows = false, no_jitter = false, no_skip = false, no_simd = false;
   render->add_option("scene", scene_path, "scene file (JSON); flags override its keys")->check(CLI::ExistingFile);
   render->add_option("--volume", volume, "volume file");
   render->add_option("--tf", tf, "transfer function file");
@@ -187,6 +187,7 @@ int main(int argc, char** argv) {
   render->add_option("--ks", ks, "specular reflectance");
   render->add_option("--shininess", shininess, "specular exponent");
   render->add_option("--glow", glow, "fraction of the unlit source term kept");
+  render->add_flag("--shadows", shadows, "attenuate each light by the medium between the sample and it");
   render->add_option("--microfacet", microfacet, "cook-torrance: ggx | beckmann");
   render->add_option("--roughness", roughness, "cook-torrance: roughness alpha");
   render->add_option("--f0", f0, "cook-torrance: Fresnel reflectance at normal incidence");
@@ -318,6 +319,7 @@ int main(int argc, char** argv) {
     if (!interpolation.empty()) set("interpolation", "--interpolation", interpolation);
     if (!order.empty()) set("order", "--order", order);
     if (!ert.empty()) set("ert_threshold", "--ert", number(ert, "--ert"));
+    if (shadows) set("shadows", "--shadows", true);
     if (no_jitter) set("jitter", "--no-jitter", false);
     if (no_skip) set("empty_space_skipping", "--no-skip", false);
     if (no_simd) set("simd", "--no-simd", false);

@@ -339,3 +339,35 @@ TEST(Cli, ScatteringRefusals) {
                        "/scenes/disk_out_ref.json --estimator single --samples 2 --size 8x8 --quiet -o " + out);
   EXPECT_EQ(m.code, 0) << m.out;
 }
+
+// --shadows: a shaded render with it is darker than without (light is
+// attenuated, never added), and what it cannot shadow is refused by name.
+TEST(Cli, ShadowsRefusals) {
+  const std::string out = tmp("cli_shadows.pfm");
+  const std::string base = "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                           " --size 16x16 --quiet --light directional:1,-1,-1:1 ";
+  double sum[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    std::remove(out.c_str());
+    const Result r = run(base + "--shading blinn-phong --glow 0 " + (i ? "--shadows " : "") + "-o " + out);
+    ASSERT_EQ(r.code, 0) << r.out;
+    const optivol::Image img = optivol::read_pfm(out);
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x)
+        for (int c = 0; c < 3; ++c) sum[i] += img.pixel(x, y)[c];
+  }
+  EXPECT_GT(sum[0], 0.0);
+  EXPECT_LT(sum[1], sum[0]);
+  for (const auto& [flags, msg] : std::vector<std::pair<std::string, std::string>>{
+           {"--shadows", "give --shading"},
+           {"--shadows --shading vicinity", "occlusion model of its own"},
+           {"--shadows --shading lambert --silhouette 1", "presence_opacity or silhouettes"},
+           {"--shadows --shading lambert --iso 100", "not with exact isosurfaces"},
+           {"--shadows --estimator single", "always attenuate"}}) {
+    std::remove(out.c_str());
+    const Result r = run(base + flags + " -o " + out);
+    EXPECT_EQ(r.code, 1) << flags << ": " << r.out;
+    EXPECT_NE(r.out.find(msg), std::string::npos) << flags << ": " << r.out;
+    EXPECT_FALSE(std::ifstream(out).good()) << flags;
+  }
+}

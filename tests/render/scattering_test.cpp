@@ -246,6 +246,86 @@ TEST(PathTracer, DepthOneIsSingleScattering) {
   }
 }
 
+// Local illumination in physical terms (docs/optical-models.md): the phase
+// shading's source tau c 4 pi p I with each light attenuated by --shadows
+// (glow 0) is the single-scattering source tau a p E T_l with I = E, so
+// `--shading hg --shadows --glow 0` is 4 pi x `--estimator single` with the
+// same light; on a grid and on the tetrahedralised grid. Lit from the side
+// through a blob field (tau up to 15), so the shadows matter: unshadowed
+// shading is at least 15 % brighter (checked, so the test cannot pass with the
+// light transmittance dropped). The local image is deterministic up to its
+// jitter; its discretisation error (midpoint march of the eye and shadow rays,
+// O(h^2)) is bounded by its change from step h to h/2, which enters the chi^2
+// as a variance beside the single estimator's.
+TEST(SingleScatter, LocalShadowsAreFourPiTimesSingle) {
+  const auto v = test::unit_volume(16, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const auto mesh = tetrahedralize(*v, GridSplit::Kuhn6);
+  const TransferFunction tf({{0, 0.9f, 0.7f, 0.5f, 0}, {1, 0.9f, 0.7f, 0.5f, 15}}, false);
+  const int size = 32;
+  auto render = [&](bool on_mesh, const RenderOptions& o) {
+    Rendered r;
+    if (on_mesh)
+      MeshRenderer(mesh).render_into(r.mean, tf, top_camera(), o, &r.st);
+    else
+      GridRenderer(v).render_into(r.mean, tf, top_camera(), o, &r.st);
+    if (r.st.error_image) r.se = *r.st.error_image;
+    return r;
+  };
+  for (bool on_mesh : {false, true}) {
+    RenderOptions s = scatter_options("single", size, 96);
+    s.lights = {"directional:1,-0.4,-0.5:2"};
+    s.phase = "hg";
+    s.g = 0.4f;
+    s.seed = 5;
+    const Rendered single = render(on_mesh, s);
+    // The film averages each pixel over its area (jittered positions); the
+    // emission estimator samples pixel centres. At k x the resolution the
+    // block means of centres are the midpoint rule over k^2 points per pixel,
+    // its error k^2 times smaller (k = 2: about 0.1 % here, below the single
+    // estimator's standard error of the block sums).
+    const int k = 2;
+    RenderOptions l;
+    l.width = l.height = size * k;
+    l.threads = 2;
+    l.lights = s.lights;
+    l.shading = "hg";
+    l.g = s.g;
+    l.glow = 0;
+    l.shadows = true;
+    l.scheme = on_mesh ? "gauss" : "exact";
+    l.jitter = false;
+    Rendered local[2];
+    for (int i = 0; i < 2; ++i) {
+      l.step = i ? 0.005f : 0.01f;
+      local[i] = render(on_mesh, l);
+    }
+    l.shadows = false;
+    const Rendered unshadowed = render(on_mesh, l);
+    for (int c = 0; c < 3; ++c) {
+      const Blocks b = blocks(single, 8, c);
+      double x2 = 0, sum_local = 0, sum_single = 0, sum_unshadowed = 0;
+      for (size_t j = 0; j < b.mean.size(); ++j) {
+        const int bx = int(j % 4) * 8, by = int(j / 4) * 8;
+        double m[2] = {0, 0}, u = 0;
+        const double w = 1.0 / (64.0 * k * k * 4 * kPi);
+        for (int y = by * k; y < (by + 8) * k; ++y)
+          for (int x = bx * k; x < (bx + 8) * k; ++x) {
+            for (int i = 0; i < 2; ++i) m[i] += local[i].mean.pixel(x, y)[c] * w;
+            u += unshadowed.mean.pixel(x, y)[c] * w;
+          }
+        const double d = m[1] - b.mean[j], bias = m[1] - m[0];
+        x2 += d * d / (b.var[j] + bias * bias);
+        sum_local += m[1];
+        sum_single += b.mean[j];
+        sum_unshadowed += u;
+      }
+      EXPECT_LT(x2, chi2_bound(b.mean.size())) << (on_mesh ? "mesh" : "grid") << " channel " << c;
+      EXPECT_NEAR(sum_local, sum_single, 0.03 * sum_single) << (on_mesh ? "mesh" : "grid") << " channel " << c;
+      EXPECT_GT(sum_unshadowed, 1.15 * sum_local) << (on_mesh ? "mesh" : "grid") << " channel " << c;
+    }
+  }
+}
+
 // The grid and the mesh medium of the same homogeneous box give the same
 // image (multiple scattering, a directional light and a sky).
 TEST(PathTracer, GridAndMeshMediaAgree) {

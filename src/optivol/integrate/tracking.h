@@ -70,4 +70,27 @@ OPTIVOL_HD TransmittanceEstimate ratio_tracking(const Medium& m, const Ray& ray,
   return e;
 }
 
+// The transmittance from the ray's origin to tmax by a deterministic march:
+// the optical depth summed by the midpoint rule over equal steps of at most
+// dt inside each majorant interval; intervals of majorant 0 are skipped
+// (sigma_t is exactly 0 there). Local shading's shadows (--shadows, survey
+// §4.2), whose images are deterministic: its error is O(dt^2) for a smooth
+// sigma_t and 0 for a constant one. Stops once the depth passes 30 in every
+// channel (T < 1e-13).
+template <class Medium>
+OPTIVOL_HD RgbSpectrum march_transmittance(const Medium& m, const Ray& ray, float tmax, typename Medium::Hint h,
+                                           float dt) {
+  RgbSpectrum depth(0.0f);
+  m.for_each_majorant(ray, tmax, h, [&](const typename Medium::Segment& seg) {
+    if (!(seg.sigma_maj > 0.0f)) return true;
+    const float len = seg.t1 - seg.t0;
+    const float steps = std::ceil(len / dt);
+    const int32_t n = steps > 1.0f ? int32_t(steps) : 1;
+    const float ds = len / float(n);
+    for (int32_t i = 0; i < n; ++i) depth += m.at(seg, seg.t0 + (float(i) + 0.5f) * ds).sigma_t * ds;
+    return depth.min_component() < 30.0f;
+  });
+  return exp(depth * -1.0f);
+}
+
 }  // namespace optivol

@@ -28,6 +28,11 @@ struct Light {
     const float l = length(d);
     return l > 0.0f ? d / l : view;
   }
+  // How far from p the light is along to_light: a point light's distance,
+  // else unbounded (a shadow ray runs to the medium's end).
+  OPTIVOL_HD OPTIVOL_INLINE float distance(Vec3 p) const {
+    return kind == LightKind::Point ? length(v - p) : 3.402823466e38f;
+  }
 };
 
 constexpr int kMaxLights = 8;

@@ -10,11 +10,13 @@
 
 #include <vector>
 
+#include "optivol/integrate/tracking.h"
 #include "optivol/light/brdf.h"
 #include "optivol/light/brdf_table.h"
 #include "optivol/light/environment.h"
 #include "optivol/light/gradient.h"
 #include "optivol/light/lights.h"
+#include "optivol/medium/grid_medium.h"
 #include "optivol/optics/optical.h"
 #include "optivol/optics/phase.h"
 #include "optivol/optics/transfer_function_2d.h"
@@ -40,6 +42,15 @@ struct ShadingSetup {
   // Environment-map lighting (light/environment.h), prefiltered; off when
   // its maps are null.
   EnvironmentView env;
+  // --shadows (survey §4.2): each light's term attenuated by the medium's
+  // transmittance from the sample to the light, through the visibility
+  // callable the caller passes to reflected() and gooch_terms().
+  bool shadows = false;
+};
+
+// Unshadowed light: every light reaches every sample (survey §3).
+struct NoShadow {
+  OPTIVOL_HD OPTIVOL_INLINE Rgb operator()(const Light&, Vec3, Vec3) const { return Rgb(1.0f); }
 };
 
 // Stewart's vicinity shading (2003; survey §3.4): at each grid point the
@@ -73,7 +84,10 @@ float vicinity_at(const GridView<T>& g, int i, int j, int k, int radius) {
 // (their constants), C = tau c the unlit source term. A sample without a
 // gradient keeps its glow. C' is linear in (tau, C): C' = A C + B tau, and
 // gooch_terms gives A and B (meshes integrate each term over a segment).
-OPTIVOL_HD inline void gooch_terms(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, Rgb& A, Rgb& B) {
+// vis(light, p, l) is the light's transmittance from p toward l (NoShadow: 1).
+template <class Vis = NoShadow>
+OPTIVOL_HD inline void gooch_terms(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, Rgb& A, Rgb& B,
+                                   const Vis& vis = {}) {
   A = Rgb(s.glow);
   B = Rgb(0.0f);
   const float gl = length(grad);
@@ -81,18 +95,22 @@ OPTIVOL_HD inline void gooch_terms(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec
   Vec3 n = grad / (-gl);
   if (dot(n, view) < 0.0f) n = -n;
   auto light = [&](const Light& li, float scale) {
-    const float t = 0.5f * (1.0f + dot(n, li.to_light(p, view)));
-    A += li.intensity * ((0.6f * t + 0.2f * (1.0f - t)) * scale);
-    B += li.intensity * (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1.0f - t)) * scale;
+    const Vec3 l = li.to_light(p, view);
+    const float t = 0.5f * (1.0f + dot(n, l));
+    const Rgb E = li.intensity * vis(li, p, l);
+    A += E * ((0.6f * t + 0.2f * (1.0f - t)) * scale);
+    B += E * (Rgb(0.4f, 0.4f, 0.0f) * t + Rgb(0.0f, 0.0f, 0.4f) * (1.0f - t)) * scale;
   };
   for (int32_t i = 0; i < s.lights.n; ++i) light(s.lights.light[i], 1.0f);
   // An environment map as its median-cut lights.
   for (int32_t i = 0; i < s.env.nlights; ++i) light(s.env.lights[i], s.env.intensity);
 }
 
-OPTIVOL_HD inline Rgb gooch(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, const Optical& o) {
+template <class Vis = NoShadow>
+OPTIVOL_HD inline Rgb gooch(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, const Optical& o,
+                            const Vis& vis = {}) {
   Rgb A, B;
-  gooch_terms(s, grad, p, view, A, B);
+  gooch_terms(s, grad, p, view, A, B, vis);
   return A * o.C + B * o.tau;
 }
 
@@ -105,7 +123,9 @@ OPTIVOL_HD inline float silhouette_factor(const ShadingSetup& s, Vec3 grad, floa
   return 1.0f + s.silhouette * std::pow(c > 0.0f ? c : 0.0f, s.silhouette_exponent);
 }
 
-OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view) {
+// The light a sample's particles reflect toward the eye; vis as in gooch_terms.
+template <class Vis = NoShadow>
+OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, const Vis& vis = {}) {
   Rgb L(s.glow);
   if (s.env.on() && s.use_phase) L += s.env.phase(view) * s.env.intensity;
   if (s.use_phase) {
@@ -113,7 +133,7 @@ OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 v
     for (int32_t i = 0; i < s.lights.n; ++i) {
       const Light& li = s.lights.light[i];
       const Vec3 l = li.to_light(p, view);
-      L += li.intensity * (four_pi * phase(s.phase, s.g, -dot(l, view)));
+      L += li.intensity * vis(li, p, l) * (four_pi * phase(s.phase, s.g, -dot(l, view)));
     }
     return L;
   }
@@ -135,11 +155,11 @@ OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 v
       const Vec3 l = li.to_light(p, view);
       const float c = dot(n, l);
       if (c > 0.0f) {
-        L += li.intensity * s.table.lookup(to_local(n, l), vl) * (pi * c * scale);
+        L += li.intensity * vis(li, p, l) * s.table.lookup(to_local(n, l), vl) * (pi * c * scale);
       } else if (c < 0.0f && s.btdf.data) {
         // From behind: the BTDF, its incident direction mirrored to the front.
         const Vec3 m = to_local(n, l);
-        L += li.intensity * s.btdf.lookup(Vec3(m.x, m.y, -m.z), vl) * (pi * -c * scale);
+        L += li.intensity * vis(li, p, l) * s.btdf.lookup(Vec3(m.x, m.y, -m.z), vl) * (pi * -c * scale);
       }
     };
     for (int32_t i = 0; i < s.lights.n; ++i) light(s.lights.light[i], 1.0f);
@@ -152,7 +172,7 @@ OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 v
     const Vec3 l = li.to_light(p, view);
     const float c = dot(n, l);
     if (c <= 0.0f) continue;
-    L += li.intensity * (pi * brdf(s.model, s.brdf, n, l, view) * c);
+    L += li.intensity * vis(li, p, l) * (pi * brdf(s.model, s.brdf, n, l, view) * c);
   }
   return L;
 }
@@ -281,8 +301,21 @@ struct SurfaceTerms {
       return;
     }
     const Vec3 x = probe.position();
+    if (shading.shadows) {
+      // survey §4.2: each light's term times the medium's transmittance to it.
+      const auto vis = [&](const Light& li, Vec3 px, Vec3 l) { return probe.transmittance(px, l, li.distance(px)); };
+      shade(o, g, gl, p, x, view, probe, vis);
+    } else {
+      shade(o, g, gl, p, x, view, probe, NoShadow{});
+    }
+  }
+
+ private:
+  template <class Probe, class Vis>
+  OPTIVOL_HD OPTIVOL_INLINE void shade(Optical& o, Vec3 g, float gl, float p, Vec3 x, Vec3 view, const Probe& probe,
+                                       const Vis& vis) const {
     if (shading.model == ShadingModel::Gooch) {
-      o.C = o.C * (1.0f - p) + gooch(shading, g, x, view, o) * p;
+      o.C = o.C * (1.0f - p) + gooch(shading, g, x, view, o, vis) * p;
       return;
     }
     if (use_ltf && gl > 0.0f) {
@@ -293,11 +326,11 @@ struct SurfaceTerms {
       ShadingSetup s = shading;
       s.brdf.kd *= w.C.x + rest;
       s.brdf.ks *= w.C.y + rest;
-      const Rgb L = reflected(s, g, x, view);
+      const Rgb L = reflected(s, g, x, view, vis);
       o.C = o.C * (Rgb(1.0f - p) + L * p);
       return;
     }
-    const Rgb L = reflected(shading, g, x, view);
+    const Rgb L = reflected(shading, g, x, view, vis);
     o.C = o.C * (Rgb(1.0f - p) + L * p);
   }
 };
@@ -312,6 +345,10 @@ struct ShadedClassifier {
   SurfaceTerms terms;
   Vec3 origin, spacing;  // voxel -> world
   Vec3 view{0, 0, 1};    // unit, toward the eye
+  // --shadows: the grid medium of the same samples and TF (its macrocell
+  // majorants skip empty space), marched at shadow_dt (world) toward each light.
+  GridMedium<float, Base::interpolation> shadow;
+  float shadow_dt = 0;
   // ShadingModel::Vicinity: the unoccluded fraction at the grid points.
   GridView<float> vicinity;
   // Presence contour: half the marching step (world units), and that half
@@ -346,6 +383,10 @@ struct ShadedClassifier {
       return c.terms.presence.contour(c.value(u - c.half_step), c.value(u + c.half_step));
     }
     OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return c.vicinity.trilinear(u); }
+    // The medium's transmittance from world point p over dist along unit l.
+    OPTIVOL_HD OPTIVOL_INLINE Rgb transmittance(Vec3 p, Vec3 l, float dist) const {
+      return to_rgb(march_transmittance(c.shadow, Ray{p, l}, dist, {}, c.shadow_dt));
+    }
     OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 g, float gl, float d, float& fa, float& fb) const {
       const Vec3 step = g * (d / gl) * c.grad.grid.inv_spacing;  // voxel units
       fa = c.value(u + step);

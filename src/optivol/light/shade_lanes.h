@@ -57,7 +57,7 @@ OPTIVOL_HD OPTIVOL_INLINE F lobe_power(F c, const RayShading& r) {
 // Whether the packet term applies to this setup (else: the scalar classifier).
 inline bool shading_has_lanes(const ShadingSetup& s) {
   return (s.model == ShadingModel::Lambert || s.model == ShadingModel::Phong || s.model == ShadingModel::BlinnPhong) &&
-         !s.use_phase && !s.env.on() && s.silhouette == 0.0f;
+         !s.use_phase && !s.env.on() && s.silhouette == 0.0f && !s.shadows;
 }
 
 inline RayShading ray_shading(const ShadingSetup& s, Vec3 view, Vec3 origin, Vec3 spacing) {

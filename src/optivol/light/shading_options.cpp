@@ -135,6 +135,25 @@ ShadingSetup decode_shading(const RenderOptions& o) {
   s.silhouette = o.silhouette;
   s.silhouette_exponent = o.silhouette_exponent;
   s.lights = make_light_set(o.lights, "lights");
+  if (o.shadows) {
+    // survey §4.2: the medium between a sample and each light attenuates it.
+    if (s.model == ShadingModel::None)
+      fail("shadows", "shadows attenuate the lights of a shading model: give --shading (or --estimator single)");
+    if (s.model == ShadingModel::Vicinity)
+      fail("shadows", "vicinity shading is an occlusion model of its own, without lights to shadow");
+    if (!o.environment.empty() &&
+        (s.use_phase || (s.model != ShadingModel::BrdfTable && s.model != ShadingModel::Gooch)))
+      fail("shadows",
+           "a prefiltered environment map cannot be shadowed (only brdf-table and gooch light by the map's median-cut "
+           "lights); use --estimator single or path for a shadowed environment");
+    if (o.tf2d || o.presence_opacity || o.silhouette > 0)
+      fail("shadows",
+           "shadow rays see the medium of the 1D TF: not with a 2D TF, presence_opacity or silhouettes, which change "
+           "the extinction along the eye ray only");
+    if (!o.isovalues.empty() || o.refraction != "none")
+      fail("shadows", "shadows attenuate the volume's local shading: not with exact isosurfaces or refraction");
+    s.shadows = true;
+  }
   return s;
 }
 

@@ -14,6 +14,7 @@ enum class Classification { Post, Pre };
 
 template <class T, Interpolation I>
 struct PostClassifier {
+  static constexpr Interpolation interpolation = I;
   GridView<T> grid;
   TransferFunctionView tf;
   OPTIVOL_HD OPTIVOL_INLINE void eval(Vec3 u, float& f, Optical& o) const {

@@ -488,6 +488,18 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
         // Kraus' table over the data range, 256 bins.
         presence.contour = make_contour_table(contour, presence.value, m_ranges.lo_min(), m_ranges.hi_max());
       }
+      // --shadows: the grid medium's macrocell majorants, cached per TF (held
+      // under their lock for the frame).
+      std::unique_lock<std::mutex> maj_lock(m_maj_mutex, std::defer_lock);
+      const float* maj = nullptr;
+      Affine3 to_index;
+      if (f.shading.shadows) {
+        maj_lock.lock();
+        maj = majorants(tf, f.interpolation, f.threads).data();
+        bool ok = false;
+        to_index = index_to_world().inverse(&ok);
+        if (!ok) fail(v.source(), "the index-to-world placement is singular");
+      }
       with_any_interpolation(f.interpolation, [&](auto itag) {
         constexpr Interpolation I = decltype(itag)::value;
         const PostClassifier<float, I> post{g, tfv};
@@ -510,6 +522,17 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           if (f.tf2d) s.terms.tf2d = options.tf2d->view();
           if (f.shading.model == ShadingModel::Vicinity) s.vicinity = vicinity(options.vicinity_radius);
           s.half_dt = 0.5f * f.ea.march.dt;
+          if (f.shading.shadows) {
+            const Macrocells& mc_i = ranges(f.interpolation);
+            s.shadow.grid = g;
+            s.shadow.world_to_index = to_index;
+            s.shadow.majorant = maj;
+            s.shadow.mx = mc_i.mx();
+            s.shadow.my = mc_i.my();
+            s.shadow.mz = mc_i.mz();
+            s.shadow.optics.tf = tfv;
+            s.shadow_dt = f.ea.march.dt;
+          }
           if (options.lighting_tf) {
             s.terms.use_ltf = true;
             s.terms.ltf = options.lighting_tf->view();

@@ -419,8 +419,9 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.ltf_distance = o.lighting_tf_distance > 0 ? o.lighting_tf_distance : m_l_mean;
   // A 2D TF, presence, a lighting TF or vicinity make the source term a
   // function of more than the scalar: the segment is sampled (gauss default).
-  f.sampled =
-      f.tf2d || f.presence.kind != PresenceKind::None || f.lighting_tf || f.shading.model == ShadingModel::Vicinity;
+  // Shadows vary along a segment too (the transmittance to each light).
+  f.sampled = f.tf2d || f.presence.kind != PresenceKind::None || f.lighting_tf ||
+              f.shading.model == ShadingModel::Vicinity || f.shading.shadows;
   f.scheme = pick<MeshScheme>(o.scheme.empty() ? (f.sampled ? "gauss" : "linear") : o.scheme, "scheme",
                               {{"constant", MeshScheme::Constant},
                                {"linear", MeshScheme::Linear},
@@ -429,13 +430,15 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
                                {"riemann", MeshScheme::Riemann},
                                {"exact", MeshScheme::Exact}});
   if (f.sampled && !samples_source(f.scheme))
-    fail("scheme", std::string(f.tf2d ? "a 2D TF"
-                                      : (f.presence.kind != PresenceKind::None
-                                             ? "presence"
-                                             : (f.lighting_tf ? "a lighting TF" : "vicinity shading"))) +
-                       " makes the source term depend on more than the scalar: meshes sample it with scheme gauss, "
-                       "riemann, exact or constant, not '" +
-                       o.scheme + "'");
+    fail("scheme",
+         std::string(f.tf2d ? "a 2D TF"
+                            : (f.presence.kind != PresenceKind::None
+                                   ? "presence"
+                                   : (f.lighting_tf ? "a lighting TF"
+                                                    : (f.shading.shadows ? "shadows" : "vicinity shading")))) +
+             " makes the source term depend on more than the scalar: meshes sample it with scheme gauss, "
+             "riemann, exact or constant, not '" +
+             o.scheme + "'");
   if (f.sampled && !o.isovalues.empty())
     fail("isovalues",
          "exact isosurfaces take their colour from the 1D TF and are shaded with surface models, phase functions or "
@@ -589,6 +592,12 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     st.ltf_distance = f.ltf_distance;
     if (f.shading.model == ShadingModel::Vicinity) sh.vicinity = vicinity(fd.name, f.vicinity_radius).data();
     sh.half_dt = 0.5f * f.substep;
+    if (f.shading.shadows) {
+      sh.shadow.mesh = mesh;
+      sh.shadow.majorant = majorants(tf, fd, f.threads).data();
+      sh.shadow.optics.tf = tf.view();
+      sh.shadow_dt = f.substep;
+    }
   }
   if (f.projected) {
     render_projected(img, f, cam, walk, optics, sh, stats);

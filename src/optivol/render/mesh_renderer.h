@@ -181,6 +181,8 @@ class MeshRenderer {
     std::vector<float> maj;
   };
   mutable MajorantCache m_majorant;
+  // The per-tet majorants of tf's tau over field fd, cached (caller holds m_mutex).
+  const std::vector<float>& majorants(const TransferFunction& tf, const FieldData& fd, int threads) const;
 
  public:
   // World-unit gradients of the named point field: each tet's own (the

@@ -13,6 +13,24 @@
 
 namespace optivol {
 
+const std::vector<float>& MeshRenderer::majorants(const TransferFunction& tf, const FieldData& fd, int threads) const {
+  // Caller holds m_mutex.
+  if (m_majorant.maj.empty() || m_majorant.points != tf.points() || m_majorant.field != fd.name) {
+    const size_t nt = m_tets.size(), block = 4096;
+    m_majorant.maj.resize(nt);
+    parallel_for((nt + block - 1) / block, threads, [&](size_t b) {
+      for (size_t t = b * block; t < std::min(nt, (b + 1) * block); ++t) {
+        float lo, hi;
+        tet_range(fd, t, lo, hi);
+        m_majorant.maj[t] = tf.max_tau(lo, hi);
+      }
+    });
+    m_majorant.points = tf.points();
+    m_majorant.field = fd.name;
+  }
+  return m_majorant.maj;
+}
+
 void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, const Camera& camera,
                                      const RenderOptions& options, RenderStats* stats) const {
   check_common_options(options);
@@ -24,22 +42,9 @@ void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, con
   std::lock_guard<std::mutex> lock(m_mutex);
   const TetMeshView mesh = view(options.field);
   const FieldData& fd = field(options.field);
-  if (m_majorant.maj.empty() || m_majorant.points != tf.points() || m_majorant.field != fd.name) {
-    const size_t nt = m_tets.size(), block = 4096;
-    m_majorant.maj.resize(nt);
-    parallel_for((nt + block - 1) / block, options.threads, [&](size_t b) {
-      for (size_t t = b * block; t < std::min(nt, (b + 1) * block); ++t) {
-        float lo, hi;
-        tet_range(fd, t, lo, hi);
-        m_majorant.maj[t] = tf.max_tau(lo, hi);
-      }
-    });
-    m_majorant.points = tf.points();
-    m_majorant.field = fd.name;
-  }
   MeshMedium m;
   m.mesh = mesh;
-  m.majorant = m_majorant.maj.data();
+  m.majorant = majorants(tf, fd, options.threads).data();
   m.eye_tet = eye_tet(cam, options.threads);
   m.optics = f.optics;
   render_scattering_passes(m, cam, f, img, stats);

@@ -14,7 +14,9 @@
 #include <cmath>
 #include <cstdint>
 
+#include "optivol/integrate/tracking.h"
 #include "optivol/light/shade.h"
+#include "optivol/medium/mesh_medium.h"
 #include "optivol/render/mesh_schemes.h"
 #include "optivol/traverse/tet_walk.h"
 
@@ -96,6 +98,10 @@ struct MeshShading {
   const float* vicinity = nullptr;  // per point: the unoccluded fraction
   TetMeshView mesh;                 // the whole mesh, for the exact walk to a point
   float half_dt = 0;                // presence contour: half a step (world)
+  // --shadows: the mesh medium of the same field and TF (per-tet majorants
+  // skip empty cells), marched at shadow_dt (world) from the sample's tet.
+  MeshMedium shadow;
+  float shadow_dt = 0;
 
   // The field at p + dist u (u unit), p in tet t. The visibility walk from
   // `hint` finds it when it can; where it stops at the boundary (the point
@@ -150,6 +156,10 @@ struct MeshShading {
       return s.terms.presence.contour(f - h, f + h);
     }
     OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return vis; }
+    // The medium's transmittance from world point p (in tet t) over dist along unit l.
+    OPTIVOL_HD OPTIVOL_INLINE Rgb transmittance(Vec3 q, Vec3 l, float dist) const {
+      return to_rgb(march_transmittance(s.shadow, Ray{q, l}, dist, {t}, s.shadow_dt));
+    }
     // The walks start where the previous sample's ended (hint[0], hint[1]:
     // the next point is near), at first from the sample's tet.
     int32_t* hint;

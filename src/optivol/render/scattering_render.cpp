@@ -24,6 +24,10 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
     fail("shading",
          "local shading belongs to the emission estimator; the scattering estimators light the medium "
          "with their phase function (key 'phase')");
+  if (o.shadows)
+    fail("shadows",
+         "shadows belong to the emission estimator's local shading; the scattering estimators always "
+         "attenuate light through the medium");
   if (!o.isovalues.empty()) fail("isovalues", "isosurfaces belong to the emission estimator");
   if (o.refraction != "none") fail("refraction", "refraction belongs to the emission estimator");
   if (o.tf2d || o.lighting_tf || o.presence != "none")

@@ -82,6 +82,9 @@ std::vector<ComponentSpec> make_components() {
            P{"ks", ParamType::Number, "0.2", "specular reflectance (phong, blinn-phong)", 0, 1},
            P{"shininess", ParamType::Number, "32", "specular exponent", 0, 1e4},
            P{"glow", ParamType::Number, "0.15", "fraction of the unlit source term kept (c_g)", 0, 1e3},
+           P{"shadows", ParamType::Bool, "false",
+             "each light attenuated by the medium's transmittance from the sample to it (survey §4.2; a march at "
+             "the step)"},
            P{"microfacet",
              ParamType::Choice,
              "ggx",

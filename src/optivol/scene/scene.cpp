@@ -162,6 +162,7 @@ Scene load_scene(const SceneInput& in) {
   if (merged.contains("ks")) o.ks = merged["ks"].get<float>();
   if (merged.contains("shininess")) o.shininess = merged["shininess"].get<float>();
   if (merged.contains("glow")) o.glow = merged["glow"].get<float>();
+  if (merged.contains("shadows")) o.shadows = merged["shadows"].get<bool>();
   if (merged.contains("microfacet")) o.microfacet = merged["microfacet"].get<std::string>();
   if (merged.contains("roughness")) o.roughness = merged["roughness"].get<float>();
   if (merged.contains("f0")) o.f0 = merged["f0"].get<float>();

@@ -22,6 +22,11 @@ optivol_test(optivol_regression_tests image render/regression_test.cpp)
 optivol_test(optivol_slow_tests slow render/slab_test.cpp)
 optivol_test(optivol_cli_tests cli apps/cli_test.cpp)
 add_dependencies(optivol_cli_tests optivol)
+if(OPTIVOL_HAVE_EXR)
+  # The EXR header is read back with OpenEXR itself.
+  target_link_libraries(optivol_cli_tests PRIVATE OpenEXR::OpenEXR)
+  target_compile_definitions(optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_EXR=1)
+endif()
 
 add_custom_target(update-references
   COMMAND ${CMAKE_COMMAND} -E env OPTIVOL_UPDATE_REFERENCES=1 $<TARGET_FILE:optivol_regression_tests>

@@ -456,6 +456,8 @@ int main(int argc, char** argv) {
       std::snprintf(buf, sizeof buf, ", \"samples_per_pixel\": %d, \"std_error\": %.6g, \"non_finite\": %llu",
                     st.samples_per_pixel, st.std_error, (unsigned long long)st.non_finite);
       extra_stats += buf;
+    } else {
+      extra_stats += ", \"samples_per_pixel\": " + std::to_string(img.samples_per_pixel);
     }
     if (stats) {
       std::vector<double> sorted = times;

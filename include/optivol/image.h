@@ -31,6 +31,10 @@ struct Image {
   int width = 0;
   int height = 0;
   std::vector<float, DefaultInitAllocator<float>> rgba;  // width * height * 4, row-major from the top
+  // What the render behind it measured, written into EXR headers as
+  // optivol:samplesPerPixel and optivol:stdError (0 and < 0: not known).
+  int samples_per_pixel = 0;
+  float std_error = -1;
 
   Image() = default;
   // Pixels start zero; Image::uninitialized leaves them for a writer that fills all.

@@ -1,5 +1,12 @@
 // The command-line tool end to end: exit codes, messages, no partial output.
 #include <gtest/gtest.h>
+
+#ifdef OPTIVOL_TEST_HAVE_EXR
+#include <ImfFloatAttribute.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#endif
 #include <sys/wait.h>
 
 #include <array>
@@ -59,6 +66,31 @@ TEST(Cli, WritesOpenExrWithAlpha) {
   EXPECT_EQ(magic[2], 0x31);
   EXPECT_EQ(magic[3], 0x01);
 }
+
+#ifdef OPTIVOL_TEST_HAVE_EXR
+// The EXR header gives the samples per pixel (and the film's RMS standard
+// error for the scattering estimators), read back by OpenEXR.
+TEST(Cli, ExrHeaderGivesSamplesPerPixel) {
+  const std::string out = tmp("cli_spp.exr");
+  for (const auto& [flags, spp, has_error] : std::vector<std::tuple<std::string, int, bool>>{
+           {"--estimator path --samples 5 --light directional:0,0,-1:1", 5, true}, {"--samples 3", 3, false}}) {
+    std::remove(out.c_str());
+    const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                         " --size 8x8 --quiet --stats " + flags + " -o " + out);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("\"samples_per_pixel\": " + std::to_string(spp)), std::string::npos) << r.out;
+    Imf::InputFile f(out.c_str());
+    const auto* a = f.header().findTypedAttribute<Imf::IntAttribute>("optivol:samplesPerPixel");
+    ASSERT_NE(a, nullptr) << flags;
+    EXPECT_EQ(a->value(), spp) << flags;
+    const auto* e = f.header().findTypedAttribute<Imf::FloatAttribute>("optivol:stdError");
+    EXPECT_EQ(e != nullptr, has_error) << flags;
+    if (e) {
+      EXPECT_GT(e->value(), 0.0f);
+    }
+  }
+}
+#endif
 
 TEST(Cli, UnknownSceneKeyIsAnErrorNamingKeyAndFile) {
   const std::string scene = tmp("bad_scene.json"), out = tmp("cli_bad.png");

@@ -365,6 +365,8 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   // Every pixel is written by a tile: the buffer is reused when the size
   // matches (no new pages to fault in) and never cleared.
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
+  img.samples_per_pixel = f.samples;  // jittered samples per pixel (EXR header)
+  img.std_error = -1;
   const TransferFunctionView tfv = tf.view();
   uint64_t samples = 0, gradient_bytes = 0;
   double gradient_seconds = 0;

@@ -615,6 +615,8 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   if (eye >= 0 && !(walk.inactive && walk.inactive[eye])) walk = walk_from(walk, eye);
 
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
+  img.samples_per_pixel = 1;  // no sampling noise (EXR header)
+  img.std_error = -1;
   const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
   struct TileStats {
     uint64_t segments = 0, ties = 0, aborted = 0;
@@ -665,6 +667,8 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
   const RefractionSetup& rs = f.refraction;
   const EnvironmentView& env = geo.terms.shading.env;
   if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
+  img.samples_per_pixel = 1;  // no sampling noise (EXR header)
+  img.std_error = -1;
   const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
   std::vector<uint64_t> samples(size_t(tx) * size_t(ty), 0);
   Progress progress(samples.size(), f.progress);

@@ -324,6 +324,8 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
 
   // 3. Rasterize each tile's triangles in order; composite back to front.
   if (img.width != W || img.height != H) img = Image::uninitialized(W, H);
+  img.samples_per_pixel = 1;
+  img.std_error = -1;
   std::vector<uint64_t> tile_frags(bins.size(), 0);
   const bool lit = shading.terms.lit || shading.terms.shading.silhouette > 0.0f || shading.sampled;
   Progress progress(bins.size(), f.progress);

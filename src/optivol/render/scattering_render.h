@@ -16,6 +16,7 @@
 #include "optivol/render/camera.h"
 #include "optivol/render/film.h"
 #include "optivol/render/scattering.h"
+#include "optivol/util/progress.h"
 
 namespace optivol {
 
@@ -55,6 +56,10 @@ void render_scattering_passes(const Medium& medium, const CameraView& cam, const
   uint64_t bad = 0;
   uint32_t spp = 0;
   double seconds = 0, err = 0;
+  // The bar runs over the sample count, or the time limit (in ms) when one is
+  // set; a target error alone has no known end, and the bar shows the error.
+  const bool by_time = f.time_limit > 0;
+  Progress progress(by_time ? size_t(f.time_limit * 1000) : size_t(f.max_samples), f.progress);
   for (;;) {
     if (f.single)
       bad += render_film_pass(
@@ -66,14 +71,18 @@ void render_scattering_passes(const Medium& medium, const CameraView& cam, const
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const bool want_err = f.target_error > 0 || f.progress;
     if (want_err) err = film.rms_error();
-    if (f.progress && seconds > 1.0)
-      std::fprintf(stderr, "\r%s: %u spp, error %.4g, %.1f s   ", f.single ? "single" : "path", spp, err, seconds);
+    if (f.progress) {
+      char note[96];
+      std::snprintf(note, sizeof note, "%u spp, error %.4g, %.1f s", spp, err, seconds);
+      progress.set(by_time ? size_t(seconds * 1000) : size_t(spp), note);
+    }
     if (int(spp) >= f.max_samples) break;
     if (f.time_limit > 0 && seconds >= f.time_limit) break;
     if (f.target_error > 0 && spp >= 8 && err <= f.target_error) break;
   }
-  if (f.progress && seconds > 1.0) std::fprintf(stderr, "\n");
   film.develop(out, f.exposure);
+  out.samples_per_pixel = int(spp);
+  out.std_error = float(film.rms_error() * f.exposure);
   if (stats) {
     *stats = {};
     stats->seconds = seconds;

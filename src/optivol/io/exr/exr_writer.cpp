@@ -1,8 +1,10 @@
 // OpenEXR adapter: linear RGBA (alpha = 1 - T(D)) as 32-bit float.
 #include <ImfChannelList.h>
+#include <ImfFloatAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
 
 #include "optivol/error.h"
@@ -15,6 +17,8 @@ void write_exr(const Image& img, const std::string& path) {
   try {
     Imf::Header header(img.width, img.height);
     for (const char* c : {"R", "G", "B", "A"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+    if (img.samples_per_pixel > 0) header.insert("optivol:samplesPerPixel", Imf::IntAttribute(img.samples_per_pixel));
+    if (img.std_error >= 0) header.insert("optivol:stdError", Imf::FloatAttribute(img.std_error));
     Imf::OutputFile file(path.c_str(), header);
     Imf::FrameBuffer fb;
     const size_t xs = 4 * sizeof(float), ys = xs * size_t(img.width);

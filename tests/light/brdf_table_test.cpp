@@ -3,7 +3,7 @@
 // convergence between them), the MERL reader against a file of known
 // content, Hanrahan–Krueger's layer against reciprocity and its thin-layer
 // limit, and the BTDF lighting a sample from behind.
-#include "optivol/light/brdf_table.h"
+#include "optivol/optics/brdf_table.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include <random>
 
 #include "optivol/error.h"
-#include "optivol/light/brdf.h"
+#include "optivol/optics/brdf.h"
 #include "optivol/render/grid_renderer.h"
 #include "test_util.h"
 

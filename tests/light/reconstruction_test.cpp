@@ -10,8 +10,8 @@
 #include <random>
 
 #include "optivol/error.h"
+#include "optivol/field/gradient.h"
 #include "optivol/field/synthetic.h"
-#include "optivol/light/gradient.h"
 #include "optivol/render/grid_renderer.h"
 #include "test_util.h"
 
@@ -121,7 +121,7 @@ TEST(Gradient, RegressionIsExactForLinearFieldsUpToTheFaces) {
 TEST(Gradient, OnTheFlyEqualsPrecomputed) {
   // The same estimator at the same 8 grid points, interpolated with the same
   // operations; the precomputed volume stores them in half precision relative
-  // to the largest component s (light/gradient.h), each rounded by at most
+  // to the largest component s (field/gradient.h), each rounded by at most
   // 2^-12 s, and interpolation is a convex combination: the two agree within
   // sqrt(3) 2^-12 s, plus float rounding (a few ulps of values of order 1).
   const auto v = test::unit_volume(17, test::blobs);

@@ -7,10 +7,10 @@
 #include <random>
 
 #include "optivol/error.h"
-#include "optivol/light/brdf.h"
-#include "optivol/light/gradient.h"
+#include "optivol/field/gradient.h"
 #include "optivol/light/lights.h"
 #include "optivol/light/shade.h"
+#include "optivol/optics/brdf.h"
 #include "optivol/optics/phase.h"
 #include "optivol/render/grid_renderer.h"
 #include "test_util.h"

@@ -1,6 +1,6 @@
 // IEEE 754 binary16 ("half") conversions, bit by bit so that they run on any
 // device: the precomputed gradient volume stores its components in half
-// precision (light/gradient.h), which the CPU packet kernel gathers 64 bits
+// precision (field/gradient.h), which the CPU packet kernel gathers 64 bits
 // (one grid point) at a time and converts with the hardware instruction.
 #pragma once
 

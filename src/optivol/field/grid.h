@@ -16,7 +16,7 @@ namespace optivol {
 enum class DType : uint8_t { U8, I16, U16, F32 };
 
 // Reconstruction of the scalar between samples (survey §3.1, with the
-// gradient estimators in light/gradient.h):
+// gradient estimators in field/gradient.h):
 //  - trilinear: the 8 samples of the cell; C0, exact for trilinear fields;
 //  - nearest: the closest sample;
 //  - bspline: the tricubic B-spline filter on the 4^3 samples around the cell

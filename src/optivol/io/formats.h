@@ -76,6 +76,9 @@ void register_adapter_formats(FormatRegistry& r);
 
 // Per-format entry points of the core.
 std::shared_ptr<Volume> read_raw_sidecar(const std::string& json_path);
+struct ComponentSpec;
+// The raw sidecar's declared keys (util/params.h; `optivol help raw`).
+const ComponentSpec& raw_params();
 std::shared_ptr<Volume> read_nrrd(const std::string& path);
 std::shared_ptr<Volume> read_nifti(const std::string& path);
 std::shared_ptr<Volume> read_metaimage(const std::string& path);

@@ -5,8 +5,8 @@
 #include "optivol/io/formats.h"
 #include "optivol/io/header_text.h"
 #include "optivol/io/payload.h"
-#include "optivol/scene/params.h"
 #include "optivol/util/mapped_file.h"
+#include "optivol/util/params.h"
 
 namespace optivol {
 
@@ -20,7 +20,7 @@ std::shared_ptr<Volume> read_raw_sidecar(const std::string& path) {
   }
   if (!j.is_object()) fail(path, "a raw sidecar must be a JSON object");
   // Keys, types and choices against the declared parameters ('optivol help raw').
-  validate_params(j, *find_component("raw"), [&](const std::string&) { return path; });
+  validate_params(j, raw_params(), [&](const std::string&) { return path; });
   auto vec3 = [&](const char* key, bool integer, Vec3 def, std::array<int64_t, 3>* dims) {
     if (!j.contains(key)) {
       if (dims) fail(path, std::string("missing key '") + key + "'");
@@ -63,6 +63,30 @@ std::shared_ptr<Volume> read_raw_sidecar(const std::string& path) {
     spec.gzip = e == "gzip";
   }
   return load_payload(spec, path);
+}
+
+const ComponentSpec& raw_params() {
+  using P = ParamSpec;
+  static const ComponentSpec spec = {
+      "raw",
+      "JSON sidecar describing a raw volume file.",
+      {
+          P{"file", ParamType::String, "(required)", "raw data file, relative to the sidecar"},
+          P{"dims", ParamType::Dims, "(required)", "samples along x, y, z (x fastest in the file)"},
+          P{"spacing", ParamType::Vec3, "[1, 1, 1]", "distance between samples"},
+          P{"origin", ParamType::Vec3, "[0, 0, 0]", "position of sample (0, 0, 0)"},
+          P{"dtype",
+            ParamType::Choice,
+            "(required)",
+            "stored sample type",
+            -1e300,
+            1e300,
+            {"uint8", "int8", "int16", "uint16", "int32", "uint32", "float32", "float64"}},
+          P{"endian", ParamType::Choice, "little", "byte order", -1e300, 1e300, {"little", "big"}},
+          P{"offset", ParamType::Integer, "0", "bytes to skip at the start of the file", 0, 9.2e18},
+          P{"encoding", ParamType::Choice, "raw", "payload encoding", -1e300, 1e300, {"raw", "gzip"}},
+      }};
+  return spec;
 }
 
 }  // namespace optivol

@@ -10,13 +10,13 @@
 
 #include <vector>
 
+#include "optivol/field/gradient.h"
 #include "optivol/integrate/tracking.h"
-#include "optivol/light/brdf.h"
-#include "optivol/light/brdf_table.h"
 #include "optivol/light/environment.h"
-#include "optivol/light/gradient.h"
 #include "optivol/light/lights.h"
 #include "optivol/medium/grid_medium.h"
+#include "optivol/optics/brdf.h"
+#include "optivol/optics/brdf_table.h"
 #include "optivol/optics/optical.h"
 #include "optivol/optics/phase.h"
 #include "optivol/optics/transfer_function_2d.h"

@@ -1,5 +1,5 @@
 // The shaded source term of light/shade.h on lanes (core/lanes.h), for the
-// CPU packet kernel (backend/cpu/packet_grid.h): the common case of Lambert,
+// CPU packet kernel (render/packet_grid.h): the common case of Lambert,
 // Phong or Blinn–Phong with any lights, glow, and no presence, 2D TF,
 // silhouette, lighting TF or environment map. The formulas are those of
 // reflected() and brdf() (survey §3.1–3.2),

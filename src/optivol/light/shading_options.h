@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "optivol/light/brdf_table.h"
 #include "optivol/light/shade.h"
+#include "optivol/optics/brdf_table.h"
 #include "optivol/render.h"
 
 namespace optivol {

@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include "optivol/error.h"
-#include "optivol/scene/params.h"
 #include "optivol/util/mapped_file.h"
+#include "optivol/util/params.h"
 
 namespace optivol {
 
@@ -114,7 +114,7 @@ float number(const json& j, const std::string& source, const std::string& key) {
 TransferFunction parse_native(const json& j, const std::string& source) {
   bool premul = false;
   // Keys, types and choices against the declared parameters ('optivol help tf').
-  validate_params(j, *find_component("tf"), [&](const std::string&) { return source; });
+  validate_params(j, tf_params(), [&](const std::string&) { return source; });
   if (j.contains("color")) {
     const json& c = j["color"];
     if (!c.is_string() || (c != "particle" && c != "premultiplied"))
@@ -234,6 +234,32 @@ TransferFunction parse_transfer_function(const std::string& text, const std::str
 
 TransferFunction load_transfer_function(const std::string& path, float unit_distance) {
   return parse_transfer_function(read_text_file(path), path, unit_distance);
+}
+
+const ComponentSpec& tf_params() {
+  using P = ParamSpec;
+  static const ComponentSpec spec = {
+      "tf",
+      "1D transfer function in physical units, piecewise linear in the value and clamped outside. "
+      "Also accepted: ParaView colormap JSON (RGBPoints + Points), converted with tf_unit_distance.",
+      {
+          P{"points", ParamType::Array, "(required)",
+            "[[value, r, g, b, tau], ...] sorted by value; tau is extinction per world unit"},
+          P{"color",
+            ParamType::Choice,
+            "particle",
+            "particle: (r,g,b) is c, source tau*c (eq. 2); premultiplied: (r,g,b) is C (eq. 3)",
+            -1e300,
+            1e300,
+            {"particle", "premultiplied"}},
+          P{"emission", ParamType::Array, "(none)",
+            "scattering estimators (path, single): [[value, r, g, b], ...], the emitted radiance Le per "
+            "unit optical depth (source tau Le, so it scales with density like the emission-absorption "
+            "source), piecewise linear in the value; times emission_scale"},
+          P{"name", ParamType::String, "", "free text"},
+          P{"doc", ParamType::String, "", "free text"},
+      }};
+  return spec;
 }
 
 }  // namespace optivol

@@ -77,6 +77,10 @@ struct TfPoint {
 };
 
 // Host owner.
+struct ComponentSpec;
+// The TF file's declared keys (util/params.h; `optivol help tf`).
+const ComponentSpec& tf_params();
+
 class TransferFunction {
  public:
   TransferFunction() = default;

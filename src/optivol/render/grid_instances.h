@@ -4,12 +4,12 @@
 // them extern and only dispatches). Each list is an X-macro: X(Scheme, Cls).
 #pragma once
 
-#include "optivol/backend/cpu/grid_tiles.h"
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
 #include "optivol/render/grid_iso.h"
 #include "optivol/render/grid_refraction.h"
+#include "optivol/render/grid_tiles.h"
 
 namespace optivol {
 

@@ -26,9 +26,9 @@
 #include <cmath>
 #include <cstdint>
 
+#include "optivol/field/gradient.h"
 #include "optivol/field/grid.h"
 #include "optivol/light/environment.h"
-#include "optivol/light/gradient.h"
 #include "optivol/light/refraction.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/composite.h"

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include "optivol/backend/cpu/grid_tiles.h"
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 #include "optivol/integrate/exact.h"
@@ -12,6 +11,7 @@
 #include "optivol/integrate/taylor.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/render/grid_instances.h"
+#include "optivol/render/grid_tiles.h"
 #include "optivol/render/pick.h"
 
 namespace optivol {
@@ -119,7 +119,7 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
     fail("interpolation", "the cubic filters reconstruct the scalar: they need post-classification");
   // Exact isosurfaces and refraction take few gradients per ray and want
   // them in float precision: auto computes them on the fly there (the
-  // precomputed volume is half precision, light/gradient.h).
+  // precomputed volume is half precision, field/gradient.h).
   if (storage == 0 && f.gradient_mode == GradientSource::Mode::Stored && (!f.isovalues.empty() || f.refraction != 0))
     f.gradient_mode = GradientSource::Mode::OnTheFly;
   return f;

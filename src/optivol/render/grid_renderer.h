@@ -105,7 +105,7 @@ class GridRenderer {
   mutable std::mutex m_pre_mutex;
   mutable std::unique_ptr<PreClassified> m_pre;
   // World-unit gradients at the grid points for the last estimator, in half
-  // precision (8 bytes per sample: light/gradient.h), built on the first
+  // precision (8 bytes per sample: field/gradient.h), built on the first
   // shaded frame.
   mutable std::mutex m_grad_mutex;
   mutable std::shared_ptr<std::vector<uint16_t>> m_grad;

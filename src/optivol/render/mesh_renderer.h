@@ -13,14 +13,14 @@
 #include <vector>
 
 #include "optivol/field/tet_mesh.h"
+#include "optivol/integrate/mesh_schemes.h"
+#include "optivol/integrate/preintegration.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/optics/transfer_function_2d.h"
 #include "optivol/render.h"
 #include "optivol/render/camera.h"
-#include "optivol/render/mesh_schemes.h"
 #include "optivol/render/mesh_shading.h"
-#include "optivol/render/preintegration.h"
 #include "optivol/traverse/bvh.h"
 
 namespace optivol {

@@ -14,10 +14,10 @@
 #include <cmath>
 #include <cstdint>
 
+#include "optivol/integrate/mesh_schemes.h"
 #include "optivol/integrate/tracking.h"
 #include "optivol/light/shade.h"
 #include "optivol/medium/mesh_medium.h"
-#include "optivol/render/mesh_schemes.h"
 #include "optivol/traverse/tet_walk.h"
 
 namespace optivol {

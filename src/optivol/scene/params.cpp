@@ -4,6 +4,8 @@
 #include <sstream>
 
 #include "optivol/error.h"
+#include "optivol/io/formats.h"
+#include "optivol/optics/transfer_function.h"
 
 namespace optivol {
 
@@ -266,44 +268,8 @@ std::vector<ComponentSpec> make_components() {
            P{"parallel_scale", ParamType::Number, "0", "half the view height in world units; > 0 selects orthographic",
              0, 1e30},
        }});
-  c.push_back({"tf",
-               "1D transfer function in physical units, piecewise linear in the value and clamped outside. "
-               "Also accepted: ParaView colormap JSON (RGBPoints + Points), converted with tf_unit_distance.",
-               {
-                   P{"points", ParamType::Array, "(required)",
-                     "[[value, r, g, b, tau], ...] sorted by value; tau is extinction per world unit"},
-                   P{"color",
-                     ParamType::Choice,
-                     "particle",
-                     "particle: (r,g,b) is c, source tau*c (eq. 2); premultiplied: (r,g,b) is C (eq. 3)",
-                     -1e300,
-                     1e300,
-                     {"particle", "premultiplied"}},
-                   P{"emission", ParamType::Array, "(none)",
-                     "scattering estimators (path, single): [[value, r, g, b], ...], the emitted radiance Le per "
-                     "unit optical depth (source tau Le, so it scales with density like the emission-absorption "
-                     "source), piecewise linear in the value; times emission_scale"},
-                   P{"name", ParamType::String, "", "free text"},
-                   P{"doc", ParamType::String, "", "free text"},
-               }});
-  c.push_back({"raw",
-               "JSON sidecar describing a raw volume file.",
-               {
-                   P{"file", ParamType::String, "(required)", "raw data file, relative to the sidecar"},
-                   P{"dims", ParamType::Dims, "(required)", "samples along x, y, z (x fastest in the file)"},
-                   P{"spacing", ParamType::Vec3, "[1, 1, 1]", "distance between samples"},
-                   P{"origin", ParamType::Vec3, "[0, 0, 0]", "position of sample (0, 0, 0)"},
-                   P{"dtype",
-                     ParamType::Choice,
-                     "(required)",
-                     "stored sample type",
-                     -1e300,
-                     1e300,
-                     {"uint8", "int8", "int16", "uint16", "int32", "uint32", "float32", "float64"}},
-                   P{"endian", ParamType::Choice, "little", "byte order", -1e300, 1e300, {"little", "big"}},
-                   P{"offset", ParamType::Integer, "0", "bytes to skip at the start of the file", 0, 9.2e18},
-                   P{"encoding", ParamType::Choice, "raw", "payload encoding", -1e300, 1e300, {"raw", "gzip"}},
-               }});
+  c.push_back(tf_params());
+  c.push_back(raw_params());
   c.push_back(
       {"riemann",
        "survey §2.2 Iteration A: E += T tau c ds, T *= exp(-tau ds), sampled at the segment front; first order.",
@@ -346,113 +312,15 @@ const ComponentSpec* find_component(const std::string& name) {
   return nullptr;
 }
 
-std::string type_name(ParamType t) {
-  switch (t) {
-    case ParamType::Number: return "number";
-    case ParamType::Integer: return "integer";
-    case ParamType::Bool: return "bool";
-    case ParamType::String: return "string";
-    case ParamType::Choice: return "choice";
-    case ParamType::Vec3: return "[x, y, z]";
-    case ParamType::Size: return "[w, h]";
-    case ParamType::Dims: return "[nx, ny, nz]";
-    case ParamType::Array: return "array";
-    case ParamType::PathOrObject: return "path | object";
-  }
-  return "?";
-}
-
-void validate_params(const nlohmann::json& obj, const ComponentSpec& spec,
-                     const std::function<std::string(const std::string&)>& origin) {
-  if (!obj.is_object()) fail(origin(""), spec.name + " must be a JSON object");
-  for (auto it = obj.begin(); it != obj.end(); ++it) {
-    const std::string& key = it.key();
-    const ParamSpec* p = nullptr;
-    for (const auto& q : spec.params)
-      if (q.name == key) p = &q;
-    if (!p) {
-      std::string known;
-      for (const auto& q : spec.params) known += (known.empty() ? "" : ", ") + q.name;
-      fail(origin(key), "unknown key '" + key + "' (known: " + known + ")");
-    }
-    const nlohmann::json& v = it.value();
-    auto bad = [&](const std::string& why) { fail(origin(key), "key '" + key + "': " + why); };
-    auto in_range = [&](double x) {
-      if (!std::isfinite(x) || x < p->lo || x > p->hi) {
-        std::ostringstream s;
-        s << "value " << x << " is out of range [" << p->lo << ", " << p->hi << "]";
-        bad(s.str());
-      }
-    };
-    switch (p->type) {
-      case ParamType::Number:
-        if (!v.is_number()) bad("must be a number");
-        in_range(v.get<double>());
-        break;
-      case ParamType::Integer:
-        if (!v.is_number_integer()) bad("must be an integer");
-        in_range(v.get<double>());
-        break;
-      case ParamType::Bool:
-        if (!v.is_boolean()) bad("must be true or false");
-        break;
-      case ParamType::String:
-        if (!v.is_string()) bad("must be a string");
-        break;
-      case ParamType::Choice: {
-        if (!v.is_string()) bad("must be a string");
-        bool ok = false;
-        std::string list;
-        for (const auto& c : p->choices) {
-          ok = ok || v == c;
-          list += (list.empty() ? "" : ", ") + c;
-        }
-        if (!ok) bad("'" + v.get<std::string>() + "' is not one of " + list);
-        break;
-      }
-      case ParamType::Vec3:
-      case ParamType::Size:
-      case ParamType::Dims: {
-        const bool integer = p->type != ParamType::Vec3;
-        const size_t n = p->type == ParamType::Size ? 2 : 3;
-        if (!v.is_array() || v.size() != n) bad("must be an array of " + std::to_string(n) + " numbers");
-        for (const auto& x : v) {
-          if (integer ? !x.is_number_integer() : !x.is_number())
-            bad(integer ? "entries must be integers" : "components must be numbers");
-          in_range(x.get<double>());
-        }
-        break;
-      }
-      case ParamType::Array:
-        if (!v.is_array()) bad("must be an array");
-        break;
-      case ParamType::PathOrObject:
-        if (!v.is_string() && !v.is_object()) bad("must be a file path or an object");
-        break;
-    }
-  }
-}
-
 std::string help_text(const std::string& name) {
-  std::ostringstream s;
   if (name.empty()) {
-    s << "components (optivol help NAME):\n";
-    for (const auto& c : components()) s << "  " << c.name << "\n";
-    return s.str();
+    std::string s = "components (optivol help NAME):\n";
+    for (const auto& c : components()) s += "  " + c.name + "\n";
+    return s;
   }
   const ComponentSpec* c = find_component(name);
   if (!c) fail("", "unknown component '" + name + "' (try 'optivol help')");
-  s << c->name << ": " << c->summary << "\n";
-  for (const auto& p : c->params) {
-    s << "  " << p.name << " (" << type_name(p.type) << ", default " << p.default_value << ")\n      " << p.doc;
-    if (!p.choices.empty()) {
-      s << " [";
-      for (size_t i = 0; i < p.choices.size(); ++i) s << (i ? "|" : "") << p.choices[i];
-      s << "]";
-    }
-    s << "\n";
-  }
-  return s.str();
+  return format_help(*c);
 }
 
 }  // namespace optivol

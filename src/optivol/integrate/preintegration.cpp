@@ -1,4 +1,4 @@
-#include "optivol/render/preintegration.h"
+#include "optivol/integrate/preintegration.h"
 
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"

@@ -86,7 +86,7 @@ OPTIVOL_HD inline float brdf(ShadingModel m, const BrdfParams& p, Vec3 n, Vec3 l
       return p.kd * inv_pi + p.ks * spec;
     }
     case ShadingModel::CookTorrance: return p.kd * inv_pi + p.ks * cook_torrance_specular(p, n, l, v);
-    case ShadingModel::BrdfTable: return 0.0f;  // RGB tables: light/brdf_table.h, via reflected()
+    case ShadingModel::BrdfTable: return 0.0f;  // RGB tables: optics/brdf_table.h, via reflected()
     case ShadingModel::Gooch: return 0.0f;      // not a BRDF: light/shade.h, gooch()
     case ShadingModel::Vicinity: return 0.0f;   // not a BRDF: light/shade.h, ShadedClassifier
   }

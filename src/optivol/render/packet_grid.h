@@ -13,8 +13,8 @@
 #include <type_traits>
 
 #include "optivol/backend/cpu/simd.h"
+#include "optivol/field/gradient.h"
 #include "optivol/field/grid.h"
-#include "optivol/light/gradient.h"
 #include "optivol/light/shade_lanes.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/composite.h"
@@ -111,7 +111,7 @@ OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, 
   return interpolate_lanes(g.data, g.nx, g.ny, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz), PL::splat_i(-1));
 }
 
-// The gradient volume (light/gradient.h: x y z 0 halves per grid point, times
+// The gradient volume (field/gradient.h: x y z 0 halves per grid point, times
 // `scale`) interpolated at the cells c, for the lanes set in m (others 0), in
 // GradientView::at's order of operations. A corner's x-neighbour is the next
 // 8 bytes, so each lane loads its four x-pairs as 16-byte loads (gathers cost

@@ -6,7 +6,6 @@
 #include <type_traits>
 #include <vector>
 
-#include "optivol/backend/cpu/packet_grid.h"
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/core/rng.h"
 #include "optivol/image.h"
@@ -14,6 +13,7 @@
 #include "optivol/optics/classify.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/emission_absorption.h"
+#include "optivol/render/packet_grid.h"
 #include "optivol/util/progress.h"
 
 namespace optivol {

@@ -13,8 +13,8 @@
 
 #include <vector>
 
+#include "optivol/integrate/mesh_schemes.h"
 #include "optivol/optics/transfer_function.h"
-#include "optivol/render/mesh_schemes.h"
 
 namespace optivol {
 

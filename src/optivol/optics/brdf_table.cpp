@@ -1,10 +1,10 @@
-#include "optivol/light/brdf_table.h"
+#include "optivol/optics/brdf_table.h"
 
 #include <cstring>
 #include <fstream>
 
 #include "optivol/error.h"
-#include "optivol/light/brdf.h"
+#include "optivol/optics/brdf.h"
 #include "optivol/optics/phase.h"
 
 namespace optivol {

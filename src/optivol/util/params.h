@@ -1,0 +1,43 @@
+// The declared-parameter machinery (DESIGN.md §4): a component declares its
+// parameters once, typed, with defaults, ranges and docs, beside its own code
+// (io/ and optics/ declare theirs); scene/params.h lists every component for
+// the scene parser and `optivol help`.
+#pragma once
+
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace optivol {
+
+enum class ParamType { Number, Integer, Bool, String, Choice, Vec3, Size, Dims, Array, PathOrObject };
+
+struct ParamSpec {
+  std::string name;
+  ParamType type;
+  std::string default_value;  // as shown in help
+  std::string doc;
+  double lo = -1e300, hi = 1e300;  // inclusive range for numbers
+  std::vector<std::string> choices;
+};
+
+struct ComponentSpec {
+  std::string name;
+  std::string summary;
+  std::vector<ParamSpec> params;
+};
+
+std::string type_name(ParamType t);
+
+// Checks every key of `obj` against `spec`: unknown keys, wrong types and
+// out-of-range values throw optivol::Error naming the key and `origin(key)`
+// (the file or the command-line flag the value came from).
+void validate_params(const nlohmann::json& obj, const ComponentSpec& spec,
+                     const std::function<std::string(const std::string&)>& origin);
+
+// Help text for one component: its summary, then each key with its type,
+// default, doc and choices, in declaration order.
+std::string format_help(const ComponentSpec& spec);
+
+}  // namespace optivol

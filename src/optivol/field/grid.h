@@ -15,6 +15,18 @@ namespace optivol {
 
 enum class DType : uint8_t { U8, I16, U16, F32 };
 
+// Calls fn(T{}) with the sample type of t: the one dispatch from a runtime
+// dtype to the templates over it.
+template <class Fn>
+void with_dtype(DType t, Fn&& fn) {
+  switch (t) {
+    case DType::U8: fn(uint8_t{}); break;
+    case DType::I16: fn(int16_t{}); break;
+    case DType::U16: fn(uint16_t{}); break;
+    case DType::F32: fn(float{}); break;
+  }
+}
+
 // Reconstruction of the scalar between samples (survey §3.1, with the
 // gradient estimators in field/gradient.h):
 //  - trilinear: the 8 samples of the cell; C0, exact for trilinear fields;

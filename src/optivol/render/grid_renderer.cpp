@@ -145,16 +145,6 @@ void with_scheme(SchemeId s, Fn&& fn) {
   }
 }
 
-template <class Fn>
-void with_dtype(DType t, Fn&& fn) {
-  switch (t) {
-    case DType::U8: fn(uint8_t{}); break;
-    case DType::I16: fn(int16_t{}); break;
-    case DType::U16: fn(uint16_t{}); break;
-    case DType::F32: fn(float{}); break;
-  }
-}
-
 template <Interpolation I>
 using InterpolationTag = std::integral_constant<Interpolation, I>;
 

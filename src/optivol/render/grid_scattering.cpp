@@ -39,21 +39,8 @@ const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, In
   return m_majorant;
 }
 
-namespace {
-template <class Fn>
-void with_dtype_of(DType t, Fn&& fn) {
-  switch (t) {
-    case DType::U8: fn(uint8_t{}); break;
-    case DType::I16: fn(int16_t{}); break;
-    case DType::U16: fn(uint16_t{}); break;
-    case DType::F32: fn(float{}); break;
-  }
-}
-}  // namespace
-
 void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, const Camera& camera,
                                      const RenderOptions& options, RenderStats* stats) const {
-  check_common_options(options);
   const CameraView cam = camera.view();
   ScatteringFrame f;
   decode_scattering(options, cam, tf, f);
@@ -68,7 +55,7 @@ void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, con
   const std::vector<float>& maj = majorants(tf, interp, options.threads);
   const Macrocells& mc = ranges(interp);
   const Volume& v = *m_volume;
-  with_dtype_of(v.dtype(), [&](auto tag) {
+  with_dtype(v.dtype(), [&](auto tag) {
     using T = decltype(tag);
     auto run = [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;

@@ -33,7 +33,6 @@ const std::vector<float>& MeshRenderer::majorants(const TransferFunction& tf, co
 
 void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, const Camera& camera,
                                      const RenderOptions& options, RenderStats* stats) const {
-  check_common_options(options);
   const CameraView cam = camera.view();
   ScatteringFrame f;
   decode_scattering(options, cam, tf, f);

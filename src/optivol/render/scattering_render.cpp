@@ -9,6 +9,7 @@
 namespace optivol {
 
 void decode_scattering(const RenderOptions& o, const CameraView& cam, const TransferFunction& tf, ScatteringFrame& f) {
+  check_common_options(o);
   f.single = pick<bool>(o.estimator, "estimator", {{"path", false}, {"single", true}});
   if (tf.premultiplied())
     fail("tf",

@@ -38,7 +38,7 @@ struct ScatteringFrame {
 };
 
 // Checks and decodes the options for a scattering estimator; throws
-// optivol::Error naming the key. `tf` must hold albedos (particle colour in
+// optivol::Error naming the key (the options every render checks included). `tf` must hold albedos (particle colour in
 // [0, 1]); its emission TF, if any, is bound into f.optics.
 void decode_scattering(const RenderOptions& o, const CameraView& cam, const TransferFunction& tf, ScatteringFrame& f);
 

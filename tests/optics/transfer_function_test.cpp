@@ -82,6 +82,38 @@ TEST(TransferFunction, BadFilesNameTheProblem) {
   EXPECT_NE(msg(R"({"points": [[0,1,1,1,-1]]})").find("tau must be >= 0"), std::string::npos);
   EXPECT_NE(msg(R"({"points": [[0,1,1]]})").find("points[0]"), std::string::npos);
   EXPECT_NE(msg("{nope").find("tf.json: invalid JSON"), std::string::npos);
+  // Per-channel tau: one width for every point, particle colour only, tau >= 0.
+  EXPECT_NE(msg(R"({"points": [[0,1,1,1,1,1,1],[1,1,1,1,1]]})").find("points[1]' must have 7"), std::string::npos);
+  EXPECT_NE(msg(R"({"points": [[0,1,1,1,1,2,3]], "color": "premultiplied"})").find("particle colour"),
+            std::string::npos);
+  EXPECT_NE(msg(R"({"points": [[0,1,1,1,1,-2,3]]})").find("tau must be finite and >= 0"), std::string::npos);
+}
+
+// [v, r, g, b, tau_r, tau_g, tau_b]: the per-channel extinction, exact at and
+// between the breakpoints, and a grey tau that is the channels' maximum at
+// each breakpoint, so that it bounds every channel everywhere (the majorant)
+// and is zero exactly where all are (empty space).
+TEST(TransferFunction, PerChannelTau) {
+  const TransferFunction tf = parse_transfer_function(
+      R"({"points": [[0, 0.5, 0.6, 0.7, 1, 2, 0], [1, 0.5, 0.6, 0.7, 4, 0, 3], [2, 0, 0, 0, 0, 0, 0]]})", "tf.json");
+  ASSERT_NE(tf.extinction(), nullptr);
+  const TransferFunction& e = *tf.extinction();
+  for (float v : {0.0f, 0.25f, 0.5f, 1.0f, 1.5f, 2.0f}) {
+    const float w = v <= 1 ? v : v - 1;
+    const float r = v <= 1 ? 1 + 3 * w : 4 * (1 - w), g = v <= 1 ? 2 * (1 - w) : 0, b = v <= 1 ? 3 * w : 3 * (1 - w);
+    const Rgb t = e.view().color(v);
+    EXPECT_NEAR(t.x, r, 1e-6f) << v;
+    EXPECT_NEAR(t.y, g, 1e-6f) << v;
+    EXPECT_NEAR(t.z, b, 1e-6f) << v;
+    EXPECT_GE(tf(v).tau + 1e-6f, std::fmax(r, std::fmax(g, b))) << v;
+  }
+  EXPECT_FLOAT_EQ(tf(0).tau, 2);
+  EXPECT_FLOAT_EQ(tf(1).tau, 4);
+  EXPECT_FLOAT_EQ(tf.max_tau(0, 0.5f), 3);
+  EXPECT_TRUE(tf.is_zero(2, 3));
+  EXPECT_FALSE(tf.is_zero(1.5f, 3));
+  // A grey TF has no extinction table.
+  EXPECT_EQ(parse_transfer_function(R"({"points": [[0, 1, 1, 1, 1]]})", "tf.json").extinction(), nullptr);
 }
 
 }  // namespace

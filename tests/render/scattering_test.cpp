@@ -188,6 +188,90 @@ TEST(Scattering, EmissionClosedForm) {
   }
 }
 
+// Per-channel extinction (TF points [v, r, g, b, tau_r, tau_g, tau_b]) on the
+// homogeneous unit cube: (a) emission only, L_c = Le (1 - e^{-sigma_c}) in each
+// channel; (b) single scattering lit along +x, L_c(x) = a p(90) E
+// e^{-sigma_c x} (1 - e^{-sigma_c}) per block of columns (chi^2 per channel,
+// as HomogeneousCubeClosedForm); both with the hero-channel sampling and
+// spectral MIS of both estimators, which must weigh the other channels right.
+TEST(Scattering, PerChannelExtinctionClosedForms) {
+  const double sig[3] = {0.5, 1.5, 3.0};
+  auto chromatic = [&](float albedo) {
+    TransferFunction tf({{0, albedo, albedo, albedo, 3}, {1, albedo, albedo, albedo, 3}}, false);
+    tf.set_extinction(std::make_shared<TransferFunction>(
+        std::vector<TfPoint>{{0, 0.5f, 1.5f, 3.0f, 0}, {1, 0.5f, 1.5f, 3.0f, 0}}, false));
+    return tf;
+  };
+  for (const char* est : {"single", "path"}) {
+    TransferFunction tf = chromatic(0.0f);
+    tf.set_emission(std::make_shared<TransferFunction>(std::vector<TfPoint>{{0, 1, 1, 1, 0}, {1, 1, 1, 1, 0}}, false));
+    const Rendered r = render_grid(uniform_box(), tf, top_camera(), scatter_options(est, 16, 32));
+    for (int c = 0; c < 3; ++c) {
+      const Blocks b = blocks(r, 16, c);
+      EXPECT_NEAR(b.mean[0], 1 - std::exp(-sig[c]), 4 * std::sqrt(b.var[0]) + 1e-5) << est << " channel " << c;
+    }
+  }
+  const float a = 0.8f, E = 2.0f, g = 0.4f;
+  const int size = 32;
+  for (const char* est : {"single", "path"}) {
+    RenderOptions o = scatter_options(est, size, 48);
+    o.lights = {"directional:1,0,0:2"};
+    o.phase = "hg";
+    o.g = g;
+    o.max_depth = 1;
+    const Rendered r = render_grid(uniform_box(), chromatic(a), top_camera(), o);
+    const double p0 = (1 - g * g) / (4 * kPi * std::pow(1 + g * g, 1.5));
+    for (int c = 0; c < 3; ++c) {
+      const Blocks b = blocks(r, 8, c);
+      std::vector<double> expect;
+      for (int by = 0; by < size; by += 8)
+        for (int bx = 0; bx < size; bx += 8) {
+          const double x0 = double(bx) / size, x1 = double(bx + 8) / size, s = sig[c];
+          const double avg = (std::exp(-s * x0) - std::exp(-s * x1)) / (s * (x1 - x0));
+          expect.push_back(a * p0 * E * avg * (1 - std::exp(-s)));
+        }
+      EXPECT_LT(chi2_exact(b, expect), chi2_bound(b.mean.size())) << est << " channel " << c;
+      EXPECT_LT(std::sqrt(b.var[0]), 0.03 * expect[0]) << est << " channel " << c;
+    }
+  }
+}
+
+// The white furnace with chromatic, heterogeneous extinction (tau_c = k_c v
+// on the blobs, k = 5, 20, 60): every channel's expected radiance is exactly
+// the sky's 1, whatever the channel the hero draws.
+TEST(PathTracer, WhiteFurnaceWithPerChannelExtinction) {
+  const auto v = test::unit_volume(24, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  TransferFunction tf({{0, 1, 1, 1, 0}, {1, 1, 1, 1, 60}}, false);
+  tf.set_extinction(
+      std::make_shared<TransferFunction>(std::vector<TfPoint>{{0, 0, 0, 0, 0}, {1, 5, 20, 60, 0}}, false));
+  RenderOptions o = scatter_options("path", 32, 16);
+  o.background = {1, 1, 1};
+  o.phase = "hg";
+  o.g = 0.6f;
+  o.max_depth = 100000;
+  const Rendered r = render_grid(v, tf, top_camera(), o);
+  for (int c = 0; c < 3; ++c) {
+    const Blocks b = blocks(r, 32, c);
+    EXPECT_NEAR(b.mean[0], 1.0, 4 * std::sqrt(b.var[0]) + 1e-6) << "channel " << c;
+  }
+}
+
+// The emission estimator composites a grey tau: a per-channel TF is refused.
+TEST(Scattering, EmissionEstimatorRefusesPerChannelTau) {
+  TransferFunction tf = constant_tf(0.5f, 1.0f);
+  tf.set_extinction(std::make_shared<TransferFunction>(
+      std::vector<TfPoint>{{0, 0.5f, 1.0f, 2.0f, 0}, {1, 0.5f, 1.0f, 2.0f, 0}}, false));
+  RenderOptions o;
+  o.width = o.height = 4;
+  Image img;
+  try {
+    GridRenderer(uniform_box()).render_into(img, tf, top_camera(), o);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("per-channel tau"), std::string::npos) << e.what();
+  }
+}
+
 // Under an environment map (which phase sampling can hit), NEE only, phase
 // sampling only and MIS estimate the same image.
 TEST(PathTracer, NeePhaseAndMisAgree) {

@@ -5,9 +5,9 @@
 // channel. The phase function is the medium's (optics/phase_function.h).
 //
 // Built from the TF as Cycles' Principled Volume reads its inputs: tau is the
-// extinction, the TF colour the albedo per channel (so it must lie in [0, 1];
-// premultiplied TFs, whose C / tau can exceed 1, are refused on the host), and
-// the optional emission TF gives Le.
+// extinction (grey, or per channel from the TF's extinction table), the TF colour the albedo per channel (so it must
+// lie in [0, 1]; premultiplied TFs, whose C / tau can exceed 1, are refused on the host), and the optional emission TF
+// gives Le.
 #pragma once
 
 #include "optivol/optics/transfer_function.h"
@@ -24,14 +24,15 @@ struct OpticalProperties {
 
 struct ScatteringTfView {
   TransferFunctionView tf;
-  TransferFunctionView emission;  // emission.n == 0: none
+  TransferFunctionView emission;    // emission.n == 0: none
+  TransferFunctionView extinction;  // per-channel tau in its colour; extinction.n == 0: grey tau
   float emission_scale = 1;
 
   OPTIVOL_HD OPTIVOL_INLINE OpticalProperties<RgbSpectrum> operator()(float v) const {
     const TfPiece& p = tf.piece[tf.piece_index(v)];
     const float d = v - p.x0;
     OpticalProperties<RgbSpectrum> o;
-    o.sigma_t = RgbSpectrum(p.tau0 + d * p.dtau);
+    o.sigma_t = extinction.n > 0 ? to_spectrum(extinction.color(v)) : RgbSpectrum(p.tau0 + d * p.dtau);
     o.albedo[0] = p.r0 + d * p.dr;
     o.albedo[1] = p.g0 + d * p.dg;
     o.albedo[2] = p.b0 + d * p.db;

@@ -122,20 +122,43 @@ TransferFunction parse_native(const json& j, const std::string& source) {
     premul = c == "premultiplied";
   }
   const json& pts = j["points"];
-  if (!pts.is_array() || pts.empty()) fail(source, "'points' must be a non-empty array of [value, r, g, b, tau]");
-  std::vector<TfPoint> points;
+  if (!pts.is_array() || pts.empty())
+    fail(source,
+         "'points' must be a non-empty array of [value, r, g, b, tau] or [value, r, g, b, tau_r, tau_g, tau_b]");
+  // Grey [v, r, g, b, tau] or per-channel [v, r, g, b, tau_r, tau_g, tau_b],
+  // the same form for every point.
+  const size_t width = pts[0].is_array() ? pts[0].size() : 0;
+  if (width != 5 && width != 7)
+    fail(source, "'points[0]' must be [value, r, g, b, tau] or [value, r, g, b, tau_r, tau_g, tau_b]");
+  if (width == 7 && premul)
+    fail(source, "per-channel tau needs the particle colour: a premultiplied C = tau c has no single tau to divide by");
+  std::vector<TfPoint> points, taus;
   for (size_t i = 0; i < pts.size(); ++i) {
     const std::string key = "points[" + std::to_string(i) + "]";
-    if (!pts[i].is_array() || pts[i].size() != 5) fail(source, "'" + key + "' must be [value, r, g, b, tau]");
+    if (!pts[i].is_array() || pts[i].size() != width)
+      fail(source, "'" + key + "' must have " + std::to_string(width) + " numbers like points[0] (" +
+                       (width == 5 ? "[value, r, g, b, tau]" : "[value, r, g, b, tau_r, tau_g, tau_b]") + ")");
     TfPoint p{};
     p.value = number(pts[i][0], source, key + "[0]");
     p.r = number(pts[i][1], source, key + "[1]");
     p.g = number(pts[i][2], source, key + "[2]");
     p.b = number(pts[i][3], source, key + "[3]");
     p.tau = number(pts[i][4], source, key + "[4]");
+    if (width == 7) {
+      TfPoint t{p.value, p.tau, number(pts[i][5], source, key + "[5]"), number(pts[i][6], source, key + "[6]"), 0};
+      for (float c : {t.r, t.g, t.b})
+        if (!(c >= 0) || !std::isfinite(c)) fail(source, "'" + key + "': tau must be finite and >= 0");
+      // The grey tau is the largest channel's: the piecewise-linear
+      // interpolation of the maxima bounds the maximum of the interpolations,
+      // so the grey TF's max_tau stays a majorant and is_zero stays exact.
+      p.tau = std::fmax(t.r, std::fmax(t.g, t.b));
+      taus.push_back(t);
+    }
     points.push_back(p);
   }
   TransferFunction tf(std::move(points), premul, source);
+  if (width == 7)
+    tf.set_extinction(std::make_shared<TransferFunction>(std::move(taus), false, source + " (per-channel tau)"));
   if (j.contains("emission")) {
     const json& e = j["emission"];
     if (!e.is_array() || e.empty()) fail(source, "'emission' must be a non-empty array of [value, r, g, b]");

@@ -103,6 +103,11 @@ class TransferFunction {
   // its colour channel holds Le (tau unused). Null when none was given.
   const TransferFunction* emission() const { return m_emission.get(); }
   void set_emission(std::shared_ptr<const TransferFunction> e) { m_emission = std::move(e); }
+  // The optional per-channel extinction (points [v, r, g, b, tau_r, tau_g,
+  // tau_b]): its colour channel holds (tau_r, tau_g, tau_b); this TF's own tau
+  // is then their maximum at each breakpoint (a majorant). Null when grey.
+  const TransferFunction* extinction() const { return m_extinction.get(); }
+  void set_extinction(std::shared_ptr<const TransferFunction> e) { m_extinction = std::move(e); }
   // Evaluates at v (host convenience, same code as the kernels).
   Optical operator()(float v) const { return view()(v); }
 
@@ -114,10 +119,11 @@ class TransferFunction {
   std::vector<int32_t> m_bins;
   float m_x0 = 0, m_inv_w = 0;
   int32_t m_scan = 1;
-  std::shared_ptr<const TransferFunction> m_emission;
+  std::shared_ptr<const TransferFunction> m_emission, m_extinction;
 };
 
-// Reads a TF file: optivol's {"points": [[v, r, g, b, tau], ...], "color":
+// Reads a TF file: optivol's {"points": [[v, r, g, b, tau], ...] (or
+// [v, r, g, b, tau_r, tau_g, tau_b] per point), "color":
 // "particle"|"premultiplied"} or ParaView's colormap JSON (RGBPoints + Points),
 // whose opacity a per `unit_distance` becomes tau = -ln(1 - a) / unit_distance.
 TransferFunction load_transfer_function(const std::string& path, float unit_distance = 1.0f);

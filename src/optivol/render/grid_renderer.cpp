@@ -332,6 +332,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_scattering(img, tf, camera, options, stats);
     return;
   }
+  check_grey_extinction(tf);
   if (!v.geometry().axis_aligned())
     fail(v.source(),
          "a rotated grid (direction matrix not the identity) is rendered by the scattering estimators "

@@ -451,6 +451,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_scattering(img, tf, camera, options, stats);
     return;
   }
+  check_grey_extinction(tf);
   const MeshFrame f = decode(options);
   const CameraView cam = camera.view();
   std::lock_guard<std::mutex> lock(m_mutex);

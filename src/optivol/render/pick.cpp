@@ -2,7 +2,16 @@
 
 #include <cmath>
 
+#include "optivol/optics/transfer_function.h"
+
 namespace optivol {
+
+void check_grey_extinction(const TransferFunction& tf) {
+  if (tf.extinction())
+    fail("tf",
+         "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) is read by the scattering estimators (--estimator "
+         "path or single); the emission estimator composites a grey tau: give [value, r, g, b, tau] points");
+}
 
 void check_common_options(const RenderOptions& o) {
   if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)

@@ -10,6 +10,8 @@
 
 namespace optivol {
 
+class TransferFunction;
+
 // The enum value named `value` among `choices`; an error naming `key` otherwise.
 template <class E>
 E pick(const std::string& value, const char* key, std::initializer_list<std::pair<const char*, E>> choices) {
@@ -24,5 +26,8 @@ E pick(const std::string& value, const char* key, std::initializer_list<std::pai
 // Image size, early-termination threshold, step, background and threads:
 // the checks every renderer makes; throws naming the option.
 void check_common_options(const RenderOptions& o);
+// The emission estimator's schemes composite a grey tau: a TF with per-channel
+// tau is refused (Error naming the TF), not silently reduced to its maximum.
+void check_grey_extinction(const TransferFunction& tf);
 
 }  // namespace optivol

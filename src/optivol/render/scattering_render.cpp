@@ -86,6 +86,7 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
   f.su.env = f.env->view();
   f.optics.tf = tf.view();
   f.optics.emission = tf.emission() ? tf.emission()->view() : TransferFunctionView{};
+  f.optics.extinction = tf.extinction() ? tf.extinction()->view() : TransferFunctionView{};
   f.optics.emission_scale = o.emission_scale;
   f.width = o.width;
   f.height = o.height;

@@ -115,25 +115,25 @@ struct PathEstimator {
                         [&](const typename Medium::Segment& seg, float t, const OpticalProperties<RgbSpectrum>& p) {
                           const float maj = seg.sigma_maj, inv = 1.0f / maj;
                           const RgbSpectrum sigma_s = p.sigma_t * p.albedo;
-                          const RgbSpectrum sigma_a = clamp_zero(p.sigma_t - sigma_s);
                           // Emission sigma_t Le at every tentative collision
                           // (pdf sigma_maj T_maj, so the weight is 1 / sigma_maj).
                           if (depth < su.max_depth && !p.emission.is_zero())
                             L += beta * p.sigma_t * p.emission * (inv / r_u.average());
-                          const float p_absorb = sigma_a[hero] * inv, p_scatter = sigma_s[hero] * inv;
+                          // A real collision (probability sigma_t / sigma_maj in
+                          // the hero channel) always scatters, absorption taken as
+                          // the weight sigma_s / sigma_t (Cycles does the same):
+                          // no path ends at an absorption, Russian roulette ends
+                          // them. The pdf ratio of the other channels is
+                          // sigma_t / sigma_t[hero].
                           const float u = s.next();
-                          if (u < p_absorb) {
-                            terminated = true;
-                            return false;
-                          }
-                          if (u < p_absorb + p_scatter) {
+                          if (u < p.sigma_t[hero] * inv) {
                             if (depth++ >= su.max_depth) {
                               terminated = true;
                               return false;
                             }
-                            const float ps = sigma_s[hero];
-                            beta *= sigma_s * (1.0f / ps);
-                            r_u *= sigma_s * (1.0f / ps);
+                            const float pt = p.sigma_t[hero];
+                            beta *= sigma_s * (1.0f / pt);
+                            r_u *= p.sigma_t * (1.0f / pt);
                             if (beta.is_zero() || r_u.is_zero()) {
                               terminated = true;
                               return false;

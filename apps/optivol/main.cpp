@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "optivol/error.h"
@@ -136,117 +137,35 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   auto* render = app.add_subcommand("render", "render a volume to an image");
-  std::string scene_path, volume, tf, camera, scheme, step, size, background, samples, seed, threads, classify,
-      interpolation, order, ert, output, tf_unit, field, method, gauss_points, preint_size, preint_lengths, iso,
-      iso_opacity;
+  std::string scene_path, error_out;
   int repeat = 1;
-  bool stats = false, quiet = false, shadows = false, no_jitter = false, no_skip = false, no_simd = false;
+  bool stats = false, quiet = false;
   render->add_option("scene", scene_path, "scene file (JSON); flags override its keys")->check(CLI::ExistingFile);
-  render->add_option("--volume", volume, "volume file");
-  render->add_option("--tf", tf, "transfer function file");
-  render->add_option("--tf-unit-distance", tf_unit, "unit distance for ParaView opacity");
-  render->add_option("--camera", camera, "camera file");
-  render->add_option("--scheme", scheme,
-                     "grids: riemann | exact | taylor; meshes: constant | linear | preintegrated | gauss | riemann | "
-                     "exact");
-  std::string silhouette, silhouette_exponent, vicinity_radius, lighting_tf;
-  std::string environment, environment_intensity;
-  std::string brdf_src, btdf_src, brdf_samples, layer_tau, kt;
-  std::string presence, presence_value, presence_width, presence_gradient, tf2d;
-  bool presence_opacity = false;
-  std::string shading, gradient, gradient_storage, kd, ks, shininess, glow, microfacet, roughness, f0, g_aniso;
-  std::vector<std::string> lights;
-  render->add_option(
-      "--shading", shading,
-      "none | lambert | phong | blinn-phong | cook-torrance | brdf-table | gooch | vicinity | isotropic | hg | "
-      "schlick | rayleigh | lambert-sphere");
-  render->add_option("--light", lights,
-                     "headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; repeat for several lights");
-  render->add_option("--gradient", gradient,
-                     "grids: central | forward | sobel | zucker-hummel | regression | bspline; meshes: cell | vertex");
-  render->add_option("--gradient-storage", gradient_storage, "auto | precomputed | on-the-fly");
-  render->add_option("--lighting-tf", lighting_tf, "Lum & Ma lighting transfer function file");
-  render->add_option("--vicinity-radius", vicinity_radius, "shading vicinity: occluder search radius (samples)");
-  render->add_option("--silhouette", silhouette, "silhouette enhancement strength k_ss");
-  render->add_option("--silhouette-exponent", silhouette_exponent, "silhouette exponent k_se");
-  render->add_option("--environment", environment, "lat-long PFM environment map lighting the samples");
-  render->add_option("--environment-intensity", environment_intensity, "scale of the environment map");
-  render->add_option("--brdf", brdf_src,
-                     "brdf-table: lambert | phong | blinn-phong | cook-torrance | hanrahan-krueger | merl:PATH");
-  render->add_option("--btdf", btdf_src, "brdf-table: none | lambert | hanrahan-krueger (light from behind)");
-  render->add_option("--brdf-samples", brdf_samples, "brdf-table: theta samples (4x in phi)");
-  render->add_option("--layer-tau", layer_tau, "hanrahan-krueger: optical thickness of the layer");
-  render->add_option("--kt", kt, "btdf lambert: diffuse transmittance");
-  render->add_option("--tf2d", tf2d, "2D transfer function file (value x gradient magnitude)");
-  render->add_option("--presence", presence, "surface presence: none | iso | boundary (Levoy) | contour (Kraus)");
-  render->add_option("--presence-value", presence_value, "presence iso: the isovalue");
-  render->add_option("--presence-width", presence_width, "presence iso: shell half-thickness (world units)");
-  render->add_option("--presence-gradient", presence_gradient, "presence boundary: gradient of full presence");
-  render->add_flag("--presence-opacity", presence_opacity, "presence also scales the opacity");
-  render->add_option("--kd", kd, "diffuse reflectance");
-  render->add_option("--ks", ks, "specular reflectance");
-  render->add_option("--shininess", shininess, "specular exponent");
-  render->add_option("--glow", glow, "fraction of the unlit source term kept");
-  render->add_flag("--shadows", shadows, "attenuate each light by the medium between the sample and it");
-  render->add_option("--microfacet", microfacet, "cook-torrance: ggx | beckmann");
-  render->add_option("--roughness", roughness, "cook-torrance: roughness alpha");
-  render->add_option("--f0", f0, "cook-torrance: Fresnel reflectance at normal incidence");
-  render->add_option("--g", g_aniso, "hg, schlick: phase-function anisotropy");
-  render->add_option("--field", field, "meshes: point or cell field to render (default: the first)");
-  render->add_option("--method", method, "meshes: raycast | projected");
-  render->add_option("--gauss-points", gauss_points, "scheme gauss: nodes per segment (1-16)");
-  render->add_option("--preint-size", preint_size, "scheme preintegrated: scalar samples per table axis");
-  render->add_option("--preint-lengths", preint_lengths, "scheme preintegrated: length samples");
-  render->add_option("--iso,--isovalue", iso,
-                     "isosurfaces at these values, comma-separated (grids: exact surfaces of the trilinear "
-                     "interpolant)");
-  render->add_option("--iso-opacity", iso_opacity, "opacity of each isosurface (default 1)");
-  std::string refraction, refraction_index, refraction_indices, refraction_depth;
-  render->add_option("--refraction", refraction,
-                     "none | continuous (rays bent by the index field, the ray equation) | snell (interfaces at "
-                     "the isovalues, Fresnel weights)");
-  render->add_option("--refraction-index", refraction_index,
-                     "refraction continuous: the index TF, VALUE:N,VALUE:N,... ascending in value");
-  render->add_option("--refraction-indices", refraction_indices,
-                     "refraction snell: N0,N1,... the index below, between and above the isovalues");
-  render->add_option("--refraction-depth", refraction_depth,
-                     "refraction snell: interface events where both branches are followed (0-16, default 6)");
-  std::string estimator, max_depth, time_limit, target_error, error_out, exposure, phase, g1, g2, hg_weight,
-      emission_scale, light_sampling;
-  render->add_option("--estimator", estimator,
-                     "emission (emission-absorption, local models) | path (unbiased path tracer, survey eq. 5-6) | "
-                     "single (shadowed single scattering)");
-  render->add_option("--max-depth", max_depth, "path: most scattering events per path (default 64)");
-  render->add_option("--time-limit", time_limit, "path, single: stop at the pass that crosses S seconds");
-  render->add_option("--target-error", target_error,
-                     "path, single: stop once the RMS over pixels of the standard error of the mean is <= E");
+  // Every scene key's flag comes from its declaration (scene/params.cpp, 'optivol help render').
+  const optivol::ComponentSpec& render_spec = *optivol::find_component("render");
+  std::map<std::string, std::string> flag_text;
+  std::map<std::string, std::vector<std::string>> flag_list;
+  std::map<std::string, bool> flag_set;
+  for (const optivol::ParamSpec& p : render_spec.params) {
+    if (p.flag.empty()) continue;
+    std::string doc = p.doc;
+    if (!p.choices.empty()) {
+      doc += " [";
+      for (size_t i = 0; i < p.choices.size(); ++i) doc += (i ? "|" : "") + p.choices[i];
+      doc += "]";
+    }
+    if (p.type == optivol::ParamType::Bool)
+      render->add_flag(p.flag, flag_set[p.name], doc);
+    else if (p.type == optivol::ParamType::Array && p.list == optivol::ParamSpec::ListForm::Repeated)
+      render->add_option(p.flag, flag_list[p.name], doc + " (repeat the flag for several)");
+    else
+      render->add_option(p.flag, flag_text[p.name], doc);
+  }
   render->add_option("--error-out", error_out, "path, single: write the standard-error image here");
-  render->add_option("--exposure", exposure, "path, single: scale of the developed image");
-  render->add_option("--phase", phase,
-                     "path, single: isotropic | hg | schlick | rayleigh | lambert-sphere | double-hg");
-  render->add_option("--g1", g1, "double-hg: first lobe's g");
-  render->add_option("--g2", g2, "double-hg: second lobe's g");
-  render->add_option("--hg-weight", hg_weight, "double-hg: first lobe's weight");
-  render->add_option("--emission-scale", emission_scale, "path, single: scale of the TF's emission");
-  render->add_option("--light-sampling", light_sampling, "path: mis | nee | phase");
-  render->add_option("--step", step, "step in world units");
-  render->add_option("--size", size, "WxH");
-  render->add_option("--background", background, "R,G,B (linear)");
-  render->add_option("--samples", samples, "samples per pixel");
-  render->add_option("--seed", seed, "jitter seed");
-  render->add_option("--threads", threads, "threads (0: all)");
-  render->add_option("--classify", classify, "post | pre");
-  render->add_option("--interpolation", interpolation, "trilinear | nearest | bspline | catmull-rom");
-  render->add_option("--order", order, "front-to-back | back-to-front");
-  render->add_option("--ert", ert, "early ray termination threshold on T (0: off)");
-  render->add_flag("--no-jitter", no_jitter, "sample every ray from its box entry");
-  render->add_flag("--no-skip", no_skip, "disable empty-space skipping");
-  render->add_flag("--no-simd", no_simd, "use the scalar kernel only (for comparison)");
   render->add_flag("--stats", stats, "print one JSON line: seconds, samples, samples_per_second");
   render->add_option("--repeat", repeat, "render N frames (for timing); --stats reports the median and the first")
       ->check(CLI::Range(1, 1000));
   render->add_flag("--quiet", quiet, "no progress bar");
-  render->add_option("-o,--output", output, "output image (.png, .pfm, .exr)");
 
   auto* info = app.add_subcommand("info", "describe a volume file");
   std::string info_path;
@@ -293,113 +212,62 @@ int main(int argc, char** argv) {
       in.overrides[key] = std::move(v);
       in.override_origin[key] = flag;
     };
-    auto number = [&](const std::string& s, const char* flag) { return parse_floats(s, ',', 1, flag)[0]; };
-    auto integer = [&](const std::string& s, const char* flag) {
-      return optivol::parse_integer(s, std::string("command line (") + flag + ")");
+    auto number = [&](const std::string& s, const std::string& flag) { return parse_floats(s, ',', 1, flag)[0]; };
+    auto integer = [&](const std::string& s, const std::string& flag) {
+      return optivol::parse_integer(s, "command line (" + flag + ")");
     };
-    if (!volume.empty()) set("volume", "--volume", volume);
-    if (!tf.empty()) set("tf", "--tf", tf);
-    if (!tf_unit.empty()) set("tf_unit_distance", "--tf-unit-distance", number(tf_unit, "--tf-unit-distance"));
-    if (!camera.empty()) set("camera", "--camera", camera);
-    if (!scheme.empty()) set("scheme", "--scheme", scheme);
-    if (!step.empty()) set("step", "--step", number(step, "--step"));
-    if (!size.empty()) {
-      const auto x = size.find('x');
-      if (x == std::string::npos) fail("command line (--size)", "expected WxH, got '" + size + "'");
-      set("size", "--size", {integer(size.substr(0, x), "--size"), integer(size.substr(x + 1), "--size")});
-    }
-    if (!background.empty()) {
-      const auto b = parse_floats(background, ',', 3, "--background");
-      set("background", "--background", {b[0], b[1], b[2]});
-    }
-    if (!samples.empty()) set("samples", "--samples", integer(samples, "--samples"));
-    if (!seed.empty()) set("seed", "--seed", integer(seed, "--seed"));
-    if (!threads.empty()) set("threads", "--threads", integer(threads, "--threads"));
-    if (!classify.empty()) set("classify", "--classify", classify);
-    if (!interpolation.empty()) set("interpolation", "--interpolation", interpolation);
-    if (!order.empty()) set("order", "--order", order);
-    if (!ert.empty()) set("ert_threshold", "--ert", number(ert, "--ert"));
-    if (shadows) set("shadows", "--shadows", true);
-    if (no_jitter) set("jitter", "--no-jitter", false);
-    if (no_skip) set("empty_space_skipping", "--no-skip", false);
-    if (no_simd) set("simd", "--no-simd", false);
-    if (!output.empty()) set("output", "-o", output);
-    if (!field.empty()) set("field", "--field", field);
-    if (!shading.empty()) set("shading", "--shading", shading);
-    if (!gradient.empty()) set("gradient", "--gradient", gradient);
-    if (!gradient_storage.empty()) set("gradient_storage", "--gradient-storage", gradient_storage);
-    if (!kd.empty()) set("kd", "--kd", number(kd, "--kd"));
-    if (!tf2d.empty()) set("tf2d", "--tf2d", tf2d);
-    if (!brdf_src.empty()) set("brdf", "--brdf", brdf_src);
-    if (!environment.empty()) set("environment", "--environment", environment);
-    if (!environment_intensity.empty())
-      set("environment_intensity", "--environment-intensity", number(environment_intensity, "--environment-intensity"));
-    if (!lighting_tf.empty()) set("lighting_tf", "--lighting-tf", lighting_tf);
-    if (!vicinity_radius.empty())
-      set("vicinity_radius", "--vicinity-radius", integer(vicinity_radius, "--vicinity-radius"));
-    if (!silhouette.empty()) set("silhouette", "--silhouette", number(silhouette, "--silhouette"));
-    if (!silhouette_exponent.empty())
-      set("silhouette_exponent", "--silhouette-exponent", number(silhouette_exponent, "--silhouette-exponent"));
-    if (!btdf_src.empty()) set("btdf", "--btdf", btdf_src);
-    if (!brdf_samples.empty()) set("brdf_samples", "--brdf-samples", integer(brdf_samples, "--brdf-samples"));
-    if (!layer_tau.empty()) set("layer_tau", "--layer-tau", number(layer_tau, "--layer-tau"));
-    if (!kt.empty()) set("kt", "--kt", number(kt, "--kt"));
-    if (!presence.empty()) set("presence", "--presence", presence);
-    if (!presence_value.empty()) set("presence_value", "--presence-value", number(presence_value, "--presence-value"));
-    if (!presence_width.empty()) set("presence_width", "--presence-width", number(presence_width, "--presence-width"));
-    if (!presence_gradient.empty())
-      set("presence_gradient", "--presence-gradient", number(presence_gradient, "--presence-gradient"));
-    if (presence_opacity) set("presence_opacity", "--presence-opacity", true);
-    if (!ks.empty()) set("ks", "--ks", number(ks, "--ks"));
-    if (!shininess.empty()) set("shininess", "--shininess", number(shininess, "--shininess"));
-    if (!glow.empty()) set("glow", "--glow", number(glow, "--glow"));
-    if (!microfacet.empty()) set("microfacet", "--microfacet", microfacet);
-    if (!roughness.empty()) set("roughness", "--roughness", number(roughness, "--roughness"));
-    if (!f0.empty()) set("f0", "--f0", number(f0, "--f0"));
-    if (!g_aniso.empty()) set("g", "--g", number(g_aniso, "--g"));
-    if (!lights.empty()) set("lights", "--light", lights);
-    if (!method.empty()) set("method", "--method", method);
-    if (!gauss_points.empty()) set("gauss_points", "--gauss-points", integer(gauss_points, "--gauss-points"));
-    if (!preint_size.empty()) set("preint_size", "--preint-size", integer(preint_size, "--preint-size"));
-    if (!preint_lengths.empty()) set("preint_lengths", "--preint-lengths", integer(preint_lengths, "--preint-lengths"));
-    if (!iso_opacity.empty()) set("iso_opacity", "--iso-opacity", number(iso_opacity, "--iso-opacity"));
-    if (!refraction.empty()) set("refraction", "--refraction", refraction);
-    if (!refraction_depth.empty())
-      set("refraction_depth", "--refraction-depth", integer(refraction_depth, "--refraction-depth"));
-    if (!refraction_indices.empty()) {
-      const size_t n = size_t(std::count(refraction_indices.begin(), refraction_indices.end(), ',')) + 1;
-      nlohmann::json a = nlohmann::json::array();
-      for (float v : parse_floats(refraction_indices, ',', n, "--refraction-indices")) a.push_back(v);
-      set("refraction_indices", "--refraction-indices", a);
-    }
-    if (!refraction_index.empty()) {
-      // VALUE:N pairs, comma-separated.
-      nlohmann::json a = nlohmann::json::array();
-      size_t start = 0;
-      while (start <= refraction_index.size()) {
-        const size_t end = std::min(refraction_index.find(',', start), refraction_index.size());
-        const auto p = parse_floats(refraction_index.substr(start, end - start), ':', 2, "--refraction-index");
-        a.push_back({p[0], p[1]});
-        start = end + 1;
+    // Each given flag becomes its key's JSON value, typed by the declaration;
+    // the scene loader then validates it like a scene file's.
+    for (const optivol::ParamSpec& p : render_spec.params) {
+      if (p.flag.empty()) continue;
+      const std::string flag = p.flag.substr(0, p.flag.find(','));
+      using T = optivol::ParamType;
+      if (p.type == T::Bool) {
+        if (flag_set[p.name]) set(p.name.c_str(), flag.c_str(), flag.rfind("--no-", 0) != 0);
+        continue;
       }
-      set("refraction_index", "--refraction-index", a);
-    }
-    if (!estimator.empty()) set("estimator", "--estimator", estimator);
-    if (!max_depth.empty()) set("max_depth", "--max-depth", integer(max_depth, "--max-depth"));
-    if (!time_limit.empty()) set("time_limit", "--time-limit", number(time_limit, "--time-limit"));
-    if (!target_error.empty()) set("target_error", "--target-error", number(target_error, "--target-error"));
-    if (!exposure.empty()) set("exposure", "--exposure", number(exposure, "--exposure"));
-    if (!phase.empty()) set("phase", "--phase", phase);
-    if (!g1.empty()) set("g1", "--g1", number(g1, "--g1"));
-    if (!g2.empty()) set("g2", "--g2", number(g2, "--g2"));
-    if (!hg_weight.empty()) set("hg_weight", "--hg-weight", number(hg_weight, "--hg-weight"));
-    if (!emission_scale.empty()) set("emission_scale", "--emission-scale", number(emission_scale, "--emission-scale"));
-    if (!light_sampling.empty()) set("light_sampling", "--light-sampling", light_sampling);
-    if (!iso.empty()) {
-      const size_t n = size_t(std::count(iso.begin(), iso.end(), ',')) + 1;
-      nlohmann::json a = nlohmann::json::array();
-      for (float v : parse_floats(iso, ',', n, "--iso")) a.push_back(v);
-      set("isovalues", "--iso", a);
+      if (p.type == T::Array && p.list == optivol::ParamSpec::ListForm::Repeated) {
+        if (!flag_list[p.name].empty()) set(p.name.c_str(), flag.c_str(), flag_list[p.name]);
+        continue;
+      }
+      const std::string& t = flag_text[p.name];
+      if (t.empty()) continue;
+      nlohmann::json v;
+      switch (p.type) {
+        case T::Number: v = number(t, flag); break;
+        case T::Integer: v = integer(t, flag); break;
+        case T::Vec3: {
+          const auto f = parse_floats(t, ',', 3, flag);
+          v = {f[0], f[1], f[2]};
+          break;
+        }
+        case T::Size:
+        case T::Dims: {
+          const auto x = t.find('x');
+          if (x == std::string::npos) fail("command line (" + flag + ")", "expected WxH, got '" + t + "'");
+          v = {integer(t.substr(0, x), flag), integer(t.substr(x + 1), flag)};
+          break;
+        }
+        case T::Array: {
+          v = nlohmann::json::array();
+          if (p.list == optivol::ParamSpec::ListForm::Pairs) {
+            // VALUE:N pairs, comma-separated.
+            size_t start = 0;
+            while (start <= t.size()) {
+              const size_t end = std::min(t.find(',', start), t.size());
+              const auto q = parse_floats(t.substr(start, end - start), ':', 2, flag);
+              v.push_back({q[0], q[1]});
+              start = end + 1;
+            }
+          } else {
+            const size_t n = size_t(std::count(t.begin(), t.end(), ',')) + 1;
+            for (float x : parse_floats(t, ',', n, flag)) v.push_back(x);
+          }
+          break;
+        }
+        default: v = t;
+      }
+      set(p.name.c_str(), flag.c_str(), v);
     }
 
     optivol::Scene s = optivol::load_scene(in);

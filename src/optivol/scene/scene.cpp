@@ -137,54 +137,19 @@ Scene load_scene(const SceneInput& in) {
   }
 
   RenderOptions& o = s.options;
-  if (merged.contains("scheme")) o.scheme = merged["scheme"].get<std::string>();
-  if (merged.contains("step")) o.step = merged["step"].get<float>();
+  // Every key declared with a member of RenderOptions (scene/params.cpp)
+  // fills it; the rest are read here.
+  for (const ParamSpec& p : find_component("render")->params)
+    if (p.assign && merged.contains(p.name)) p.assign(&o, merged[p.name]);
   if (merged.contains("size")) {
     o.width = merged["size"][0].get<int>();
     o.height = merged["size"][1].get<int>();
   }
-  if (merged.contains("background"))
-    for (int c = 0; c < 3; ++c) o.background[c] = merged["background"][c].get<float>();
-  if (merged.contains("samples")) o.samples = merged["samples"].get<int>();
-  if (merged.contains("seed")) o.seed = merged["seed"].get<uint64_t>();
-  if (merged.contains("threads")) o.threads = merged["threads"].get<int>();
-  if (merged.contains("classify")) o.classify = merged["classify"].get<std::string>();
-  if (merged.contains("interpolation")) o.interpolation = merged["interpolation"].get<std::string>();
-  if (merged.contains("order")) o.order = merged["order"].get<std::string>();
-  if (merged.contains("ert_threshold")) o.ert_threshold = merged["ert_threshold"].get<float>();
-  if (merged.contains("empty_space_skipping")) o.empty_space_skipping = merged["empty_space_skipping"].get<bool>();
-  if (merged.contains("jitter")) o.jitter = merged["jitter"].get<bool>();
-  if (merged.contains("simd")) o.simd = merged["simd"].get<bool>();
-  if (merged.contains("shading")) o.shading = merged["shading"].get<std::string>();
-  if (merged.contains("gradient")) o.gradient = merged["gradient"].get<std::string>();
-  if (merged.contains("gradient_storage")) o.gradient_storage = merged["gradient_storage"].get<std::string>();
-  if (merged.contains("kd")) o.kd = merged["kd"].get<float>();
-  if (merged.contains("ks")) o.ks = merged["ks"].get<float>();
-  if (merged.contains("shininess")) o.shininess = merged["shininess"].get<float>();
-  if (merged.contains("glow")) o.glow = merged["glow"].get<float>();
-  if (merged.contains("shadows")) o.shadows = merged["shadows"].get<bool>();
-  if (merged.contains("microfacet")) o.microfacet = merged["microfacet"].get<std::string>();
-  if (merged.contains("roughness")) o.roughness = merged["roughness"].get<float>();
-  if (merged.contains("f0")) o.f0 = merged["f0"].get<float>();
-  if (merged.contains("g")) o.g = merged["g"].get<float>();
   if (merged.contains("brdf")) {
     o.brdf = merged["brdf"].get<std::string>();
     if (o.brdf.rfind("merl:", 0) == 0) o.brdf = "merl:" + resolve("brdf", o.brdf.substr(5));
   }
   if (merged.contains("environment")) o.environment = resolve("environment", merged["environment"].get<std::string>());
-  if (merged.contains("environment_intensity")) o.environment_intensity = merged["environment_intensity"].get<float>();
-  if (merged.contains("btdf")) o.btdf = merged["btdf"].get<std::string>();
-  if (merged.contains("brdf_samples")) o.brdf_samples = merged["brdf_samples"].get<int>();
-  if (merged.contains("layer_tau")) o.layer_tau = merged["layer_tau"].get<float>();
-  if (merged.contains("kt")) o.kt = merged["kt"].get<float>();
-  if (merged.contains("presence")) o.presence = merged["presence"].get<std::string>();
-  if (merged.contains("presence_value")) o.presence_value = merged["presence_value"].get<float>();
-  if (merged.contains("presence_width")) o.presence_width = merged["presence_width"].get<float>();
-  if (merged.contains("presence_gradient")) o.presence_gradient = merged["presence_gradient"].get<float>();
-  if (merged.contains("presence_opacity")) o.presence_opacity = merged["presence_opacity"].get<bool>();
-  if (merged.contains("vicinity_radius")) o.vicinity_radius = merged["vicinity_radius"].get<int>();
-  if (merged.contains("silhouette")) o.silhouette = merged["silhouette"].get<float>();
-  if (merged.contains("silhouette_exponent")) o.silhouette_exponent = merged["silhouette_exponent"].get<float>();
   if (merged.contains("lights")) {
     for (const json& l : merged["lights"]) {
       if (!l.is_string()) fail(where("lights"), "key 'lights': entries must be strings such as \"headlight\"");
@@ -193,23 +158,6 @@ Scene load_scene(const SceneInput& in) {
     if (o.lights.size() > 8) fail(where("lights"), "key 'lights': at most 8 lights");
     for (const std::string& l : o.lights) parse_light(l, where("lights"));
   }
-  if (merged.contains("estimator")) o.estimator = merged["estimator"].get<std::string>();
-  if (merged.contains("max_depth")) o.max_depth = merged["max_depth"].get<int>();
-  if (merged.contains("time_limit")) o.time_limit = merged["time_limit"].get<double>();
-  if (merged.contains("target_error")) o.target_error = merged["target_error"].get<float>();
-  if (merged.contains("exposure")) o.exposure = merged["exposure"].get<float>();
-  if (merged.contains("phase")) o.phase = merged["phase"].get<std::string>();
-  if (merged.contains("g1")) o.g1 = merged["g1"].get<float>();
-  if (merged.contains("g2")) o.g2 = merged["g2"].get<float>();
-  if (merged.contains("hg_weight")) o.hg_weight = merged["hg_weight"].get<float>();
-  if (merged.contains("emission_scale")) o.emission_scale = merged["emission_scale"].get<float>();
-  if (merged.contains("light_sampling")) o.light_sampling = merged["light_sampling"].get<std::string>();
-  if (merged.contains("field")) o.field = merged["field"].get<std::string>();
-  if (merged.contains("method")) o.method = merged["method"].get<std::string>();
-  if (merged.contains("gauss_points")) o.gauss_points = merged["gauss_points"].get<int>();
-  if (merged.contains("preint_size")) o.preint_size = merged["preint_size"].get<int>();
-  if (merged.contains("preint_lengths")) o.preint_lengths = merged["preint_lengths"].get<int>();
-  if (merged.contains("iso_opacity")) o.iso_opacity = merged["iso_opacity"].get<float>();
   if (merged.contains("isovalues")) {
     for (const json& v : merged["isovalues"]) {
       if (!v.is_number()) fail(where("isovalues"), "key 'isovalues': entries must be numbers");
@@ -217,8 +165,6 @@ Scene load_scene(const SceneInput& in) {
     }
     if (o.isovalues.size() > 8) fail(where("isovalues"), "key 'isovalues': at most 8 isovalues");
   }
-  if (merged.contains("refraction")) o.refraction = merged["refraction"].get<std::string>();
-  if (merged.contains("refraction_depth")) o.refraction_depth = merged["refraction_depth"].get<int>();
   if (merged.contains("refraction_index")) {
     for (const json& p : merged["refraction_index"]) {
       if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())

@@ -20,6 +20,16 @@ struct ParamSpec {
   std::string doc;
   double lo = -1e300, hi = 1e300;  // inclusive range for numbers
   std::vector<std::string> choices;
+  // The command-line flag (CLI11 spellings, "--iso,--isovalue"; the first
+  // names the origin in errors). A Bool flag "--no-X" sets false, any other
+  // true. Empty: scene files only.
+  std::string flag;
+  // How an Array flag's text becomes the JSON array: repeated flags (one
+  // string each), "a,b,c" numbers, or "v:n,v:n" pairs.
+  enum class ListForm : uint8_t { Repeated, Numbers, Pairs } list = ListForm::Numbers;
+  // Fills the component's options (a pointer to its own options struct) from
+  // the validated value; empty where the component reads the key itself.
+  std::function<void(void* options, const nlohmann::json& value)> assign;
 };
 
 struct ComponentSpec {

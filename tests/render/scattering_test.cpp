@@ -137,6 +137,21 @@ TEST(PathTracer, WhiteFurnace) {
   }
 }
 
+// The expected 8 x 8 block means of HomogeneousCubeClosedForm's image (size
+// x size pixels): L(x) = a p(90 deg) E e^{-sigma x} (1 - e^{-sigma}) averaged
+// over each block's x range.
+std::vector<double> cube_single_scatter(int size, double a, double g, double E, double sigma) {
+  const double p0 = (1 - g * g) / (4 * kPi * std::pow(1 + g * g, 1.5));
+  std::vector<double> expect;
+  for (int by = 0; by < size; by += 8)
+    for (int bx = 0; bx < size; bx += 8) {
+      const double x0 = double(bx) / size, x1 = double(bx + 8) / size;
+      const double avg = (std::exp(-sigma * x0) - std::exp(-sigma * x1)) / (sigma * (x1 - x0));
+      expect.push_back(a * p0 * E * avg * (1 - std::exp(-sigma)));
+    }
+  return expect;
+}
+
 // Single scattering of a homogeneous unit cube seen from +z, lit by a
 // directional light travelling +x: a camera ray at x crosses depth 1, the
 // light reaches every point of it through x of medium, and the scattering
@@ -152,15 +167,8 @@ TEST(SingleScatter, HomogeneousCubeClosedForm) {
     o.g = g;
     o.max_depth = 1;
     const Rendered r = render_grid(uniform_box(), constant_tf(a, sigma), top_camera(), o);
-    const double p0 = (1 - g * g) / (4 * kPi * std::pow(1 + g * g, 1.5));
     const Blocks b = blocks(r, 8, 1);
-    std::vector<double> expect;
-    for (int by = 0; by < size; by += 8)
-      for (int bx = 0; bx < size; bx += 8) {
-        const double x0 = double(bx) / size, x1 = double(bx + 8) / size;
-        const double avg = (std::exp(-sigma * x0) - std::exp(-sigma * x1)) / (sigma * (x1 - x0));
-        expect.push_back(a * p0 * E * avg * (1 - std::exp(-sigma)));
-      }
+    const std::vector<double> expect = cube_single_scatter(size, a, g, E, sigma);
     EXPECT_LT(chi2_exact(b, expect), chi2_bound(b.mean.size())) << est;
     // Magnitude, not only shape: the brightest block within 4 of its
     // standard errors, which are themselves below 3% of it (so the bound bites).
@@ -220,16 +228,9 @@ TEST(Scattering, PerChannelExtinctionClosedForms) {
     o.g = g;
     o.max_depth = 1;
     const Rendered r = render_grid(uniform_box(), chromatic(a), top_camera(), o);
-    const double p0 = (1 - g * g) / (4 * kPi * std::pow(1 + g * g, 1.5));
     for (int c = 0; c < 3; ++c) {
       const Blocks b = blocks(r, 8, c);
-      std::vector<double> expect;
-      for (int by = 0; by < size; by += 8)
-        for (int bx = 0; bx < size; bx += 8) {
-          const double x0 = double(bx) / size, x1 = double(bx + 8) / size, s = sig[c];
-          const double avg = (std::exp(-s * x0) - std::exp(-s * x1)) / (s * (x1 - x0));
-          expect.push_back(a * p0 * E * avg * (1 - std::exp(-s)));
-        }
+      const std::vector<double> expect = cube_single_scatter(size, a, g, E, sig[c]);
       EXPECT_LT(chi2_exact(b, expect), chi2_bound(b.mean.size())) << est << " channel " << c;
       EXPECT_LT(std::sqrt(b.var[0]), 0.03 * expect[0]) << est << " channel " << c;
     }

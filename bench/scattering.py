@@ -9,7 +9,8 @@ Needs `optivol_bench_scene out/bench` (the blob scene) and
 scripts/fetch-data.sh (ch2better, disk_out_ref). Each configuration renders
 --repeat frames and reports the median, as paths (camera samples) per second
 for the estimators, and as seconds per frame with and without --shadows
-(the ratio is in the same run, back to back).
+(the ratio is in the same run, back to back), and with --shadow-volume on grids
+(the light volume is built in the first frame, reported beside the median).
 """
 import argparse
 import json
@@ -54,17 +55,20 @@ def main():
         print("| %s | %s |" % (name, " | ".join(cells)))
     sys.stdout.flush()
     print()
-    print("| scene | model | unshadowed | `--shadows` | cost |")
-    print("|---|---|---|---|---|")
+    print("| scene | model | unshadowed | `--shadows` (march) | cost | `--shadows --shadow-volume` (first frame) | cost |")
+    print("|---|---|---|---|---|---|---|")
     for name, scene in SCENES.items():
+        mesh = "disk_out_ref" in name
         for model in ("blinn-phong", "hg"):
             t = []
-            for shadows in ([], ["--shadows"]):
+            for shadows in ([], ["--shadows"]) + (() if mesh else (["--shadows", "--shadow-volume"],)):
                 args = scene + ["--size", "256x256", "--shading", model] + LIGHT + shadows
-                if "disk_out_ref" in name:
+                if mesh:
                     args += ["--scheme", "gauss"]
-                t.append(run(exe, args, a.repeat)["seconds"])
-            print("| %s | %s | %.3f s | %.3f s | %.1f× |" % (name, model, t[0], t[1], t[1] / t[0]))
+                st = run(exe, args, a.repeat)
+                t.append((st["seconds"], st["first_seconds"]))
+            vol = "%.3f s (%.3f s) | %.1f×" % (t[2][0], t[2][1], t[2][0] / t[0][0]) if len(t) > 2 else "grids only | "
+            print("| %s | %s | %.3f s | %.3f s | %.1f× | %s |" % (name, model, t[0][0], t[1][0], t[1][0] / t[0][0], vol))
             sys.stdout.flush()
 
 

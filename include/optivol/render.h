@@ -46,6 +46,7 @@ struct RenderOptions {
   float kd = 0.8f, ks = 0.2f, shininess = 32.0f;
   float glow = 0.15f;              // fraction of the unlit source term kept (c_g)
   bool shadows = false;            // lights attenuated by the medium's transmittance (survey §4.2)
+  bool shadow_volume = false;      // grids: directional lights' shadows from a light volume, not a march per sample
   std::string microfacet = "ggx";  // cook-torrance: ggx | beckmann
   float roughness = 0.3f, f0 = 0.04f;
   float g = 0.0f;  // hg, schlick: anisotropy (mean cosine)

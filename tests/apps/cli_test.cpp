@@ -395,11 +395,19 @@ TEST(Cli, ShadowsRefusals) {
            {"--shadows --shading vicinity", "occlusion model of its own"},
            {"--shadows --shading lambert --silhouette 1", "presence_opacity or silhouettes"},
            {"--shadows --shading lambert --iso 100", "not with exact isosurfaces"},
-           {"--shadows --estimator single", "always attenuate"}}) {
+           {"--shadows --estimator single", "always attenuate"},
+           {"--shading hg --shadow-volume", "give shadows"}}) {
     std::remove(out.c_str());
     const Result r = run(base + flags + " -o " + out);
     EXPECT_EQ(r.code, 1) << flags << ": " << r.out;
     EXPECT_NE(r.out.find(msg), std::string::npos) << flags << ": " << r.out;
     EXPECT_FALSE(std::ifstream(out).good()) << flags;
   }
+  // Light volumes are for grids; meshes march.
+  std::remove(out.c_str());
+  const Result m = run("render " + std::string(OPTIVOL_SOURCE_DIR) +
+                       "/scenes/disk_out_ref.json --size 8x8 --quiet --shading hg --shadows --shadow-volume -o " + out);
+  EXPECT_EQ(m.code, 1) << m.out;
+  EXPECT_NE(m.out.find("applies to grids"), std::string::npos) << m.out;
+  EXPECT_FALSE(std::ifstream(out).good());
 }

@@ -411,6 +411,46 @@ TEST(SingleScatter, LocalShadowsAreFourPiTimesSingle) {
   }
 }
 
+// --shadow-volume against the march it replaces (the light volume's
+// trapezoid steps and bilinear reads of T are second order in the spacing for
+// a smooth field): on the blobs at 48^3 (h = 1/47) with tau up to 15 (tau h <=
+// 0.32 per voxel), under an oblique light, the shaded images agree to 1 % in
+// their mean and 2 % RMS over pixels, while the shadows themselves darken the
+// image by over 15 % (so the comparison is not between two unshadowed images).
+TEST(SingleScatter, ShadowVolumeMatchesTheMarch) {
+  const auto v = test::unit_volume(48, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const TransferFunction tf({{0, 0.9f, 0.7f, 0.5f, 0}, {1, 0.9f, 0.7f, 0.5f, 15}}, false);
+  RenderOptions o;
+  o.width = o.height = 64;
+  o.threads = 2;
+  o.lights = {"directional:1,-0.4,-0.5:2", "directional:-0.3,1,-1:1"};
+  o.shading = "hg";
+  o.g = 0.4f;
+  o.glow = 0;
+  o.jitter = false;
+  o.step = 0.005f;
+  Image img[3];
+  GridRenderer r(v);
+  o.shadows = true;
+  r.render_into(img[0], tf, top_camera(), o);
+  o.shadow_volume = true;
+  r.render_into(img[1], tf, top_camera(), o);
+  o.shadows = o.shadow_volume = false;
+  r.render_into(img[2], tf, top_camera(), o);
+  double m[3] = {0, 0, 0}, d2 = 0;
+  const double n = 64.0 * 64.0 * 3;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x)
+      for (int c = 0; c < 3; ++c) {
+        for (int i = 0; i < 3; ++i) m[i] += img[i].pixel(x, y)[c] / n;
+        const double d = img[0].pixel(x, y)[c] - img[1].pixel(x, y)[c];
+        d2 += d * d / n;
+      }
+  EXPECT_NEAR(m[1], m[0], 0.01 * m[0]);
+  EXPECT_LT(std::sqrt(d2), 0.02 * m[0]);
+  EXPECT_GT(m[2], 1.15 * m[0]);
+}
+
 // The grid and the mesh medium of the same homogeneous box give the same
 // image (multiple scattering, a directional light and a sky).
 TEST(PathTracer, GridAndMeshMediaAgree) {

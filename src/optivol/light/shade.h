@@ -303,7 +303,7 @@ struct SurfaceTerms {
     const Vec3 x = probe.position();
     if (shading.shadows) {
       // survey §4.2: each light's term times the medium's transmittance to it.
-      const auto vis = [&](const Light& li, Vec3 px, Vec3 l) { return probe.transmittance(px, l, li.distance(px)); };
+      const auto vis = [&](const Light& li, Vec3 px, Vec3 l) { return probe.transmittance(li, px, l); };
       shade(o, g, gl, p, x, view, probe, vis);
     } else {
       shade(o, g, gl, p, x, view, probe, NoShadow{});
@@ -349,6 +349,12 @@ struct ShadedClassifier {
   // majorants skip empty space), marched at shadow_dt (world) toward each light.
   GridMedium<float, Base::interpolation> shadow;
   float shadow_dt = 0;
+  // --shadow-volume: directional lights' transmittance at the grid points
+  // (light/light_volume.h), matched to a light by its travel direction; the
+  // others march.
+  int32_t nvolumes = 0;
+  Vec3 volume_dir[kMaxLights];
+  const float* volume[kMaxLights] = {};
   // ShadingModel::Vicinity: the unoccluded fraction at the grid points.
   GridView<float> vicinity;
   // Presence contour: half the marching step (world units), and that half
@@ -383,9 +389,16 @@ struct ShadedClassifier {
       return c.terms.presence.contour(c.value(u - c.half_step), c.value(u + c.half_step));
     }
     OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return c.vicinity.trilinear(u); }
-    // The medium's transmittance from world point p over dist along unit l.
-    OPTIVOL_HD OPTIVOL_INLINE Rgb transmittance(Vec3 p, Vec3 l, float dist) const {
-      return to_rgb(march_transmittance(c.shadow, Ray{p, l}, dist, {}, c.shadow_dt));
+    // The medium's transmittance from world point p toward light li (unit l).
+    OPTIVOL_HD OPTIVOL_INLINE Rgb transmittance(const Light& li, Vec3 p, Vec3 l) const {
+      if (li.kind == LightKind::Directional)
+        for (int32_t i = 0; i < c.nvolumes; ++i)
+          if (c.volume_dir[i].x == li.v.x && c.volume_dir[i].y == li.v.y && c.volume_dir[i].z == li.v.z) {
+            GridView<float> t = c.grad.grid;
+            t.data = c.volume[i];
+            return Rgb(t.trilinear(c.inside(u)));
+          }
+      return to_rgb(march_transmittance(c.shadow, Ray{p, l}, li.distance(p), {}, c.shadow_dt));
     }
     OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 g, float gl, float d, float& fa, float& fb) const {
       const Vec3 step = g * (d / gl) * c.grad.grid.inv_spacing;  // voxel units

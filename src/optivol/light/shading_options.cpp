@@ -154,6 +154,7 @@ ShadingSetup decode_shading(const RenderOptions& o) {
       fail("shadows", "shadows attenuate the volume's local shading: not with exact isosurfaces or refraction");
     s.shadows = true;
   }
+  if (o.shadow_volume && !o.shadows) fail("shadow_volume", "is a way of computing shadows: give shadows (--shadows)");
   return s;
 }
 

@@ -9,6 +9,7 @@
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
+#include "optivol/light/light_volume.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/render/grid_instances.h"
 #include "optivol/render/grid_tiles.h"
@@ -525,6 +526,22 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
             s.shadow.mz = mc_i.mz();
             s.shadow.optics.tf = tfv;
             s.shadow_dt = f.ea.march.dt;
+            if (options.shadow_volume) {
+              if (m_light_volumes.size() + size_t(f.shading.lights.n) > 16) m_light_volumes.clear();
+              for (int32_t i = 0; i < f.shading.lights.n; ++i) {
+                const Light& li = f.shading.lights.light[i];
+                if (li.kind != LightKind::Directional) continue;
+                const LightVolumeEntry* e = nullptr;
+                for (const LightVolumeEntry& c : m_light_volumes)
+                  if (c.points == tf.points() && c.dir.x == li.v.x && c.dir.y == li.v.y && c.dir.z == li.v.z) e = &c;
+                if (!e) {
+                  m_light_volumes.push_back({tf.points(), li.v, light_volume(g, tfv, -li.v, f.threads)});
+                  e = &m_light_volumes.back();
+                }
+                s.volume_dir[s.nvolumes] = li.v;
+                s.volume[s.nvolumes++] = e->T.data();
+              }
+            }
           }
           if (options.lighting_tf) {
             s.terms.use_ltf = true;

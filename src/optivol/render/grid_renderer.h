@@ -73,6 +73,14 @@ class GridRenderer {
   mutable Interpolation m_maj_interp = Interpolation::Trilinear;
   mutable std::vector<float> m_majorant;
   const std::vector<float>& majorants(const TransferFunction& tf, Interpolation interp, int threads) const;
+  // --shadow-volume: light volumes (light/light_volume.h) per TF and light
+  // direction, cached (caller holds m_maj_mutex; pointers stay valid for the frame).
+  struct LightVolumeEntry {
+    std::vector<TfPoint> points;
+    Vec3 dir;
+    std::vector<float> T;
+  };
+  mutable std::vector<LightVolumeEntry> m_light_volumes;
   std::shared_ptr<const Volume> m_volume;
   Macrocells m_ranges;  // scalar ranges per macrocell (TF-independent)
   // The same for the cubic filters (B-spline, Catmull–Rom: a halo and a

@@ -362,6 +362,7 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   MeshFrame f;
   check_common_options(o);
   f.shading = decode_shading(o);
+  if (o.shadow_volume) fail("shadow_volume", "applies to grids: meshes march their shadow rays through the cells");
   f.shaded = f.shading.model != ShadingModel::None;
   f.silhouette = f.shading.silhouette > 0;
   f.vertex_gradient =

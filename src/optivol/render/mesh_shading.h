@@ -156,9 +156,9 @@ struct MeshShading {
       return s.terms.presence.contour(f - h, f + h);
     }
     OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return vis; }
-    // The medium's transmittance from world point p (in tet t) over dist along unit l.
-    OPTIVOL_HD OPTIVOL_INLINE Rgb transmittance(Vec3 q, Vec3 l, float dist) const {
-      return to_rgb(march_transmittance(s.shadow, Ray{q, l}, dist, {t}, s.shadow_dt));
+    // The medium's transmittance from world point q (in tet t) toward light li (unit l).
+    OPTIVOL_HD OPTIVOL_INLINE Rgb transmittance(const Light& li, Vec3 q, Vec3 l) const {
+      return to_rgb(march_transmittance(s.shadow, Ray{q, l}, li.distance(q), {t}, s.shadow_dt));
     }
     // The walks start where the previous sample's ended (hint[0], hint[1]:
     // the next point is near), at first from the sample's tet.

@@ -134,6 +134,11 @@ std::vector<ComponentSpec> make_components() {
                  "each light attenuated by the medium's transmittance from the sample to it (survey §4.2; a march at "
                  "the step)"},
                "--shadows", &RenderOptions::shadows),
+           opt(P{"shadow_volume", ParamType::Bool, "false",
+                 "with shadows, on grids: each directional light's transmittance at the grid points, propagated "
+                 "slice by slice once per TF and light, then one trilinear lookup per sample (about a voxel of blur "
+                 "at shadow edges) instead of a march per sample"},
+               "--shadow-volume", &RenderOptions::shadow_volume),
            opt(P{"microfacet",
                  ParamType::Choice,
                  "ggx",

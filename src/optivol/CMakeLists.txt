@@ -5,7 +5,7 @@ add_library(optivol_core STATIC
   util/error.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp
   field/volume.cpp field/tet_mesh.cpp field/tetrahedralize.cpp
   optics/transfer_function.cpp optics/transfer_function_2d.cpp optics/tf_auto.cpp
-  render/camera.cpp render/pick.cpp render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp render/grid_tiles_packet_shaded.cpp render/grid_tiles_cubic.cpp render/grid_tiles_trace.cpp render/mesh_renderer.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp
+  render/camera.cpp render/pick.cpp render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp render/grid_tiles_packet_shaded.cpp render/grid_tiles_cubic.cpp render/grid_tiles_trace.cpp render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp
   render/film.cpp render/scattering_render.cpp render/grid_scattering.cpp render/mesh_scattering.cpp
   traverse/bvh.cpp light/lights.cpp optics/brdf_table.cpp light/shading_options.cpp light/environment.cpp light/env_map.cpp light/light_volume.cpp
   backend/cpu/parallel.cpp
@@ -14,7 +14,7 @@ add_library(optivol_core STATIC
   io/image_io.cpp)
 # The mesh walk's edge products must round identically wherever they are
 # computed (traverse/tet_walk.h): no fused multiply-adds chosen per call site.
-set_source_files_properties(render/mesh_renderer.cpp render/projected_tetrahedra.cpp render/mesh_scattering.cpp PROPERTIES COMPILE_OPTIONS
+set_source_files_properties(render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp render/mesh_scattering.cpp PROPERTIES COMPILE_OPTIONS
   -ffp-contract=off)
 target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json

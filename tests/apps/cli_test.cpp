@@ -139,6 +139,15 @@ TEST(Cli, InfoHelpAndFormats) {
   r = run("help render");
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("ert_threshold"), std::string::npos);
+  // Keys grouped by the part of the renderer that reads them, in a fixed
+  // order, each key under its group.
+  const size_t scene = r.out.find("[scene:"), est = r.out.find("[estimator"), lit = r.out.find("[local illumination");
+  ASSERT_NE(scene, std::string::npos) << r.out;
+  EXPECT_LT(scene, est);
+  EXPECT_LT(est, lit);
+  EXPECT_GT(r.out.find("  shadows ("), lit);
+  EXPECT_GT(r.out.find("  max_depth ("), est);
+  EXPECT_LT(r.out.find("  max_depth ("), lit);
   r = run("help nosuch");
   EXPECT_NE(r.code, 0);
   r = run("formats");

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
@@ -407,8 +408,68 @@ std::vector<ComponentSpec> make_components() {
 }
 }  // namespace
 
+// The render keys by the part of the renderer that reads them, in this order;
+// within a group, in declaration order.
+void group_render_keys(ComponentSpec& render) {
+  static const std::vector<std::pair<const char*, std::vector<const char*>>> groups = {
+      {"scene: data, TF, camera, image",
+       {"volume", "field", "tf", "tf2d", "tf_unit_distance", "camera", "size", "background", "output"}},
+      {"estimator and film (survey §4)",
+       {"estimator", "samples", "seed", "max_depth", "time_limit", "target_error", "exposure", "phase", "g1", "g2",
+        "hg_weight", "emission_scale", "light_sampling"}},
+      {"integration: schemes, sampling, traversal (survey §2)",
+       {"scheme", "step", "gauss_points", "preint_size", "preint_lengths", "method", "classify", "interpolation",
+        "order", "ert_threshold", "empty_space_skipping", "jitter", "simd", "threads"}},
+      {"local illumination (survey §3)",
+       {"shading",
+        "lights",
+        "gradient",
+        "gradient_storage",
+        "kd",
+        "ks",
+        "shininess",
+        "glow",
+        "shadows",
+        "shadow_volume",
+        "microfacet",
+        "roughness",
+        "f0",
+        "g",
+        "brdf",
+        "btdf",
+        "brdf_samples",
+        "layer_tau",
+        "kt",
+        "environment",
+        "environment_intensity",
+        "lighting_tf",
+        "vicinity_radius",
+        "silhouette",
+        "silhouette_exponent"}},
+      {"surfaces: presence and isosurfaces (survey §2.5, §3.1)",
+       {"presence", "presence_value", "presence_width", "presence_gradient", "presence_opacity", "isovalues",
+        "iso_opacity"}},
+      {"refraction (survey §3.4)", {"refraction", "refraction_index", "refraction_indices", "refraction_depth"}},
+  };
+  std::vector<ParamSpec> out;
+  for (const auto& [group, names] : groups)
+    for (const char* n : names)
+      for (ParamSpec& p : render.params)
+        if (p.name == n) {
+          p.group = group;
+          out.push_back(std::move(p));
+        }
+  if (out.size() != render.params.size()) throw std::logic_error("a render key is in no help group");
+  render.params = std::move(out);
+}
+
 const std::vector<ComponentSpec>& components() {
-  static const std::vector<ComponentSpec> c = make_components();
+  static const std::vector<ComponentSpec> c = [] {
+    std::vector<ComponentSpec> all = make_components();
+    for (ComponentSpec& cs : all)
+      if (cs.name == "render") group_render_keys(cs);
+    return all;
+  }();
   return c;
 }
 

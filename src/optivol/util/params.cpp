@@ -97,7 +97,12 @@ void validate_params(const nlohmann::json& obj, const ComponentSpec& spec,
 std::string format_help(const ComponentSpec& c) {
   std::ostringstream s;
   s << c.name << ": " << c.summary << "\n";
+  std::string group;
   for (const auto& p : c.params) {
+    if (p.group != group) {
+      group = p.group;
+      s << "\n [" << group << "]\n";
+    }
     s << "  " << p.name << " (" << type_name(p.type) << ", default " << p.default_value << ")\n      " << p.doc;
     if (!p.choices.empty()) {
       s << " [";

@@ -30,6 +30,8 @@ struct ParamSpec {
   // Fills the component's options (a pointer to its own options struct) from
   // the validated value; empty where the component reads the key itself.
   std::function<void(void* options, const nlohmann::json& value)> assign;
+  // The part of the component the key belongs to (help lists keys by group).
+  std::string group;
 };
 
 struct ComponentSpec {

@@ -302,15 +302,23 @@ struct SurfaceTerms {
     }
     const Vec3 x = probe.position();
     if (shading.shadows) {
-      // survey §4.2: each light's term times the medium's transmittance to it.
-      const auto vis = [&](const Light& li, Vec3 px, Vec3 l) { return probe.transmittance(li, px, l); };
-      shade(o, g, gl, p, x, view, probe, vis);
-    } else {
-      shade(o, g, gl, p, x, view, probe, NoShadow{});
+      shade_shadowed(o, g, gl, p, x, view, probe);
+      return;
     }
+    shade(o, g, gl, p, x, view, probe, NoShadow{});
   }
 
  private:
+  // survey §4.2: each light's term times the medium's transmittance to it.
+  // Out of line, so that the unshadowed loop keeps the code it had without
+  // shadows (inlining both copies cost that loop 5 %).
+  template <class Probe>
+  OPTIVOL_HD OPTIVOL_NOINLINE void shade_shadowed(Optical& o, Vec3 g, float gl, float p, Vec3 x, Vec3 view,
+                                                  const Probe& probe) const {
+    const auto vis = [&](const Light& li, Vec3 px, Vec3 l) { return probe.transmittance(li, px, l); };
+    shade(o, g, gl, p, x, view, probe, vis);
+  }
+
   template <class Probe, class Vis>
   OPTIVOL_HD OPTIVOL_INLINE void shade(Optical& o, Vec3 g, float gl, float p, Vec3 x, Vec3 view, const Probe& probe,
                                        const Vis& vis) const {
@@ -335,6 +343,21 @@ struct SurfaceTerms {
   }
 };
 
+// --shadows on grids: the grid medium of the shaded samples and TF (its
+// macrocell majorants skip empty space), marched at dt (world) toward each
+// light; and, with --shadow-volume, directional lights' transmittance at the
+// grid points (light/light_volume.h), matched to a light by its travel
+// direction (the others march). Held by the renderer for the frame; the
+// classifier keeps a pointer, so the per-ray copy in bind() stays small.
+template <Interpolation I>
+struct GridShadows {
+  GridMedium<float, I> medium;
+  float dt = 0;
+  int32_t nvolumes = 0;
+  Vec3 volume_dir[kMaxLights];
+  const float* volume[kMaxLights] = {};
+};
+
 // A classifier (optics/classify.h) for everything that needs the gradient:
 // the base classifier's sample followed by SurfaceTerms, probing the grid.
 // Bound to a ray's eye direction per ray (trace_grid_ray calls bind).
@@ -343,18 +366,9 @@ struct ShadedClassifier {
   Base base;
   GradientSource grad;
   SurfaceTerms terms;
-  Vec3 origin, spacing;  // voxel -> world
-  Vec3 view{0, 0, 1};    // unit, toward the eye
-  // --shadows: the grid medium of the same samples and TF (its macrocell
-  // majorants skip empty space), marched at shadow_dt (world) toward each light.
-  GridMedium<float, Base::interpolation> shadow;
-  float shadow_dt = 0;
-  // --shadow-volume: directional lights' transmittance at the grid points
-  // (light/light_volume.h), matched to a light by its travel direction; the
-  // others march.
-  int32_t nvolumes = 0;
-  Vec3 volume_dir[kMaxLights];
-  const float* volume[kMaxLights] = {};
+  Vec3 origin, spacing;                                       // voxel -> world
+  Vec3 view{0, 0, 1};                                         // unit, toward the eye
+  const GridShadows<Base::interpolation>* shadows = nullptr;  // --shadows
   // ShadingModel::Vicinity: the unoccluded fraction at the grid points.
   GridView<float> vicinity;
   // Presence contour: half the marching step (world units), and that half
@@ -391,14 +405,15 @@ struct ShadedClassifier {
     OPTIVOL_HD OPTIVOL_INLINE float vicinity() const { return c.vicinity.trilinear(u); }
     // The medium's transmittance from world point p toward light li (unit l).
     OPTIVOL_HD OPTIVOL_INLINE Rgb transmittance(const Light& li, Vec3 p, Vec3 l) const {
+      const auto& sh = *c.shadows;
       if (li.kind == LightKind::Directional)
-        for (int32_t i = 0; i < c.nvolumes; ++i)
-          if (c.volume_dir[i].x == li.v.x && c.volume_dir[i].y == li.v.y && c.volume_dir[i].z == li.v.z) {
+        for (int32_t i = 0; i < sh.nvolumes; ++i)
+          if (sh.volume_dir[i].x == li.v.x && sh.volume_dir[i].y == li.v.y && sh.volume_dir[i].z == li.v.z) {
             GridView<float> t = c.grad.grid;
-            t.data = c.volume[i];
+            t.data = sh.volume[i];
             return Rgb(t.trilinear(c.inside(u)));
           }
-      return to_rgb(march_transmittance(c.shadow, Ray{p, l}, li.distance(p), {}, c.shadow_dt));
+      return to_rgb(march_transmittance(sh.medium, Ray{p, l}, li.distance(p), {}, sh.dt));
     }
     OPTIVOL_HD OPTIVOL_INLINE void across(Vec3 g, float gl, float d, float& fa, float& fb) const {
       const Vec3 step = g * (d / gl) * c.grad.grid.inv_spacing;  // voxel units

@@ -516,16 +516,18 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           if (f.tf2d) s.terms.tf2d = options.tf2d->view();
           if (f.shading.model == ShadingModel::Vicinity) s.vicinity = vicinity(options.vicinity_radius);
           s.half_dt = 0.5f * f.ea.march.dt;
+          GridShadows<I> sh;
           if (f.shading.shadows) {
             const Macrocells& mc_i = ranges(f.interpolation);
-            s.shadow.grid = g;
-            s.shadow.world_to_index = to_index;
-            s.shadow.majorant = maj;
-            s.shadow.mx = mc_i.mx();
-            s.shadow.my = mc_i.my();
-            s.shadow.mz = mc_i.mz();
-            s.shadow.optics.tf = tfv;
-            s.shadow_dt = f.ea.march.dt;
+            sh.medium.grid = g;
+            sh.medium.world_to_index = to_index;
+            sh.medium.majorant = maj;
+            sh.medium.mx = mc_i.mx();
+            sh.medium.my = mc_i.my();
+            sh.medium.mz = mc_i.mz();
+            sh.medium.optics.tf = tfv;
+            sh.dt = f.ea.march.dt;
+            s.shadows = &sh;
             if (options.shadow_volume) {
               if (m_light_volumes.size() + size_t(f.shading.lights.n) > 16) m_light_volumes.clear();
               for (int32_t i = 0; i < f.shading.lights.n; ++i) {
@@ -538,8 +540,8 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                   m_light_volumes.push_back({tf.points(), li.v, light_volume(g, tfv, -li.v, f.threads)});
                   e = &m_light_volumes.back();
                 }
-                s.volume_dir[s.nvolumes] = li.v;
-                s.volume[s.nvolumes++] = e->T.data();
+                sh.volume_dir[sh.nvolumes] = li.v;
+                sh.volume[sh.nvolumes++] = e->T.data();
               }
             }
           }

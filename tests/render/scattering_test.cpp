@@ -137,20 +137,34 @@ TEST(PathTracer, WhiteFurnace) {
   }
 }
 
-// The expected 8 x 8 block means of HomogeneousCubeClosedForm's image (size
-// x size pixels): L(x) = a p(90 deg) E e^{-sigma x} (1 - e^{-sigma}) averaged
-// over each block's x range.
-std::vector<double> cube_single_scatter(int size, double a, double g, double E, double sigma) {
-  const double p0 = (1 - g * g) / (4 * kPi * std::pow(1 + g * g, 1.5));
-  std::vector<double> expect;
-  for (int by = 0; by < size; by += 8)
-    for (int bx = 0; bx < size; bx += 8) {
-      const double x0 = double(bx) / size, x1 = double(bx + 8) / size;
-      const double avg = (std::exp(-sigma * x0) - std::exp(-sigma * x1)) / (sigma * (x1 - x0));
-      expect.push_back(a * p0 * E * avg * (1 - std::exp(-sigma)));
-    }
-  return expect;
-}
+// HomogeneousCubeClosedForm's set-up: the unit cube seen from +z, 32 x 32
+// pixels, lit by a directional light of irradiance E travelling +x, HG g, one
+// scattering; and its expected 8 x 8 block means
+// L(x) = a p(90 deg) E e^{-sigma x} (1 - e^{-sigma}), averaged over each
+// block's x range.
+struct CubeSingleScatter {
+  static constexpr int size = 32;
+  static constexpr double E = 2.0, g = 0.4;
+  static RenderOptions options(const char* est, int spp) {
+    RenderOptions o = scatter_options(est, size, spp);
+    o.lights = {"directional:1,0,0:" + std::to_string(E)};
+    o.phase = "hg";
+    o.g = float(g);
+    o.max_depth = 1;
+    return o;
+  }
+  static std::vector<double> expect(double a, double sigma) {
+    const double p0 = (1 - g * g) / (4 * kPi * std::pow(1 + g * g, 1.5));
+    std::vector<double> e;
+    for (int by = 0; by < size; by += 8)
+      for (int bx = 0; bx < size; bx += 8) {
+        const double x0 = double(bx) / size, x1 = double(bx + 8) / size;
+        const double avg = (std::exp(-sigma * x0) - std::exp(-sigma * x1)) / (sigma * (x1 - x0));
+        e.push_back(a * p0 * E * avg * (1 - std::exp(-sigma)));
+      }
+    return e;
+  }
+};
 
 // Single scattering of a homogeneous unit cube seen from +z, lit by a
 // directional light travelling +x: a camera ray at x crosses depth 1, the
@@ -158,17 +172,12 @@ std::vector<double> cube_single_scatter(int size, double a, double g, double E, 
 // angle is 90 degrees, so L(x) = a p(0) E e^{-sigma x} (1 - e^{-sigma}). A
 // pixel averages this over its x range. Tested per block of columns by chi^2.
 TEST(SingleScatter, HomogeneousCubeClosedForm) {
-  const float a = 0.8f, sigma = 1.5f, E = 2.0f, g = 0.4f;
-  const int size = 32;
+  const float a = 0.8f, sigma = 1.5f;
   for (const char* est : {"single", "path"}) {
-    RenderOptions o = scatter_options(est, size, 32);
-    o.lights = {"directional:1,0,0:2"};
-    o.phase = "hg";
-    o.g = g;
-    o.max_depth = 1;
-    const Rendered r = render_grid(uniform_box(), constant_tf(a, sigma), top_camera(), o);
+    const Rendered r =
+        render_grid(uniform_box(), constant_tf(a, sigma), top_camera(), CubeSingleScatter::options(est, 32));
     const Blocks b = blocks(r, 8, 1);
-    const std::vector<double> expect = cube_single_scatter(size, a, g, E, sigma);
+    const std::vector<double> expect = CubeSingleScatter::expect(a, sigma);
     EXPECT_LT(chi2_exact(b, expect), chi2_bound(b.mean.size())) << est;
     // Magnitude, not only shape: the brightest block within 4 of its
     // standard errors, which are themselves below 3% of it (so the bound bites).
@@ -219,18 +228,12 @@ TEST(Scattering, PerChannelExtinctionClosedForms) {
       EXPECT_NEAR(b.mean[0], 1 - std::exp(-sig[c]), 4 * std::sqrt(b.var[0]) + 1e-5) << est << " channel " << c;
     }
   }
-  const float a = 0.8f, E = 2.0f, g = 0.4f;
-  const int size = 32;
+  const float a = 0.8f;
   for (const char* est : {"single", "path"}) {
-    RenderOptions o = scatter_options(est, size, 48);
-    o.lights = {"directional:1,0,0:2"};
-    o.phase = "hg";
-    o.g = g;
-    o.max_depth = 1;
-    const Rendered r = render_grid(uniform_box(), chromatic(a), top_camera(), o);
+    const Rendered r = render_grid(uniform_box(), chromatic(a), top_camera(), CubeSingleScatter::options(est, 48));
     for (int c = 0; c < 3; ++c) {
       const Blocks b = blocks(r, 8, c);
-      const std::vector<double> expect = cube_single_scatter(size, a, g, E, sig[c]);
+      const std::vector<double> expect = CubeSingleScatter::expect(a, sig[c]);
       EXPECT_LT(chi2_exact(b, expect), chi2_bound(b.mean.size())) << est << " channel " << c;
       EXPECT_LT(std::sqrt(b.var[0]), 0.03 * expect[0]) << est << " channel " << c;
     }

@@ -311,7 +311,7 @@ struct SurfaceTerms {
  private:
   // survey §4.2: each light's term times the medium's transmittance to it.
   // Out of line, so that the unshadowed loop keeps the code it had without
-  // shadows (inlining both copies cost that loop 5 %).
+  // shadows (inlining both copies measured about 2 % slower on ch2, hg).
   template <class Probe>
   OPTIVOL_HD OPTIVOL_NOINLINE void shade_shadowed(Optical& o, Vec3 g, float gl, float p, Vec3 x, Vec3 view,
                                                   const Probe& probe) const {
@@ -408,7 +408,7 @@ struct ShadedClassifier {
       const auto& sh = *c.shadows;
       if (li.kind == LightKind::Directional)
         for (int32_t i = 0; i < sh.nvolumes; ++i)
-          if (sh.volume_dir[i].x == li.v.x && sh.volume_dir[i].y == li.v.y && sh.volume_dir[i].z == li.v.z) {
+          if (sh.volume_dir[i] == li.v) {
             GridView<float> t = c.grad.grid;
             t.data = sh.volume[i];
             return Rgb(t.trilinear(c.inside(u)));

@@ -482,18 +482,10 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
         // Kraus' table over the data range, 256 bins.
         presence.contour = make_contour_table(contour, presence.value, m_ranges.lo_min(), m_ranges.hi_max());
       }
-      // --shadows: the grid medium's macrocell majorants, cached per TF (held
-      // under their lock for the frame).
+      // --shadows: the grid medium's per-TF majorants and light volumes are
+      // cached under this lock, held for the frame.
       std::unique_lock<std::mutex> maj_lock(m_maj_mutex, std::defer_lock);
-      const float* maj = nullptr;
-      Affine3 to_index;
-      if (f.shading.shadows) {
-        maj_lock.lock();
-        maj = majorants(tf, f.interpolation, f.threads).data();
-        bool ok = false;
-        to_index = index_to_world().inverse(&ok);
-        if (!ok) fail(v.source(), "the index-to-world placement is singular");
-      }
+      if (f.shading.shadows) maj_lock.lock();
       with_any_interpolation(f.interpolation, [&](auto itag) {
         constexpr Interpolation I = decltype(itag)::value;
         const PostClassifier<float, I> post{g, tfv};
@@ -518,14 +510,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           s.half_dt = 0.5f * f.ea.march.dt;
           GridShadows<I> sh;
           if (f.shading.shadows) {
-            const Macrocells& mc_i = ranges(f.interpolation);
-            sh.medium.grid = g;
-            sh.medium.world_to_index = to_index;
-            sh.medium.majorant = maj;
-            sh.medium.mx = mc_i.mx();
-            sh.medium.my = mc_i.my();
-            sh.medium.mz = mc_i.mz();
-            sh.medium.optics.tf = tfv;
+            sh.medium = grid_medium<float, I>(g, tf, f.threads);
             sh.dt = f.ea.march.dt;
             s.shadows = &sh;
             if (options.shadow_volume) {
@@ -535,7 +520,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                 if (li.kind != LightKind::Directional) continue;
                 const LightVolumeEntry* e = nullptr;
                 for (const LightVolumeEntry& c : m_light_volumes)
-                  if (c.points == tf.points() && c.dir.x == li.v.x && c.dir.y == li.v.y && c.dir.z == li.v.z) e = &c;
+                  if (c.points == tf.points() && c.dir == li.v) e = &c;
                 if (!e) {
                   m_light_volumes.push_back({tf.points(), li.v, light_volume(g, tfv, -li.v, f.threads)});
                   e = &m_light_volumes.back();

@@ -14,6 +14,7 @@
 #include "optivol/field/volume.h"
 #include "optivol/light/shade.h"
 #include "optivol/light/shading_options.h"
+#include "optivol/medium/grid_medium.h"
 #include "optivol/optics/classify.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render.h"
@@ -73,6 +74,24 @@ class GridRenderer {
   mutable Interpolation m_maj_interp = Interpolation::Trilinear;
   mutable std::vector<float> m_majorant;
   const std::vector<float>& majorants(const TransferFunction& tf, Interpolation interp, int threads) const;
+  // index_to_world()'s inverse; an Error naming the volume when it is singular.
+  Affine3 world_to_index() const;
+  // The grid medium (medium/grid_medium.h) over samples g placed by the
+  // volume's affine, with tf's macrocell majorants for I and tf's grey tau as
+  // its optics (callers with emission replace them). Caller holds m_maj_mutex.
+  template <class T, Interpolation I>
+  GridMedium<T, I> grid_medium(GridView<T> g, const TransferFunction& tf, int threads) const {
+    GridMedium<T, I> m;
+    m.grid = g;
+    m.world_to_index = world_to_index();
+    m.majorant = majorants(tf, I, threads).data();
+    const Macrocells& mc = ranges(I);
+    m.mx = mc.mx();
+    m.my = mc.my();
+    m.mz = mc.mz();
+    m.optics.tf = tf.view();
+    return m;
+  }
   // --shadow-volume: light volumes (light/light_volume.h) per TF and light
   // direction, cached (caller holds m_maj_mutex; pointers stay valid for the frame).
   struct LightVolumeEntry {

@@ -22,6 +22,13 @@ Affine3 GridRenderer::index_to_world() const {
   return a;
 }
 
+Affine3 GridRenderer::world_to_index() const {
+  bool ok = false;
+  const Affine3 a = index_to_world().inverse(&ok);
+  if (!ok) fail(m_volume->source(), "the index-to-world placement is singular");
+  return a;
+}
+
 const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, Interpolation interp, int threads) const {
   // Caller holds m_maj_mutex.
   if (m_majorant.empty() || m_maj_points != tf.points() || m_maj_interp != interp) {
@@ -48,24 +55,13 @@ void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, con
       pick<Interpolation>(options.interpolation, "interpolation",
                           {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});
   if (options.classify != "post") fail("classify", "the scattering estimators classify after interpolation (post)");
-  bool ok = false;
-  const Affine3 to_index = index_to_world().inverse(&ok);
-  if (!ok) fail(m_volume->source(), "the index-to-world placement is singular");
   std::lock_guard<std::mutex> lock(m_maj_mutex);
-  const std::vector<float>& maj = majorants(tf, interp, options.threads);
-  const Macrocells& mc = ranges(interp);
   const Volume& v = *m_volume;
   with_dtype(v.dtype(), [&](auto tag) {
     using T = decltype(tag);
     auto run = [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;
-      GridMedium<T, I> m;
-      m.grid = v.view<T>();
-      m.world_to_index = to_index;
-      m.majorant = maj.data();
-      m.mx = mc.mx();
-      m.my = mc.my();
-      m.mz = mc.mz();
+      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, options.threads);
       m.optics = f.optics;
       render_scattering_passes(m, cam, f, out, stats);
     };

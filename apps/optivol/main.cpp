@@ -161,7 +161,8 @@ int main(int argc, char** argv) {
     else
       render->add_option(p.flag, flag_text[p.name], doc);
   }
-  render->add_option("--error-out", error_out, "path, single: write the standard-error image here");
+  render->add_option("--error-out", error_out,
+                     "write the standard-error image of the mean here (the film's, render/film.h)");
   render->add_flag("--stats", stats, "print one JSON line: seconds, samples, samples_per_second");
   render->add_option("--repeat", repeat, "render N frames (for timing); --stats reports the median and the first")
       ->check(CLI::Range(1, 1000));
@@ -276,8 +277,6 @@ int main(int argc, char** argv) {
     optivol::FormatRegistry::instance().image_format_for(s.output);
     s.options.progress = !quiet;
     if (!error_out.empty()) {
-      if (s.options.estimator == "emission")
-        fail("command line (--error-out)", "the standard-error image comes from the path and single estimators");
       optivol::FormatRegistry::instance().image_format_for(error_out);
       s.options.error_image = true;
     }

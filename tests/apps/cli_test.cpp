@@ -366,19 +366,27 @@ TEST(Cli, ScatteringRefusals) {
   std::remove(out.c_str());
   const std::string base =
       "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf + " --size 8x8 --quiet ";
-  for (const std::string& bad :
-       {std::string("--estimator bogus"), std::string("--estimator path --phase nope"),
-        std::string("--estimator single --shading lambert"), std::string("--error-out ") + tmp("e.pfm"),
-        std::string("--max-depth 3"), std::string("--estimator path --g 1.5")}) {
+  for (const std::string& bad : {std::string("--estimator bogus"), std::string("--estimator path --phase nope"),
+                                 std::string("--estimator single --shading lambert"), std::string("--max-depth 3"),
+                                 std::string("--estimator path --g 1.5")}) {
     const Result r = run(base + bad + " -o " + out);
     EXPECT_EQ(r.code, 1) << bad << ": " << r.out;
     EXPECT_NE(r.out.find("error"), std::string::npos) << r.out;
     EXPECT_FALSE(std::ifstream(out).good()) << bad;
   }
-  // Meshes take samples and seeds in the scattering estimators.
-  const Result m = run("render " + std::string(OPTIVOL_SOURCE_DIR) +
-                       "/scenes/disk_out_ref.json --estimator single --samples 2 --size 8x8 --quiet -o " + out);
-  EXPECT_EQ(m.code, 0) << m.out;
+  // Meshes take samples and seeds in every estimator.
+  for (const char* est : {"single", "emission"}) {
+    const Result m = run("render " + std::string(OPTIVOL_SOURCE_DIR) + "/scenes/disk_out_ref.json --estimator " + est +
+                         " --samples 2 --seed 3 --size 8x8 --quiet -o " + out);
+    EXPECT_EQ(m.code, 0) << m.out;
+  }
+  // Emission-absorption writes its standard-error image too.
+  const std::string err = tmp("cli_ea_err.pfm");
+  std::remove(err.c_str());
+  const Result e = run(base + "--samples 3 --stats --error-out " + err + " -o " + out);
+  ASSERT_EQ(e.code, 0) << e.out;
+  EXPECT_NE(e.out.find("\"samples_per_pixel\": 3"), std::string::npos) << e.out;
+  EXPECT_EQ(optivol::read_pfm(err).width, 8);
 }
 
 // --shadows: a shaded render with it is darker than without (light is

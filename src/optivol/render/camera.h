@@ -4,9 +4,11 @@
 // NDC x = 2(i + 1/2)/W - 1, y = 1 - 2(j + 1/2)/H: output row 0 is the top.
 #pragma once
 
+#include <climits>
 #include <string>
 
 #include "optivol/core/ray.h"
+#include "optivol/core/sampler.h"
 
 namespace optivol {
 
@@ -43,6 +45,39 @@ struct PixelRect {
   bool contains(int x, int y) const { return x >= x0 && x < x1 && y >= y0 && y < y1; }
 };
 PixelRect project_box(const CameraView& c, const Bbox& box, int width, int height);
+
+// The cameras of the tile loop (backend/cpu/tiles.h): how a pixel sample's
+// stream is seeded and where its ray goes.
+//
+// CentreCamera: emission-absorption's rays through pixel centres, each
+// sample's stream the jitter stream (its first draw the ray-start jitter of
+// earlier releases: Sampler::jitter_stream), and the pixels outside
+// `active_rect` culled (their rays cannot meet the medium).
+struct CentreCamera {
+  CameraView view;
+  PixelRect active_rect{0, 0, INT_MAX, INT_MAX};
+  OPTIVOL_HD Sampler sampler(uint64_t pixel, uint32_t s, uint64_t seed) const {
+    return Sampler::jitter_stream(pixel, s, seed);
+  }
+  OPTIVOL_HD Ray ray(int x, int y, int w, int h, Sampler&) const { return view.ray(x, y, w, h); }
+  OPTIVOL_HD bool active(int x, int y) const { return active_rect.contains(x, y); }
+};
+
+// BoxCamera: a uniformly jittered point of the pixel (a box filter; two
+// draws), the stream keyed by (pixel, sample, seed). The scattering
+// estimators, and emission-absorption on meshes with several samples per
+// pixel (antialiasing), with `jitter`.
+struct BoxCamera {
+  CameraView view;
+  bool jitter = true;  // false: the pixel centre (no draws)
+  OPTIVOL_HD Sampler sampler(uint64_t pixel, uint32_t s, uint64_t seed) const { return Sampler(pixel, s, seed); }
+  OPTIVOL_HD Ray ray(int x, int y, int w, int h, Sampler& smp) const {
+    if (!jitter) return view.ray(x, y, w, h);
+    const float jx = smp.next(), jy = smp.next();
+    return view.ray_at(float(x) + jx, float(y) + jy, w, h);
+  }
+  OPTIVOL_HD bool active(int, int) const { return true; }
+};
 
 struct Camera {
   Vec3 position{0, 0, 3};

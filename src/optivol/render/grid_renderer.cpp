@@ -13,6 +13,7 @@
 #include "optivol/light/shading_options.h"
 #include "optivol/render/grid_instances.h"
 #include "optivol/render/grid_tiles.h"
+#include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
 
 namespace optivol {
@@ -40,7 +41,7 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
       pick<Classification>(o.classify, "classify", {{"post", Classification::Post}, {"pre", Classification::Pre}});
   f.ea.front_to_back = pick<bool>(o.order, "order", {{"front-to-back", true}, {"back-to-front", false}});
   check_common_options(o);
-  if (o.samples < 1 || o.samples > 65536) fail("samples", "samples per pixel must be in [1, 65536]");
+  f.stop = decode_ea_stop(o);
   const Vec3 sp = v.geometry().spacing;
   const float min_spacing = std::fmin(sp.x, std::fmin(sp.y, sp.z));
   float step = o.step > 0 ? o.step : 0.5f * min_spacing;
@@ -54,11 +55,10 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.ea.background = Rgb(o.background[0], o.background[1], o.background[2]);
   f.width = o.width;
   f.height = o.height;
-  f.samples = o.samples;
+  f.samples = f.stop.stop.max_samples;
   f.seed = o.seed;
   f.jitter = o.jitter;
   f.threads = o.threads;
-  f.progress = o.progress;
   f.simd = o.simd;
   f.shading = decode_shading(o);
   f.gradient = pick<GradientEstimator>(o.gradient.empty() ? "central" : o.gradient, "gradient",
@@ -123,6 +123,11 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   // precomputed volume is half precision, field/gradient.h).
   if (storage == 0 && f.gradient_mode == GradientSource::Mode::Stored && (!f.isovalues.empty() || f.refraction != 0))
     f.gradient_mode = GradientSource::Mode::OnTheFly;
+  // The 2D TF, presence and shading all read the gradient.
+  const bool shaded = f.shading.model != ShadingModel::None;
+  f.surface = shaded || f.tf2d || f.presence.kind != PresenceKind::None || f.shading.silhouette > 0;
+  f.needs_gradient = f.tf2d || f.presence.kind != PresenceKind::None || f.shading.silhouette > 0 ||
+                     (shaded && !f.shading.use_phase && f.shading.model != ShadingModel::Vicinity);
   return f;
 }
 
@@ -326,6 +331,31 @@ Image GridRenderer::render(const TransferFunction& tf, const Camera& camera, con
   return img;
 }
 
+GradientSource GridRenderer::gradient_source(const GridFrame& f, const GridView<float>& g, bool need,
+                                             FrameCounters& c) const {
+  GradientSource grad;
+  grad.grid = g;
+  grad.estimator = f.gradient;
+  grad.mode = f.gradient_mode;
+  if (need && grad.mode == GradientSource::Mode::Stored) {
+    grad.stored = gradients(f.gradient, &c.gradient_seconds);
+    c.gradient_bytes = m_volume->sample_count() * 4 * sizeof(uint16_t);
+  }
+  return grad;
+}
+
+Macrocells GridRenderer::iso_mask(const std::vector<float>& isovalues) const {
+  // Macrocells whose range holds no isovalue are empty (exact isosurfaces,
+  // refraction's interfaces).
+  Macrocells mc = m_ranges;
+  mc.classify([&](float lo, float hi) {
+    for (float iv : isovalues)
+      if (iv >= lo && iv <= hi) return false;
+    return true;
+  });
+  return mc;
+}
+
 void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
@@ -339,6 +369,11 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
          "a rotated grid (direction matrix not the identity) is rendered by the scattering estimators "
          "(path, single) only, so far");
   GridFrame f = decode_options(options, v);
+  // Tabulated BRDFs and the environment, bound into f.shading (refraction's
+  // sky and the isosurfaces' shading read them too).
+  std::shared_ptr<const BrdfTable> tables[2];
+  std::shared_ptr<const Environment> env;
+  m_tables.bind(f.shading, options, tables, env);
   GridJob job;
   job.camera = camera.view();
   job.width = f.width;
@@ -354,255 +389,266 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   job.inv_spacing = geom.inv_spacing;
 
   const auto t0 = std::chrono::steady_clock::now();
-  // Every pixel is written by a tile: the buffer is reused when the size
-  // matches (no new pages to fault in) and never cleared.
-  if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
-  img.samples_per_pixel = f.samples;  // jittered samples per pixel (EXR header)
-  img.std_error = -1;
-  const TransferFunctionView tfv = tf.view();
-  uint64_t samples = 0, gradient_bytes = 0;
-  double gradient_seconds = 0;
-  const int tiles = ((f.width + kTile - 1) / kTile) * ((f.height + kTile - 1) / kTile);
-  Progress progress(size_t(tiles), f.progress);
+  if (stats) *stats = {};
+  FrameCounters c;
+  // One estimator (a classifier or a tracer, under a scheme) over the frame:
+  // the emission-absorption frame of render/passes.h over the grid's tiles.
+  auto draw = [&](auto scheme, const auto& cls) {
+    using Scheme = decltype(scheme);
+    c.samples = render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                                [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
+                                  GridJob j = job;
+                                  j.first_sample = first;
+                                  j.samples = int(count);
+                                  return render_grid_tiles<Scheme>(cls, j, im, progress);
+                                });
+  };
+  if (f.refraction != 0)
+    draw_refraction(f, job, tf, draw, c);
+  else if (!f.isovalues.empty())
+    draw_isosurfaces(f, job, tf, draw, c);
+  else if (f.classify == Classification::Post)
+    draw_post(f, job, tf, options, draw, c);
+  else
+    draw_pre(f, job, tf, draw);
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->samples = c.samples;
+    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
+    stats->gradient_bytes = c.gradient_bytes;
+    stats->gradient_seconds = c.gradient_seconds;
+  }
+}
 
-  const bool shaded = f.shading.model != ShadingModel::None;
-  std::shared_ptr<const BrdfTable> tables[2];
-  std::shared_ptr<const Environment> env;
-  m_tables.bind(f.shading, options, tables, env);
-  // The 2D TF, presence and shading all read the gradient.
-  const bool surface = shaded || f.tf2d || f.presence.kind != PresenceKind::None || f.shading.silhouette > 0;
-  const bool needs_grad = f.tf2d || f.presence.kind != PresenceKind::None || f.shading.silhouette > 0 ||
-                          (shaded && !f.shading.use_phase && f.shading.model != ShadingModel::Vicinity);
-  // The shading normal's source: the estimator's volume, on the fly, or the
-  // B-spline derivative.
-  auto gradient_source = [&](const GridView<float>& g, bool need) {
-    GradientSource grad;
-    grad.grid = g;
-    grad.estimator = f.gradient;
-    grad.mode = f.gradient_mode;
-    if (need && grad.mode == GradientSource::Mode::Stored) {
-      grad.stored = gradients(f.gradient, &gradient_seconds);
-      gradient_bytes = v.sample_count() * 4 * sizeof(uint16_t);
-    }
-    return grad;
-  };
-  // Macrocells whose range holds no isovalue are empty (exact isosurfaces,
-  // refraction's interfaces).
-  auto iso_mask = [&] {
-    Macrocells mc = m_ranges;
-    mc.classify([&](float lo, float hi) {
-      for (float iv : f.isovalues)
-        if (iv >= lo && iv <= hi) return false;
-      return true;
-    });
-    return mc;
-  };
-  if (f.refraction != 0) {
-    // Refraction (render/grid_refraction.h): whole bent paths per ray, every
-    // pixel traced (paths may leave toward the sky from anywhere).
-    const Macrocells mc = iso_mask();
-    job.macrocells = mc.view();
-    job.active =
-        f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
-    const GridView<float> g = float_view();
-    Macrocells mc_tf = m_ranges;
-    mc_tf.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
-    with_scheme(f.scheme, [&](auto scheme) {
-      RefractionTracer<decltype(scheme)> tr;
-      if (f.ea.march.skip_empty) tr.mc_tf = mc_tf.view();
-      tr.mode = f.refraction == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
-      tr.grid = g;
-      tr.tf = tfv;
-      tr.grad = gradient_source(g, true);  // grad n, or the interfaces' normals
-      tr.dt = f.ea.march.dt;
-      tr.ert_threshold = f.ea.ert_threshold;
-      tr.index = {f.index_value.data(), f.index_n.data(), int32_t(f.index_value.size())};
-      tr.iso = f.isovalues.data();
-      tr.niso = int32_t(f.isovalues.size());
-      tr.region_n = f.region_n.data();
-      tr.mc = job.macrocells;
-      tr.depth = f.refraction_depth;
-      if (f.shading.env.on()) {
-        tr.sky = f.shading.env.radiance;
-        tr.sky_intensity = f.shading.env.intensity;
-      }
-      samples = render_grid_tiles<decltype(scheme)>(tr, job, img, &progress);
-    });
-  } else if (!f.isovalues.empty()) {
-    // Exact isosurfaces.
-    const Macrocells mc = iso_mask();
-    job.macrocells = mc.view();
-    job.ea.march.skip_empty = true;  // the tracer walks the mask; active pixels from the occupied box
-    job.active = active_pixels(job, geom);
-    IsoSurfaceTracer tr;
-    tr.grid = float_view();
-    tr.tf = tfv;
-    tr.mc = job.macrocells;
+// Refraction (render/grid_refraction.h): whole bent paths per ray, every
+// pixel traced (paths may leave toward the sky from anywhere).
+template <class Draw>
+void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
+                                   FrameCounters& c) const {
+  const Macrocells mc = iso_mask(f.isovalues);
+  job.macrocells = mc.view();
+  job.active =
+      f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
+  const GridView<float> g = float_view();
+  Macrocells mc_tf = m_ranges;
+  mc_tf.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
+  with_scheme(f.scheme, [&](auto scheme) {
+    RefractionTracer<decltype(scheme)> tr;
+    if (f.ea.march.skip_empty) tr.mc_tf = mc_tf.view();
+    tr.mode = f.refraction == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
+    tr.grid = g;
+    tr.tf = tf.view();
+    tr.grad = gradient_source(f, g, true, c);  // grad n, or the interfaces' normals
+    tr.dt = f.ea.march.dt;
+    tr.ert_threshold = f.ea.ert_threshold;
+    tr.index = {f.index_value.data(), f.index_n.data(), int32_t(f.index_value.size())};
     tr.iso = f.isovalues.data();
     tr.niso = int32_t(f.isovalues.size());
-    tr.opacity = f.iso_opacity;
-    tr.shaded = shaded;
-    tr.shading = f.shading;
-    tr.grad = gradient_source(tr.grid, needs_grad);
-    tr.ert_threshold = f.ea.front_to_back ? f.ea.ert_threshold : 0.0f;
-    samples = render_grid_tiles<Exact>(tr, job, img, &progress);
-  } else if (f.classify == Classification::Post) {
-    Macrocells mc = ranges(f.interpolation);
-    if (f.tf2d)
-      mc.classify([&](float lo, float hi) { return options.tf2d->is_zero(lo, hi); });
-    else
-      mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
-    job.macrocells = mc.view();
-    job.active = active_pixels(job, geom);
-    // Shaded frames (survey §3) and the cubic filters take the scalar kernel
-    // on float32 samples.
-    const bool cubic = halo(f.interpolation) > 0;
-    job.packets = f.simd && m_packets_ok && !surface && !cubic;
-    if (job.packets && f.interpolation == Interpolation::Trilinear) {
-      // The packet kernel reads float32: the volume itself or its float copy.
-      GridView<float> g = v.view<float>();
-      if (m_float_copy) g.data = m_float_copy->data();
-      PostClassifier<float, Interpolation::Trilinear> cls{g, tfv};
-      with_scheme(f.scheme,
-                  [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
-    } else if (surface || cubic) {
-      const GridView<float> g = float_view();
-      const GradientSource grad = gradient_source(g, needs_grad);
-      // Shading on the packet kernel: a model with a lane form, precomputed
-      // gradients (one 64-bit word per grid point, indexed like the samples),
-      // and nothing else that reads the gradient.
-      const bool packet_shading = f.simd && m_packets_ok && shaded && shading_has_lanes(f.shading) && !f.tf2d &&
-                                  f.presence.kind == PresenceKind::None && !options.lighting_tf &&
-                                  f.interpolation == Interpolation::Trilinear &&
-                                  grad.mode == GradientSource::Mode::Stored && grad.stored.data != nullptr;
-      Presence presence = f.presence;
-      if (presence.kind == PresenceKind::Boundary && !(presence.g_ref > 0)) presence.g_ref = max_gradient(f.gradient);
-      std::vector<uint8_t> contour;
-      if (presence.kind == PresenceKind::Contour) {
-        // Kraus' table over the data range, 256 bins.
-        presence.contour = make_contour_table(contour, presence.value, m_ranges.lo_min(), m_ranges.hi_max());
-      }
-      // --shadows: the grid medium's per-TF majorants and light volumes are
-      // cached under this lock, held for the frame.
-      std::unique_lock<std::mutex> maj_lock(m_maj_mutex, std::defer_lock);
-      if (f.shading.shadows) maj_lock.lock();
-      with_any_interpolation(f.interpolation, [&](auto itag) {
-        constexpr Interpolation I = decltype(itag)::value;
-        const PostClassifier<float, I> post{g, tfv};
-        auto run = [&](const auto& cls) {
-          with_scheme(f.scheme,
-                      [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
-        };
-        if constexpr (I == Interpolation::Trilinear) {
-          if (packet_shading) {
-            job.packets = true;
-            run(PacketShadedClassifier{{post, grad, {f.shading}, geom.origin, geom.spacing}});
-            return;
-          }
-        }
-        if (surface) {
-          ShadedClassifier<PostClassifier<float, I>> s{post, grad, {f.shading}, geom.origin, geom.spacing};
-          s.terms.lit = shaded;
-          s.terms.presence = presence;
-          s.terms.use_tf2d = f.tf2d;
-          if (f.tf2d) s.terms.tf2d = options.tf2d->view();
-          if (f.shading.model == ShadingModel::Vicinity) s.vicinity = vicinity(options.vicinity_radius);
-          s.half_dt = 0.5f * f.ea.march.dt;
-          GridShadows<I> sh;
-          if (f.shading.shadows) {
-            sh.medium = grid_medium<float, I>(g, tf, f.threads);
-            sh.dt = f.ea.march.dt;
-            s.shadows = &sh;
-            if (options.shadow_volume) {
-              if (m_light_volumes.size() + size_t(f.shading.lights.n) > 16) m_light_volumes.clear();
-              for (int32_t i = 0; i < f.shading.lights.n; ++i) {
-                const Light& li = f.shading.lights.light[i];
-                if (li.kind != LightKind::Directional) continue;
-                const LightVolumeEntry* e = nullptr;
-                for (const LightVolumeEntry& c : m_light_volumes)
-                  if (c.points == tf.points() && c.dir == li.v) e = &c;
-                if (!e) {
-                  m_light_volumes.push_back({tf.points(), li.v, light_volume(g, tfv, -li.v, f.threads)});
-                  e = &m_light_volumes.back();
-                }
-                sh.volume_dir[sh.nvolumes] = li.v;
-                sh.volume[sh.nvolumes++] = e->T.data();
-              }
-            }
-          }
-          if (options.lighting_tf) {
-            s.terms.use_ltf = true;
-            s.terms.ltf = options.lighting_tf->view();
-            const Vec3 sp = v.geometry().spacing;
-            s.terms.ltf_distance = options.lighting_tf_distance > 0 ? options.lighting_tf_distance
-                                                                    : std::fmin(sp.x, std::fmin(sp.y, sp.z));
-          }
-          run(s);
-        } else {
-          run(post);
-        }
-      });
-    } else {
-      with_dtype(v.dtype(), [&](auto tag) {
-        using T = decltype(tag);
-        with_interpolation(f.interpolation, [&](auto itag) {
-          constexpr Interpolation I = decltype(itag)::value;
-          const PostClassifier<T, I> post{v.view<T>(), tfv};
-          with_scheme(f.scheme,
-                      [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(post, job, img, &progress); });
-        });
-      });
+    tr.region_n = f.region_n.data();
+    tr.mc = job.macrocells;
+    tr.depth = f.refraction_depth;
+    if (f.shading.env.on()) {
+      tr.sky = f.shading.env.radiance;
+      tr.sky_intensity = f.shading.env.intensity;
     }
+    draw(scheme, tr);
+  });
+}
+
+// Exact isosurfaces (render/grid_iso.h).
+template <class Draw>
+void GridRenderer::draw_isosurfaces(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
+                                    FrameCounters& c) const {
+  const Macrocells mc = iso_mask(f.isovalues);
+  job.macrocells = mc.view();
+  job.ea.march.skip_empty = true;  // the tracer walks the mask; active pixels from the occupied box
+  job.active = active_pixels(job, m_volume->view<uint8_t>());
+  const bool shaded = f.shading.model != ShadingModel::None;
+  IsoSurfaceTracer tr;
+  tr.grid = float_view();
+  tr.tf = tf.view();
+  tr.mc = job.macrocells;
+  tr.iso = f.isovalues.data();
+  tr.niso = int32_t(f.isovalues.size());
+  tr.opacity = f.iso_opacity;
+  tr.shaded = shaded;
+  tr.shading = f.shading;
+  tr.grad = gradient_source(f, tr.grid, f.needs_gradient, c);
+  tr.ert_threshold = f.ea.front_to_back ? f.ea.ert_threshold : 0.0f;
+  draw(Exact{}, tr);
+}
+
+// Post-classification: the packet kernel on float32 trilinear, the shaded
+// and cubic kernels on float32 samples, the scalar kernel on any dtype.
+template <class Draw>
+void GridRenderer::draw_post(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
+                             const Draw& draw, FrameCounters& c) const {
+  const Volume& v = *m_volume;
+  Macrocells mc = ranges(f.interpolation);
+  if (f.tf2d)
+    mc.classify([&](float lo, float hi) { return options.tf2d->is_zero(lo, hi); });
+  else
+    mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
+  job.macrocells = mc.view();
+  job.active = active_pixels(job, v.view<uint8_t>());
+  // Shaded frames (survey §3) and the cubic filters take the scalar kernel
+  // on float32 samples.
+  const bool cubic = halo(f.interpolation) > 0;
+  job.packets = f.simd && m_packets_ok && !f.surface && !cubic;
+  if (job.packets && f.interpolation == Interpolation::Trilinear) {
+    // The packet kernel reads float32: the volume itself or its float copy.
+    GridView<float> g = v.view<float>();
+    if (m_float_copy) g.data = m_float_copy->data();
+    const PostClassifier<float, Interpolation::Trilinear> cls{g, tf.view()};
+    with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
+  } else if (f.surface || cubic) {
+    draw_shaded(f, job, tf, options, draw, c);
   } else {
-    // Pre-classification: tau and C = tau c at every grid point, interpolated.
-    // The classified grid depends on the TF only, so it is kept for the next
-    // frame with the same TF.
-    std::lock_guard<std::mutex> lock(m_pre_mutex);
-    if (!m_pre || m_pre->points != tf.points() || m_pre->premultiplied != tf.premultiplied()) {
-      auto pre = std::make_unique<PreClassified>();
-      pre->points = tf.points();
-      pre->premultiplied = tf.premultiplied();
-      pre->voxels.resize(v.sample_count());
-      const auto& d = v.geometry().dims;
-      const size_t slice = size_t(d[0]) * size_t(d[1]);
-      OpticalVoxel* out = pre->voxels.data();
-      with_dtype(v.dtype(), [&](auto tag) {
-        using T = decltype(tag);
-        const T* p = typed<T>(v);
-        parallel_for(size_t(d[2]), f.threads, [&](size_t k) {
-          for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
-            const Optical o = tfv(float(p[i]));
-            out[i] = {o.tau, o.C.x, o.C.y, o.C.z};
-          }
-        });
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      with_interpolation(f.interpolation, [&](auto itag) {
+        constexpr Interpolation I = decltype(itag)::value;
+        const PostClassifier<T, I> post{v.view<T>(), tf.view()};
+        with_scheme(f.scheme, [&](auto scheme) { draw(scheme, post); });
       });
-      const OpticalVoxel* vp = out;
-      pre->macrocells = Macrocells(
-          static_cast<int>(d[0]), static_cast<int>(d[1]), static_cast<int>(d[2]),
-          [vp](size_t i) { return vp[i].tau + vp[i].r + vp[i].g + vp[i].b; },
-          [&](size_t n, auto&& fn) { for_each_parallel(n, f.threads, fn); });
-      pre->macrocells.classify([](float, float hi) { return hi == 0.0f; });
-      m_pre = std::move(pre);
-    }
-    const OpticalVoxel* vp = m_pre->voxels.data();
-    const Macrocells& mc = m_pre->macrocells;
-    job.macrocells = mc.view();
-    job.active = active_pixels(job, geom);
-    with_interpolation(f.interpolation, [&](auto itag) {
-      constexpr Interpolation I = decltype(itag)::value;
-      PreClassifier<I> cls{geom, vp};
-      with_scheme(f.scheme,
-                  [&](auto scheme) { samples = render_grid_tiles<decltype(scheme)>(cls, job, img, &progress); });
     });
   }
-  const auto t1 = std::chrono::steady_clock::now();
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(t1 - t0).count();
-    stats->samples = samples;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(f.samples);
-    stats->gradient_bytes = gradient_bytes;
-    stats->gradient_seconds = gradient_seconds;
+}
+
+// Shading, presence, the 2D and lighting TFs, silhouettes (survey §3) and
+// the cubic filters, on float32 samples.
+template <class Draw>
+void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferFunction& tf,
+                               const RenderOptions& options, const Draw& draw, FrameCounters& c) const {
+  const Volume& v = *m_volume;
+  const GridView<uint8_t> geom = v.view<uint8_t>();
+  const bool shaded = f.shading.model != ShadingModel::None;
+  const ShadingSetup& shading = f.shading;
+  const GridView<float> g = float_view();
+  const GradientSource grad = gradient_source(f, g, f.needs_gradient, c);
+  // Shading on the packet kernel: a model with a lane form, precomputed
+  // gradients (one 64-bit word per grid point, indexed like the samples),
+  // and nothing else that reads the gradient.
+  const bool packet_shading = f.simd && m_packets_ok && shaded && shading_has_lanes(shading) && !f.tf2d &&
+                              f.presence.kind == PresenceKind::None && !options.lighting_tf &&
+                              f.interpolation == Interpolation::Trilinear &&
+                              grad.mode == GradientSource::Mode::Stored && grad.stored.data != nullptr;
+  Presence presence = f.presence;
+  if (presence.kind == PresenceKind::Boundary && !(presence.g_ref > 0)) presence.g_ref = max_gradient(f.gradient);
+  std::vector<uint8_t> contour;
+  if (presence.kind == PresenceKind::Contour) {
+    // Kraus' table over the data range, 256 bins.
+    presence.contour = make_contour_table(contour, presence.value, m_ranges.lo_min(), m_ranges.hi_max());
   }
+  // --shadows: the grid medium's per-TF majorants and light volumes are
+  // cached under this lock, held for the frame.
+  std::unique_lock<std::mutex> maj_lock(m_maj_mutex, std::defer_lock);
+  if (shading.shadows) maj_lock.lock();
+  with_any_interpolation(f.interpolation, [&](auto itag) {
+    constexpr Interpolation I = decltype(itag)::value;
+    const PostClassifier<float, I> post{g, tf.view()};
+    auto run = [&](const auto& cls) { with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); }); };
+    if constexpr (I == Interpolation::Trilinear) {
+      if (packet_shading) {
+        job.packets = true;
+        run(PacketShadedClassifier{{post, grad, {shading}, geom.origin, geom.spacing}});
+        return;
+      }
+    }
+    if (!f.surface) {
+      run(post);  // a cubic filter, unshaded
+      return;
+    }
+    ShadedClassifier<PostClassifier<float, I>> s{post, grad, {shading}, geom.origin, geom.spacing};
+    s.terms.lit = shaded;
+    s.terms.presence = presence;
+    s.terms.use_tf2d = f.tf2d;
+    if (f.tf2d) s.terms.tf2d = options.tf2d->view();
+    if (shading.model == ShadingModel::Vicinity) s.vicinity = vicinity(options.vicinity_radius);
+    s.half_dt = 0.5f * f.ea.march.dt;
+    GridShadows<I> sh;
+    if (shading.shadows) {
+      bind_shadows(sh, g, tf, shading, options.shadow_volume, f);
+      s.shadows = &sh;
+    }
+    if (options.lighting_tf) {
+      s.terms.use_ltf = true;
+      s.terms.ltf = options.lighting_tf->view();
+      const Vec3 sp = v.geometry().spacing;
+      s.terms.ltf_distance =
+          options.lighting_tf_distance > 0 ? options.lighting_tf_distance : std::fmin(sp.x, std::fmin(sp.y, sp.z));
+    }
+    run(s);
+  });
+}
+
+// --shadows: the grid medium for the transmittance march, and with
+// --shadow-volume each directional light's light volume (cached per TF and
+// direction). Caller holds m_maj_mutex.
+template <Interpolation I>
+void GridRenderer::bind_shadows(GridShadows<I>& sh, const GridView<float>& g, const TransferFunction& tf,
+                                const ShadingSetup& shading, bool use_volumes, const GridFrame& f) const {
+  sh.medium = grid_medium<float, I>(g, tf, f.threads);
+  sh.dt = f.ea.march.dt;
+  if (!use_volumes) return;
+  if (m_light_volumes.size() + size_t(shading.lights.n) > 16) m_light_volumes.clear();
+  for (int32_t i = 0; i < shading.lights.n; ++i) {
+    const Light& li = shading.lights.light[i];
+    if (li.kind != LightKind::Directional) continue;
+    const LightVolumeEntry* e = nullptr;
+    for (const LightVolumeEntry& c : m_light_volumes)
+      if (c.points == tf.points() && c.dir == li.v) e = &c;
+    if (!e) {
+      m_light_volumes.push_back({tf.points(), li.v, light_volume(g, tf.view(), -li.v, f.threads)});
+      e = &m_light_volumes.back();
+    }
+    sh.volume_dir[sh.nvolumes] = li.v;
+    sh.volume[sh.nvolumes++] = e->T.data();
+  }
+}
+
+// Pre-classification: tau and C = tau c at every grid point, interpolated.
+// The classified grid depends on the TF only, so it is kept for the next
+// frame with the same TF.
+template <class Draw>
+void GridRenderer::draw_pre(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw) const {
+  const Volume& v = *m_volume;
+  std::lock_guard<std::mutex> lock(m_pre_mutex);
+  if (!m_pre || m_pre->points != tf.points() || m_pre->premultiplied != tf.premultiplied()) {
+    auto pre = std::make_unique<PreClassified>();
+    pre->points = tf.points();
+    pre->premultiplied = tf.premultiplied();
+    pre->voxels.resize(v.sample_count());
+    const auto& d = v.geometry().dims;
+    const size_t slice = size_t(d[0]) * size_t(d[1]);
+    OpticalVoxel* out = pre->voxels.data();
+    const TransferFunctionView tfv = tf.view();
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const T* p = typed<T>(v);
+      parallel_for(size_t(d[2]), f.threads, [&](size_t k) {
+        for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
+          const Optical o = tfv(float(p[i]));
+          out[i] = {o.tau, o.C.x, o.C.y, o.C.z};
+        }
+      });
+    });
+    const OpticalVoxel* vp = out;
+    pre->macrocells = Macrocells(
+        static_cast<int>(d[0]), static_cast<int>(d[1]), static_cast<int>(d[2]),
+        [vp](size_t i) { return vp[i].tau + vp[i].r + vp[i].g + vp[i].b; },
+        [&](size_t n, auto&& fn) { for_each_parallel(n, f.threads, fn); });
+    pre->macrocells.classify([](float, float hi) { return hi == 0.0f; });
+    m_pre = std::move(pre);
+  }
+  const GridView<uint8_t> geom = v.view<uint8_t>();
+  job.macrocells = m_pre->macrocells.view();
+  job.active = active_pixels(job, geom);
+  with_interpolation(f.interpolation, [&](auto itag) {
+    constexpr Interpolation I = decltype(itag)::value;
+    const PreClassifier<I> cls{geom, m_pre->voxels.data()};
+    with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
+  });
 }
 
 Image render(const Volume& volume, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,

@@ -20,6 +20,8 @@
 #include "optivol/render.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/emission_absorption.h"
+#include "optivol/render/grid_tiles.h"
+#include "optivol/render/passes.h"
 #include "optivol/traverse/macrocell.h"
 
 namespace optivol {
@@ -32,15 +34,19 @@ struct GridFrame {
   Classification classify = Classification::Post;
   EmissionAbsorptionSetup ea;
   int width = 0, height = 0, samples = 1, threads = 0;
+  EaStop stop;  // the sample count, or the progressive film's stopping rules
   uint64_t seed = 0;
   bool jitter = true;
-  bool progress = false;
   bool simd = true;
   ShadingSetup shading;
   GradientEstimator gradient = GradientEstimator::Central;
   GradientSource::Mode gradient_mode = GradientSource::Mode::Stored;
   Presence presence;
   bool tf2d = false;
+  // Something reads the gradient or the scalar's neighbourhood (shading,
+  // presence, the 2D TF, silhouettes): the scalar kernel on float32 samples.
+  bool surface = false;
+  bool needs_gradient = false;  // the gradient itself (not phase functions or vicinity alone)
   // Exact isosurface mode (render/grid_iso.h) when not empty.
   std::vector<float> isovalues;
   float iso_opacity = 1;
@@ -65,6 +71,35 @@ class GridRenderer {
   Affine3 index_to_world() const;
 
  private:
+  // Per-frame counters of an emission frame.
+  struct FrameCounters {
+    uint64_t samples = 0, gradient_bytes = 0;
+    double gradient_seconds = 0;
+  };
+  // The emission frame's parts (render/grid_renderer.cpp): each builds its
+  // classifier or tracer and hands it to draw(scheme, estimator).
+  template <class Draw>
+  void draw_refraction(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
+                       FrameCounters& c) const;
+  template <class Draw>
+  void draw_isosurfaces(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
+                        FrameCounters& c) const;
+  template <class Draw>
+  void draw_post(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
+                 const Draw& draw, FrameCounters& c) const;
+  template <class Draw>
+  void draw_shaded(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
+                   const Draw& draw, FrameCounters& c) const;
+  template <class Draw>
+  void draw_pre(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw) const;
+  template <Interpolation I>
+  void bind_shadows(GridShadows<I>& sh, const GridView<float>& g, const TransferFunction& tf,
+                    const ShadingSetup& shading, bool use_volumes, const GridFrame& f) const;
+  // The shading normal's source: the estimator's volume, on the fly, or the
+  // B-spline derivative (the stored volume only when `need`).
+  GradientSource gradient_source(const GridFrame& f, const GridView<float>& g, bool need, FrameCounters& c) const;
+  // The macrocells whose scalar range holds one of the isovalues.
+  Macrocells iso_mask(const std::vector<float>& isovalues) const;
   // The scattering estimators (render/grid_scattering.cpp).
   void render_scattering(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                          RenderStats* stats) const;

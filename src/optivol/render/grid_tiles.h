@@ -6,13 +6,14 @@
 #include <type_traits>
 #include <vector>
 
-#include "optivol/backend/cpu/parallel.h"
+#include "optivol/backend/cpu/tiles.h"
 #include "optivol/core/rng.h"
 #include "optivol/image.h"
 #include "optivol/light/shade.h"
 #include "optivol/optics/classify.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/emission_absorption.h"
+#include "optivol/render/film.h"
 #include "optivol/render/packet_grid.h"
 #include "optivol/util/progress.h"
 
@@ -26,6 +27,7 @@ struct PacketShadedClassifier : ShadedClassifier<PostClassifier<float, Interpola
 struct GridJob {
   CameraView camera;
   int width = 0, height = 0, samples = 1, threads = 0;
+  uint32_t first_sample = 0;  // this call renders samples [first_sample, first_sample + samples)
   uint64_t seed = 0;
   bool jitter = true;
   EmissionAbsorptionSetup ea;
@@ -88,53 +90,34 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
   }
 }
 
-constexpr int kTile = 16;
+// Emission-absorption on a grid as the tile loop's estimator
+// (backend/cpu/tiles.h): the ray-start jitter is the sample stream's first
+// draw, and culled pixels return the background with T = 1.
+template <class Scheme, class Cls, class ToVoxel>
+struct GridEaEstimator {
+  const Cls* cls;
+  const GridJob* job;
+  ToVoxel to_voxel;
+  using Tally = SampleCount;
+  OPTIVOL_INLINE RayRadiance operator()(const Ray& ray, Sampler& smp) const {
+    const float jitter = job->jitter ? smp.next() : 0.0f;
+    return trace_grid_ray<Scheme>(*cls, *job, to_voxel, ray, jitter);
+  }
+  RayRadiance miss() const { return {job->ea.background, 1.0f, 0}; }
+  static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
+};
 
+// Samples [job.first_sample, job.first_sample + job.samples) of every pixel,
+// averaged into `out`; returns the field samples taken.
 template <class Scheme, class Cls>
 uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progress* progress) {
-  const int tx = (job.width + kTile - 1) / kTile, ty = (job.height + kTile - 1) / kTile;
-  std::vector<uint64_t> tile_samples(size_t(tx) * ty, 0);
   const Vec3 origin = job.origin, inv = job.inv_spacing;
   auto to_voxel = [origin, inv](Vec3 p) { return (p - origin) * inv; };
-  parallel_for(tile_samples.size(), job.threads, [&](size_t tile) {
-    const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
-    const int x1 = x0 + kTile < job.width ? x0 + kTile : job.width;
-    const int y1 = y0 + kTile < job.height ? y0 + kTile : job.height;
-    uint64_t n = 0;
-    const float inv_spp = 1.0f / float(job.samples);
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) {
-        const Ray ray = job.camera.ray(x, y, job.width, job.height);  // (unused when culled)
-        const uint64_t pixel = uint64_t(y) * uint64_t(job.width) + uint64_t(x);
-        Rgb L;
-        float T = 0;
-        if (!job.active.contains(x, y)) {
-          // The same sums a traced ray would give: L = B, T = 1 per sample.
-          for (int s = 0; s < job.samples; ++s) {
-            L += job.ea.background;
-            T += 1.0f;
-          }
-        } else {
-          for (int s = 0; s < job.samples; ++s) {
-            const float jitter = job.jitter ? uniform01(pixel, uint64_t(s), job.seed) : 0.0f;
-            const RayRadiance r = trace_grid_ray<Scheme>(cls, job, to_voxel, ray, jitter);
-            L += r.L;
-            T += r.T;
-            n += r.samples;
-          }
-        }
-        float* p = out.pixel(x, y);
-        p[0] = L.x * inv_spp;
-        p[1] = L.y * inv_spp;
-        p[2] = L.z * inv_spp;
-        p[3] = 1.0f - T * inv_spp;
-      }
-    tile_samples[tile] = n;
-    if (progress) progress->add(1);
-  });
-  uint64_t total = 0;
-  for (uint64_t n : tile_samples) total += n;
-  return total;
+  const GridEaEstimator<Scheme, Cls, decltype(to_voxel)> est{&cls, &job, to_voxel};
+  const CentreCamera camera{job.camera, job.active};
+  ImageFilm film(out, uint32_t(job.samples));
+  const uint32_t s0 = job.first_sample;
+  return render_tiles(camera, est, film, s0, s0 + uint32_t(job.samples), job.seed, job.threads, progress).tally.samples;
 }
 
 }  // namespace optivol

@@ -15,7 +15,78 @@
 namespace optivol {
 
 namespace {
-constexpr int kTile = 16;
+// Emission-absorption through the mesh (the tile loop's estimator,
+// backend/cpu/tiles.h): the exact walk, each segment by scheme S.
+struct MeshTally {
+  uint64_t samples = 0, ties = 0, aborted = 0;
+  MeshTally& operator+=(const MeshTally& o) {
+    samples += o.samples;
+    ties += o.ties;
+    aborted += o.aborted;
+    return *this;
+  }
+};
+struct MeshRay : RayRadiance {
+  uint32_t ties = 0;
+  bool aborted = false;
+};
+template <MeshScheme S>
+struct MeshEaEstimator {
+  TetMeshView walk;
+  const MeshShading* sh;
+  const MeshOptics* optics;
+  float ert_threshold;
+  Rgb background;
+  using Tally = MeshTally;
+  MeshRay operator()(const Ray& ray, Sampler&) const {
+    Accum a;
+    OpticalCache oc;
+    int32_t hint[2] = {-1, -1};
+    const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
+      sh->template segment<S>(*optics, ray, t, ta, tb, fa, fb, a, oc, hint);
+      return !(a.T < ert_threshold);
+    });
+    MeshRay r;
+    r.L = a.L + background * a.T;
+    r.T = a.T;
+    r.samples = w.segments;
+    r.ties = w.ties;
+    r.aborted = w.aborted;
+    return r;
+  }
+  static void tally(MeshTally& t, const MeshRay& r) {
+    t.samples += r.samples;
+    t.ties += r.ties;
+    t.aborted += r.aborted ? 1 : 0;
+  }
+};
+// Refraction's bent paths (render/mesh_refraction.h) as the estimator.
+template <class Tracer, class Leave>
+struct MeshPathEstimator {
+  const Tracer* tr;
+  int32_t eye;
+  Leave leave;
+  using Tally = SampleCount;
+  RayRadiance operator()(const Ray& ray, Sampler&) const { return tr->trace(ray, eye, leave); }
+  static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
+};
+// Pixel centres for one sample per pixel (today's images), a box filter
+// over the pixel for more (antialiasing).
+BoxCamera pixel_camera(const CameraView& cam, const MeshFrame& f) { return {cam, f.stop.stop.max_samples > 1}; }
+void finish_stats(RenderStats* stats, std::chrono::steady_clock::time_point t0, const MeshTally& t, const MeshFrame& f,
+                  const Image& img) {
+  if (!stats) return;
+  const int spp = stats->samples_per_pixel;
+  const double err = stats->std_error;
+  const std::shared_ptr<Image> err_img = stats->error_image;
+  mesh_detail::frame_stats(stats, t0, t.samples, f.width, f.height);
+  stats->rays *= uint64_t(img.samples_per_pixel);
+  stats->ties = t.ties;
+  stats->aborted_rays = t.aborted;
+  stats->samples_per_pixel = spp;
+  stats->std_error = err;
+  stats->error_image = err_img;
+}
 
 }  // namespace
 
@@ -278,7 +349,6 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   if (o.classify != "post") fail("classify", "meshes interpolate the scalar (post-classification) only");
   if (o.interpolation != "trilinear")
     fail("interpolation", "meshes interpolate linearly inside each tet; '" + o.interpolation + "' applies to grids");
-  if (o.samples != 1) fail("samples", "meshes are integrated without sampling noise: samples must be 1");
   if (o.gauss_points < 1 || o.gauss_points > 16) fail("gauss_points", "must be in [1, 16]");
   f.substep = o.step > 0 ? o.step : 0.25f * m_l_mean;
   if (f.scheme == MeshScheme::Riemann || f.scheme == MeshScheme::Exact) {
@@ -300,10 +370,15 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.background = Rgb(o.background[0], o.background[1], o.background[2]);
   f.iso = o.isovalues;
   f.iso_opacity = o.iso_opacity;
-  f.progress = o.progress;
+  f.stop = decode_ea_stop(o);
+  f.seed = o.seed;
   f.skip_empty = o.empty_space_skipping;
   f.projected =
       pick<bool>(o.method.empty() ? "raycast" : o.method, "method", {{"raycast", false}, {"projected", true}});
+  if (f.projected && (f.stop.progressive || f.stop.stop.max_samples > 1))
+    fail("samples",
+         "projected tetrahedra rasterise each tet once per frame: one sample per pixel, no time limit, target error "
+         "or error image (method raycast takes them)");
   f.refraction = decode_refraction(o);
   if (f.refraction.mode != 0 && f.projected)
     fail("refraction", "refraction follows bent paths from the eye: it needs method raycast");
@@ -445,49 +520,22 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   const int32_t eye = eye_tet(cam, f.threads);
   if (eye >= 0 && !(walk.inactive && walk.inactive[eye])) walk = walk_from(walk, eye);
 
-  if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
-  img.samples_per_pixel = 1;  // no sampling noise (EXR header)
-  img.std_error = -1;
-  const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
-  struct TileStats {
-    uint64_t segments = 0, ties = 0, aborted = 0;
-  };
-  std::vector<TileStats> ts(size_t(tx) * size_t(ty));
-  Progress progress(ts.size(), f.progress);
-  const float thr = f.ert_threshold;
+  if (stats) *stats = {};
+  MeshTally total;
   with_mesh_scheme(f.scheme, [&](auto tag) {
-    constexpr MeshScheme S = decltype(tag)::value;
-    parallel_for(ts.size(), f.threads, [&](size_t tile) {
-      const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
-      const int x1 = std::min(x0 + kTile, f.width), y1 = std::min(y0 + kTile, f.height);
-      TileStats s;
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const Ray ray = cam.ray(x, y, f.width, f.height);
-          Accum a;
-          OpticalCache oc;
-          int32_t hint[2] = {-1, -1};
-          const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
-            sh.segment<S>(optics, ray, t, ta, tb, fa, fb, a, oc, hint);
-            return !(a.T < thr);
-          });
-          s.segments += w.segments;
-          s.ties += w.ties;
-          s.aborted += w.aborted ? 1 : 0;
-          mesh_detail::put(img, x, y, a.L + f.background * a.T, a.T);
-        }
-      ts[tile] = s;
-      progress.add(1);
-    });
+    const MeshEaEstimator<decltype(tag)::value> est{walk, &sh, &optics, f.ert_threshold, f.background};
+    total.samples = render_ea_frame(
+        f.stop, f.width, f.height, f.threads, img, stats,
+        [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
+          ImageFilm film(im, count);
+          const MeshTally t =
+              render_tiles(pixel_camera(cam, f), est, film, first, first + count, f.seed, f.threads, progress).tally;
+          total.ties += t.ties;
+          total.aborted += t.aborted;
+          return t.samples;
+        });
   });
-  uint64_t segments = 0;
-  for (const TileStats& s : ts) segments += s.segments;
-  mesh_detail::frame_stats(stats, t0, segments, f.width, f.height);
-  if (stats)
-    for (const TileStats& s : ts) {
-      stats->ties += s.ties;
-      stats->aborted_rays += s.aborted;
-    }
+  finish_stats(stats, t0, total, f, img);
 }
 
 void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& mesh,
@@ -497,12 +545,8 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
   const int32_t eye = eye_tet(cam, f.threads);
   const RefractionSetup& rs = f.refraction;
   const EnvironmentView& env = geo.terms.shading.env;
-  if (img.width != f.width || img.height != f.height) img = Image::uninitialized(f.width, f.height);
-  img.samples_per_pixel = 1;  // no sampling noise (EXR header)
-  img.std_error = -1;
-  const int tx = (f.width + kTile - 1) / kTile, ty = (f.height + kTile - 1) / kTile;
-  std::vector<uint64_t> samples(size_t(tx) * size_t(ty), 0);
-  Progress progress(samples.size(), f.progress);
+  if (stats) *stats = {};
+  MeshTally total;
   with_mesh_scheme(f.scheme, [&](auto tag) {
     MeshRefractionTracer<decltype(tag)::value> tr;
     tr.mode = rs.mode == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
@@ -520,23 +564,16 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
     tr.depth = rs.depth;
     tr.eps = 1e-4f * m_l_mean;
     auto leave = [&](Vec3 d, float) { return env.radiance.rgb ? env.radiance(d) * env.intensity : f.background; };
-    parallel_for(samples.size(), f.threads, [&](size_t tile) {
-      const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
-      const int x1 = std::min(x0 + kTile, f.width), y1 = std::min(y0 + kTile, f.height);
-      uint64_t n = 0;
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          const RayRadiance r = tr.trace(cam.ray(x, y, f.width, f.height), eye, leave);
-          n += r.samples;
-          mesh_detail::put(img, x, y, r.L, r.T);
-        }
-      samples[tile] = n;
-      progress.add(1);
-    });
+    const MeshPathEstimator<decltype(tr), decltype(leave)> est{&tr, eye, leave};
+    total.samples = render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                                    [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
+                                      ImageFilm film(im, count);
+                                      return render_tiles(pixel_camera(cam, f), est, film, first, first + count, f.seed,
+                                                          f.threads, progress)
+                                          .tally.samples;
+                                    });
   });
-  uint64_t total = 0;
-  for (uint64_t n : samples) total += n;
-  mesh_detail::frame_stats(stats, t0, total, f.width, f.height);
+  finish_stats(stats, t0, total, f, img);
 }
 
 }  // namespace optivol

@@ -21,6 +21,7 @@
 #include "optivol/render.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/mesh_shading.h"
+#include "optivol/render/passes.h"
 #include "optivol/traverse/bvh.h"
 
 namespace optivol {
@@ -35,7 +36,8 @@ struct MeshFrame {
   Rgb background;
   std::vector<float> iso;
   float iso_opacity = 1;
-  bool progress = false;
+  EaStop stop;  // samples per pixel (over 1: jittered in the pixel, a box filter) or the film's rules
+  uint64_t seed = 0;
   bool skip_empty = true;
   bool projected = false;  // method projected (else raycast)
   // Local illumination (survey §3): the source term C becomes C L(n), the

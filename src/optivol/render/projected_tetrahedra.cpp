@@ -328,7 +328,7 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
   img.std_error = -1;
   std::vector<uint64_t> tile_frags(bins.size(), 0);
   const bool lit = shading.terms.lit || shading.terms.shading.silhouette > 0.0f || shading.sampled;
-  Progress progress(bins.size(), f.progress);
+  Progress progress(bins.size(), f.stop.stop.progress);
   with_mesh_scheme(f.scheme, [&](auto tag) {
     constexpr MeshScheme S = decltype(tag)::value;
     parallel_for(bins.size(), f.threads, [&](size_t b) {

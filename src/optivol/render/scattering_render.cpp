@@ -92,12 +92,12 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
   f.height = o.height;
   f.threads = o.threads;
   const bool open_ended = o.time_limit > 0 || o.target_error > 0;
-  f.max_samples = open_ended && o.samples <= 1 ? (1 << 24) : o.samples;
-  f.time_limit = o.time_limit;
-  f.target_error = o.target_error;
+  f.stop.max_samples = open_ended && o.samples <= 1 ? (1 << 24) : o.samples;
+  f.stop.time_limit = o.time_limit;
+  f.stop.target_error = o.target_error;
+  f.stop.progress = o.progress;
   f.seed = o.seed;
   f.exposure = o.exposure;
-  f.progress = o.progress;
   f.error_image = o.error_image;
 }
 

@@ -261,8 +261,9 @@ std::vector<ComponentSpec> make_components() {
                  1e30},
                "--background", &RenderOptions::background),
            opt(P{"samples", ParamType::Integer, "1",
-                 "samples per pixel: emission: jittered ray starts, averaged (grids); path, single: the film's sample "
-                 "count (with time_limit or target_error: a cap, when above 1)",
+                 "samples per pixel: emission on grids: jittered ray starts through pixel centres, averaged; emission "
+                 "on meshes (raycast): over 1, points jittered in the pixel (a box filter); path, single: the film's "
+                 "sample count; with time_limit or target_error a cap, when above 1",
                  1, 16777216},
                "--samples", &RenderOptions::samples),
            opt(P{"estimator",
@@ -282,12 +283,12 @@ std::vector<ComponentSpec> make_components() {
                  0, 100000},
                "--max-depth", &RenderOptions::max_depth),
            opt(P{"time_limit", ParamType::Number, "0",
-                 "path, single: stop after the pass that crosses this many seconds (0: none); the sample count then "
+                 "stop after the film's pass that crosses this many seconds (0: none); the sample count then "
                  "depends on the machine",
                  0, 1e9},
                "--time-limit", &RenderOptions::time_limit),
            opt(P{"target_error", ParamType::Number, "0",
-                 "path, single: stop once the RMS over pixels of the standard error of the mean (channel-averaged) "
+                 "stop once the RMS over pixels of the standard error of the mean (channel-averaged) "
                  "is at most this, checked after each pass from 8 samples per pixel (0: none)",
                  0, 1e30},
                "--target-error", &RenderOptions::target_error),

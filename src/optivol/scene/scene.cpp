@@ -188,12 +188,9 @@ Scene load_scene(const SceneInput& in) {
   // meshes have no gradient volume to store.
   for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "jitter", "simd"})
     only(k, !mesh, "grids");
-  // Meshes take one emission-absorption sample per pixel; the scattering
-  // estimators take any number on both.
-  for (const char* k : {"samples", "seed"}) only(k, !mesh || o.estimator != "emission", "grids (emission)");
   if (o.estimator == "emission")
-    for (const char* k : {"max_depth", "time_limit", "target_error", "exposure", "phase", "g1", "g2", "hg_weight",
-                          "emission_scale", "light_sampling"})
+    for (const char* k :
+         {"max_depth", "exposure", "phase", "g1", "g2", "hg_weight", "emission_scale", "light_sampling"})
       only(k, false, "the path and single estimators");
   if (merged.contains("output")) s.output = resolve("output", merged["output"].get<std::string>());
   return s;

@@ -1,0 +1,119 @@
+// The one tile loop (DESIGN.md §2): every estimator, emission-absorption and
+// scattering alike, on grids and meshes, runs through render_tiles. For each
+// tile in parallel, each pixel, each sample index in [s0, s1): the camera
+// seeds the sample's stream from (pixel, sample, seed), never from the
+// thread, and gives its ray; the estimator turns the ray into a value; the
+// film takes it. A template over the camera, the estimator and the film, so
+// the backend includes none of them. Their contracts:
+//
+//   Camera:    Sampler sampler(uint64_t pixel, uint32_t s, uint64_t seed) const
+//              Ray ray(int x, int y, int w, int h, Sampler&) const
+//              bool active(int x, int y) const  -- false: the pixel's rays
+//                  cannot meet the medium, and the film gets estimator.miss()
+//   Estimator: Value operator()(const Ray&, Sampler&) const
+//              Value miss() const                 (only if a pixel can be inactive)
+//              typename Tally; static void tally(Tally&, const Value&)  (optional:
+//                  per-frame counters such as field samples, summed over tiles)
+//   Film:      int width() const, int height() const
+//              void begin(int x, int y)            (optional: before a pixel's samples)
+//              void add(int x, int y, const Value&)
+//
+// A Value with kChannels (a spectrum) is checked for finiteness: a
+// non-finite sample is counted and added as zero.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#include "optivol/backend/cpu/parallel.h"
+#include "optivol/core/sampler.h"
+#include "optivol/util/progress.h"
+
+namespace optivol {
+
+constexpr int kTile = 16;
+
+namespace tiles_detail {
+struct NoTally {
+  NoTally& operator+=(const NoTally&) { return *this; }
+};
+template <class E>
+struct TallyOf {
+  using type = NoTally;
+};
+template <class E>
+requires requires { typename E::Tally; }
+struct TallyOf<E> {
+  using type = typename E::Tally;
+};
+}  // namespace tiles_detail
+
+// The usual tally: field samples taken.
+struct SampleCount {
+  uint64_t samples = 0;
+  SampleCount& operator+=(const SampleCount& o) {
+    samples += o.samples;
+    return *this;
+  }
+};
+
+template <class Tally>
+struct TileTotals {
+  Tally tally{};
+  uint64_t non_finite = 0;
+};
+
+template <class Camera, class Estimator, class FilmT>
+auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film, uint32_t s0, uint32_t s1,
+                  uint64_t seed, int threads, Progress* progress = nullptr) {
+  using Tally = typename tiles_detail::TallyOf<Estimator>::type;
+  const int w = film.width(), h = film.height();
+  const int tx = (w + kTile - 1) / kTile, ty = (h + kTile - 1) / kTile;
+  std::vector<TileTotals<Tally>> per_tile(size_t(tx) * size_t(ty));
+  parallel_for(per_tile.size(), threads, [&](size_t tile) {
+    const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
+    const int x1 = x0 + kTile < w ? x0 + kTile : w, y1 = y0 + kTile < h ? y0 + kTile : h;
+    TileTotals<Tally> t;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        if constexpr (requires { film.begin(x, y); }) film.begin(x, y);
+        const bool active = camera.active(x, y);
+        const uint64_t pixel = uint64_t(y) * uint64_t(w) + uint64_t(x);
+        for (uint32_t s = s0; s < s1; ++s) {
+          auto v = [&] {
+            if constexpr (requires { estimator.miss(); }) {
+              if (!active) return estimator.miss();
+            }
+            Sampler smp = camera.sampler(pixel, s, seed);
+            return estimator(camera.ray(x, y, w, h, smp), smp);
+          }();
+          using V = decltype(v);
+          if constexpr (requires { V::kChannels; }) {
+            bool finite = true;
+            for (int c = 0; c < V::kChannels; ++c) finite = finite && std::isfinite(v[c]);
+            if (!finite) {
+              ++t.non_finite;
+              v = V(0.0f);
+            }
+          }
+          if constexpr (!std::is_same_v<Tally, tiles_detail::NoTally>) Estimator::tally(t.tally, v);
+          film.add(x, y, v);
+        }
+      }
+    per_tile[tile] = t;
+    if (progress) progress->add(1);
+  });
+  TileTotals<Tally> total;
+  for (const auto& t : per_tile) {
+    total.tally += t.tally;
+    total.non_finite += t.non_finite;
+  }
+  return total;
+}
+
+// Tiles of a w x h image (a progress bar's total).
+inline size_t tile_count(int w, int h) { return size_t((w + kTile - 1) / kTile) * size_t((h + kTile - 1) / kTile); }
+
+}  // namespace optivol

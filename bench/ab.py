@@ -4,8 +4,8 @@
 
   python3 bench/ab.py BASE_BUILD NEW_BUILD
 
-Each round runs the Google Benchmark cases (medians of 3 repetitions) and two
-shaded CLI renders of ch2better (medians of --repeat 5) on the base build, then
+Each round runs the Google Benchmark cases (medians of 3 repetitions) and CLI renders
+(ch2better unshaded and shaded, disk_out_ref) (medians of --repeat 5) on the base build, then
 on the new one; the ratio base-time / new-time is taken per round, and its
 median over the three rounds is reported. Build BASE_BUILD from a git worktree
 of the earlier commit (`cmake --preset release`, targets optivol and
@@ -32,7 +32,9 @@ def cli(build, args):
                          capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])['seconds']
 filt = 'BM_MeshBlobs65/linear/|BM_Blobs128/exact/|BM_Mri/ch2better_post'
-cases = {'ch2better blinn-phong 512^2': ['scenes/mri-ch2better.json', '--shading', 'blinn-phong'],
+cases = {'ch2better unshaded 512^2': ['scenes/mri-ch2better.json'],
+         'disk_out_ref 512^2': ['scenes/disk_out_ref.json'],
+         'ch2better blinn-phong 512^2': ['scenes/mri-ch2better.json', '--shading', 'blinn-phong'],
          'ch2better hg 512^2': ['scenes/mri-ch2better.json', '--shading', 'hg']}
 ratios = {}
 for r in range(3):

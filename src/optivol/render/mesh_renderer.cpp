@@ -8,6 +8,7 @@
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 #include "optivol/math/gauss_legendre.h"
+#include "optivol/render/mesh_estimators.h"
 #include "optivol/render/mesh_refraction.h"
 #include "optivol/render/pick.h"
 #include "optivol/util/progress.h"
@@ -15,61 +16,6 @@
 namespace optivol {
 
 namespace {
-// Emission-absorption through the mesh (the tile loop's estimator,
-// backend/cpu/tiles.h): the exact walk, each segment by scheme S.
-struct MeshTally {
-  uint64_t samples = 0, ties = 0, aborted = 0;
-  MeshTally& operator+=(const MeshTally& o) {
-    samples += o.samples;
-    ties += o.ties;
-    aborted += o.aborted;
-    return *this;
-  }
-};
-struct MeshRay : RayRadiance {
-  uint32_t ties = 0;
-  bool aborted = false;
-};
-template <MeshScheme S>
-struct MeshEaEstimator {
-  TetMeshView walk;
-  const MeshShading* sh;
-  const MeshOptics* optics;
-  float ert_threshold;
-  Rgb background;
-  using Tally = MeshTally;
-  MeshRay operator()(const Ray& ray, Sampler&) const {
-    Accum a;
-    OpticalCache oc;
-    int32_t hint[2] = {-1, -1};
-    const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
-      sh->template segment<S>(*optics, ray, t, ta, tb, fa, fb, a, oc, hint);
-      return !(a.T < ert_threshold);
-    });
-    MeshRay r;
-    r.L = a.L + background * a.T;
-    r.T = a.T;
-    r.samples = w.segments;
-    r.ties = w.ties;
-    r.aborted = w.aborted;
-    return r;
-  }
-  static void tally(MeshTally& t, const MeshRay& r) {
-    t.samples += r.samples;
-    t.ties += r.ties;
-    t.aborted += r.aborted ? 1 : 0;
-  }
-};
-// Refraction's bent paths (render/mesh_refraction.h) as the estimator.
-template <class Tracer, class Leave>
-struct MeshPathEstimator {
-  const Tracer* tr;
-  int32_t eye;
-  Leave leave;
-  using Tally = SampleCount;
-  RayRadiance operator()(const Ray& ray, Sampler&) const { return tr->trace(ray, eye, leave); }
-  static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
-};
 // Pixel centres for one sample per pixel (today's images), a box filter
 // over the pixel for more (antialiasing).
 BoxCamera pixel_camera(const CameraView& cam, const MeshFrame& f) { return {cam, f.stop.stop.max_samples > 1}; }
@@ -392,20 +338,7 @@ Image MeshRenderer::render(const TransferFunction& tf, const Camera& camera, con
   return img;
 }
 
-void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
-                               const RenderOptions& options, RenderStats* stats) const {
-  if (options.estimator != "emission") {
-    render_scattering(img, tf, camera, options, stats);
-    return;
-  }
-  check_grey_extinction(tf);
-  const MeshFrame f = decode(options);
-  const CameraView cam = camera.view();
-  std::lock_guard<std::mutex> lock(m_mutex);
-  const auto t0 = std::chrono::steady_clock::now();
-  const TetMeshView mesh = view(options.field);
-  const FieldData& fd = field(options.field);
-
+MeshOptics MeshRenderer::bind_optics(const MeshFrame& f, const TransferFunction& tf, const FieldData& fd) const {
   MeshOptics optics;
   optics.tf = tf.view();
   optics.substep = f.substep;
@@ -427,7 +360,11 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     }
     optics.pre = m_pre.table->view();
   }
+  return optics;
+}
 
+TetMeshView MeshRenderer::walked_region(const MeshFrame& f, const TransferFunction& tf, const RenderOptions& options,
+                                        const FieldData& fd, const TetMeshView& mesh) const {
   // A 2D TF replaces the 1D TF (its zero set decides); presence, lighting
   // TFs, silhouettes and shading only scale the 1D TF's tau and C.
   const std::vector<Tf2dPrimitive> prims = f.tf2d ? options.tf2d->primitives() : std::vector<Tf2dPrimitive>{};
@@ -459,16 +396,18 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     walk.faces = m_empty.bvh.faces.data();
     walk.nodes = m_empty.bvh.nodes.empty() ? nullptr : m_empty.bvh.nodes.data();
   }
-  // Shading: the gradients, the tables of brdf-table, the vicinity.
-  MeshShading sh;
-  std::vector<uint8_t> contour;
+  return walk;
+}
+
+void MeshRenderer::bind_shading(MeshShadingState& state, const MeshFrame& f, const TransferFunction& tf,
+                                const RenderOptions& options, const FieldData& fd, const TetMeshView& mesh) const {
+  MeshShading& sh = state.sh;
+  std::vector<uint8_t>& contour = state.contour;
   SurfaceTerms& st = sh.terms;
   st.shading = f.shading;
   st.lit = f.shaded;
   sh.sampled = f.sampled;
-  std::shared_ptr<const BrdfTable> tables[2];
-  std::shared_ptr<const Environment> env;
-  m_tables.bind(st.shading, options, tables, env);
+  m_tables.bind(st.shading, options, state.tables, state.env);
   sh.loc = {m_tets.data(), fd.points.data()};
   sh.mesh = mesh;
   sh.vertex = f.vertex_gradient;
@@ -505,6 +444,28 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
       sh.shadow_dt = f.substep;
     }
   }
+}
+
+void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
+                               const RenderOptions& options, RenderStats* stats) const {
+  if (options.estimator != "emission") {
+    render_scattering(img, tf, camera, options, stats);
+    return;
+  }
+  check_grey_extinction(tf);
+  const MeshFrame f = decode(options);
+  const CameraView cam = camera.view();
+  std::lock_guard<std::mutex> lock(m_mutex);
+  const auto t0 = std::chrono::steady_clock::now();
+  const TetMeshView mesh = view(options.field);
+  const FieldData& fd = field(options.field);
+
+  MeshOptics optics = bind_optics(f, tf, fd);
+  TetMeshView walk = walked_region(f, tf, options, fd, mesh);
+  // Shading: the gradients, the tables of brdf-table, the vicinity.
+  MeshShadingState state;
+  bind_shading(state, f, tf, options, fd, mesh);
+  MeshShading& sh = state.sh;
   if (f.projected) {
     render_projected(img, f, cam, walk, optics, sh, stats);
     return;

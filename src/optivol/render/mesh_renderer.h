@@ -127,6 +127,21 @@ class MeshRenderer {
   // Refraction: bent paths per pixel over the whole mesh.
   void render_refracted(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& mesh,
                         const MeshOptics& optics, const MeshShading& geo, RenderStats* stats) const;
+  // The emission frame's set-up (render/mesh_renderer.cpp): the segment
+  // optics (with the pre-integration table, cached per TF and field); the
+  // walked region (tets whose range the TF, 2D TF and isovalues leave empty
+  // are skipped; cached); the shading state.
+  MeshOptics bind_optics(const MeshFrame& f, const TransferFunction& tf, const FieldData& fd) const;
+  TetMeshView walked_region(const MeshFrame& f, const TransferFunction& tf, const RenderOptions& options,
+                            const FieldData& fd, const TetMeshView& mesh) const;
+  struct MeshShadingState {
+    MeshShading sh;
+    std::vector<uint8_t> contour;  // sh's presence contour table points here
+    std::shared_ptr<const BrdfTable> tables[2];
+    std::shared_ptr<const Environment> env;
+  };
+  void bind_shading(MeshShadingState& state, const MeshFrame& f, const TransferFunction& tf,
+                    const RenderOptions& options, const FieldData& fd, const TetMeshView& mesh) const;
 
   std::shared_ptr<const TetMesh> m_mesh;
   std::vector<TetRecord> m_tets;        // Morton order

@@ -309,7 +309,8 @@ int main(int argc, char** argv) {
         times.push_back(st.seconds);
         gradient_seconds += st.gradient_seconds;
       }
-      if (s.options.shading != "none" || s.options.tf2d || s.options.presence != "none") {
+      if (s.options.shading != optivol::ShadingChoice::None || s.options.tf2d ||
+          s.options.presence != optivol::PresenceKind::None) {
         char buf[160];
         std::snprintf(buf, sizeof buf, ", \"gradient_bytes\": %llu, \"gradient_seconds\": %.6f",
                       (unsigned long long)st.gradient_bytes, gradient_seconds);
@@ -318,13 +319,17 @@ int main(int argc, char** argv) {
     }
     optivol::write_image(img, s.output);
     if (st.error_image) optivol::write_image(*st.error_image, error_out);
-    if (s.options.estimator != "emission") {
+    {
+      // Every estimator renders through the film (render/film.h); the error
+      // is known where the film kept the variance (image std_error >= 0).
       char buf[200];
-      std::snprintf(buf, sizeof buf, ", \"samples_per_pixel\": %d, \"std_error\": %.6g, \"non_finite\": %llu",
-                    st.samples_per_pixel, st.std_error, (unsigned long long)st.non_finite);
+      std::snprintf(buf, sizeof buf, ", \"samples_per_pixel\": %d, \"non_finite\": %llu", img.samples_per_pixel,
+                    (unsigned long long)st.non_finite);
       extra_stats += buf;
-    } else {
-      extra_stats += ", \"samples_per_pixel\": " + std::to_string(img.samples_per_pixel);
+      if (img.std_error >= 0) {
+        std::snprintf(buf, sizeof buf, ", \"std_error\": %.6g", double(img.std_error));
+        extra_stats += buf;
+      }
     }
     if (stats) {
       std::vector<double> sorted = times;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "optivol/image.h"
+#include "optivol/modes.h"
 
 namespace optivol {
 
@@ -21,13 +22,14 @@ struct RenderOptions {
   int height = 512;
   // Grids: riemann | exact | taylor (survey §2.2–2.3), default exact. Meshes:
   // constant | linear | preintegrated | gauss | riemann | exact (§2.3–2.5),
-  // default linear. Empty: the default for the data.
-  std::string scheme;
-  std::string interpolation = "trilinear";  // trilinear | nearest | bspline | catmull-rom
-  std::string classify = "post";            // post | pre
-  std::string order = "front-to-back";      // front-to-back | back-to-front
-  float step = 0;                           // world units; <= 0: half the smallest spacing
-  float ert_threshold = 1e-3f;              // early ray termination when T < this (front to back); 0 = off
+  // default linear. auto: the default for the data. Every mode is an enum
+  // with its names in optivol/modes.h (set from a name: decoded there, once).
+  Mode<SchemeChoice> scheme = SchemeChoice::Auto;
+  Mode<Interpolation> interpolation = Interpolation::Trilinear;
+  Mode<Classification> classify = Classification::Post;
+  Mode<Order> order = Order::FrontToBack;
+  float step = 0;               // world units; <= 0: half the smallest spacing
+  float ert_threshold = 1e-3f;  // early ray termination when T < this (front to back); 0 = off
   bool empty_space_skipping = true;
   bool jitter = true;  // jittered ray start, from (pixel, sample, seed)
   int samples = 1;     // samples per pixel (jitter + averaging)
@@ -37,17 +39,17 @@ struct RenderOptions {
   bool progress = false;  // progress bar on stderr for renders over a second
   bool simd = true;       // CPU packet kernel where it applies (same image within float rounding)
   // Local illumination (issue 4; grids, post-classification).
-  std::string shading = "none";     // none | lambert | phong | blinn-phong
+  Mode<ShadingChoice> shading = ShadingChoice::None;  // none | lambert | phong | blinn-phong ...
   std::vector<std::string> lights;  // headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; none: a headlight
   // Grids: central | forward | sobel | zucker-hummel | regression | bspline;
-  // meshes: cell | vertex (least squares); empty: central, cell.
-  std::string gradient;
-  std::string gradient_storage = "auto";  // auto | precomputed | on-the-fly
+  // meshes: cell | vertex (least squares); auto: central, cell.
+  Mode<GradientChoice> gradient = GradientChoice::Auto;
+  Mode<GradientStorage> gradient_storage = GradientStorage::Auto;  // auto | precomputed | on-the-fly
   float kd = 0.8f, ks = 0.2f, shininess = 32.0f;
-  float glow = 0.15f;              // fraction of the unlit source term kept (c_g)
-  bool shadows = false;            // lights attenuated by the medium's transmittance (survey §4.2)
-  bool shadow_volume = false;      // grids: directional lights' shadows from a light volume, not a march per sample
-  std::string microfacet = "ggx";  // cook-torrance: ggx | beckmann
+  float glow = 0.15f;          // fraction of the unlit source term kept (c_g)
+  bool shadows = false;        // lights attenuated by the medium's transmittance (survey §4.2)
+  bool shadow_volume = false;  // grids: directional lights' shadows from a light volume, not a march per sample
+  Mode<Microfacet> microfacet = Microfacet::GGX;  // cook-torrance: ggx | beckmann
   float roughness = 0.3f, f0 = 0.04f;
   float g = 0.0f;  // hg, schlick: anisotropy (mean cosine)
   // shading brdf-table: the tabulated source (lambert | phong | blinn-phong |
@@ -68,7 +70,7 @@ struct RenderOptions {
   // its exponent (grids).
   float silhouette = 0, silhouette_exponent = 4;
   int vicinity_radius = 4;  // shading vicinity: occluder search, in samples
-  std::string presence = "none";
+  Mode<PresenceKind> presence = PresenceKind::None;
   float presence_value = 0, presence_width = 0, presence_gradient = 0;
   bool presence_opacity = false;
   // A 2D transfer function in (value, |gradient|); replaces the TF (grids).
@@ -78,27 +80,27 @@ struct RenderOptions {
   std::shared_ptr<const TransferFunction2D> lighting_tf;
   float lighting_tf_distance = 0;
   // Tetrahedral meshes (issue 3).
-  std::string field;             // point or cell field to render (empty: the first)
-  std::string method;            // raycast (cell traversal) | projected (projected tetrahedra); empty: raycast
-  int gauss_points = 4;          // scheme gauss: Gauss–Legendre nodes per segment
-  int preint_size = 128;         // scheme preintegrated: scalar samples per axis
-  int preint_lengths = 64;       // and length samples
-  std::vector<float> isovalues;  // opaque or semi-transparent isosurfaces, in ray order
-  float iso_opacity = 1.0f;      // opacity of each isosurface
+  std::string field;                              // point or cell field to render (empty: the first)
+  Mode<MeshMethod> method = MeshMethod::Raycast;  // raycast (cell traversal) | projected (projected tetrahedra)
+  int gauss_points = 4;                           // scheme gauss: Gauss–Legendre nodes per segment
+  int preint_size = 128;                          // scheme preintegrated: scalar samples per axis
+  int preint_lengths = 64;                        // and length samples
+  std::vector<float> isovalues;                   // opaque or semi-transparent isosurfaces, in ray order
+  float iso_opacity = 1.0f;                       // opacity of each isosurface
   // Refraction (survey §3.4, grids): none | continuous (rays bent by the
   // index field n(f(x)), the ray equation) | snell (interfaces at the
   // isovalues, Fresnel-weighted reflection and refraction). continuous:
   // [[value, n], ...] ascending in value, piecewise linear; snell: the index
   // of each region below, between and above the sorted isovalues; the
   // interface events at which both branches are followed.
-  std::string refraction = "none";
+  Mode<RefractionMode> refraction = RefractionMode::None;
   std::vector<std::array<float, 2>> refraction_index;
   std::vector<float> refraction_indices;
   int refraction_depth = 6;
   // The estimator (issue 12): emission (emission-absorption and every local
   // model above), path (unbiased Monte Carlo solution of survey eq. 5–6) or
   // single (shadowed single scattering, survey §4.2).
-  std::string estimator = "emission";
+  Mode<EstimatorKind> estimator = EstimatorKind::Emission;
   // Scattering estimators: the largest number of scattering events per path;
   // stopping rules besides `samples` (a time budget in seconds, a target RMS
   // standard error; 0: unused), whether to fill RenderStats::error_image, a
@@ -110,10 +112,10 @@ struct RenderOptions {
   float target_error = 0;
   bool error_image = false;
   float exposure = 1;
-  std::string phase = "isotropic";
+  Mode<PhaseKind> phase = PhaseKind::Isotropic;
   float g1 = 0, g2 = 0, hg_weight = 0.5f;
   float emission_scale = 1;
-  std::string light_sampling = "mis";
+  Mode<LightSampling> light_sampling = LightSampling::Mis;
 };
 
 struct RenderStats {

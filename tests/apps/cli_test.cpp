@@ -189,7 +189,8 @@ TEST(Cli, MeshErrorsNameTheProblemAndWriteNothing) {
   };
   for (const Case& c :
        {Case{"--field Pressure", "no field 'Pressure' (fields: Temp"},
-        Case{"--scheme taylor", "unknown scheme 'taylor'"}, Case{"--classify pre", "'classify' applies to grids only"},
+        Case{"--scheme taylor", "'taylor' is a grid scheme"},
+        Case{"--classify pre", "'classify' applies to grids only"},
         Case{"--method splat", "'splat' is not one of raycast, projected"},
         Case{"--presence iso --scheme linear", "meshes sample it with scheme gauss, riemann, exact or constant"}}) {
     const Result r =

@@ -347,8 +347,7 @@ TEST(Shading, LambertFollowsTheCosineLawOnASphere) {
 TEST(Shading, OptionsAreValidated) {
   const GridRenderer r(test::unit_volume(5, test::blobs));
   RenderOptions o = test::exact_options(4, 4);
-  o.shading = "toon";
-  EXPECT_THROW(r.render(test::blob_tf(), test::oblique_camera(), o), Error);
+  EXPECT_THROW(o.shading = "toon", Error);  // decoded at assignment (optivol/modes.h)
   o.shading = "phong";
   o.kd = 0.9f;
   o.ks = 0.5f;  // not energy-conserving

@@ -241,13 +241,18 @@ TEST(Camera, PixelCentresAndOrientation) {
 TEST(Options, InvalidValuesAreErrorsNamingTheOption) {
   auto v = unit_volume(3, [](float, float, float) { return 0.f; });
   RenderOptions o = exact_options();
-  o.scheme = "simpson";
+  // Decoded where it is set (optivol/modes.h), naming the key and the value.
   try {
-    render(*v, blob_tf(), test::axis_camera(), o);
+    o.scheme = "simpson";
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("simpson"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("scheme"), std::string::npos);
   }
+  // A mesh scheme on a grid: refused by the grid renderer.
+  o = exact_options();
+  o.scheme = "gauss";
+  EXPECT_THROW(render(*v, blob_tf(), test::axis_camera(), o), Error);
   o = exact_options();
   o.step = 1e-12f;
   EXPECT_THROW(render(*v, blob_tf(), test::axis_camera(), o), Error);

@@ -519,7 +519,7 @@ TEST(MeshRenderer, OptionsAreValidatedForMeshes) {
     }
   };
   RenderOptions o = mesh_options(4, 4, "taylor");
-  fails_with(o, "unknown scheme 'taylor'");
+  fails_with(o, "'taylor' is a grid scheme");
   o = mesh_options(4, 4, "linear");
   o.field = "pressure";
   fails_with(o, "no field 'pressure' (fields: lin)");

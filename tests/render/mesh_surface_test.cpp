@@ -111,7 +111,7 @@ TEST(MeshSurface, TwoDimensionalTfClassifiesByValueAndGradientMagnitude) {
   // The 2D TF's samples are not a 1D TF of the scalar: linear refuses.
   o.scheme = "linear";
   EXPECT_THROW(one.render(XRay::tf(0), o), Error);
-  o.scheme = "";  // default: gauss
+  o.scheme = "auto";  // default: gauss
   EXPECT_NEAR(one.render(XRay::tf(0), o).pixel(0, 0)[3], 1 - T, 1e-4);
 }
 

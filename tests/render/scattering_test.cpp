@@ -628,8 +628,7 @@ TEST(Scattering, RefusesWhatItCannotRead) {
   const TransferFunction premul({{0, 0.5f, 0.5f, 0.5f, 1}, {1, 0.5f, 0.5f, 0.5f, 1}}, true);
   EXPECT_THROW(r.render(premul, top_camera(), o), Error);
   EXPECT_THROW(r.render(constant_tf(1.5f, 1), top_camera(), o), Error);  // albedo > 1
-  o.phase = "nonsense";
-  EXPECT_THROW(r.render(constant_tf(0.5f, 1), top_camera(), o), Error);
+  EXPECT_THROW(o.phase = "nonsense", Error);                             // decoded at assignment
   o.phase = "hg";
   o.g = 1.0f;
   EXPECT_THROW(r.render(constant_tf(0.5f, 1), top_camera(), o), Error);

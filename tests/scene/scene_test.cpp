@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "optivol/error.h"
+#include "optivol/scene/params.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -36,6 +37,7 @@ TEST(Scene, KeysFlagsAndRelativePaths) {
   in.override_origin["scheme"] = "--scheme";
   const Scene s = load_scene(in);
   EXPECT_EQ(s.options.scheme, "taylor");
+  EXPECT_EQ(s.options.scheme.value(), SchemeChoice::Taylor);  // decoded at load
   EXPECT_EQ(s.options.width, 40);
   EXPECT_EQ(s.options.height, 30);
   EXPECT_FLOAT_EQ(s.camera.view_angle, 20);
@@ -43,6 +45,55 @@ TEST(Scene, KeysFlagsAndRelativePaths) {
   // Unspecified camera keys come from the framing of the volume's box.
   const Bbox b = s.volume->bounds();
   EXPECT_FLOAT_EQ(s.camera.focal_point.x, 0.5f * (b.lo.x + b.hi.x));
+}
+
+// Every mode's names (optivol/modes.h) decode to distinct enum values and
+// back, and the scene parser's choices for the key are exactly those names
+// (one table serves the loader, the CLI and `optivol help`); an unknown name
+// is an error naming the key, the file and the valid names.
+template <class E>
+void check_mode_table(const char* key) {
+  const std::vector<std::string> names = Mode<E>::names();
+  ASSERT_FALSE(names.empty()) << key;
+  std::vector<E> seen;
+  for (const std::string& n : names) {
+    const Mode<E> m(n);
+    EXPECT_EQ(std::string(m.name()), n) << key;
+    for (E e : seen) EXPECT_NE(e, m.value()) << key << ": " << n;
+    seen.push_back(m.value());
+  }
+  EXPECT_STREQ(ModeNames<E>::key, key);
+  bool declared = false;
+  for (const ComponentSpec& c : components())
+    for (const ParamSpec& p : c.params)
+      if (c.name == "render" && p.name == key) {
+        declared = true;
+        EXPECT_EQ(p.choices, names) << key;
+        EXPECT_EQ(p.type, ParamType::Choice) << key;
+      }
+  EXPECT_TRUE(declared) << key;
+}
+TEST(Scene, ModesAreDecodedOnceFromOneTable) {
+  check_mode_table<EstimatorKind>("estimator");
+  check_mode_table<SchemeChoice>("scheme");
+  check_mode_table<Interpolation>("interpolation");
+  check_mode_table<Classification>("classify");
+  check_mode_table<Order>("order");
+  check_mode_table<ShadingChoice>("shading");
+  check_mode_table<GradientChoice>("gradient");
+  check_mode_table<GradientStorage>("gradient_storage");
+  check_mode_table<Microfacet>("microfacet");
+  check_mode_table<PresenceKind>("presence");
+  check_mode_table<MeshMethod>("method");
+  check_mode_table<RefractionMode>("refraction");
+  check_mode_table<PhaseKind>("phase");
+  check_mode_table<LightSampling>("light_sampling");
+  SceneInput in;
+  in.path = write("scene_mode.json", R"({"volume": "x.nrrd", "tf": "t.json", "interpolation": "cubic"})");
+  const std::string e = error_of(in);
+  EXPECT_NE(e.find("scene_mode.json"), std::string::npos) << e;
+  EXPECT_NE(e.find("interpolation"), std::string::npos) << e;
+  EXPECT_NE(e.find("catmull-rom"), std::string::npos) << e;  // the valid names are listed
 }
 
 TEST(Scene, ErrorsNameTheKeyAndWhereItCameFrom) {

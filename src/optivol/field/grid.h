@@ -10,6 +10,7 @@
 
 #include "optivol/core/ray.h"
 #include "optivol/core/vec.h"
+#include "optivol/modes.h"
 
 namespace optivol {
 
@@ -37,7 +38,7 @@ void with_dtype(DType t, Fn&& fn) {
 //  - catmull-rom: the tricubic Catmull–Rom spline (interpolating, C1,
 //    reproduces quadratics; overshoots by up to 47.7% of the local range).
 // Outside the grid the cubic filters repeat the boundary sample.
-enum class Interpolation : uint8_t { Trilinear, Nearest, BSpline, CatmullRom };
+// Interpolation: optivol/modes.h (a RenderOptions mode).
 
 // Weights of the 4 samples i-1..i+2 at fraction t of cell i for the cubic
 // filters, and the B-spline's derivative weights (d/dt).

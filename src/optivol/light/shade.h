@@ -15,6 +15,7 @@
 #include "optivol/light/environment.h"
 #include "optivol/light/lights.h"
 #include "optivol/medium/grid_medium.h"
+#include "optivol/modes.h"
 #include "optivol/optics/brdf.h"
 #include "optivol/optics/brdf_table.h"
 #include "optivol/optics/optical.h"
@@ -187,7 +188,7 @@ OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 v
 // Shading applies in proportion to p: C becomes C ((1 - p) + p L), so
 // surface-less regions keep their unlit emission; with `opacity` p also
 // scales tau and C (Levoy's classification itself).
-enum class PresenceKind : uint8_t { None, Iso, Boundary, Contour };
+// PresenceKind: optivol/modes.h (a RenderOptions mode).
 
 // Kraus' contour test (survey §3.1): whether a ray segment crosses the contour
 // f = f_v depends only on its two end values, so an n x n table over value

@@ -10,11 +10,7 @@ namespace optivol {
 
 Presence decode_presence(const RenderOptions& o, float default_width) {
   Presence p;
-  p.kind = pick<PresenceKind>(o.presence, "presence",
-                              {{"none", PresenceKind::None},
-                               {"iso", PresenceKind::Iso},
-                               {"boundary", PresenceKind::Boundary},
-                               {"contour", PresenceKind::Contour}});
+  p.kind = o.presence;
   if (!std::isfinite(o.presence_value)) fail("presence_value", "must be finite");
   if (!(o.presence_width >= 0 && o.presence_width < 1e30f)) fail("presence_width", "must be >= 0 (0: the spacing)");
   if (!(o.presence_gradient >= 0 && o.presence_gradient < 1e30f))
@@ -38,13 +34,14 @@ void check_lighting_tf(const RenderOptions& o, const ShadingSetup& s) {
 
 RefractionSetup decode_refraction(const RenderOptions& o) {
   RefractionSetup r;
-  r.mode = pick<int>(o.refraction, "refraction", {{"none", 0}, {"continuous", 1}, {"snell", 2}});
-  if (r.mode == 0) {
+  r.mode = o.refraction;
+  if (r.mode == RefractionMode::None) {
     if (!o.refraction_index.empty()) fail("refraction_index", "needs refraction continuous");
     if (!o.refraction_indices.empty()) fail("refraction_indices", "needs refraction snell");
     return r;
   }
-  if (o.shading != "none" || o.tf2d || o.presence != "none" || o.silhouette > 0 || o.lighting_tf)
+  if (o.shading != ShadingChoice::None || o.tf2d || o.presence != PresenceKind::None || o.silhouette > 0 ||
+      o.lighting_tf)
     fail("refraction",
          "refraction integrates emission and absorption (the 1D TF) along bent paths: not with shading, tf2d, "
          "presence, silhouette or a lighting TF");
@@ -54,7 +51,7 @@ RefractionSetup decode_refraction(const RenderOptions& o) {
     if (!(n > 0 && n <= 100)) fail(k, "a refractive index must be in (0, 100], got " + std::to_string(n));
   };
   const std::vector<float>& iso = o.isovalues;
-  if (r.mode == 1) {
+  if (r.mode == RefractionMode::Continuous) {
     if (!o.refraction_indices.empty()) fail("refraction_indices", "belongs to refraction snell, not continuous");
     if (!iso.empty()) fail("isovalues", "refraction continuous has no interfaces: not with isovalues");
     if (o.refraction_index.empty() || o.refraction_index.size() > 4096)
@@ -87,31 +84,24 @@ RefractionSetup decode_refraction(const RenderOptions& o) {
 ShadingSetup decode_shading(const RenderOptions& o) {
   ShadingSetup s;
   // Surface models (on the gradient) and phase functions (§3.3).
-  const int sm = pick<int>(o.shading, "shading",
-                           {{"none", 0},
-                            {"lambert", 1},
-                            {"phong", 2},
-                            {"blinn-phong", 3},
-                            {"cook-torrance", 4},
-                            {"brdf-table", 5},
-                            {"gooch", 6},
-                            {"vicinity", 7},
-                            {"isotropic", 10},
-                            {"hg", 11},
-                            {"schlick", 12},
-                            {"rayleigh", 13},
-                            {"lambert-sphere", 14}});
-  if (sm < 10) {
-    const ShadingModel m[8] = {ShadingModel::None,       ShadingModel::Lambert,      ShadingModel::Phong,
-                               ShadingModel::BlinnPhong, ShadingModel::CookTorrance, ShadingModel::BrdfTable,
-                               ShadingModel::Gooch,      ShadingModel::Vicinity};
-    s.model = m[sm];
-  } else {
-    const PhaseFunction ph[5] = {PhaseFunction::Isotropic, PhaseFunction::HenyeyGreenstein, PhaseFunction::Schlick,
-                                 PhaseFunction::Rayleigh, PhaseFunction::LambertSphere};
-    s.model = ShadingModel::Lambert;  // shaded path on; the phase function decides
-    s.use_phase = true;
-    s.phase = ph[sm - 10];
+  const ShadingChoice sm = o.shading;
+  switch (sm) {
+    case ShadingChoice::None: s.model = ShadingModel::None; break;
+    case ShadingChoice::Lambert: s.model = ShadingModel::Lambert; break;
+    case ShadingChoice::Phong: s.model = ShadingModel::Phong; break;
+    case ShadingChoice::BlinnPhong: s.model = ShadingModel::BlinnPhong; break;
+    case ShadingChoice::CookTorrance: s.model = ShadingModel::CookTorrance; break;
+    case ShadingChoice::BrdfTable: s.model = ShadingModel::BrdfTable; break;
+    case ShadingChoice::Gooch: s.model = ShadingModel::Gooch; break;
+    case ShadingChoice::Vicinity: s.model = ShadingModel::Vicinity; break;
+    default: {
+      // A phase function: the shaded path on, the phase function decides.
+      const PhaseFunction ph[5] = {PhaseFunction::Isotropic, PhaseFunction::HenyeyGreenstein, PhaseFunction::Schlick,
+                                   PhaseFunction::Rayleigh, PhaseFunction::LambertSphere};
+      s.model = ShadingModel::Lambert;
+      s.use_phase = true;
+      s.phase = ph[int(sm) - int(ShadingChoice::Isotropic)];
+    }
   }
   if (!(o.g > -1 && o.g < 1)) fail("g", "the phase function's anisotropy g must be in (-1, 1)");
   s.g = o.g;
@@ -121,13 +111,7 @@ ShadingSetup decode_shading(const RenderOptions& o) {
   if (!(o.glow >= 0 && o.glow <= 1e3f)) fail("glow", "must be in [0, 1000]");
   if (!(o.roughness > 0 && o.roughness <= 1)) fail("roughness", "must be in (0, 1]");
   if (!(o.f0 >= 0 && o.f0 <= 1)) fail("f0", "must be in [0, 1]");
-  s.brdf = {
-      o.kd,
-      o.ks,
-      o.shininess,
-      pick<Microfacet>(o.microfacet, "microfacet", {{"ggx", Microfacet::GGX}, {"beckmann", Microfacet::Beckmann}}),
-      o.roughness,
-      o.f0};
+  s.brdf = {o.kd, o.ks, o.shininess, o.microfacet, o.roughness, o.f0};
   s.glow = o.glow;
   if (!(o.silhouette >= 0 && o.silhouette <= 1e3f)) fail("silhouette", "must be in [0, 1000]");
   if (!(o.silhouette_exponent > 0 && o.silhouette_exponent <= 1e3f))
@@ -150,7 +134,7 @@ ShadingSetup decode_shading(const RenderOptions& o) {
       fail("shadows",
            "shadow rays see the medium of the 1D TF: not with a 2D TF, presence_opacity or silhouettes, which change "
            "the extinction along the eye ray only");
-    if (!o.isovalues.empty() || o.refraction != "none")
+    if (!o.isovalues.empty() || o.refraction != RefractionMode::None)
       fail("shadows", "shadows attenuate the volume's local shading: not with exact isosurfaces or refraction");
     s.shadows = true;
   }
@@ -176,7 +160,7 @@ void ShadingCache::bind(ShadingSetup& s, const RenderOptions& o, std::shared_ptr
                         std::shared_ptr<const Environment>& env) const {
   if (!o.environment.empty()) {
     // Refracted paths see the map itself when they leave the volume.
-    const bool refraction = o.refraction != "none";
+    const bool refraction = o.refraction != RefractionMode::None;
     if ((s.model == ShadingModel::None && !refraction) || s.model == ShadingModel::Vicinity)
       fail("environment",
            "environment lighting needs a shading model that takes light (vicinity shading is lit by its own uniform "

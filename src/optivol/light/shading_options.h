@@ -21,11 +21,12 @@ ShadingSetup decode_shading(const RenderOptions& o);
 // spacing, a mesh's mean edge). g_ref stays 0 when not given (resolved per
 // frame from the largest gradient magnitude).
 Presence decode_presence(const RenderOptions& o, float default_width);
-// Refraction (light/refraction.h): mode 0 none, 1 continuous (the index TF
-// as [value, n] points), 2 snell (the isovalues' regions' indices); checked
+// Refraction (light/refraction.h): none, continuous (the index TF as
+// [value, n] points) or snell (the isovalues' regions' indices); checked
 // against the options it excludes. Renderer-specific checks stay with each.
 struct RefractionSetup {
-  int mode = 0, depth = 6;
+  RefractionMode mode = RefractionMode::None;
+  int depth = 6;
   std::vector<float> index_value, index_n, region_n;
 };
 RefractionSetup decode_refraction(const RenderOptions& o);

@@ -15,11 +15,12 @@
 #include <cmath>
 
 #include "optivol/core/vec.h"
+#include "optivol/modes.h"
 
 namespace optivol {
 
 enum class ShadingModel : uint8_t { None, Lambert, Phong, BlinnPhong, CookTorrance, BrdfTable, Gooch, Vicinity };
-enum class Microfacet : uint8_t { GGX, Beckmann };
+// Microfacet: optivol/modes.h (a RenderOptions mode).
 
 struct BrdfParams {
   float kd = 0.8f, ks = 0.2f, shininess = 32.0f;

@@ -6,11 +6,12 @@
 #pragma once
 
 #include "optivol/field/grid.h"
+#include "optivol/modes.h"
 #include "optivol/optics/transfer_function.h"
 
 namespace optivol {
 
-enum class Classification { Post, Pre };
+// Classification: optivol/modes.h (a RenderOptions mode).
 
 template <class T, Interpolation I>
 struct PostClassifier {

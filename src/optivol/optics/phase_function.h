@@ -11,11 +11,12 @@
 #include <cmath>
 
 #include "optivol/core/vec.h"
+#include "optivol/modes.h"
 #include "optivol/optics/phase.h"
 
 namespace optivol {
 
-enum class PhaseKind : uint8_t { Isotropic, HenyeyGreenstein, Schlick, Rayleigh, LambertSphere, DoubleHG };
+// PhaseKind: optivol/modes.h (a RenderOptions mode).
 
 struct Phase {
   PhaseKind kind = PhaseKind::Isotropic;

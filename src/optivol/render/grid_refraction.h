@@ -30,6 +30,7 @@
 #include "optivol/field/grid.h"
 #include "optivol/light/environment.h"
 #include "optivol/light/refraction.h"
+#include "optivol/modes.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/composite.h"
 #include "optivol/render/emission_absorption.h"
@@ -37,7 +38,7 @@
 
 namespace optivol {
 
-enum class RefractionMode : uint8_t { None, Continuous, Snell };
+// RefractionMode: optivol/modes.h (a RenderOptions mode).
 
 constexpr int32_t kMaxRefractionDepth = 16;
 

@@ -30,16 +30,17 @@ OPTIVOL_GRID_TILES_TRACE(OPTIVOL_GRID_TILES_EXTERN)
 
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   GridFrame f;
-  f.scheme = pick<SchemeId>(o.scheme.empty() ? "exact" : o.scheme, "scheme",
-                            {{"riemann", SchemeId::Riemann}, {"exact", SchemeId::Exact}, {"taylor", SchemeId::Taylor}});
-  f.interpolation = pick<Interpolation>(o.interpolation, "interpolation",
-                                        {{"trilinear", Interpolation::Trilinear},
-                                         {"nearest", Interpolation::Nearest},
-                                         {"bspline", Interpolation::BSpline},
-                                         {"catmull-rom", Interpolation::CatmullRom}});
-  f.classify =
-      pick<Classification>(o.classify, "classify", {{"post", Classification::Post}, {"pre", Classification::Pre}});
-  f.ea.front_to_back = pick<bool>(o.order, "order", {{"front-to-back", true}, {"back-to-front", false}});
+  switch (o.scheme) {
+    case SchemeChoice::Auto:
+    case SchemeChoice::Exact: f.scheme = SchemeId::Exact; break;
+    case SchemeChoice::Riemann: f.scheme = SchemeId::Riemann; break;
+    case SchemeChoice::Taylor: f.scheme = SchemeId::Taylor; break;
+    default:
+      fail("scheme", std::string("'") + o.scheme.name() + "' is a mesh scheme; grids take riemann, exact or taylor");
+  }
+  f.interpolation = o.interpolation;
+  f.classify = o.classify;
+  f.ea.front_to_back = o.order == Order::FrontToBack;
   check_common_options(o);
   f.stop = decode_ea_stop(o);
   const Vec3 sp = v.geometry().spacing;
@@ -61,23 +62,29 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.threads = o.threads;
   f.simd = o.simd;
   f.shading = decode_shading(o);
-  f.gradient = pick<GradientEstimator>(o.gradient.empty() ? "central" : o.gradient, "gradient",
-                                       {{"central", GradientEstimator::Central},
-                                        {"forward", GradientEstimator::Forward},
-                                        {"sobel", GradientEstimator::Sobel},
-                                        {"zucker-hummel", GradientEstimator::ZuckerHummel},
-                                        {"regression", GradientEstimator::Regression},
-                                        {"bspline", GradientEstimator::BSpline}});
-  const int storage =
-      pick<int>(o.gradient_storage, "gradient_storage", {{"auto", 0}, {"precomputed", 1}, {"on-the-fly", 2}});
+  switch (o.gradient) {
+    case GradientChoice::Auto:
+    case GradientChoice::Central: f.gradient = GradientEstimator::Central; break;
+    case GradientChoice::Forward: f.gradient = GradientEstimator::Forward; break;
+    case GradientChoice::Sobel: f.gradient = GradientEstimator::Sobel; break;
+    case GradientChoice::ZuckerHummel: f.gradient = GradientEstimator::ZuckerHummel; break;
+    case GradientChoice::Regression: f.gradient = GradientEstimator::Regression; break;
+    case GradientChoice::BSpline: f.gradient = GradientEstimator::BSpline; break;
+    default:
+      fail("gradient", std::string("'") + o.gradient.name() +
+                           "' is a mesh gradient; grids take central, forward, sobel, zucker-hummel, regression or "
+                           "bspline");
+  }
+  const GradientStorage storage = o.gradient_storage;
   if (f.gradient == GradientEstimator::BSpline) {
-    if (storage == 1)
+    if (storage == GradientStorage::Precomputed)
       fail("gradient_storage",
            "the bspline gradient is the derivative of the continuous reconstruction, evaluated at each sample: "
            "it is on-the-fly only");
     f.gradient_mode = GradientSource::Mode::BSpline;
   } else {
-    f.gradient_mode = storage == 2 ? GradientSource::Mode::OnTheFly : GradientSource::Mode::Stored;
+    f.gradient_mode =
+        storage == GradientStorage::OnTheFly ? GradientSource::Mode::OnTheFly : GradientSource::Mode::Stored;
   }
   if (f.shading.model != ShadingModel::None && f.classify != Classification::Post)
     fail("shading", "shading needs post-classification (the gradient of the scalar)");
@@ -109,7 +116,7 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.index_value = refr.index_value;
   f.index_n = refr.index_n;
   f.region_n = refr.region_n;
-  if (f.refraction != 0) {
+  if (f.refraction != RefractionMode::None) {
     const char* key = "refraction";
     if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
       fail(key,
@@ -121,7 +128,8 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   // Exact isosurfaces and refraction take few gradients per ray and want
   // them in float precision: auto computes them on the fly there (the
   // precomputed volume is half precision, field/gradient.h).
-  if (storage == 0 && f.gradient_mode == GradientSource::Mode::Stored && (!f.isovalues.empty() || f.refraction != 0))
+  if (storage == GradientStorage::Auto && f.gradient_mode == GradientSource::Mode::Stored &&
+      (!f.isovalues.empty() || f.refraction != RefractionMode::None))
     f.gradient_mode = GradientSource::Mode::OnTheFly;
   // The 2D TF, presence and shading all read the gradient.
   const bool shaded = f.shading.model != ShadingModel::None;
@@ -223,7 +231,7 @@ Macrocells GridRenderer::iso_mask(const std::vector<float>& isovalues) const {
 void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
-  if (options.estimator != "emission") {
+  if (options.estimator != EstimatorKind::Emission) {
     render_scattering(img, tf, camera, options, stats);
     return;
   }
@@ -267,7 +275,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                                   return render_grid_tiles<Scheme>(cls, j, im, progress);
                                 });
   };
-  if (f.refraction != 0)
+  if (f.refraction != RefractionMode::None)
     draw_refraction(f, job, tf, draw, c);
   else if (!f.isovalues.empty())
     draw_isosurfaces(f, job, tf, draw, c);
@@ -299,7 +307,7 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
   with_scheme(f.scheme, [&](auto scheme) {
     RefractionTracer<decltype(scheme)> tr;
     if (f.ea.march.skip_empty) tr.mc_tf = mc_tf.view();
-    tr.mode = f.refraction == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
+    tr.mode = f.refraction;
     tr.grid = g;
     tr.tf = tf.view();
     tr.grad = gradient_source(f, g, true, c);  // grad n, or the interfaces' normals

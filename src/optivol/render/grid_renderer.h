@@ -50,9 +50,9 @@ struct GridFrame {
   // Exact isosurface mode (render/grid_iso.h) when not empty.
   std::vector<float> isovalues;
   float iso_opacity = 1;
-  // Refraction (render/grid_refraction.h): mode 0 none, 1 continuous, 2
-  // snell; the index TF's points (continuous), the regions' indices (snell).
-  int refraction = 0;
+  // Refraction (render/grid_refraction.h); the index TF's points
+  // (continuous), the regions' indices (snell).
+  RefractionMode refraction = RefractionMode::None;
   std::vector<float> index_value, index_n, region_n;
   int refraction_depth = 6;
 };

@@ -51,10 +51,12 @@ void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, con
   const CameraView cam = camera.view();
   ScatteringFrame f;
   decode_scattering(options, cam, tf, f);
-  const Interpolation interp =
-      pick<Interpolation>(options.interpolation, "interpolation",
-                          {{"trilinear", Interpolation::Trilinear}, {"nearest", Interpolation::Nearest}});
-  if (options.classify != "post") fail("classify", "the scattering estimators classify after interpolation (post)");
+  const Interpolation interp = options.interpolation;
+  if (interp != Interpolation::Trilinear && interp != Interpolation::Nearest)
+    fail("interpolation", std::string("the scattering estimators reconstruct trilinear or nearest, not ") +
+                              options.interpolation.name());
+  if (options.classify != Classification::Post)
+    fail("classify", "the scattering estimators classify after interpolation (post)");
   std::lock_guard<std::mutex> lock(m_maj_mutex);
   const Volume& v = *m_volume;
   with_dtype(v.dtype(), [&](auto tag) {

@@ -253,9 +253,10 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   if (o.shadow_volume) fail("shadow_volume", "applies to grids: meshes march their shadow rays through the cells");
   f.shaded = f.shading.model != ShadingModel::None;
   f.silhouette = f.shading.silhouette > 0;
-  f.vertex_gradient =
-      pick<bool>(o.gradient.empty() ? "cell" : o.gradient, "gradient", {{"cell", false}, {"vertex", true}});
-  if (o.gradient_storage != "auto")
+  if (o.gradient != GradientChoice::Auto && o.gradient != GradientChoice::Cell && o.gradient != GradientChoice::Vertex)
+    fail("gradient", std::string("'") + o.gradient.name() + "' is a grid gradient; meshes take cell or vertex");
+  f.vertex_gradient = o.gradient == GradientChoice::Vertex;
+  if (o.gradient_storage != GradientStorage::Auto)
     fail("gradient_storage", "applies to grids only (meshes shade with their cell or vertex gradients)");
   f.presence = decode_presence(o, m_l_mean);
   f.tf2d = o.tf2d != nullptr;
@@ -269,13 +270,17 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   // Shadows vary along a segment too (the transmittance to each light).
   f.sampled = f.tf2d || f.presence.kind != PresenceKind::None || f.lighting_tf ||
               f.shading.model == ShadingModel::Vicinity || f.shading.shadows;
-  f.scheme = pick<MeshScheme>(o.scheme.empty() ? (f.sampled ? "gauss" : "linear") : o.scheme, "scheme",
-                              {{"constant", MeshScheme::Constant},
-                               {"linear", MeshScheme::Linear},
-                               {"preintegrated", MeshScheme::Preintegrated},
-                               {"gauss", MeshScheme::Gauss},
-                               {"riemann", MeshScheme::Riemann},
-                               {"exact", MeshScheme::Exact}});
+  switch (o.scheme) {
+    case SchemeChoice::Auto: f.scheme = f.sampled ? MeshScheme::Gauss : MeshScheme::Linear; break;
+    case SchemeChoice::Constant: f.scheme = MeshScheme::Constant; break;
+    case SchemeChoice::Linear: f.scheme = MeshScheme::Linear; break;
+    case SchemeChoice::Preintegrated: f.scheme = MeshScheme::Preintegrated; break;
+    case SchemeChoice::Gauss: f.scheme = MeshScheme::Gauss; break;
+    case SchemeChoice::Riemann: f.scheme = MeshScheme::Riemann; break;
+    case SchemeChoice::Exact: f.scheme = MeshScheme::Exact; break;
+    case SchemeChoice::Taylor:
+      fail("scheme", "'taylor' is a grid scheme; meshes take constant, linear, preintegrated, gauss, riemann or exact");
+  }
   if (f.sampled && !samples_source(f.scheme))
     fail("scheme",
          std::string(f.tf2d ? "a 2D TF"
@@ -285,16 +290,17 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
                                                     : (f.shading.shadows ? "shadows" : "vicinity shading")))) +
              " makes the source term depend on more than the scalar: meshes sample it with scheme gauss, "
              "riemann, exact or constant, not '" +
-             o.scheme + "'");
+             o.scheme.name() + "'");
   if (f.sampled && !o.isovalues.empty())
     fail("isovalues",
          "exact isosurfaces take their colour from the 1D TF and are shaded with surface models, phase functions or "
          "gooch: not with tf2d, presence or vicinity");
-  if (o.order != "front-to-back")
-    fail("order", "meshes are ray cast front to back; order '" + o.order + "' applies to grids");
-  if (o.classify != "post") fail("classify", "meshes interpolate the scalar (post-classification) only");
-  if (o.interpolation != "trilinear")
-    fail("interpolation", "meshes interpolate linearly inside each tet; '" + o.interpolation + "' applies to grids");
+  if (o.order != Order::FrontToBack)
+    fail("order", std::string("meshes are ray cast front to back; order '") + o.order.name() + "' applies to grids");
+  if (o.classify != Classification::Post) fail("classify", "meshes interpolate the scalar (post-classification) only");
+  if (o.interpolation != Interpolation::Trilinear)
+    fail("interpolation",
+         std::string("meshes interpolate linearly inside each tet; '") + o.interpolation.name() + "' applies to grids");
   if (o.gauss_points < 1 || o.gauss_points > 16) fail("gauss_points", "must be in [1, 16]");
   f.substep = o.step > 0 ? o.step : 0.25f * m_l_mean;
   if (f.scheme == MeshScheme::Riemann || f.scheme == MeshScheme::Exact) {
@@ -319,14 +325,13 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.stop = decode_ea_stop(o);
   f.seed = o.seed;
   f.skip_empty = o.empty_space_skipping;
-  f.projected =
-      pick<bool>(o.method.empty() ? "raycast" : o.method, "method", {{"raycast", false}, {"projected", true}});
+  f.projected = o.method == MeshMethod::Projected;
   if (f.projected && (f.stop.progressive || f.stop.stop.max_samples > 1))
     fail("samples",
          "projected tetrahedra rasterise each tet once per frame: one sample per pixel, no time limit, target error "
          "or error image (method raycast takes them)");
   f.refraction = decode_refraction(o);
-  if (f.refraction.mode != 0 && f.projected)
+  if (f.refraction.mode != RefractionMode::None && f.projected)
     fail("refraction", "refraction follows bent paths from the eye: it needs method raycast");
   return f;
 }
@@ -448,7 +453,7 @@ void MeshRenderer::bind_shading(MeshShadingState& state, const MeshFrame& f, con
 
 void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
-  if (options.estimator != "emission") {
+  if (options.estimator != EstimatorKind::Emission) {
     render_scattering(img, tf, camera, options, stats);
     return;
   }
@@ -470,7 +475,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_projected(img, f, cam, walk, optics, sh, stats);
     return;
   }
-  if (f.refraction.mode != 0) {
+  if (f.refraction.mode != RefractionMode::None) {
     if (fd.per_cell) fail("refraction", "needs a point field: a cell field is constant in each tet (no gradient)");
     sh.grad = gradients(fd.name, f.vertex_gradient).data();
     optics.niso = 0;  // the isovalues are interfaces, not surfaces
@@ -510,7 +515,7 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
   MeshTally total;
   with_mesh_scheme(f.scheme, [&](auto tag) {
     MeshRefractionTracer<decltype(tag)::value> tr;
-    tr.mode = rs.mode == 1 ? RefractionMode::Continuous : RefractionMode::Snell;
+    tr.mode = rs.mode;
     tr.mesh = mesh;
     tr.mesh.start_tet = -1;
     tr.optics = optics;

@@ -36,7 +36,7 @@ void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, con
   const CameraView cam = camera.view();
   ScatteringFrame f;
   decode_scattering(options, cam, tf, f);
-  if (!options.method.empty() && options.method != "raycast")
+  if (options.method != MeshMethod::Raycast)
     fail("method", "the scattering estimators trace rays through the cells (method raycast)");
   std::lock_guard<std::mutex> lock(m_mutex);
   const TetMeshView mesh = view(options.field);

@@ -17,6 +17,7 @@
 #include "optivol/integrate/tracking.h"
 #include "optivol/light/env_map.h"
 #include "optivol/light/lights.h"
+#include "optivol/modes.h"
 #include "optivol/optics/optical_properties.h"
 #include "optivol/optics/phase_function.h"
 
@@ -27,7 +28,7 @@ namespace optivol {
 // (balance heuristic), NEE only (escaping scattered rays add nothing), or
 // phase sampling only (delta lights then contribute nothing: they can only
 // be reached by NEE).
-enum class LightSampling : uint8_t { Mis, Nee, Phase };
+// LightSampling: optivol/modes.h (a RenderOptions mode).
 
 struct ScatteringSetup {
   Phase phase;

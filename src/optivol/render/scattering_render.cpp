@@ -10,7 +10,8 @@ namespace optivol {
 
 void decode_scattering(const RenderOptions& o, const CameraView& cam, const TransferFunction& tf, ScatteringFrame& f) {
   check_common_options(o);
-  f.single = pick<bool>(o.estimator, "estimator", {{"path", false}, {"single", true}});
+  if (o.estimator == EstimatorKind::Emission) fail("estimator", "emission is not a scattering estimator");
+  f.single = o.estimator == EstimatorKind::Single;
   if (tf.premultiplied())
     fail("tf",
          "the scattering estimators read the TF colour as the single-scattering albedo, and a premultiplied colour C "
@@ -21,7 +22,7 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
            "the TF colour is the single-scattering albedo in the scattering estimators: it must lie in [0, 1] "
            "(a point at value " +
                std::to_string(p.value) + " has a larger channel)");
-  if (o.shading != "none")
+  if (o.shading != ShadingChoice::None)
     fail("shading",
          "local shading belongs to the emission estimator; the scattering estimators light the medium "
          "with their phase function (key 'phase')");
@@ -30,8 +31,8 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
          "shadows belong to the emission estimator's local shading; the scattering estimators always "
          "attenuate light through the medium");
   if (!o.isovalues.empty()) fail("isovalues", "isosurfaces belong to the emission estimator");
-  if (o.refraction != "none") fail("refraction", "refraction belongs to the emission estimator");
-  if (o.tf2d || o.lighting_tf || o.presence != "none")
+  if (o.refraction != RefractionMode::None) fail("refraction", "refraction belongs to the emission estimator");
+  if (o.tf2d || o.lighting_tf || o.presence != PresenceKind::None)
     fail(o.tf2d ? "tf2d" : (o.lighting_tf ? "lighting_tf" : "presence"),
          "the scattering estimators classify by the 1D TF only");
   if (o.max_depth < 0 || o.max_depth > 100000) fail("max_depth", "must be in [0, 100000]");
@@ -44,13 +45,7 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
     if (!(g > -1 && g < 1)) fail(key, "an anisotropy must lie in (-1, 1)");
   };
   Phase& ph = f.su.phase;
-  ph.kind = pick<PhaseKind>(o.phase, "phase",
-                            {{"isotropic", PhaseKind::Isotropic},
-                             {"hg", PhaseKind::HenyeyGreenstein},
-                             {"schlick", PhaseKind::Schlick},
-                             {"rayleigh", PhaseKind::Rayleigh},
-                             {"lambert-sphere", PhaseKind::LambertSphere},
-                             {"double-hg", PhaseKind::DoubleHG}});
+  ph.kind = o.phase;
   if (ph.kind == PhaseKind::DoubleHG) {
     check_g(o.g1, "g1");
     check_g(o.g2, "g2");
@@ -63,9 +58,7 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
     ph.g = o.g;
   }
   f.su.max_depth = o.max_depth;
-  f.su.sampling =
-      pick<LightSampling>(o.light_sampling, "light_sampling",
-                          {{"mis", LightSampling::Mis}, {"nee", LightSampling::Nee}, {"phase", LightSampling::Phase}});
+  f.su.sampling = o.light_sampling;
   // Lights: a headlight is a directional light along the view direction.
   const LightSet ls = make_light_set(o.lights, "lights");
   f.lights.clear();

@@ -22,6 +22,18 @@ ParamSpec opt(ParamSpec p, const char* flag, T RenderOptions::*member) {
   p.assign = [member](void* o, const json& j) { static_cast<RenderOptions*>(o)->*member = j.get<T>(); };
   return p;
 }
+// A mode key: its choices are the mode's names (optivol/modes.h), decoded
+// into the enum once, here, at load.
+template <class E>
+ParamSpec opt(ParamSpec p, const char* flag, Mode<E> RenderOptions::*member) {
+  p.flag = flag;
+  p.type = ParamType::Choice;
+  p.choices = Mode<E>::names();
+  p.assign = [member](void* o, const json& j) {
+    static_cast<RenderOptions*>(o)->*member = Mode<E>(j.get<std::string>());
+  };
+  return p;
+}
 // A render key with its flag that the scene loader reads itself (paths
 // resolved against the scene file, files to load, derived fields).
 ParamSpec cli(ParamSpec p, const char* flag, ListForm list = ListForm::Numbers) {
@@ -42,15 +54,9 @@ std::vector<ComponentSpec> make_components() {
                  "volume file: a grid (.json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk) or a "
                  "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx); see 'optivol formats'"},
                "--volume"),
-           opt(P{"shading",
-                 ParamType::Choice,
-                 "none",
+           opt(P{"shading", ParamType::Choice, "none",
                  "local illumination (survey §3): the source term tau c becomes tau c (glow + sum of the light "
-                 "each light's reflection model returns)",
-                 -1e300,
-                 1e300,
-                 {"none", "lambert", "phong", "blinn-phong", "cook-torrance", "brdf-table", "gooch", "vicinity",
-                  "isotropic", "hg", "schlick", "rayleigh", "lambert-sphere"}},
+                 "each light's reflection model returns)"},
                "--shading", &RenderOptions::shading),
            opt(P{"silhouette", ParamType::Number, "0",
                  "silhouette enhancement k_ss: opacity times 1 + k_ss (1 - |n.v|)^k_se (Ebert & Rheingans)", 0, 1e3},
@@ -102,26 +108,16 @@ std::vector<ComponentSpec> make_components() {
            cli(P{"lights", ParamType::Array, "[\"headlight\"]",
                  "light strings: headlight, directional:DX,DY,DZ[:I] (travel direction), point:X,Y,Z[:I] (at most 8)"},
                "--light", ListForm::Repeated),
-           opt(P{"gradient",
-                 ParamType::Choice,
-                 "central (grids), cell (meshes)",
+           opt(P{"gradient", ParamType::Choice, "central (grids), cell (meshes)",
                  "gradient estimator for the shading normal (survey §3.1); grids: central, forward, sobel, "
                  "zucker-hummel, regression, bspline; meshes: cell (each tet's own, exact for the linear interpolant) "
                  "or "
-                 "vertex (least-squares vertex gradients, interpolated)",
-                 -1e300,
-                 1e300,
-                 {"central", "forward", "sobel", "zucker-hummel", "regression", "bspline", "cell", "vertex"}},
+                 "vertex (least-squares vertex gradients, interpolated)"},
                "--gradient", &RenderOptions::gradient),
-           opt(P{"gradient_storage",
-                 ParamType::Choice,
-                 "auto",
+           opt(P{"gradient_storage", ParamType::Choice, "auto",
                  "precomputed: a gradient volume (8 bytes per sample, half precision, built once per estimator); "
                  "on-the-fly: the "
-                 "estimator at the cell's 8 grid points per sample (no memory); auto: precomputed, bspline on the fly",
-                 -1e300,
-                 1e300,
-                 {"auto", "precomputed", "on-the-fly"}},
+                 "estimator at the cell's 8 grid points per sample (no memory); auto: precomputed, bspline on the fly"},
                "--gradient-storage", &RenderOptions::gradient_storage),
            opt(P{"kd", ParamType::Number, "0.8", "diffuse reflectance (kd + ks <= 1)", 0, 1}, "--kd",
                &RenderOptions::kd),
@@ -140,14 +136,8 @@ std::vector<ComponentSpec> make_components() {
                  "slice by slice once per TF and light, then one trilinear lookup per sample (about a voxel of blur "
                  "at shadow edges) instead of a march per sample"},
                "--shadow-volume", &RenderOptions::shadow_volume),
-           opt(P{"microfacet",
-                 ParamType::Choice,
-                 "ggx",
-                 "cook-torrance: microfacet distribution",
-                 -1e300,
-                 1e300,
-                 {"ggx", "beckmann"}},
-               "--microfacet", &RenderOptions::microfacet),
+           opt(P{"microfacet", ParamType::Choice, "ggx", "cook-torrance: microfacet distribution"}, "--microfacet",
+               &RenderOptions::microfacet),
            opt(P{"roughness", ParamType::Number, "0.3", "cook-torrance: microfacet roughness alpha", 1e-4, 1},
                "--roughness", &RenderOptions::roughness),
            opt(P{"f0", ParamType::Number, "0.04", "cook-torrance: Fresnel reflectance at normal incidence (Schlick)", 0,
@@ -155,14 +145,9 @@ std::vector<ComponentSpec> make_components() {
                "--f0", &RenderOptions::f0),
            opt(P{"field", ParamType::String, "(the first)", "meshes: the point or cell field to render"}, "--field",
                &RenderOptions::field),
-           opt(P{"method",
-                 ParamType::Choice,
-                 "raycast",
+           opt(P{"method", ParamType::Choice, "raycast",
                  "meshes: raycast (cell traversal) or projected (projected tetrahedra, visibility-sorted, back to "
-                 "front)",
-                 -1e300,
-                 1e300,
-                 {"raycast", "projected"}},
+                 "front)"},
                "--method", &RenderOptions::method),
            cli(P{"tf", ParamType::PathOrObject, "(required unless tf2d)",
                  "transfer function: a file or an inline object (see 'optivol help tf')"},
@@ -173,15 +158,10 @@ std::vector<ComponentSpec> make_components() {
                  "[{\"shape\": \"rectangle\", \"value\": [v0, v1], \"gradient\": [g0, g1], \"color\": [r, g, b], "
                  "\"tau\": t}, triangle with \"vertices\", gaussian with \"center\" and \"sigma\" (cut at 3 sigma)]}"},
                "--tf2d"),
-           opt(P{"presence",
-                 ParamType::Choice,
-                 "none",
+           opt(P{"presence", ParamType::Choice, "none",
                  "surface presence: shading applies in proportion to it; iso (Levoy): a shell around presence_value, "
                  "boundary (Levoy): gradient magnitude / presence_gradient, contour (Kraus): 1 on the steps whose end "
-                 "values straddle presence_value (a 2D table lookup)",
-                 -1e300,
-                 1e300,
-                 {"none", "iso", "boundary", "contour"}},
+                 "values straddle presence_value (a 2D table lookup)"},
                "--presence", &RenderOptions::presence),
            opt(P{"presence_value", ParamType::Number, "0", "presence iso: the isovalue f_v", -1e30, 1e30},
                "--presence-value", &RenderOptions::presence_value),
@@ -202,14 +182,10 @@ std::vector<ComponentSpec> make_components() {
            cli(P{"camera", ParamType::PathOrObject, "(framing the volume)",
                  "camera: a file or an inline object (see 'optivol help camera')"},
                "--camera"),
-           opt(P{"scheme",
-                 ParamType::Choice,
+           opt(P{"scheme", ParamType::Choice,
                  "exact (grids), linear (meshes; gauss with tf2d, presence, lighting_tf or vicinity)",
                  "segment integration scheme (survey §2.2-2.5; 'optivol help NAME'); grids: riemann, exact, taylor; "
-                 "meshes: constant, linear, preintegrated, gauss, riemann, exact (sub-stepped by step)",
-                 -1e300,
-                 1e300,
-                 {"riemann", "exact", "taylor", "constant", "linear", "preintegrated", "gauss"}},
+                 "meshes: constant, linear, preintegrated, gauss, riemann, exact (sub-stepped by step)"},
                "--scheme", &RenderOptions::scheme),
            opt(P{"gauss_points", ParamType::Integer, "4", "scheme gauss: Gauss-Legendre nodes per segment", 1, 16},
                "--gauss-points", &RenderOptions::gauss_points),
@@ -226,19 +202,14 @@ std::vector<ComponentSpec> make_components() {
                "--iso,--isovalue", ListForm::Numbers),
            opt(P{"iso_opacity", ParamType::Number, "1", "opacity of each isosurface", 0, 1}, "--iso-opacity",
                &RenderOptions::iso_opacity),
-           opt(P{"refraction",
-                 ParamType::Choice,
-                 "none",
+           opt(P{"refraction", ParamType::Choice, "none",
                  "refraction (survey §3.4; meshes: method raycast): continuous bends rays in the index field n(f(x)) "
                  "by "
                  "the ray "
                  "equation d/ds(n dx/ds) = grad n (leapfrog steps of length step); snell makes the isovalues "
                  "interfaces between regions of constant index, with Fresnel-weighted reflection and refraction. The "
                  "volume is integrated (emission-absorption, 1D TF) along the bent paths; paths leaving the volume see "
-                 "the environment map, or the background",
-                 -1e300,
-                 1e300,
-                 {"none", "continuous", "snell"}},
+                 "the environment map, or the background"},
                "--refraction", &RenderOptions::refraction),
            cli(P{"refraction_index", ParamType::Array, "(required by continuous)",
                  "refraction continuous: the index as a transfer function, [[value, n], ...] ascending in value, "
@@ -266,16 +237,11 @@ std::vector<ComponentSpec> make_components() {
                  "sample count; with time_limit or target_error a cap, when above 1",
                  1, 16777216},
                "--samples", &RenderOptions::samples),
-           opt(P{"estimator",
-                 ParamType::Choice,
-                 "emission",
+           opt(P{"estimator", ParamType::Choice, "emission",
                  "emission: emission-absorption with every local model (survey §2-3); path: unbiased Monte Carlo "
                  "solution of eq. 5-6 (delta tracking, NEE + phase sampling by MIS, Russian roulette); single: "
                  "shadowed single scattering (survey §4.2). In path and single the TF colour is the single-scattering "
-                 "albedo and tau the extinction",
-                 -1e300,
-                 1e300,
-                 {"emission", "path", "single"}},
+                 "albedo and tau the extinction"},
                "--estimator", &RenderOptions::estimator),
            opt(P{"max_depth", ParamType::Integer, "64",
                  "path: the most scattering events per path (64: Russian roulette ends nearly every path of an "
@@ -294,13 +260,8 @@ std::vector<ComponentSpec> make_components() {
                "--target-error", &RenderOptions::target_error),
            opt(P{"exposure", ParamType::Number, "1", "path, single: scale of the developed image", 0, 1e30},
                "--exposure", &RenderOptions::exposure),
-           opt(P{"phase",
-                 ParamType::Choice,
-                 "isotropic",
-                 "path, single: the phase function (g: hg, schlick; double-hg: g1, g2, hg_weight)",
-                 -1e300,
-                 1e300,
-                 {"isotropic", "hg", "schlick", "rayleigh", "lambert-sphere", "double-hg"}},
+           opt(P{"phase", ParamType::Choice, "isotropic",
+                 "path, single: the phase function (g: hg, schlick; double-hg: g1, g2, hg_weight)"},
                "--phase", &RenderOptions::phase),
            opt(P{"g1", ParamType::Number, "0", "double-hg: the first lobe's g", -0.999, 0.999}, "--g1",
                &RenderOptions::g1),
@@ -310,44 +271,24 @@ std::vector<ComponentSpec> make_components() {
                &RenderOptions::hg_weight),
            opt(P{"emission_scale", ParamType::Number, "1", "path, single: scale of the TF's emission", 0, 1e30},
                "--emission-scale", &RenderOptions::emission_scale),
-           opt(P{"light_sampling",
-                 ParamType::Choice,
-                 "mis",
+           opt(P{"light_sampling", ParamType::Choice, "mis",
                  "path: mis (NEE and phase sampling, balance heuristic), nee (NEE only), phase (phase sampling only: "
-                 "delta lights then add nothing)",
-                 -1e300,
-                 1e300,
-                 {"mis", "nee", "phase"}},
+                 "delta lights then add nothing)"},
                "--light-sampling", &RenderOptions::light_sampling),
            opt(P{"seed", ParamType::Integer, "0", "seed of the per-pixel jitter", 0, 9.2e18}, "--seed",
                &RenderOptions::seed),
            opt(P{"threads", ParamType::Integer, "0", "worker threads (0: all cores); the image does not depend on it",
                  0, 4096},
                "--threads", &RenderOptions::threads),
-           opt(P{"classify",
-                 ParamType::Choice,
-                 "post",
-                 "post: interpolate the scalar, then apply the TF; pre: TF at grid points, interpolate tau and C",
-                 -1e300,
-                 1e300,
-                 {"post", "pre"}},
+           opt(P{"classify", ParamType::Choice, "post",
+                 "post: interpolate the scalar, then apply the TF; pre: TF at grid points, interpolate tau and C"},
                "--classify", &RenderOptions::classify),
-           opt(P{"interpolation",
-                 ParamType::Choice,
-                 "trilinear",
+           opt(P{"interpolation", ParamType::Choice, "trilinear",
                  "reconstruction of the grid: trilinear, nearest, or the tricubic bspline (approximating) and "
-                 "catmull-rom (interpolating) filters (post-classification)",
-                 -1e300,
-                 1e300,
-                 {"trilinear", "nearest", "bspline", "catmull-rom"}},
+                 "catmull-rom (interpolating) filters (post-classification)"},
                "--interpolation", &RenderOptions::interpolation),
-           opt(P{"order",
-                 ParamType::Choice,
-                 "front-to-back",
-                 "compositing order (early ray termination needs front-to-back)",
-                 -1e300,
-                 1e300,
-                 {"front-to-back", "back-to-front"}},
+           opt(P{"order", ParamType::Choice, "front-to-back",
+                 "compositing order (early ray termination needs front-to-back)"},
                "--order", &RenderOptions::order),
            opt(P{"ert_threshold", ParamType::Number, "0.001",
                  "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},

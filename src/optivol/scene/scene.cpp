@@ -188,7 +188,7 @@ Scene load_scene(const SceneInput& in) {
   // meshes have no gradient volume to store.
   for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "jitter", "simd"})
     only(k, !mesh, "grids");
-  if (o.estimator == "emission")
+  if (o.estimator == EstimatorKind::Emission)
     for (const char* k :
          {"max_depth", "exposure", "phase", "g1", "g2", "hg_weight", "emission_scale", "light_sampling"})
       only(k, false, "the path and single estimators");

@@ -99,4 +99,38 @@ inline double max_abs_diff(const Image& a, const Image& b) {
 // Directory holding the fetched real data (set by CMake).
 inline std::string data_dir() { return OPTIVOL_TEST_DATA_DIR; }
 
+// Does a film's standard-error image match the spread of independent runs?
+// Over K runs with different seeds: the empirical variance of each pixel's
+// mean (channel c), summed over pixels, over the sum of the predicted se^2
+// averaged over runs. E[ratio] = 1; its relative spread is about
+// sqrt(2 / (pixels x (K - 1))) for light-tailed samples.
+struct SpreadRatio {
+  std::vector<double> sum, sum2, pred;
+  int runs = 0;
+  void add(const Image& mean, const Image& se, int c) {
+    const size_t n = size_t(mean.width) * size_t(mean.height);
+    if (sum.empty()) sum.assign(n, 0), sum2.assign(n, 0), pred.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+      const double m = mean.rgba[4 * i + size_t(c)], e = se.rgba[4 * i + size_t(c)];
+      sum[i] += m;
+      sum2[i] += m * m;
+      pred[i] += e * e;
+    }
+    ++runs;
+  }
+  double predicted() const {
+    double p = 0;
+    for (double v : pred) p += v / runs;
+    return p;
+  }
+  double ratio() const {
+    double emp = 0;
+    for (size_t i = 0; i < sum.size(); ++i) {
+      const double mean = sum[i] / runs;
+      emp += (sum2[i] - runs * mean * mean) / (runs - 1);
+    }
+    return emp / predicted();
+  }
+};
+
 }  // namespace optivol::test

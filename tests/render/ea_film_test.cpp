@@ -101,11 +101,10 @@ TEST(EaFilm, ProgressiveFilmTakesTheSameSamples) {
 // Riemann sums); 10% is 4.5 of those.
 TEST(EaFilm, StandardErrorMatchesSpread) {
   const auto v = blob_volume(16);
-  const int K = 8, size = 32;
-  std::vector<double> sum(size * size, 0), sum2(size * size, 0), pred(size * size, 0);
-  for (int k = 0; k < K; ++k) {
+  test::SpreadRatio spread;
+  for (int k = 0; k < 8; ++k) {
     RenderOptions o;
-    o.width = o.height = size;
+    o.width = o.height = 32;
     o.samples = 8;
     o.step = 0.05f;
     o.scheme = "riemann";
@@ -113,21 +112,10 @@ TEST(EaFilm, StandardErrorMatchesSpread) {
     o.seed = uint64_t(500 + k);
     o.threads = 2;
     const Rendered r = render(GridRenderer(v), top_camera(), o);
-    for (int i = 0; i < size * size; ++i) {
-      const double m = r.mean.rgba[size_t(4 * i)], s = r.se.rgba[size_t(4 * i)];
-      sum[size_t(i)] += m;
-      sum2[size_t(i)] += m * m;
-      pred[size_t(i)] += s * s / K;
-    }
+    spread.add(r.mean, r.se, 0);
   }
-  double emp = 0, prd = 0;
-  for (int i = 0; i < size * size; ++i) {
-    const double mean = sum[size_t(i)] / K;
-    emp += (sum2[size_t(i)] - K * mean * mean) / (K - 1);
-    prd += pred[size_t(i)];
-  }
-  ASSERT_GT(prd, 0.0);
-  EXPECT_NEAR(emp / prd, 1.0, 0.10);
+  ASSERT_GT(spread.predicted(), 0.0);
+  EXPECT_NEAR(spread.ratio(), 1.0, 0.10);
 }
 
 // --target-error stops at whole passes once the film's error is reached (from

@@ -551,28 +551,16 @@ TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
 TEST(PathTracer, StandardErrorMatchesSpread) {
   const auto v = test::unit_volume(16, [](float x, float y, float z) { return test::blobs(x, y, z); });
   const TransferFunction tf({{0, 0.8f, 0.8f, 0.8f, 0}, {1, 0.8f, 0.8f, 0.8f, 10}}, false);
-  const int K = 8, size = 32;
-  std::vector<double> sum(size * size, 0), sum2(size * size, 0), pred(size * size, 0);
-  for (int k = 0; k < K; ++k) {
-    RenderOptions o = scatter_options("path", size, 8);
+  test::SpreadRatio spread;
+  for (int k = 0; k < 8; ++k) {
+    RenderOptions o = scatter_options("path", 32, 8);
     o.lights = {"directional:0,-1,-1:2"};
     o.background = {0.3f, 0.3f, 0.3f};
     o.seed = uint64_t(1000 + k);
     const Rendered r = render_grid(v, tf, top_camera(), o);
-    for (int i = 0; i < size * size; ++i) {
-      const double m = r.mean.rgba[size_t(4 * i + 1)], s = r.se.rgba[size_t(4 * i + 1)];
-      sum[size_t(i)] += m;
-      sum2[size_t(i)] += m * m;
-      pred[size_t(i)] += s * s / K;
-    }
+    spread.add(r.mean, r.se, 1);
   }
-  double emp = 0, prd = 0;
-  for (int i = 0; i < size * size; ++i) {
-    const double mean = sum[size_t(i)] / K;
-    emp += (sum2[size_t(i)] - K * mean * mean) / (K - 1);
-    prd += pred[size_t(i)];
-  }
-  EXPECT_NEAR(emp / prd, 1.0, 0.15);
+  EXPECT_NEAR(spread.ratio(), 1.0, 0.15);
 }
 
 // Deterministic per (pixel, sample, seed): the same image on 1 and 2 threads.

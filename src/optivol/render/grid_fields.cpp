@@ -10,26 +10,15 @@
 
 namespace optivol {
 
-namespace {
-template <class F>
-void for_each_parallel(size_t n, int threads, F&& fn) {
-  parallel_for(n, threads, [&](size_t i) { fn(i); });
-}
-template <class T>
-const T* typed(const Volume& v) {
-  return static_cast<const T*>(v.data());
-}
-}  // namespace
-
 GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : m_volume(std::move(volume)) {
   const Volume& v = *m_volume;
   const auto& d = v.geometry().dims;
   with_dtype(v.dtype(), [&](auto tag) {
     using T = decltype(tag);
-    const T* p = typed<T>(v);
+    const T* p = v.view<T>().data;
     m_ranges = Macrocells(
         int(d[0]), int(d[1]), int(d[2]), [p](size_t i) { return float(p[i]); },
-        [threads](size_t n, auto&& fn) { for_each_parallel(n, threads, fn); });
+        [threads](size_t n, auto&& fn) { parallel_for(n, threads, fn); });
   });
   // 32-bit lane indices address base + nx*ny + nx + 1 at most.
   const size_t reach = v.sample_count() + size_t(d[0]) * size_t(d[1]) + size_t(d[0]) + 1;
@@ -40,7 +29,7 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
     const size_t slice = size_t(d[0]) * size_t(d[1]);
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
-      const T* p = typed<T>(v);
+      const T* p = v.view<T>().data;
       parallel_for(size_t(d[2]), threads, [&](size_t k) {
         for (size_t i = k * slice; i < (k + 1) * slice; ++i) out[i] = float(p[i]);
       });
@@ -57,10 +46,10 @@ const Macrocells& GridRenderer::ranges(Interpolation interp) const {
     const auto& d = v.geometry().dims;
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
-      const T* p = typed<T>(v);
+      const T* p = v.view<T>().data;
       r = std::make_unique<Macrocells>(
           int(d[0]), int(d[1]), int(d[2]), [p](size_t i) { return float(p[i]); },
-          [](size_t n, auto&& fn) { for_each_parallel(n, 0, fn); }, halo(interp), overshoot(interp));
+          [](size_t n, auto&& fn) { parallel_for(n, 0, fn); }, halo(interp), overshoot(interp));
     });
   }
   return *r;

@@ -140,15 +140,6 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
 }
 
 namespace {
-template <class F>
-void for_each_parallel(size_t n, int threads, F&& fn) {
-  parallel_for(n, threads, [&](size_t i) { fn(i); });
-}
-
-template <class T>
-const T* typed(const Volume& v) {
-  return static_cast<const T*>(v.data());
-}
 
 template <class Fn>
 void with_scheme(SchemeId s, Fn&& fn) {
@@ -497,7 +488,7 @@ void GridRenderer::draw_pre(const GridFrame& f, GridJob& job, const TransferFunc
     const TransferFunctionView tfv = tf.view();
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
-      const T* p = typed<T>(v);
+      const T* p = v.view<T>().data;
       parallel_for(size_t(d[2]), f.threads, [&](size_t k) {
         for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
           const Optical o = tfv(float(p[i]));
@@ -509,7 +500,7 @@ void GridRenderer::draw_pre(const GridFrame& f, GridJob& job, const TransferFunc
     pre->macrocells = Macrocells(
         static_cast<int>(d[0]), static_cast<int>(d[1]), static_cast<int>(d[2]),
         [vp](size_t i) { return vp[i].tau + vp[i].r + vp[i].g + vp[i].b; },
-        [&](size_t n, auto&& fn) { for_each_parallel(n, f.threads, fn); });
+        [&](size_t n, auto&& fn) { parallel_for(n, f.threads, fn); });
     pre->macrocells.classify([](float, float hi) { return hi == 0.0f; });
     m_pre = std::move(pre);
   }

@@ -260,22 +260,6 @@ TEST(PathTracer, WhiteFurnaceWithPerChannelExtinction) {
   }
 }
 
-// The emission estimator composites a grey tau: a per-channel TF is refused.
-TEST(Scattering, EmissionEstimatorRefusesPerChannelTau) {
-  TransferFunction tf = constant_tf(0.5f, 1.0f);
-  tf.set_extinction(std::make_shared<TransferFunction>(
-      std::vector<TfPoint>{{0, 0.5f, 1.0f, 2.0f, 0}, {1, 0.5f, 1.0f, 2.0f, 0}}, false));
-  RenderOptions o;
-  o.width = o.height = 4;
-  Image img;
-  try {
-    GridRenderer(uniform_box()).render_into(img, tf, top_camera(), o);
-    ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("per-channel tau"), std::string::npos) << e.what();
-  }
-}
-
 // Under an environment map (which phase sampling can hit), NEE only, phase
 // sampling only and MIS estimate the same image.
 TEST(PathTracer, NeePhaseAndMisAgree) {

@@ -7,6 +7,7 @@
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
+#include "optivol/render/chromatic_ea.h"
 #include "optivol/render/grid_iso.h"
 #include "optivol/render/grid_refraction.h"
 #include "optivol/render/grid_tiles.h"
@@ -31,6 +32,10 @@ using ShadedTri = ShadedClassifier<PostF32Tri>;
 using ShadedNear = ShadedClassifier<PostF32Near>;
 using ShadedBSpline = ShadedClassifier<PostF32BSpline>;
 using ShadedCatmullRom = ShadedClassifier<PostF32CatmullRom>;
+using ChromaticTri = ChromaticClassifier<PostF32Tri>;
+using ChromaticNear = ChromaticClassifier<PostF32Near>;
+using ChromaticBSpline = ChromaticClassifier<PostF32BSpline>;
+using ChromaticCatmullRom = ChromaticClassifier<PostF32CatmullRom>;
 using RefractionRiemann = RefractionTracer<Riemann>;
 using RefractionExact = RefractionTracer<Exact>;
 using RefractionTaylor = RefractionTracer<Taylor>;
@@ -64,6 +69,12 @@ using RefractionTaylor = RefractionTracer<Taylor>;
 #define OPTIVOL_GRID_TILES_CUBIC(X) \
   OPTIVOL_FOR_SCHEMES(X, PostF32BSpline) \
   OPTIVOL_FOR_SCHEMES(X, PostF32CatmullRom)
+// Per-channel extinction (float32 samples, every reconstruction filter).
+#define OPTIVOL_GRID_TILES_CHROMATIC(X) \
+  OPTIVOL_FOR_SCHEMES(X, ChromaticTri) \
+  OPTIVOL_FOR_SCHEMES(X, ChromaticNear) \
+  OPTIVOL_FOR_SCHEMES(X, ChromaticBSpline) \
+  OPTIVOL_FOR_SCHEMES(X, ChromaticCatmullRom)
 // Whole-ray tracers: exact isosurfaces and refraction.
 #define OPTIVOL_GRID_TILES_TRACE(X) \
   X(Exact, IsoSurfaceTracer) \

@@ -27,6 +27,7 @@ OPTIVOL_GRID_TILES_SHADED_CATMULL_ROM(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_PACKET_SHADED(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_CUBIC(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_TRACE(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_CHROMATIC(OPTIVOL_GRID_TILES_EXTERN)
 
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   GridFrame f;
@@ -226,7 +227,6 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_scattering(img, tf, camera, options, stats);
     return;
   }
-  check_grey_extinction(tf);
   if (!v.geometry().axis_aligned())
     fail(v.source(),
          "a rotated grid (direction matrix not the identity) is rendered by the scattering estimators "
@@ -266,7 +266,10 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                                   return render_grid_tiles<Scheme>(cls, j, im, progress);
                                 });
   };
-  if (f.refraction != RefractionMode::None)
+  if (tf.extinction()) {
+    check_chromatic(f, options);
+    draw_chromatic(f, job, tf, draw);
+  } else if (f.refraction != RefractionMode::None)
     draw_refraction(f, job, tf, draw, c);
   else if (!f.isovalues.empty())
     draw_isosurfaces(f, job, tf, draw, c);
@@ -281,6 +284,38 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     stats->gradient_bytes = c.gradient_bytes;
     stats->gradient_seconds = c.gradient_seconds;
   }
+}
+
+// Per-channel extinction (render/chromatic_ea.h): what it composites is the
+// 1D TF's emission and absorption, per channel.
+void GridRenderer::check_chromatic(const GridFrame& f, const RenderOptions& o) const {
+  const char* what = f.classify != Classification::Post     ? "classify pre (a grey tau per voxel)"
+                     : f.surface                            ? "shading, presence, tf2d or silhouettes"
+                     : !f.isovalues.empty()                 ? "isosurfaces"
+                     : f.refraction != RefractionMode::None ? "refraction"
+                     : o.lighting_tf                        ? "a lighting TF"
+                                                            : nullptr;
+  if (what)
+    fail("tf",
+         std::string("per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) in the emission estimator composites "
+                     "the 1D TF per channel, post-classified: not with ") +
+             what + " (grey tau points take them; --estimator path or single light a per-channel medium)");
+}
+
+template <class Draw>
+void GridRenderer::draw_chromatic(const GridFrame& f, GridJob& job, const TransferFunction& tf,
+                                  const Draw& draw) const {
+  Macrocells mc = ranges(f.interpolation);
+  mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });  // grey tau: the channels' maximum
+  job.macrocells = mc.view();
+  job.active = active_pixels(job, m_volume->view<uint8_t>());
+  job.packets = false;
+  const GridView<float> g = float_view();
+  with_any_interpolation(f.interpolation, [&](auto itag) {
+    constexpr Interpolation I = decltype(itag)::value;
+    const ChromaticClassifier<PostClassifier<float, I>> cls{{g, tf.view()}, tf.extinction()->view()};
+    with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
+  });
 }
 
 // Refraction (render/grid_refraction.h): whole bent paths per ray, every

@@ -90,6 +90,9 @@ class GridRenderer {
   template <class Draw>
   void draw_shaded(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
                    const Draw& draw, FrameCounters& c) const;
+  void check_chromatic(const GridFrame& f, const RenderOptions& o) const;
+  template <class Draw>
+  void draw_chromatic(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw) const;
   template <class Draw>
   void draw_pre(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw) const;
   template <Interpolation I>

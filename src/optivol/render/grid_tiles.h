@@ -45,7 +45,10 @@ struct GridJob {
 template <class Scheme, class Cls, class ToVoxel>
 OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, ToVoxel to_voxel, const Ray& ray,
                                           float jitter) {
-  if constexpr (requires { cls.trace(job, ray); }) {
+  if constexpr (requires { cls.chromatic; }) {
+    // Per-channel extinction (render/chromatic_ea.h).
+    return cls.template trace_ea<Scheme>(job, to_voxel, ray, jitter);
+  } else if constexpr (requires { cls.trace(job, ray); }) {
     // Tracers that take the whole ray (exact isosurfaces: render/grid_iso.h).
     (void)to_voxel;
     (void)jitter;

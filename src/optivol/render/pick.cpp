@@ -10,7 +10,8 @@ void check_grey_extinction(const TransferFunction& tf) {
   if (tf.extinction())
     fail("tf",
          "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) is read by the scattering estimators (--estimator "
-         "path or single); the emission estimator composites a grey tau: give [value, r, g, b, tau] points");
+         "path or single) and by the emission estimator on grids; on meshes the emission estimator composites a grey "
+         "tau: give [value, r, g, b, tau] points");
 }
 
 void check_common_options(const RenderOptions& o) {

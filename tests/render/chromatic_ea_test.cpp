@@ -1,0 +1,131 @@
+// Emission-absorption with per-channel extinction (render/chromatic_ea.h):
+// closed forms per channel, each channel against the grey estimator with
+// that channel's tau, and the refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "optivol/error.h"
+#include "optivol/field/tetrahedralize.h"
+#include "optivol/render/grid_renderer.h"
+#include "optivol/render/mesh_renderer.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+Camera top_camera() {
+  Camera c;
+  c.position = Vec3(0.5f, 0.5f, 3);
+  c.focal_point = Vec3(0.5f, 0.5f, 0.5f);
+  c.view_up = Vec3(0, 1, 0);
+  c.parallel_scale = 0.5f;
+  return c;
+}
+
+// A TF with per-channel tau as the loader builds it: the grey tau of each
+// point is the channels' maximum, the channels in the extinction table.
+TransferFunction chromatic_tf(const std::vector<TfPoint>& colour, const std::vector<Rgb>& tau) {
+  std::vector<TfPoint> grey = colour, taus = colour;
+  for (size_t i = 0; i < colour.size(); ++i) {
+    grey[i].tau = std::fmax(tau[i].x, std::fmax(tau[i].y, tau[i].z));
+    taus[i] = {colour[i].value, tau[i].x, tau[i].y, tau[i].z, 0};
+  }
+  TransferFunction tf(grey, false);
+  tf.set_extinction(std::make_shared<TransferFunction>(taus, false));
+  return tf;
+}
+
+// A homogeneous unit box seen along z (path length 1): channel c is
+// c_c (1 - e^-tau_c) + B_c e^-tau_c, which the exact scheme integrates
+// exactly (1e-5 relative: float exponentials). tau_r = 20 would end a grey
+// march (T below the threshold after a twentieth of the box), but blue
+// (tau 0.1) must still see the background: termination waits for every
+// channel. Alpha is 1 - the mean of the channels' T.
+TEST(ChromaticEa, HomogeneousBoxClosedFormPerChannel) {
+  const auto v = test::unit_volume(5, [](float, float, float) { return 1.0f; });
+  const Rgb c(0.9f, 0.6f, 0.3f), tau(20.0f, 2.0f, 0.1f), B(0.2f, 0.4f, 0.8f);
+  const TransferFunction tf = chromatic_tf({{0, c.x, c.y, c.z, 0}, {1, c.x, c.y, c.z, 0}}, {tau, tau});
+  RenderOptions o;
+  o.width = o.height = 8;
+  o.background = {B.x, B.y, B.z};
+  o.threads = 2;
+  const Image img = GridRenderer(v).render(tf, top_camera(), o);
+  const float cc[3] = {c.x, c.y, c.z}, tt[3] = {tau.x, tau.y, tau.z}, bb[3] = {B.x, B.y, B.z};
+  double mean_T = 0;
+  for (int ch = 0; ch < 3; ++ch) mean_T += std::exp(-double(tt[ch])) / 3.0;
+  for (int y = 1; y < 7; ++y)
+    for (int x = 1; x < 7; ++x) {
+      const float* p = img.pixel(x, y);
+      for (int ch = 0; ch < 3; ++ch) {
+        const double T = std::exp(-double(tt[ch]));
+        const double expect = cc[ch] * (1 - T) + bb[ch] * T;
+        EXPECT_NEAR(p[ch], expect, 1e-5 * expect) << "channel " << ch << " at " << x << "," << y;
+      }
+      EXPECT_NEAR(p[3], 1.0 - mean_T, 1e-5);
+    }
+}
+
+// Channel c of a per-channel render equals the grey estimator's render of the
+// TF whose tau is tau_c (same colour, same samples: the same jitter stream and
+// step, early termination off), to float rounding (2e-5 absolute on values
+// below 1; the grey render runs on the SIMD packet kernel, an independent
+// implementation of the same sums), for every scheme, on a heterogeneous
+// field with the channels' tau shaped differently along the value axis.
+TEST(ChromaticEa, EachChannelIsTheGreyEstimatorWithItsTau) {
+  const auto v = test::unit_volume(20, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const std::vector<TfPoint> colour = {
+      {0, 0.2f, 0.5f, 0.9f, 0}, {0.3f, 0.9f, 0.4f, 0.1f, 0}, {0.6f, 0.3f, 0.8f, 0.5f, 0}, {1, 1, 1, 1, 0}};
+  const std::vector<Rgb> tau = {Rgb(0, 0, 0), Rgb(4, 1, 0.5f), Rgb(2, 9, 3), Rgb(12, 3, 25)};
+  const TransferFunction tf = chromatic_tf(colour, tau);
+  const GridRenderer r(v);
+  for (const char* scheme : {"exact", "riemann", "taylor"}) {
+    RenderOptions o;
+    o.width = o.height = 24;
+    o.scheme = scheme;
+    o.ert_threshold = 0;
+    o.background = {0.1f, 0.2f, 0.3f};
+    o.threads = 2;
+    const Image chroma = r.render(tf, test::oblique_camera(), o);
+    double lit = 0;
+    for (int ch = 0; ch < 3; ++ch) {
+      std::vector<TfPoint> grey = colour;
+      for (size_t i = 0; i < grey.size(); ++i) grey[i].tau = ch == 0 ? tau[i].x : (ch == 1 ? tau[i].y : tau[i].z);
+      const Image ref = r.render(TransferFunction(grey, false), test::oblique_camera(), o);
+      double worst = 0;
+      for (size_t i = 0; i < ref.rgba.size(); i += 4) {
+        worst = std::fmax(worst, std::fabs(chroma.rgba[i + size_t(ch)] - ref.rgba[i + size_t(ch)]));
+        lit += std::fabs(ref.rgba[i + size_t(ch)] - o.background[size_t(ch)]);
+      }
+      EXPECT_LT(worst, 2e-5) << scheme << " channel " << ch;
+    }
+    EXPECT_GT(lit, 10.0) << "the medium is visible";
+  }
+}
+
+// What per-channel tau does not reach is refused by name: shading and
+// pre-classification on grids, and meshes.
+TEST(ChromaticEa, RefusesWhatItCannotComposite) {
+  const auto v = test::unit_volume(5, [](float, float, float) { return 1.0f; });
+  const TransferFunction tf = chromatic_tf({{0, 1, 1, 1, 0}, {1, 1, 1, 1, 0}}, {Rgb(1, 2, 3), Rgb(1, 2, 3)});
+  RenderOptions o;
+  o.width = o.height = 4;
+  auto refused = [&](auto&& renderer, const RenderOptions& opts) {
+    try {
+      renderer.render(tf, top_camera(), opts);
+      ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("per-channel tau"), std::string::npos) << e.what();
+    }
+  };
+  RenderOptions shaded = o;
+  shaded.shading = "lambert";
+  refused(GridRenderer(v), shaded);
+  RenderOptions pre = o;
+  pre.classify = "pre";
+  refused(GridRenderer(v), pre);
+  refused(MeshRenderer(tetrahedralize(*v, GridSplit::Kuhn6)), o);
+}
+
+}  // namespace
+}  // namespace optivol

@@ -11,6 +11,8 @@
 // Grey TFs never come here: they keep the packet kernel.
 #pragma once
 
+#include <cmath>
+
 #include "optivol/field/grid.h"
 #include "optivol/integrate/segment.h"
 #include "optivol/optics/transfer_function.h"
@@ -25,6 +27,13 @@ struct ChromaticClassifier {
   Base base;                        // the scalar at the samples (and the grey optics, unused)
   TransferFunctionView extinction;  // tau per channel in its colour
   static constexpr bool chromatic = true;
+  // The march needs the scalar only (the channels come from the tables).
+  struct ScalarOnly {
+    const Base* b;
+    OPTIVOL_HD OPTIVOL_INLINE void eval(Vec3 u, float& f, Optical&) const {
+      f = b->grid.template sample<interpolation>(u);
+    }
+  };
 
   template <class Scheme, class Job, class ToVoxel>
   OPTIVOL_HD OPTIVOL_INLINE RayRadiance trace_ea(const Job& job, ToVoxel to_voxel, const Ray& ray, float jitter) const {
@@ -33,9 +42,26 @@ struct ChromaticClassifier {
     if (!s.front_to_back) L = s.background;
     RayRadiance out;
     const float thr = s.front_to_back ? s.ert_threshold : 0.0f;
+    // Each sample's channels are looked up once: a segment's back end is the
+    // next one's front.
+    float f_last = NAN;
+    Rgb tau_last, C_last;
+    auto channels = [&](float f, Rgb& tau, Rgb& C) {
+      if (f == f_last) {
+        tau = tau_last;
+        C = C_last;
+        return;
+      }
+      tau = extinction.color(f);
+      C = base.tf.color(f) * tau;
+      f_last = f;
+      tau_last = tau;
+      C_last = C;
+    };
     auto visit = [&](const Segment& seg) {
-      const Rgb tf = extinction.color(seg.f_front), tb = extinction.color(seg.f_back);
-      const Rgb cf = base.tf.color(seg.f_front) * tf, cb = base.tf.color(seg.f_back) * tb;
+      Rgb tf, tb, cf, cb;
+      channels(seg.f_front, tf, cf);
+      channels(seg.f_back, tb, cb);
       const float tau_f[3] = {tf.x, tf.y, tf.z}, tau_b[3] = {tb.x, tb.y, tb.z};
       const float C_f[3] = {cf.x, cf.y, cf.z}, C_b[3] = {cb.x, cb.y, cb.z};
       float E[3], Ts[3];
@@ -55,10 +81,11 @@ struct ChromaticClassifier {
       T = T * Tseg;
       return true;
     };
+    const ScalarOnly scalar{&base};
     if (s.front_to_back)
-      out.samples = march_grid<true>(base, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
+      out.samples = march_grid<true>(scalar, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
     else
-      out.samples = march_grid<false>(base, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
+      out.samples = march_grid<false>(scalar, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
     out.L = s.front_to_back ? L + s.background * T : L;  // + T(D) B per channel
     out.T = (T.x + T.y + T.z) * (1.0f / 3.0f);
     return out;

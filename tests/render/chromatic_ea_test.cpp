@@ -103,8 +103,58 @@ TEST(ChromaticEa, EachChannelIsTheGreyEstimatorWithItsTau) {
   }
 }
 
+// Meshes: the tetrahedralised box against the same closed forms (the
+// linear scheme is exact for constant tau and colour), and each channel
+// against the grey mesh estimator with that channel's tau (linear and gauss:
+// the same scheme on the same segments; 2e-5).
+TEST(ChromaticEa, MeshesCompositeEachChannelWithItsTau) {
+  const auto box = test::unit_volume(3, [](float, float, float) { return 1.0f; });
+  const Rgb c(0.9f, 0.6f, 0.3f), tau(20.0f, 2.0f, 0.1f), B(0.2f, 0.4f, 0.8f);
+  const TransferFunction flat = chromatic_tf({{0, c.x, c.y, c.z, 0}, {1, c.x, c.y, c.z, 0}}, {tau, tau});
+  RenderOptions o;
+  o.width = o.height = 8;
+  o.background = {B.x, B.y, B.z};
+  o.threads = 2;
+  const Image img = MeshRenderer(tetrahedralize(*box, GridSplit::Kuhn6)).render(flat, top_camera(), o);
+  const float cc[3] = {c.x, c.y, c.z}, tt[3] = {tau.x, tau.y, tau.z}, bb[3] = {B.x, B.y, B.z};
+  for (int y = 1; y < 7; ++y)
+    for (int x = 1; x < 7; ++x)
+      for (int ch = 0; ch < 3; ++ch) {
+        const double T = std::exp(-double(tt[ch])), expect = cc[ch] * (1 - T) + bb[ch] * T;
+        EXPECT_NEAR(img.pixel(x, y)[ch], expect, 1e-5 * expect) << "channel " << ch;
+      }
+  const auto v = test::unit_volume(10, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const MeshRenderer r(tetrahedralize(*v, GridSplit::Kuhn6));
+  const std::vector<TfPoint> colour = {
+      {0, 0.2f, 0.5f, 0.9f, 0}, {0.3f, 0.9f, 0.4f, 0.1f, 0}, {0.6f, 0.3f, 0.8f, 0.5f, 0}, {1, 1, 1, 1, 0}};
+  const std::vector<Rgb> taus = {Rgb(0, 0, 0), Rgb(4, 1, 0.5f), Rgb(2, 9, 3), Rgb(12, 3, 25)};
+  const TransferFunction tf = chromatic_tf(colour, taus);
+  for (const char* scheme : {"linear", "gauss"}) {
+    RenderOptions m;
+    m.width = m.height = 20;
+    m.scheme = scheme;
+    m.ert_threshold = 0;
+    m.background = {0.1f, 0.2f, 0.3f};
+    m.threads = 2;
+    const Image chroma = r.render(tf, test::oblique_camera(), m);
+    for (int ch = 0; ch < 3; ++ch) {
+      std::vector<TfPoint> grey = colour;
+      for (size_t i = 0; i < grey.size(); ++i) grey[i].tau = ch == 0 ? taus[i].x : (ch == 1 ? taus[i].y : taus[i].z);
+      const Image ref = r.render(TransferFunction(grey, false), test::oblique_camera(), m);
+      double worst = 0, lit = 0;
+      for (size_t i = 0; i < ref.rgba.size(); i += 4) {
+        worst = std::fmax(worst, std::fabs(chroma.rgba[i + size_t(ch)] - ref.rgba[i + size_t(ch)]));
+        lit += std::fabs(ref.rgba[i + size_t(ch)] - m.background[size_t(ch)]);
+      }
+      EXPECT_LT(worst, 2e-5) << scheme << " channel " << ch;
+      EXPECT_GT(lit, 1.0) << scheme << " channel " << ch;
+    }
+  }
+}
+
 // What per-channel tau does not reach is refused by name: shading and
-// pre-classification on grids, and meshes.
+// pre-classification on grids, shading and the pre-integrated table on
+// meshes.
 TEST(ChromaticEa, RefusesWhatItCannotComposite) {
   const auto v = test::unit_volume(5, [](float, float, float) { return 1.0f; });
   const TransferFunction tf = chromatic_tf({{0, 1, 1, 1, 0}, {1, 1, 1, 1, 0}}, {Rgb(1, 2, 3), Rgb(1, 2, 3)});
@@ -124,7 +174,11 @@ TEST(ChromaticEa, RefusesWhatItCannotComposite) {
   RenderOptions pre = o;
   pre.classify = "pre";
   refused(GridRenderer(v), pre);
-  refused(MeshRenderer(tetrahedralize(*v, GridSplit::Kuhn6)), o);
+  const MeshRenderer mesh(tetrahedralize(*v, GridSplit::Kuhn6));
+  refused(mesh, shaded);
+  RenderOptions preint = o;
+  preint.scheme = "preintegrated";
+  refused(mesh, preint);
 }
 
 }  // namespace

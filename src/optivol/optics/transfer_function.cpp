@@ -24,6 +24,22 @@ TfPiece linear_piece(const TfPoint& p, const TfPoint& q) {
 }
 }  // namespace
 
+TransferFunction TransferFunction::channel(int c) const {
+  if (!m_extinction || m_extinction->points().size() != m_points.size())
+    fail("tf", "a TF channel needs per-channel tau on the TF's own points");
+  std::vector<TfPoint> pts = m_points;
+  const std::vector<TfPoint>& taus = m_extinction->points();
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (taus[i].value != pts[i].value) fail("tf", "a TF channel needs per-channel tau on the TF's own points");
+    const float col[3] = {pts[i].r, pts[i].g, pts[i].b}, tau[3] = {taus[i].r, taus[i].g, taus[i].b};
+    pts[i].r = c == 0 ? col[0] : 0.0f;
+    pts[i].g = c == 1 ? col[1] : 0.0f;
+    pts[i].b = c == 2 ? col[2] : 0.0f;
+    pts[i].tau = tau[c];
+  }
+  return TransferFunction(std::move(pts), m_premultiplied);
+}
+
 TransferFunction::TransferFunction(std::vector<TfPoint> points, bool premultiplied, const std::string& source)
     : m_points(std::move(points)), m_premultiplied(premultiplied) {
   if (m_points.empty()) fail(source, "a transfer function needs at least one point");

@@ -107,6 +107,10 @@ class TransferFunction {
   // tau_b]): its colour channel holds (tau_r, tau_g, tau_b); this TF's own tau
   // is then their maximum at each breakpoint (a majorant). Null when grey.
   const TransferFunction* extinction() const { return m_extinction.get(); }
+  // Channel c of a per-channel TF as a grey TF: at each point the colour
+  // c_c in channel c (0 in the others) and tau_c. Needs extinction() on the
+  // same values (as the loader builds it); an Error otherwise.
+  TransferFunction channel(int c) const;
   void set_extinction(std::shared_ptr<const TransferFunction> e) { m_extinction = std::move(e); }
   // Evaluates at v (host convenience, same code as the kernels).
   Optical operator()(float v) const { return view()(v); }

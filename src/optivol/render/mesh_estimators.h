@@ -57,6 +57,42 @@ struct MeshEaEstimator {
     t.aborted += r.aborted ? 1 : 0;
   }
 };
+// Per-channel extinction (the mesh form of render/chromatic_ea.h): each tet
+// segment through scheme S once per channel, with that channel's grey TF
+// (TransferFunction::channel: colour c_c, tau_c); termination when every
+// channel's T is below the threshold; alpha 1 - the mean T.
+template <MeshScheme S>
+struct MeshChromaticEstimator {
+  TetMeshView walk;
+  const MeshOptics* optics[3];
+  float ert_threshold;
+  Rgb background;
+  using Tally = MeshTally;
+  MeshRay operator()(const Ray& ray, Sampler&) const {
+    float L[3] = {0, 0, 0}, T[3] = {1, 1, 1};
+    OpticalCache oc[3];
+    const float thr = ert_threshold;
+    const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t) {
+      for (int c = 0; c < 3; ++c) {
+        Accum s;
+        mesh_segment<S>(*optics[c], tb - ta, fa, fb, s, oc[c]);
+        const float E = c == 0 ? s.L.x : (c == 1 ? s.L.y : s.L.z);
+        L[c] += E * T[c];
+        T[c] *= s.T;
+      }
+      return !(T[0] < thr && T[1] < thr && T[2] < thr);
+    });
+    MeshRay r;
+    r.L = Rgb(L[0], L[1], L[2]) + background * Rgb(T[0], T[1], T[2]);
+    r.T = (T[0] + T[1] + T[2]) * (1.0f / 3.0f);
+    r.samples = w.segments;
+    r.ties = w.ties;
+    r.aborted = w.aborted;
+    return r;
+  }
+  static void tally(MeshTally& t, const MeshRay& r) { MeshEaEstimator<S>::tally(t, r); }
+};
+
 // Refraction's bent paths (render/mesh_refraction.h) as the estimator.
 template <class Tracer, class Leave>
 struct MeshPathEstimator {

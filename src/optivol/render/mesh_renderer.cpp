@@ -343,6 +343,22 @@ Image MeshRenderer::render(const TransferFunction& tf, const Camera& camera, con
   return img;
 }
 
+// Per-channel tau on meshes composites the 1D TF per channel (ray casting,
+// every scheme but the pre-integrated table, which is built for one tau).
+void MeshRenderer::check_chromatic(const MeshFrame& f) const {
+  const char* what = f.projected                             ? "method projected"
+                     : f.scheme == MeshScheme::Preintegrated ? "scheme preintegrated (a table per tau)"
+                     : f.shaded || f.silhouette || f.sampled ? "shading, presence, tf2d, lighting TFs or silhouettes"
+                     : !f.iso.empty()                        ? "isosurfaces"
+                     : f.refraction.mode != RefractionMode::None ? "refraction"
+                                                                 : nullptr;
+  if (what)
+    fail("tf",
+         std::string("per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) in the emission estimator composites "
+                     "the 1D TF per channel: not with ") +
+             what + " (grey tau points take them; --estimator path or single light a per-channel medium)");
+}
+
 MeshOptics MeshRenderer::bind_optics(const MeshFrame& f, const TransferFunction& tf, const FieldData& fd) const {
   MeshOptics optics;
   optics.tf = tf.view();
@@ -457,8 +473,8 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_scattering(img, tf, camera, options, stats);
     return;
   }
-  check_grey_extinction(tf);
   const MeshFrame f = decode(options);
+  if (tf.extinction()) check_chromatic(f);
   const CameraView cam = camera.view();
   std::lock_guard<std::mutex> lock(m_mutex);
   const auto t0 = std::chrono::steady_clock::now();
@@ -488,8 +504,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
 
   if (stats) *stats = {};
   MeshTally total;
-  with_mesh_scheme(f.scheme, [&](auto tag) {
-    const MeshEaEstimator<decltype(tag)::value> est{walk, &sh, &optics, f.ert_threshold, f.background};
+  auto draw = [&](const auto& est) {
     total.samples = render_ea_frame(
         f.stop, f.width, f.height, f.threads, img, stats,
         [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
@@ -500,7 +515,20 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           total.aborted += t.aborted;
           return t.samples;
         });
-  });
+  };
+  if (tf.extinction()) {
+    // Per-channel tau: each channel's grey TF through the same scheme.
+    const TransferFunction ch[3] = {tf.channel(0), tf.channel(1), tf.channel(2)};
+    MeshOptics oc[3] = {optics, optics, optics};
+    for (int c = 0; c < 3; ++c) oc[c].tf = ch[c].view();
+    with_mesh_scheme(f.scheme, [&](auto tag) {
+      draw(MeshChromaticEstimator<decltype(tag)::value>{walk, {&oc[0], &oc[1], &oc[2]}, f.ert_threshold, f.background});
+    });
+  } else {
+    with_mesh_scheme(f.scheme, [&](auto tag) {
+      draw(MeshEaEstimator<decltype(tag)::value>{walk, &sh, &optics, f.ert_threshold, f.background});
+    });
+  }
   finish_stats(stats, t0, total, f, img);
 }
 

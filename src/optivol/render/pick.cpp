@@ -6,14 +6,6 @@
 
 namespace optivol {
 
-void check_grey_extinction(const TransferFunction& tf) {
-  if (tf.extinction())
-    fail("tf",
-         "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) is read by the scattering estimators (--estimator "
-         "path or single) and by the emission estimator on grids; on meshes the emission estimator composites a grey "
-         "tau: give [value, r, g, b, tau] points");
-}
-
 void check_common_options(const RenderOptions& o) {
   if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
     fail("size", "image size must be between 1x1 and 65536x65536");

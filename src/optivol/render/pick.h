@@ -11,8 +11,5 @@ class TransferFunction;
 // Image size, early-termination threshold, step, background and threads:
 // the checks every renderer makes; throws naming the option.
 void check_common_options(const RenderOptions& o);
-// The emission estimator on meshes composites a grey tau: a TF with per-channel
-// tau is refused (Error naming the TF), not silently reduced to its maximum.
-void check_grey_extinction(const TransferFunction& tf);
 
 }  // namespace optivol

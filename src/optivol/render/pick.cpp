@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "optivol/optics/transfer_function.h"
+#include "optivol/render/render_params.h"
 
 namespace optivol {
 
@@ -14,6 +15,70 @@ void check_common_options(const RenderOptions& o) {
   for (float c : o.background)
     if (!std::isfinite(c) || c < 0) fail("background", "background colour must be finite and >= 0");
   if (o.threads < 0) fail("threads", "threads must be >= 0");
+}
+
+std::vector<ParamSpec> integration_params() {
+  using P = ParamSpec;
+  using ListForm = ParamSpec::ListForm;
+  (void)ListForm::Numbers;
+  return in_group(
+      {
+          member_param(
+              P{"scheme", ParamType::Choice,
+                "exact (grids), linear (meshes; gauss with tf2d, presence, lighting_tf or vicinity)",
+                "segment integration scheme (survey §2.2-2.5; 'optivol help NAME'); grids: riemann, exact, taylor; "
+                "meshes: constant, linear, preintegrated, gauss, riemann, exact (sub-stepped by step)"},
+              "--scheme", &RenderOptions::scheme),
+          member_param(
+              P{"step", ParamType::Number, "half the smallest spacing (grids), a quarter of the mean edge (meshes)",
+                "ray-marching step in world units; on meshes the sub-step of riemann and exact (0: default)", 0, 1e30},
+              "--step", &RenderOptions::step),
+          member_param(
+              P{"gauss_points", ParamType::Integer, "4", "scheme gauss: Gauss-Legendre nodes per segment", 1, 16},
+              "--gauss-points", &RenderOptions::gauss_points),
+          member_param(P{"preint_size", ParamType::Integer, "128",
+                         "scheme preintegrated: scalar samples per table axis", 2, 1024},
+                       "--preint-size", &RenderOptions::preint_size),
+          member_param(
+              P{"preint_lengths", ParamType::Integer, "64", "scheme preintegrated: segment-length samples", 2, 1024},
+              "--preint-lengths", &RenderOptions::preint_lengths),
+          member_param(
+              P{"method", ParamType::Choice, "raycast",
+                "meshes: raycast (cell traversal) or projected (projected tetrahedra, visibility-sorted, back to "
+                "front)"},
+              "--method", &RenderOptions::method),
+          member_param(
+              P{"classify", ParamType::Choice, "post",
+                "post: interpolate the scalar, then apply the TF; pre: TF at grid points, interpolate tau and C"},
+              "--classify", &RenderOptions::classify),
+          member_param(P{"interpolation", ParamType::Choice, "trilinear",
+                         "reconstruction of the grid: trilinear, nearest, or the tricubic bspline (approximating) and "
+                         "catmull-rom (interpolating) filters (post-classification)"},
+                       "--interpolation", &RenderOptions::interpolation),
+          member_param(P{"order", ParamType::Choice, "front-to-back",
+                         "compositing order (early ray termination needs front-to-back)"},
+                       "--order", &RenderOptions::order),
+          member_param(
+              P{"ert_threshold", ParamType::Number, "0.001",
+                "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},
+              "--ert", &RenderOptions::ert_threshold),
+          member_param(
+              P{"empty_space_skipping", ParamType::Bool, "true",
+                "skip space where the TF is zero (grids: macrocells; meshes: tets); exact: the image is unchanged"},
+              "--no-skip", &RenderOptions::empty_space_skipping),
+          member_param(P{"jitter", ParamType::Bool, "true",
+                         "jitter each ray's first sample from (pixel, sample, seed) against wood-grain artefacts"},
+                       "--no-jitter", &RenderOptions::jitter),
+          member_param(
+              P{"simd", ParamType::Bool, "true",
+                "CPU SIMD packet kernel where it applies (post-classification, trilinear, front to back); the image "
+                "equals the scalar kernel's within float rounding"},
+              "--no-simd", &RenderOptions::simd),
+          member_param(P{"threads", ParamType::Integer, "0",
+                         "worker threads (0: all cores); the image does not depend on it", 0, 4096},
+                       "--threads", &RenderOptions::threads),
+      },
+      "integration: schemes, sampling, traversal (survey §2)");
 }
 
 }  // namespace optivol

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "optivol/modes.h"
+
 namespace optivol {
 
 enum class ParamType { Number, Integer, Bool, String, Choice, Vec3, Size, Dims, Array, PathOrObject };
@@ -41,6 +43,38 @@ struct ComponentSpec {
 };
 
 std::string type_name(ParamType t);
+
+// A key that fills Options::*member by type (the component's own options).
+template <class Options, class T>
+ParamSpec member_param(ParamSpec p, const char* flag, T Options::*member) {
+  p.flag = flag;
+  p.assign = [member](void* o, const nlohmann::json& j) { static_cast<Options*>(o)->*member = j.get<T>(); };
+  return p;
+}
+// A mode key (optivol/modes.h): its choices are the mode's names, decoded
+// into the enum once, here, at load.
+template <class Options, class E>
+ParamSpec member_param(ParamSpec p, const char* flag, Mode<E> Options::*member) {
+  p.flag = flag;
+  p.type = ParamType::Choice;
+  p.choices = Mode<E>::names();
+  p.assign = [member](void* o, const nlohmann::json& j) {
+    static_cast<Options*>(o)->*member = Mode<E>(j.get<std::string>());
+  };
+  return p;
+}
+// A key with its flag that the loader reads itself (paths resolved against
+// the scene file, files to load, derived fields).
+inline ParamSpec reader_param(ParamSpec p, const char* flag, ParamSpec::ListForm list = ParamSpec::ListForm::Numbers) {
+  p.flag = flag;
+  p.list = list;
+  return p;
+}
+// Sets every key's help group.
+inline std::vector<ParamSpec> in_group(std::vector<ParamSpec> v, const char* group) {
+  for (ParamSpec& p : v) p.group = group;
+  return v;
+}
 
 // Checks every key of `obj` against `spec`: unknown keys, wrong types and
 // out-of-range values throw optivol::Error naming the key and `origin(key)`

@@ -29,6 +29,69 @@ OPTIVOL_GRID_TILES_CUBIC(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_TRACE(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_CHROMATIC(OPTIVOL_GRID_TILES_EXTERN)
 
+namespace {
+// The gradient estimator and where its values come from (grids).
+void decode_gradient(const RenderOptions& o, GridFrame& f) {
+  switch (o.gradient) {
+    case GradientChoice::Auto:
+    case GradientChoice::Central: f.gradient = GradientEstimator::Central; break;
+    case GradientChoice::Forward: f.gradient = GradientEstimator::Forward; break;
+    case GradientChoice::Sobel: f.gradient = GradientEstimator::Sobel; break;
+    case GradientChoice::ZuckerHummel: f.gradient = GradientEstimator::ZuckerHummel; break;
+    case GradientChoice::Regression: f.gradient = GradientEstimator::Regression; break;
+    case GradientChoice::BSpline: f.gradient = GradientEstimator::BSpline; break;
+    default:
+      fail("gradient", std::string("'") + o.gradient.name() +
+                           "' is a mesh gradient; grids take central, forward, sobel, zucker-hummel, regression or "
+                           "bspline");
+  }
+  const GradientStorage storage = o.gradient_storage;
+  if (f.gradient == GradientEstimator::BSpline) {
+    if (storage == GradientStorage::Precomputed)
+      fail("gradient_storage",
+           "the bspline gradient is the derivative of the continuous reconstruction, evaluated at each sample: "
+           "it is on-the-fly only");
+    f.gradient_mode = GradientSource::Mode::BSpline;
+  } else {
+    f.gradient_mode =
+        storage == GradientStorage::OnTheFly ? GradientSource::Mode::OnTheFly : GradientSource::Mode::Stored;
+  }
+}
+
+// Exact isosurfaces and refraction: their values and what they exclude.
+void decode_isosurfaces_and_refraction(const RenderOptions& o, GridFrame& f) {
+  f.isovalues = o.isovalues;
+  f.iso_opacity = o.iso_opacity;
+  if (!f.isovalues.empty()) {
+    if (f.isovalues.size() > 8) fail("isovalues", "at most 8 isovalues");
+    for (float v : f.isovalues)
+      if (!std::isfinite(v)) fail("isovalues", "isovalues must be finite");
+    if (!(o.iso_opacity >= 0 && o.iso_opacity <= 1)) fail("iso_opacity", "must be in [0, 1]");
+    if (f.tf2d || f.presence.kind != PresenceKind::None)
+      fail("isovalues", "exact isosurfaces take their colour from the 1D TF: not with tf2d or presence");
+    if (f.shading.model == ShadingModel::Vicinity || f.shading.silhouette > 0)
+      fail("isovalues", "exact isosurfaces are shaded with surface models, phase functions or gooch");
+    if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
+      fail("isovalues",
+           "exact isosurfaces are those of the trilinear interpolant: they need interpolation trilinear and "
+           "post-classification");
+  }
+  const RefractionSetup refr = decode_refraction(o);
+  f.refraction = refr.mode;
+  f.refraction_depth = refr.depth;
+  f.index_value = refr.index_value;
+  f.index_n = refr.index_n;
+  f.region_n = refr.region_n;
+  if (f.refraction != RefractionMode::None) {
+    const char* key = "refraction";
+    if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
+      fail(key,
+           "refraction samples the trilinear interpolant: it needs interpolation trilinear and post-classification");
+    if (!f.ea.front_to_back) fail(key, "refraction follows paths from the eye: it needs order front-to-back");
+  }
+}
+}  // namespace
+
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   GridFrame f;
   switch (o.scheme) {
@@ -63,30 +126,7 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   f.threads = o.threads;
   f.simd = o.simd;
   f.shading = decode_shading(o);
-  switch (o.gradient) {
-    case GradientChoice::Auto:
-    case GradientChoice::Central: f.gradient = GradientEstimator::Central; break;
-    case GradientChoice::Forward: f.gradient = GradientEstimator::Forward; break;
-    case GradientChoice::Sobel: f.gradient = GradientEstimator::Sobel; break;
-    case GradientChoice::ZuckerHummel: f.gradient = GradientEstimator::ZuckerHummel; break;
-    case GradientChoice::Regression: f.gradient = GradientEstimator::Regression; break;
-    case GradientChoice::BSpline: f.gradient = GradientEstimator::BSpline; break;
-    default:
-      fail("gradient", std::string("'") + o.gradient.name() +
-                           "' is a mesh gradient; grids take central, forward, sobel, zucker-hummel, regression or "
-                           "bspline");
-  }
-  const GradientStorage storage = o.gradient_storage;
-  if (f.gradient == GradientEstimator::BSpline) {
-    if (storage == GradientStorage::Precomputed)
-      fail("gradient_storage",
-           "the bspline gradient is the derivative of the continuous reconstruction, evaluated at each sample: "
-           "it is on-the-fly only");
-    f.gradient_mode = GradientSource::Mode::BSpline;
-  } else {
-    f.gradient_mode =
-        storage == GradientStorage::OnTheFly ? GradientSource::Mode::OnTheFly : GradientSource::Mode::Stored;
-  }
+  decode_gradient(o, f);
   if (f.shading.model != ShadingModel::None && f.classify != Classification::Post)
     fail("shading", "shading needs post-classification (the gradient of the scalar)");
   f.presence = decode_presence(o, min_spacing);
@@ -95,41 +135,13 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
     fail(f.tf2d ? "tf2d" : "presence", "needs post-classification (the gradient of the scalar)");
   check_lighting_tf(o, f.shading);
   if (o.vicinity_radius < 1 || o.vicinity_radius > 64) fail("vicinity_radius", "must be in [1, 64] samples");
-  f.isovalues = o.isovalues;
-  f.iso_opacity = o.iso_opacity;
-  if (!f.isovalues.empty()) {
-    if (f.isovalues.size() > 8) fail("isovalues", "at most 8 isovalues");
-    for (float v : f.isovalues)
-      if (!std::isfinite(v)) fail("isovalues", "isovalues must be finite");
-    if (!(o.iso_opacity >= 0 && o.iso_opacity <= 1)) fail("iso_opacity", "must be in [0, 1]");
-    if (f.tf2d || f.presence.kind != PresenceKind::None)
-      fail("isovalues", "exact isosurfaces take their colour from the 1D TF: not with tf2d or presence");
-    if (f.shading.model == ShadingModel::Vicinity || f.shading.silhouette > 0)
-      fail("isovalues", "exact isosurfaces are shaded with surface models, phase functions or gooch");
-    if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
-      fail("isovalues",
-           "exact isosurfaces are those of the trilinear interpolant: they need interpolation trilinear and "
-           "post-classification");
-  }
-  const RefractionSetup refr = decode_refraction(o);
-  f.refraction = refr.mode;
-  f.refraction_depth = refr.depth;
-  f.index_value = refr.index_value;
-  f.index_n = refr.index_n;
-  f.region_n = refr.region_n;
-  if (f.refraction != RefractionMode::None) {
-    const char* key = "refraction";
-    if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
-      fail(key,
-           "refraction samples the trilinear interpolant: it needs interpolation trilinear and post-classification");
-    if (!f.ea.front_to_back) fail(key, "refraction follows paths from the eye: it needs order front-to-back");
-  }
+  decode_isosurfaces_and_refraction(o, f);
   if (halo(f.interpolation) > 0 && f.classify != Classification::Post)
     fail("interpolation", "the cubic filters reconstruct the scalar: they need post-classification");
   // Exact isosurfaces and refraction take few gradients per ray and want
   // them in float precision: auto computes them on the fly there (the
   // precomputed volume is half precision, field/gradient.h).
-  if (storage == GradientStorage::Auto && f.gradient_mode == GradientSource::Mode::Stored &&
+  if (o.gradient_storage == GradientStorage::Auto && f.gradient_mode == GradientSource::Mode::Stored &&
       (!f.isovalues.empty() || f.refraction != RefractionMode::None))
     f.gradient_mode = GradientSource::Mode::OnTheFly;
   // The 2D TF, presence and shading all read the gradient.

@@ -468,7 +468,7 @@ TEST(PathTracer, GridAndMeshMediaAgree) {
 // inside both grids' boxes where the camera looks. Lit from above
 // (travelling -z) and seen from above, single scattering is backscatter
 // through equal light and view depths: L = a p(-1) E (1 - e^{-2 sigma D}) / 2
-// with D = 0.4.
+// with D = 0.4. Emission-absorption on both grids against its closed form.
 TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
   const float sigma = 2.0f, a = 0.6f, E = 1.5f;
   const TransferFunction tf({{0.29f, a, a, a, 0}, {0.3f, a, a, a, sigma}, {0.7f, a, a, a, sigma}, {0.71f, a, a, a, 0}},
@@ -519,11 +519,28 @@ TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
   const Blocks bf = blocks(rf, 8, 0), br = blocks(rr, 8, 0);
   EXPECT_LT(chi2(bf, br), chi2_bound(bf.mean.size()));
   EXPECT_LT(chi2_exact(br, std::vector<double>(br.mean.size(), expect)), chi2_bound(br.mean.size()));
-  // The emission estimator refuses the rotated grid (it does not read the affine yet).
+  // Emission-absorption reads the affine through the grid medium
+  // (render/medium_ea.h). With the constant colour a, L = a (1 - T) with the
+  // optical depth sigma (0.4 + 2 x 0.01 / 2) = 0.82 (the TF's two 0.01 ramps
+  // are linear in tau). The midpoint substeps (step 0.002) err on the depth by
+  // at most slope-change x ds^2 / 8 per kink of tau (4 kinks, slope change
+  // 200: 4e-4), so L errs by at most a T 4e-4 = 1.1e-4 on either grid;
+  // bound 2e-4 (measured: 7e-6 on the rotated grid).
   RenderOptions e;
-  e.width = e.height = 8;
-  GridRenderer r(rotated);
-  EXPECT_THROW(r.render(tf, cam, e), Error);
+  e.width = e.height = 16;
+  e.step = 0.002f;
+  e.threads = 2;
+  const double L = a * (1 - std::exp(-double(sigma) * 0.41));
+  const Image ef = GridRenderer(flat).render(tf, cam, e), er = GridRenderer(rotated).render(tf, cam, e);
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      EXPECT_NEAR(er.pixel(x, y)[0], L, 2e-4) << x << "," << y;
+      EXPECT_NEAR(ef.pixel(x, y)[0], L, 2e-4) << x << "," << y;
+      EXPECT_NEAR(er.pixel(x, y)[3], 1 - std::exp(-double(sigma) * 0.41), 4e-4);
+    }
+  // What the medium path does not take is refused by name.
+  e.shading = "lambert";
+  EXPECT_THROW(GridRenderer(rotated).render(tf, cam, e), Error);
 }
 
 // The standard-error image matches the spread of independent runs: over K

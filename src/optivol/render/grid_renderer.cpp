@@ -239,10 +239,10 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_scattering(img, tf, camera, options, stats);
     return;
   }
-  if (!v.geometry().axis_aligned())
-    fail(v.source(),
-         "a rotated grid (direction matrix not the identity) is rendered by the scattering estimators "
-         "(path, single) only, so far");
+  if (!v.geometry().axis_aligned()) {
+    render_placed(img, tf, camera, options, stats);  // through the grid medium
+    return;
+  }
   GridFrame f = decode_options(options, v);
   // Tabulated BRDFs and the environment, bound into f.shading (refraction's
   // sky and the isosurfaces' shading read them too).

@@ -103,6 +103,10 @@ class GridRenderer {
   GradientSource gradient_source(const GridFrame& f, const GridView<float>& g, bool need, FrameCounters& c) const;
   // The macrocells whose scalar range holds one of the isovalues.
   Macrocells iso_mask(const std::vector<float>& isovalues) const;
+  // Emission-absorption of a rotated grid through the grid medium, which
+  // reads the full affine (render/medium_ea.h; render/grid_scattering.cpp).
+  void render_placed(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                     RenderStats* stats) const;
   // The scattering estimators (render/grid_scattering.cpp).
   void render_scattering(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                          RenderStats* stats) const;

@@ -1,12 +1,15 @@
 // The scattering estimators on a regular grid: the grid medium
 // (medium/grid_medium.h) over the volume's samples, placed by its full
 // index-to-world affine, with per-macrocell majorants of the TF's tau.
+#include <chrono>
 #include <cmath>
 
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 #include "optivol/medium/grid_medium.h"
 #include "optivol/render/grid_renderer.h"
+#include "optivol/render/medium_ea.h"
+#include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
 #include "optivol/render/scattering_render.h"
 
@@ -44,6 +47,58 @@ const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, In
     m_maj_interp = interp;
   }
   return m_majorant;
+}
+
+void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const Camera& camera,
+                                 const RenderOptions& options, RenderStats* stats) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Volume& v = *m_volume;
+  const GridFrame f = decode_options(options, v);
+  const char* what = f.surface                              ? "shading, presence, tf2d or silhouettes"
+                     : !f.isovalues.empty()                 ? "isosurfaces"
+                     : f.refraction != RefractionMode::None ? "refraction"
+                     : f.classify != Classification::Post   ? "classify pre"
+                     : halo(f.interpolation) > 0            ? "the cubic filters"
+                     : !f.ea.front_to_back                  ? "order back-to-front"
+                     : options.lighting_tf                  ? "a lighting TF"
+                     : tf.premultiplied()                   ? "a premultiplied TF (its colour is not c)"
+                     : options.scheme != SchemeChoice::Auto && options.scheme != SchemeChoice::Exact
+                         ? "schemes other than exact (midpoint substeps)"
+                         : nullptr;
+  if (what)
+    fail(v.source(),
+         std::string("a rotated grid (direction matrix not the identity) is rendered through the grid medium: "
+                     "unshaded emission-absorption of the 1D TF, post-classified, trilinear or nearest, front to "
+                     "back; not with ") +
+             what);
+  if (stats) *stats = {};
+  uint64_t samples = 0;
+  const CentreCamera cam{camera.view()};
+  std::lock_guard<std::mutex> lock(m_maj_mutex);
+  with_dtype(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    auto run = [&](auto itag) {
+      constexpr Interpolation I = decltype(itag)::value;
+      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
+      if (tf.extinction()) m.optics.extinction = tf.extinction()->view();
+      const MediumEaEstimator<GridMedium<T, I>> est{&m, f.ea.march.dt, f.ea.ert_threshold, f.ea.background};
+      samples = render_ea_frame(
+          f.stop, f.width, f.height, f.threads, img, stats,
+          [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
+            ImageFilm film(im, count);
+            return render_tiles(cam, est, film, first, first + count, f.seed, f.threads, progress).tally.samples;
+          });
+    };
+    if (f.interpolation == Interpolation::Trilinear)
+      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
+    else
+      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+  });
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->samples = samples;
+    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
+  }
 }
 
 void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, const Camera& camera,

@@ -99,6 +99,16 @@ inline double max_abs_diff(const Image& a, const Image& b) {
 // Directory holding the fetched real data (set by CMake).
 inline std::string data_dir() { return OPTIVOL_TEST_DATA_DIR; }
 
+// Orthographic, looking down -z at the unit square [0,1]^2 (image x along +x).
+inline Camera top_camera() {
+  Camera c;
+  c.position = Vec3(0.5f, 0.5f, 3);
+  c.focal_point = Vec3(0.5f, 0.5f, 0.5f);
+  c.view_up = Vec3(0, 1, 0);
+  c.parallel_scale = 0.5f;
+  return c;
+}
+
 // Does a film's standard-error image match the spread of independent runs?
 // Over K runs with different seeds: the empirical variance of each pixel's
 // mean (channel c), summed over pixels, over the sum of the predicted se^2

@@ -3,6 +3,7 @@
 // that channel's tau, and the refusals.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "optivol/error.h"
@@ -14,14 +15,7 @@
 namespace optivol {
 namespace {
 
-Camera top_camera() {
-  Camera c;
-  c.position = Vec3(0.5f, 0.5f, 3);
-  c.focal_point = Vec3(0.5f, 0.5f, 0.5f);
-  c.view_up = Vec3(0, 1, 0);
-  c.parallel_scale = 0.5f;
-  return c;
-}
+using test::top_camera;
 
 // A TF with per-channel tau as the loader builds it: the grey tau of each
 // point is the channels' maximum, the channels in the extinction table.
@@ -34,6 +28,23 @@ TransferFunction chromatic_tf(const std::vector<TfPoint>& colour, const std::vec
   TransferFunction tf(grey, false);
   tf.set_extinction(std::make_shared<TransferFunction>(taus, false));
   return tf;
+}
+
+// Channel c of `chroma` against the grey render `grey_render(tf_c)` of the TF
+// whose tau is the channel's: the largest difference, and (in `lit`) how far
+// the reference is from the background (so the medium is seen).
+template <class Render>
+double channel_error(const Image& chroma, const std::vector<TfPoint>& colour, const std::vector<Rgb>& tau, int ch,
+                     const std::array<float, 3>& background, Render&& grey_render, double& lit) {
+  std::vector<TfPoint> grey = colour;
+  for (size_t i = 0; i < grey.size(); ++i) grey[i].tau = ch == 0 ? tau[i].x : (ch == 1 ? tau[i].y : tau[i].z);
+  const Image ref = grey_render(TransferFunction(grey, false));
+  double worst = 0;
+  for (size_t i = 0; i < ref.rgba.size(); i += 4) {
+    worst = std::fmax(worst, std::fabs(chroma.rgba[i + size_t(ch)] - ref.rgba[i + size_t(ch)]));
+    lit += std::fabs(ref.rgba[i + size_t(ch)] - background[size_t(ch)]);
+  }
+  return worst;
 }
 
 // A homogeneous unit box seen along z (path length 1): channel c is
@@ -88,17 +99,12 @@ TEST(ChromaticEa, EachChannelIsTheGreyEstimatorWithItsTau) {
     o.threads = 2;
     const Image chroma = r.render(tf, test::oblique_camera(), o);
     double lit = 0;
-    for (int ch = 0; ch < 3; ++ch) {
-      std::vector<TfPoint> grey = colour;
-      for (size_t i = 0; i < grey.size(); ++i) grey[i].tau = ch == 0 ? tau[i].x : (ch == 1 ? tau[i].y : tau[i].z);
-      const Image ref = r.render(TransferFunction(grey, false), test::oblique_camera(), o);
-      double worst = 0;
-      for (size_t i = 0; i < ref.rgba.size(); i += 4) {
-        worst = std::fmax(worst, std::fabs(chroma.rgba[i + size_t(ch)] - ref.rgba[i + size_t(ch)]));
-        lit += std::fabs(ref.rgba[i + size_t(ch)] - o.background[size_t(ch)]);
-      }
-      EXPECT_LT(worst, 2e-5) << scheme << " channel " << ch;
-    }
+    for (int ch = 0; ch < 3; ++ch)
+      EXPECT_LT(channel_error(
+                    chroma, colour, tau, ch, o.background,
+                    [&](const TransferFunction& g) { return r.render(g, test::oblique_camera(), o); }, lit),
+                2e-5)
+          << scheme << " channel " << ch;
     EXPECT_GT(lit, 10.0) << "the medium is visible";
   }
 }
@@ -138,15 +144,12 @@ TEST(ChromaticEa, MeshesCompositeEachChannelWithItsTau) {
     m.threads = 2;
     const Image chroma = r.render(tf, test::oblique_camera(), m);
     for (int ch = 0; ch < 3; ++ch) {
-      std::vector<TfPoint> grey = colour;
-      for (size_t i = 0; i < grey.size(); ++i) grey[i].tau = ch == 0 ? taus[i].x : (ch == 1 ? taus[i].y : taus[i].z);
-      const Image ref = r.render(TransferFunction(grey, false), test::oblique_camera(), m);
-      double worst = 0, lit = 0;
-      for (size_t i = 0; i < ref.rgba.size(); i += 4) {
-        worst = std::fmax(worst, std::fabs(chroma.rgba[i + size_t(ch)] - ref.rgba[i + size_t(ch)]));
-        lit += std::fabs(ref.rgba[i + size_t(ch)] - m.background[size_t(ch)]);
-      }
-      EXPECT_LT(worst, 2e-5) << scheme << " channel " << ch;
+      double lit = 0;
+      EXPECT_LT(channel_error(
+                    chroma, colour, taus, ch, m.background,
+                    [&](const TransferFunction& g) { return r.render(g, test::oblique_camera(), m); }, lit),
+                2e-5)
+          << scheme << " channel " << ch;
       EXPECT_GT(lit, 1.0) << scheme << " channel " << ch;
     }
   }

@@ -17,14 +17,7 @@
 namespace optivol {
 namespace {
 
-Camera top_camera() {
-  Camera c;
-  c.position = Vec3(0.5f, 0.5f, 3);
-  c.focal_point = Vec3(0.5f, 0.5f, 0.5f);
-  c.view_up = Vec3(0, 1, 0);
-  c.parallel_scale = 0.5f;
-  return c;
-}
+using test::top_camera;
 // Orthographic, oblique: the cube's silhouette crosses pixels at slants.
 Camera oblique_camera() {
   Camera c;

@@ -22,15 +22,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Orthographic, looking down -z at the unit square [0,1]^2 (image x along +x).
-Camera top_camera() {
-  Camera c;
-  c.position = Vec3(0.5f, 0.5f, 3);
-  c.focal_point = Vec3(0.5f, 0.5f, 0.5f);
-  c.view_up = Vec3(0, 1, 0);
-  c.parallel_scale = 0.5f;
-  return c;
-}
+using test::top_camera;
 
 RenderOptions scatter_options(const char* estimator, int size, int spp) {
   RenderOptions o;

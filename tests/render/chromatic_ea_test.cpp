@@ -53,28 +53,37 @@ double channel_error(const Image& chroma, const std::vector<TfPoint>& colour, co
 // march (T below the threshold after a twentieth of the box), but blue
 // (tau 0.1) must still see the background: termination waits for every
 // channel. Alpha is 1 - the mean of the channels' T.
+// The box, its TF and options, and its closed form at the inner pixels.
+struct Box {
+  Rgb c{0.9f, 0.6f, 0.3f}, tau{20.0f, 2.0f, 0.1f}, B{0.2f, 0.4f, 0.8f};
+  TransferFunction tf = chromatic_tf({{0, c.x, c.y, c.z, 0}, {1, c.x, c.y, c.z, 0}}, {tau, tau});
+  RenderOptions options() const {
+    RenderOptions o;
+    o.width = o.height = 8;
+    o.background = {B.x, B.y, B.z};
+    o.threads = 2;
+    return o;
+  }
+  void check(const Image& img) const {
+    double mean_T = 0;
+    for (int ch = 0; ch < 3; ++ch) mean_T += std::exp(-double(tau[ch])) / 3.0;
+    for (int y = 1; y < 7; ++y)
+      for (int x = 1; x < 7; ++x) {
+        const float* p = img.pixel(x, y);
+        for (int ch = 0; ch < 3; ++ch) {
+          const double T = std::exp(-double(tau[ch]));
+          const double expect = c[ch] * (1 - T) + B[ch] * T;
+          EXPECT_NEAR(p[ch], expect, 1e-5 * expect) << "channel " << ch << " at " << x << "," << y;
+        }
+        EXPECT_NEAR(p[3], 1.0 - mean_T, 1e-5);
+      }
+  }
+};
+
 TEST(ChromaticEa, HomogeneousBoxClosedFormPerChannel) {
   const auto v = test::unit_volume(5, [](float, float, float) { return 1.0f; });
-  const Rgb c(0.9f, 0.6f, 0.3f), tau(20.0f, 2.0f, 0.1f), B(0.2f, 0.4f, 0.8f);
-  const TransferFunction tf = chromatic_tf({{0, c.x, c.y, c.z, 0}, {1, c.x, c.y, c.z, 0}}, {tau, tau});
-  RenderOptions o;
-  o.width = o.height = 8;
-  o.background = {B.x, B.y, B.z};
-  o.threads = 2;
-  const Image img = GridRenderer(v).render(tf, top_camera(), o);
-  const float cc[3] = {c.x, c.y, c.z}, tt[3] = {tau.x, tau.y, tau.z}, bb[3] = {B.x, B.y, B.z};
-  double mean_T = 0;
-  for (int ch = 0; ch < 3; ++ch) mean_T += std::exp(-double(tt[ch])) / 3.0;
-  for (int y = 1; y < 7; ++y)
-    for (int x = 1; x < 7; ++x) {
-      const float* p = img.pixel(x, y);
-      for (int ch = 0; ch < 3; ++ch) {
-        const double T = std::exp(-double(tt[ch]));
-        const double expect = cc[ch] * (1 - T) + bb[ch] * T;
-        EXPECT_NEAR(p[ch], expect, 1e-5 * expect) << "channel " << ch << " at " << x << "," << y;
-      }
-      EXPECT_NEAR(p[3], 1.0 - mean_T, 1e-5);
-    }
+  const Box box;
+  box.check(GridRenderer(v).render(box.tf, top_camera(), box.options()));
 }
 
 // Channel c of a per-channel render equals the grey estimator's render of the
@@ -114,21 +123,9 @@ TEST(ChromaticEa, EachChannelIsTheGreyEstimatorWithItsTau) {
 // against the grey mesh estimator with that channel's tau (linear and gauss:
 // the same scheme on the same segments; 2e-5).
 TEST(ChromaticEa, MeshesCompositeEachChannelWithItsTau) {
-  const auto box = test::unit_volume(3, [](float, float, float) { return 1.0f; });
-  const Rgb c(0.9f, 0.6f, 0.3f), tau(20.0f, 2.0f, 0.1f), B(0.2f, 0.4f, 0.8f);
-  const TransferFunction flat = chromatic_tf({{0, c.x, c.y, c.z, 0}, {1, c.x, c.y, c.z, 0}}, {tau, tau});
-  RenderOptions o;
-  o.width = o.height = 8;
-  o.background = {B.x, B.y, B.z};
-  o.threads = 2;
-  const Image img = MeshRenderer(tetrahedralize(*box, GridSplit::Kuhn6)).render(flat, top_camera(), o);
-  const float cc[3] = {c.x, c.y, c.z}, tt[3] = {tau.x, tau.y, tau.z}, bb[3] = {B.x, B.y, B.z};
-  for (int y = 1; y < 7; ++y)
-    for (int x = 1; x < 7; ++x)
-      for (int ch = 0; ch < 3; ++ch) {
-        const double T = std::exp(-double(tt[ch])), expect = cc[ch] * (1 - T) + bb[ch] * T;
-        EXPECT_NEAR(img.pixel(x, y)[ch], expect, 1e-5 * expect) << "channel " << ch;
-      }
+  const auto cube = test::unit_volume(3, [](float, float, float) { return 1.0f; });
+  const Box box;
+  box.check(MeshRenderer(tetrahedralize(*cube, GridSplit::Kuhn6)).render(box.tf, top_camera(), box.options()));
   const auto v = test::unit_volume(10, [](float x, float y, float z) { return test::blobs(x, y, z); });
   const MeshRenderer r(tetrahedralize(*v, GridSplit::Kuhn6));
   const std::vector<TfPoint> colour = {

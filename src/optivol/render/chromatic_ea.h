@@ -38,8 +38,8 @@ struct ChromaticClassifier {
   template <class Scheme, class Job, class ToVoxel>
   OPTIVOL_HD OPTIVOL_INLINE RayRadiance trace_ea(const Job& job, ToVoxel to_voxel, const Ray& ray, float jitter) const {
     const EmissionAbsorptionSetup& s = job.ea;
-    Rgb L, T(1.0f, 1.0f, 1.0f);
-    if (!s.front_to_back) L = s.background;
+    ChannelAccum a;
+    if (!s.front_to_back) a.L = s.background;
     RayRadiance out;
     const float thr = s.front_to_back ? s.ert_threshold : 0.0f;
     // Each sample's channels are looked up once: a segment's back end is the
@@ -62,23 +62,17 @@ struct ChromaticClassifier {
       Rgb tf, tb, cf, cb;
       channels(seg.f_front, tf, cf);
       channels(seg.f_back, tb, cb);
-      const float tau_f[3] = {tf.x, tf.y, tf.z}, tau_b[3] = {tb.x, tb.y, tb.z};
-      const float C_f[3] = {cf.x, cf.y, cf.z}, C_b[3] = {cb.x, cb.y, cb.z};
-      float E[3], Ts[3];
+      Rgb E, Ts;
       for (int c = 0; c < 3; ++c) {
         Rgb3<float> e;
-        Scheme::lanes(seg.ds, tau_f[c], Rgb3<float>{C_f[c], 0.0f, 0.0f}, tau_b[c], Rgb3<float>{C_b[c], 0.0f, 0.0f}, e,
-                      Ts[c]);
+        Scheme::lanes(seg.ds, tf[c], Rgb3<float>{cf[c], 0.0f, 0.0f}, tb[c], Rgb3<float>{cb[c], 0.0f, 0.0f}, e, Ts[c]);
         E[c] = e.r;
       }
-      const Rgb Eseg(E[0], E[1], E[2]), Tseg(Ts[0], Ts[1], Ts[2]);
       if (s.front_to_back) {
-        L += Eseg * T;  // survey eq. 2 per channel, front to back
-        T = T * Tseg;
-        return !(T.x < thr && T.y < thr && T.z < thr);  // every channel terminated
+        a.behind(E, Ts);
+        return !a.terminated(thr);
       }
-      L = Eseg + L * Tseg;  // back to front
-      T = T * Tseg;
+      a.in_front(E, Ts);
       return true;
     };
     const ScalarOnly scalar{&base};
@@ -86,8 +80,7 @@ struct ChromaticClassifier {
       out.samples = march_grid<true>(scalar, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
     else
       out.samples = march_grid<false>(scalar, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
-    out.L = s.front_to_back ? L + s.background * T : L;  // + T(D) B per channel
-    out.T = (T.x + T.y + T.z) * (1.0f / 3.0f);
+    a.finish(out, s.background, s.front_to_back);
     return out;
   }
 };

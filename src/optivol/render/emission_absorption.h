@@ -22,6 +22,29 @@ struct RayRadiance {
   uint64_t samples = 0;
 };
 
+// Compositing with per-channel extinction: each channel its own T (survey
+// eq. 2 per channel). Early termination when every channel's T is below the
+// threshold; the pixel's alpha is 1 - the mean T.
+struct ChannelAccum {
+  Rgb L;
+  Rgb T = Rgb(1.0f, 1.0f, 1.0f);
+  OPTIVOL_HD void behind(const Rgb& E, const Rgb& Ts) {  // front to back
+    L += E * T;
+    T = T * Ts;
+  }
+  OPTIVOL_HD void in_front(const Rgb& E, const Rgb& Ts) {  // back to front
+    L = E + L * Ts;
+    T = T * Ts;
+  }
+  OPTIVOL_HD bool terminated(float threshold) const { return T.x < threshold && T.y < threshold && T.z < threshold; }
+  // Front to back the background comes last, + T(D) B per channel (back to
+  // front starts from it: L = B).
+  OPTIVOL_HD void finish(RayRadiance& out, const Rgb& background, bool front_to_back) const {
+    out.L = front_to_back ? L + background * T : L;
+    out.T = (T.x + T.y + T.z) * (1.0f / 3.0f);
+  }
+};
+
 template <class Scheme, class Cls, class ToVoxel>
 OPTIVOL_HD OPTIVOL_INLINE RayRadiance emission_absorption(const Cls& cls, const MacrocellView& mc, const Bbox& box,
                                                           ToVoxel to_voxel, const Ray& ray, float jitter,

@@ -22,19 +22,24 @@ void BasicFilm<N>::add_image(const Image& img, int threads) {
   });
 }
 
-EaStop decode_ea_stop(const RenderOptions& o) {
-  constexpr int kMax = 65536;
-  if (o.samples < 1 || o.samples > kMax) fail("samples", "samples per pixel must be in [1, 65536]");
+StopRules decode_stop(const RenderOptions& o, int max_samples, const char* max_text) {
+  if (o.samples < 1 || o.samples > max_samples)
+    fail("samples", std::string("samples per pixel must be in [1, ") + max_text + "]");
   if (!(o.time_limit >= 0) || !std::isfinite(o.time_limit)) fail("time_limit", "must be finite and >= 0 seconds");
   if (!(o.target_error >= 0) || !std::isfinite(o.target_error)) fail("target_error", "must be finite and >= 0");
+  StopRules r;
+  r.max_samples = open_ended(o) && o.samples <= 1 ? max_samples : o.samples;
+  r.time_limit = o.time_limit;
+  r.target_error = o.target_error;
+  r.progress = o.progress;
+  return r;
+}
+
+EaStop decode_ea_stop(const RenderOptions& o) {
   EaStop r;
-  const bool open_ended = o.time_limit > 0 || o.target_error > 0;
-  r.progressive = open_ended || o.error_image;
+  r.stop = decode_stop(o, 65536, "65536");
+  r.progressive = open_ended(o) || o.error_image;
   r.error_image = o.error_image;
-  r.stop.max_samples = open_ended && o.samples <= 1 ? kMax : o.samples;
-  r.stop.time_limit = o.time_limit;
-  r.stop.target_error = o.target_error;
-  r.stop.progress = o.progress;
   return r;
 }
 

@@ -72,7 +72,7 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
                      "back; not with ") +
              what);
   if (stats) *stats = {};
-  uint64_t samples = 0;
+  SampleCount total;
   const CentreCamera cam{camera.view()};
   std::lock_guard<std::mutex> lock(m_maj_mutex);
   with_dtype(v.dtype(), [&](auto tag) {
@@ -82,12 +82,8 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
       GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
       if (tf.extinction()) m.optics.extinction = tf.extinction()->view();
       const MediumEaEstimator<GridMedium<T, I>> est{&m, f.ea.march.dt, f.ea.ert_threshold, f.ea.background};
-      samples = render_ea_frame(
-          f.stop, f.width, f.height, f.threads, img, stats,
-          [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
-            ImageFilm film(im, count);
-            return render_tiles(cam, est, film, first, first + count, f.seed, f.threads, progress).tally.samples;
-          });
+      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                      image_tiles(cam, est, f.seed, f.threads, total));
     };
     if (f.interpolation == Interpolation::Trilinear)
       run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
@@ -96,7 +92,7 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
   });
   if (stats) {
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = samples;
+    stats->samples = total.samples;
     stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
   }
 }

@@ -30,9 +30,8 @@ struct MediumEaEstimator {
   using Tally = SampleCount;
 
   RayRadiance operator()(const Ray& ray, Sampler&) const {
-    float L[3] = {0, 0, 0}, T[3] = {1, 1, 1};
+    ChannelAccum acc;
     RayRadiance out;
-    const float thr = ert_threshold;
     medium->for_each_majorant(ray, FLT_MAX, medium->camera_hint(), [&](const typename Medium::Segment& seg) {
       if (!(seg.sigma_maj > 0.0f)) return true;
       const float len = seg.t1 - seg.t0;
@@ -42,17 +41,18 @@ struct MediumEaEstimator {
       for (int32_t i = 0; i < n; ++i) {
         const auto o = medium->at(seg, seg.t0 + (float(i) + 0.5f) * ds);
         ++out.samples;
+        Rgb E, Ts;
         for (int c = 0; c < 3; ++c) {
           const Attenuation<float> a = attenuation(o.sigma_t[c], ds);
-          L[c] += T[c] * o.albedo[c] * o.sigma_t[c] * a.one_minus_T_over_tau;  // c (1 - e^{-tau ds})
-          T[c] *= a.T;
+          E[c] = o.albedo[c] * o.sigma_t[c] * a.one_minus_T_over_tau;  // c (1 - e^{-tau ds})
+          Ts[c] = a.T;
         }
-        if (T[0] < thr && T[1] < thr && T[2] < thr) return false;
+        acc.behind(E, Ts);
+        if (acc.terminated(ert_threshold)) return false;
       }
       return true;
     });
-    out.L = Rgb(L[0], L[1], L[2]) + background * Rgb(T[0], T[1], T[2]);
-    out.T = (T[0] + T[1] + T[2]) * (1.0f / 3.0f);
+    acc.finish(out, background, true);
     return out;
   }
   static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }

@@ -69,22 +69,21 @@ struct MeshChromaticEstimator {
   Rgb background;
   using Tally = MeshTally;
   MeshRay operator()(const Ray& ray, Sampler&) const {
-    float L[3] = {0, 0, 0}, T[3] = {1, 1, 1};
+    ChannelAccum a;
     OpticalCache oc[3];
-    const float thr = ert_threshold;
     const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t) {
+      Rgb E, Ts;
       for (int c = 0; c < 3; ++c) {
         Accum s;
         mesh_segment<S>(*optics[c], tb - ta, fa, fb, s, oc[c]);
-        const float E = c == 0 ? s.L.x : (c == 1 ? s.L.y : s.L.z);
-        L[c] += E * T[c];
-        T[c] *= s.T;
+        E[c] = s.L[c];
+        Ts[c] = s.T;
       }
-      return !(T[0] < thr && T[1] < thr && T[2] < thr);
+      a.behind(E, Ts);
+      return !a.terminated(ert_threshold);
     });
     MeshRay r;
-    r.L = Rgb(L[0], L[1], L[2]) + background * Rgb(T[0], T[1], T[2]);
-    r.T = (T[0] + T[1] + T[2]) * (1.0f / 3.0f);
+    a.finish(r, background, true);
     r.samples = w.segments;
     r.ties = w.ties;
     r.aborted = w.aborted;

@@ -504,17 +504,10 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
 
   if (stats) *stats = {};
   MeshTally total;
+  const BoxCamera pixels = pixel_camera(cam, f);
   auto draw = [&](const auto& est) {
-    total.samples = render_ea_frame(
-        f.stop, f.width, f.height, f.threads, img, stats,
-        [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
-          ImageFilm film(im, count);
-          const MeshTally t =
-              render_tiles(pixel_camera(cam, f), est, film, first, first + count, f.seed, f.threads, progress).tally;
-          total.ties += t.ties;
-          total.aborted += t.aborted;
-          return t.samples;
-        });
+    render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                    image_tiles(pixels, est, f.seed, f.threads, total));
   };
   if (tf.extinction()) {
     // Per-channel tau: each channel's grey TF through the same scheme.
@@ -541,6 +534,7 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
   const EnvironmentView& env = geo.terms.shading.env;
   if (stats) *stats = {};
   MeshTally total;
+  const BoxCamera camera = pixel_camera(cam, f);
   with_mesh_scheme(f.scheme, [&](auto tag) {
     MeshRefractionTracer<decltype(tag)::value> tr;
     tr.mode = rs.mode;
@@ -559,13 +553,9 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
     tr.eps = 1e-4f * m_l_mean;
     auto leave = [&](Vec3 d, float) { return env.radiance.rgb ? env.radiance(d) * env.intensity : f.background; };
     const MeshPathEstimator<decltype(tr), decltype(leave)> est{&tr, eye, leave};
-    total.samples = render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
-                                    [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
-                                      ImageFilm film(im, count);
-                                      return render_tiles(pixel_camera(cam, f), est, film, first, first + count, f.seed,
-                                                          f.threads, progress)
-                                          .tally.samples;
-                                    });
+    SampleCount n;
+    render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats, image_tiles(camera, est, f.seed, f.threads, n));
+    total.samples = n.samples;
   });
   finish_stats(stats, t0, total, f, img);
 }

@@ -74,9 +74,26 @@ struct EaStop {
   bool error_image = false;
 };
 
-// The sample count and stopping rules of an emission frame; throws naming
-// the option.
+// A time limit or a target error: the sample count is then a cap.
+inline bool open_ended(const RenderOptions& o) { return o.time_limit > 0 || o.target_error > 0; }
+// The sample count (at most max_samples, spelt max_text in the error) and the
+// stopping rules; throws naming the option.
+StopRules decode_stop(const RenderOptions& o, int max_samples, const char* max_text);
+// The same for an emission frame, which is progressive only when asked.
 EaStop decode_ea_stop(const RenderOptions& o);
+
+// render_ea_frame's `tiles` for an estimator on the tile loop with an
+// ImageFilm: each call's tally is added to `total` (the estimator's Tally,
+// with its field samples), and its field samples are returned.
+template <class Camera, class Estimator, class Tally>
+auto image_tiles(const Camera& camera, const Estimator& estimator, uint64_t seed, int threads, Tally& total) {
+  return [&camera, &estimator, seed, threads, &total](uint32_t first, uint32_t count, Image& im, Progress* progress) {
+    ImageFilm film(im, count);
+    const Tally t = render_tiles(camera, estimator, film, first, first + count, seed, threads, progress).tally;
+    total += t;
+    return t.samples;
+  };
+}
 
 template <class Tiles>
 uint64_t render_ea_frame(const EaStop& rules, int w, int h, int threads, Image& img, RenderStats* stats,

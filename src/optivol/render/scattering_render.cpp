@@ -37,9 +37,7 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
     fail(o.tf2d ? "tf2d" : (o.lighting_tf ? "lighting_tf" : "presence"),
          "the scattering estimators classify by the 1D TF only");
   if (o.max_depth < 0 || o.max_depth > 100000) fail("max_depth", "must be in [0, 100000]");
-  if (o.samples < 1 || o.samples > 1 << 24) fail("samples", "samples per pixel must be in [1, 2^24]");
-  if (!(o.time_limit >= 0) || !std::isfinite(o.time_limit)) fail("time_limit", "must be finite and >= 0 seconds");
-  if (!(o.target_error >= 0) || !std::isfinite(o.target_error)) fail("target_error", "must be finite and >= 0");
+  f.stop = decode_stop(o, 1 << 24, "2^24");
   if (!(o.exposure >= 0) || !std::isfinite(o.exposure)) fail("exposure", "must be finite and >= 0");
   if (!(o.emission_scale >= 0) || !std::isfinite(o.emission_scale)) fail("emission_scale", "must be finite and >= 0");
   auto check_g = [](float g, const char* key) {
@@ -85,11 +83,6 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
   f.width = o.width;
   f.height = o.height;
   f.threads = o.threads;
-  const bool open_ended = o.time_limit > 0 || o.target_error > 0;
-  f.stop.max_samples = open_ended && o.samples <= 1 ? (1 << 24) : o.samples;
-  f.stop.time_limit = o.time_limit;
-  f.stop.target_error = o.target_error;
-  f.stop.progress = o.progress;
   f.seed = o.seed;
   f.exposure = o.exposure;
   f.error_image = o.error_image;

@@ -511,13 +511,16 @@ TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
   const Blocks bf = blocks(rf, 8, 0), br = blocks(rr, 8, 0);
   EXPECT_LT(chi2(bf, br), chi2_bound(bf.mean.size()));
   EXPECT_LT(chi2_exact(br, std::vector<double>(br.mean.size(), expect)), chi2_bound(br.mean.size()));
-  // Emission-absorption reads the affine through the grid medium
-  // (render/medium_ea.h). With the constant colour a, L = a (1 - T) with the
-  // optical depth sigma (0.4 + 2 x 0.01 / 2) = 0.82 (the TF's two 0.01 ramps
-  // are linear in tau). The midpoint substeps (step 0.002) err on the depth by
-  // at most slope-change x ds^2 / 8 per kink of tau (4 kinks, slope change
-  // 200: 4e-4), so L errs by at most a T 4e-4 = 1.1e-4 on either grid;
-  // bound 2e-4 (measured: 7e-6 on the rotated grid).
+  // Emission-absorption on the rotated grid renders in the grid's own frame
+  // (render/grid_placement.h); sheared grids go through the grid medium and
+  // are checked against the same closed form in
+  // PlacedGrid.ShearedGridsRenderThroughTheMedium. With the constant colour
+  // a, L = a (1 - T) with the optical depth sigma (0.4 + 2 x 0.01 / 2) = 0.82
+  // (the TF's two 0.01 ramps are linear in tau). Steps of 0.002 that treat
+  // tau as linear between samples err on the depth by at most slope-change x
+  // ds^2 / 8 per kink of tau (4 kinks, slope change 200: 4e-4), so L errs by
+  // at most a T 4e-4 = 1.1e-4 on either grid; bound 2e-4 (measured: 7e-6 on
+  // the rotated grid).
   RenderOptions e;
   e.width = e.height = 16;
   e.step = 0.002f;
@@ -530,9 +533,6 @@ TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
       EXPECT_NEAR(ef.pixel(x, y)[0], L, 2e-4) << x << "," << y;
       EXPECT_NEAR(er.pixel(x, y)[3], 1 - std::exp(-double(sigma) * 0.41), 4e-4);
     }
-  // What the medium path does not take is refused by name.
-  e.shading = "lambert";
-  EXPECT_THROW(GridRenderer(rotated).render(tf, cam, e), Error);
 }
 
 // The standard-error image matches the spread of independent runs: over K

@@ -36,8 +36,16 @@ namespace optivol {
 struct LatLongView {
   const float* rgb = nullptr;  // w x h RGB, row 0 at theta = 0
   int32_t w = 0, h = 0;
+  // The map is in world directions. A renderer that works in a grid's own
+  // frame (render/grid_placement.h) sets `turn` to that frame's local-to-world
+  // rotation (row-major), and lookups take local directions.
+  bool turned = false;
+  float turn[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   // Bilinear lookup in direction d (unit), periodic in phi.
   OPTIVOL_HD inline Rgb operator()(Vec3 d) const {
+    if (turned)
+      d = Vec3(turn[0] * d.x + turn[1] * d.y + turn[2] * d.z, turn[3] * d.x + turn[4] * d.y + turn[5] * d.z,
+               turn[6] * d.x + turn[7] * d.y + turn[8] * d.z);
     constexpr float inv_pi = 0.31830988618f, inv_2pi = 0.15915494309f;
     const float th = std::acos(d.z < -1.0f ? -1.0f : (d.z > 1.0f ? 1.0f : d.z));
     float ph = std::atan2(d.y, d.x);

@@ -12,6 +12,7 @@
 #include "optivol/light/light_volume.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/render/grid_instances.h"
+#include "optivol/render/grid_placement.h"
 #include "optivol/render/grid_tiles.h"
 #include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
@@ -239,8 +240,8 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     render_scattering(img, tf, camera, options, stats);
     return;
   }
-  if (!v.geometry().axis_aligned()) {
-    render_placed(img, tf, camera, options, stats);  // through the grid medium
+  if (!v.geometry().axis_aligned() && !orthonormal(v.geometry().direction)) {
+    render_placed(img, tf, camera, options, stats);  // sheared: through the grid medium
     return;
   }
   GridFrame f = decode_options(options, v);
@@ -251,6 +252,14 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   m_tables.bind(f.shading, options, tables, env);
   GridJob job;
   job.camera = camera.view();
+  // A rotated or flipped grid: the frame in its own axes
+  // (render/grid_placement.h), where it is axis-aligned.
+  std::vector<Light> env_lights;
+  if (!v.geometry().axis_aligned()) {
+    const GridPlacement place(v.geometry());
+    job.camera = place.camera(job.camera);
+    place.enter(f.shading, env_lights);
+  }
   job.width = f.width;
   job.height = f.height;
   job.samples = f.samples;
@@ -301,13 +310,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
 // Per-channel extinction (render/chromatic_ea.h): what it composites is the
 // 1D TF's emission and absorption, per channel.
 void GridRenderer::check_chromatic(const GridFrame& f, const RenderOptions& o) const {
-  const char* what = f.classify != Classification::Post     ? "classify pre (a grey tau per voxel)"
-                     : f.surface                            ? "shading, presence, tf2d or silhouettes"
-                     : !f.isovalues.empty()                 ? "isosurfaces"
-                     : f.refraction != RefractionMode::None ? "refraction"
-                     : o.lighting_tf                        ? "a lighting TF"
-                                                            : nullptr;
-  if (what)
+  if (const char* what = f.beyond_unshaded_1d(o))
     fail("tf",
          std::string("per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) in the emission estimator composites "
                      "the 1D TF per channel, post-classified: not with ") +
@@ -498,7 +501,7 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
 template <Interpolation I>
 void GridRenderer::bind_shadows(GridShadows<I>& sh, const GridView<float>& g, const TransferFunction& tf,
                                 const ShadingSetup& shading, bool use_volumes, const GridFrame& f) const {
-  sh.medium = grid_medium<float, I>(g, tf, f.threads);
+  sh.medium = grid_medium<float, I>(g, tf, f.threads, local_to_index());  // the frame's points
   sh.dt = f.ea.march.dt;
   if (!use_volumes) return;
   if (m_light_volumes.size() + size_t(shading.lights.n) > 16) m_light_volumes.clear();

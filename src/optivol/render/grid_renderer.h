@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,17 @@ struct GridFrame {
   RefractionMode refraction = RefractionMode::None;
   std::vector<float> index_value, index_n, region_n;
   int refraction_depth = 6;
+  // The first thing this frame asks for beyond unshaded emission-absorption
+  // of the 1D TF, post-classified (what per-channel tau and sheared grids
+  // take), named for an error; null when none.
+  const char* beyond_unshaded_1d(const RenderOptions& o) const {
+    return classify != Classification::Post     ? "classify pre (a grey tau per voxel)"
+           : surface                            ? "shading, presence, tf2d or silhouettes"
+           : !isovalues.empty()                 ? "isosurfaces"
+           : refraction != RefractionMode::None ? "refraction"
+           : o.lighting_tf                      ? "a lighting TF"
+                                                : nullptr;
+  }
 };
 GridFrame decode_options(const RenderOptions& o, const Volume& v);
 
@@ -103,7 +115,8 @@ class GridRenderer {
   GradientSource gradient_source(const GridFrame& f, const GridView<float>& g, bool need, FrameCounters& c) const;
   // The macrocells whose scalar range holds one of the isovalues.
   Macrocells iso_mask(const std::vector<float>& isovalues) const;
-  // Emission-absorption of a rotated grid through the grid medium, which
+  // Emission-absorption of a sheared grid (direction matrix not orthonormal:
+  // no rigid frame, render/grid_placement.h) through the grid medium, which
   // reads the full affine (render/medium_ea.h; render/grid_scattering.cpp).
   void render_placed(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                      RenderStats* stats) const;
@@ -118,14 +131,21 @@ class GridRenderer {
   const std::vector<float>& majorants(const TransferFunction& tf, Interpolation interp, int threads) const;
   // index_to_world()'s inverse; an Error naming the volume when it is singular.
   Affine3 world_to_index() const;
+  // The emission frame's points (the grid axis-aligned at its origin, with its
+  // spacing) to index space.
+  Affine3 local_to_index() const;
   // The grid medium (medium/grid_medium.h) over samples g placed by the
   // volume's affine, with tf's macrocell majorants for I and tf's grey tau as
   // its optics (callers with emission replace them). Caller holds m_maj_mutex.
+  // `to_index` maps the points the medium is asked about to index space: the
+  // world (world_to_index(), by default) or the emission frame's
+  // (local_to_index(): render/grid_placement.h).
   template <class T, Interpolation I>
-  GridMedium<T, I> grid_medium(GridView<T> g, const TransferFunction& tf, int threads) const {
+  GridMedium<T, I> grid_medium(GridView<T> g, const TransferFunction& tf, int threads,
+                               const std::optional<Affine3>& to_index = std::nullopt) const {
     GridMedium<T, I> m;
     m.grid = g;
-    m.world_to_index = world_to_index();
+    m.world_to_index = to_index ? *to_index : world_to_index();
     m.majorant = majorants(tf, I, threads).data();
     const Macrocells& mc = ranges(I);
     m.mx = mc.mx();

@@ -32,6 +32,13 @@ Affine3 GridRenderer::world_to_index() const {
   return a;
 }
 
+Affine3 GridRenderer::local_to_index() const {
+  const GridGeometry& g = m_volume->geometry();
+  // index_to_world() without its rotation, inverted the same way (so an
+  // axis-aligned grid gets world_to_index() to the bit).
+  return Affine3::scale_translate(g.spacing, g.origin).inverse();
+}
+
 const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, Interpolation interp, int threads) const {
   // Caller holds m_maj_mutex.
   if (m_majorant.empty() || m_maj_points != tf.points() || m_maj_interp != interp) {
@@ -54,23 +61,20 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
   const auto t0 = std::chrono::steady_clock::now();
   const Volume& v = *m_volume;
   const GridFrame f = decode_options(options, v);
-  const char* what = f.surface                              ? "shading, presence, tf2d or silhouettes"
-                     : !f.isovalues.empty()                 ? "isosurfaces"
-                     : f.refraction != RefractionMode::None ? "refraction"
-                     : f.classify != Classification::Post   ? "classify pre"
-                     : halo(f.interpolation) > 0            ? "the cubic filters"
-                     : !f.ea.front_to_back                  ? "order back-to-front"
-                     : options.lighting_tf                  ? "a lighting TF"
-                     : tf.premultiplied()                   ? "a premultiplied TF (its colour is not c)"
-                     : options.scheme != SchemeChoice::Auto && options.scheme != SchemeChoice::Exact
-                         ? "schemes other than exact (midpoint substeps)"
-                         : nullptr;
+  const char* what = f.beyond_unshaded_1d(options);
+  if (!what)
+    what = halo(f.interpolation) > 0 ? "the cubic filters"
+           : !f.ea.front_to_back     ? "order back-to-front"
+           : tf.premultiplied()      ? "a premultiplied TF (its colour is not c)"
+           : options.scheme != SchemeChoice::Auto && options.scheme != SchemeChoice::Exact
+               ? "schemes other than exact (midpoint substeps)"
+               : nullptr;
   if (what)
     fail(v.source(),
-         std::string("a rotated grid (direction matrix not the identity) is rendered through the grid medium: "
+         std::string("a sheared grid (direction matrix not orthonormal) is rendered through the grid medium: "
                      "unshaded emission-absorption of the 1D TF, post-classified, trilinear or nearest, front to "
                      "back; not with ") +
-             what);
+             what + " (rotations and flips take every model: render/grid_placement.h)");
   if (stats) *stats = {};
   SampleCount total;
   const CentreCamera cam{camera.view()};

@@ -1,0 +1,302 @@
+// Grids placed by rotations and flips (render/grid_placement.h) render with
+// every emission-side model: the same world field stored in another index
+// order, its direction matrix turned to match, gives the world grid's image.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "optivol/error.h"
+#include "optivol/render/grid_placement.h"
+#include "optivol/render/grid_renderer.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+constexpr int kN = 17;
+constexpr double kPi = 3.14159265358979323846;
+
+float base_field(float x, float y, float z) { return test::blobs(x, y, z); }
+
+// The unit-cube field of base_field on kN^3 points, stored so that index
+// (i, j, k) sits at world o + D h (i, j, k) for a signed permutation D
+// (entries 0, +-1): the same lattice points of [0, 1]^3, each holding the
+// same sample, in another order. o puts the box on [0, 1]^3.
+std::shared_ptr<const Volume> placed(const std::array<int, 9>& D) {
+  const float h = 1.0f / float(kN - 1);
+  GridGeometry geo;
+  geo.dims = {kN, kN, kN};
+  geo.spacing = Vec3(h, h, h);
+  for (int k = 0; k < 9; ++k) geo.direction[size_t(k)] = float(D[size_t(k)]);
+  float o[3];
+  for (int r = 0; r < 3; ++r) {
+    o[r] = 0;
+    for (int c = 0; c < 3; ++c)
+      if (D[size_t(3 * r + c)] < 0) o[r] = 1;  // that world axis runs down from 1
+  }
+  geo.origin = Vec3(o[0], o[1], o[2]);
+  auto s = std::make_shared<std::vector<float>>(size_t(kN) * kN * kN);
+  for (int k = 0; k < kN; ++k)
+    for (int j = 0; j < kN; ++j)
+      for (int i = 0; i < kN; ++i) {
+        const int idx[3] = {i, j, k};
+        int w[3];  // the world lattice index: o / h + D idx
+        for (int r = 0; r < 3; ++r) {
+          w[r] = o[r] > 0 ? kN - 1 : 0;
+          for (int c = 0; c < 3; ++c) w[r] += D[size_t(3 * r + c)] * idx[c];
+        }
+        (*s)[size_t(i) + size_t(kN) * (size_t(j) + size_t(kN) * size_t(k))] =
+            base_field(float(w[0]) * h, float(w[1]) * h, float(w[2]) * h);
+      }
+  return make_float_volume(geo, s, "placed");
+}
+
+// A sky that varies in theta and phi (so a lookup that is not turned back to
+// the world sees another sky), written as a PFM.
+std::string sky_file() {
+  const std::string path = std::string(::testing::TempDir()) + "optivol_placement_sky.pfm";
+  Image img(32, 16);
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 32; ++x) {
+      float* p = img.pixel(x, y);
+      p[0] = 0.2f + 1.5f * float(x) / 31.0f;
+      p[1] = 0.2f + 1.2f * float(y) / 15.0f;
+      p[2] = 0.3f + 0.8f * float((x + 2 * y) % 7) / 6.0f;
+      p[3] = 1;
+    }
+  write_image(img, path);
+  return path;
+}
+
+struct Case {
+  const char* name;
+  std::function<void(RenderOptions&)> set;
+  TransferFunction tf = test::blob_tf();
+};
+
+std::vector<Case> cases() {
+  const std::string sky = sky_file();
+  std::vector<Case> c;
+  c.push_back({"unshaded (packet kernel)", [](RenderOptions&) {}});
+  c.push_back({"unshaded back to front, riemann", [](RenderOptions& o) {
+                 o.order = "back-to-front";
+                 o.scheme = "riemann";
+               }});
+  c.push_back({"catmull-rom", [](RenderOptions& o) { o.interpolation = "catmull-rom"; }});
+  c.push_back({"classify pre", [](RenderOptions& o) { o.classify = "pre"; }});
+  c.push_back({"blinn-phong, directional and point lights, shadows", [](RenderOptions& o) {
+                 o.shading = "blinn-phong";
+                 o.lights = {"directional:1,0.5,-1:1", "point:1.4,1.2,-0.6:0.8"};
+                 o.shadows = true;
+               }});
+  c.push_back({"lambert, light volume shadows", [](RenderOptions& o) {
+                 o.shading = "lambert";
+                 o.lights = {"directional:-0.3,-1,0.4:1.5"};
+                 o.shadows = true;
+                 o.shadow_volume = true;
+               }});
+  c.push_back({"phong under the environment", [sky](RenderOptions& o) {
+                 o.shading = "phong";
+                 o.lights = {"headlight:0.3"};
+                 o.environment = sky;
+               }});
+  c.push_back({"gooch (the environment's median-cut lights)", [sky](RenderOptions& o) {
+                 o.shading = "gooch";
+                 o.lights = {"headlight:0"};
+                 o.environment = sky;
+               }});
+  c.push_back({"hg phase under the environment", [sky](RenderOptions& o) {
+                 o.shading = "hg";
+                 o.g = 0.5f;
+                 o.lights = {"directional:0,1,0.2:1"};
+                 o.environment = sky;
+               }});
+  c.push_back({"isosurfaces", [](RenderOptions& o) {
+                 o.isovalues = {0.4f, 0.8f};
+                 o.iso_opacity = 0.6f;
+                 o.shading = "blinn-phong";
+                 o.lights = {"directional:1,0.5,-1:1"};
+               }});
+  c.push_back({"continuous refraction, sky behind", [sky](RenderOptions& o) {
+                 o.refraction = "continuous";
+                 o.refraction_index = {{0.0f, 1.0f}, {1.0f, 1.25f}};
+                 o.environment = sky;
+               }});
+  // Per-channel tau as the loader builds it: the grey tau the channels'
+  // maximum, the channels in the extinction table.
+  TransferFunction chroma({{0.1f, 0.9f, 0.5f, 0.2f, 0}, {0.5f, 0.9f, 0.5f, 0.2f, 12}, {1.0f, 0.3f, 0.8f, 1.0f, 30}},
+                          false);
+  chroma.set_extinction(std::make_shared<TransferFunction>(
+      std::vector<TfPoint>{{0.1f, 0, 0, 0, 0}, {0.5f, 12, 6, 2, 0}, {1.0f, 30, 20, 5, 0}}, false));
+  c.push_back({"per-channel tau", [](RenderOptions&) {}, chroma});
+  return c;
+}
+
+// The same world field in four index orders: the identity, a flip of x, a
+// quarter turn about z, and a permutation with a flip (det -1). The rigid
+// frame maps the camera, the lights and the sky's lookups exactly (signed
+// permutations move no float), and the turned lattice holds the same samples
+// at the same world points, so each ray meets the same samples at the same
+// distances: what can differ is the order of float sums in the march and the
+// gradients (1e-6 relative). The bound, 2e-4 on radiance and alpha of order
+// 1, is that rounding amplified through a few hundred compositing steps and
+// refraction's bent paths (measured: at most 1.2e-5, the environment-lit and
+// refracted cases; 6e-6 the rest). A renderer that ignored the placement would render the
+// field mirrored or turned: differences of order 0.1 (checked below).
+TEST(PlacedGrid, RotatedAndFlippedGridsRenderTheWorldsImage) {
+  const std::array<int, 9> identity{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const std::vector<std::array<int, 9>> turns = {
+      {-1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, -1, 0, 1, 0, 0, 0, 0, 1}, {0, 1, 0, 0, 0, -1, 1, 0, 0}};
+  const GridRenderer world(placed(identity));
+  for (const Case& c : cases()) {
+    RenderOptions o;
+    o.width = o.height = 24;
+    o.threads = 2;
+    o.seed = 3;
+    c.set(o);
+    const Image want = world.render(c.tf, test::oblique_camera(), o);
+    double signal = 0;
+    for (float x : want.rgba) signal = std::fmax(signal, double(x));
+    ASSERT_GT(signal, 0.05) << c.name << ": the scene must show something";
+    for (const auto& D : turns) {
+      const auto v = placed(D);
+      const Image got = GridRenderer(v).render(c.tf, test::oblique_camera(), o);
+      EXPECT_LT(test::max_abs_diff(got, want), 2e-4)
+          << c.name << ", direction " << D[0] << D[1] << D[2] << D[3] << D[4] << D[5] << D[6] << D[7] << D[8];
+    }
+  }
+  // The placement matters: the flipped grid read as axis-aligned (its
+  // direction dropped) renders the mirrored field.
+  auto flipped = placed(turns[0]);
+  GridGeometry g = flipped->geometry();
+  g.direction = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  g.origin = Vec3(0, 0, 0);
+  const auto mirrored =
+      make_float_volume(g,
+                        std::make_shared<std::vector<float>>(flipped->view<float>().data,
+                                                             flipped->view<float>().data + flipped->sample_count()),
+                        "mirrored");
+  RenderOptions o;
+  o.width = o.height = 24;
+  o.threads = 2;
+  EXPECT_GT(test::max_abs_diff(GridRenderer(mirrored).render(test::blob_tf(), test::oblique_camera(), o),
+                               world.render(test::blob_tf(), test::oblique_camera(), o)),
+            0.05);
+}
+
+// A rotation by angles that are not quarter turns: the field f = z (world),
+// which trilinear interpolation and central differences reproduce exactly on
+// any lattice, so every sample's normal is +z in the world, seen through a
+// grid turned 30 degrees about z and 20 about x, against the axis-aligned
+// grid. The TF makes the slab 0.3 <= z <= 0.7 a homogeneous medium inside
+// both boxes where the camera looks (as in
+// SingleScatter.RotatedGridMatchesAxisAligned, whose derivation bounds the
+// unshaded radiance's difference by 2 x 1.1e-4 from the midpoint error at
+// tau's kinks). Shading multiplies each sample's source by at most
+// glow + kd E (1 + ks) < 2.5 here, and the shadow march's optical depth to
+// the light errs by the same kink bound, so 1e-3 bounds the difference
+// (measured: 1.8e-5). A
+// light or normal left in the grid's frame changes n.l by sin 30 x: 0.1 and
+// more (checked below).
+TEST(PlacedGrid, GeneralRotationShadesAsTheWorld) {
+  const float sigma = 2.0f, a = 0.6f;
+  const TransferFunction tf({{0.29f, a, a, a, 0}, {0.3f, a, a, a, sigma}, {0.7f, a, a, a, sigma}, {0.71f, a, a, a, 0}},
+                            false);
+  const auto flat = test::unit_volume(21, [](float, float, float z) { return z; });
+  const int n = 19;
+  const double az = 30 * kPi / 180, ax = 20 * kPi / 180;
+  const double Rz[9] = {std::cos(az), -std::sin(az), 0, std::sin(az), std::cos(az), 0, 0, 0, 1};
+  const double Rx[9] = {1, 0, 0, 0, std::cos(ax), -std::sin(ax), 0, std::sin(ax), std::cos(ax)};
+  double R[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      R[3 * i + j] = 0;
+      for (int k = 0; k < 3; ++k) R[3 * i + j] += Rx[3 * i + k] * Rz[3 * k + j];
+    }
+  GridGeometry geo;
+  geo.dims = {n, n, n};
+  const float h = 1.8f / float(n - 1);
+  geo.spacing = Vec3(h, h, h);
+  for (int k = 0; k < 9; ++k) geo.direction[size_t(k)] = float(R[k]);
+  ASSERT_TRUE(orthonormal(geo.direction));
+  geo.origin = Vec3(0.5f - float(0.9 * (R[0] + R[1] + R[2])), 0.5f - float(0.9 * (R[3] + R[4] + R[5])),
+                    0.5f - float(0.9 * (R[6] + R[7] + R[8])));
+  auto samples = std::make_shared<std::vector<float>>(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] =
+            float(geo.origin.z + h * (R[6] * i + R[7] * j + R[8] * k));
+  const auto rotated = make_float_volume(geo, samples, "rotated");
+  Camera cam = test::top_camera();
+  cam.parallel_scale = 0.25f;
+  RenderOptions o;
+  o.width = o.height = 16;
+  o.step = 0.002f;
+  o.threads = 2;
+  o.shading = "blinn-phong";
+  o.lights = {"directional:0.5,0.2,-1:1", "point:0.9,0.1,1.5:0.6"};
+  o.shadows = true;
+  const Image want = GridRenderer(flat).render(tf, cam, o);
+  const Image got = GridRenderer(rotated).render(tf, cam, o);
+  EXPECT_LT(test::max_abs_diff(got, want), 1e-3);
+  // The same grid with its lights in the grid's frame: far off.
+  RenderOptions off = o;
+  const GridPlacement place(geo);
+  const Vec3 d = place.direction(normalize(Vec3(0.5f, 0.2f, -1)));
+  const Vec3 p = place.point(Vec3(0.9f, 0.1f, 1.5f));
+  off.lights = {"directional:" + std::to_string(d.x) + "," + std::to_string(d.y) + "," + std::to_string(d.z) + ":1",
+                "point:" + std::to_string(p.x) + "," + std::to_string(p.y) + "," + std::to_string(p.z) + ":0.6"};
+  EXPECT_GT(test::max_abs_diff(GridRenderer(flat).render(tf, cam, off), want), 0.05);
+}
+
+// A sheared direction matrix has no rigid frame: unshaded emission goes
+// through the grid medium (render/medium_ea.h), which reads the full affine.
+// A shear of x along y keeps z = o_z + h k, so the field f = z is exact on
+// it, and the slab closed form of SingleScatter.RotatedGridMatchesAxisAligned
+// holds: L = a (1 - e^{-sigma 0.41}), within the same 2e-4 (the midpoint
+// substeps' error at tau's four kinks). What the medium does not take
+// (shading here) is refused by name.
+TEST(PlacedGrid, ShearedGridsRenderThroughTheMedium) {
+  const float sigma = 2.0f, a = 0.6f;
+  const TransferFunction tf({{0.29f, a, a, a, 0}, {0.3f, a, a, a, sigma}, {0.7f, a, a, a, sigma}, {0.71f, a, a, a, 0}},
+                            false);
+  const int n = 21;
+  const float h = 0.075f;  // the box spans 1.5 in y and z, 1.5 + 0.45 in x
+  GridGeometry geo;
+  geo.dims = {n, n, n};
+  geo.spacing = Vec3(h, h, h);
+  geo.direction = {1, 0.3f, 0, 0, 1, 0, 0, 0, 1};
+  geo.origin = Vec3(-0.5f, -0.25f, -0.25f);
+  ASSERT_FALSE(orthonormal(geo.direction));
+  auto samples = std::make_shared<std::vector<float>>(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] = geo.origin.z + h * float(k);
+  const auto v = make_float_volume(geo, samples, "sheared");
+  Camera cam = test::top_camera();
+  cam.parallel_scale = 0.25f;  // the window [0.25, 0.75]^2, inside the box at every depth of the slab
+  RenderOptions o;
+  o.width = o.height = 16;
+  o.step = 0.002f;
+  o.threads = 2;
+  const Image img = GridRenderer(v).render(tf, cam, o);
+  const double L = a * (1 - std::exp(-double(sigma) * 0.41));
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) ASSERT_NEAR(img.pixel(x, y)[0], L, 2e-4) << x << "," << y;
+  o.shading = "lambert";
+  try {
+    GridRenderer(v).render(tf, cam, o);
+    ADD_FAILURE() << "shading a sheared grid must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("sheared"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace optivol

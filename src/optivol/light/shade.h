@@ -128,22 +128,30 @@ OPTIVOL_HD inline float silhouette_factor(const ShadingSetup& s, Vec3 grad, floa
 template <class Vis = NoShadow>
 OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 view, const Vis& vis = {}) {
   Rgb L(s.glow);
-  if (s.env.on() && s.use_phase) L += s.env.phase(view) * s.env.intensity;
+  constexpr float pi = 3.14159265358979f;
+  // With --shadows the environment lights every model as its median-cut
+  // lights, each shadowed like any light: a prefiltered lobe cannot be.
+  // Light k stands for its region's radiance, int L dw = pi I_k (its
+  // intensity I_k is set for surfaces: light/environment.h).
+  const bool env_cut = s.env.on() && s.shadows;
+  if (s.env.on() && s.use_phase && !env_cut) L += s.env.phase(view) * s.env.intensity;
   if (s.use_phase) {
     constexpr float four_pi = 12.5663706f;
-    for (int32_t i = 0; i < s.lights.n; ++i) {
-      const Light& li = s.lights.light[i];
+    auto light = [&](const Light& li, float scale) {
       const Vec3 l = li.to_light(p, view);
-      L += li.intensity * vis(li, p, l) * (four_pi * phase(s.phase, s.g, -dot(l, view)));
-    }
+      L += li.intensity * vis(li, p, l) * (scale * phase(s.phase, s.g, -dot(l, view)));
+    };
+    for (int32_t i = 0; i < s.lights.n; ++i) light(s.lights.light[i], four_pi);
+    // int L p dw over the map: sum_k pi I_k p (the prefiltered P(v) of the map).
+    if (env_cut)
+      for (int32_t i = 0; i < s.env.nlights; ++i) light(s.env.lights[i], pi * s.env.intensity);
     return L;
   }
   const float gl = length(grad);
   if (!(gl > 0.0f)) return L;
   Vec3 n = grad / (-gl);  // toward decreasing values: out of a dense object
   if (dot(n, view) < 0.0f) n = -n;
-  constexpr float pi = 3.14159265358979f;
-  if (s.env.on() && s.model != ShadingModel::BrdfTable) {
+  if (s.env.on() && s.model != ShadingModel::BrdfTable && !env_cut) {
     // Prefiltered diffuse about n, and the specular lobe about the mirror
     // direction of the eye (Lambert: diffuse only).
     Rgb e = s.env.diffuse(n) * s.brdf.kd;
@@ -168,13 +176,14 @@ OPTIVOL_HD inline Rgb reflected(const ShadingSetup& s, Vec3 grad, Vec3 p, Vec3 v
     for (int32_t i = 0; i < s.env.nlights; ++i) light(s.env.lights[i], s.env.intensity);
     return L;
   }
-  for (int32_t i = 0; i < s.lights.n; ++i) {
-    const Light& li = s.lights.light[i];
+  auto light = [&](const Light& li, float scale) {
     const Vec3 l = li.to_light(p, view);
     const float c = dot(n, l);
-    if (c <= 0.0f) continue;
-    L += li.intensity * vis(li, p, l) * (pi * brdf(s.model, s.brdf, n, l, view) * c);
-  }
+    if (c > 0.0f) L += li.intensity * vis(li, p, l) * (pi * brdf(s.model, s.brdf, n, l, view) * c * scale);
+  };
+  for (int32_t i = 0; i < s.lights.n; ++i) light(s.lights.light[i], 1.0f);
+  if (env_cut)
+    for (int32_t i = 0; i < s.env.nlights; ++i) light(s.env.lights[i], s.env.intensity);
   return L;
 }
 

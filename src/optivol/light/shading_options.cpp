@@ -125,11 +125,6 @@ ShadingSetup decode_shading(const RenderOptions& o) {
       fail("shadows", "shadows attenuate the lights of a shading model: give --shading (or --estimator single)");
     if (s.model == ShadingModel::Vicinity)
       fail("shadows", "vicinity shading is an occlusion model of its own, without lights to shadow");
-    if (!o.environment.empty() &&
-        (s.use_phase || (s.model != ShadingModel::BrdfTable && s.model != ShadingModel::Gooch)))
-      fail("shadows",
-           "a prefiltered environment map cannot be shadowed (only brdf-table and gooch light by the map's median-cut "
-           "lights); use --estimator single or path for a shadowed environment");
     if (o.tf2d || o.presence_opacity || o.silhouette > 0)
       fail("shadows",
            "shadow rays see the medium of the 1D TF: not with a 2D TF, presence_opacity or silhouettes, which change "
@@ -229,7 +224,8 @@ std::vector<ParamSpec> shading_params() {
           member_param(
               P{"shadows", ParamType::Bool, "false",
                 "each light attenuated by the medium's transmittance from the sample to it (survey §4.2; a march at "
-                "the step)"},
+                "the step); an environment map then lights every model as its 32 median-cut lights, each shadowed "
+                "(a march per light and sample)"},
               "--shadows", &RenderOptions::shadows),
           member_param(
               P{"shadow_volume", ParamType::Bool, "false",

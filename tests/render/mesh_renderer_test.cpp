@@ -748,5 +748,24 @@ TEST(MeshRenderer, PerspectiveCameraInsideTheMesh) {
   expect_chords(mr, u, cam, 36, 36, 2e-5);
 }
 
+// A ray that starts on a face of its tet and lies in that face's plane: the
+// walk's exact predicates decide as for a symbolically perturbed line, which
+// may pass beside the start tet, through its neighbour. The eye sits on a
+// Kuhn diagonal plane x - i = y - j of its cell, looking along +z: the
+// pixels with i + j = 7 (binary-exact centres) see rays in that plane. Every
+// chord from the eye must be the ray-box distance (before the fallback to the
+// line's first boundary entry, those rays saw nothing; the same held for
+// shadow rays from samples on such planes, ChromaticEa.ShadowedShading...).
+TEST(MeshRenderer, RaysFromAFaceInItsPlaneStartInTheMesh) {
+  const LatticeMesh L = lattice(3, [](int, int, int) { return true; });
+  const MeshRenderer mr(L.mesh);
+  Camera cam;
+  cam.position = Vec3(1.25f, 1.25f, 1.5f);
+  cam.focal_point = Vec3(1.25f, 1.25f, 3.0f);
+  cam.view_up = Vec3(0, 1, 0);
+  cam.view_angle = 90;
+  expect_chords(mr, L, cam, 8, 8, 2e-5);
+}
+
 }  // namespace
 }  // namespace optivol

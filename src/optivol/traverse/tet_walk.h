@@ -204,11 +204,12 @@ OPTIVOL_HD OPTIVOL_INLINE bool slab(const BvhNode& n, Vec3 o, Vec3 inv, float t_
 }
 }  // namespace detail
 
-// The first boundary face the ray enters with t > t_lo (and t >= 0).
-// Returns false when there is none. Nearer children are visited first, and
-// nodes starting beyond the best hit so far are skipped.
+// The first boundary face the ray enters with t > t_lo (and t >= 0, unless
+// `behind`: the line's first entry, behind the eye too). Returns false when
+// there is none. Nearer children are visited first, and nodes starting
+// beyond the best hit so far are skipped.
 OPTIVOL_HD inline bool first_entry(const TetMeshView& mesh, const Ray& ray, const RayFrame& fr, float t_lo,
-                                   WalkFace& out) {
+                                   WalkFace& out, bool behind = false) {
   if (!mesh.nodes) return false;
   const Vec3 o = ray.o, d = ray.d;
   const Vec3 inv(1.0f / d.x, 1.0f / d.y, 1.0f / d.z);
@@ -216,7 +217,7 @@ OPTIVOL_HD inline bool first_entry(const TetMeshView& mesh, const Ray& ray, cons
   bool found = false;
   int32_t stack[64];
   int sp = 0;
-  const float lo = t_lo > 0.0f ? t_lo : 0.0f;
+  const float lo = behind ? t_lo : (t_lo > 0.0f ? t_lo : 0.0f);
   float tn;
   if (!detail::slab(mesh.nodes[0], o, inv, lo, best, tn)) return false;
   stack[sp++] = 0;
@@ -243,7 +244,7 @@ OPTIVOL_HD inline bool first_entry(const TetMeshView& mesh, const Ray& ray, cons
     for (int32_t i = n.first; i < n.first + n.count; ++i) {
       WalkFace hit;
       if (!enters_face(mesh, mesh.faces[i], fr, hit)) continue;
-      if (!(hit.t > t_lo) || hit.t < 0.0f || hit.t >= best) continue;
+      if (!(hit.t > t_lo) || (hit.t < 0.0f && !behind) || hit.t >= best) continue;
       best = hit.t;
       found = true;
       out = hit;
@@ -308,6 +309,12 @@ OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, O
   bool have_start = false;
   if (mesh.start_tet >= 0) {
     for (int i = 0; i < 4 && !have_start; ++i) have_start = enters_face(mesh, mesh.start_faces[i], fr, entry);
+    // A start on a face of its tet with the ray in that face's plane (a
+    // sample on a Kuhn diagonal plane, a shadow ray along it): the exact
+    // predicates decide for a perturbed line, which may pass beside the start
+    // tet, through a neighbour. Then the walk starts at the line's first
+    // boundary entry, behind the eye; segments before t = 0 are clipped below.
+    if (!have_start) have_start = first_entry(mesh, ray, fr, -FLT_MAX, entry, true);
   }
   while (have_start || first_entry(mesh, ray, fr, t_lo, entry)) {
     have_start = false;

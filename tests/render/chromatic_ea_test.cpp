@@ -8,6 +8,7 @@
 
 #include "optivol/error.h"
 #include "optivol/field/tetrahedralize.h"
+#include "optivol/optics/transfer_function_2d.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/render/mesh_renderer.h"
 #include "test_util.h"
@@ -152,33 +153,100 @@ TEST(ChromaticEa, MeshesCompositeEachChannelWithItsTau) {
   }
 }
 
-// What per-channel tau does not reach is refused by name: shading and
-// pre-classification on grids, shading and the pre-integrated table on
-// meshes.
-TEST(ChromaticEa, RefusesWhatItCannotComposite) {
+// What composites one grey tau (pre-classification, projected tetrahedra,
+// the pre-integrated table) renders each channel's grey TF
+// (render/channel_split.h): the box's closed forms per channel hold there
+// too. Pre-classification and projected tetrahedra are exact for constant
+// tau and colour (1e-5 as above); the pre-integrated table interpolates its
+// length axis (64 samples of l up to the longest segment) between exact
+// entries, within 2e-3 of e^{-tau l} at tau = 20 (a table test's bound,
+// MeshShading.PreintegratedTable...), so it is checked at 2e-3.
+TEST(ChromaticEa, GreyModelsRenderEachChannel) {
+  const auto v = test::unit_volume(5, [](float, float, float) { return 1.0f; });
+  const Box box;
+  RenderOptions pre = box.options();
+  pre.classify = "pre";
+  pre.ert_threshold = 0;  // each channel would end at its own T < 1e-3 (an error of 1e-3 c)
+  box.check(GridRenderer(v).render(box.tf, top_camera(), pre));
+  const auto cube = test::unit_volume(3, [](float, float, float) { return 1.0f; });
+  const MeshRenderer mesh(tetrahedralize(*cube, GridSplit::Kuhn6));
+  RenderOptions projected = box.options();
+  projected.method = "projected";
+  projected.ert_threshold = 0;
+  box.check(mesh.render(box.tf, top_camera(), projected));
+}
+
+// Shading with shadows per channel, against a closed form. The field f = z
+// (exact under trilinear interpolation and central differences: the normal
+// is +z) with a TF constant in colour c and per-channel tau over [0, 1]: a
+// homogeneous unit box. Seen from above (depth s below the top) and lit from
+// above (directional, travelling -z, irradiance E), Lambert (kd) with glow g:
+// each sample's source tau c (g + kd E e^{-tau s}), the shadow ray's depth
+// being the eye ray's. So
+//   L_c = c_c [g (1 - e^{-tau_c}) + kd E (1 - e^{-2 tau_c}) / 2] + B_c e^{-tau_c}.
+// tau_r = 8 beside tau_b = 0.3: a shadow ray that saw the grey (maximum)
+// tau would darken blue by e^{-7.7 s}, far outside the bound. The step 0.002
+// makes tau ds <= 0.016; the source, piecewise sampled along each step, errs
+// by (tau ds)^2 / 24 relative, 1e-5; the shadow march is exact for constant
+// tau. Bound 1e-3 relative (the mesh's Gauss nodes on each tet segment and
+// its shadow march at the substep are of the same order; measured: 8.6e-6).
+// The mesh case found that shadow rays from samples on a Kuhn diagonal
+// plane, lying in it, saw no medium
+// (MeshRenderer.RaysFromAFaceInItsPlaneStartInTheMesh).
+TEST(ChromaticEa, ShadowedShadingPerChannelClosedForm) {
+  const Rgb c(0.9f, 0.6f, 0.3f), tau(8.0f, 2.0f, 0.3f), B(0.1f, 0.2f, 0.4f);
+  const TransferFunction tf = chromatic_tf({{0, c.x, c.y, c.z, 0}, {1, c.x, c.y, c.z, 0}}, {tau, tau});
+  const float g = 0.15f, kd = 0.8f, E = 1.5f;
+  RenderOptions o;
+  o.width = o.height = 4;
+  o.background = {B.x, B.y, B.z};
+  o.threads = 2;
+  o.step = 0.002f;
+  o.ert_threshold = 0;
+  o.shading = "lambert";
+  o.kd = kd;
+  o.glow = g;
+  o.lights = {"directional:0,0,-1:1.5"};
+  o.shadows = true;
+  Camera cam = top_camera();
+  cam.parallel_scale = 0.25f;  // inside the box's faces
+  auto check = [&](const Image& img, const char* what) {
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 4; ++x)
+        for (int ch = 0; ch < 3; ++ch) {
+          const double t = tau[ch], T = std::exp(-t);
+          const double expect = c[ch] * (g * (1 - T) + kd * E * (1 - T * T) / 2) + B[ch] * T;
+          EXPECT_NEAR(img.pixel(x, y)[ch], expect, 1e-3 * expect) << what << " channel " << ch;
+        }
+  };
+  const auto v = test::unit_volume(17, [](float, float, float z) { return z; });
+  check(GridRenderer(v).render(tf, cam, o), "grid");
+  const auto m = test::unit_volume(5, [](float, float, float z) { return z; });
+  RenderOptions om = o;
+  om.step = 0;
+  check(MeshRenderer(tetrahedralize(*m, GridSplit::Kuhn6)).render(tf, cam, om), "mesh");
+}
+
+// A 2D TF replaces the 1D TF, and with it the per-channel tau: refused by name.
+TEST(ChromaticEa, RefusesA2dTf) {
   const auto v = test::unit_volume(5, [](float, float, float) { return 1.0f; });
   const TransferFunction tf = chromatic_tf({{0, 1, 1, 1, 0}, {1, 1, 1, 1, 0}}, {Rgb(1, 2, 3), Rgb(1, 2, 3)});
   RenderOptions o;
   o.width = o.height = 4;
-  auto refused = [&](auto&& renderer, const RenderOptions& opts) {
-    try {
-      renderer.render(tf, top_camera(), opts);
-      ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("per-channel tau"), std::string::npos) << e.what();
-    }
-  };
-  RenderOptions shaded = o;
-  shaded.shading = "lambert";
-  refused(GridRenderer(v), shaded);
-  RenderOptions pre = o;
-  pre.classify = "pre";
-  refused(GridRenderer(v), pre);
-  const MeshRenderer mesh(tetrahedralize(*v, GridSplit::Kuhn6));
-  refused(mesh, shaded);
-  RenderOptions preint = o;
-  preint.scheme = "preintegrated";
-  refused(mesh, preint);
+  Tf2dPrimitive rect;
+  rect.a[0] = 0;
+  rect.a[1] = 0;
+  rect.b[0] = 1;
+  rect.b[1] = 10;
+  rect.color = Rgb(1, 1, 1);
+  rect.tau = 1;
+  o.tf2d = std::make_shared<TransferFunction2D>(std::vector<Tf2dPrimitive>{rect}, "rectangle");
+  try {
+    GridRenderer(v).render(tf, top_camera(), o);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("per-channel tau"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "optivol/integrate/taylor.h"
 #include "optivol/light/light_volume.h"
 #include "optivol/light/shading_options.h"
+#include "optivol/render/channel_split.h"
 #include "optivol/render/grid_instances.h"
 #include "optivol/render/grid_placement.h"
 #include "optivol/render/grid_tiles.h"
@@ -245,6 +246,22 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     return;
   }
   GridFrame f = decode_options(options, v);
+  if (tf.extinction()) {
+    // Per-channel tau: the unshaded 1D TF composites each channel in one pass
+    // (draw_chromatic); what composites one grey tau renders each channel's
+    // grey TF (render/channel_split.h).
+    if (options.tf2d)
+      fail("tf",
+           "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]): a 2D TF replaces the 1D TF and its per-channel "
+           "tau");
+    if (f.beyond_unshaded_1d(options)) {
+      render_channels(img, tf, options, stats,
+                      [&](Image& im, const TransferFunction& t, const RenderOptions& o, RenderStats* st) {
+                        render_into(im, t, camera, o, st);
+                      });
+      return;
+    }
+  }
   // Tabulated BRDFs and the environment, bound into f.shading (refraction's
   // sky and the isosurfaces' shading read them too).
   std::shared_ptr<const BrdfTable> tables[2];
@@ -287,10 +304,9 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                                   return render_grid_tiles<Scheme>(cls, j, im, progress);
                                 });
   };
-  if (tf.extinction()) {
-    check_chromatic(f, options);
+  if (tf.extinction())
     draw_chromatic(f, job, tf, draw);
-  } else if (f.refraction != RefractionMode::None)
+  else if (f.refraction != RefractionMode::None)
     draw_refraction(f, job, tf, draw, c);
   else if (!f.isovalues.empty())
     draw_isosurfaces(f, job, tf, draw, c);
@@ -305,16 +321,6 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     stats->gradient_bytes = c.gradient_bytes;
     stats->gradient_seconds = c.gradient_seconds;
   }
-}
-
-// Per-channel extinction (render/chromatic_ea.h): what it composites is the
-// 1D TF's emission and absorption, per channel.
-void GridRenderer::check_chromatic(const GridFrame& f, const RenderOptions& o) const {
-  if (const char* what = f.beyond_unshaded_1d(o))
-    fail("tf",
-         std::string("per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) in the emission estimator composites "
-                     "the 1D TF per channel, post-classified: not with ") +
-             what + " (grey tau points take them; --estimator path or single light a per-channel medium)");
 }
 
 template <class Draw>

@@ -57,8 +57,8 @@ struct GridFrame {
   std::vector<float> index_value, index_n, region_n;
   int refraction_depth = 6;
   // The first thing this frame asks for beyond unshaded emission-absorption
-  // of the 1D TF, post-classified (what per-channel tau and sheared grids
-  // take), named for an error; null when none.
+  // of the 1D TF, post-classified (what per-channel tau composites in one
+  // pass and sheared grids take), named for an error; null when none.
   const char* beyond_unshaded_1d(const RenderOptions& o) const {
     return classify != Classification::Post     ? "classify pre (a grey tau per voxel)"
            : surface                            ? "shading, presence, tf2d or silhouettes"
@@ -102,7 +102,6 @@ class GridRenderer {
   template <class Draw>
   void draw_shaded(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
                    const Draw& draw, FrameCounters& c) const;
-  void check_chromatic(const GridFrame& f, const RenderOptions& o) const;
   template <class Draw>
   void draw_chromatic(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw) const;
   template <class Draw>

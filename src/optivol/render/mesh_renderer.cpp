@@ -8,6 +8,7 @@
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 #include "optivol/math/gauss_legendre.h"
+#include "optivol/render/channel_split.h"
 #include "optivol/render/mesh_estimators.h"
 #include "optivol/render/mesh_refraction.h"
 #include "optivol/render/pick.h"
@@ -345,18 +346,16 @@ Image MeshRenderer::render(const TransferFunction& tf, const Camera& camera, con
 
 // Per-channel tau on meshes composites the 1D TF per channel (ray casting,
 // every scheme but the pre-integrated table, which is built for one tau).
-void MeshRenderer::check_chromatic(const MeshFrame& f) const {
-  const char* what = f.projected                             ? "method projected"
-                     : f.scheme == MeshScheme::Preintegrated ? "scheme preintegrated (a table per tau)"
-                     : f.shaded || f.silhouette || f.sampled ? "shading, presence, tf2d, lighting TFs or silhouettes"
-                     : !f.iso.empty()                        ? "isosurfaces"
-                     : f.refraction.mode != RefractionMode::None ? "refraction"
-                                                                 : nullptr;
-  if (what)
+// Per-channel tau: the unshaded 1D TF composites each channel in one pass
+// (MeshChromaticEstimator); what composites one grey tau renders each
+// channel's grey TF (render/channel_split.h). Returns whether f needs that.
+bool MeshRenderer::split_channels(const MeshFrame& f) const {
+  if (f.tf2d)
     fail("tf",
-         std::string("per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) in the emission estimator composites "
-                     "the 1D TF per channel: not with ") +
-             what + " (grey tau points take them; --estimator path or single light a per-channel medium)");
+         "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]): a 2D TF replaces the 1D TF and its per-channel "
+         "tau");
+  return f.projected || f.scheme == MeshScheme::Preintegrated || f.shaded || f.silhouette || f.sampled ||
+         !f.iso.empty() || f.refraction.mode != RefractionMode::None;
 }
 
 MeshOptics MeshRenderer::bind_optics(const MeshFrame& f, const TransferFunction& tf, const FieldData& fd) const {
@@ -474,7 +473,13 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     return;
   }
   const MeshFrame f = decode(options);
-  if (tf.extinction()) check_chromatic(f);
+  if (tf.extinction() && split_channels(f)) {
+    render_channels(img, tf, options, stats,
+                    [&](Image& im, const TransferFunction& t, const RenderOptions& o, RenderStats* st) {
+                      render_into(im, t, camera, o, st);
+                    });
+    return;
+  }
   const CameraView cam = camera.view();
   std::lock_guard<std::mutex> lock(m_mutex);
   const auto t0 = std::chrono::steady_clock::now();

@@ -131,7 +131,7 @@ class MeshRenderer {
   // optics (with the pre-integration table, cached per TF and field); the
   // walked region (tets whose range the TF, 2D TF and isovalues leave empty
   // are skipped; cached); the shading state.
-  void check_chromatic(const MeshFrame& f) const;
+  bool split_channels(const MeshFrame& f) const;
   MeshOptics bind_optics(const MeshFrame& f, const TransferFunction& tf, const FieldData& fd) const;
   TetMeshView walked_region(const MeshFrame& f, const TransferFunction& tf, const RenderOptions& options,
                             const FieldData& fd, const TetMeshView& mesh) const;

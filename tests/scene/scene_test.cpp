@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "optivol/error.h"
@@ -45,6 +46,63 @@ TEST(Scene, KeysFlagsAndRelativePaths) {
   // Unspecified camera keys come from the framing of the volume's box.
   const Bbox b = s.volume->bounds();
   EXPECT_FLOAT_EQ(s.camera.focal_point.x, 0.5f * (b.lo.x + b.hi.x));
+}
+
+// Each render key fills its own component's part of RenderOptions
+// (util/params.h: options_type, render_options_part), and the keys that are
+// paths are resolved against the scene file before they fill it: the
+// environment, and a measured BRDF after its "merl:" prefix (a built-in BRDF
+// name stays as it is). Lists (lights, isovalues, refraction pairs) fill
+// their members from the one declaration, which also checks each entry.
+TEST(Scene, EveryKeyFillsItsComponentsOptions) {
+  RenderOptions o;
+  std::vector<std::string> read_by_loader;
+  for (const ParamSpec& p : find_component("render")->params) {
+    if (!p.assign) {
+      read_by_loader.push_back(p.name);
+      continue;
+    }
+    ASSERT_NE(p.options_type, nullptr) << p.name;
+    EXPECT_NE(render_options_part(o, *p.options_type), nullptr) << p.name << ": not a part of RenderOptions";
+  }
+  // Only the files to load (and the TF's unit, which the TF loader takes).
+  std::sort(read_by_loader.begin(), read_by_loader.end());
+  EXPECT_EQ(read_by_loader,
+            (std::vector<std::string>{"camera", "lighting_tf", "output", "tf", "tf2d", "tf_unit_distance", "volume"}));
+  write("scene_tf2.json", R"({"points": [[0, 1, 1, 1, 0], [255, 1, 1, 1, 1]]})");
+  SceneInput in;
+  in.path = write("scene_paths.json", R"({"volume": ")" + test::data_dir() + R"(/heart.vti", "tf": "scene_tf2.json",
+      "environment": "sky.pfm", "brdf": "merl:gold.binary", "lights": ["headlight", "point:1,2,3:0.5"],
+      "isovalues": [10, 20], "refraction_index": [[0, 1], [255, 1.3]], "refraction_indices": [1, 1.2, 1.5]})");
+  const Scene s = load_scene(in);
+  const std::string dir = in.path.substr(0, in.path.rfind('/') + 1);
+  EXPECT_EQ(s.options.environment, dir + "sky.pfm");
+  EXPECT_EQ(s.options.brdf, "merl:" + dir + "gold.binary");
+  ASSERT_EQ(s.options.lights.size(), 2u);
+  EXPECT_EQ(s.options.lights[1], "point:1,2,3:0.5");
+  EXPECT_EQ(s.options.isovalues, (std::vector<float>{10, 20}));
+  ASSERT_EQ(s.options.refraction_index.size(), 2u);
+  EXPECT_FLOAT_EQ(s.options.refraction_index[1][1], 1.3f);
+  EXPECT_EQ(s.options.refraction_indices.size(), 3u);
+  SceneInput flags;
+  flags.path =
+      write("scene_builtin.json", R"({"volume": ")" + test::data_dir() + R"(/heart.vti", "tf": "scene_tf2.json",
+      "brdf": "phong"})");
+  flags.overrides["environment"] = "rel/sky.pfm";  // a flag's path is the working directory's
+  EXPECT_EQ(load_scene(flags).options.brdf, "phong");
+  EXPECT_EQ(load_scene(flags).options.environment, "rel/sky.pfm");
+  // Entries are checked by the declaration, naming the key and the file.
+  SceneInput bad = in;
+  bad.path = write("scene_bad_light.json", R"({"volume": "x.nrrd", "tf": "t.json", "lights": ["sun:1"]})");
+  std::string e = error_of(bad);
+  EXPECT_NE(e.find("scene_bad_light.json"), std::string::npos) << e;
+  EXPECT_NE(e.find("lights"), std::string::npos) << e;
+  bad.path = write("scene_bad_iso.json", R"({"volume": "x.nrrd", "tf": "t.json", "isovalues": [1, "two"]})");
+  e = error_of(bad);
+  EXPECT_NE(e.find("entries must be numbers"), std::string::npos) << e;
+  bad.path = write("scene_bad_pairs.json", R"({"volume": "x.nrrd", "tf": "t.json", "refraction_index": [[1, 2, 3]]})");
+  e = error_of(bad);
+  EXPECT_NE(e.find("pairs"), std::string::npos) << e;
 }
 
 // Every mode's names (optivol/modes.h) decode to distinct enum values and

@@ -186,6 +186,27 @@ void ShadingCache::bind(ShadingSetup& s, const RenderOptions& o, std::shared_ptr
   }
 }
 
+namespace {
+// Array entries (util/params.h `items`): an error message, or empty.
+std::string light_entry(const nlohmann::json& e) {
+  if (!e.is_string()) return "entries must be strings such as \"headlight\"";
+  try {
+    parse_light(e.get<std::string>(), "");
+  } catch (const Error& err) {
+    return err.what();
+  }
+  return "";
+}
+std::string number_entry(const nlohmann::json& e) {
+  return e.is_number() && std::isfinite(e.get<double>()) ? "" : "entries must be numbers";
+}
+std::string pair_entry(const nlohmann::json& e) {
+  return e.is_array() && e.size() == 2 && e[0].is_number() && e[1].is_number()
+             ? ""
+             : "entries must be [value, n] pairs of numbers";
+}
+}  // namespace
+
 std::vector<ParamSpec> shading_params() {
   using P = ParamSpec;
   using ListForm = ParamSpec::ListForm;
@@ -195,62 +216,66 @@ std::vector<ParamSpec> shading_params() {
           member_param(P{"shading", ParamType::Choice, "none",
                          "local illumination (survey §3): the source term tau c becomes tau c (glow + sum of the light "
                          "each light's reflection model returns)"},
-                       "--shading", &RenderOptions::shading),
-          reader_param(
-              P{"lights", ParamType::Array, "[\"headlight\"]",
-                "light strings: headlight, directional:DX,DY,DZ[:I] (travel direction), point:X,Y,Z[:I] (at most 8)"},
-              "--light", ListForm::Repeated),
+                       "--shading", &ShadingOptions::shading),
+          listed(items(member_param(P{"lights", ParamType::Array, "[\"headlight\"]",
+                                      "light strings: headlight, directional:DX,DY,DZ[:I] (travel direction), "
+                                      "point:X,Y,Z[:I] (at most 8)"},
+                                    "--light", &ShadingOptions::lights),
+                       kMaxLights, light_entry),
+                 ListForm::Repeated),
           member_param(
               P{"gradient", ParamType::Choice, "central (grids), cell (meshes)",
                 "gradient estimator for the shading normal (survey §3.1); grids: central, forward, sobel, "
                 "zucker-hummel, regression, bspline; meshes: cell (each tet's own, exact for the linear interpolant) "
                 "or "
                 "vertex (least-squares vertex gradients, interpolated)"},
-              "--gradient", &RenderOptions::gradient),
+              "--gradient", &ShadingOptions::gradient),
           member_param(
               P{"gradient_storage", ParamType::Choice, "auto",
                 "precomputed: a gradient volume (8 bytes per sample, half precision, built once per estimator); "
                 "on-the-fly: the "
                 "estimator at the cell's 8 grid points per sample (no memory); auto: precomputed, bspline on the fly"},
-              "--gradient-storage", &RenderOptions::gradient_storage),
+              "--gradient-storage", &ShadingOptions::gradient_storage),
           member_param(P{"kd", ParamType::Number, "0.8", "diffuse reflectance (kd + ks <= 1)", 0, 1}, "--kd",
-                       &RenderOptions::kd),
+                       &ShadingOptions::kd),
           member_param(P{"ks", ParamType::Number, "0.2", "specular reflectance (phong, blinn-phong)", 0, 1}, "--ks",
-                       &RenderOptions::ks),
+                       &ShadingOptions::ks),
           member_param(P{"shininess", ParamType::Number, "32", "specular exponent", 0, 1e4}, "--shininess",
-                       &RenderOptions::shininess),
+                       &ShadingOptions::shininess),
           member_param(P{"glow", ParamType::Number, "0.15", "fraction of the unlit source term kept (c_g)", 0, 1e3},
-                       "--glow", &RenderOptions::glow),
+                       "--glow", &ShadingOptions::glow),
           member_param(
               P{"shadows", ParamType::Bool, "false",
                 "each light attenuated by the medium's transmittance from the sample to it (survey §4.2; a march at "
                 "the step); an environment map then lights every model as its 32 median-cut lights, each shadowed "
                 "(a march per light and sample)"},
-              "--shadows", &RenderOptions::shadows),
+              "--shadows", &ShadingOptions::shadows),
           member_param(
               P{"shadow_volume", ParamType::Bool, "false",
                 "with shadows, on grids: each directional light's transmittance at the grid points, propagated "
                 "slice by slice once per TF and light, then one trilinear lookup per sample (about a voxel of blur "
                 "at shadow edges) instead of a march per sample"},
-              "--shadow-volume", &RenderOptions::shadow_volume),
+              "--shadow-volume", &ShadingOptions::shadow_volume),
           member_param(P{"microfacet", ParamType::Choice, "ggx", "cook-torrance: microfacet distribution"},
-                       "--microfacet", &RenderOptions::microfacet),
+                       "--microfacet", &ShadingOptions::microfacet),
           member_param(P{"roughness", ParamType::Number, "0.3", "cook-torrance: microfacet roughness alpha", 1e-4, 1},
-                       "--roughness", &RenderOptions::roughness),
+                       "--roughness", &ShadingOptions::roughness),
           member_param(P{"f0", ParamType::Number, "0.04",
                          "cook-torrance: Fresnel reflectance at normal incidence (Schlick)", 0, 1},
-                       "--f0", &RenderOptions::f0),
+                       "--f0", &ShadingOptions::f0),
           member_param(
               P{"g", ParamType::Number, "0", "hg, schlick: phase-function anisotropy (mean cosine)", -0.999, 0.999},
-              "--g", &RenderOptions::g),
-          reader_param(
-              P{"brdf", ParamType::String, "cook-torrance",
-                "shading brdf-table: the tabulated BRDF: lambert, phong, blinn-phong, cook-torrance (with kd, ks, "
-                "...), "
-                "hanrahan-krueger (layer of albedo kd, optical thickness layer_tau, HG g) or merl:PATH (a measured "
-                "MERL "
-                "binary)"},
-              "--brdf"),
+              "--g", &ShadingOptions::g),
+          member_param(
+              path_param(
+                  P{"brdf", ParamType::String, "cook-torrance",
+                    "shading brdf-table: the tabulated BRDF: lambert, phong, blinn-phong, cook-torrance (with kd, ks, "
+                    "...), "
+                    "hanrahan-krueger (layer of albedo kd, optical thickness layer_tau, HG g) or merl:PATH (a measured "
+                    "MERL "
+                    "binary)"},
+                  "merl:"),
+              "--brdf", &ShadingOptions::brdf),
           member_param(P{"btdf",
                          ParamType::Choice,
                          "none",
@@ -258,25 +283,26 @@ std::vector<ParamSpec> shading_params() {
                          -1e300,
                          1e300,
                          {"none", "lambert", "hanrahan-krueger"}},
-                       "--btdf", &RenderOptions::btdf),
+                       "--btdf", &ShadingOptions::btdf),
           member_param(
               P{"brdf_samples", ParamType::Integer, "12",
                 "shading brdf-table: theta samples of the hemisphere (4x as many in phi; n x n table entries)", 2, 16},
-              "--brdf-samples", &RenderOptions::brdf_samples),
+              "--brdf-samples", &ShadingOptions::brdf_samples),
           member_param(
               P{"layer_tau", ParamType::Number, "1", "hanrahan-krueger: optical thickness of the layer", 1e-6, 1e6},
-              "--layer-tau", &RenderOptions::layer_tau),
+              "--layer-tau", &ShadingOptions::layer_tau),
           member_param(P{"kt", ParamType::Number, "0.5", "btdf lambert: diffuse transmittance", 0, 1}, "--kt",
-                       &RenderOptions::kt),
-          reader_param(P{"environment", ParamType::String, "(none)",
-                         "environment-map lighting: a latitude-longitude PFM or EXR of radiance (z up, row 0 at +z), "
-                         "prefiltered "
-                         "into diffuse, specular and phase lobes (lambert, phong, blinn-phong, cook-torrance, phase "
-                         "functions)"},
-                       "--environment"),
+                       &ShadingOptions::kt),
+          member_param(
+              path_param(P{"environment", ParamType::String, "(none)",
+                           "environment-map lighting: a latitude-longitude PFM or EXR of radiance (z up, row 0 at +z), "
+                           "prefiltered "
+                           "into diffuse, specular and phase lobes (lambert, phong, blinn-phong, cook-torrance, phase "
+                           "functions)"}),
+              "--environment", &ShadingOptions::environment),
           member_param(
               P{"environment_intensity", ParamType::Number, "1", "scale of the environment's radiance", 0, 1e30},
-              "--environment-intensity", &RenderOptions::environment_intensity),
+              "--environment-intensity", &ShadingOptions::environment_intensity),
           reader_param(
               P{"lighting_tf", ParamType::PathOrObject, "(none)",
                 "surface models: Lum & Ma's lighting transfer function (meshes: the values found by point location): "
@@ -287,13 +313,13 @@ std::vector<ParamSpec> shading_params() {
           member_param(
               P{"vicinity_radius", ParamType::Integer, "4",
                 "shading vicinity: how far (samples; meshes: mean edges) a denser neighbour occludes (Stewart)", 1, 64},
-              "--vicinity-radius", &RenderOptions::vicinity_radius),
+              "--vicinity-radius", &ShadingOptions::vicinity_radius),
           member_param(
               P{"silhouette", ParamType::Number, "0",
                 "silhouette enhancement k_ss: opacity times 1 + k_ss (1 - |n.v|)^k_se (Ebert & Rheingans)", 0, 1e3},
-              "--silhouette", &RenderOptions::silhouette),
+              "--silhouette", &ShadingOptions::silhouette),
           member_param(P{"silhouette_exponent", ParamType::Number, "4", "silhouette exponent k_se", 1e-6, 1e3},
-                       "--silhouette-exponent", &RenderOptions::silhouette_exponent),
+                       "--silhouette-exponent", &ShadingOptions::silhouette_exponent),
       },
       "local illumination (survey §3)");
 }
@@ -309,30 +335,34 @@ std::vector<ParamSpec> surface_params() {
                 "surface presence: shading applies in proportion to it; iso (Levoy): a shell around presence_value, "
                 "boundary (Levoy): gradient magnitude / presence_gradient, contour (Kraus): 1 on the steps whose end "
                 "values straddle presence_value (a 2D table lookup)"},
-              "--presence", &RenderOptions::presence),
+              "--presence", &SurfaceOptions::presence),
           member_param(P{"presence_value", ParamType::Number, "0", "presence iso: the isovalue f_v", -1e30, 1e30},
-                       "--presence-value", &RenderOptions::presence_value),
+                       "--presence-value", &SurfaceOptions::presence_value),
           member_param(
               P{"presence_width", ParamType::Number, "0",
                 "presence iso: half-thickness r of the shell, world units (0: the smallest spacing; meshes: the mean "
                 "edge)",
                 0, 1e30},
-              "--presence-width", &RenderOptions::presence_width),
+              "--presence-width", &SurfaceOptions::presence_width),
           member_param(P{"presence_gradient", ParamType::Number, "0",
                          "presence boundary: gradient magnitude of full presence (0: the volume's largest)", 0, 1e30},
-                       "--presence-gradient", &RenderOptions::presence_gradient),
+                       "--presence-gradient", &SurfaceOptions::presence_gradient),
           member_param(P{"presence_opacity", ParamType::Bool, "false",
                          "presence also scales tau and C (Levoy's opacity formulas themselves)"},
-                       "--presence-opacity", &RenderOptions::presence_opacity),
-          reader_param(
-              P{"isovalues", ParamType::Array, "[]",
-                "isosurfaces at these values in the TF colour (at most 8), shaded with the shading model; meshes: "
-                "exact "
-                "in each linear tet, inside the volume integral; grids: the exact crossings of the trilinear "
-                "interpolant (a cubic per cell), rendered as surfaces alone"},
-              "--iso,--isovalue", ListForm::Numbers),
+                       "--presence-opacity", &SurfaceOptions::presence_opacity),
+          listed(
+              items(member_param(
+                        P{"isovalues", ParamType::Array, "[]",
+                          "isosurfaces at these values in the TF colour (at most 8), shaded with the shading model; "
+                          "meshes: "
+                          "exact "
+                          "in each linear tet, inside the volume integral; grids: the exact crossings of the trilinear "
+                          "interpolant (a cubic per cell), rendered as surfaces alone"},
+                        "--iso,--isovalue", &SurfaceOptions::isovalues),
+                    8, number_entry),
+              ListForm::Numbers),
           member_param(P{"iso_opacity", ParamType::Number, "1", "opacity of each isosurface", 0, 1}, "--iso-opacity",
-                       &RenderOptions::iso_opacity),
+                       &SurfaceOptions::iso_opacity),
       },
       "surfaces: presence and isosurfaces (survey §2.5, §3.1)");
 }
@@ -352,23 +382,27 @@ std::vector<ParamSpec> refraction_params() {
                 "interfaces between regions of constant index, with Fresnel-weighted reflection and refraction. The "
                 "volume is integrated (emission-absorption, 1D TF) along the bent paths; paths leaving the volume see "
                 "the environment map, or the background"},
-              "--refraction", &RenderOptions::refraction),
-          reader_param(
-              P{"refraction_index", ParamType::Array, "(required by continuous)",
-                "refraction continuous: the index as a transfer function, [[value, n], ...] ascending in value, "
-                "piecewise linear, clamped outside"},
-              "--refraction-index", ListForm::Pairs),
-          reader_param(
-              P{"refraction_indices", ParamType::Array, "(required by snell)",
-                "refraction snell: the index of each region, [n_0, ..., n_k] for k ascending isovalues (n_0 below the "
-                "first)"},
-              "--refraction-indices", ListForm::Numbers),
+              "--refraction", &RefractionOptions::refraction),
+          listed(items(member_param(P{"refraction_index", ParamType::Array, "(required by continuous)",
+                                      "refraction continuous: the index as a transfer function, [[value, n], ...] "
+                                      "ascending in value, "
+                                      "piecewise linear, clamped outside"},
+                                    "--refraction-index", &RefractionOptions::refraction_index),
+                       size_t(-1), pair_entry),
+                 ListForm::Pairs),
+          listed(items(member_param(P{"refraction_indices", ParamType::Array, "(required by snell)",
+                                      "refraction snell: the index of each region, [n_0, ..., n_k] for k ascending "
+                                      "isovalues (n_0 below the "
+                                      "first)"},
+                                    "--refraction-indices", &RefractionOptions::refraction_indices),
+                       size_t(-1), number_entry),
+                 ListForm::Numbers),
           member_param(
               P{"refraction_depth", ParamType::Integer, "6",
                 "refraction snell: interface events at which both the reflected and the refracted path are followed; "
                 "beyond, the likelier one carries the whole weight",
                 0, 16},
-              "--refraction-depth", &RenderOptions::refraction_depth),
+              "--refraction-depth", &RefractionOptions::refraction_depth),
       },
       "refraction (survey §3.4)");
 }

@@ -22,7 +22,7 @@ void BasicFilm<N>::add_image(const Image& img, int threads) {
   });
 }
 
-StopRules decode_stop(const RenderOptions& o, int max_samples, const char* max_text) {
+StopRules decode_stop(const FilmOptions& o, int max_samples, const char* max_text) {
   if (o.samples < 1 || o.samples > max_samples)
     fail("samples", std::string("samples per pixel must be in [1, ") + max_text + "]");
   if (!(o.time_limit >= 0) || !std::isfinite(o.time_limit)) fail("time_limit", "must be finite and >= 0 seconds");
@@ -35,7 +35,7 @@ StopRules decode_stop(const RenderOptions& o, int max_samples, const char* max_t
   return r;
 }
 
-EaStop decode_ea_stop(const RenderOptions& o) {
+EaStop decode_ea_stop(const FilmOptions& o) {
   EaStop r;
   r.stop = decode_stop(o, 65536, "65536");
   r.progressive = open_ended(o) || o.error_image;
@@ -58,21 +58,21 @@ std::vector<ParamSpec> film_params() {
                 "on meshes (raycast): over 1, points jittered in the pixel (a box filter); path, single: the film's "
                 "sample count; with time_limit or target_error a cap, when above 1",
                 1, 16777216},
-              "--samples", &RenderOptions::samples),
+              "--samples", &FilmOptions::samples),
           member_param(P{"seed", ParamType::Integer, "0", "seed of the per-pixel jitter", 0, 9.2e18}, "--seed",
-                       &RenderOptions::seed),
+                       &FilmOptions::seed),
           member_param(P{"time_limit", ParamType::Number, "0",
                          "stop after the film's pass that crosses this many seconds (0: none); the sample count then "
                          "depends on the machine",
                          0, 1e9},
-                       "--time-limit", &RenderOptions::time_limit),
+                       "--time-limit", &FilmOptions::time_limit),
           member_param(P{"target_error", ParamType::Number, "0",
                          "stop once the RMS over pixels of the standard error of the mean (channel-averaged) "
                          "is at most this, checked after each pass from 8 samples per pixel (0: none)",
                          0, 1e30},
-                       "--target-error", &RenderOptions::target_error),
+                       "--target-error", &FilmOptions::target_error),
           member_param(P{"exposure", ParamType::Number, "1", "path, single: scale of the developed image", 0, 1e30},
-                       "--exposure", &RenderOptions::exposure),
+                       "--exposure", &FilmOptions::exposure),
       },
       "estimator and film (survey §4)");
 }

@@ -75,12 +75,12 @@ struct EaStop {
 };
 
 // A time limit or a target error: the sample count is then a cap.
-inline bool open_ended(const RenderOptions& o) { return o.time_limit > 0 || o.target_error > 0; }
+inline bool open_ended(const FilmOptions& o) { return o.time_limit > 0 || o.target_error > 0; }
 // The sample count (at most max_samples, spelt max_text in the error) and the
 // stopping rules; throws naming the option.
-StopRules decode_stop(const RenderOptions& o, int max_samples, const char* max_text);
+StopRules decode_stop(const FilmOptions& o, int max_samples, const char* max_text);
 // The same for an emission frame, which is progressive only when asked.
-EaStop decode_ea_stop(const RenderOptions& o);
+EaStop decode_ea_stop(const FilmOptions& o);
 
 // render_ea_frame's `tiles` for an estimator on the tile loop with an
 // ImageFilm: each call's tally is added to `total` (the estimator's Tally,

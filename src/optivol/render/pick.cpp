@@ -28,55 +28,55 @@ std::vector<ParamSpec> integration_params() {
                 "exact (grids), linear (meshes; gauss with tf2d, presence, lighting_tf or vicinity)",
                 "segment integration scheme (survey §2.2-2.5; 'optivol help NAME'); grids: riemann, exact, taylor; "
                 "meshes: constant, linear, preintegrated, gauss, riemann, exact (sub-stepped by step)"},
-              "--scheme", &RenderOptions::scheme),
+              "--scheme", &IntegrationOptions::scheme),
           member_param(
               P{"step", ParamType::Number, "half the smallest spacing (grids), a quarter of the mean edge (meshes)",
                 "ray-marching step in world units; on meshes the sub-step of riemann and exact (0: default)", 0, 1e30},
-              "--step", &RenderOptions::step),
+              "--step", &IntegrationOptions::step),
           member_param(
               P{"gauss_points", ParamType::Integer, "4", "scheme gauss: Gauss-Legendre nodes per segment", 1, 16},
-              "--gauss-points", &RenderOptions::gauss_points),
+              "--gauss-points", &IntegrationOptions::gauss_points),
           member_param(P{"preint_size", ParamType::Integer, "128",
                          "scheme preintegrated: scalar samples per table axis", 2, 1024},
-                       "--preint-size", &RenderOptions::preint_size),
+                       "--preint-size", &IntegrationOptions::preint_size),
           member_param(
               P{"preint_lengths", ParamType::Integer, "64", "scheme preintegrated: segment-length samples", 2, 1024},
-              "--preint-lengths", &RenderOptions::preint_lengths),
+              "--preint-lengths", &IntegrationOptions::preint_lengths),
           member_param(
               P{"method", ParamType::Choice, "raycast",
                 "meshes: raycast (cell traversal) or projected (projected tetrahedra, visibility-sorted, back to "
                 "front)"},
-              "--method", &RenderOptions::method),
+              "--method", &IntegrationOptions::method),
           member_param(
               P{"classify", ParamType::Choice, "post",
                 "post: interpolate the scalar, then apply the TF; pre: TF at grid points, interpolate tau and C"},
-              "--classify", &RenderOptions::classify),
+              "--classify", &IntegrationOptions::classify),
           member_param(P{"interpolation", ParamType::Choice, "trilinear",
                          "reconstruction of the grid: trilinear, nearest, or the tricubic bspline (approximating) and "
                          "catmull-rom (interpolating) filters (post-classification)"},
-                       "--interpolation", &RenderOptions::interpolation),
+                       "--interpolation", &IntegrationOptions::interpolation),
           member_param(P{"order", ParamType::Choice, "front-to-back",
                          "compositing order (early ray termination needs front-to-back)"},
-                       "--order", &RenderOptions::order),
+                       "--order", &IntegrationOptions::order),
           member_param(
               P{"ert_threshold", ParamType::Number, "0.001",
                 "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},
-              "--ert", &RenderOptions::ert_threshold),
+              "--ert", &IntegrationOptions::ert_threshold),
           member_param(
               P{"empty_space_skipping", ParamType::Bool, "true",
                 "skip space where the TF is zero (grids: macrocells; meshes: tets); exact: the image is unchanged"},
-              "--no-skip", &RenderOptions::empty_space_skipping),
+              "--no-skip", &IntegrationOptions::empty_space_skipping),
           member_param(P{"jitter", ParamType::Bool, "true",
                          "jitter each ray's first sample from (pixel, sample, seed) against wood-grain artefacts"},
-                       "--no-jitter", &RenderOptions::jitter),
+                       "--no-jitter", &IntegrationOptions::jitter),
           member_param(
               P{"simd", ParamType::Bool, "true",
                 "CPU SIMD packet kernel where it applies (post-classification, trilinear, front to back); the image "
                 "equals the scalar kernel's within float rounding"},
-              "--no-simd", &RenderOptions::simd),
+              "--no-simd", &IntegrationOptions::simd),
           member_param(P{"threads", ParamType::Integer, "0",
                          "worker threads (0: all cores); the image does not depend on it", 0, 4096},
-                       "--threads", &RenderOptions::threads),
+                       "--threads", &IntegrationOptions::threads),
       },
       "integration: schemes, sampling, traversal (survey §2)");
 }

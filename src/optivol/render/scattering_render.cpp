@@ -100,29 +100,29 @@ std::vector<ParamSpec> estimator_params() {
                 "solution of eq. 5-6 (delta tracking, NEE + phase sampling by MIS, Russian roulette); single: "
                 "shadowed single scattering (survey §4.2). In path and single the TF colour is the single-scattering "
                 "albedo and tau the extinction"},
-              "--estimator", &RenderOptions::estimator),
+              "--estimator", &EstimatorOptions::estimator),
           member_param(
               P{"max_depth", ParamType::Integer, "64",
                 "path: the most scattering events per path (64: Russian roulette ends nearly every path of an "
                 "albedo below 1 sooner; albedo-1 media need long paths, and 64 bounds the cost of a stuck one)",
                 0, 100000},
-              "--max-depth", &RenderOptions::max_depth),
+              "--max-depth", &EstimatorOptions::max_depth),
           member_param(P{"phase", ParamType::Choice, "isotropic",
                          "path, single: the phase function (g: hg, schlick; double-hg: g1, g2, hg_weight)"},
-                       "--phase", &RenderOptions::phase),
+                       "--phase", &EstimatorOptions::phase),
           member_param(P{"g1", ParamType::Number, "0", "double-hg: the first lobe's g", -0.999, 0.999}, "--g1",
-                       &RenderOptions::g1),
+                       &EstimatorOptions::g1),
           member_param(P{"g2", ParamType::Number, "0", "double-hg: the second lobe's g", -0.999, 0.999}, "--g2",
-                       &RenderOptions::g2),
+                       &EstimatorOptions::g2),
           member_param(P{"hg_weight", ParamType::Number, "0.5", "double-hg: the first lobe's weight", 0, 1},
-                       "--hg-weight", &RenderOptions::hg_weight),
+                       "--hg-weight", &EstimatorOptions::hg_weight),
           member_param(P{"emission_scale", ParamType::Number, "1", "path, single: scale of the TF's emission", 0, 1e30},
-                       "--emission-scale", &RenderOptions::emission_scale),
+                       "--emission-scale", &EstimatorOptions::emission_scale),
           member_param(
               P{"light_sampling", ParamType::Choice, "mis",
                 "path: mis (NEE and phase sampling, balance heuristic), nee (NEE only), phase (phase sampling only: "
                 "delta lights then add nothing)"},
-              "--light-sampling", &RenderOptions::light_sampling),
+              "--light-sampling", &EstimatorOptions::light_sampling),
       },
       "estimator and film (survey §4)");
 }

@@ -19,8 +19,8 @@ using ListForm = ParamSpec::ListForm;
 
 // The scene keys: data, TF, camera, image; the rest are declared by the
 // code that reads them.
-template <class T>
-ParamSpec opt(ParamSpec p, const char* flag, T RenderOptions::*member) {
+template <class Options, class T>
+ParamSpec opt(ParamSpec p, const char* flag, T Options::*member) {
   return member_param(std::move(p), flag, member);
 }
 ParamSpec cli(ParamSpec p, const char* flag, ListForm list = ListForm::Numbers) {
@@ -47,7 +47,7 @@ std::vector<ComponentSpec> make_components() {
                  "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx); see 'optivol formats'"},
                "--volume"),
            opt(P{"field", ParamType::String, "(the first)", "meshes: the point or cell field to render"}, "--field",
-               &RenderOptions::field),
+               &ImageOptions::field),
            cli(P{"tf", ParamType::PathOrObject, "(required unless tf2d)",
                  "transfer function: a file or an inline object (see 'optivol help tf')"},
                "--tf"),
@@ -63,10 +63,15 @@ std::vector<ComponentSpec> make_components() {
            cli(P{"camera", ParamType::PathOrObject, "(framing the volume)",
                  "camera: a file or an inline object (see 'optivol help camera')"},
                "--camera"),
-           cli(P{"size", ParamType::Size, "[512, 512]", "image width and height in pixels", 1, 65536}, "--size"),
+           options_param<ImageOptions>(
+               P{"size", ParamType::Size, "[512, 512]", "image width and height in pixels", 1, 65536}, "--size",
+               [](ImageOptions& o, const json& v) {
+                 o.width = v[0].get<int>();
+                 o.height = v[1].get<int>();
+               }),
            opt(P{"background", ParamType::Vec3, "[0, 0, 0]", "background radiance B (linear RGB) of survey eq. 2", 0,
                  1e30},
-               "--background", &RenderOptions::background),
+               "--background", &ImageOptions::background),
            cli(P{"output", ParamType::String, "(none)", "output image (.png, .pfm, .exr); -o overrides"},
                "-o,--output"),
 

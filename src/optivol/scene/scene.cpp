@@ -137,46 +137,22 @@ Scene load_scene(const SceneInput& in) {
   }
 
   RenderOptions& o = s.options;
-  // Every key declared with a member of RenderOptions (scene/params.cpp)
-  // fills it; the rest are read here.
-  for (const ParamSpec& p : find_component("render")->params)
-    if (p.assign && merged.contains(p.name)) p.assign(&o, merged[p.name]);
-  if (merged.contains("size")) {
-    o.width = merged["size"][0].get<int>();
-    o.height = merged["size"][1].get<int>();
-  }
-  if (merged.contains("brdf")) {
-    o.brdf = merged["brdf"].get<std::string>();
-    if (o.brdf.rfind("merl:", 0) == 0) o.brdf = "merl:" + resolve("brdf", o.brdf.substr(5));
-  }
-  if (merged.contains("environment")) o.environment = resolve("environment", merged["environment"].get<std::string>());
-  if (merged.contains("lights")) {
-    for (const json& l : merged["lights"]) {
-      if (!l.is_string()) fail(where("lights"), "key 'lights': entries must be strings such as \"headlight\"");
-      o.lights.push_back(l.get<std::string>());
+  // Every key declared with its component's options (util/params.h) fills
+  // that part of RenderOptions, its paths resolved first; the files to load
+  // (volume, TFs, camera, output) are read above and below.
+  for (const ParamSpec& p : find_component("render")->params) {
+    if (!p.assign || !merged.contains(p.name)) continue;
+    void* part = render_options_part(o, *p.options_type);
+    if (!part) fail(where(p.name), "key '" + p.name + "': its options are not a part of RenderOptions (a bug)");
+    json v = merged[p.name];
+    if (p.path && v.is_string()) {
+      const std::string text = v.get<std::string>();
+      if (p.path_prefix.empty())
+        v = resolve(p.name, text);
+      else if (text.rfind(p.path_prefix, 0) == 0)
+        v = p.path_prefix + resolve(p.name, text.substr(p.path_prefix.size()));
     }
-    if (o.lights.size() > 8) fail(where("lights"), "key 'lights': at most 8 lights");
-    for (const std::string& l : o.lights) parse_light(l, where("lights"));
-  }
-  if (merged.contains("isovalues")) {
-    for (const json& v : merged["isovalues"]) {
-      if (!v.is_number()) fail(where("isovalues"), "key 'isovalues': entries must be numbers");
-      o.isovalues.push_back(v.get<float>());
-    }
-    if (o.isovalues.size() > 8) fail(where("isovalues"), "key 'isovalues': at most 8 isovalues");
-  }
-  if (merged.contains("refraction_index")) {
-    for (const json& p : merged["refraction_index"]) {
-      if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
-        fail(where("refraction_index"), "key 'refraction_index': entries must be [value, n] pairs of numbers");
-      o.refraction_index.push_back({p[0].get<float>(), p[1].get<float>()});
-    }
-  }
-  if (merged.contains("refraction_indices")) {
-    for (const json& v : merged["refraction_indices"]) {
-      if (!v.is_number()) fail(where("refraction_indices"), "key 'refraction_indices': entries must be numbers");
-      o.refraction_indices.push_back(v.get<float>());
-    }
+    p.assign(part, v);
   }
   // Keys that apply to one kind of data only are errors on the other.
   auto only = [&](const char* key, bool ok, const char* kind) {

@@ -86,6 +86,12 @@ void validate_params(const nlohmann::json& obj, const ComponentSpec& spec,
       }
       case ParamType::Array:
         if (!v.is_array()) bad("must be an array");
+        if (v.size() > p->max_items) bad("at most " + std::to_string(p->max_items) + " entries");
+        if (p->item)
+          for (const auto& e : v) {
+            const std::string why = p->item(e);
+            if (!why.empty()) bad(why);
+          }
         break;
       case ParamType::PathOrObject:
         if (!v.is_string() && !v.is_object()) bad("must be a file path or an object");

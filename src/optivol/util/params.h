@@ -7,6 +7,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <typeinfo>
 #include <vector>
 
 #include "optivol/modes.h"
@@ -29,9 +30,21 @@ struct ParamSpec {
   // How an Array flag's text becomes the JSON array: repeated flags (one
   // string each), "a,b,c" numbers, or "v:n,v:n" pairs.
   enum class ListForm : uint8_t { Repeated, Numbers, Pairs } list = ListForm::Numbers;
-  // Fills the component's options (a pointer to its own options struct) from
-  // the validated value; empty where the component reads the key itself.
+  // Fills the component's options from the validated value: `options` points
+  // to the struct of type *options_type (the component's own; the caller
+  // finds that part of its whole options, render_options_part for the render
+  // keys). Empty where the loader reads the key itself (files to load).
   std::function<void(void* options, const nlohmann::json& value)> assign;
+  const std::type_info* options_type = nullptr;
+  // A file path (a String key, or after `path_prefix` where the value has
+  // it, as in "merl:PATH"): the loader resolves it (a scene file's paths are
+  // relative to the file) before assign.
+  bool path = false;
+  std::string path_prefix;
+  // Arrays: at most this many entries, and each checked by `item` (an error
+  // message, or empty when the entry is valid). Run by validate_params.
+  size_t max_items = size_t(-1);
+  std::function<std::string(const nlohmann::json& entry)> item;
   // The part of the component the key belongs to (help lists keys by group).
   std::string group;
 };
@@ -48,7 +61,36 @@ std::string type_name(ParamType t);
 template <class Options, class T>
 ParamSpec member_param(ParamSpec p, const char* flag, T Options::*member) {
   p.flag = flag;
+  p.options_type = &typeid(Options);
   p.assign = [member](void* o, const nlohmann::json& j) { static_cast<Options*>(o)->*member = j.get<T>(); };
+  return p;
+}
+// A key that fills its component's options through `set` (one key setting
+// several members, such as size's width and height).
+template <class Options>
+ParamSpec options_param(ParamSpec p, const char* flag, void (*set)(Options&, const nlohmann::json&),
+                        ParamSpec::ListForm list = ParamSpec::ListForm::Numbers) {
+  p.flag = flag;
+  p.list = list;
+  p.options_type = &typeid(Options);
+  p.assign = [set](void* o, const nlohmann::json& j) { set(*static_cast<Options*>(o), j); };
+  return p;
+}
+// An array key: at most n entries, each valid by `item`.
+inline ParamSpec items(ParamSpec p, size_t n, std::function<std::string(const nlohmann::json&)> item) {
+  p.max_items = n;
+  p.item = std::move(item);
+  return p;
+}
+// The flag's list form (ParamSpec::ListForm) of an Array key.
+inline ParamSpec listed(ParamSpec p, ParamSpec::ListForm list) {
+  p.list = list;
+  return p;
+}
+// A path key (resolved by the loader), optionally only after a prefix.
+inline ParamSpec path_param(ParamSpec p, const char* prefix = "") {
+  p.path = true;
+  p.path_prefix = prefix;
   return p;
 }
 // A mode key (optivol/modes.h): its choices are the mode's names, decoded
@@ -58,6 +100,7 @@ ParamSpec member_param(ParamSpec p, const char* flag, Mode<E> Options::*member) 
   p.flag = flag;
   p.type = ParamType::Choice;
   p.choices = Mode<E>::names();
+  p.options_type = &typeid(Options);
   p.assign = [member](void* o, const nlohmann::json& j) {
     static_cast<Options*>(o)->*member = Mode<E>(j.get<std::string>());
   };

@@ -19,9 +19,42 @@
 #include "optivol/core/affine.h"
 #include "optivol/field/grid.h"
 #include "optivol/optics/optical_properties.h"
+#include "optivol/traverse/grid_march.h"
 #include "optivol/traverse/macrocell.h"
 
 namespace optivol {
+
+// The grid medium's segments for the deterministic schemes (DESIGN.md §2:
+// "the segments along a ray"): the ray's sample lattice over the grid's box,
+// cut to the macrocells that the current TF (or the isovalues) does not
+// leave empty (traverse/grid_march.h), in the frame where the grid is
+// axis-aligned (render/grid_placement.h maps a rotated grid's frame there).
+// The emission estimators take their segments from it: per sample through a
+// classifier (the TF binding), or as lattice ranges that the packet kernel
+// integrates (render/grid_tiles.h).
+struct GridLattice {
+  MacrocellView empty;       // macrocell ranges and the occupied box (voxel space)
+  Bbox box;                  // the grid's box (frame coordinates)
+  Vec3 origin, inv_spacing;  // frame -> voxel coordinates
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 to_voxel(Vec3 p) const { return (p - origin) * inv_spacing; }
+  // range(lattice, ka, kb) -> bool for the ranges of samples to integrate.
+  template <bool FrontToBack, class Range>
+  OPTIVOL_HD OPTIVOL_INLINE void for_each_range(const Ray& ray, float jitter, const MarchSetup& s,
+                                                Range&& range) const {
+    const Vec3 o = origin, inv = inv_spacing;
+    march_ranges<FrontToBack>(
+        empty, box, [o, inv](Vec3 p) { return (p - o) * inv; }, ray, jitter, s, range);
+  }
+  // visit(Segment) -> bool for each segment, its ends classified by cls;
+  // returns the field samples taken.
+  template <bool FrontToBack, class Cls, class Visit>
+  OPTIVOL_HD OPTIVOL_INLINE uint64_t for_each_segment(const Cls& cls, const Ray& ray, float jitter,
+                                                      const MarchSetup& s, Visit&& visit) const {
+    const Vec3 o = origin, inv = inv_spacing;
+    return march_grid<FrontToBack>(
+        cls, empty, box, [o, inv](Vec3 p) { return (p - o) * inv; }, ray, jitter, s, visit);
+  }
+};
 
 template <class T, Interpolation I = Interpolation::Trilinear>
 struct GridMedium {

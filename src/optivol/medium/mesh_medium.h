@@ -18,7 +18,7 @@
 namespace optivol {
 
 struct MeshMedium {
-  TetMeshView mesh;                 // start_tet unused: hints and the camera's eye_tet start walks inside
+  TetMeshView mesh;                 // for_each_majorant: start_tet unused (hints and eye_tet start walks inside)
   const float* majorant = nullptr;  // per tet, renderer order
   int32_t eye_tet = -1;             // the tet holding a perspective eye (-1: outside)
   ScatteringTfView optics;
@@ -39,6 +39,17 @@ struct MeshMedium {
     const float len = s.t1 - s.t0;
     const float w = len > 0.0f ? (t - s.t0) / len : 0.0f;
     return optics(s.f0 + (s.f1 - s.f0) * w);
+  }
+
+  // The cell segments along a camera ray for the deterministic schemes
+  // (DESIGN.md §2: "the segments along a ray"): the exact walk through the
+  // tets `mesh` walks (an empty-space view skips the tets the TF leaves
+  // empty), from its start_tet (the eye's, set once per frame by walk_from)
+  // or through the boundary. fn(ta, tb, fa, fb, tet) -> bool (false stops);
+  // returns the walk's counters.
+  template <class Fn>
+  OPTIVOL_HD OPTIVOL_INLINE WalkStats for_each_segment(const Ray& ray, Fn&& fn) const {
+    return walk_mesh(mesh, ray, fn);
   }
 
   template <class Fn>

@@ -35,8 +35,8 @@ struct ChromaticClassifier {
     }
   };
 
-  template <class Scheme, class Job, class ToVoxel>
-  OPTIVOL_HD OPTIVOL_INLINE RayRadiance trace_ea(const Job& job, ToVoxel to_voxel, const Ray& ray, float jitter) const {
+  template <class Scheme, class Job>
+  OPTIVOL_HD OPTIVOL_INLINE RayRadiance trace_ea(const Job& job, const Ray& ray, float jitter) const {
     const EmissionAbsorptionSetup& s = job.ea;
     ChannelAccum a;
     if (!s.front_to_back) a.L = s.background;
@@ -77,9 +77,9 @@ struct ChromaticClassifier {
     };
     const ScalarOnly scalar{&base};
     if (s.front_to_back)
-      out.samples = march_grid<true>(scalar, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
+      out.samples = job.lattice.template for_each_segment<true>(scalar, ray, jitter, s.march, visit);
     else
-      out.samples = march_grid<false>(scalar, job.macrocells, job.box, to_voxel, ray, jitter, s.march, visit);
+      out.samples = job.lattice.template for_each_segment<false>(scalar, ray, jitter, s.march, visit);
     a.finish(out, s.background, s.front_to_back);
     return out;
   }

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "optivol/medium/grid_medium.h"
 #include "optivol/render/composite.h"
 #include "optivol/traverse/grid_march.h"
 
@@ -45,22 +46,21 @@ struct ChannelAccum {
   }
 };
 
-template <class Scheme, class Cls, class ToVoxel>
-OPTIVOL_HD OPTIVOL_INLINE RayRadiance emission_absorption(const Cls& cls, const MacrocellView& mc, const Bbox& box,
-                                                          ToVoxel to_voxel, const Ray& ray, float jitter,
-                                                          const EmissionAbsorptionSetup& s) {
+template <class Scheme, class Cls>
+OPTIVOL_HD OPTIVOL_INLINE RayRadiance emission_absorption(const Cls& cls, const GridLattice& medium, const Ray& ray,
+                                                          float jitter, const EmissionAbsorptionSetup& s) {
   Accum a;
   RayRadiance out;
   if (s.front_to_back) {
     const float thr = s.ert_threshold;
-    out.samples = march_grid<true>(cls, mc, box, to_voxel, ray, jitter, s.march, [&](const Segment& seg) {
+    out.samples = medium.for_each_segment<true>(cls, ray, jitter, s.march, [&](const Segment& seg) {
       composite_behind(a, Scheme::integrate(seg));
       return !(a.T < thr);  // early ray termination
     });
     out.L = a.L + s.background * a.T;  // survey eq. 2: + T(D) B
   } else {
     a.L = s.background;  // back to front starts from B; no early termination possible
-    out.samples = march_grid<false>(cls, mc, box, to_voxel, ray, jitter, s.march, [&](const Segment& seg) {
+    out.samples = medium.for_each_segment<false>(cls, ray, jitter, s.march, [&](const Segment& seg) {
       composite_in_front(a, Scheme::integrate(seg));
       return true;
     });

@@ -72,7 +72,7 @@ struct RefractionTracer {
   template <class Job>
   OPTIVOL_HD inline RayRadiance trace(const Job& job, const Ray& ray) const {
     const Rgb B = job.ea.background;
-    return trace_with(job.box, ray, [&](Vec3, Vec3 d, float) { return sky.rgb ? sky(d) * sky_intensity : B; });
+    return trace_with(job.lattice.box, ray, [&](Vec3, Vec3 d, float) { return sky.rgb ? sky(d) * sky_intensity : B; });
   }
 
   // The path integral of `ray` through `box`; leave(x, d, w) is the radiance

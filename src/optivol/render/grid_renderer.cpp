@@ -191,12 +191,12 @@ void with_any_interpolation(Interpolation i, Fn&& fn) {
 // The pixels whose rays can meet the medium: those seeing the occupied
 // macrocells with empty-space skipping, the grid box without.
 PixelRect active_pixels(const GridJob& job, const GridView<uint8_t>& geom) {
-  Bbox b = job.box;
+  Bbox b = job.lattice.box;
   if (job.ea.march.skip_empty) {
-    const Bbox& o = job.macrocells.occupied;  // voxel space
+    const Bbox& o = job.lattice.empty.occupied;  // voxel space
     if (!(o.lo.x <= o.hi.x)) return {0, 0, 0, 0};
     b = {geom.origin + o.lo * geom.spacing, geom.origin + o.hi * geom.spacing};
-    b = {vmax(b.lo, job.box.lo), vmin(b.hi, job.box.hi)};
+    b = {vmax(b.lo, job.lattice.box.lo), vmin(b.hi, job.lattice.box.hi)};
   }
   return project_box(job.camera, b, job.width, job.height);
 }
@@ -284,10 +284,10 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   job.seed = f.seed;
   job.jitter = f.jitter;
   job.ea = f.ea;
-  job.box = v.bounds();
+  job.lattice.box = v.bounds();
   const GridView<uint8_t> geom = v.view<uint8_t>();
-  job.origin = geom.origin;
-  job.inv_spacing = geom.inv_spacing;
+  job.lattice.origin = geom.origin;
+  job.lattice.inv_spacing = geom.inv_spacing;
 
   const auto t0 = std::chrono::steady_clock::now();
   if (stats) *stats = {};
@@ -328,7 +328,7 @@ void GridRenderer::draw_chromatic(const GridFrame& f, GridJob& job, const Transf
                                   const Draw& draw) const {
   Macrocells mc = ranges(f.interpolation);
   mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });  // grey tau: the channels' maximum
-  job.macrocells = mc.view();
+  job.lattice.empty = mc.view();
   job.active = active_pixels(job, m_volume->view<uint8_t>());
   job.packets = false;
   const GridView<float> g = float_view();
@@ -345,9 +345,9 @@ template <class Draw>
 void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
                                    FrameCounters& c) const {
   const Macrocells mc = iso_mask(f.isovalues);
-  job.macrocells = mc.view();
+  job.lattice.empty = mc.view();
   job.active =
-      f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.box, f.width, f.height);
+      f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.lattice.box, f.width, f.height);
   const GridView<float> g = float_view();
   Macrocells mc_tf = m_ranges;
   mc_tf.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
@@ -364,7 +364,7 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
     tr.iso = f.isovalues.data();
     tr.niso = int32_t(f.isovalues.size());
     tr.region_n = f.region_n.data();
-    tr.mc = job.macrocells;
+    tr.mc = job.lattice.empty;
     tr.depth = f.refraction_depth;
     if (f.shading.env.on()) {
       tr.sky = f.shading.env.radiance;
@@ -379,14 +379,14 @@ template <class Draw>
 void GridRenderer::draw_isosurfaces(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
                                     FrameCounters& c) const {
   const Macrocells mc = iso_mask(f.isovalues);
-  job.macrocells = mc.view();
+  job.lattice.empty = mc.view();
   job.ea.march.skip_empty = true;  // the tracer walks the mask; active pixels from the occupied box
   job.active = active_pixels(job, m_volume->view<uint8_t>());
   const bool shaded = f.shading.model != ShadingModel::None;
   IsoSurfaceTracer tr;
   tr.grid = float_view();
   tr.tf = tf.view();
-  tr.mc = job.macrocells;
+  tr.mc = job.lattice.empty;
   tr.iso = f.isovalues.data();
   tr.niso = int32_t(f.isovalues.size());
   tr.opacity = f.iso_opacity;
@@ -408,7 +408,7 @@ void GridRenderer::draw_post(const GridFrame& f, GridJob& job, const TransferFun
     mc.classify([&](float lo, float hi) { return options.tf2d->is_zero(lo, hi); });
   else
     mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
-  job.macrocells = mc.view();
+  job.lattice.empty = mc.view();
   job.active = active_pixels(job, v.view<uint8_t>());
   // Shaded frames (survey §3) and the cubic filters take the scalar kernel
   // on float32 samples.
@@ -561,7 +561,7 @@ void GridRenderer::draw_pre(const GridFrame& f, GridJob& job, const TransferFunc
     m_pre = std::move(pre);
   }
   const GridView<uint8_t> geom = v.view<uint8_t>();
-  job.macrocells = m_pre->macrocells.view();
+  job.lattice.empty = m_pre->macrocells.view();
   job.active = active_pixels(job, geom);
   with_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;

@@ -31,9 +31,7 @@ struct GridJob {
   uint64_t seed = 0;
   bool jitter = true;
   EmissionAbsorptionSetup ea;
-  MacrocellView macrocells;
-  Bbox box;
-  Vec3 origin, inv_spacing;
+  GridLattice lattice;  // the grid medium's segments (medium/grid_medium.h)
   bool packets = true;  // the SIMD packet kernel where it applies (packet_grid.h)
   // Pixels outside this rectangle cannot meet the medium (project_box of the
   // occupied or grid box): their rays would return exactly B with T = 1.
@@ -42,15 +40,13 @@ struct GridJob {
 
 // One ray: the packet kernel for post-classified float32 trilinear front to
 // back, the scalar estimator otherwise.
-template <class Scheme, class Cls, class ToVoxel>
-OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, ToVoxel to_voxel, const Ray& ray,
-                                          float jitter) {
+template <class Scheme, class Cls>
+OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, const Ray& ray, float jitter) {
   if constexpr (requires { cls.chromatic; }) {
     // Per-channel extinction (render/chromatic_ea.h).
-    return cls.template trace_ea<Scheme>(job, to_voxel, ray, jitter);
+    return cls.template trace_ea<Scheme>(job, ray, jitter);
   } else if constexpr (requires { cls.trace(job, ray); }) {
     // Tracers that take the whole ray (exact isosurfaces: render/grid_iso.h).
-    (void)to_voxel;
     (void)jitter;
     return cls.trace(job, ray);
   } else {
@@ -58,11 +54,9 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
       if (job.packets && job.ea.front_to_back) {
         Accum a;
         RayRadiance out;
-        march_ranges<true>(job.macrocells, job.box, to_voxel, ray, jitter, job.ea.march,
-                           [&](const RayLattice& lat, int64_t ka, int64_t kb) {
-                             return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold,
-                                                                    a, out.samples);
-                           });
+        job.lattice.for_each_range<true>(ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb) {
+          return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold, a, out.samples);
+        });
         out.L = a.L + job.ea.background * a.T;
         out.T = a.T;
         return out;
@@ -74,11 +68,10 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
         Accum a;
         RayRadiance out;
         const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing)};
-        march_ranges<true>(job.macrocells, job.box, to_voxel, ray, jitter, job.ea.march,
-                           [&](const RayLattice& lat, int64_t ka, int64_t kb) {
-                             return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb,
-                                                                    job.ea.ert_threshold, a, out.samples, sh);
-                           });
+        job.lattice.for_each_range<true>(ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb) {
+          return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
+                                                 out.samples, sh);
+        });
         out.L = a.L + job.ea.background * a.T;
         out.T = a.T;
         return out;
@@ -86,9 +79,9 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
     }
     if constexpr (requires { cls.bind(ray); }) {
       // Classifiers that depend on the ray (shading: the eye direction).
-      return emission_absorption<Scheme>(cls.bind(ray), job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+      return emission_absorption<Scheme>(cls.bind(ray), job.lattice, ray, jitter, job.ea);
     } else {
-      return emission_absorption<Scheme>(cls, job.macrocells, job.box, to_voxel, ray, jitter, job.ea);
+      return emission_absorption<Scheme>(cls, job.lattice, ray, jitter, job.ea);
     }
   }
 }
@@ -96,15 +89,14 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, To
 // Emission-absorption on a grid as the tile loop's estimator
 // (backend/cpu/tiles.h): the ray-start jitter is the sample stream's first
 // draw, and culled pixels return the background with T = 1.
-template <class Scheme, class Cls, class ToVoxel>
+template <class Scheme, class Cls>
 struct GridEaEstimator {
   const Cls* cls;
   const GridJob* job;
-  ToVoxel to_voxel;
   using Tally = SampleCount;
   OPTIVOL_INLINE RayRadiance operator()(const Ray& ray, Sampler& smp) const {
     const float jitter = job->jitter ? smp.next() : 0.0f;
-    return trace_grid_ray<Scheme>(*cls, *job, to_voxel, ray, jitter);
+    return trace_grid_ray<Scheme>(*cls, *job, ray, jitter);
   }
   RayRadiance miss() const { return {job->ea.background, 1.0f, 0}; }
   static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
@@ -114,9 +106,7 @@ struct GridEaEstimator {
 // averaged into `out`; returns the field samples taken.
 template <class Scheme, class Cls>
 uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progress* progress) {
-  const Vec3 origin = job.origin, inv = job.inv_spacing;
-  auto to_voxel = [origin, inv](Vec3 p) { return (p - origin) * inv; };
-  const GridEaEstimator<Scheme, Cls, decltype(to_voxel)> est{&cls, &job, to_voxel};
+  const GridEaEstimator<Scheme, Cls> est{&cls, &job};
   const CentreCamera camera{job.camera, job.active};
   ImageFilm film(out, uint32_t(job.samples));
   const uint32_t s0 = job.first_sample;

@@ -6,14 +6,15 @@
 #include <cstdint>
 
 #include "optivol/backend/cpu/tiles.h"
+#include "optivol/medium/mesh_medium.h"
 #include "optivol/render/emission_absorption.h"
 #include "optivol/render/mesh_shading.h"
 #include "optivol/traverse/tet_walk.h"
 
 namespace optivol {
 
-// Emission-absorption through the mesh (the tile loop's estimator,
-// backend/cpu/tiles.h): the exact walk, each segment by scheme S.
+// Emission-absorption through the mesh medium's segments (the tile loop's
+// estimator, backend/cpu/tiles.h): the exact walk, each segment by scheme S.
 struct MeshTally {
   uint64_t samples = 0, ties = 0, aborted = 0;
   MeshTally& operator+=(const MeshTally& o) {
@@ -29,7 +30,7 @@ struct MeshRay : RayRadiance {
 };
 template <MeshScheme S>
 struct MeshEaEstimator {
-  TetMeshView walk;
+  const MeshMedium* medium;
   const MeshShading* sh;
   const MeshOptics* optics;
   float ert_threshold;
@@ -39,7 +40,7 @@ struct MeshEaEstimator {
     Accum a;
     OpticalCache oc;
     int32_t hint[2] = {-1, -1};
-    const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
+    const WalkStats w = medium->for_each_segment(ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
       sh->template segment<S>(*optics, ray, t, ta, tb, fa, fb, a, oc, hint);
       return !(a.T < ert_threshold);
     });
@@ -63,7 +64,7 @@ struct MeshEaEstimator {
 // channel's T is below the threshold; alpha 1 - the mean T.
 template <MeshScheme S>
 struct MeshChromaticEstimator {
-  TetMeshView walk;
+  const MeshMedium* medium;
   const MeshOptics* optics[3];
   float ert_threshold;
   Rgb background;
@@ -71,7 +72,7 @@ struct MeshChromaticEstimator {
   MeshRay operator()(const Ray& ray, Sampler&) const {
     ChannelAccum a;
     OpticalCache oc[3];
-    const WalkStats w = walk_mesh(walk, ray, [&](float ta, float tb, float fa, float fb, int32_t) {
+    const WalkStats w = medium->for_each_segment(ray, [&](float ta, float tb, float fa, float fb, int32_t) {
       Rgb E, Ts;
       for (int c = 0; c < 3; ++c) {
         Accum s;

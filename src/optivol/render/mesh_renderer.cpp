@@ -506,6 +506,10 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   // A perspective eye inside the walked region starts every ray in its tet.
   const int32_t eye = eye_tet(cam, f.threads);
   if (eye >= 0 && !(walk.inactive && walk.inactive[eye])) walk = walk_from(walk, eye);
+  // The mesh medium's segments for the deterministic schemes (its majorants
+  // and scattering optics are the scattering estimators').
+  MeshMedium medium;
+  medium.mesh = walk;
 
   if (stats) *stats = {};
   MeshTally total;
@@ -520,11 +524,11 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     MeshOptics oc[3] = {optics, optics, optics};
     for (int c = 0; c < 3; ++c) oc[c].tf = ch[c].view();
     with_mesh_scheme(f.scheme, [&](auto tag) {
-      draw(MeshChromaticEstimator<decltype(tag)::value>{walk, {&oc[0], &oc[1], &oc[2]}, f.ert_threshold, f.background});
+      draw(MeshChromaticEstimator<decltype(tag)::value>{&medium, {&oc[0], &oc[1], &oc[2]}, f.ert_threshold, f.background});
     });
   } else {
     with_mesh_scheme(f.scheme, [&](auto tag) {
-      draw(MeshEaEstimator<decltype(tag)::value>{walk, &sh, &optics, f.ert_threshold, f.background});
+      draw(MeshEaEstimator<decltype(tag)::value>{&medium, &sh, &optics, f.ert_threshold, f.background});
     });
   }
   finish_stats(stats, t0, total, f, img);

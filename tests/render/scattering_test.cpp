@@ -593,11 +593,11 @@ TEST(Film, TargetErrorStops) {
   const auto v = uniform_box();
   RenderOptions o = scatter_options("single", 16, 1);
   o.lights = {"directional:1,0,0:2"};
-  o.target_error = 0.01f;
+  o.target_error = 0.002f;
   const Rendered a = render_grid(v, constant_tf(0.8f, 1.5f), top_camera(), o);
-  EXPECT_LE(a.st.std_error, 0.01);
+  EXPECT_LE(a.st.std_error, 0.002);
   EXPECT_GE(a.st.samples_per_pixel, 8);
-  o.target_error = 0.04f;
+  o.target_error = 0.02f;
   const Rendered b = render_grid(v, constant_tf(0.8f, 1.5f), top_camera(), o);
   EXPECT_LT(b.st.samples_per_pixel, a.st.samples_per_pixel);
 }

@@ -72,6 +72,54 @@ OPTIVOL_HD TransmittanceEstimate ratio_tracking(const Medium& m, const Ray& ray,
   return e;
 }
 
+// Transmittance by residual ratio tracking (Novák et al. 2014): on each
+// majorant interval a control extinction sigma_c <= sigma_t (the interval's
+// minorant, Segment::sigma_min) is integrated exactly, e^{-sigma_c len}, and
+// only the residual sigma_t - sigma_c is ratio-tracked, with tentative
+// collisions at rate mu = sigma_maj - sigma_c and weights
+// 1 - (sigma_t - sigma_c) / mu = (sigma_maj - sigma_t) / mu. Unbiased for
+// any control (a rounding below sigma_c gives a weight above 1); it takes
+// fewer collisions than ratio tracking by the factor mu / sigma_maj and none
+// at all where sigma_maj = sigma_c, with less variance. Without a control
+// (sigma_min = 0) it is ratio tracking. The estimate alone, for lights
+// reached by next-event estimation only (delta lights: no MIS weights).
+template <class Medium>
+OPTIVOL_HD RgbSpectrum residual_ratio_tracking(const Medium& m, const Ray& ray, float tmax, typename Medium::Hint h,
+                                               Sampler& s) {
+  RgbSpectrum T(1.0f);
+  float control = 0, Tc = 1;  // sum of sigma_c len, and e^{-control}
+  m.for_each_majorant(ray, tmax, h, [&](const typename Medium::Segment& seg) {
+    const float c = seg.sigma_min > 0.0f ? seg.sigma_min : 0.0f;
+    if (c > 0.0f) {
+      control += c * (seg.t1 - seg.t0);
+      if (control > 30.0f) {  // e^{-30}: nothing gets through
+        T = RgbSpectrum(0.0f);
+        return false;
+      }
+      Tc = std::exp(-control);
+    }
+    const float mu = seg.sigma_maj - c;
+    if (!(mu > 0.0f)) return true;  // sigma_t = sigma_c on the whole interval
+    const float inv = 1.0f / mu;
+    float t = seg.t0;
+    for (;;) {
+      t -= std::log(1.0f - s.next()) * inv;
+      if (!(t < seg.t1)) return true;
+      T *= clamp_zero(RgbSpectrum(seg.sigma_maj) - m.at(seg, t).sigma_t) * inv;
+      // Russian roulette on a small estimate (unbiased: survivors are reweighted).
+      if ((T * Tc).max_component() < 0.05f) {
+        if (s.next() < 0.75f) {
+          T = RgbSpectrum(0.0f);
+          return false;
+        }
+        T *= 4.0f;
+      }
+      if (T.is_zero()) return false;
+    }
+  });
+  return T * Tc;
+}
+
 // The transmittance from the ray's origin to tmax by a deterministic march:
 // the optical depth summed by the midpoint rule over equal steps of at most
 // dt inside each majorant interval; intervals of majorant 0 are skipped

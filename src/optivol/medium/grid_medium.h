@@ -8,7 +8,8 @@
 // (traverse/macrocell.h); the trilinear (or nearest) reconstruction inside a
 // macrocell stays within the range [lo, hi] of its vertices, so
 // sigma_maj = max tau over [lo, hi] bounds sigma_t there exactly (the TF's
-// maximum over a range: TransferFunction::max_tau). A 3D DDA over the
+// maximum over a range: TransferFunction::max_tau), and min tau over it
+// bounds it from below (TransferFunction::min_tau; grey TFs). A 3D DDA over the
 // macrocells yields the majorant intervals (t0, t1, sigma_maj) in ray order.
 #pragma once
 
@@ -61,12 +62,14 @@ struct GridMedium {
   GridView<T> grid;                 // samples; its origin and spacing are not used (the affine places it)
   Affine3 world_to_index;           // A^-1
   const float* majorant = nullptr;  // per macrocell, mx * my * mz
+  const float* minorant = nullptr;  // per macrocell: the least sigma_t there (null: 0, no control)
   int32_t mx = 0, my = 0, mz = 0;
   ScatteringTfView optics;
 
   struct Segment {
     float t0, t1, sigma_maj;
-    Vec3 o, d;  // the ray in index space
+    Vec3 o, d;            // the ray in index space
+    float sigma_min = 0;  // a lower bound of sigma_t on the interval (residual ratio tracking's control)
   };
   struct Hint {};  // a grid locates points by arithmetic
 
@@ -115,7 +118,7 @@ struct GridMedium {
       float te = next[a] < t1 ? next[a] : t1;
       te = te > t ? te : t;
       const size_t mi = size_t(c[0]) + size_t(mx) * (size_t(c[1]) + size_t(my) * size_t(c[2]));
-      if (te > t && !fn(Segment{t, te, majorant[mi], o, d})) return;
+      if (te > t && !fn(Segment{t, te, majorant[mi], o, d, minorant ? minorant[mi] : 0.0f})) return;
       if (te >= t1) return;
       t = te;
       c[a] += step[a];

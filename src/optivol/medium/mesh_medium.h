@@ -20,6 +20,7 @@ namespace optivol {
 struct MeshMedium {
   TetMeshView mesh;                 // for_each_majorant: start_tet unused (hints and eye_tet start walks inside)
   const float* majorant = nullptr;  // per tet, renderer order
+  const float* minorant = nullptr;  // per tet: the least sigma_t there (null: 0, no control)
   int32_t eye_tet = -1;             // the tet holding a perspective eye (-1: outside)
   ScatteringTfView optics;
 
@@ -27,6 +28,7 @@ struct MeshMedium {
     float t0, t1, sigma_maj;
     float f0, f1;
     int32_t tet;
+    float sigma_min = 0;  // a lower bound of sigma_t on the interval (residual ratio tracking's control)
   };
   struct Hint {
     int32_t tet = -1;  // the tet holding the ray's origin (-1: outside; enter through the boundary)
@@ -62,7 +64,7 @@ struct MeshMedium {
         tb = tmax;
       }
       if (!(tb > ta)) return true;
-      return fn(Segment{ta, tb, majorant[tet], fa, fb, tet});
+      return fn(Segment{ta, tb, majorant[tet], fa, fb, tet, minorant ? minorant[tet] : 0.0f});
     });
   }
 };

@@ -111,6 +111,14 @@ bool TransferFunction::is_zero(float lo, float hi) const {
   return true;
 }
 
+float TransferFunction::min_tau(float lo, float hi) const {
+  const TransferFunctionView v = view();
+  float m = std::fmin(v(lo).tau, v(hi).tau);
+  for (const TfPoint& p : m_points)
+    if (p.value > lo && p.value < hi) m = std::fmin(m, p.tau);
+  return m;
+}
+
 float TransferFunction::max_tau(float lo, float hi) const {
   const TransferFunctionView v = view();
   float m = std::fmax(v(lo).tau, v(hi).tau);

@@ -98,6 +98,9 @@ class TransferFunction {
   // maximum is at an end or a breakpoint inside). The majorant of a region
   // whose interpolated values stay within [lo, hi].
   float max_tau(float lo, float hi) const;
+  // The smallest tau over [lo, hi] (the same argument): a region's minorant,
+  // the control extinction of residual ratio tracking (integrate/tracking.h).
+  float min_tau(float lo, float hi) const;
   // The optional emission TF ("emission": [[v, r, g, b], ...]): radiance Le
   // per unit optical depth (source tau Le) for the scattering estimators;
   // its colour channel holds Le (tau unused). Null when none was given.

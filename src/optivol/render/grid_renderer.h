@@ -126,7 +126,7 @@ class GridRenderer {
   mutable std::mutex m_maj_mutex;
   mutable std::vector<TfPoint> m_maj_points;
   mutable Interpolation m_maj_interp = Interpolation::Trilinear;
-  mutable std::vector<float> m_majorant;
+  mutable std::vector<float> m_majorant, m_minorant;  // per macrocell: tau's maximum and least over its range
   const std::vector<float>& majorants(const TransferFunction& tf, Interpolation interp, int threads) const;
   // index_to_world()'s inverse; an Error naming the volume when it is singular.
   Affine3 world_to_index() const;
@@ -146,6 +146,9 @@ class GridRenderer {
     m.grid = g;
     m.world_to_index = to_index ? *to_index : world_to_index();
     m.majorant = majorants(tf, I, threads).data();
+    // A grey TF's minorants bound sigma_t below (per-channel tau: the grey
+    // tau is the channels' maximum, no lower bound of each).
+    m.minorant = tf.extinction() ? nullptr : m_minorant.data();
     const Macrocells& mc = ranges(I);
     m.mx = mc.mx();
     m.my = mc.my();

@@ -44,11 +44,15 @@ const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, In
   if (m_majorant.empty() || m_maj_points != tf.points() || m_maj_interp != interp) {
     const Macrocells& mc = ranges(interp);
     m_majorant.resize(mc.size());
+    m_minorant.resize(mc.size());
     const std::vector<float>& lo = mc.lo();
     const std::vector<float>& hi = mc.hi();
     const size_t n = mc.size(), block = 4096;
     parallel_for((n + block - 1) / block, threads, [&](size_t b) {
-      for (size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) m_majorant[i] = tf.max_tau(lo[i], hi[i]);
+      for (size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) {
+        m_majorant[i] = tf.max_tau(lo[i], hi[i]);
+        m_minorant[i] = tf.min_tau(lo[i], hi[i]);
+      }
     });
     m_maj_points = tf.points();
     m_maj_interp = interp;

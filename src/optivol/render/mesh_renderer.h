@@ -196,10 +196,11 @@ class MeshRenderer {
   struct MajorantCache {
     std::vector<TfPoint> points;
     std::string field;
-    std::vector<float> maj;
+    std::vector<float> maj, min;  // per tet: the largest and the least tau of the TF over its values
   };
   mutable MajorantCache m_majorant;
-  // The per-tet majorants of tf's tau over field fd, cached (caller holds m_mutex).
+  // The per-tet majorants of tf's tau over field fd, cached (caller holds
+  // m_mutex); m_majorant.min holds the minorants beside them.
   const std::vector<float>& majorants(const TransferFunction& tf, const FieldData& fd, int threads) const;
 
  public:

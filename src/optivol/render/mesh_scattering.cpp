@@ -18,11 +18,13 @@ const std::vector<float>& MeshRenderer::majorants(const TransferFunction& tf, co
   if (m_majorant.maj.empty() || m_majorant.points != tf.points() || m_majorant.field != fd.name) {
     const size_t nt = m_tets.size(), block = 4096;
     m_majorant.maj.resize(nt);
+    m_majorant.min.resize(nt);
     parallel_for((nt + block - 1) / block, threads, [&](size_t b) {
       for (size_t t = b * block; t < std::min(nt, (b + 1) * block); ++t) {
         float lo, hi;
         tet_range(fd, t, lo, hi);
         m_majorant.maj[t] = tf.max_tau(lo, hi);
+        m_majorant.min[t] = tf.min_tau(lo, hi);
       }
     });
     m_majorant.points = tf.points();
@@ -44,6 +46,9 @@ void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, con
   MeshMedium m;
   m.mesh = mesh;
   m.majorant = majorants(tf, fd, options.threads).data();
+  // A grey TF's minorants bound sigma_t below (per-channel tau: the grey tau
+  // is the channels' maximum, no lower bound of each).
+  m.minorant = tf.extinction() ? nullptr : m_majorant.min.data();
   m.eye_tet = eye_tet(cam, options.threads);
   m.optics = f.optics;
   render_scattering_passes(m, cam, f, img, stats);

@@ -75,9 +75,10 @@ struct PathEstimator {
       delta_light(su.lights[i], p, w, dist, E);
       if (E.is_zero()) continue;
       const float f = eval(su.phase, dot(d, w));
-      const TransmittanceEstimate tr = ratio_tracking(*medium, Ray{p, w}, dist, h, s);
-      // Delta lights are reached by NEE only: no MIS (r_l = r_p).
-      Ld += beta * tr.T * E * (f / r_p.average());
+      // Delta lights are reached by NEE only: no MIS (r_l = r_p), so T needs
+      // no path-space ratios and residual ratio tracking estimates it.
+      const RgbSpectrum T = residual_ratio_tracking(*medium, Ray{p, w}, dist, h, s);
+      Ld += beta * T * E * (f / r_p.average());
     }
     if (!su.env.is_black()) {
       float pdf_l;

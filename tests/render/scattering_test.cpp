@@ -6,7 +6,10 @@
 // pixel over thousands of pixels.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "optivol/core/sampler.h"
 #include "optivol/error.h"
@@ -285,6 +288,51 @@ TEST(PathTracer, NeePhaseAndMisAgree) {
   }
   // MIS is no worse than either strategy alone by more than noise in its error.
   EXPECT_LT(r[0].st.std_error, 1.2 * std::min(r[1].st.std_error, r[2].st.std_error));
+}
+
+// Lights add up: next-event estimation picks one light per event with
+// probability proportional to its weight there (render/scattering.h,
+// choose_light), so a wrong probability factor (or an environment MIS weight
+// without it) breaks linearity. The image under a directional light, a point
+// light and the constant environment together must equal the sum of the
+// three images under each alone (independent renders: a chi^2 over 16
+// blocks per channel with the summed variances, bound as above), for the
+// path tracer (MIS) and for single scattering.
+TEST(PathTracer, LightsAddUp) {
+  const auto v = test::unit_volume(16, [](float x, float y, float z) { return test::blobs(x, y, z); });
+  const TransferFunction tf({{0, 0.8f, 0.8f, 0.8f, 0}, {1, 0.8f, 0.8f, 0.8f, 10}}, false);
+  for (const char* est : {"path", "single"}) {
+    auto render = [&](std::vector<std::string> lights, std::array<float, 3> bg, uint64_t seed) {
+      RenderOptions o = scatter_options(est, 32, 48);
+      o.lights = lights.empty() ? std::vector<std::string>{"directional:0,0,-1:0"} : lights;
+      o.background = bg;
+      o.phase = "hg";
+      o.g = 0.4f;
+      o.seed = seed;
+      return render_grid(v, tf, top_camera(), o);
+    };
+    const std::string sun = "directional:1,0.5,-1:2", lamp = "point:0.3,0.6,1.4:0.8";
+    const std::array<float, 3> sky{0.3f, 0.4f, 0.5f}, black{0, 0, 0};
+    const Rendered all = render({sun, lamp}, sky, 1);
+    const Rendered parts[3] = {render({sun}, black, 2), render({lamp}, black, 3), render({}, sky, 4)};
+    for (int c = 0; c < 3; ++c) {
+      const Blocks a = blocks(all, 8, c);
+      Blocks sum = blocks(parts[0], 8, c);
+      for (int k = 1; k < 3; ++k) {
+        const Blocks b = blocks(parts[k], 8, c);
+        for (size_t i = 0; i < sum.mean.size(); ++i) {
+          sum.mean[i] += b.mean[i];
+          sum.var[i] += b.var[i];
+        }
+      }
+      EXPECT_LT(chi2(a, sum), chi2_bound(a.mean.size())) << est << " channel " << c;
+      // Each part is seen: the sum differs from every part by more than noise.
+      for (int k = 0; k < 3; ++k) {
+        const Blocks b = blocks(parts[k], 8, c);
+        EXPECT_GT(chi2(sum, b), 10 * chi2_bound(a.mean.size())) << est << " part " << k;
+      }
+    }
+  }
 }
 
 // The path tracer at max_depth 1 is shadowed single scattering.

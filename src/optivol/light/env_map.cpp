@@ -29,6 +29,7 @@ EnvMap::EnvMap(int w, int h, std::vector<float> rgb, float scale, const std::str
       const double wgt = (lum > 0 ? lum : double(p[0]) + p[1] + p[2]) * dw;
       weight[size_t(y) * size_t(w) + size_t(x)] = wgt;
       total += wgt;
+      m_mean += (double(p[0]) + p[1] + p[2]) / 3.0 * dw / (4 * pi);
     }
   }
   m_row_cdf.assign(size_t(h) + 1, 0.0f);
@@ -96,6 +97,7 @@ EnvMap EnvMap::load(const std::string& path, float scale) {
 EnvMapView EnvMap::view() const {
   EnvMapView v;
   v.constant = to_spectrum(m_constant);
+  v.mean = float((double(m_constant.x) + m_constant.y + m_constant.z) / 3.0);
   if (m_w > 0) {
     v.rgb = m_rgb.data();
     v.row_cdf = m_row_cdf.data();
@@ -103,6 +105,7 @@ EnvMapView EnvMap::view() const {
     v.texel_pdf = m_texel_pdf.data();
     v.w = m_w;
     v.h = m_h;
+    v.mean = float(m_mean);
     // A black map is a black constant.
     if (!(m_row_cdf.back() > 0)) v.rgb = nullptr;
   }

@@ -26,6 +26,10 @@ struct EnvMapView {
   const float* col_cdf = nullptr;    // h rows of w + 1 entries, 0 .. 1
   const float* texel_pdf = nullptr;  // w x h: P(texel) / solid angle
   int32_t w = 0, h = 0;
+  // The mean over directions of the channels' average radiance, (1/4 pi)
+  // int L dw: the environment's weight when a light is chosen for
+  // next-event estimation (render/scattering.h).
+  float mean = 0;
 
   OPTIVOL_HD bool is_black() const { return rgb == nullptr && constant.is_zero(); }
 
@@ -114,6 +118,7 @@ class EnvMap {
  private:
   Rgb m_constant;
   int m_w = 0, m_h = 0;
+  double m_mean = 0;  // EnvMapView::mean of the map
   std::vector<float> m_rgb, m_row_cdf, m_col_cdf, m_texel_pdf;
 };
 

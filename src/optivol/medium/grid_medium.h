@@ -49,8 +49,8 @@ struct GridLattice {
   // visit(Segment) -> bool for each segment, its ends classified by cls;
   // returns the field samples taken.
   template <bool FrontToBack, class Cls, class Visit>
-  OPTIVOL_HD OPTIVOL_INLINE uint64_t for_each_segment(const Cls& cls, const Ray& ray, float jitter,
-                                                      const MarchSetup& s, Visit&& visit) const {
+  OPTIVOL_HD OPTIVOL_INLINE uint64_t for_each_segment(const Cls& cls, const Ray& ray, float jitter, const MarchSetup& s,
+                                                      Visit&& visit) const {
     const Vec3 o = origin, inv = inv_spacing;
     return march_grid<FrontToBack>(
         cls, empty, box, [o, inv](Vec3 p) { return (p - o) * inv; }, ray, jitter, s, visit);

@@ -346,8 +346,8 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
                                    FrameCounters& c) const {
   const Macrocells mc = iso_mask(f.isovalues);
   job.lattice.empty = mc.view();
-  job.active =
-      f.shading.env.on() ? PixelRect{0, 0, f.width, f.height} : project_box(job.camera, job.lattice.box, f.width, f.height);
+  job.active = f.shading.env.on() ? PixelRect{0, 0, f.width, f.height}
+                                  : project_box(job.camera, job.lattice.box, f.width, f.height);
   const GridView<float> g = float_view();
   Macrocells mc_tf = m_ranges;
   mc_tf.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });

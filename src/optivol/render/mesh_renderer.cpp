@@ -524,7 +524,8 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     MeshOptics oc[3] = {optics, optics, optics};
     for (int c = 0; c < 3; ++c) oc[c].tf = ch[c].view();
     with_mesh_scheme(f.scheme, [&](auto tag) {
-      draw(MeshChromaticEstimator<decltype(tag)::value>{&medium, {&oc[0], &oc[1], &oc[2]}, f.ert_threshold, f.background});
+      draw(MeshChromaticEstimator<decltype(tag)::value>{
+          &medium, {&oc[0], &oc[1], &oc[2]}, f.ert_threshold, f.background});
     });
   } else {
     with_mesh_scheme(f.scheme, [&](auto tag) {

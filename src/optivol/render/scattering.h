@@ -57,6 +57,48 @@ OPTIVOL_HD inline void delta_light(const Light& l, Vec3 p, Vec3& w, float& dist,
   }
 }
 
+// Next-event estimation takes one light per event, chosen with probability
+// proportional to its weight there: a delta light's irradiance at p (the
+// channels' average), the environment's mean radiance (EnvMapView::mean;
+// for a phase function, which integrates to 1, both are what the light
+// scatters before attenuation). One shadow ray per event instead of one per
+// light (Cycles, pbrt-v4's light samplers); the contribution is divided by
+// the choice's probability, and the environment's MIS weights carry it on
+// both sides (light sampling and an escaping phase-sampled ray), so the
+// estimator stays unbiased. Weights all zero: the lights uniformly.
+struct LightChoice {
+  int32_t index = -1;  // 0..nlights-1 a delta light, nlights the environment, -1 none
+  float prob = 0;      // the probability of that choice
+  float p_env = 0;     // the probability the environment would have been chosen at this point
+};
+OPTIVOL_HD inline float light_weight(const ScatteringSetup& su, int32_t i, Vec3 p) {
+  if (i == su.nlights) return su.env.mean;
+  Vec3 w;
+  float dist;
+  RgbSpectrum E;
+  delta_light(su.lights[i], p, w, dist, E);
+  return E.average();
+}
+OPTIVOL_HD inline LightChoice choose_light(const ScatteringSetup& su, Vec3 p, float u) {
+  LightChoice c;
+  const int32_t n = su.nlights + (su.env.is_black() ? 0 : 1);
+  if (n == 0) return c;
+  float total = 0;
+  for (int32_t i = 0; i < n; ++i) total += light_weight(su, i, p);
+  const bool uniform = !(total > 0.0f);
+  float acc = 0;
+  for (int32_t i = 0; i < n; ++i) {
+    const float wi = uniform ? 1.0f / float(n) : light_weight(su, i, p) / total;
+    if (i == su.nlights) c.p_env = wi;
+    if (c.index < 0 && (u < acc + wi || i == n - 1) && wi > 0.0f) {
+      c.index = i;
+      c.prob = wi;
+    }
+    acc += wi;
+  }
+  return c;
+}
+
 template <class Medium>
 struct PathEstimator {
   const Medium* medium = nullptr;
@@ -65,29 +107,31 @@ struct PathEstimator {
 
   // Light arriving at p (in tet/cell `h`) and scattered toward -d, for a path
   // of throughput beta and unidirectional ratio r_p (pbrt-v4's SampleLd).
+  // `c` the light chosen at p (choose_light).
   OPTIVOL_HD RgbSpectrum sample_ld(Vec3 p, Hint h, Vec3 d, const RgbSpectrum& beta, const RgbSpectrum& r_p,
-                                   Sampler& s) const {
+                                   const LightChoice& c, Sampler& s) const {
     RgbSpectrum Ld(0.0f);
-    for (int32_t i = 0; i < su.nlights; ++i) {
+    if (c.index < 0) return Ld;
+    if (c.index < su.nlights) {
       Vec3 w;
       float dist;
       RgbSpectrum E;
-      delta_light(su.lights[i], p, w, dist, E);
-      if (E.is_zero()) continue;
+      delta_light(su.lights[c.index], p, w, dist, E);
+      if (E.is_zero()) return Ld;
       const float f = eval(su.phase, dot(d, w));
       // Delta lights are reached by NEE only: no MIS (r_l = r_p), so T needs
       // no path-space ratios and residual ratio tracking estimates it.
       const RgbSpectrum T = residual_ratio_tracking(*medium, Ray{p, w}, dist, h, s);
-      Ld += beta * T * E * (f / r_p.average());
+      return beta * T * E * (f / (r_p.average() * c.prob));
     }
-    if (!su.env.is_black()) {
+    {
       float pdf_l;
       const Vec3 w = su.env.sample(s.next(), s.next(), s.next(), s.next(), pdf_l);
       const RgbSpectrum Le = su.env.Le(w);
       if (pdf_l > 0.0f && !Le.is_zero()) {
         const float f = eval(su.phase, dot(d, w));
         const TransmittanceEstimate tr = ratio_tracking(*medium, Ray{p, w}, 3.0e38f, h, s);
-        const RgbSpectrum r_l = r_p * pdf_l;
+        const RgbSpectrum r_l = r_p * (pdf_l * c.prob);
         if (su.sampling == LightSampling::Nee)
           Ld += beta * tr.T * Le * (f / r_l.average());
         else
@@ -109,6 +153,7 @@ struct PathEstimator {
     int hero = int(s.next() * 3.0f);
     hero = hero > 2 ? 2 : hero;
     int32_t depth = 0;
+    float p_env = 0;  // the environment's choice probability at the last scattering event
     for (;;) {
       bool scattered = false, terminated = false;
       Ray next{};
@@ -142,7 +187,11 @@ struct PathEstimator {
                             }
                             const Vec3 x = ray.at(t);
                             const Hint hx = medium->hint(seg, t);
-                            if (su.sampling != LightSampling::Phase) L += sample_ld(x, hx, ray.d, beta, r_u, s);
+                            if (su.sampling != LightSampling::Phase) {
+                              const LightChoice lc = choose_light(su, x, s.next());
+                              p_env = lc.p_env;
+                              L += sample_ld(x, hx, ray.d, beta, r_u, lc, s);
+                            }
                             // Phase sampling: f / pdf = 1 (exact sampling).
                             const float u1 = s.next(), u2 = s.next(), u3 = s.next();
                             const Vec3 w = sample_phase(su.phase, ray.d, u1, u2, u3, s);
@@ -185,7 +234,7 @@ struct PathEstimator {
         if (depth == 0 || su.sampling == LightSampling::Phase) {
           L += beta * Le * (1.0f / r_u.average());
         } else if (su.sampling == LightSampling::Mis) {
-          r_l *= su.env.pdf(ray.d);
+          r_l *= su.env.pdf(ray.d) * p_env;
           L += beta * Le * (1.0f / (r_u + r_l).average());
         }
       }
@@ -218,8 +267,11 @@ struct SingleScatterEstimator {
                         const float inv = 1.0f / seg.sigma_maj;
                         RgbSpectrum S = p.sigma_t * p.emission;
                         const RgbSpectrum sigma_s = p.sigma_t * p.albedo;
-                        if (!sigma_s.is_zero())
-                          S += light.sample_ld(ray.at(t), medium->hint(seg, t), ray.d, sigma_s, RgbSpectrum(1.0f), s);
+                        if (!sigma_s.is_zero()) {
+                          const Vec3 x = ray.at(t);
+                          S += light.sample_ld(x, medium->hint(seg, t), ray.d, sigma_s, RgbSpectrum(1.0f),
+                                               choose_light(su, x, s.next()), s);
+                        }
                         L += Tw * S * inv;
                         Tw *= clamp_zero(RgbSpectrum(seg.sigma_maj) - p.sigma_t) * inv;
                         if (Tw.max_component() < 0.05f) {

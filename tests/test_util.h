@@ -99,6 +99,38 @@ inline double max_abs_diff(const Image& a, const Image& b) {
 // Directory holding the fetched real data (set by CMake).
 inline std::string data_dir() { return OPTIVOL_TEST_DATA_DIR; }
 
+// A cube grid of side 1.8 about (0.5, 0.5, 0.5) with n points per axis,
+// turned 30 degrees about z and then 20 about x (D = Rx Rz, a direction
+// matrix that is no signed permutation), so that it contains the unit cube;
+// its samples are the world field f = z, which trilinear interpolation
+// reproduces exactly on any affine lattice.
+inline std::shared_ptr<Volume> rotated_z_volume(int n = 19) {
+  const double pi = 3.14159265358979323846, az = 30 * pi / 180, ax = 20 * pi / 180;
+  const double Rz[9] = {std::cos(az), -std::sin(az), 0, std::sin(az), std::cos(az), 0, 0, 0, 1};
+  const double Rx[9] = {1, 0, 0, 0, std::cos(ax), -std::sin(ax), 0, std::sin(ax), std::cos(ax)};
+  double R[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      R[3 * i + j] = 0;
+      for (int k = 0; k < 3; ++k) R[3 * i + j] += Rx[3 * i + k] * Rz[3 * k + j];
+    }
+  GridGeometry geo;
+  geo.dims = {n, n, n};
+  const float h = 1.8f / float(n - 1);
+  geo.spacing = Vec3(h, h, h);
+  for (int k = 0; k < 9; ++k) geo.direction[size_t(k)] = float(R[k]);
+  // origin = centre - R (0.9, 0.9, 0.9)
+  geo.origin = Vec3(0.5f - float(0.9 * (R[0] + R[1] + R[2])), 0.5f - float(0.9 * (R[3] + R[4] + R[5])),
+                    0.5f - float(0.9 * (R[6] + R[7] + R[8])));
+  auto samples = std::make_shared<std::vector<float>>(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] =
+            float(geo.origin.z + h * (R[6] * i + R[7] * j + R[8] * k));
+  return make_float_volume(geo, samples, "rotated");
+}
+
 // Orthographic, looking down -z at the unit square [0,1]^2 (image x along +x).
 inline Camera top_camera() {
   Camera c;

@@ -155,7 +155,7 @@ TEST(Environment, ASunLightsTablesAndGoochLikeADirectionalLight) {
   // shadow ray from the sample (x = 0.5 ... the ray's samples) toward the
   // sun crosses the tau = 2 medium: shadowed must differ from unshadowed by
   // more than 10% (e^{-2 d} with d >= 0.5 / sin 60.5 deg at the ray's centre).
-  for (const char* model : {"lambert", "phong", "blinn-phong", "cook-torrance", "brdf-table", "gooch", "hg"}) {
+  auto shadowed_sun = [&](const auto& renderer, const char* model, const char* what) {
     RenderOptions o = test::exact_options();
     o.shading = model;
     o.brdf = "lambert";
@@ -163,37 +163,25 @@ TEST(Environment, ASunLightsTablesAndGoochLikeADirectionalLight) {
     o.glow = 0;
     o.shadows = true;
     o.lights = {light};
-    const Image want = r.render(tf, cam, o);
+    const Image want = renderer.render(tf, cam, o);
     o.lights = {"headlight:0"};
     o.environment = path;
-    const Image got = r.render(tf, cam, o);
+    const Image got = renderer.render(tf, cam, o);
     o.shadows = false;
-    const Image bare = r.render(tf, cam, o);
+    const Image bare = renderer.render(tf, cam, o);
     const float scale = std::string(model) == "hg" ? 0.25f : 1.0f;
     for (int c = 0; c < 3; ++c)
-      EXPECT_NEAR(got.pixel(0, 0)[c], scale * want.pixel(0, 0)[c], 1e-4 * want.pixel(0, 0)[c]) << model;
-    EXPECT_GT(want.pixel(0, 0)[0], 0.01f) << model << ": the sun must light the sample";
-    EXPECT_LT(got.pixel(0, 0)[0], 0.9f * bare.pixel(0, 0)[0]) << model << ": the medium must shadow the sun";
-  }
+      EXPECT_NEAR(got.pixel(0, 0)[c], scale * want.pixel(0, 0)[c], 1e-4 * want.pixel(0, 0)[c]) << model << what;
+    EXPECT_GT(want.pixel(0, 0)[0], 0.01f) << model << what << ": the sun must light the sample";
+    EXPECT_LT(got.pixel(0, 0)[0], 0.9f * bare.pixel(0, 0)[0]) << model << what << ": the medium must shadow the sun";
+  };
+  for (const char* model : {"lambert", "phong", "blinn-phong", "cook-torrance", "brdf-table", "gooch", "hg"})
+    shadowed_sun(r, model, " (grid)");
   // Meshes share the shading (light/shade.h) and shadow through the mesh
   // medium: the same field tetrahedralized, the same equality.
   const MeshRenderer mesh(
       tetrahedralize(*test::unit_volume(9, [](float x, float, float) { return x; }), GridSplit::Kuhn6));
-  for (const char* model : {"lambert", "hg"}) {
-    RenderOptions o = test::exact_options();
-    o.shading = model;
-    o.g = 0.4f;
-    o.glow = 0;
-    o.shadows = true;
-    o.lights = {light};
-    const Image want = mesh.render(tf, cam, o);
-    o.lights = {"headlight:0"};
-    o.environment = path;
-    const Image got = mesh.render(tf, cam, o);
-    const float scale = std::string(model) == "hg" ? 0.25f : 1.0f;
-    EXPECT_GT(want.pixel(0, 0)[0], 0.01f) << model;
-    EXPECT_NEAR(got.pixel(0, 0)[0], scale * want.pixel(0, 0)[0], 1e-4 * want.pixel(0, 0)[0]) << model << " (mesh)";
-  }
+  for (const char* model : {"lambert", "hg"}) shadowed_sun(mesh, model, " (mesh)");
 }
 
 }  // namespace

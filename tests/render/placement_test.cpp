@@ -199,39 +199,16 @@ TEST(PlacedGrid, RotatedAndFlippedGridsRenderTheWorldsImage) {
 // tau's kinks). Shading multiplies each sample's source by at most
 // glow + kd E (1 + ks) < 2.5 here, and the shadow march's optical depth to
 // the light errs by the same kink bound, so 1e-3 bounds the difference
-// (measured: 1.8e-5). A
-// light or normal left in the grid's frame changes n.l by sin 30 x: 0.1 and
-// more (checked below).
+// (measured: 1.8e-5). A light or normal left in the grid's frame changes n.l
+// by sin 30 x: 0.1 and more (checked below).
 TEST(PlacedGrid, GeneralRotationShadesAsTheWorld) {
   const float sigma = 2.0f, a = 0.6f;
   const TransferFunction tf({{0.29f, a, a, a, 0}, {0.3f, a, a, a, sigma}, {0.7f, a, a, a, sigma}, {0.71f, a, a, a, 0}},
                             false);
   const auto flat = test::unit_volume(21, [](float, float, float z) { return z; });
-  const int n = 19;
-  const double az = 30 * kPi / 180, ax = 20 * kPi / 180;
-  const double Rz[9] = {std::cos(az), -std::sin(az), 0, std::sin(az), std::cos(az), 0, 0, 0, 1};
-  const double Rx[9] = {1, 0, 0, 0, std::cos(ax), -std::sin(ax), 0, std::sin(ax), std::cos(ax)};
-  double R[9];
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      R[3 * i + j] = 0;
-      for (int k = 0; k < 3; ++k) R[3 * i + j] += Rx[3 * i + k] * Rz[3 * k + j];
-    }
-  GridGeometry geo;
-  geo.dims = {n, n, n};
-  const float h = 1.8f / float(n - 1);
-  geo.spacing = Vec3(h, h, h);
-  for (int k = 0; k < 9; ++k) geo.direction[size_t(k)] = float(R[k]);
+  const auto rotated = test::rotated_z_volume();
+  const GridGeometry& geo = rotated->geometry();
   ASSERT_TRUE(orthonormal(geo.direction));
-  geo.origin = Vec3(0.5f - float(0.9 * (R[0] + R[1] + R[2])), 0.5f - float(0.9 * (R[3] + R[4] + R[5])),
-                    0.5f - float(0.9 * (R[6] + R[7] + R[8])));
-  auto samples = std::make_shared<std::vector<float>>(size_t(n) * n * n);
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] =
-            float(geo.origin.z + h * (R[6] * i + R[7] * j + R[8] * k));
-  const auto rotated = make_float_volume(geo, samples, "rotated");
   Camera cam = test::top_camera();
   cam.parallel_scale = 0.25f;
   RenderOptions o;

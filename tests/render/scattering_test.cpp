@@ -517,36 +517,7 @@ TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
   const auto flat = test::unit_volume(21, [](float, float, float z) { return z; });
   // Rotated: a cube of side 1.8 about (0.5, 0.5, 0.5), turned 30 degrees
   // about z and 20 about x, so it contains the unit cube.
-  const int n = 19;
-  const double az = 30 * kPi / 180, ax = 20 * kPi / 180;
-  const double Rz[9] = {std::cos(az), -std::sin(az), 0, std::sin(az), std::cos(az), 0, 0, 0, 1};
-  const double Rx[9] = {1, 0, 0, 0, std::cos(ax), -std::sin(ax), 0, std::sin(ax), std::cos(ax)};
-  GridGeometry geo;
-  geo.dims = {n, n, n};
-  const float h = 1.8f / float(n - 1);
-  geo.spacing = Vec3(h, h, h);
-  double R[9];
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      R[3 * i + j] = 0;
-      for (int k = 0; k < 3; ++k) R[3 * i + j] += Rx[3 * i + k] * Rz[3 * k + j];
-    }
-  for (int k = 0; k < 9; ++k) geo.direction[size_t(k)] = float(R[k]);
-  // origin = centre - R (0.9, 0.9, 0.9)
-  Vec3 half(0.9f, 0.9f, 0.9f);
-  const Vec3 rh(float(R[0] * 0.9 + R[1] * 0.9 + R[2] * 0.9), float(R[3] * 0.9 + R[4] * 0.9 + R[5] * 0.9),
-                float(R[6] * 0.9 + R[7] * 0.9 + R[8] * 0.9));
-  geo.origin = Vec3(0.5f, 0.5f, 0.5f) - rh;
-  (void)half;
-  auto samples = std::make_shared<std::vector<float>>(size_t(n) * n * n);
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const double u[3] = {i * h, j * h, k * h};
-        const double z = geo.origin.z + R[6] * u[0] + R[7] * u[1] + R[8] * u[2];
-        (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] = float(z);
-      }
-  const auto rotated = make_float_volume(geo, samples, "rotated");
+  const auto rotated = test::rotated_z_volume();
   // The camera sees the window [0.25, 0.75]^2 of the unit cube's top.
   Camera cam = top_camera();
   cam.parallel_scale = 0.25f;

@@ -111,20 +111,23 @@ bool TransferFunction::is_zero(float lo, float hi) const {
   return true;
 }
 
-float TransferFunction::min_tau(float lo, float hi) const {
+// tau's extreme over [lo, hi] by `pick` (fmin or fmax): tau is piecewise
+// linear, so it lies at an end or a breakpoint inside.
+template <class Pick>
+float TransferFunction::tau_over(float lo, float hi, Pick pick) const {
   const TransferFunctionView v = view();
-  float m = std::fmin(v(lo).tau, v(hi).tau);
+  float m = pick(v(lo).tau, v(hi).tau);
   for (const TfPoint& p : m_points)
-    if (p.value > lo && p.value < hi) m = std::fmin(m, p.tau);
+    if (p.value > lo && p.value < hi) m = pick(m, p.tau);
   return m;
 }
 
+float TransferFunction::min_tau(float lo, float hi) const {
+  return tau_over(lo, hi, [](float a, float b) { return std::fmin(a, b); });
+}
+
 float TransferFunction::max_tau(float lo, float hi) const {
-  const TransferFunctionView v = view();
-  float m = std::fmax(v(lo).tau, v(hi).tau);
-  for (const TfPoint& p : m_points)
-    if (p.value > lo && p.value < hi) m = std::fmax(m, p.tau);
-  return m;
+  return tau_over(lo, hi, [](float a, float b) { return std::fmax(a, b); });
 }
 
 namespace {

@@ -119,6 +119,8 @@ class TransferFunction {
   Optical operator()(float v) const { return view()(v); }
 
  private:
+  template <class Pick>
+  float tau_over(float lo, float hi, Pick pick) const;
   std::vector<TfPoint> m_points;
   bool m_premultiplied = false;
   std::vector<float> m_x;

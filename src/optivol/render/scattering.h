@@ -86,15 +86,23 @@ OPTIVOL_HD inline LightChoice choose_light(const ScatteringSetup& su, Vec3 p, fl
   float total = 0;
   for (int32_t i = 0; i < n; ++i) total += light_weight(su, i, p);
   const bool uniform = !(total > 0.0f);
-  float acc = 0;
+  float acc = 0, last_prob = 0;
+  int32_t last = -1;  // the last light of positive probability: u past the rounded sum takes it
   for (int32_t i = 0; i < n; ++i) {
     const float wi = uniform ? 1.0f / float(n) : light_weight(su, i, p) / total;
     if (i == su.nlights) c.p_env = wi;
-    if (c.index < 0 && (u < acc + wi || i == n - 1) && wi > 0.0f) {
+    if (!(wi > 0.0f)) continue;
+    if (c.index < 0 && u < acc + wi) {
       c.index = i;
       c.prob = wi;
     }
     acc += wi;
+    last = i;
+    last_prob = wi;
+  }
+  if (c.index < 0) {
+    c.index = last;
+    c.prob = last_prob;
   }
   return c;
 }

@@ -303,18 +303,28 @@ int main(int argc, char** argv) {
       }
     } else {
       const optivol::GridRenderer renderer(s.volume, s.options.threads);
-      double gradient_seconds = 0;
+      double gradient_seconds = 0, empty_seconds = 0;
+      unsigned empty_builds = 0;
       for (int i = 0; i < repeat; ++i) {
         renderer.render_into(img, s.tf, s.camera, s.options, &st);
         times.push_back(st.seconds);
         gradient_seconds += st.gradient_seconds;
+        empty_builds += st.empty_space_builds;
+        empty_seconds += st.empty_space_seconds;
+      }
+      {
+        // The per-TF empty-space masks: built once per TF, not per frame.
+        char buf[120];
+        std::snprintf(buf, sizeof buf, ", \"empty_space_builds\": %u, \"empty_space_seconds\": %.6f", empty_builds,
+                      empty_seconds);
+        extra_stats += buf;
       }
       if (s.options.shading != optivol::ShadingChoice::None || s.options.tf2d ||
           s.options.presence != optivol::PresenceKind::None) {
         char buf[160];
         std::snprintf(buf, sizeof buf, ", \"gradient_bytes\": %llu, \"gradient_seconds\": %.6f",
                       (unsigned long long)st.gradient_bytes, gradient_seconds);
-        extra_stats = buf;
+        extra_stats += buf;
       }
     }
     optivol::write_image(img, s.output);

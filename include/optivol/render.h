@@ -169,6 +169,10 @@ struct RenderStats {
   // the seconds this frame spent building it (0 when cached).
   uint64_t gradient_bytes = 0;
   double gradient_seconds = 0;
+  // Grids: empty-space masks this frame built (0 when the TF's were cached)
+  // and the seconds that took; a mask is built once per TF.
+  uint32_t empty_space_builds = 0;
+  double empty_space_seconds = 0;
   // Scattering estimators: samples per pixel taken, the film's RMS standard
   // error (render/film.h), non-finite samples dropped, and the standard-error
   // image when RenderOptions::error_image is set.

@@ -260,3 +260,45 @@ TEST(Options, InvalidValuesAreErrorsNamingTheOption) {
 
 }  // namespace
 }  // namespace optivol
+
+namespace optivol {
+namespace {
+
+// The empty-space mask is a per-TF product: built on the first frame with a
+// TF (in parallel), reused while the TF's content is unchanged (another
+// TransferFunction object with the same points included), rebuilt when it
+// changes, and the image is the same either way. So a frame with an
+// unchanged TF does nothing that grows with the volume (issue 13); the
+// isosurface mask is keyed by the isovalues the same way.
+TEST(GridRenderer, EmptySpaceMaskIsBuiltOncePerTf) {
+  const GridRenderer r(test::unit_volume(33, [](float x, float y, float z) { return test::blobs(x, y, z); }));
+  RenderOptions o;
+  o.width = o.height = 16;
+  o.threads = 2;
+  RenderStats st;
+  const TransferFunction tf = test::blob_tf();
+  const Image first = r.render(tf, test::oblique_camera(), o, &st);
+  EXPECT_EQ(st.empty_space_builds, 1u);
+  const Image again = r.render(TransferFunction(tf.points(), false), test::oblique_camera(), o, &st);
+  EXPECT_EQ(st.empty_space_builds, 0u);
+  EXPECT_EQ(test::max_abs_diff(first, again), 0.0);
+  // A TF that empties more of the volume: a new mask, and the new image.
+  const TransferFunction sparse({{0, 0, 0, 0, 0}, {0.7f, 0, 0, 0, 0}, {1, 1, 1, 1, 20}}, false);
+  const Image other = r.render(sparse, test::oblique_camera(), o, &st);
+  EXPECT_EQ(st.empty_space_builds, 1u);
+  o.empty_space_skipping = false;
+  EXPECT_LT(test::max_abs_diff(r.render(sparse, test::oblique_camera(), o), other), 1e-6);  // skipping is exact
+  o.empty_space_skipping = true;
+  EXPECT_GT(test::max_abs_diff(other, first), 0.01);
+  // Back to the first TF: still cached.
+  r.render(tf, test::oblique_camera(), o, &st);
+  EXPECT_EQ(st.empty_space_builds, 0u);
+  o.isovalues = {0.5f};
+  r.render(tf, test::oblique_camera(), o, &st);
+  EXPECT_EQ(st.empty_space_builds, 1u);
+  r.render(tf, test::oblique_camera(), o, &st);
+  EXPECT_EQ(st.empty_space_builds, 0u);
+}
+
+}  // namespace
+}  // namespace optivol

@@ -56,6 +56,8 @@ void render_channels(Image& img, const TransferFunction& tf, const RenderOptions
     total.aborted_rays += st.aborted_rays;
     total.gradient_bytes = std::max(total.gradient_bytes, st.gradient_bytes);
     total.gradient_seconds += st.gradient_seconds;
+    total.empty_space_builds += st.empty_space_builds;
+    total.empty_space_seconds += st.empty_space_seconds;
     total.non_finite += st.non_finite;
     total.samples_per_pixel = c == 0 ? st.samples_per_pixel : std::min(total.samples_per_pixel, st.samples_per_pixel);
     if (st.error_image) {

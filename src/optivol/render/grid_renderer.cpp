@@ -222,16 +222,70 @@ GradientSource GridRenderer::gradient_source(const GridFrame& f, const GridView<
   return grad;
 }
 
-Macrocells GridRenderer::iso_mask(const std::vector<float>& isovalues) const {
+namespace {
+// A mask's key: its kind, the reconstruction (whose ranges it classifies),
+// then the numbers it depends on, as bytes.
+std::string mask_key(const char* kind, Interpolation interp) {
+  std::string k(kind);
+  k += char('0' + int(interp));
+  return k;
+}
+void put(std::string& k, float x) { k.append(reinterpret_cast<const char*>(&x), sizeof x); }
+}  // namespace
+
+template <class Pred>
+std::shared_ptr<const EmptyMask> GridRenderer::cached_mask(const std::string& key, const Macrocells& r, Pred is_zero,
+                                                           FrameCounters& c) const {
+  std::lock_guard<std::mutex> lock(m_mask_mutex);
+  for (size_t i = 0; i < m_masks.size(); ++i)
+    if (m_masks[i].first == key) {
+      auto hit = m_masks[i];
+      m_masks.erase(m_masks.begin() + std::ptrdiff_t(i));
+      m_masks.push_back(hit);
+      return hit.second;
+    }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto m = std::make_shared<const EmptyMask>(r, is_zero, [](size_t n, auto&& fn) { parallel_for(n, 0, fn); });
+  ++c.masks_built;
+  c.mask_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (m_masks.size() >= 6) m_masks.erase(m_masks.begin());  // a few TFs (and channels) kept
+  m_masks.emplace_back(key, m);
+  return m;
+}
+
+std::shared_ptr<const EmptyMask> GridRenderer::tf_mask(const TransferFunction& tf, Interpolation interp,
+                                                       FrameCounters& c) const {
+  std::string k = mask_key(tf.premultiplied() ? "tfp" : "tf", interp);
+  for (const TfPoint& p : tf.points())
+    for (float x : {p.value, p.r, p.g, p.b, p.tau}) put(k, x);
+  return cached_mask(
+      k, ranges(interp), [&](float lo, float hi) { return tf.is_zero(lo, hi); }, c);
+}
+
+std::shared_ptr<const EmptyMask> GridRenderer::tf2d_mask(const TransferFunction2D& tf, Interpolation interp,
+                                                         FrameCounters& c) const {
+  std::string k = mask_key("tf2d", interp);
+  for (const Tf2dPrimitive& p : tf.primitives())
+    for (float x : {float(p.shape), p.a[0], p.a[1], p.b[0], p.b[1], p.c[0], p.c[1], p.color.x, p.color.y, p.color.z,
+                    p.tau, p.v_lo, p.v_hi})
+      put(k, x);
+  return cached_mask(
+      k, ranges(interp), [&](float lo, float hi) { return tf.is_zero(lo, hi); }, c);
+}
+
+std::shared_ptr<const EmptyMask> GridRenderer::iso_mask(const std::vector<float>& isovalues, FrameCounters& c) const {
   // Macrocells whose range holds no isovalue are empty (exact isosurfaces,
   // refraction's interfaces).
-  Macrocells mc = m_ranges;
-  mc.classify([&](float lo, float hi) {
-    for (float iv : isovalues)
-      if (iv >= lo && iv <= hi) return false;
-    return true;
-  });
-  return mc;
+  std::string k = mask_key("iso", Interpolation::Trilinear);
+  for (float x : isovalues) put(k, x);
+  return cached_mask(
+      k, m_ranges,
+      [&](float lo, float hi) {
+        for (float iv : isovalues)
+          if (iv >= lo && iv <= hi) return false;
+        return true;
+      },
+      c);
 }
 
 void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
@@ -305,7 +359,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
                                 });
   };
   if (tf.extinction())
-    draw_chromatic(f, job, tf, draw);
+    draw_chromatic(f, job, tf, draw, c);
   else if (f.refraction != RefractionMode::None)
     draw_refraction(f, job, tf, draw, c);
   else if (!f.isovalues.empty())
@@ -320,15 +374,16 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
     stats->gradient_bytes = c.gradient_bytes;
     stats->gradient_seconds = c.gradient_seconds;
+    stats->empty_space_builds = c.masks_built;
+    stats->empty_space_seconds = c.mask_seconds;
   }
 }
 
 template <class Draw>
-void GridRenderer::draw_chromatic(const GridFrame& f, GridJob& job, const TransferFunction& tf,
-                                  const Draw& draw) const {
-  Macrocells mc = ranges(f.interpolation);
-  mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });  // grey tau: the channels' maximum
-  job.lattice.empty = mc.view();
+void GridRenderer::draw_chromatic(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
+                                  FrameCounters& c) const {
+  const auto mc = tf_mask(tf, f.interpolation, c);  // grey tau: the channels' maximum
+  job.lattice.empty = mc->view();
   job.active = active_pixels(job, m_volume->view<uint8_t>());
   job.packets = false;
   const GridView<float> g = float_view();
@@ -344,16 +399,15 @@ void GridRenderer::draw_chromatic(const GridFrame& f, GridJob& job, const Transf
 template <class Draw>
 void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
                                    FrameCounters& c) const {
-  const Macrocells mc = iso_mask(f.isovalues);
-  job.lattice.empty = mc.view();
+  const auto mc = iso_mask(f.isovalues, c);
+  job.lattice.empty = mc->view();
   job.active = f.shading.env.on() ? PixelRect{0, 0, f.width, f.height}
                                   : project_box(job.camera, job.lattice.box, f.width, f.height);
   const GridView<float> g = float_view();
-  Macrocells mc_tf = m_ranges;
-  mc_tf.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
+  const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
   with_scheme(f.scheme, [&](auto scheme) {
     RefractionTracer<decltype(scheme)> tr;
-    if (f.ea.march.skip_empty) tr.mc_tf = mc_tf.view();
+    if (f.ea.march.skip_empty) tr.mc_tf = mc_tf->view();
     tr.mode = f.refraction;
     tr.grid = g;
     tr.tf = tf.view();
@@ -378,8 +432,8 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
 template <class Draw>
 void GridRenderer::draw_isosurfaces(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
                                     FrameCounters& c) const {
-  const Macrocells mc = iso_mask(f.isovalues);
-  job.lattice.empty = mc.view();
+  const auto mc = iso_mask(f.isovalues, c);
+  job.lattice.empty = mc->view();
   job.ea.march.skip_empty = true;  // the tracer walks the mask; active pixels from the occupied box
   job.active = active_pixels(job, m_volume->view<uint8_t>());
   const bool shaded = f.shading.model != ShadingModel::None;
@@ -403,12 +457,8 @@ template <class Draw>
 void GridRenderer::draw_post(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
                              const Draw& draw, FrameCounters& c) const {
   const Volume& v = *m_volume;
-  Macrocells mc = ranges(f.interpolation);
-  if (f.tf2d)
-    mc.classify([&](float lo, float hi) { return options.tf2d->is_zero(lo, hi); });
-  else
-    mc.classify([&](float lo, float hi) { return tf.is_zero(lo, hi); });
-  job.lattice.empty = mc.view();
+  const auto mc = f.tf2d ? tf2d_mask(*options.tf2d, f.interpolation, c) : tf_mask(tf, f.interpolation, c);
+  job.lattice.empty = mc->view();
   job.active = active_pixels(job, v.view<uint8_t>());
   // Shaded frames (survey §3) and the cubic filters take the scalar kernel
   // on float32 samples.

@@ -87,6 +87,8 @@ class GridRenderer {
   struct FrameCounters {
     uint64_t samples = 0, gradient_bytes = 0;
     double gradient_seconds = 0;
+    uint32_t masks_built = 0;
+    double mask_seconds = 0;
   };
   // The emission frame's parts (render/grid_renderer.cpp): each builds its
   // classifier or tracer and hands it to draw(scheme, estimator).
@@ -103,7 +105,8 @@ class GridRenderer {
   void draw_shaded(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
                    const Draw& draw, FrameCounters& c) const;
   template <class Draw>
-  void draw_chromatic(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw) const;
+  void draw_chromatic(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw,
+                      FrameCounters& c) const;
   template <class Draw>
   void draw_pre(const GridFrame& f, GridJob& job, const TransferFunction& tf, const Draw& draw) const;
   template <Interpolation I>
@@ -112,8 +115,21 @@ class GridRenderer {
   // The shading normal's source: the estimator's volume, on the fly, or the
   // B-spline derivative (the stored volume only when `need`).
   GradientSource gradient_source(const GridFrame& f, const GridView<float>& g, bool need, FrameCounters& c) const;
-  // The macrocells whose scalar range holds one of the isovalues.
-  Macrocells iso_mask(const std::vector<float>& isovalues) const;
+  // Empty masks (traverse/macrocell.h) per classification, cached by the
+  // content they depend on (a kind, the reconstruction's ranges, the TF's
+  // points, the 2D TF's primitives or the isovalues): a frame with an
+  // unchanged TF builds none, so it touches nothing that grows with the
+  // volume; a new one is built in parallel (counted in c.masks_built).
+  std::shared_ptr<const EmptyMask> tf_mask(const TransferFunction& tf, Interpolation interp, FrameCounters& c) const;
+  std::shared_ptr<const EmptyMask> tf2d_mask(const TransferFunction2D& tf, Interpolation interp,
+                                             FrameCounters& c) const;
+  // The macrocells whose scalar range holds one of the isovalues are not empty.
+  std::shared_ptr<const EmptyMask> iso_mask(const std::vector<float>& isovalues, FrameCounters& c) const;
+  template <class Pred>
+  std::shared_ptr<const EmptyMask> cached_mask(const std::string& key, const Macrocells& r, Pred is_zero,
+                                               FrameCounters& c) const;
+  mutable std::mutex m_mask_mutex;
+  mutable std::vector<std::pair<std::string, std::shared_ptr<const EmptyMask>>> m_masks;  // most recent last
   // Emission-absorption of a sheared grid (direction matrix not orthonormal:
   // no rigid frame, render/grid_placement.h) through the grid medium, which
   // reads the full affine (render/medium_ea.h; render/grid_scattering.cpp).

@@ -125,4 +125,56 @@ class Macrocells {
   Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
 };
 
+// The empty mask of one classification (a TF, a 2D TF, a set of
+// isovalues) over a Macrocells' ranges, without a copy of the ranges: what a
+// renderer caches per TF, so that a frame with an unchanged TF touches
+// nothing that grows with the volume. Built by for_each(n, fn) over the
+// z-layers (in parallel: each layer writes its own cells and its own bounds,
+// reduced after).
+class EmptyMask {
+ public:
+  template <class Pred, class ForEach>
+  EmptyMask(const Macrocells& r, Pred is_zero, ForEach for_each)
+      : m_mx(r.mx()), m_my(r.my()), m_mz(r.mz()), m_empty(r.size()) {
+    struct Bounds {
+      int32_t lo[3] = {1 << 30, 1 << 30, 1 << 30}, hi[3] = {-1, -1, -1};
+    };
+    std::vector<Bounds> layer(size_t(m_mz > 0 ? m_mz : 0));
+    const std::vector<float>& lo = r.lo();
+    const std::vector<float>& hi = r.hi();
+    for_each(size_t(m_mz), [&](size_t c) {
+      Bounds& bd = layer[c];
+      for (int32_t b = 0; b < m_my; ++b)
+        for (int32_t a = 0; a < m_mx; ++a) {
+          const size_t i = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * c);
+          m_empty[i] = is_zero(lo[i], hi[i]) ? 1 : 0;
+          if (!m_empty[i]) {
+            const int32_t q[3] = {a, b, int32_t(c)};
+            for (int k = 0; k < 3; ++k) {
+              bd.lo[k] = q[k] < bd.lo[k] ? q[k] : bd.lo[k];
+              bd.hi[k] = q[k] > bd.hi[k] ? q[k] : bd.hi[k];
+            }
+          }
+        }
+    });
+    Bounds all;
+    for (const Bounds& bd : layer)
+      for (int k = 0; k < 3; ++k) {
+        all.lo[k] = bd.lo[k] < all.lo[k] ? bd.lo[k] : all.lo[k];
+        all.hi[k] = bd.hi[k] > all.hi[k] ? bd.hi[k] : all.hi[k];
+      }
+    if (all.hi[0] >= 0)
+      m_occupied = {
+          Vec3(float(all.lo[0] * kMacro), float(all.lo[1] * kMacro), float(all.lo[2] * kMacro)),
+          Vec3(float((all.hi[0] + 1) * kMacro), float((all.hi[1] + 1) * kMacro), float((all.hi[2] + 1) * kMacro))};
+  }
+  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
+  size_t bytes() const { return m_empty.size(); }
+
+ private:
+  int32_t m_mx = 0, m_my = 0, m_mz = 0;
+  std::vector<uint8_t> m_empty;
+  Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
+};
+
 }  // namespace optivol

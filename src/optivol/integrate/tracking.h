@@ -44,6 +44,20 @@ OPTIVOL_HD bool sample_collisions(const Medium& m, const Ray& ray, float tmax, t
   return !stopped;
 }
 
+// Russian roulette on a small transmittance estimate T (its value is
+// T * scale): below 0.05 it ends with probability 3/4 (T = 0) and survivors
+// are reweighted by 4, so the estimate stays unbiased. Returns whether T is
+// still non-zero.
+OPTIVOL_HD inline bool roulette_small(RgbSpectrum& T, float scale, Sampler& s) {
+  if ((T * scale).max_component() < 0.05f) {
+    if (s.next() < 0.75f)
+      T = RgbSpectrum(0.0f);
+    else
+      T *= 4.0f;
+  }
+  return !T.is_zero();
+}
+
 // Transmittance between the ray's origin and tmax by ratio tracking, with the
 // path-space ratios r_u (of the unidirectional strategy that would have
 // delta-tracked the same segment) that multiple importance sampling needs.
@@ -60,14 +74,7 @@ OPTIVOL_HD TransmittanceEstimate ratio_tracking(const Medium& m, const Ray& ray,
     const float inv = 1.0f / seg.sigma_maj;
     e.T *= sigma_n * inv;
     e.r_u *= sigma_n * inv;
-    // Russian roulette on a small estimate (unbiased: survivors are reweighted).
-    if (e.T.max_component() < 0.05f) {
-      if (s.next() < 0.75f)
-        e.T = RgbSpectrum(0.0f);
-      else
-        e.T *= 4.0f;
-    }
-    return !e.T.is_zero();
+    return roulette_small(e.T, 1.0f, s);
   });
   return e;
 }
@@ -106,15 +113,7 @@ OPTIVOL_HD RgbSpectrum residual_ratio_tracking(const Medium& m, const Ray& ray, 
       t -= std::log(1.0f - s.next()) * inv;
       if (!(t < seg.t1)) return true;
       T *= clamp_zero(RgbSpectrum(seg.sigma_maj) - m.at(seg, t).sigma_t) * inv;
-      // Russian roulette on a small estimate (unbiased: survivors are reweighted).
-      if ((T * Tc).max_component() < 0.05f) {
-        if (s.next() < 0.75f) {
-          T = RgbSpectrum(0.0f);
-          return false;
-        }
-        T *= 4.0f;
-      }
-      if (T.is_zero()) return false;
+      if (!roulette_small(T, Tc, s)) return false;
     }
   });
   return T * Tc;

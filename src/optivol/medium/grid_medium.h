@@ -34,26 +34,25 @@ namespace optivol {
 // classifier (the TF binding), or as lattice ranges that the packet kernel
 // integrates (render/grid_tiles.h).
 struct GridLattice {
-  MacrocellView empty;       // macrocell ranges and the occupied box (voxel space)
+  MacrocellView empty;       // the empty mask and the occupied box (voxel space)
   Bbox box;                  // the grid's box (frame coordinates)
   Vec3 origin, inv_spacing;  // frame -> voxel coordinates
-  OPTIVOL_HD OPTIVOL_INLINE Vec3 to_voxel(Vec3 p) const { return (p - origin) * inv_spacing; }
+  // frame -> voxel coordinates, as a value the march keeps in registers.
+  OPTIVOL_HD OPTIVOL_INLINE auto to_voxel() const {
+    return [o = origin, inv = inv_spacing](Vec3 p) { return (p - o) * inv; };
+  }
   // range(lattice, ka, kb) -> bool for the ranges of samples to integrate.
   template <bool FrontToBack, class Range>
   OPTIVOL_HD OPTIVOL_INLINE void for_each_range(const Ray& ray, float jitter, const MarchSetup& s,
                                                 Range&& range) const {
-    const Vec3 o = origin, inv = inv_spacing;
-    march_ranges<FrontToBack>(
-        empty, box, [o, inv](Vec3 p) { return (p - o) * inv; }, ray, jitter, s, range);
+    march_ranges<FrontToBack>(empty, box, to_voxel(), ray, jitter, s, range);
   }
   // visit(Segment) -> bool for each segment, its ends classified by cls;
   // returns the field samples taken.
   template <bool FrontToBack, class Cls, class Visit>
   OPTIVOL_HD OPTIVOL_INLINE uint64_t for_each_segment(const Cls& cls, const Ray& ray, float jitter, const MarchSetup& s,
                                                       Visit&& visit) const {
-    const Vec3 o = origin, inv = inv_spacing;
-    return march_grid<FrontToBack>(
-        cls, empty, box, [o, inv](Vec3 p) { return (p - o) * inv; }, ray, jitter, s, visit);
+    return march_grid<FrontToBack>(cls, empty, box, to_voxel(), ray, jitter, s, visit);
   }
 };
 

@@ -38,15 +38,20 @@ void render_channels(Image& img, const TransferFunction& tf, const RenderOptions
   if (o.time_limit > 0) o.time_limit /= 3;
   Image part, err;
   RenderStats st, total;
+  // Channel c of `src` into `dst`, and a third of its alpha (the first
+  // channel sizes `dst` and starts the sum).
+  auto take = [](Image& dst, const Image& src, int c) {
+    if (c == 0) dst = Image::uninitialized(src.width, src.height);
+    const size_t n = size_t(src.width) * size_t(src.height);
+    for (size_t i = 0; i < n; ++i) {
+      dst.rgba[4 * i + size_t(c)] = src.rgba[4 * i + size_t(c)];
+      dst.rgba[4 * i + 3] = (c == 0 ? 0.0f : dst.rgba[4 * i + 3]) + src.rgba[4 * i + 3] / 3.0f;
+    }
+  };
   for (int c = 0; c < 3; ++c) {
     const TransferFunction tc = tf.channel(c);
     grey(part, tc, o, stats ? &st : nullptr);
-    if (c == 0) img = Image::uninitialized(part.width, part.height);
-    const size_t n = size_t(part.width) * size_t(part.height);
-    for (size_t i = 0; i < n; ++i) {
-      img.rgba[4 * i + size_t(c)] = part.rgba[4 * i + size_t(c)];
-      img.rgba[4 * i + 3] = (c == 0 ? 0.0f : img.rgba[4 * i + 3]) + part.rgba[4 * i + 3] / 3.0f;
-    }
+    take(img, part, c);
     img.samples_per_pixel = c == 0 ? part.samples_per_pixel : std::min(img.samples_per_pixel, part.samples_per_pixel);
     if (!stats) continue;
     total.seconds += st.seconds;
@@ -60,15 +65,9 @@ void render_channels(Image& img, const TransferFunction& tf, const RenderOptions
     total.empty_space_seconds += st.empty_space_seconds;
     total.non_finite += st.non_finite;
     total.samples_per_pixel = c == 0 ? st.samples_per_pixel : std::min(total.samples_per_pixel, st.samples_per_pixel);
-    if (st.error_image) {
-      // Channel c's standard error from its render; alpha's the mean of the
-      // three (an upper bound on the mean's: the renders are correlated).
-      if (c == 0) err = Image::uninitialized(part.width, part.height);
-      for (size_t i = 0; i < n; ++i) {
-        err.rgba[4 * i + size_t(c)] = st.error_image->rgba[4 * i + size_t(c)];
-        err.rgba[4 * i + 3] = (c == 0 ? 0.0f : err.rgba[4 * i + 3]) + st.error_image->rgba[4 * i + 3] / 3.0f;
-      }
-    }
+    // Channel c's standard error from its render; alpha's the mean of the
+    // three (an upper bound on the mean's: the renders are correlated).
+    if (st.error_image) take(err, *st.error_image, c);
   }
   if (!stats) return;
   if (!err.rgba.empty()) {

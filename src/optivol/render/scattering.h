@@ -35,7 +35,7 @@ struct ScatteringSetup {
   // Delta lights: Directional (v: travel direction, intensity: irradiance E)
   // or Point (v: position, intensity: I in W/sr).
   const Light* lights = nullptr;
-  int32_t nlights = 0;
+  int32_t nlights = 0;  // at most kMaxLights (a LightSet)
   EnvMapView env;
   int32_t max_depth = 64;
   LightSampling sampling = LightSampling::Mis;
@@ -83,13 +83,13 @@ OPTIVOL_HD inline LightChoice choose_light(const ScatteringSetup& su, Vec3 p, fl
   LightChoice c;
   const int32_t n = su.nlights + (su.env.is_black() ? 0 : 1);
   if (n == 0) return c;
-  float total = 0;
-  for (int32_t i = 0; i < n; ++i) total += light_weight(su, i, p);
+  float weight[kMaxLights + 1], total = 0;
+  for (int32_t i = 0; i < n; ++i) total += weight[i] = light_weight(su, i, p);
   const bool uniform = !(total > 0.0f);
   float acc = 0, last_prob = 0;
   int32_t last = -1;  // the last light of positive probability: u past the rounded sum takes it
   for (int32_t i = 0; i < n; ++i) {
-    const float wi = uniform ? 1.0f / float(n) : light_weight(su, i, p) / total;
+    const float wi = uniform ? 1.0f / float(n) : weight[i] / total;
     if (i == su.nlights) c.p_env = wi;
     if (!(wi > 0.0f)) continue;
     if (c.index < 0 && u < acc + wi) {
@@ -282,13 +282,7 @@ struct SingleScatterEstimator {
                         }
                         L += Tw * S * inv;
                         Tw *= clamp_zero(RgbSpectrum(seg.sigma_maj) - p.sigma_t) * inv;
-                        if (Tw.max_component() < 0.05f) {
-                          if (s.next() < 0.75f)
-                            Tw = RgbSpectrum(0.0f);
-                          else
-                            Tw *= 4.0f;
-                        }
-                        return !Tw.is_zero();
+                        return roulette_small(Tw, 1.0f, s);
                       });
     return L + Tw * su.env.Le(ray.d);
   }

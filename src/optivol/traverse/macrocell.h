@@ -30,6 +30,60 @@ struct MacrocellView {
   }
 };
 
+// The empty mask of one classification (a TF, a 2D TF, a set of
+// isovalues) over a Macrocells' ranges, without a copy of the ranges
+// (Macrocells::classify keeps one beside its ranges): what a
+// renderer caches per TF, so that a frame with an unchanged TF touches
+// nothing that grows with the volume. Built by for_each(n, fn) over the
+// z-layers (in parallel: each layer writes its own cells and its own bounds,
+// reduced after).
+class EmptyMask {
+ public:
+  EmptyMask() = default;
+  // `r` a Macrocells (its grid size and per-macrocell ranges).
+  template <class Ranges, class Pred, class ForEach>
+  EmptyMask(const Ranges& r, Pred is_zero, ForEach for_each)
+      : m_mx(r.mx()), m_my(r.my()), m_mz(r.mz()), m_empty(r.size()) {
+    struct Bounds {
+      int32_t lo[3] = {1 << 30, 1 << 30, 1 << 30}, hi[3] = {-1, -1, -1};
+    };
+    std::vector<Bounds> layer(size_t(m_mz > 0 ? m_mz : 0));
+    const std::vector<float>& lo = r.lo();
+    const std::vector<float>& hi = r.hi();
+    for_each(size_t(m_mz), [&](size_t c) {
+      Bounds& bd = layer[c];
+      for (int32_t b = 0; b < m_my; ++b)
+        for (int32_t a = 0; a < m_mx; ++a) {
+          const size_t i = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * c);
+          m_empty[i] = is_zero(lo[i], hi[i]) ? 1 : 0;
+          if (!m_empty[i]) {
+            const int32_t q[3] = {a, b, int32_t(c)};
+            for (int k = 0; k < 3; ++k) {
+              bd.lo[k] = q[k] < bd.lo[k] ? q[k] : bd.lo[k];
+              bd.hi[k] = q[k] > bd.hi[k] ? q[k] : bd.hi[k];
+            }
+          }
+        }
+    });
+    Bounds all;
+    for (const Bounds& bd : layer)
+      for (int k = 0; k < 3; ++k) {
+        all.lo[k] = bd.lo[k] < all.lo[k] ? bd.lo[k] : all.lo[k];
+        all.hi[k] = bd.hi[k] > all.hi[k] ? bd.hi[k] : all.hi[k];
+      }
+    if (all.hi[0] >= 0)
+      m_occupied = {
+          Vec3(float(all.lo[0] * kMacro), float(all.lo[1] * kMacro), float(all.lo[2] * kMacro)),
+          Vec3(float((all.hi[0] + 1) * kMacro), float((all.hi[1] + 1) * kMacro), float((all.hi[2] + 1) * kMacro))};
+  }
+  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
+
+ private:
+  int32_t m_mx = 0, m_my = 0, m_mz = 0;
+  std::vector<uint8_t> m_empty;
+  Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
+};
+
 // Host owner: per-macrocell value ranges, and the empty mask for one classification.
 class Macrocells {
  public:
@@ -76,27 +130,9 @@ class Macrocells {
   // Marks empty every macrocell for which is_zero(lo, hi) holds.
   template <class Pred>
   void classify(Pred is_zero) {
-    m_empty.resize(m_lo.size());
-    int32_t lo[3] = {m_mx, m_my, m_mz}, hi[3] = {-1, -1, -1};
-    for (int32_t c = 0; c < m_mz; ++c)
-      for (int32_t b = 0; b < m_my; ++b)
-        for (int32_t a = 0; a < m_mx; ++a) {
-          const size_t i = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * size_t(c));
-          m_empty[i] = is_zero(m_lo[i], m_hi[i]) ? 1 : 0;
-          if (!m_empty[i]) {
-            const int32_t q[3] = {a, b, c};
-            for (int k = 0; k < 3; ++k) {
-              lo[k] = q[k] < lo[k] ? q[k] : lo[k];
-              hi[k] = q[k] > hi[k] ? q[k] : hi[k];
-            }
-          }
-        }
-    if (hi[0] < 0) {
-      m_occupied = {{0, 0, 0}, {-1, -1, -1}};
-    } else {
-      m_occupied = {Vec3(float(lo[0] * kMacro), float(lo[1] * kMacro), float(lo[2] * kMacro)),
-                    Vec3(float((hi[0] + 1) * kMacro), float((hi[1] + 1) * kMacro), float((hi[2] + 1) * kMacro))};
-    }
+    m_mask = EmptyMask(*this, is_zero, [](size_t n, auto&& fn) {
+      for (size_t c = 0; c < n; ++c) fn(c);
+    });
   }
   // Per-macrocell value ranges (x fastest) and the macrocell grid's size.
   const std::vector<float>& lo() const { return m_lo; }
@@ -104,7 +140,14 @@ class Macrocells {
   int32_t mx() const { return m_mx; }
   int32_t my() const { return m_my; }
   int32_t mz() const { return m_mz; }
-  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
+  // The last classification's mask (no mask data before any).
+  MacrocellView view() const {
+    MacrocellView v = m_mask.view();
+    v.mx = m_mx;
+    v.my = m_my;
+    v.mz = m_mz;
+    return v;
+  }
   size_t size() const { return m_lo.size(); }
   // The value range of the whole grid.
   float lo_min() const {
@@ -121,60 +164,7 @@ class Macrocells {
  private:
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
   std::vector<float> m_lo, m_hi;
-  std::vector<uint8_t> m_empty;
-  Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
-};
-
-// The empty mask of one classification (a TF, a 2D TF, a set of
-// isovalues) over a Macrocells' ranges, without a copy of the ranges: what a
-// renderer caches per TF, so that a frame with an unchanged TF touches
-// nothing that grows with the volume. Built by for_each(n, fn) over the
-// z-layers (in parallel: each layer writes its own cells and its own bounds,
-// reduced after).
-class EmptyMask {
- public:
-  template <class Pred, class ForEach>
-  EmptyMask(const Macrocells& r, Pred is_zero, ForEach for_each)
-      : m_mx(r.mx()), m_my(r.my()), m_mz(r.mz()), m_empty(r.size()) {
-    struct Bounds {
-      int32_t lo[3] = {1 << 30, 1 << 30, 1 << 30}, hi[3] = {-1, -1, -1};
-    };
-    std::vector<Bounds> layer(size_t(m_mz > 0 ? m_mz : 0));
-    const std::vector<float>& lo = r.lo();
-    const std::vector<float>& hi = r.hi();
-    for_each(size_t(m_mz), [&](size_t c) {
-      Bounds& bd = layer[c];
-      for (int32_t b = 0; b < m_my; ++b)
-        for (int32_t a = 0; a < m_mx; ++a) {
-          const size_t i = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * c);
-          m_empty[i] = is_zero(lo[i], hi[i]) ? 1 : 0;
-          if (!m_empty[i]) {
-            const int32_t q[3] = {a, b, int32_t(c)};
-            for (int k = 0; k < 3; ++k) {
-              bd.lo[k] = q[k] < bd.lo[k] ? q[k] : bd.lo[k];
-              bd.hi[k] = q[k] > bd.hi[k] ? q[k] : bd.hi[k];
-            }
-          }
-        }
-    });
-    Bounds all;
-    for (const Bounds& bd : layer)
-      for (int k = 0; k < 3; ++k) {
-        all.lo[k] = bd.lo[k] < all.lo[k] ? bd.lo[k] : all.lo[k];
-        all.hi[k] = bd.hi[k] > all.hi[k] ? bd.hi[k] : all.hi[k];
-      }
-    if (all.hi[0] >= 0)
-      m_occupied = {
-          Vec3(float(all.lo[0] * kMacro), float(all.lo[1] * kMacro), float(all.lo[2] * kMacro)),
-          Vec3(float((all.hi[0] + 1) * kMacro), float((all.hi[1] + 1) * kMacro), float((all.hi[2] + 1) * kMacro))};
-  }
-  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
-  size_t bytes() const { return m_empty.size(); }
-
- private:
-  int32_t m_mx = 0, m_my = 0, m_mz = 0;
-  std::vector<uint8_t> m_empty;
-  Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
+  EmptyMask m_mask;
 };
 
 }  // namespace optivol

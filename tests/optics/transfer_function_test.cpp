@@ -57,6 +57,57 @@ TEST(TransferFunction, IsZeroFindsEveryNonZeroPiece) {
   EXPECT_FALSE(premul.is_zero(0.5f, 0.6f));  // glows with tau = 0
 }
 
+// The prefix count against the definition: zero over [lo, hi] iff both ends
+// and every breakpoint strictly inside are zero (each piece is linear), the
+// ends by direct evaluation in double. Random TFs of 2-60 points with zero
+// runs and steps, particle and premultiplied; lo and hi drawn from the
+// breakpoints themselves (the edge cases), midpoints and uniform values.
+TEST(TransferFunction, IsZeroByPrefixCountMatchesTheDefinition) {
+  std::mt19937 rng(1234);
+  std::uniform_real_distribution<float> u(0, 1);
+  int checked = 0, zero = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const bool premul = trial % 3 == 0;
+    const int n = 2 + int(rng() % 59);
+    std::vector<TfPoint> pts;
+    float x = u(rng);
+    bool dark = true;
+    for (int i = 0; i < n; ++i) {
+      if (u(rng) < 0.25f) dark = !dark;  // runs of dark and lit points
+      const bool step = u(rng) < 0.15f;
+      if (!step) x += 0.01f + u(rng);
+      const float c = premul && u(rng) < 0.3f ? u(rng) : 0.0f;
+      pts.push_back({x, dark ? c : u(rng), u(rng), u(rng), dark ? 0.0f : u(rng) * 5});
+    }
+    const TransferFunction tf(pts, premul);
+    auto point_zero = [&](const TfPoint& p) { return p.tau == 0 && (!premul || (p.r == 0 && p.g == 0 && p.b == 0)); };
+    auto end_zero = [&](float v) {
+      const Optical o = tf(v);
+      return o.tau == 0 && o.C.x == 0 && o.C.y == 0 && o.C.z == 0 && direct_tau(pts, v) == 0;
+    };
+    auto pick = [&]() {
+      const int k = int(rng() % 4);
+      const size_t i = rng() % pts.size();
+      if (k == 0) return pts[i].value;
+      if (k == 1 && i + 1 < pts.size()) return 0.5f * (pts[i].value + pts[i + 1].value);
+      return pts.front().value - 1 + u(rng) * (pts.back().value - pts.front().value + 2);
+    };
+    for (int q = 0; q < 50; ++q) {
+      float lo = pick(), hi = pick();
+      if (hi < lo) std::swap(lo, hi);
+      bool expect = end_zero(lo) && end_zero(hi);
+      for (const TfPoint& p : pts)
+        if (p.value > lo && p.value < hi && !point_zero(p)) expect = false;
+      ASSERT_EQ(tf.is_zero(lo, hi), expect) << "trial " << trial << " [" << lo << ", " << hi << "]";
+      ++checked;
+      zero += expect ? 1 : 0;
+    }
+  }
+  // Both answers occur often enough for the comparison to mean something.
+  EXPECT_GT(zero, checked / 20);
+  EXPECT_LT(zero, checked * 19 / 20);
+}
+
 TEST(TransferFunction, ParaViewOpacityBecomesTauPerUnitDistance) {
   const std::string pv = R"([{"Name":"t","ColorSpace":"RGB","RGBPoints":[0,1,0,0, 10,0,0,1],
                               "Points":[0,0,0.5,0, 5,0.5,0.5,0, 10,0.9,0.5,0]}])";

@@ -3,8 +3,11 @@
 #include "optivol/render/grid_renderer.h"
 
 #include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "optivol/backend/cpu/simd.h"
 #include "optivol/error.h"
@@ -192,6 +195,32 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
     if (i == 5) narrow.push_back({x, 1, 1, 1, 18});  // a step at x
   }
   TransferFunction narrow_tf(narrow, false);
+  // 16-bit samples, converted in registers: int16 with negative values (the
+  // sign extension) and uint16 above 32767 (no sign extension), each with the
+  // steppy TF on its value axis.
+  auto ints = [&](DType t, float scale, float offset) {
+    auto bytes = std::make_shared<std::vector<uint8_t>>(2 * f32->sample_count());
+    for (size_t i = 0; i < f32->sample_count(); ++i) {
+      const long q = std::lround(f32->value_at(i) * scale + offset);
+      if (t == DType::I16) {
+        const int16_t v = int16_t(q);
+        std::memcpy(bytes->data() + 2 * i, &v, 2);
+      } else {
+        const uint16_t v = uint16_t(q);
+        std::memcpy(bytes->data() + 2 * i, &v, 2);
+      }
+    }
+    return Volume(t, g, bytes->data(), bytes, t == DType::I16 ? "i16 blobs" : "u16 blobs");
+  };
+  const Volume i16 = ints(DType::I16, 20000, -10000), u16 = ints(DType::U16, 25000, 40000);
+  auto scaled = [](const TransferFunction& tf, float scale, float offset) {
+    std::vector<TfPoint> pts = tf.points();
+    for (TfPoint& q : pts) q.value = q.value * scale + offset;
+    return TransferFunction(pts, tf.premultiplied());
+  };
+  // steppy is on u8's 0..255 axis: value/255 of the field, mapped as the samples are.
+  const TransferFunction steppy_i16 = scaled(steppy, 20000.0f / 255, -10000);
+  const TransferFunction steppy_u16 = scaled(steppy, 25000.0f / 255, 40000);
   struct Case {
     const Volume* v;
     const TransferFunction* tf;
@@ -202,7 +231,9 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   for (const Case& c : {Case{f32.get(), &bt, "exact", 1e-3f}, Case{f32.get(), &bt, "riemann", 0.0f},
                         Case{f32.get(), &premul, "taylor", 1e-2f}, Case{f32.get(), &narrow_tf, "exact", 0.0f},
                         Case{f32.get(), &narrow_tf, "riemann", 1e-3f}, Case{&u8, &steppy, "exact", 1e-3f},
-                        Case{&u8, &steppy, "taylor", 0.0f}}) {
+                        Case{&u8, &steppy, "taylor", 0.0f}, Case{&i16, &steppy_i16, "exact", 1e-3f},
+                        Case{&i16, &steppy_i16, "riemann", 0.0f}, Case{&u16, &steppy_u16, "taylor", 1e-3f},
+                        Case{&u16, &steppy_u16, "exact", 0.0f}}) {
     RenderOptions o = blob_options(32);
     o.scheme = c.scheme;
     o.ert_threshold = c.ert;
@@ -216,6 +247,60 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
     EXPECT_LE(max_abs_diff(scalar, packet), 1e-5) << c.scheme << " " << c.v->source();
     if (c.ert == 0) {
       EXPECT_EQ(s1.samples, s2.samples) << "same lattice, same samples";
+    }
+  }
+}
+
+// The packet kernel's integer loads are wider than a sample (a 32-bit word
+// per x-pair), and 8-bit volumes are clamped so that none reads past the
+// samples' last byte. Checked by placing each volume's samples so that they
+// end where a page without access begins: a load past the end would fault.
+// The camera looks into the last corner cell, where the clamp applies; the
+// images equal the scalar kernel's (1e-5, as above), unshaded and shaded.
+TEST(Simd, IntegerLoadsStopAtTheSamplesEnd) {
+  const long page = sysconf(_SC_PAGESIZE);
+  auto f32 = unit_volume(21, test::blobs);
+  const GridGeometry g = f32->geometry();
+  Camera cam;
+  cam.position = Vec3(2.2f, 2.0f, 2.4f);
+  cam.focal_point = Vec3(1, 1, 1);  // the last corner in the image centre
+  cam.view_up = Vec3(0, 1, 0);
+  cam.view_angle = 40;
+  for (DType t : {DType::U8, DType::I16, DType::U16}) {
+    const size_t n = f32->sample_count(), bytes = n * dtype_size(t);
+    const size_t span = (bytes + size_t(page) - 1) / size_t(page) * size_t(page);
+    void* base = mmap(nullptr, span + size_t(page), PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    ASSERT_NE(base, MAP_FAILED);
+    std::shared_ptr<void> keep(base, [span, page](void* p) { munmap(p, span + size_t(page)); });
+    uint8_t* end = static_cast<uint8_t*>(base) + span;
+    ASSERT_EQ(mprotect(end, size_t(page), PROT_NONE), 0);
+    uint8_t* data = end - bytes;
+    for (size_t i = 0; i < n; ++i) {
+      const float x = f32->value_at(i);
+      if (t == DType::U8) data[i] = uint8_t(std::lround(x * 255));
+      if (t == DType::I16) {
+        const int16_t v = int16_t(std::lround(x * 255));
+        std::memcpy(data + 2 * i, &v, 2);
+      }
+      if (t == DType::U16) {
+        const uint16_t v = uint16_t(std::lround(x * 255));
+        std::memcpy(data + 2 * i, &v, 2);
+      }
+    }
+    const Volume v(t, g, data, keep, "guarded");
+    // Every value visible (no empty space), so rays sample the corner cell.
+    const TransferFunction tf({{0, 0.2f, 0.5f, 1, 1}, {255, 1, 0.8f, 0.2f, 30}}, false);
+    for (const char* shading : {"none", "blinn-phong"}) {
+      RenderOptions o = blob_options(33);
+      o.shading = shading;
+      o.lights = {"headlight"};
+      o.ert_threshold = 0;
+      o.simd = false;
+      const Image scalar = render(v, tf, cam, o);
+      o.simd = true;
+      const Image packet = render(v, tf, cam, o);
+      EXPECT_LE(max_abs_diff(scalar, packet), 1e-5) << dtype_name(t) << " " << shading;
+      EXPECT_GT(packet.rgba[4 * size_t(16 * 33 + 16) + 3], 0.5f) << "the corner is opaque in the image centre";
     }
   }
 }

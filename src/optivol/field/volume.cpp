@@ -2,10 +2,13 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
+#include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 
 namespace optivol {
@@ -73,20 +76,43 @@ size_t validate_geometry(const GridGeometry& g, DType t, const std::string& sour
 }
 
 namespace {
+// The value range and the first non-finite sample, in parallel over blocks of
+// 1 Mi samples (a loaded file's pages fault in here, once); the error names
+// the first bad sample in index order whatever the thread count.
 template <class T>
 void scan_range(const T* p, size_t n, float& lo, float& hi, const GridGeometry& g, const std::string& source) {
-  float mn = std::numeric_limits<float>::infinity(), mx = -mn;
-  for (size_t i = 0; i < n; ++i) {
-    const float v = float(p[i]);
-    if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(v)) {
-        const size_t nx = size_t(g.dims[0]), ny = size_t(g.dims[1]);
-        fail(source, std::string(std::isnan(v) ? "NaN" : "infinite") + " sample at (" + std::to_string(i % nx) + "," +
-                         std::to_string((i / nx) % ny) + "," + std::to_string(i / (nx * ny)) + ")");
+  constexpr size_t kBlock = size_t(1) << 20;
+  const size_t blocks = (n + kBlock - 1) / kBlock;
+  struct Part {
+    float mn = std::numeric_limits<float>::infinity(), mx = -std::numeric_limits<float>::infinity();
+    size_t bad = SIZE_MAX;
+  };
+  std::vector<Part> parts(blocks);
+  parallel_for(blocks, 0, [&](size_t b) {
+    Part q;
+    const size_t end = std::min(n, (b + 1) * kBlock);
+    for (size_t i = b * kBlock; i < end; ++i) {
+      const float v = float(p[i]);
+      if constexpr (std::is_floating_point_v<T>) {
+        if (!std::isfinite(v)) {
+          q.bad = i;
+          break;
+        }
       }
+      q.mn = v < q.mn ? v : q.mn;
+      q.mx = v > q.mx ? v : q.mx;
     }
-    mn = v < mn ? v : mn;
-    mx = v > mx ? v : mx;
+    parts[b] = q;
+  });
+  float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+  for (const Part& q : parts) {
+    if (q.bad != SIZE_MAX) {
+      const size_t i = q.bad, nx = size_t(g.dims[0]), ny = size_t(g.dims[1]);
+      fail(source, std::string(std::isnan(float(p[i])) ? "NaN" : "infinite") + " sample at (" + std::to_string(i % nx) +
+                       "," + std::to_string((i / nx) % ny) + "," + std::to_string(i / (nx * ny)) + ")");
+    }
+    mn = std::fmin(mn, q.mn);
+    mx = std::fmax(mx, q.mx);
   }
   lo = mn;
   hi = mx;

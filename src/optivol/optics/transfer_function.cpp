@@ -60,6 +60,15 @@ TransferFunction::TransferFunction(std::vector<TfPoint> points, bool premultipli
   m_pieces[n] = constant_piece(m_points[n - 1]);
   for (size_t k = 1; k < n; ++k)
     m_pieces[k] = m_x[k] > m_x[k - 1] ? linear_piece(m_points[k - 1], m_points[k]) : constant_piece(m_points[k]);
+  // m_nonzero_before[j]: breakpoints among 0..j-1 with tau != 0 (or, when
+  // premultiplied, a colour != 0) -- both sides of a step are points of their
+  // own, so each is counted (is_zero).
+  m_nonzero_before.assign(n + 1, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const TfPoint& p = m_points[i];
+    const bool nz = p.tau != 0 || (m_premultiplied && (p.r != 0 || p.g != 0 || p.b != 0));
+    m_nonzero_before[i + 1] = m_nonzero_before[i] + (nz ? 1 : 0);
+  }
   m_x0 = m_x[0];
   const float range = m_x[n - 1] - m_x[0];
   m_x.push_back(INFINITY);  // sentinel x[n] for the branch-free scan
@@ -101,14 +110,15 @@ bool TransferFunction::is_zero(float lo, float hi) const {
   auto zero = [](const Optical& o) { return o.tau == 0 && o.C.x == 0 && o.C.y == 0 && o.C.z == 0; };
   const TransferFunctionView v = view();
   if (!zero(v(lo)) || !zero(v(hi))) return false;
-  for (const TfPoint& p : m_points) {
-    if (p.value > lo && p.value < hi) {
-      // Both sides of a step are points of their own, so each is checked.
-      if (p.tau != 0) return false;
-      if (m_premultiplied && (p.r != 0 || p.g != 0 || p.b != 0)) return false;
-    }
-  }
-  return true;
+  if (!(hi > lo)) return true;
+  // The breakpoints strictly inside (lo, hi) are a..b-1: piece_index counts
+  // those <= its argument (the bin table: O(1)), and those equal to hi are
+  // stepped back over (at most the two sides of a step). The prefix count of
+  // non-zero breakpoints answers for all of them at once.
+  const int32_t a = v.piece_index(lo);
+  int32_t b = v.piece_index(hi);
+  while (b > a && m_x[size_t(b - 1)] >= hi) --b;
+  return b <= a || m_nonzero_before[size_t(b)] == m_nonzero_before[size_t(a)];
 }
 
 // tau's extreme over [lo, hi] by `pick` (fmin or fmax): tau is piecewise

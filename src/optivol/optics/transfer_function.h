@@ -91,8 +91,9 @@ class TransferFunction {
   const std::vector<TfPoint>& points() const { return m_points; }
   bool premultiplied() const { return m_premultiplied; }
   // True when tau = 0 and C = 0 over all of [lo, hi] (exact: each piece is
-  // linear, so checking the ends and the breakpoints inside suffices). Used to
-  // mark empty space.
+  // linear, so checking the ends and the breakpoints inside suffices; the
+  // breakpoints by a prefix count, so the cost does not grow with the TF's
+  // points). Used to mark empty space.
   bool is_zero(float lo, float hi) const;
   // The largest tau over [lo, hi] (exact: tau is piecewise linear, so its
   // maximum is at an end or a breakpoint inside). The majorant of a region
@@ -126,6 +127,7 @@ class TransferFunction {
   std::vector<float> m_x;
   std::vector<TfPiece> m_pieces;
   std::vector<int32_t> m_bins;
+  std::vector<int32_t> m_nonzero_before;  // prefix count of non-zero breakpoints (is_zero)
   float m_x0 = 0, m_inv_w = 0;
   int32_t m_scan = 1;
   std::shared_ptr<const TransferFunction> m_emission, m_extinction;

@@ -23,18 +23,6 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
   // 32-bit lane indices address base + nx*ny + nx + 1 at most.
   const size_t reach = v.sample_count() + size_t(d[0]) * size_t(d[1]) + size_t(d[0]) + 1;
   m_packets_ok = reach < (size_t(1) << 31);
-  if (m_packets_ok && v.dtype() != DType::F32) {
-    m_float_copy = std::make_shared<std::vector<float>>(v.sample_count());
-    float* out = m_float_copy->data();
-    const size_t slice = size_t(d[0]) * size_t(d[1]);
-    with_dtype(v.dtype(), [&](auto tag) {
-      using T = decltype(tag);
-      const T* p = v.view<T>().data;
-      parallel_for(size_t(d[2]), threads, [&](size_t k) {
-        for (size_t i = k * slice; i < (k + 1) * slice; ++i) out[i] = float(p[i]);
-      });
-    });
-  }
 }
 
 const Macrocells& GridRenderer::ranges(Interpolation interp) const {
@@ -89,12 +77,32 @@ float GridRenderer::max_gradient(GradientEstimator e) const {
 GridView<float> GridRenderer::float_view() const {
   const Volume& v = *m_volume;
   GridView<float> g = v.view<float>();
-  if (v.dtype() != DType::F32) {
-    if (!m_float_copy)
-      fail("volume", "shading and the cubic filters read float32 samples, and this volume (" +
-                         std::to_string(v.sample_count()) + " samples) is too large for a float copy");
-    g.data = m_float_copy->data();
+  if (v.dtype() == DType::F32) return g;
+  // Integer samples: a float32 copy for the kernels that read floats (the
+  // cubic filters, on-the-fly gradients, shading other than the packet
+  // kernel's, isosurfaces, refraction, per-channel tau), made on the first
+  // frame that needs it. The packet kernels read the samples as stored.
+  std::lock_guard<std::mutex> lock(m_float_mutex);
+  if (!m_float_copy) {
+    if (!m_packets_ok)
+      fail("volume", "this model reads float32 samples, and this volume (" + std::to_string(v.sample_count()) +
+                         " samples) is too large for a float copy");
+    const auto t0 = std::chrono::steady_clock::now();
+    auto copy = std::make_shared<std::vector<float>>(v.sample_count());
+    float* out = copy->data();
+    const auto& d = v.geometry().dims;
+    const size_t slice = size_t(d[0]) * size_t(d[1]);
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const T* p = v.view<T>().data;
+      parallel_for(size_t(d[2]), 0, [&](size_t k) {
+        for (size_t i = k * slice; i < (k + 1) * slice; ++i) out[i] = float(p[i]);
+      });
+    });
+    m_float_copy = copy;
+    m_float_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
+  g.data = m_float_copy->data();
   return g;
 }
 

@@ -32,6 +32,10 @@ using ShadedTri = ShadedClassifier<PostF32Tri>;
 using ShadedNear = ShadedClassifier<PostF32Near>;
 using ShadedBSpline = ShadedClassifier<PostF32BSpline>;
 using ShadedCatmullRom = ShadedClassifier<PostF32CatmullRom>;
+using PacketShadedF32 = PacketShadedClassifier<float>;
+using PacketShadedU8 = PacketShadedClassifier<uint8_t>;
+using PacketShadedI16 = PacketShadedClassifier<int16_t>;
+using PacketShadedU16 = PacketShadedClassifier<uint16_t>;
 using ChromaticTri = ChromaticClassifier<PostF32Tri>;
 using ChromaticNear = ChromaticClassifier<PostF32Near>;
 using ChromaticBSpline = ChromaticClassifier<PostF32BSpline>;
@@ -65,7 +69,12 @@ using RefractionTaylor = RefractionTracer<Taylor>;
   OPTIVOL_FOR_SCHEMES(X, ShadedNear)
 #define OPTIVOL_GRID_TILES_SHADED_BSPLINE(X) OPTIVOL_FOR_SCHEMES(X, ShadedBSpline)
 #define OPTIVOL_GRID_TILES_SHADED_CATMULL_ROM(X) OPTIVOL_FOR_SCHEMES(X, ShadedCatmullRom)
-#define OPTIVOL_GRID_TILES_PACKET_SHADED(X) OPTIVOL_FOR_SCHEMES(X, PacketShadedClassifier)
+#define OPTIVOL_GRID_TILES_PACKET_SHADED(X) \
+  OPTIVOL_FOR_SCHEMES(X, PacketShadedF32) \
+  OPTIVOL_FOR_SCHEMES(X, PacketShadedU8)
+#define OPTIVOL_GRID_TILES_PACKET_SHADED_16(X) \
+  OPTIVOL_FOR_SCHEMES(X, PacketShadedI16) \
+  OPTIVOL_FOR_SCHEMES(X, PacketShadedU16)
 #define OPTIVOL_GRID_TILES_CUBIC(X) \
   OPTIVOL_FOR_SCHEMES(X, PostF32BSpline) \
   OPTIVOL_FOR_SCHEMES(X, PostF32CatmullRom)

@@ -27,6 +27,7 @@ OPTIVOL_GRID_TILES_SHADED(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_SHADED_BSPLINE(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_SHADED_CATMULL_ROM(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_PACKET_SHADED(OPTIVOL_GRID_TILES_EXTERN)
+OPTIVOL_GRID_TILES_PACKET_SHADED_16(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_CUBIC(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_TRACE(OPTIVOL_GRID_TILES_EXTERN)
 OPTIVOL_GRID_TILES_CHROMATIC(OPTIVOL_GRID_TILES_EXTERN)
@@ -451,8 +452,9 @@ void GridRenderer::draw_isosurfaces(const GridFrame& f, GridJob& job, const Tran
   draw(Exact{}, tr);
 }
 
-// Post-classification: the packet kernel on float32 trilinear, the shaded
-// and cubic kernels on float32 samples, the scalar kernel on any dtype.
+// Post-classification: the packet kernel on trilinear samples of any type
+// (integers converted in registers), the shaded and cubic kernels, the scalar
+// kernel on any dtype.
 template <class Draw>
 void GridRenderer::draw_post(const GridFrame& f, GridJob& job, const TransferFunction& tf, const RenderOptions& options,
                              const Draw& draw, FrameCounters& c) const {
@@ -460,28 +462,20 @@ void GridRenderer::draw_post(const GridFrame& f, GridJob& job, const TransferFun
   const auto mc = f.tf2d ? tf2d_mask(*options.tf2d, f.interpolation, c) : tf_mask(tf, f.interpolation, c);
   job.lattice.empty = mc->view();
   job.active = active_pixels(job, v.view<uint8_t>());
-  // Shaded frames (survey §3) and the cubic filters take the scalar kernel
-  // on float32 samples.
   const bool cubic = halo(f.interpolation) > 0;
   job.packets = f.simd && m_packets_ok && !f.surface && !cubic;
-  if (job.packets && f.interpolation == Interpolation::Trilinear) {
-    // The packet kernel reads float32: the volume itself or its float copy.
-    GridView<float> g = v.view<float>();
-    if (m_float_copy) g.data = m_float_copy->data();
-    const PostClassifier<float, Interpolation::Trilinear> cls{g, tf.view()};
-    with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
-  } else if (f.surface || cubic) {
+  if (f.surface || cubic) {
     draw_shaded(f, job, tf, options, draw, c);
-  } else {
-    with_dtype(v.dtype(), [&](auto tag) {
-      using T = decltype(tag);
-      with_interpolation(f.interpolation, [&](auto itag) {
-        constexpr Interpolation I = decltype(itag)::value;
-        const PostClassifier<T, I> post{v.view<T>(), tf.view()};
-        with_scheme(f.scheme, [&](auto scheme) { draw(scheme, post); });
-      });
-    });
+    return;
   }
+  with_dtype(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    with_interpolation(f.interpolation, [&](auto itag) {
+      constexpr Interpolation I = decltype(itag)::value;
+      const PostClassifier<T, I> post{v.view<T>(), tf.view()};
+      with_scheme(f.scheme, [&](auto scheme) { draw(scheme, post); });
+    });
+  });
 }
 
 // Shading, presence, the 2D and lighting TFs, silhouettes (survey §3) and
@@ -493,15 +487,29 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
   const GridView<uint8_t> geom = v.view<uint8_t>();
   const bool shaded = f.shading.model != ShadingModel::None;
   const ShadingSetup& shading = f.shading;
-  const GridView<float> g = float_view();
-  const GradientSource grad = gradient_source(f, g, f.needs_gradient, c);
   // Shading on the packet kernel: a model with a lane form, precomputed
-  // gradients (one 64-bit word per grid point, indexed like the samples),
-  // and nothing else that reads the gradient.
+  // gradients (one word per grid point, indexed like the samples), and
+  // nothing else that reads the gradient. It reads the samples as they are
+  // stored, so it needs no float copy.
   const bool packet_shading = f.simd && m_packets_ok && shaded && shading_has_lanes(shading) && !f.tf2d &&
                               f.presence.kind == PresenceKind::None && !options.lighting_tf &&
                               f.interpolation == Interpolation::Trilinear &&
-                              grad.mode == GradientSource::Mode::Stored && grad.stored.data != nullptr;
+                              f.gradient_mode == GradientSource::Mode::Stored && f.needs_gradient;
+  if (packet_shading) {
+    GridView<float> geometry = v.view<float>();
+    geometry.data = nullptr;  // the stored gradients' geometry; no float samples read
+    const GradientSource grad = gradient_source(f, geometry, true, c);
+    job.packets = true;
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const PostClassifier<T, Interpolation::Trilinear> post{v.view<T>(), tf.view()};
+      const PacketShadedClassifier<T> cls{{post, grad, {shading}, geom.origin, geom.spacing}};
+      with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
+    });
+    return;
+  }
+  const GridView<float> g = float_view();
+  const GradientSource grad = gradient_source(f, g, f.needs_gradient, c);
   Presence presence = f.presence;
   if (presence.kind == PresenceKind::Boundary && !(presence.g_ref > 0)) presence.g_ref = max_gradient(f.gradient);
   std::vector<uint8_t> contour;
@@ -517,13 +525,6 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
     constexpr Interpolation I = decltype(itag)::value;
     const PostClassifier<float, I> post{g, tf.view()};
     auto run = [&](const auto& cls) { with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); }); };
-    if constexpr (I == Interpolation::Trilinear) {
-      if (packet_shading) {
-        job.packets = true;
-        run(PacketShadedClassifier{{post, grad, {shading}, geom.origin, geom.spacing}});
-        return;
-      }
-    }
     if (!f.surface) {
       run(post);  // a cubic filter, unshaded
       return;

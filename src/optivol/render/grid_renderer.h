@@ -198,9 +198,11 @@ class GridRenderer {
   GridView<float> vicinity(int radius) const;
   // The largest gradient magnitude of the estimator's volume (1 if flat).
   float max_gradient(GradientEstimator e) const;
-  // float32 copy of integer-typed samples for the SIMD packet kernel, which
-  // gathers 32-bit floats (null for float32 volumes or when too large).
-  std::shared_ptr<std::vector<float>> m_float_copy;
+  // float32 copy of integer-typed samples for the kernels that read floats,
+  // made by float_view() on first use (null until then, and for float32).
+  mutable std::mutex m_float_mutex;
+  mutable std::shared_ptr<std::vector<float>> m_float_copy;
+  mutable double m_float_seconds = 0;
   bool m_packets_ok = false;  // the volume is addressable with 32-bit lane indices
   // Pre-classified grid of the last TF (recomputed when the TF changes).
   struct PreClassified {

@@ -20,9 +20,22 @@
 namespace optivol {
 
 // The shaded classifier whose model has a lane form (light/shade_lanes.h),
-// with the precomputed gradient volume (grad.stored): shaded on the packet
-// kernel where it applies, by the scalar classifier (its base) elsewhere.
-struct PacketShadedClassifier : ShadedClassifier<PostClassifier<float, Interpolation::Trilinear>> {};
+// with the precomputed gradient volume (grad.stored), on samples of type T:
+// shaded on the packet kernel where it applies, by the scalar classifier (its
+// base) elsewhere.
+template <class T>
+struct PacketShadedClassifier : ShadedClassifier<PostClassifier<T, Interpolation::Trilinear>> {};
+
+// Post-classified trilinear classifiers, which the packet kernel takes for
+// every sample type (packet_grid.h converts integers in registers).
+template <class Cls>
+inline constexpr bool is_packet_post = false;
+template <class T>
+inline constexpr bool is_packet_post<PostClassifier<T, Interpolation::Trilinear>> = true;
+template <class Cls>
+inline constexpr bool is_packet_shaded = false;
+template <class T>
+inline constexpr bool is_packet_shaded<PacketShadedClassifier<T>> = true;
 
 struct GridJob {
   CameraView camera;
@@ -38,8 +51,8 @@ struct GridJob {
   PixelRect active;
 };
 
-// One ray: the packet kernel for post-classified float32 trilinear front to
-// back, the scalar estimator otherwise.
+// One ray: the packet kernel for post-classified trilinear front to back (any
+// sample type), the scalar estimator otherwise.
 template <class Scheme, class Cls>
 OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, const Ray& ray, float jitter) {
   if constexpr (requires { cls.chromatic; }) {
@@ -50,7 +63,7 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, co
     (void)jitter;
     return cls.trace(job, ray);
   } else {
-    if constexpr (std::is_same_v<Cls, PostClassifier<float, Interpolation::Trilinear>>) {
+    if constexpr (is_packet_post<Cls>) {
       if (job.packets && job.ea.front_to_back) {
         Accum a;
         RayRadiance out;
@@ -62,7 +75,7 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, co
         return out;
       }
     }
-    if constexpr (std::is_same_v<Cls, PacketShadedClassifier>) {
+    if constexpr (is_packet_shaded<Cls>) {
       if (job.packets && job.ea.front_to_back) {
         // Shaded samples on the packet kernel (light/shade_lanes.h).
         Accum a;

@@ -65,50 +65,113 @@ OPTIVOL_INLINE __m512 join_hi(__m512 a, __m512 b) {
 }
 #endif
 
-// Trilinear interpolation of the grid's samples p (nx by ny slices) at the
-// cells c, in GridView::trilinear's order of operations. Lanes off in `m`
-// give 0.
-OPTIVOL_INLINE V16f interpolate_lanes(const float* p, int32_t nx, int32_t ny, const CellLanes& c, V16i m) {
-  const int32_t sy = nx, sz = nx * ny;
+// The 8 corners of the cells c (first corners b; x-neighbours adjacent) of
+// samples p, as floats. Lanes off in `m` may read their (valid, clamped)
+// cells like the others; interpolate_lanes clears them.
+struct CornerLanes {
   V16f c000, c100, c010, c110, c001, c101, c011, c111;
+};
+template <class T>
+OPTIVOL_INLINE CornerLanes corner_lanes(const GridView<T>& g, const CellLanes& c, V16i m) {
+  const T* p = g.data;
+  const int32_t sy = g.nx, sz = g.nx * g.ny;
+  CornerLanes k;
 #if defined(__AVX512F__)
-  // x-neighbours are adjacent floats: each lane loads the pair as one 8-byte
-  // load (gathers cost about as much per instruction as 8 such loads), four
-  // lanes to a register, 128 bits each; two rounds of permutes separate the
-  // corners. Lanes off in m load their (valid, clamped) cells like the
-  // others, and are cleared at the end.
-  alignas(64) int32_t bi[16];
-  _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
-  const __m512i pick4 = _mm512_set_epi32(29, 25, 21, 17, 13, 9, 5, 1, 28, 24, 20, 16, 12, 8, 4, 0);
-  auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
-    auto load = [&](int l) {
-      return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + (size_t(bi[l]) + size_t(o))));
+  if constexpr (std::is_same_v<T, float>) {
+    // x-neighbours are adjacent floats: each lane loads the pair as one 8-byte
+    // load (gathers cost about as much per instruction as 8 such loads), four
+    // lanes to a register, 128 bits each; two rounds of permutes separate the
+    // corners.
+    (void)m;
+    alignas(64) int32_t bi[16];
+    _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
+    const __m512i pick4 = _mm512_set_epi32(29, 25, 21, 17, 13, 9, 5, 1, 28, 24, 20, 16, 12, 8, 4, 0);
+    auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
+      auto load = [&](int l) {
+        return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + (size_t(bi[l]) + size_t(o))));
+      };
+      __m512 q[4];
+      for (int r = 0; r < 4; ++r) q[r] = _mm512_castsi512_ps(four_lanes(load, 4 * r));
+      // Corner o of lanes 0-7, then corner o + 1 of lanes 0-7; the same for 8-15.
+      const __m512 t01 = _mm512_permutex2var_ps(q[0], pick4, q[1]), t23 = _mm512_permutex2var_ps(q[2], pick4, q[3]);
+      x0 = reinterpret_cast<V16f>(join_lo(t01, t23));
+      x1 = reinterpret_cast<V16f>(join_hi(t01, t23));
     };
-    __m512 q[4];
-    for (int r = 0; r < 4; ++r) q[r] = _mm512_castsi512_ps(four_lanes(load, 4 * r));
-    // Corner o of lanes 0-7, then corner o + 1 of lanes 0-7; the same for 8-15.
-    const __m512 t01 = _mm512_permutex2var_ps(q[0], pick4, q[1]), t23 = _mm512_permutex2var_ps(q[2], pick4, q[3]);
-    x0 = reinterpret_cast<V16f>(join_lo(t01, t23));
-    x1 = reinterpret_cast<V16f>(join_hi(t01, t23));
-  };
-  pair(0, c000, c100);
-  pair(sy, c010, c110);
-  pair(sz, c001, c101);
-  pair(sz + sy, c011, c111);
+    pair(0, k.c000, k.c100);
+    pair(sy, k.c010, k.c110);
+    pair(sz, k.c001, k.c101);
+    pair(sz + sy, k.c011, k.c111);
+  } else {
+    // Integer samples, converted in registers (no float copy of the volume):
+    // one 32-bit gather per x-pair. 16-bit samples: the word at element b + o
+    // is exactly the pair (b + o + 1 is the cell's own corner, inside the
+    // volume). 8-bit samples: the word holds the pair and two more bytes, so
+    // the address is clamped to the volume's last word and the pair shifted
+    // into place, and no load reads past the samples' end (a mapped file's
+    // last page).
+    (void)m;
+    // (Integer arithmetic in the vector extension's operators: GCC 12's
+    // AVX-512 shift and convert intrinsics warn -Wmaybe-uninitialized.)
+    using V16u = uint32_t __attribute__((vector_size(64)));
+    auto gather = [&](V16i at, int scale) {
+      const __m512i i = reinterpret_cast<__m512i>(at);
+      const __m512i w = scale == 1 ? _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff), i, p, 1)
+                                   : _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff), i, p, 2);
+      return reinterpret_cast<V16u>(w);
+    };
+    auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
+      const V16i at = c.b + o;
+      V16i lo, hi;
+      if constexpr (sizeof(T) == 1) {
+        const int32_t last = g.nx * g.ny * g.nz - 4;
+        const V16i a = at < last ? at : PL::splat_i(last);
+        const V16u w = gather(a, 1) >> reinterpret_cast<V16u>((at - a) * 8);
+        lo = reinterpret_cast<V16i>(w & 0xffu);
+        hi = reinterpret_cast<V16i>((w >> 8) & 0xffu);
+      } else if constexpr (std::is_signed_v<T>) {
+        const V16i w = reinterpret_cast<V16i>(gather(at, 2));
+        lo = (w << 16) >> 16;  // arithmetic: sign-extends
+        hi = w >> 16;
+      } else {
+        const V16u w = gather(at, 2);
+        lo = reinterpret_cast<V16i>(w & 0xffffu);
+        hi = reinterpret_cast<V16i>(w >> 16);
+      }
+      x0 = PL::to_float(lo);
+      x1 = PL::to_float(hi);
+    };
+    pair(0, k.c000, k.c100);
+    pair(sy, k.c010, k.c110);
+    pair(sz, k.c001, k.c101);
+    pair(sz + sy, k.c011, k.c111);
+  }
 #else
-  auto g = [&](int32_t o) { return PL::gather_masked(p, c.b + o, m); };
-  c000 = g(0), c100 = g(1), c010 = g(sy), c110 = g(sy + 1);
-  c001 = g(sz), c101 = g(sz + 1), c011 = g(sz + sy), c111 = g(sz + sy + 1);
+  auto gl = [&](int32_t o) {
+    V16f r;
+    for (int l = 0; l < 16; ++l) r[l] = m[l] ? float(p[c.b[l] + o]) : 0.0f;
+    return r;
+  };
+  k.c000 = gl(0), k.c100 = gl(1), k.c010 = gl(sy), k.c110 = gl(sy + 1);
+  k.c001 = gl(sz), k.c101 = gl(sz + 1), k.c011 = gl(sz + sy), k.c111 = gl(sz + sy + 1);
 #endif
-  const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
-  const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
+  return k;
+}
+
+// Trilinear interpolation of the grid's samples (any dtype) at the cells c,
+// in GridView::trilinear's order of operations. Lanes off in `m` give 0.
+template <class T>
+OPTIVOL_INLINE V16f interpolate_lanes(const GridView<T>& g, const CellLanes& c, V16i m) {
+  const CornerLanes k = corner_lanes(g, c, m);
+  const V16f c00 = k.c000 + c.fx * (k.c100 - k.c000), c10 = k.c010 + c.fx * (k.c110 - k.c010);
+  const V16f c01 = k.c001 + c.fx * (k.c101 - k.c001), c11 = k.c011 + c.fx * (k.c111 - k.c011);
   const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
   return m ? c0 + c.fz * (c1 - c0) : PL::splat(0.0f);
 }
 
 // Trilinear reconstruction on 16 lanes.
-OPTIVOL_INLINE V16f trilinear_lanes(const GridView<float>& g, V16f ux, V16f uy, V16f uz) {
-  return interpolate_lanes(g.data, g.nx, g.ny, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz), PL::splat_i(-1));
+template <class T>
+OPTIVOL_INLINE V16f trilinear_lanes(const GridView<T>& g, V16f ux, V16f uy, V16f uz) {
+  return interpolate_lanes(g, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz), PL::splat_i(-1));
 }
 
 // The gradient volume (field/gradient.h: x y z 0 halves per grid point, times
@@ -265,8 +328,8 @@ OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f&
 
 // Integrates the segments of samples ka..kb of one lattice, front to back,
 // into `a`; returns false when early ray termination stopped the ray.
-template <class Scheme, class Shading = NoPacketShading>
-OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const TransferFunctionView& tf,
+template <class Scheme, class Shading = NoPacketShading, class Sample>
+OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
                                             const RayLattice& lat, int64_t ka, int64_t kb, float ert_threshold,
                                             Accum& a, uint64_t& samples, const Shading& shading = {}) {
   constexpr int W = PL::width;
@@ -296,7 +359,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<float>& g, const Tran
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
     const V16i in_range = kk < float(kb + 1);  // lanes past kb repeat t_out
-    classify_lanes(tf, interpolate_lanes(g.data, g.nx, g.ny, cells, in_range), tau, C);
+    classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
     if constexpr (std::is_same_v<Shading, PacketShading>) {
       // Survey §3: the source term lit at each sample that has one; dark
       // lanes and lanes past the range read no gradient.

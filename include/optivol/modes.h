@@ -39,7 +39,7 @@ enum class ShadingChoice : uint8_t {
 };
 // Grids: central .. bspline; meshes: cell | vertex; auto: central, cell.
 enum class GradientChoice : uint8_t { Auto, Central, Forward, Sobel, ZuckerHummel, Regression, BSpline, Cell, Vertex };
-enum class GradientStorage : uint8_t { Auto, Precomputed, OnTheFly };
+enum class GradientStorage : uint8_t { Auto, Precomputed, OnTheFly, Half, Compact };
 enum class Microfacet : uint8_t { GGX, Beckmann };
 enum class PresenceKind : uint8_t { None, Iso, Boundary, Contour };
 enum class MeshMethod : uint8_t { Raycast, Projected };
@@ -102,7 +102,9 @@ OPTIVOL_MODE_NAMES(GradientChoice, "gradient",
 OPTIVOL_MODE_NAMES(GradientStorage, "gradient_storage",
                    {{"auto", GradientStorage::Auto},
                     {"precomputed", GradientStorage::Precomputed},
-                    {"on-the-fly", GradientStorage::OnTheFly}})
+                    {"on-the-fly", GradientStorage::OnTheFly},
+                    {"half", GradientStorage::Half},
+                    {"compact", GradientStorage::Compact}})
 OPTIVOL_MODE_NAMES(Microfacet, "microfacet", {{"ggx", Microfacet::GGX}, {"beckmann", Microfacet::Beckmann}})
 OPTIVOL_MODE_NAMES(PresenceKind, "presence",
                    {{"none", PresenceKind::None},

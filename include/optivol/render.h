@@ -75,7 +75,7 @@ struct ShadingOptions {
   // Grids: central | forward | sobel | zucker-hummel | regression | bspline;
   // meshes: cell | vertex (least squares); auto: central, cell.
   Mode<GradientChoice> gradient = GradientChoice::Auto;
-  Mode<GradientStorage> gradient_storage = GradientStorage::Auto;  // auto | precomputed | on-the-fly
+  Mode<GradientStorage> gradient_storage = GradientStorage::Auto;  // auto | precomputed | on-the-fly | half | compact
   float kd = 0.8f, ks = 0.2f, shininess = 32.0f;
   float glow = 0.15f;          // fraction of the unlit source term kept (c_g)
   bool shadows = false;        // lights attenuated by the medium's transmittance (survey §4.2)

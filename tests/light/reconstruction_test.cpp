@@ -5,6 +5,7 @@
 // on-the-fly gradients against the precomputed volume.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -120,24 +121,89 @@ TEST(Gradient, RegressionIsExactForLinearFieldsUpToTheFaces) {
 
 TEST(Gradient, OnTheFlyEqualsPrecomputed) {
   // The same estimator at the same 8 grid points, interpolated with the same
-  // operations; the precomputed volume stores them in half precision relative
-  // to the largest component s (field/gradient.h), each rounded by at most
-  // 2^-12 s, and interpolation is a convex combination: the two agree within
-  // sqrt(3) 2^-12 s, plus float rounding (a few ulps of values of order 1).
+  // operations. The 8-byte volume stores them in half precision relative to
+  // the largest component s, each rounded by at most 2^-12 s: interpolation
+  // is a convex combination, so the two agree within sqrt(3) 2^-12 s plus
+  // float rounding (a few ulps of values of order 1). The 4-byte codes are
+  // within gradient_code_error(|g|, S) of the estimator's at each corner
+  // (field/gradient.h), so the interpolant is within that of the largest
+  // magnitude S.
   const auto v = test::unit_volume(17, test::blobs);
   const GridRenderer r(v);
-  for (GradientEstimator e : {GradientEstimator::Central, GradientEstimator::Sobel, GradientEstimator::Regression}) {
-    GradientSource stored, fly;
-    stored.stored = r.gradients(e);
-    fly.mode = GradientSource::Mode::OnTheFly;
-    fly.grid = v->view<float>();
-    fly.estimator = e;
-    for (const Vec3& u : interior_points(17, 300, 3)) {
-      const Vec3 a = stored.at(u), b = fly.at(u);
-      const float scale = std::max(1.0f, length(a));
-      EXPECT_LE(length(a - b), std::sqrt(3.0f) * std::ldexp(stored.stored.scale, -12) + 1e-5f * scale) << int(e);
+  for (GradientEncoding enc : {GradientEncoding::Half, GradientEncoding::Compact})
+    for (GradientEstimator e : {GradientEstimator::Central, GradientEstimator::Sobel, GradientEstimator::Regression}) {
+      GradientSource stored, fly;
+      stored.stored = r.gradients(e, nullptr, enc);
+      ASSERT_EQ(stored.stored.compact, enc == GradientEncoding::Compact);
+      const float s = stored.stored.scale;
+      fly.mode = GradientSource::Mode::OnTheFly;
+      fly.grid = v->view<float>();
+      fly.estimator = e;
+      double worst = 0;
+      for (const Vec3& u : interior_points(17, 300, 3)) {
+        const Vec3 a = stored.at(u), b = fly.at(u);
+        const float bound = enc == GradientEncoding::Half
+                                ? std::sqrt(3.0f) * std::ldexp(s, -12) + 1e-5f * std::max(1.0f, length(a))
+                                : gradient_code_error(s, s) + 1e-5f * s;
+        EXPECT_LE(length(a - b), bound) << int(e) << " " << int(enc);
+        worst = std::max(worst, double(length(a - b)));
+      }
+      EXPECT_GT(worst, 0.0) << "the stored gradients are rounded";
+    }
+}
+
+// The 4-byte codes against the bounds derived in field/gradient.h, at every
+// grid point of two fields with gradients in all directions and over three
+// decades of magnitude (Marschner–Lobb at 41^3, and a ramp times a radial
+// field), for each estimator: the decoded normal within kGradientNormalError
+// of the estimator's, the magnitude within its square-root code's step, the
+// vector within gradient_code_error. The normal bound is also nearly
+// attained (the worst case is > 1/4 of it): it is the bound of this code,
+// not a loose one. (Below 1e-3 of the largest magnitude the normal is not
+// checked: the estimator's own direction there is rounding noise.)
+TEST(Gradient, QuantizedGradientsWithinTheirBounds) {
+  const std::shared_ptr<Volume> ml = marschner_lobb_volume(41);
+  const std::shared_ptr<Volume> radial = test::unit_volume(33, [](float x, float y, float z) {
+    const float r2 = (x - 0.5f) * (x - 0.5f) + (y - 0.4f) * (y - 0.4f) + (z - 0.6f) * (z - 0.6f);
+    return (0.01f + x * x * x) * std::exp(-4 * r2);
+  });
+  double worst_angle = 0;
+  int checked = 0;
+  for (const std::shared_ptr<Volume>& vol : {ml, radial}) {
+    const GridRenderer r(vol);
+    const GridView<float> g = vol->view<float>();
+    const Vec3 inv = g.inv_spacing;
+    for (GradientEstimator e : {GradientEstimator::Central, GradientEstimator::Sobel, GradientEstimator::Forward}) {
+      const GradientView q = r.gradients(e, nullptr, GradientEncoding::Compact);
+      const float s = q.scale;
+      float largest = 0;
+      for (int k = 0; k < g.nz; ++k)
+        for (int j = 0; j < g.ny; ++j)
+          for (int i = 0; i < g.nx; ++i) {
+            const Vec3 exact = grid_gradient(g, i, j, k, e) * inv;
+            const Vec3 got = q.point(g.index(i, j, k));
+            const float m = length(exact), mq = length(got);
+            largest = std::max(largest, m);
+            ASSERT_LE(length(got - exact), gradient_code_error(m, s) * (1 + 1e-4f) + 1e-6f * s);
+            ASSERT_LE(std::fabs(mq - m), gradient_magnitude_error(m, s) * (1 + 1e-4f) + 1e-6f * s);
+            if (mq > 0 && m > 1e-3f * s) {
+              // The angle in double as atan2(|a x b|, a . b): exact for nearby vectors.
+              const double ax = got.x, ay = got.y, az = got.z, bx = exact.x, by = exact.y, bz = exact.z;
+              const double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
+              const double angle = std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz);
+              ASSERT_LE(angle, kGradientNormalError + 1e-5);  // + the decode's float rounding
+              if (m > 0.1f * s) worst_angle = std::max(worst_angle, angle);
+              ++checked;
+            }
+          }
+      EXPECT_FLOAT_EQ(s, largest) << "scale is the largest magnitude";
     }
   }
+  EXPECT_GT(checked, 100000);
+  // Auto: halves for volumes up to kHalfGradientMaxSamples, codes above.
+  EXPECT_FALSE(GridRenderer(ml).gradients(GradientEstimator::Central).compact);
+  EXPECT_GT(worst_angle, 0.25 * kGradientNormalError);
+  EXPECT_LE(worst_angle, kGradientNormalError);
 }
 
 TEST(Gradient, MarschnerLobbErrorAndConvergencePerEstimator) {

@@ -69,6 +69,8 @@ TEST(ShadeLanes, PacketFramesEqualTheScalarKernel) {
   for (const char* model : {"lambert", "phong", "blinn-phong"})
     for (const char* scheme : {"exact", "riemann", "taylor"}) {
       RenderOptions o = test::exact_options(24, 24);
+      // Both encodings of the gradient volume (the 4-byte codes for the exact scheme).
+      o.gradient_storage = std::string(scheme) == "exact" ? GradientStorage::Compact : GradientStorage::Half;
       o.shading = model;
       o.scheme = scheme;
       o.lights = {"headlight:0.4", "directional:-1,-0.4,-0.5", "point:0.5,2,-1:0.5"};

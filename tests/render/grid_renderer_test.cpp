@@ -290,9 +290,10 @@ TEST(Simd, IntegerLoadsStopAtTheSamplesEnd) {
     const Volume v(t, g, data, keep, "guarded");
     // Every value visible (no empty space), so rays sample the corner cell.
     const TransferFunction tf({{0, 0.2f, 0.5f, 1, 1}, {255, 1, 0.8f, 0.2f, 30}}, false);
-    for (const char* shading : {"none", "blinn-phong"}) {
+    for (const char* shading : {"none", "blinn-phong", "compact"}) {
       RenderOptions o = blob_options(33);
-      o.shading = shading;
+      o.shading = std::string(shading) == "none" ? "none" : "blinn-phong";
+      if (std::string(shading) == "compact") o.gradient_storage = GradientStorage::Compact;
       o.lights = {"headlight"};
       o.ert_threshold = 0;
       o.simd = false;

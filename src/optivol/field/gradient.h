@@ -24,8 +24,11 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "optivol/core/half.h"
+#include "optivol/core/lanes.h"
 #include "optivol/field/grid.h"
 
 namespace optivol {
@@ -140,19 +143,130 @@ OPTIVOL_HD inline Vec3 grid_gradient(const GridView<T>& g, int i, int j, int k, 
 }
 
 // A gradient volume: one world-unit gradient per grid point, trilinearly
-// interpolated at voxel coordinates u. Stored in half precision, 8 bytes per
-// grid point (x, y, z and a zero, so that a point is one aligned 64-bit word
-// for the packet kernel's gathers), as g / scale with scale the largest
-// component magnitude, so every stored value lies in [-1, 1]: each component
-// is rounded to 11 significant bits (relative 2^-11 = 4.9e-4; normals within
-// about 5e-4 rad), far below the estimators' own error on real data.
+// interpolated at voxel coordinates u, stored in 4 bytes per grid point as a
+// unit normal and a magnitude:
+//  - the normal in octahedral coordinates (Meyer et al. 2010; Cigolle et al.
+//    2014, "A survey of efficient representations for independent unit
+//    vectors"), 11 bits each: n maps to p = (n_x, n_y) / |n|_1, the lower
+//    hemisphere folded over the diamond's edges, and each coordinate of p in
+//    [-1, 1] is rounded to a multiple of 2/2047;
+//  - the magnitude m as a 10-bit float relative to S = scale (1 + 2^-8), just
+//    above the volume's largest magnitude `scale`: 3 exponent bits and 7
+//    mantissa bits, r = m/S = 2^(e-8) (1 + f/128) for e = 1..7, and
+//    r = f 2^-14 for e = 0 (gradual underflow below 2^-7).
+// The magnitude's bits matter as much as the normal's: a trilinearly
+// interpolated gradient mixes its corners' directions by their magnitudes
+// (on ch2better's tissue boundaries, 11 + 11 + 10 bits gave interpolated
+// normals within 1.2e-3 rad at the 99th percentile, 12 + 12 + 8 with a
+// square-root magnitude 4.3e-3).
+// Error bounds (Gradient.QuantizedGradientsWithinTheirBounds):
+//  - normal: rounding moves p by at most |dp| = sqrt(2)/2047; the decode
+//    p -> (p_x, p_y, 1 - |p_x| - |p_y|) / |.| stretches by at most 3 (the
+//    unnormalized vector moves by at most sqrt(3)|dp| and has length >= 1/sqrt(3);
+//    the fold is an isometry), so the normal is within kGradientNormalError
+//    = 3 sqrt(2)/2047 = 2.07e-3 rad of the estimator's;
+//  - magnitude: half a step, |m' - m| <= 2^-8 m + 2^-15 S;
+//  - hence |g' - g| <= gradient_code_error(m, scale) = the magnitude bound +
+//    m kGradientNormalError at each grid point, and the interpolated gradient
+//    (a convex combination) within the largest of its 8 corners' bounds.
+// A shading normal n = g/|g| then errs by at most 2|g' - g|/|g| (Lambert's
+// n.l by as much).
+constexpr float kGradientNormalError = 2.0727e-3f;            // 3 sqrt(2) / 2047, rad
+constexpr float kGradientScaleMargin = 1.0f + 1.0f / 256.0f;  // S / scale
+OPTIVOL_HD inline float gradient_magnitude_error(float m, float scale) {
+  return m * (1.0f / 256.0f) + scale * kGradientScaleMargin * (1.0f / 32768.0f);
+}
+OPTIVOL_HD inline float gradient_code_error(float m, float scale) {
+  return gradient_magnitude_error(m, scale) + m * kGradientNormalError;
+}
+
+// The 4-byte code of gradient g, with inv_scale = 1 / the volume's largest
+// magnitude (0 for a zero gradient: it decodes to exactly 0). Rounding to
+// nearest throughout (ties up), by the float's bits.
+inline uint32_t encode_gradient(Vec3 g, float inv_scale) {
+  const float m2 = g.x * g.x + g.y * g.y + g.z * g.z;
+  if (!(m2 > 0)) return 0;
+  const float l1 = std::fabs(g.x) + std::fabs(g.y) + std::fabs(g.z);
+  float u = g.x / l1, v = g.y / l1;
+  if (g.z < 0) {
+    const float fu = (1.0f - std::fabs(v)) * (u >= 0 ? 1.0f : -1.0f);
+    v = (1.0f - std::fabs(u)) * (v >= 0 ? 1.0f : -1.0f);
+    u = fu;
+  }
+  auto q11 = [](float x) {
+    const int32_t q = int32_t((x * 0.5f + 0.5f) * 2047.0f + 0.5f);
+    return uint32_t(q < 0 ? 0 : (q > 2047 ? 2047 : q));
+  };
+  // The magnitude's 10-bit float: r = 1.m 2^x from the bits, e = x + 8 and
+  // the mantissa's top 7 bits rounded (a carry moves to the next exponent);
+  // below 2^-7, f = round(r 2^14).
+  const float r = std::fmin(std::sqrt(m2) * inv_scale / kGradientScaleMargin, 1.0f);
+  uint32_t bits;
+  std::memcpy(&bits, &r, sizeof bits);
+  const int32_t x = int32_t((bits >> 23) & 0xff) - 127;
+  uint32_t e, f;
+  if (x >= -7) {
+    e = uint32_t(x + 8);
+    f = ((bits & 0x7fffff) + 0x8000) >> 16;
+    if (f == 128) f = 0, ++e;
+    if (e > 7) e = 7, f = 127;
+  } else {
+    f = uint32_t(r * 16384.0f + 0.5f);
+    e = 0;
+    if (f == 128) e = 1, f = 0;
+  }
+  return q11(u) | (q11(v) << 11) | (((e << 7) | f) << 22);
+}
+
+// The gradient of code w times S, on one lane or many (core/lanes.h): the
+// octahedral decode with the fold as n_xy += (n_xy >= 0 ? -t : t),
+// t = max(-n_z, 0), normalized, times the magnitude, whose 10-bit float is
+// built as a float's bits (exponent e - 8 + 127, the mantissa's top 7 bits)
+// or, for e = 0, as f 2^-14.
+template <class F, class I>
+OPTIVOL_HD OPTIVOL_INLINE void decode_gradient(I w, float scale, F& x, F& y, F& z) {
+  using L = Lanes<F>;
+  constexpr float k11 = 2.0f / 2047.0f;
+  const F u = L::to_float(w & 0x7ff) * k11 - 1.0f;
+  const F v = L::to_float((w >> 11) & 0x7ff) * k11 - 1.0f;
+  const I e = (w >> 29) & 7, f = (w >> 22) & 127;
+  const F normal = L::from_bits(((e + 119) << 23) | (f << 16));
+  const F r = L::select(e == 0, L::to_float(f) * (1.0f / 16384.0f), normal);
+  const F au = L::select(u < 0.0f, -u, u), av = L::select(v < 0.0f, -v, v);
+  const F nz = 1.0f - au - av;
+  const F t = L::max(-nz, L::splat(0.0f));
+  const F nx = u + L::select(u >= 0.0f, -t, t), ny = v + L::select(v >= 0.0f, -t, t);
+  const F k = r * (scale * kGradientScaleMargin) / L::sqrt(nx * nx + ny * ny + nz * nz);
+  x = nx * k;
+  y = ny * k;
+  z = nz * k;
+}
+
+// The precomputed volume's encoding: 8-byte halves (x y z 0 per grid point,
+// as g / scale with scale the largest component, so each lies in [-1, 1]:
+// 11 significant bits, normals within about 5e-4 rad) or the 4-byte codes
+// above. Auto takes halves up to kHalfGradientMaxSamples (128 MiB of
+// gradients) and codes beyond, where memory matters more than the last bits.
+enum class GradientEncoding : uint8_t { Auto, Half, Compact };
+constexpr size_t kHalfGradientMaxSamples = size_t(1) << 24;
+
 struct GradientView {
-  const uint16_t* data = nullptr;  // 4 halves per grid point
+  // compact: one code per grid point; half: two words per grid point (x y z 0 halves)
+  const uint32_t* data = nullptr;
   int32_t nx = 0, ny = 0, nz = 0;
-  float scale = 1;
-  OPTIVOL_HD OPTIVOL_INLINE Vec3 point(size_t i) const {
-    const uint16_t* q = data + 4 * i;
+  float scale = 1;  // compact: the largest magnitude; half: the largest component
+  bool compact = true;
+  // The halves at grid point i, unscaled.
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 halves(size_t i) const {
+    const uint16_t* q = reinterpret_cast<const uint16_t*>(data) + 4 * i;
     return Vec3(half_to_float(q[0]), half_to_float(q[1]), half_to_float(q[2]));
+  }
+  // The world-unit gradient at grid point i.
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 point(size_t i) const {
+    if (!compact) return halves(i) * scale;
+    Vec3 g;
+    decode_gradient<float>(int32_t(data[i]), scale, g.x, g.y, g.z);
+    return g;
   }
   OPTIVOL_HD OPTIVOL_INLINE Vec3 at(Vec3 u) const {
     int i, j, k;
@@ -162,22 +276,36 @@ struct GradientView {
     GridView<float>::cell(u.z, nz, k, fz);
     return at_cell(size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k)), fx, fy, fz);
   }
-  // The interpolation in the cell whose first corner is grid point b.
+  // The interpolation in the cell whose first corner is grid point b (the
+  // halves interpolated unscaled, then scaled).
   OPTIVOL_HD OPTIVOL_INLINE Vec3 at_cell(size_t b, float fx, float fy, float fz) const {
     const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny);
     auto lerp3 = [](Vec3 a, Vec3 c, float w) { return a + (c - a) * w; };
-    const Vec3 c00 = lerp3(point(b), point(b + 1), fx), c10 = lerp3(point(b + sy), point(b + sy + 1), fx);
-    const Vec3 c01 = lerp3(point(b + sz), point(b + sz + 1), fx);
-    const Vec3 c11 = lerp3(point(b + sz + sy), point(b + sz + sy + 1), fx);
-    return lerp3(lerp3(c00, c10, fy), lerp3(c01, c11, fy), fz) * scale;
+    auto cell = [&](auto&& p) {
+      const Vec3 c00 = lerp3(p(b), p(b + 1), fx), c10 = lerp3(p(b + sy), p(b + sy + 1), fx);
+      const Vec3 c01 = lerp3(p(b + sz), p(b + sz + 1), fx);
+      const Vec3 c11 = lerp3(p(b + sz + sy), p(b + sz + sy + 1), fx);
+      return lerp3(lerp3(c00, c10, fy), lerp3(c01, c11, fy), fz);
+    };
+    if (!compact) return cell([&](size_t i) { return halves(i); }) * scale;
+    const Vec3 g = cell([&](size_t i) { return point(i); });
+    return dot(g, g) < resolution2() ? Vec3() : g;
+  }
+  // Compact codes: interpolants shorter than half the code's smallest
+  // magnitude step, 2^-15 S, are zero: they are what is left of corners that
+  // cancel, and their direction is rounding noise (a face sample with weight
+  // 1 on a zero corner gives 0 or 1e-9 depending on the order of the
+  // operations, and the shading normal of the one is glow, of the other a
+  // lit surface).
+  OPTIVOL_HD OPTIVOL_INLINE float resolution2() const {
+    const float r = scale * kGradientScaleMargin * (1.0f / 32768.0f);
+    return r * r;
   }
 };
 
 // Where a shaded sample's gradient comes from (world units), chosen per
-// frame: the precomputed gradient volume (8 bytes per sample, half
-// precision), the same estimator computed on the fly at the cell's 8 grid
-// points and interpolated (no memory, float precision), or the B-spline
-// derivative at the sample.
+// frame: the precomputed gradient volume (8-byte halves or 4-byte codes), the same estimator computed on the fly at the
+// cell's 8 grid points and interpolated (no memory, float precision), or the B-spline derivative at the sample.
 struct GradientSource {
   enum class Mode : uint8_t { Stored, OnTheFly, BSpline };
   Mode mode = Mode::Stored;

@@ -232,9 +232,12 @@ std::vector<ParamSpec> shading_params() {
               "--gradient", &ShadingOptions::gradient),
           member_param(
               P{"gradient_storage", ParamType::Choice, "auto",
-                "precomputed: a gradient volume (8 bytes per sample, half precision, built once per estimator); "
-                "on-the-fly: the "
-                "estimator at the cell's 8 grid points per sample (no memory); auto: precomputed, bspline on the fly"},
+                "precomputed: a gradient volume built once per estimator, 8 bytes per sample (half precision) up to 16 "
+                "Mi "
+                "samples and 4 bytes (a quantized normal and magnitude) above; half, compact: the one or the other "
+                "whatever the size; on-the-fly: the estimator at the cell's 8 grid points per sample (no memory); "
+                "auto: "
+                "precomputed, bspline on the fly"},
               "--gradient-storage", &ShadingOptions::gradient_storage),
           member_param(P{"kd", ParamType::Number, "0.8", "diffuse reflectance (kd + ks <= 1)", 0, 1}, "--kd",
                        &ShadingOptions::kd),

@@ -3,12 +3,39 @@
 // kernel, the gradient volume, vicinity fractions, all built once and cached.
 #include <chrono>
 #include <cmath>
+#include <vector>
 
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 #include "optivol/render/grid_renderer.h"
 
 namespace optivol {
+
+namespace {
+// World-unit gradients of row (j, k), i = 0..nx-1, exactly as
+// grid_gradient(g, i, j, k, e) * inv: central differences in the interior by
+// direct offsets (the same float operations), everything else by
+// grid_gradient itself.
+template <class T>
+void gradient_row(const GridView<T>& g, int j, int k, GradientEstimator e, Vec3 inv, Vec3* out) {
+  const int nx = g.nx;
+  const bool interior = e == GradientEstimator::Central && j > 0 && j < g.ny - 1 && k > 0 && k < g.nz - 1 && nx > 2;
+  if (!interior) {
+    for (int i = 0; i < nx; ++i) out[i] = grid_gradient(g, i, j, k, e) * inv;
+    return;
+  }
+  const size_t sy = size_t(nx), sz = size_t(nx) * size_t(g.ny);
+  const T* p = g.data + g.index(0, j, k);
+  out[0] = grid_gradient(g, 0, j, k, e) * inv;
+  for (int i = 1; i < nx - 1; ++i) {
+    const T* q = p + i;
+    const Vec3 d(0.5f * (float(q[1]) - float(q[-1])), 0.5f * (float(q[sy]) - float(*(q - sy))),
+                 0.5f * (float(q[sz]) - float(*(q - sz))));
+    out[i] = d * inv;
+  }
+  out[nx - 1] = grid_gradient(g, nx - 1, j, k, e) * inv;
+}
+}  // namespace
 
 GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : m_volume(std::move(volume)) {
   const Volume& v = *m_volume;
@@ -67,9 +94,10 @@ GridView<float> GridRenderer::vicinity(int radius) const {
 
 float GridRenderer::max_gradient(GradientEstimator e) const {
   const GradientView g = gradients(e);
+  if (g.compact) return g.scale;  // the codes' scale is the largest magnitude
   const size_t n = m_volume->sample_count();
   float m = 0;
-  for (size_t i = 0; i < n; ++i) m = std::fmax(m, length(g.point(i)));
+  for (size_t i = 0; i < n; ++i) m = std::fmax(m, length(g.halves(i)));
   m *= g.scale;
   return m > 0 ? m : 1.0f;
 }
@@ -106,48 +134,86 @@ GridView<float> GridRenderer::float_view() const {
   return g;
 }
 
-GradientView GridRenderer::gradients(GradientEstimator e, double* seconds) const {
+GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, GradientEncoding encoding) const {
   std::lock_guard<std::mutex> lock(m_grad_mutex);
   const Volume& v = *m_volume;
   if (seconds) *seconds = 0;
-  if (!m_grad || m_grad_estimator != e) {
+  const bool compact = encoding == GradientEncoding::Compact ||
+                       (encoding == GradientEncoding::Auto && v.sample_count() > kHalfGradientMaxSamples);
+  if (!m_grad || m_grad_estimator != e || m_grad_compact != compact) {
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<Vec3> g(v.sample_count());
+    m_grad.reset();  // the old volume's memory goes before the new one's
     const auto& d = v.geometry().dims;
     const Vec3 inv(1.0f / v.geometry().spacing.x, 1.0f / v.geometry().spacing.y, 1.0f / v.geometry().spacing.z);
+    // Two parallel passes over the samples, row by row, nothing stored
+    // between them: the largest magnitude and component, then the encoding
+    // relative to them (field/gradient.h). The estimator is evaluated twice,
+    // which costs less than writing and reading back 12 bytes per sample.
+    const size_t rows = size_t(d[1]) * size_t(d[2]), nx = size_t(d[0]);
+    std::vector<float> row_mag(rows, 0.0f), row_comp(rows, 0.0f);
+    auto codes =
+        std::make_shared<std::vector<uint32_t, DefaultInitAllocator<uint32_t>>>(v.sample_count() * (compact ? 1 : 2));
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
       const GridView<T> gv = v.view<T>();
-      parallel_for(size_t(d[2]), 0, [&](size_t k) {
-        for (int64_t j = 0; j < d[1]; ++j)
-          for (int64_t i = 0; i < d[0]; ++i)
-            g[gv.index(int(i), int(j), int(k))] = grid_gradient(gv, int(i), int(j), int(k), e) * inv;
+      // Each row's gradients into a buffer of the thread's (a row fits in
+      // L1/L2), then reduced or encoded from there.
+      auto each_row = [&](auto&& fn) {
+        parallel_for(rows, 0, [&](size_t r) {
+          thread_local std::vector<Vec3> buf;
+          buf.resize(nx);
+          const int j = int(r % size_t(d[1])), k = int(r / size_t(d[1]));
+          gradient_row(gv, j, k, e, inv, buf.data());
+          fn(r, buf.data());
+        });
+      };
+      each_row([&](size_t r, const Vec3* g) {
+        // (Comparisons, not std::fmax, which is a library call; a NaN
+        // gradient is carried to the finiteness check by `nan`.)
+        float m2 = 0, c = 0;
+        bool nan = false;
+        for (size_t i = 0; i < nx; ++i) {
+          const float q = g[i].x * g[i].x + g[i].y * g[i].y + g[i].z * g[i].z;
+          const float a = std::fabs(g[i].x), b = std::fabs(g[i].y), z = std::fabs(g[i].z);
+          const float mc = a > b ? a : b;
+          m2 = q > m2 ? q : m2;
+          c = mc > c ? mc : c;
+          c = z > c ? z : c;
+          nan |= q != q;
+        }
+        row_mag[r] = nan ? NAN : std::sqrt(m2);
+        row_comp[r] = c;
+      });
+      float m = 0, c = 0;
+      for (size_t r = 0; r < rows; ++r) m = std::fmax(m, row_mag[r]), c = std::fmax(c, row_comp[r]);
+      if (!std::isfinite(m)) fail(v.source(), "the gradient is not finite (infinite or NaN samples)");
+      m_grad_scale = compact ? (m > 0 ? m : 1.0f) : (c > 0 ? c : 1.0f);
+      const float inv_scale = 1.0f / m_grad_scale;
+      uint32_t* out = codes->data();
+      each_row([&](size_t r, const Vec3* g) {
+        if (compact) {
+          uint32_t* q = out + r * nx;
+          for (size_t i = 0; i < nx; ++i) q[i] = encode_gradient(g[i], inv_scale);
+        } else {
+          uint16_t* q = reinterpret_cast<uint16_t*>(out) + 4 * r * nx;
+          for (size_t i = 0; i < nx; ++i, q += 4) {
+            q[0] = float_to_half(g[i].x * inv_scale);
+            q[1] = float_to_half(g[i].y * inv_scale);
+            q[2] = float_to_half(g[i].z * inv_scale);
+            q[3] = 0;
+          }
+        }
       });
     });
-    // Half precision relative to the largest component (gradient.h).
-    float m = 0;
-    for (const Vec3& a : g) m = std::fmax(m, std::fmax(std::fabs(a.x), std::fmax(std::fabs(a.y), std::fabs(a.z))));
-    if (!std::isfinite(m)) fail(v.source(), "the gradient is not finite (infinite or NaN samples)");
-    const float scale = m > 0 ? m : 1.0f, inv_scale = 1.0f / scale;
-    auto h = std::make_shared<std::vector<uint16_t>>(4 * g.size());
-    parallel_for(size_t(d[2]), 0, [&](size_t k) {
-      const size_t slice = size_t(d[0]) * size_t(d[1]);
-      for (size_t i = k * slice; i < (k + 1) * slice; ++i) {
-        uint16_t* q = h->data() + 4 * i;
-        q[0] = float_to_half(g[i].x * inv_scale);
-        q[1] = float_to_half(g[i].y * inv_scale);
-        q[2] = float_to_half(g[i].z * inv_scale);
-        q[3] = 0;
-      }
-    });
-    m_grad = h;
-    m_grad_scale = scale;
+    m_grad = codes;
     m_grad_estimator = e;
+    m_grad_compact = compact;
     if (seconds) *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   GradientView gv;
   gv.data = m_grad->data();
   gv.scale = m_grad_scale;
+  gv.compact = m_grad_compact;
   gv.nx = int32_t(v.geometry().dims[0]);
   gv.ny = int32_t(v.geometry().dims[1]);
   gv.nz = int32_t(v.geometry().dims[2]);

@@ -50,7 +50,8 @@ void decode_gradient(const RenderOptions& o, GridFrame& f) {
   }
   const GradientStorage storage = o.gradient_storage;
   if (f.gradient == GradientEstimator::BSpline) {
-    if (storage == GradientStorage::Precomputed)
+    if (storage == GradientStorage::Precomputed || storage == GradientStorage::Half ||
+        storage == GradientStorage::Compact)
       fail("gradient_storage",
            "the bspline gradient is the derivative of the continuous reconstruction, evaluated at each sample: "
            "it is on-the-fly only");
@@ -58,6 +59,9 @@ void decode_gradient(const RenderOptions& o, GridFrame& f) {
   } else {
     f.gradient_mode =
         storage == GradientStorage::OnTheFly ? GradientSource::Mode::OnTheFly : GradientSource::Mode::Stored;
+    f.gradient_encoding = storage == GradientStorage::Half      ? GradientEncoding::Half
+                          : storage == GradientStorage::Compact ? GradientEncoding::Compact
+                                                                : GradientEncoding::Auto;
   }
 }
 
@@ -143,7 +147,7 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
     fail("interpolation", "the cubic filters reconstruct the scalar: they need post-classification");
   // Exact isosurfaces and refraction take few gradients per ray and want
   // them in float precision: auto computes them on the fly there (the
-  // precomputed volume is half precision, field/gradient.h).
+  // precomputed volume is quantized to 4 bytes, field/gradient.h).
   if (o.gradient_storage == GradientStorage::Auto && f.gradient_mode == GradientSource::Mode::Stored &&
       (!f.isovalues.empty() || f.refraction != RefractionMode::None))
     f.gradient_mode = GradientSource::Mode::OnTheFly;
@@ -217,8 +221,8 @@ GradientSource GridRenderer::gradient_source(const GridFrame& f, const GridView<
   grad.estimator = f.gradient;
   grad.mode = f.gradient_mode;
   if (need && grad.mode == GradientSource::Mode::Stored) {
-    grad.stored = gradients(f.gradient, &c.gradient_seconds);
-    c.gradient_bytes = m_volume->sample_count() * 4 * sizeof(uint16_t);
+    grad.stored = gradients(f.gradient, &c.gradient_seconds, f.gradient_encoding);
+    c.gradient_bytes = m_volume->sample_count() * (grad.stored.compact ? 4 : 8);
   }
   return grad;
 }

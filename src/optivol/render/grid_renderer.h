@@ -13,6 +13,7 @@
 
 #include "optivol/core/affine.h"
 #include "optivol/field/volume.h"
+#include "optivol/image.h"
 #include "optivol/light/shade.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/medium/grid_medium.h"
@@ -42,6 +43,7 @@ struct GridFrame {
   ShadingSetup shading;
   GradientEstimator gradient = GradientEstimator::Central;
   GradientSource::Mode gradient_mode = GradientSource::Mode::Stored;
+  GradientEncoding gradient_encoding = GradientEncoding::Auto;  // of the stored volume
   Presence presence;
   bool tf2d = false;
   // Something reads the gradient or the scalar's neighbourhood (shading,
@@ -213,18 +215,20 @@ class GridRenderer {
   };
   mutable std::mutex m_pre_mutex;
   mutable std::unique_ptr<PreClassified> m_pre;
-  // World-unit gradients at the grid points for the last estimator, in half
-  // precision (8 bytes per sample: field/gradient.h), built on the first
-  // shaded frame.
+  // World-unit gradients at the grid points for the last estimator and
+  // encoding (field/gradient.h), built on the first shaded frame.
   mutable std::mutex m_grad_mutex;
-  mutable std::shared_ptr<std::vector<uint16_t>> m_grad;
+  mutable std::shared_ptr<std::vector<uint32_t, DefaultInitAllocator<uint32_t>>> m_grad;  // every word written
+  mutable bool m_grad_compact = false;
   mutable float m_grad_scale = 1;
   mutable GradientEstimator m_grad_estimator = GradientEstimator::Central;
 
  public:
   // The gradient volume (built if needed; `seconds` gets the time spent
-  // building it, 0 when cached); for tests and tools.
-  GradientView gradients(GradientEstimator e, double* seconds = nullptr) const;
+  // building it, 0 when cached); for tests and tools. Auto: 8-byte halves up
+  // to kHalfGradientMaxSamples, 4-byte codes above (field/gradient.h).
+  GradientView gradients(GradientEstimator e, double* seconds = nullptr,
+                         GradientEncoding encoding = GradientEncoding::Auto) const;
 };
 
 }  // namespace optivol

@@ -63,6 +63,20 @@ OPTIVOL_INLINE __m512 join_lo(__m512 a, __m512 b) {
 OPTIVOL_INLINE __m512 join_hi(__m512 a, __m512 b) {
   return _mm512_permutex2var_ps(a, _mm512_set_epi32(31, 30, 29, 28, 27, 26, 25, 24, 15, 14, 13, 12, 11, 10, 9, 8), b);
 }
+// Elements o and o + 1 after each lane's first corner bi[l], of 4-byte
+// elements p (floats or codes, as bits): one 8-byte load per lane (gathers
+// cost about as much per instruction as 8 such loads), four lanes to a
+// register, 128 bits each; two rounds of permutes separate the two.
+OPTIVOL_INLINE void word_pairs(const uint32_t* p, const int32_t* bi, int32_t o, __m512& w0, __m512& w1) {
+  const __m512i pick4 = _mm512_set_epi32(29, 25, 21, 17, 13, 9, 5, 1, 28, 24, 20, 16, 12, 8, 4, 0);
+  auto load = [&](int l) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + (size_t(bi[l]) + size_t(o)))); };
+  __m512 q[4];
+  for (int r = 0; r < 4; ++r) q[r] = _mm512_castsi512_ps(four_lanes(load, 4 * r));
+  // Element o of lanes 0-7, then o + 1 of lanes 0-7; the same for 8-15.
+  const __m512 t01 = _mm512_permutex2var_ps(q[0], pick4, q[1]), t23 = _mm512_permutex2var_ps(q[2], pick4, q[3]);
+  w0 = join_lo(t01, t23);
+  w1 = join_hi(t01, t23);
+}
 #endif
 
 // The 8 corners of the cells c (first corners b; x-neighbours adjacent) of
@@ -79,23 +93,16 @@ OPTIVOL_INLINE CornerLanes corner_lanes(const GridView<T>& g, const CellLanes& c
 #if defined(__AVX512F__)
   if constexpr (std::is_same_v<T, float>) {
     // x-neighbours are adjacent floats: each lane loads the pair as one 8-byte
-    // load (gathers cost about as much per instruction as 8 such loads), four
-    // lanes to a register, 128 bits each; two rounds of permutes separate the
-    // corners.
+    // load (word_pairs).
     (void)m;
     alignas(64) int32_t bi[16];
     _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
-    const __m512i pick4 = _mm512_set_epi32(29, 25, 21, 17, 13, 9, 5, 1, 28, 24, 20, 16, 12, 8, 4, 0);
+    const uint32_t* w = reinterpret_cast<const uint32_t*>(p);
     auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
-      auto load = [&](int l) {
-        return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p + (size_t(bi[l]) + size_t(o))));
-      };
-      __m512 q[4];
-      for (int r = 0; r < 4; ++r) q[r] = _mm512_castsi512_ps(four_lanes(load, 4 * r));
-      // Corner o of lanes 0-7, then corner o + 1 of lanes 0-7; the same for 8-15.
-      const __m512 t01 = _mm512_permutex2var_ps(q[0], pick4, q[1]), t23 = _mm512_permutex2var_ps(q[2], pick4, q[3]);
-      x0 = reinterpret_cast<V16f>(join_lo(t01, t23));
-      x1 = reinterpret_cast<V16f>(join_hi(t01, t23));
+      __m512 a, b;
+      word_pairs(w, bi, o, a, b);
+      x0 = reinterpret_cast<V16f>(a);
+      x1 = reinterpret_cast<V16f>(b);
     };
     pair(0, k.c000, k.c100);
     pair(sy, k.c010, k.c110);
@@ -182,9 +189,10 @@ OPTIVOL_INLINE V16f trilinear_lanes(const GridView<T>& g, V16f ux, V16f uy, V16f
 // halves are converted with the hardware instruction, and the interpolation
 // runs on the interleaved (x, y, z, 0) layout, 4 lanes per register; one
 // shuffle at the end separates the components.
-OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V16i m, V16f& gx, V16f& gy, V16f& gz) {
+OPTIVOL_INLINE void gradient_lanes_half(const GradientView& v, const CellLanes& c, V16i m, V16f& gx, V16f& gy,
+                                        V16f& gz) {
 #if defined(__AVX512F__)
-  const uint16_t* data = v.data;
+  const uint16_t* data = reinterpret_cast<const uint16_t*>(v.data);
   const float scale = v.scale;
   const int32_t sy = v.nx, sz = v.nx * v.ny;
   alignas(64) int32_t bi[16];
@@ -248,6 +256,56 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
   gx = m ? reinterpret_cast<V16f>(join_lo(xy01, xy23)) * scale : zero;
   gy = m ? reinterpret_cast<V16f>(join_hi(xy01, xy23)) * scale : zero;
   gz = m ? reinterpret_cast<V16f>(join_lo(z01, z23)) * scale : zero;
+#else
+  for (int l = 0; l < PL::width; ++l) {
+    const Vec3 g = m[l] ? v.at_cell(size_t(c.b[l]), c.fx[l], c.fy[l], c.fz[l]) : Vec3();  // (any encoding)
+    gx[l] = g.x;
+    gy[l] = g.y;
+    gz[l] = g.z;
+  }
+#endif
+}
+
+// The gradient volume of 4-byte codes (field/gradient.h)
+// interpolated at the cells c, for the lanes set in m (others 0), in
+// GradientView::at_cell's order of operations: each corner's codes loaded as
+// x-pairs (word_pairs), decoded in lanes by the same decode_gradient, then
+// interpolated per component.
+OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V16i m, V16f& gx, V16f& gy, V16f& gz) {
+  if (!v.compact) {
+    gradient_lanes_half(v, c, m, gx, gy, gz);
+    return;
+  }
+#if defined(__AVX512F__)
+  const int32_t sy = v.nx, sz = v.nx * v.ny;
+  alignas(64) int32_t bi[16];
+  _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
+  struct G {
+    V16f x, y, z;
+  };
+  auto decode = [&](__m512 w) {
+    G g;
+    decode_gradient<V16f>(reinterpret_cast<V16i>(w), v.scale, g.x, g.y, g.z);
+    return g;
+  };
+  auto lerp = [](const G& a, const G& b, V16f w) {
+    return G{a.x + (b.x - a.x) * w, a.y + (b.y - a.y) * w, a.z + (b.z - a.z) * w};
+  };
+  auto row = [&](int32_t o) {
+    __m512 w0, w1;
+    word_pairs(v.data, bi, o, w0, w1);
+    return lerp(decode(w0), decode(w1), c.fx);
+  };
+  const G c00 = row(0), c10 = row(sy), c01 = row(sz), c11 = row(sz + sy);
+  const G r = lerp(lerp(c00, c10, c.fy), lerp(c01, c11, c.fy), c.fz);
+  // Lanes off in m read their (valid, clamped) cells like the others, and are
+  // cleared here.
+  // Lanes below the code's resolution are zero, as GradientView::at_cell.
+  const V16f zero = PL::splat(0.0f);
+  const V16i keep = m & (r.x * r.x + r.y * r.y + r.z * r.z >= v.resolution2());
+  gx = keep ? r.x : zero;
+  gy = keep ? r.y : zero;
+  gz = keep ? r.z : zero;
 #else
   for (int l = 0; l < PL::width; ++l) {
     const Vec3 g = m[l] ? v.at_cell(size_t(c.b[l]), c.fx[l], c.fy[l], c.fz[l]) : Vec3();

@@ -92,7 +92,8 @@ TEST(Readers, NrrdSpacingsFieldAndByteSkip) {
 
 TEST(Readers, NiftiSlopeAndInterceptAreApplied) {
   // ch2.nii with scl_slope = 2 and scl_inter = 10 written into its header:
-  // every value becomes 2 v + 10, as float32 (NIfTI-1 §scl_slope).
+  // every value becomes 2 v + 10 (NIfTI-1 §scl_slope), the samples kept as
+  // stored (uint8) with the rescale, which the renderer folds into the TF.
   REQUIRE_DATA("ch2.nii");
   std::string bytes = read_text_file(data("ch2.nii"));
   const float slope = 2, inter = 10;
@@ -100,9 +101,15 @@ TEST(Readers, NiftiSlopeAndInterceptAreApplied) {
   std::memcpy(&bytes[116], &inter, 4);
   const auto scaled = read_volume(temp_file("scaled.nii", bytes));
   const auto plain = read_volume(data("ch2.nii"));
-  EXPECT_EQ(scaled->dtype(), DType::F32);
-  for (size_t i = 0; i < plain->sample_count(); i += 997)
+  EXPECT_EQ(scaled->dtype(), plain->dtype());
+  EXPECT_EQ(scaled->slope(), 2.0);
+  EXPECT_EQ(scaled->intercept(), 10.0);
+  EXPECT_EQ(scaled->value_min(), 2 * plain->value_min() + 10);
+  EXPECT_EQ(scaled->value_max(), 2 * plain->value_max() + 10);
+  for (size_t i = 0; i < plain->sample_count(); i += 997) {
     ASSERT_EQ(scaled->value_at(i), 2 * plain->value_at(i) + 10) << i;
+    ASSERT_EQ(scaled->stored_at(i), plain->value_at(i)) << i;
+  }
 }
 
 class BadInput : public ::testing::Test {

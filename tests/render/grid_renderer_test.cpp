@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <utility>
 
 #include "optivol/backend/cpu/simd.h"
 #include "optivol/error.h"
@@ -302,6 +304,48 @@ TEST(Simd, IntegerLoadsStopAtTheSamplesEnd) {
       const Image packet = render(v, tf, cam, o);
       EXPECT_LE(max_abs_diff(scalar, packet), 1e-5) << dtype_name(t) << " " << shading;
       EXPECT_GT(packet.rgba[4 * size_t(16 * 33 + 16) + 3], 0.5f) << "the corner is opaque in the image centre";
+    }
+  }
+}
+
+// A rescaled volume (values a s + b of stored uint8 s) renders as the float
+// volume of its values: the TF and isovalues fold onto the stored axis for
+// a > 0 (a = 2, b = 10: the mapped breakpoints are exact, and the gradients
+// are exactly 1/a of the data's, the same directions), and the other frames
+// (a 2D TF... here boundary presence, and a negative slope) render the float
+// copy. Bound 1e-5: float rounding of sample values a s + b against s.
+TEST(GridRenderer, RescaledVolumesRenderAsTheirValues) {
+  auto f32 = unit_volume(29, test::blobs);
+  auto bytes = std::make_shared<std::vector<uint8_t>>(f32->sample_count());
+  for (size_t i = 0; i < bytes->size(); ++i) (*bytes)[i] = uint8_t(std::lround(f32->value_at(i) * 255));
+  for (const auto& [a, b] : {std::pair<double, double>{2, 10}, {-0.5, 200}}) {
+    auto stored = std::make_shared<Volume>(DType::U8, f32->geometry(), bytes->data(), bytes, "rescaled");
+    stored->set_rescale(a, b);
+    auto values = std::make_shared<std::vector<float>>(bytes->size());
+    for (size_t i = 0; i < bytes->size(); ++i) (*values)[i] = float(a * (*bytes)[i] + b);
+    auto data = make_float_volume(f32->geometry(), values, "values");
+    EXPECT_EQ(stored->value_at(1234), (*values)[1234]);
+    const float lo = float(a > 0 ? b + a * 60 : b + a * 200), hi = float(a > 0 ? b + a * 200 : b + a * 60);
+    const TransferFunction tf({{lo, 0.2f, 0.5f, 1, 0}, {0.5f * (lo + hi), 1, 0.4f, 0.2f, 8}, {hi, 1, 1, 1, 30}}, false);
+    struct Frame {
+      const char* name;
+      std::function<void(RenderOptions&)> set;
+    };
+    const std::vector<Frame> frames = {{"unshaded", [](RenderOptions&) {}},
+                                       {"blinn-phong", [](RenderOptions& o) { o.shading = "blinn-phong"; }},
+                                       {"isosurface", [&](RenderOptions& o) { o.isovalues = {float(b + a * 120)}; }},
+                                       {"presence", [](RenderOptions& o) {
+                                          o.shading = "blinn-phong";
+                                          o.presence = "boundary";
+                                        }}};
+    for (const Frame& fr : frames) {
+      RenderOptions o = blob_options(24);
+      o.lights = {"headlight"};
+      fr.set(o);
+      const Image want = render(*data, tf, test::oblique_camera(), o);
+      const Image got = render(*stored, tf, test::oblique_camera(), o);
+      EXPECT_LE(max_abs_diff(want, got), 1e-5) << fr.name << " slope " << a;
+      EXPECT_GT(max_abs_diff(want, Image(24, 24)), 0.05) << "something is visible";
     }
   }
 }

@@ -131,7 +131,14 @@ Volume::Volume(DType dtype, const GridGeometry& geometry, const void* data, std:
   }
 }
 
-float Volume::value_at(size_t i) const {
+void Volume::set_rescale(double slope, double intercept) {
+  if (!std::isfinite(slope) || !std::isfinite(intercept) || slope == 0)
+    fail(m_source, "the rescale slope must be finite and non-zero, the intercept finite");
+  m_slope = slope;
+  m_intercept = intercept;
+}
+
+float Volume::stored_at(size_t i) const {
   switch (m_dtype) {
     case DType::U8: return float(static_cast<const uint8_t*>(m_data)[i]);
     case DType::I16: return float(static_cast<const int16_t*>(m_data)[i]);

@@ -46,9 +46,20 @@ class Volume {
   const std::string& source() const { return m_source; }
   size_t sample_count() const { return m_count; }
   const void* data() const { return m_data; }
-  float value_min() const { return m_min; }
-  float value_max() const { return m_max; }
-  float value_at(size_t index) const;
+  // The data's values: slope * stored + intercept (NIfTI scl_slope/scl_inter,
+  // DICOM rescale), where the kernels read the stored samples and the
+  // renderer folds the rescale into the TF's value axis
+  // (GridRenderer::render_into).
+  float value_min() const { return m_slope > 0 ? physical(m_min) : physical(m_max); }
+  float value_max() const { return m_slope > 0 ? physical(m_max) : physical(m_min); }
+  float value_at(size_t index) const { return physical(stored_at(index)); }
+  float stored_at(size_t index) const;
+  double slope() const { return m_slope; }
+  double intercept() const { return m_intercept; }
+  bool rescaled() const { return m_slope != 1.0 || m_intercept != 0.0; }
+  float physical(float stored) const { return float(m_slope * double(stored) + m_intercept); }
+  // Sets the rescale (finite, slope != 0); throws naming the source.
+  void set_rescale(double slope, double intercept);
 
   template <class T>
   GridView<T> view() const {
@@ -72,7 +83,8 @@ class Volume {
   std::shared_ptr<const void> m_keepalive;
   std::string m_source;
   size_t m_count = 0;
-  float m_min = 0, m_max = 0;
+  float m_min = 0, m_max = 0;  // of the stored samples
+  double m_slope = 1, m_intercept = 0;
 };
 
 // Makes an owned float32 volume (tests, synthetic data, conversions).

@@ -139,8 +139,11 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
   // Validate dims against the stored size before touching the data file.
   DType kernel_type = DType::F32;
   const bool identity = spec.slope == 1.0 && spec.intercept == 0.0;
-  const bool native = native_type(spec.type, kernel_type) && identity;
+  // A kernel sample type keeps its samples as stored with a rescale (folded
+  // into the TF by the renderer), no float copy; other types convert.
+  const bool native = native_type(spec.type, kernel_type);
   if (!std::isfinite(spec.slope) || !std::isfinite(spec.intercept)) fail(source, "scale or offset is not finite");
+  if (native && spec.slope == 0) fail(source, "the rescale slope is zero");
   const size_t count = validate_geometry(spec.geometry, native ? kernel_type : DType::F32, source);
   size_t bytes = 0;
   if (__builtin_mul_overflow(count, ssize, &bytes)) fail(source, "dims overflow the payload size");
@@ -172,14 +175,18 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
   // Memory-map when the samples sit at an offset aligned for their type (an
   // attached header of arbitrary length may leave them unaligned: copy then).
   const bool aligned = reinterpret_cast<uintptr_t>(raw) % ssize == 0;
+  auto rescaled = [&](std::shared_ptr<Volume> v) {
+    if (!identity) v->set_rescale(spec.slope, spec.intercept);
+    return v;
+  };
   if (native && !swap && (decoded || aligned)) {
-    if (decoded) return std::make_shared<Volume>(kernel_type, spec.geometry, raw, decoded, source);
-    return std::make_shared<Volume>(kernel_type, spec.geometry, raw, file, source);  // memory-mapped
+    if (decoded) return rescaled(std::make_shared<Volume>(kernel_type, spec.geometry, raw, decoded, source));
+    return rescaled(std::make_shared<Volume>(kernel_type, spec.geometry, raw, file, source));  // memory-mapped
   }
   if (native) {
     auto buf = decoded ? decoded : std::make_shared<std::vector<uint8_t>>(raw, raw + bytes);
     if (swap) swap_bytes(buf->data(), count, ssize);
-    return std::make_shared<Volume>(kernel_type, spec.geometry, buf->data(), buf, source);
+    return rescaled(std::make_shared<Volume>(kernel_type, spec.geometry, buf->data(), buf, source));
   }
   // Converted to float32 (other stored types, or a scale/offset to apply).
   std::vector<uint8_t> swapped;

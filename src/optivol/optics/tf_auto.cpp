@@ -22,7 +22,8 @@ void derivatives(const Volume& vol, std::vector<float>& d1, std::vector<float>& 
     const int k = int(kk) + 1;
     for (int j = 1; j < g.ny - 1; ++j)
       for (int i = 1; i < g.nx - 1; ++i) {
-        auto f = [&](int a, int b, int c) { return double(g.at(i + a, j + b, k + c)); };
+        // The data's values (the volume's rescale applied).
+        auto f = [&](int a, int b, int c) { return vol.slope() * double(g.at(i + a, j + b, k + c)) + vol.intercept(); };
         const double f0 = f(0, 0, 0);
         const double gx = (f(1, 0, 0) - f(-1, 0, 0)) / (2 * hx), gy = (f(0, 1, 0) - f(0, -1, 0)) / (2 * hy),
                      gz = (f(0, 0, 1) - f(0, 0, -1)) / (2 * hz);
@@ -68,16 +69,7 @@ TfAuto tf_auto(const Volume& vol, const TfAutoOptions& o, const std::string& sou
     case DType::U16: derivatives<uint16_t>(vol, d1, d2); break;
     case DType::F32: derivatives<float>(vol, d1, d2); break;
   }
-  const GridView<float> fv = vol.view<float>();
-  auto value = [&](size_t i) {
-    switch (vol.dtype()) {
-      case DType::U8: return float(static_cast<const uint8_t*>(vol.data())[i]);
-      case DType::I16: return float(static_cast<const int16_t*>(vol.data())[i]);
-      case DType::U16: return float(static_cast<const uint16_t*>(vol.data())[i]);
-      case DType::F32: break;
-    }
-    return fv.data[i];
-  };
+  auto value = [&](size_t i) { return vol.value_at(i); };  // the data's values
   // Axis ranges: all values; f' and |f''| up to their 99.9th percentile (a
   // few outliers would otherwise squeeze the histogram into one bin).
   std::vector<size_t> inner;

@@ -24,6 +24,19 @@ TfPiece linear_piece(const TfPoint& p, const TfPoint& q) {
 }
 }  // namespace
 
+TransferFunction TransferFunction::on_stored_axis(double slope, double intercept) const {
+  if (!(slope > 0)) fail("tf", "a TF folds onto a rescaled volume's stored axis only for a positive slope");
+  auto map = [&](const TransferFunction& t) {
+    std::vector<TfPoint> pts = t.m_points;
+    for (TfPoint& p : pts) p.value = float((double(p.value) - intercept) / slope);
+    return TransferFunction(std::move(pts), t.m_premultiplied);
+  };
+  TransferFunction out = map(*this);
+  if (m_emission) out.m_emission = std::make_shared<const TransferFunction>(map(*m_emission));
+  if (m_extinction) out.m_extinction = std::make_shared<const TransferFunction>(map(*m_extinction));
+  return out;
+}
+
 TransferFunction TransferFunction::channel(int c) const {
   if (!m_extinction || m_extinction->points().size() != m_points.size())
     fail("tf", "a TF channel needs per-channel tau on the TF's own points");

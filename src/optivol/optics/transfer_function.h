@@ -116,6 +116,10 @@ class TransferFunction {
   // same values (as the loader builds it); an Error otherwise.
   TransferFunction channel(int c) const;
   void set_extinction(std::shared_ptr<const TransferFunction> e) { m_extinction = std::move(e); }
+  // The same TF on the stored axis of a rescaled volume, whose values are
+  // slope * s + intercept (slope > 0): each point at (value - intercept) /
+  // slope, the emission and per-channel TFs too.
+  TransferFunction on_stored_axis(double slope, double intercept) const;
   // Evaluates at v (host convenience, same code as the kernels).
   Optical operator()(float v) const { return view()(v); }
 

@@ -296,6 +296,41 @@ std::shared_ptr<const EmptyMask> GridRenderer::iso_mask(const std::vector<float>
 void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
+  if (!v.rescaled()) {
+    render_stored(img, tf, camera, options, stats);
+    return;
+  }
+  // A rescaled volume (values a s + b of the stored s): the TF's value axis
+  // and the isovalues map onto the stored axis, s = (v - b) / a, and the
+  // kernels read the samples as stored. Gradients are then in stored units,
+  // a times the data's: the same directions for a > 0, so shading and
+  // isosurface normals are the data's; what reads gradient magnitudes or
+  // values in the data's units otherwise renders the float copy.
+  const bool fold = v.slope() > 0 && !options.tf2d && options.presence == PresenceKind::None && !options.lighting_tf &&
+                    options.refraction == RefractionMode::None;
+  if (!fold) {
+    physical().render_into(img, tf, camera, options, stats);
+    return;
+  }
+  RenderOptions o = options;
+  for (float& x : o.isovalues) x = float((double(x) - v.intercept()) / v.slope());
+  render_stored(img, tf.on_stored_axis(v.slope(), v.intercept()), camera, o, stats);
+}
+
+const GridRenderer& GridRenderer::physical() const {
+  std::lock_guard<std::mutex> lock(m_physical_mutex);
+  if (!m_physical) {
+    const Volume& v = *m_volume;
+    auto values = std::make_shared<std::vector<float>>(v.sample_count());
+    parallel_blocks(v.sample_count(), 0, [&](size_t i) { (*values)[i] = v.value_at(i); });
+    m_physical = std::make_unique<GridRenderer>(make_float_volume(v.geometry(), values, v.source()));
+  }
+  return *m_physical;
+}
+
+void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const Camera& camera,
+                                 const RenderOptions& options, RenderStats* stats) const {
+  const Volume& v = *m_volume;
   if (options.estimator != EstimatorKind::Emission) {
     render_scattering(img, tf, camera, options, stats);
     return;
@@ -316,7 +351,7 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     if (f.beyond_unshaded_1d(options)) {
       render_channels(img, tf, options, stats,
                       [&](Image& im, const TransferFunction& t, const RenderOptions& o, RenderStats* st) {
-                        render_into(im, t, camera, o, st);
+                        render_stored(im, t, camera, o, st);
                       });
       return;
     }

@@ -77,7 +77,13 @@ class GridRenderer {
   explicit GridRenderer(std::shared_ptr<const Volume> volume, int threads = 0);
   Image render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                RenderStats* stats = nullptr) const;
-  // The same into `out`, reusing its storage when the size matches (frame loops).
+  // The same into `out`, reusing its storage when the size matches (frame
+  // loops). The TF and the isovalues are in the data's values: for a
+  // rescaled volume (Volume::slope, intercept) they fold onto the stored
+  // samples' axis (no float copy), except where a model reads values or
+  // gradient magnitudes in the data's units otherwise (a 2D or lighting TF,
+  // presence, refraction) or the slope is negative: those frames render a
+  // float copy of the data's values, made once.
   void render_into(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                    RenderStats* stats = nullptr) const;
   const Volume& volume() const { return *m_volume; }
@@ -135,6 +141,13 @@ class GridRenderer {
   // Emission-absorption of a sheared grid (direction matrix not orthonormal:
   // no rigid frame, render/grid_placement.h) through the grid medium, which
   // reads the full affine (render/medium_ea.h; render/grid_scattering.cpp).
+  // render_into on the stored samples' axis (tf and options in its units).
+  void render_stored(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                     RenderStats* stats) const;
+  // The renderer over the rescaled volume's float copy (built on first use).
+  const GridRenderer& physical() const;
+  mutable std::mutex m_physical_mutex;
+  mutable std::unique_ptr<GridRenderer> m_physical;
   void render_placed(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                      RenderStats* stats) const;
   // The scattering estimators (render/grid_scattering.cpp).

@@ -1,9 +1,16 @@
 #!/usr/bin/python3
 """Side-by-side timing and error of optivol and VTK 9.1's CPU ray caster
-(vtkFixedPointVolumeRayCastMapper) on the bench's 128^3 blob scene, 512x512,
-step half a voxel, in one run on one machine.
+(vtkFixedPointVolumeRayCastMapper) in one run on one machine, on one of:
+  --scene blobs     the bench's 128^3 float blob scene, 512x512, step half a voxel (default);
+  --scene ch2better scenes/mri-ch2better.json (301x370x316 uint8 MRI; VTK reads the
+                    NIfTI file with its own vtkNIFTIImageReader), step one voxel;
+  --scene cube      an n^3 uint8 volume (--cube-n, default 512) over [0, 1]^3, zero but
+                    for a centred cube of side 1/4 and value 100, TF
+                    [[0,1,1,1,0],[50,1,1,1,0],[100,1,1,1,20]], camera (1.6, 1.25, 1.9)
+                    looking at the centre, view angle 30, step one voxel;
+at --size WxH (default 512x512).
 
-  xvfb-run -a /usr/bin/python3 bench/compare_vtk.py build/release [--frames 7]
+  xvfb-run -a /usr/bin/python3 bench/compare_vtk.py build/release [--scene ch2better] [--frames 7]
 
 Both render the same raw volume, camera and transfer function. VTK takes
 opacity per unit distance u: we give it a = 1 - exp(-tau u) sampled densely
@@ -48,6 +55,9 @@ ap.add_argument("--sweep", action="store_true",
                 help="also time optivol at steps of 2, 4, 8, 16 and 32 half-voxels and report each error, "
                      "to compare at equal error")
 ap.add_argument("--shade", action="store_true", help="shaded renders (headlight, Blinn-Phong / VTK Phong)")
+ap.add_argument("--scene", choices=["blobs", "ch2better", "cube"], default="blobs")
+ap.add_argument("--size", default="512x512", help="image WxH")
+ap.add_argument("--cube-n", type=int, default=512, help="--scene cube: samples per axis")
 ap.add_argument("--rounds", type=int, default=1,
                 help="alternate the two renderers this many times; report the median of the rounds' ratios")
 args = ap.parse_args()
@@ -56,21 +66,77 @@ shade_args = ["--shading", "blinn-phong", "--kd", "0.8", "--ks", "0.2", "--shini
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
 scene_writer = os.path.join(args.build, "bench/optivol_bench_scene")
+root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 tmp = tempfile.mkdtemp(prefix="optivol-vtk-")
-subprocess.run([scene_writer, tmp], check=True)
-meta = json.load(open(os.path.join(tmp, "blobs128.json")))
-tf = json.load(open(os.path.join(tmp, "blobs_tf.json")))["points"]
-cam = json.load(open(os.path.join(tmp, "blobs_camera.json")))
-W = H = 512
-n = meta["dims"][0]
-h = meta["spacing"][0]
-step = 0.5 * h
+W, H = map(int, args.size.split("x"))
+
+
+def vtk_image(a, spacing, origin, vtk_type):
+    """vtkImageData of numpy array a (z, y, x order, x fastest)."""
+    im = vtk.vtkImageData()
+    im.SetDimensions(a.shape[2], a.shape[1], a.shape[0])
+    im.SetSpacing(*spacing)
+    im.SetOrigin(*origin)
+    im.GetPointData().SetScalars(numpy_support.numpy_to_vtk(a.reshape(-1), deep=1, array_type=vtk_type))
+    return im
+
+
+if args.scene == "blobs":
+    subprocess.run([scene_writer, tmp], check=True)
+    meta = json.load(open(os.path.join(tmp, "blobs128.json")))
+    tf = json.load(open(os.path.join(tmp, "blobs_tf.json")))["points"]
+    cam = json.load(open(os.path.join(tmp, "blobs_camera.json")))
+    n = meta["dims"][0]
+    h = meta["spacing"][0]
+    step = 0.5 * h
+    volume_args = ["--volume", os.path.join(tmp, "blobs128.json"), "--tf", os.path.join(tmp, "blobs_tf.json"),
+                   "--camera", os.path.join(tmp, "blobs_camera.json")]
+    raw = np.fromfile(os.path.join(tmp, "blobs128.raw"), dtype="<f4").reshape(n, n, n)
+    img = vtk_image(raw, (h, h, h), (0, 0, 0), vtk.VTK_FLOAT)
+elif args.scene == "ch2better":
+    scene = json.load(open(os.path.join(root, "scenes/mri-ch2better.json")))
+    nii = os.path.normpath(os.path.join(root, "scenes", scene["volume"]))
+    tf_path = os.path.join(root, "scenes", scene["tf"])
+    tf = json.load(open(tf_path))["points"]
+    cam = scene["camera"]
+    # VTK reads the file with its own reader; the placement (origin) is
+    # optivol's, which VTK's reader leaves in its separate qform matrix.
+    info = subprocess.run([cli, "info", nii], check=True, capture_output=True, text=True).stdout
+    origin = [float(x) for x in info.split("origin:")[1].split("\n")[0].split()]
+    reader = vtk.vtkNIFTIImageReader()
+    reader.SetFileName(nii)
+    reader.Update()
+    img = vtk.vtkImageData()
+    img.DeepCopy(reader.GetOutput())
+    img.SetOrigin(*origin)
+    h = min(img.GetSpacing())
+    step = h
+    json.dump(cam, open(os.path.join(tmp, "camera.json"), "w"))
+    volume_args = ["--volume", nii, "--tf", tf_path, "--camera", os.path.join(tmp, "camera.json"), "--background",
+                   "0,0,0"]
+else:
+    n = args.cube_n
+    a = np.zeros((n, n, n), np.uint8)
+    q, o = n // 4, (n - n // 4) // 2
+    a[o:o + q, o:o + q, o:o + q] = 100
+    a.tofile(os.path.join(tmp, "cube.raw"))
+    json.dump({"file": "cube.raw", "dims": [n, n, n], "spacing": [1 / n] * 3, "dtype": "uint8"},
+              open(os.path.join(tmp, "cube.json"), "w"))
+    tf = [[0, 1, 1, 1, 0], [50, 1, 1, 1, 0], [100, 1, 1, 1, 20]]
+    json.dump({"points": tf}, open(os.path.join(tmp, "cube_tf.json"), "w"))
+    cam = {"position": [1.6, 1.25, 1.9], "focal_point": [0.5, 0.5, 0.5], "view_up": [0, 1, 0], "view_angle": 30}
+    h = 1 / n
+    step = h
+    json.dump(cam, open(os.path.join(tmp, "camera.json"), "w"))
+    volume_args = ["--volume", os.path.join(tmp, "cube.json"), "--tf", os.path.join(tmp, "cube_tf.json"),
+                   "--camera", os.path.join(tmp, "camera.json")]
+    img = vtk_image(a, (h, h, h), (0, 0, 0), vtk.VTK_UNSIGNED_CHAR)
+    del a
 
 
 def optivol(step_, out, extra=()):
-    r = subprocess.run([cli, "render", "--volume", os.path.join(tmp, "blobs128.json"), "--tf",
-                        os.path.join(tmp, "blobs_tf.json"), "--camera", os.path.join(tmp, "blobs_camera.json"),
-                        "--size", f"{W}x{H}", "--step", repr(step_), "--stats", "--quiet", "-o", out, *extra],
+    r = subprocess.run([cli, "render", *volume_args, "--size", f"{W}x{H}", "--step", repr(step_), "--stats",
+                        "--quiet", "-o", out, *extra],
                        check=True, capture_output=True, text=True)
     return json.loads(r.stdout.strip().splitlines()[-1])
 
@@ -82,20 +148,11 @@ ref = read_pfm(ref_path)
 
 ov_path = os.path.join(tmp, "ov.pfm")
 
-# VTK
-raw = np.fromfile(os.path.join(tmp, "blobs128.raw"), dtype="<f4")
-img = vtk.vtkImageData()
-img.SetDimensions(n, n, n)
-img.SetSpacing(h, h, h)
-img.SetOrigin(0, 0, 0)
-arr = numpy_support.numpy_to_vtk(raw, deep=1, array_type=vtk.VTK_FLOAT)
-img.GetPointData().SetScalars(arr)
-
 u = 1.0
 otf = vtk.vtkPiecewiseFunction()
 ctf = vtk.vtkColorTransferFunction()
-xs = np.linspace(0, 1, 1025)
-pts = np.array(tf)
+pts = np.array(tf, dtype=float)
+xs = np.linspace(pts[0, 0], pts[-1, 0], 1025)
 tau = np.interp(xs, pts[:, 0], pts[:, 4])
 for x, t in zip(xs, tau):
     otf.AddPoint(float(x), float(1 - np.exp(-t * u)))
@@ -148,6 +205,7 @@ if args.save:
         w.Write()
 
 res = {
+    "scene": args.scene, "size": args.size,
     "machine_cores": os.cpu_count(),
     "shaded": args.shade,
     "optivol_step": step * args.step_factor, "vtk_step": step,

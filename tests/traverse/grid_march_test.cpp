@@ -3,9 +3,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "optivol/optics/classify.h"
+#include "optivol/traverse/macrocell.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -93,6 +98,114 @@ TEST(GridMarch, MacrocellWalkVisitsEveryNonEmptyCellTheRayCrosses) {
       EXPECT_GE(hi, cb - 1e-4f) << trial << " forward " << forward;
     }
   }
+}
+
+// The empty mask's bytes are chessboard distances to the nearest non-empty
+// macrocell (traverse/macrocell.h), checked against brute force on random
+// masks; and walk_macrocells, which leaps by them, returns the same runs as
+// the plain cell-by-cell walk of the 0/1 mask, for random rays both ways:
+// the same number of runs, their ends within 1e-4 of the ray's length
+// (leaping recomputes a cell's face parameters instead of accumulating them).
+TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> U(0, 1);
+  struct Ranges {  // what EmptyMask reads of a Macrocells
+    int32_t n;
+    std::vector<float> l, h;
+    int32_t mx() const { return n; }
+    int32_t my() const { return n; }
+    int32_t mz() const { return n; }
+    size_t size() const { return l.size(); }
+    const std::vector<float>& lo() const { return l; }
+    const std::vector<float>& hi() const { return h; }
+  };
+  int leaps_possible = 0;
+  for (int trial = 0; trial < 12; ++trial) {
+    const int32_t n = 6 + trial * 3;
+    Ranges r{n, std::vector<float>(size_t(n) * n * n, 0.0f), std::vector<float>(size_t(n) * n * n, 0.0f)};
+    const float density = trial % 2 ? 0.002f : 0.02f;
+    for (size_t i = 0; i < r.h.size(); ++i) r.h[i] = U(rng) < density ? 1.0f : 0.0f;
+    r.h[size_t(rng() % r.h.size())] = 1.0f;  // at least one non-empty cell
+    const EmptyMask mask(
+        r, [](float, float hi) { return hi == 0.0f; },
+        [](size_t m, auto&& fn) {
+          for (size_t i = 0; i < m; ++i) fn(i);
+        });
+    const MacrocellView leap = mask.view();
+    std::vector<uint8_t> plain(r.h.size());
+    for (size_t i = 0; i < plain.size(); ++i) plain[i] = leap.empty[i] ? 1 : 0;
+    // Brute force distances (on the smaller grids: it is O(n^6)).
+    for (int32_t c = 0; c < (n <= 18 ? n : 0); ++c)
+      for (int32_t b = 0; b < n; ++b)
+        for (int32_t a = 0; a < n; ++a) {
+          int32_t best = 255;
+          for (int32_t z = 0; z < n; ++z)
+            for (int32_t y = 0; y < n; ++y)
+              for (int32_t x = 0; x < n; ++x)
+                if (r.h[size_t(x) + size_t(n) * (size_t(y) + size_t(n) * z)] > 0)
+                  best = std::min(best, std::max({std::abs(x - a), std::abs(y - b), std::abs(z - c)}));
+          const size_t i = size_t(a) + size_t(n) * (size_t(b) + size_t(n) * c);
+          ASSERT_EQ(int(leap.empty[i]), best) << "cell " << a << "," << b << "," << c;
+          leaps_possible += best >= 3;
+        }
+    MacrocellView flat = leap;
+    flat.empty = plain.data();
+    const Bbox grid{{0, 0, 0}, Vec3(float(n * kMacro))};
+    for (int q = 0; q < 300; ++q) {
+      const Vec3 o(U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f);
+      const Vec3 t(U(rng), U(rng), U(rng));
+      Vec3 d = t - o;
+      if (q % 5 == 0) d.y = 0;  // rays in an axis plane
+      const Ray ray{o * float(n * kMacro), normalize(d)};
+      float a, b;
+      if (!intersect(grid, ray, a, b)) continue;
+      for (bool forward : {true, false}) {
+        std::vector<std::pair<float, float>> want, got;
+        auto collect = [](std::vector<std::pair<float, float>>& v) {
+          return [&v](float ra, float rb) {
+            v.push_back({ra, rb});
+            return true;
+          };
+        };
+        if (forward) {
+          walk_macrocells<true>(flat, ray.o, ray.d, a, b, collect(want));
+          walk_macrocells<true>(leap, ray.o, ray.d, a, b, collect(got));
+        } else {
+          walk_macrocells<false>(flat, ray.o, ray.d, a, b, collect(want));
+          walk_macrocells<false>(leap, ray.o, ray.d, a, b, collect(got));
+        }
+        // Split runs: contiguous pieces that join into the same runs.
+        std::vector<std::pair<float, float>> split;
+        if (forward)
+          walk_macrocells<true, true>(leap, ray.o, ray.d, a, b, collect(split));
+        else
+          walk_macrocells<false, true>(leap, ray.o, ray.d, a, b, collect(split));
+        std::vector<std::pair<float, float>> joined;
+        for (const auto& p : split) {
+          if (!joined.empty() && (forward ? p.first == joined.back().second : p.second == joined.back().first)) {
+            if (forward)
+              joined.back().second = p.second;
+            else
+              joined.back().first = p.first;
+          } else {
+            joined.push_back(p);
+          }
+        }
+        ASSERT_EQ(joined.size(), got.size()) << trial << " " << q << " forward " << forward;
+        for (size_t k = 0; k < got.size(); ++k) {
+          EXPECT_EQ(joined[k].first, got[k].first);
+          EXPECT_EQ(joined[k].second, got[k].second);
+        }
+        ASSERT_EQ(want.size(), got.size()) << trial << " " << q << " forward " << forward;
+        const float tol = 1e-4f * (b - a);
+        for (size_t k = 0; k < want.size(); ++k) {
+          EXPECT_NEAR(want[k].first, got[k].first, tol) << trial << " " << q;
+          EXPECT_NEAR(want[k].second, got[k].second, tol) << trial << " " << q;
+        }
+      }
+    }
+  }
+  EXPECT_GT(leaps_possible, 300) << "masks with room to leap";
 }
 
 }  // namespace

@@ -29,8 +29,11 @@ struct MarchSetup {
 
 // Walks the macrocells met by u(t) = u0 + t du for t in [t_in, t_out], in the
 // marching direction, and calls run(a, b) (a < b, forward t) for each maximal
-// run of non-empty macrocells. run returns false to stop.
-template <bool FrontToBack, class Run>
+// run of non-empty macrocells (SplitRuns: for contiguous pieces of them, of
+// 4, 8, 16, ... cells, so that a caller that stops early stops the walk
+// early too). run returns false to stop. Empty cells are leapt over by the
+// mask's chessboard distances (EmptyMask).
+template <bool FrontToBack, bool SplitRuns = false, class Run>
 OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
                                                Run&& run) {
   const float L = t_out - t_in;
@@ -73,18 +76,60 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   };
   float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
   bool in_run = false;
+  int32_t run_cells = 0, run_limit = 4;
   for (;;) {
     const float tx = t_max[0], ty = t_max[1], tz = t_max[2];
     const int ax = tx < ty ? (tx < tz ? 0 : 2) : (ty < tz ? 1 : 2);
     const float tm = t_max[ax];
     const float te = tm < L ? tm : L;
-    if (!mc.empty[idx]) {
+    const int32_t e = mc.empty[idx];
+    if (!e) {
       if (!in_run) run_a = tc;
       run_b = te;
       in_run = true;
-    } else if (in_run) {
-      in_run = false;
-      if (!flush(run_a, run_b)) return;
+      // A long run is handed over in pieces of 4, 8, 16, ... cells, so that
+      // early ray termination inside it stops the walk too (one opaque run
+      // otherwise walks to its end before any of it is integrated); the
+      // pieces are contiguous, so the same segments are integrated.
+      if (SplitRuns && ++run_cells >= run_limit) {
+        in_run = false;
+        run_cells = 0;
+        run_limit = run_limit < (1 << 20) ? 2 * run_limit : run_limit;
+        if (!flush(run_a, run_b)) return;
+      }
+    } else {
+      run_cells = 0;
+      if (in_run) {
+        in_run = false;
+        if (!flush(run_a, run_b)) return;
+      }
+      if (e >= 3) {
+        // Empty-space leaping: every cell within chessboard distance e - 1
+        // is empty (EmptyMask), so the ray leaves the cube of radius e - 2
+        // around this cell (one cell of slack for rounding) without meeting
+        // a non-empty one; the walk resumes in the cell it is in there.
+        const int32_t r = e - 2;
+        const float oo[3] = {o.x, o.y, o.z}, vv[3] = {v.x, v.y, v.z};
+        float tl = L;
+        for (int a = 0; a < 3; ++a)
+          if (step[a] != 0) {
+            const int32_t face = step[a] > 0 ? cell[a] + r + 1 : cell[a] - r;
+            const float ta = (float(face * kMacro) - oo[a]) / vv[a];
+            tl = ta < tl ? ta : tl;
+          }
+        if (tl >= L) break;
+        if (tl > te) {
+          tc = tl;
+          for (int a = 0; a < 3; ++a) {
+            if (step[a] == 0) continue;
+            cell[a] = mc.cell_of(oo[a] + vv[a] * tl, count[a]);
+            float unused;
+            axis(oo[a], vv[a], cell[a], step[a], t_max[a], unused);
+          }
+          idx = int64_t(cell[0]) + int64_t(mc.mx) * (int64_t(cell[1]) + int64_t(mc.my) * int64_t(cell[2]));
+          continue;
+        }
+      }
     }
     if (te >= L) break;
     tc = te;
@@ -170,7 +215,7 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
   ta = ta - margin > t_in ? ta - margin : t_in;
   tb = tb + margin < t_out ? tb + margin : t_out;
   if (!(ta < tb)) return;
-  walk_macrocells<FrontToBack>(mc, lat.u0, lat.du, ta, tb, [&](float a, float b) {
+  walk_macrocells<FrontToBack, true>(mc, lat.u0, lat.du, ta, tb, [&](float a, float b) {
     emit(index_before(a), index_after(b));
     return go;
   });

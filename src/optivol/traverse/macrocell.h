@@ -75,10 +75,50 @@ class EmptyMask {
       m_occupied = {
           Vec3(float(all.lo[0] * kMacro), float(all.lo[1] * kMacro), float(all.lo[2] * kMacro)),
           Vec3(float((all.hi[0] + 1) * kMacro), float((all.hi[1] + 1) * kMacro), float((all.hi[2] + 1) * kMacro))};
+    chessboard_distances();
   }
   MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
 
  private:
+  // Each empty cell's byte becomes its chessboard (L-infinity) distance, in
+  // cells, to the nearest non-empty cell, saturated at 255 (0: non-empty;
+  // every non-zero byte still reads as empty): every cell within distance
+  // d - 1 of a cell of distance d is empty, which walk_macrocells uses to
+  // leap. Two raster passes of the 26-neighbour chamfer with unit weights,
+  // exact for this metric (Rosenfeld & Pfaltz 1966).
+  void chessboard_distances() {
+    const int32_t nx = m_mx, ny = m_my, nz = m_mz;
+    if (nx <= 0 || ny <= 0 || nz <= 0) return;
+    for (uint8_t& e : m_empty) e = e ? 255 : 0;
+    auto at = [&](int32_t a, int32_t b, int32_t c) -> uint8_t& {
+      return m_empty[size_t(a) + size_t(nx) * (size_t(b) + size_t(ny) * size_t(c))];
+    };
+    auto pass = [&](int32_t s) {  // s = 1: forward, -1: backward
+      const int32_t c0 = s > 0 ? 0 : nz - 1, c1 = s > 0 ? nz : -1;
+      const int32_t b0 = s > 0 ? 0 : ny - 1, b1 = s > 0 ? ny : -1;
+      const int32_t a0 = s > 0 ? 0 : nx - 1, a1 = s > 0 ? nx : -1;
+      for (int32_t c = c0; c != c1; c += s)
+        for (int32_t b = b0; b != b1; b += s)
+          for (int32_t a = a0; a != a1; a += s) {
+            uint8_t& d = at(a, b, c);
+            if (d == 0) continue;
+            int32_t m = d;
+            // The 13 neighbours before this cell in the pass's raster order.
+            for (int32_t dc = -1; dc <= 0; ++dc)
+              for (int32_t db = -1; db <= 1; ++db)
+                for (int32_t da = -1; da <= 1; ++da) {
+                  if (dc == 0 && (db > 0 || (db == 0 && da >= 0))) continue;
+                  const int32_t qa = a + s * da, qb = b + s * db, qc = c + s * dc;
+                  if (qa < 0 || qb < 0 || qc < 0 || qa >= nx || qb >= ny || qc >= nz) continue;
+                  const int32_t q = at(qa, qb, qc) + 1;
+                  m = q < m ? q : m;
+                }
+            d = uint8_t(m > 255 ? 255 : m);
+          }
+    };
+    pass(1);
+    pass(-1);
+  }
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
   std::vector<uint8_t> m_empty;
   Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};

@@ -29,11 +29,13 @@ struct MarchSetup {
 
 // Walks the macrocells met by u(t) = u0 + t du for t in [t_in, t_out], in the
 // marching direction, and calls run(a, b) (a < b, forward t) for each maximal
-// run of non-empty macrocells (SplitRuns: for contiguous pieces of them, of
-// 4, 8, 16, ... cells, so that a caller that stops early stops the walk
-// early too). run returns false to stop. Empty cells are leapt over by the
-// mask's chessboard distances (EmptyMask).
-template <bool FrontToBack, bool SplitRuns = false, class Run>
+// run of non-empty macrocells. run returns false to stop. Empty cells are
+// leapt over by the mask's chessboard distances (EmptyMask). (Handing long
+// runs over in pieces, so that early ray termination would stop the walk
+// inside an opaque run, was measured: 5 % faster on ch2better, 12 % slower on
+// the blob scene, whose long semi-transparent runs paid a partial packet and
+// a repeated sample per piece; not kept.)
+template <bool FrontToBack, class Run>
 OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
                                                Run&& run) {
   const float L = t_out - t_in;
@@ -76,7 +78,6 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   };
   float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
   bool in_run = false;
-  int32_t run_cells = 0, run_limit = 4;
   for (;;) {
     const float tx = t_max[0], ty = t_max[1], tz = t_max[2];
     const int ax = tx < ty ? (tx < tz ? 0 : 2) : (ty < tz ? 1 : 2);
@@ -87,18 +88,7 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
       if (!in_run) run_a = tc;
       run_b = te;
       in_run = true;
-      // A long run is handed over in pieces of 4, 8, 16, ... cells, so that
-      // early ray termination inside it stops the walk too (one opaque run
-      // otherwise walks to its end before any of it is integrated); the
-      // pieces are contiguous, so the same segments are integrated.
-      if (SplitRuns && ++run_cells >= run_limit) {
-        in_run = false;
-        run_cells = 0;
-        run_limit = run_limit < (1 << 20) ? 2 * run_limit : run_limit;
-        if (!flush(run_a, run_b)) return;
-      }
     } else {
-      run_cells = 0;
       if (in_run) {
         in_run = false;
         if (!flush(run_a, run_b)) return;
@@ -215,7 +205,7 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
   ta = ta - margin > t_in ? ta - margin : t_in;
   tb = tb + margin < t_out ? tb + margin : t_out;
   if (!(ta < tb)) return;
-  walk_macrocells<FrontToBack, true>(mc, lat.u0, lat.du, ta, tb, [&](float a, float b) {
+  walk_macrocells<FrontToBack>(mc, lat.u0, lat.du, ta, tb, [&](float a, float b) {
     emit(index_before(a), index_after(b));
     return go;
   });

@@ -101,7 +101,7 @@ TEST(GridMarch, MacrocellWalkVisitsEveryNonEmptyCellTheRayCrosses) {
 }
 
 // The empty mask's bytes are chessboard distances to the nearest non-empty
-// macrocell (traverse/macrocell.h), checked against brute force on random
+// macrocell, capped at kLeapCap (traverse/macrocell.h), checked against brute force on random
 // masks; and walk_macrocells, which leaps by them, returns the same runs as
 // the plain cell-by-cell walk of the 0/1 mask, for random rays both ways:
 // the same number of runs, their ends within 1e-4 of the ray's length
@@ -138,7 +138,7 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
     for (int32_t c = 0; c < (n <= 18 ? n : 0); ++c)
       for (int32_t b = 0; b < n; ++b)
         for (int32_t a = 0; a < n; ++a) {
-          int32_t best = 255;
+          int32_t best = kLeapCap;  // distances are capped
           for (int32_t z = 0; z < n; ++z)
             for (int32_t y = 0; y < n; ++y)
               for (int32_t x = 0; x < n; ++x)

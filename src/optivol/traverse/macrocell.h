@@ -7,6 +7,7 @@
 // the image unchanged.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -15,6 +16,9 @@
 namespace optivol {
 
 constexpr int kMacroShift = 2;
+// The cap of the empty mask's distances (EmptyMask): a leap crosses at most
+// kLeapCap - 2 cells beyond the current one.
+constexpr uint8_t kLeapCap = 8;
 constexpr int kMacro = 1 << kMacroShift;
 
 struct MacrocellView {
@@ -75,49 +79,74 @@ class EmptyMask {
       m_occupied = {
           Vec3(float(all.lo[0] * kMacro), float(all.lo[1] * kMacro), float(all.lo[2] * kMacro)),
           Vec3(float((all.hi[0] + 1) * kMacro), float((all.hi[1] + 1) * kMacro), float((all.hi[2] + 1) * kMacro))};
-    chessboard_distances();
+    chessboard_distances(for_each);
   }
   MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
 
  private:
   // Each empty cell's byte becomes its chessboard (L-infinity) distance, in
-  // cells, to the nearest non-empty cell, saturated at 255 (0: non-empty;
+  // cells, to the nearest non-empty cell, capped at kLeapCap (0: non-empty;
   // every non-zero byte still reads as empty): every cell within distance
   // d - 1 of a cell of distance d is empty, which walk_macrocells uses to
-  // leap. Two raster passes of the 26-neighbour chamfer with unit weights,
-  // exact for this metric (Rosenfeld & Pfaltz 1966).
-  void chessboard_distances() {
+  // leap. Built by kLeapCap - 1 rounds of d = min(d, 1 + the 3x3x3 minimum of
+  // d), the minimum separable into three 3-tap passes, each round parallel
+  // over the z-layers (after round k every distance below k + 1 is exact);
+  // it stops early when a round changes nothing.
+  template <class ForEach>
+  void chessboard_distances(ForEach for_each) {
     const int32_t nx = m_mx, ny = m_my, nz = m_mz;
     if (nx <= 0 || ny <= 0 || nz <= 0) return;
-    for (uint8_t& e : m_empty) e = e ? 255 : 0;
-    auto at = [&](int32_t a, int32_t b, int32_t c) -> uint8_t& {
-      return m_empty[size_t(a) + size_t(nx) * (size_t(b) + size_t(ny) * size_t(c))];
-    };
-    auto pass = [&](int32_t s) {  // s = 1: forward, -1: backward
-      const int32_t c0 = s > 0 ? 0 : nz - 1, c1 = s > 0 ? nz : -1;
-      const int32_t b0 = s > 0 ? 0 : ny - 1, b1 = s > 0 ? ny : -1;
-      const int32_t a0 = s > 0 ? 0 : nx - 1, a1 = s > 0 ? nx : -1;
-      for (int32_t c = c0; c != c1; c += s)
-        for (int32_t b = b0; b != b1; b += s)
-          for (int32_t a = a0; a != a1; a += s) {
-            uint8_t& d = at(a, b, c);
-            if (d == 0) continue;
-            int32_t m = d;
-            // The 13 neighbours before this cell in the pass's raster order.
-            for (int32_t dc = -1; dc <= 0; ++dc)
-              for (int32_t db = -1; db <= 1; ++db)
-                for (int32_t da = -1; da <= 1; ++da) {
-                  if (dc == 0 && (db > 0 || (db == 0 && da >= 0))) continue;
-                  const int32_t qa = a + s * da, qb = b + s * db, qc = c + s * dc;
-                  if (qa < 0 || qb < 0 || qc < 0 || qa >= nx || qb >= ny || qc >= nz) continue;
-                  const int32_t q = at(qa, qb, qc) + 1;
-                  m = q < m ? q : m;
-                }
-            d = uint8_t(m > 255 ? 255 : m);
+    const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny), n = m_empty.size();
+    for (uint8_t& e : m_empty) e = e ? kLeapCap : 0;
+    std::vector<uint8_t> a(n), b(n);
+    std::vector<uint8_t> changed(static_cast<size_t>(nz), 0);
+    auto min3 = [](uint8_t p, uint8_t q, uint8_t r) { return std::min(p, std::min(q, r)); };
+    for (int round = 1; round < kLeapCap; ++round) {
+      const uint8_t* d = m_empty.data();
+      // (Rows and layers whole, the faces apart: the inner loops vectorize.)
+      for_each(size_t(nz), [&](size_t c) {  // a: the minimum over x-neighbours
+        for (int32_t j = 0; j < ny; ++j) {
+          const size_t row = sy * size_t(j) + sz * c;
+          const uint8_t* __restrict p = d + row;
+          uint8_t* __restrict q = a.data() + row;
+          if (nx == 1) {
+            q[0] = p[0];
+            continue;
           }
-    };
-    pass(1);
-    pass(-1);
+          q[0] = std::min(p[0], p[1]);
+          for (int32_t i = 1; i + 1 < nx; ++i) q[i] = min3(p[i - 1], p[i], p[i + 1]);
+          q[nx - 1] = std::min(p[nx - 2], p[nx - 1]);
+        }
+      });
+      for_each(size_t(nz), [&](size_t c) {  // b: then over y-neighbours
+        for (int32_t j = 0; j < ny; ++j) {
+          const uint8_t* __restrict p0 = a.data() + sy * size_t(j > 0 ? j - 1 : j) + sz * c;
+          const uint8_t* __restrict p1 = a.data() + sy * size_t(j) + sz * c;
+          const uint8_t* __restrict p2 = a.data() + sy * size_t(j + 1 < ny ? j + 1 : j) + sz * c;
+          uint8_t* __restrict q = b.data() + sy * size_t(j) + sz * c;
+          for (int32_t i = 0; i < nx; ++i) q[i] = min3(p0[i], p1[i], p2[i]);
+        }
+      });
+      for_each(size_t(nz), [&](size_t c) {  // then over z-neighbours, plus one, into a
+        const uint8_t* __restrict p0 = b.data() + sz * (c > 0 ? c - 1 : c);
+        const uint8_t* __restrict p1 = b.data() + sz * c;
+        const uint8_t* __restrict p2 = b.data() + sz * (c + 1 < size_t(nz) ? c + 1 : c);
+        const uint8_t* __restrict dc = d + sz * c;
+        uint8_t* __restrict q = a.data() + sz * c;
+        uint8_t ch = 0;
+        for (size_t k = 0; k < sz; ++k) {
+          const uint8_t m = uint8_t(min3(p0[k], p1[k], p2[k]) + 1);  // <= kLeapCap + 1: no overflow
+          const uint8_t v = dc[k] < m ? dc[k] : m;
+          ch |= uint8_t(v ^ dc[k]);
+          q[k] = v;
+        }
+        changed[c] = ch;
+      });
+      m_empty.swap(a);
+      bool any = false;
+      for (uint8_t ch : changed) any |= ch != 0;
+      if (!any) break;
+    }
   }
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
   std::vector<uint8_t> m_empty;

@@ -111,9 +111,7 @@ elif args.scene == "ch2better":
     img.SetOrigin(*origin)
     h = min(img.GetSpacing())
     step = h
-    json.dump(cam, open(os.path.join(tmp, "camera.json"), "w"))
-    volume_args = ["--volume", nii, "--tf", tf_path, "--camera", os.path.join(tmp, "camera.json"), "--background",
-                   "0,0,0"]
+    volume_args = ["--volume", nii, "--tf", tf_path, "--camera", json.dumps(cam), "--background", "0,0,0"]
 else:
     n = args.cube_n
     a = np.zeros((n, n, n), np.uint8)
@@ -123,13 +121,11 @@ else:
     json.dump({"file": "cube.raw", "dims": [n, n, n], "spacing": [1 / n] * 3, "dtype": "uint8"},
               open(os.path.join(tmp, "cube.json"), "w"))
     tf = [[0, 1, 1, 1, 0], [50, 1, 1, 1, 0], [100, 1, 1, 1, 20]]
-    json.dump({"points": tf}, open(os.path.join(tmp, "cube_tf.json"), "w"))
     cam = {"position": [1.6, 1.25, 1.9], "focal_point": [0.5, 0.5, 0.5], "view_up": [0, 1, 0], "view_angle": 30}
     h = 1 / n
     step = h
-    json.dump(cam, open(os.path.join(tmp, "camera.json"), "w"))
-    volume_args = ["--volume", os.path.join(tmp, "cube.json"), "--tf", os.path.join(tmp, "cube_tf.json"),
-                   "--camera", os.path.join(tmp, "camera.json")]
+    volume_args = ["--volume", os.path.join(tmp, "cube.json"), "--tf", json.dumps({"points": tf}),
+                   "--camera", json.dumps(cam)]
     img = vtk_image(a, (h, h, h), (0, 0, 0), vtk.VTK_UNSIGNED_CHAR)
     del a
 

@@ -266,6 +266,20 @@ int main(int argc, char** argv) {
           }
           break;
         }
+        case T::PathOrObject: {
+          // An inline object ('{...}', as the help says) or a path.
+          const size_t first = t.find_first_not_of(" \t\n");
+          if (first != std::string::npos && t[first] == '{') {
+            try {
+              v = nlohmann::json::parse(t);
+            } catch (const nlohmann::json::parse_error& e) {
+              fail("command line (" + flag + ")", std::string("not valid JSON: ") + e.what());
+            }
+          } else {
+            v = t;
+          }
+          break;
+        }
         default: v = t;
       }
       set(p.name.c_str(), flag.c_str(), v);

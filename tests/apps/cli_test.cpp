@@ -12,6 +12,7 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 
 #include "test_util.h"
 
@@ -49,6 +50,33 @@ TEST(Cli, RendersWithStatsAndWritesTheImage) {
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"samples_per_second\""), std::string::npos) << r.out;
   EXPECT_TRUE(std::ifstream(out).good());
+}
+
+// --camera and --tf take an inline object as well as a path (the help says
+// so): the same image as from the files; a malformed object is an error
+// naming the flag, with no image written.
+TEST(Cli, InlineObjectsForCameraAndTf) {
+  const std::string cam_file = tmp("cli_cam.json"), a = tmp("cli_file.pfm"), b = tmp("cli_inline.pfm");
+  const std::string cam =
+      R"({"position": [300, 40, 200], "focal_point": [0, 0, 0], "view_up": [0, 0, 1], "view_angle": 30})";
+  const std::string tf = R"({"points": [[0, 0, 0, 0, 0], [60, 1, 0.5, 0.2, 0.05], [255, 1, 1, 1, 0.2]]})";
+  write(cam_file, cam);
+  write(tmp("cli_tf.json"), tf);
+  const std::string vol = "render --volume " + optivol::test::data_dir() + "/heart.vti --size 24x24 --quiet ";
+  Result r = run(vol + "--camera " + cam_file + " --tf " + tmp("cli_tf.json") + " -o " + a);
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = run(vol + "--camera '" + cam + "' --tf '" + tf + "' -o " + b);
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream fa(a, std::ios::binary), fb(b, std::ios::binary);
+  const std::string da((std::istreambuf_iterator<char>(fa)), {}), db((std::istreambuf_iterator<char>(fb)), {});
+  EXPECT_FALSE(da.empty());
+  EXPECT_EQ(da, db) << "the same render";
+  const std::string bad = tmp("cli_bad_inline.png");
+  std::remove(bad.c_str());
+  r = run(vol + "--camera '{\"position\": [1, 2' --tf '" + tf + "' -o " + bad);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("--camera"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(bad).good());
 }
 
 TEST(Cli, WritesOpenExrWithAlpha) {

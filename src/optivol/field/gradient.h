@@ -173,8 +173,12 @@ OPTIVOL_HD inline Vec3 grid_gradient(const GridView<T>& g, int i, int j, int k, 
 // n.l by as much).
 constexpr float kGradientNormalError = 2.0727e-3f;            // 3 sqrt(2) / 2047, rad
 constexpr float kGradientScaleMargin = 1.0f + 1.0f / 256.0f;  // S / scale
+// Half the magnitude code's smallest step, 2^-15 S.
+OPTIVOL_HD inline float gradient_code_resolution(float scale) {
+  return scale * kGradientScaleMargin * (1.0f / 32768.0f);
+}
 OPTIVOL_HD inline float gradient_magnitude_error(float m, float scale) {
-  return m * (1.0f / 256.0f) + scale * kGradientScaleMargin * (1.0f / 32768.0f);
+  return m * (1.0f / 256.0f) + gradient_code_resolution(scale);
 }
 OPTIVOL_HD inline float gradient_code_error(float m, float scale) {
   return gradient_magnitude_error(m, scale) + m * kGradientNormalError;
@@ -298,14 +302,16 @@ struct GradientView {
   // operations, and the shading normal of the one is glow, of the other a
   // lit surface).
   OPTIVOL_HD OPTIVOL_INLINE float resolution2() const {
-    const float r = scale * kGradientScaleMargin * (1.0f / 32768.0f);
+    const float r = gradient_code_resolution(scale);
     return r * r;
   }
 };
 
 // Where a shaded sample's gradient comes from (world units), chosen per
-// frame: the precomputed gradient volume (8-byte halves or 4-byte codes), the same estimator computed on the fly at the
-// cell's 8 grid points and interpolated (no memory, float precision), or the B-spline derivative at the sample.
+// frame: the precomputed gradient volume (8-byte halves or 4-byte codes),
+// the same estimator computed on the fly at the cell's 8 grid points and
+// interpolated (no memory, float precision), or the B-spline derivative at
+// the sample.
 struct GradientSource {
   enum class Mode : uint8_t { Stored, OnTheFly, BSpline };
   Mode mode = Mode::Stored;

@@ -35,6 +35,23 @@ void gradient_row(const GridView<T>& g, int j, int k, GradientEstimator e, Vec3 
   }
   out[nx - 1] = grid_gradient(g, nx - 1, j, k, e) * inv;
 }
+
+// The samples as float32, in parallel over z-slices: as stored, or the data's
+// values (the volume's rescale applied).
+std::shared_ptr<std::vector<float>> float_samples(const Volume& v, bool values) {
+  auto out = std::make_shared<std::vector<float>>(v.sample_count());
+  float* o = out->data();
+  const auto& d = v.geometry().dims;
+  const size_t slice = size_t(d[0]) * size_t(d[1]);
+  with_dtype(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    const T* p = v.view<T>().data;
+    parallel_for(size_t(d[2]), 0, [&](size_t k) {
+      for (size_t i = k * slice; i < (k + 1) * slice; ++i) o[i] = values ? v.physical(float(p[i])) : float(p[i]);
+    });
+  });
+  return out;
+}
 }  // namespace
 
 GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : m_volume(std::move(volume)) {
@@ -115,23 +132,19 @@ GridView<float> GridRenderer::float_view() const {
     if (!m_packets_ok)
       fail("volume", "this model reads float32 samples, and this volume (" + std::to_string(v.sample_count()) +
                          " samples) is too large for a float copy");
-    const auto t0 = std::chrono::steady_clock::now();
-    auto copy = std::make_shared<std::vector<float>>(v.sample_count());
-    float* out = copy->data();
-    const auto& d = v.geometry().dims;
-    const size_t slice = size_t(d[0]) * size_t(d[1]);
-    with_dtype(v.dtype(), [&](auto tag) {
-      using T = decltype(tag);
-      const T* p = v.view<T>().data;
-      parallel_for(size_t(d[2]), 0, [&](size_t k) {
-        for (size_t i = k * slice; i < (k + 1) * slice; ++i) out[i] = float(p[i]);
-      });
-    });
-    m_float_copy = copy;
-    m_float_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    m_float_copy = float_samples(v, false);
   }
   g.data = m_float_copy->data();
   return g;
+}
+
+const GridRenderer& GridRenderer::physical() const {
+  std::lock_guard<std::mutex> lock(m_physical_mutex);
+  if (!m_physical) {
+    const Volume& v = *m_volume;
+    m_physical = std::make_unique<GridRenderer>(make_float_volume(v.geometry(), float_samples(v, true), v.source()));
+  }
+  return *m_physical;
 }
 
 GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, GradientEncoding encoding) const {
@@ -168,10 +181,10 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, Gradi
         });
       };
       each_row([&](size_t r, const Vec3* g) {
-        // (Comparisons, not std::fmax, which is a library call; a NaN
-        // gradient is carried to the finiteness check by `nan`.)
+        // (Comparisons, not std::fmax, which is a library call. Samples are
+        // finite (Volume), so an overflow to infinity is what the finiteness
+        // check below catches.)
         float m2 = 0, c = 0;
-        bool nan = false;
         for (size_t i = 0; i < nx; ++i) {
           const float q = g[i].x * g[i].x + g[i].y * g[i].y + g[i].z * g[i].z;
           const float a = std::fabs(g[i].x), b = std::fabs(g[i].y), z = std::fabs(g[i].z);
@@ -179,9 +192,8 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, Gradi
           m2 = q > m2 ? q : m2;
           c = mc > c ? mc : c;
           c = z > c ? z : c;
-          nan |= q != q;
         }
-        row_mag[r] = nan ? NAN : std::sqrt(m2);
+        row_mag[r] = std::sqrt(m2);
         row_comp[r] = c;
       });
       float m = 0, c = 0;

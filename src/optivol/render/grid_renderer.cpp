@@ -317,17 +317,6 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   render_stored(img, tf.on_stored_axis(v.slope(), v.intercept()), camera, o, stats);
 }
 
-const GridRenderer& GridRenderer::physical() const {
-  std::lock_guard<std::mutex> lock(m_physical_mutex);
-  if (!m_physical) {
-    const Volume& v = *m_volume;
-    auto values = std::make_shared<std::vector<float>>(v.sample_count());
-    parallel_blocks(v.sample_count(), 0, [&](size_t i) { (*values)[i] = v.value_at(i); });
-    m_physical = std::make_unique<GridRenderer>(make_float_volume(v.geometry(), values, v.source()));
-  }
-  return *m_physical;
-}
-
 void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const Camera& camera,
                                  const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;

@@ -138,16 +138,17 @@ class GridRenderer {
                                                FrameCounters& c) const;
   mutable std::mutex m_mask_mutex;
   mutable std::vector<std::pair<std::string, std::shared_ptr<const EmptyMask>>> m_masks;  // most recent last
-  // Emission-absorption of a sheared grid (direction matrix not orthonormal:
-  // no rigid frame, render/grid_placement.h) through the grid medium, which
-  // reads the full affine (render/medium_ea.h; render/grid_scattering.cpp).
   // render_into on the stored samples' axis (tf and options in its units).
   void render_stored(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                      RenderStats* stats) const;
-  // The renderer over the rescaled volume's float copy (built on first use).
+  // The renderer over the rescaled volume's float copy of its values (built
+  // on first use).
   const GridRenderer& physical() const;
   mutable std::mutex m_physical_mutex;
   mutable std::unique_ptr<GridRenderer> m_physical;
+  // Emission-absorption of a sheared grid (direction matrix not orthonormal:
+  // no rigid frame, render/grid_placement.h) through the grid medium, which
+  // reads the full affine (render/medium_ea.h; render/grid_scattering.cpp).
   void render_placed(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                      RenderStats* stats) const;
   // The scattering estimators (render/grid_scattering.cpp).
@@ -217,7 +218,6 @@ class GridRenderer {
   // made by float_view() on first use (null until then, and for float32).
   mutable std::mutex m_float_mutex;
   mutable std::shared_ptr<std::vector<float>> m_float_copy;
-  mutable double m_float_seconds = 0;
   bool m_packets_ok = false;  // the volume is addressable with 32-bit lane indices
   // Pre-classified grid of the last TF (recomputed when the TF changes).
   struct PreClassified {

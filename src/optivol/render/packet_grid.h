@@ -91,67 +91,59 @@ OPTIVOL_INLINE CornerLanes corner_lanes(const GridView<T>& g, const CellLanes& c
   const int32_t sy = g.nx, sz = g.nx * g.ny;
   CornerLanes k;
 #if defined(__AVX512F__)
-  if constexpr (std::is_same_v<T, float>) {
-    // x-neighbours are adjacent floats: each lane loads the pair as one 8-byte
-    // load (word_pairs).
-    (void)m;
-    alignas(64) int32_t bi[16];
+  // Lanes off in m read their (valid, clamped) cells like the others.
+  (void)m;
+  // float32: x-neighbours are adjacent, so each lane loads the pair as one
+  // 8-byte load (word_pairs). Integer samples, converted in registers (no
+  // float copy of the volume): one 32-bit gather per x-pair. 16-bit samples:
+  // the word at element b + o is exactly the pair (b + o + 1 is the cell's own
+  // corner, inside the volume). 8-bit samples: the word holds the pair and two
+  // more bytes, so the address is clamped to the volume's last word and the
+  // pair shifted into place, and no load reads past the samples' end (a
+  // mapped file's last page). (Integer arithmetic in the vector extension's
+  // operators: GCC 12's AVX-512 shift and convert intrinsics warn
+  // -Wmaybe-uninitialized.)
+  using V16u = uint32_t __attribute__((vector_size(64)));
+  [[maybe_unused]] alignas(64) int32_t bi[16];
+  if constexpr (std::is_same_v<T, float>)
     _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
-    const uint32_t* w = reinterpret_cast<const uint32_t*>(p);
-    auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
+  auto gather = [&](V16i at) {
+    const __m512i i = reinterpret_cast<__m512i>(at);
+    return reinterpret_cast<V16u>(
+        _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff), i, p, int(sizeof(T))));
+  };
+  auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
+    if constexpr (std::is_same_v<T, float>) {
       __m512 a, b;
-      word_pairs(w, bi, o, a, b);
+      word_pairs(reinterpret_cast<const uint32_t*>(p), bi, o, a, b);
       x0 = reinterpret_cast<V16f>(a);
       x1 = reinterpret_cast<V16f>(b);
-    };
-    pair(0, k.c000, k.c100);
-    pair(sy, k.c010, k.c110);
-    pair(sz, k.c001, k.c101);
-    pair(sz + sy, k.c011, k.c111);
-  } else {
-    // Integer samples, converted in registers (no float copy of the volume):
-    // one 32-bit gather per x-pair. 16-bit samples: the word at element b + o
-    // is exactly the pair (b + o + 1 is the cell's own corner, inside the
-    // volume). 8-bit samples: the word holds the pair and two more bytes, so
-    // the address is clamped to the volume's last word and the pair shifted
-    // into place, and no load reads past the samples' end (a mapped file's
-    // last page).
-    (void)m;
-    // (Integer arithmetic in the vector extension's operators: GCC 12's
-    // AVX-512 shift and convert intrinsics warn -Wmaybe-uninitialized.)
-    using V16u = uint32_t __attribute__((vector_size(64)));
-    auto gather = [&](V16i at, int scale) {
-      const __m512i i = reinterpret_cast<__m512i>(at);
-      const __m512i w = scale == 1 ? _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff), i, p, 1)
-                                   : _mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff), i, p, 2);
-      return reinterpret_cast<V16u>(w);
-    };
-    auto pair = [&](int32_t o, V16f& x0, V16f& x1) {
+    } else {
       const V16i at = c.b + o;
       V16i lo, hi;
       if constexpr (sizeof(T) == 1) {
         const int32_t last = g.nx * g.ny * g.nz - 4;
         const V16i a = at < last ? at : PL::splat_i(last);
-        const V16u w = gather(a, 1) >> reinterpret_cast<V16u>((at - a) * 8);
+        const V16u w = gather(a) >> reinterpret_cast<V16u>((at - a) * 8);
         lo = reinterpret_cast<V16i>(w & 0xffu);
         hi = reinterpret_cast<V16i>((w >> 8) & 0xffu);
       } else if constexpr (std::is_signed_v<T>) {
-        const V16i w = reinterpret_cast<V16i>(gather(at, 2));
+        const V16i w = reinterpret_cast<V16i>(gather(at));
         lo = (w << 16) >> 16;  // arithmetic: sign-extends
         hi = w >> 16;
       } else {
-        const V16u w = gather(at, 2);
+        const V16u w = gather(at);
         lo = reinterpret_cast<V16i>(w & 0xffffu);
         hi = reinterpret_cast<V16i>(w >> 16);
       }
       x0 = PL::to_float(lo);
       x1 = PL::to_float(hi);
-    };
-    pair(0, k.c000, k.c100);
-    pair(sy, k.c010, k.c110);
-    pair(sz, k.c001, k.c101);
-    pair(sz + sy, k.c011, k.c111);
-  }
+    }
+  };
+  pair(0, k.c000, k.c100);
+  pair(sy, k.c010, k.c110);
+  pair(sz, k.c001, k.c101);
+  pair(sz + sy, k.c011, k.c111);
 #else
   auto gl = [&](int32_t o) {
     V16f r;
@@ -181,6 +173,7 @@ OPTIVOL_INLINE V16f trilinear_lanes(const GridView<T>& g, V16f ux, V16f uy, V16f
   return interpolate_lanes(g, cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz), PL::splat_i(-1));
 }
 
+#if defined(__AVX512F__)
 // The gradient volume (field/gradient.h: x y z 0 halves per grid point, times
 // `scale`) interpolated at the cells c, for the lanes set in m (others 0), in
 // GradientView::at's order of operations. A corner's x-neighbour is the next
@@ -191,7 +184,6 @@ OPTIVOL_INLINE V16f trilinear_lanes(const GridView<T>& g, V16f ux, V16f uy, V16f
 // shuffle at the end separates the components.
 OPTIVOL_INLINE void gradient_lanes_half(const GradientView& v, const CellLanes& c, V16i m, V16f& gx, V16f& gy,
                                         V16f& gz) {
-#if defined(__AVX512F__)
   const uint16_t* data = reinterpret_cast<const uint16_t*>(v.data);
   const float scale = v.scale;
   const int32_t sy = v.nx, sz = v.nx * v.ny;
@@ -256,27 +248,20 @@ OPTIVOL_INLINE void gradient_lanes_half(const GradientView& v, const CellLanes& 
   gx = m ? reinterpret_cast<V16f>(join_lo(xy01, xy23)) * scale : zero;
   gy = m ? reinterpret_cast<V16f>(join_hi(xy01, xy23)) * scale : zero;
   gz = m ? reinterpret_cast<V16f>(join_lo(z01, z23)) * scale : zero;
-#else
-  for (int l = 0; l < PL::width; ++l) {
-    const Vec3 g = m[l] ? v.at_cell(size_t(c.b[l]), c.fx[l], c.fy[l], c.fz[l]) : Vec3();  // (any encoding)
-    gx[l] = g.x;
-    gy[l] = g.y;
-    gz[l] = g.z;
-  }
-#endif
 }
+#endif
 
-// The gradient volume of 4-byte codes (field/gradient.h)
-// interpolated at the cells c, for the lanes set in m (others 0), in
-// GradientView::at_cell's order of operations: each corner's codes loaded as
-// x-pairs (word_pairs), decoded in lanes by the same decode_gradient, then
-// interpolated per component.
+// The gradient volume (field/gradient.h) interpolated at the cells c, for the
+// lanes set in m (others 0), in GradientView::at_cell's order of operations.
+// 4-byte codes: each corner's codes loaded as x-pairs (word_pairs), decoded
+// in lanes by the same decode_gradient, then interpolated per component;
+// halves: gradient_lanes_half. Without AVX-512, at_cell lane by lane.
 OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V16i m, V16f& gx, V16f& gy, V16f& gz) {
+#if defined(__AVX512F__)
   if (!v.compact) {
     gradient_lanes_half(v, c, m, gx, gy, gz);
     return;
   }
-#if defined(__AVX512F__)
   const int32_t sy = v.nx, sz = v.nx * v.ny;
   alignas(64) int32_t bi[16];
   _mm512_store_si512(reinterpret_cast<__m512i*>(bi), reinterpret_cast<__m512i>(c.b));
@@ -299,8 +284,7 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
   const G c00 = row(0), c10 = row(sy), c01 = row(sz), c11 = row(sz + sy);
   const G r = lerp(lerp(c00, c10, c.fy), lerp(c01, c11, c.fy), c.fz);
   // Lanes off in m read their (valid, clamped) cells like the others, and are
-  // cleared here.
-  // Lanes below the code's resolution are zero, as GradientView::at_cell.
+  // cleared here, as are lanes below the code's resolution (GradientView::at_cell).
   const V16f zero = PL::splat(0.0f);
   const V16i keep = m & (r.x * r.x + r.y * r.y + r.z * r.z >= v.resolution2());
   gx = keep ? r.x : zero;

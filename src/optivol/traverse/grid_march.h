@@ -46,7 +46,6 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   // Per axis: the cell, the parameter of its next face, the parameter per
   // cell and the step of the linear cell index, in plain scalars so that the
   // loop runs in registers.
-  int32_t cx = mc.cell_of(o.x, mc.mx), cy = mc.cell_of(o.y, mc.my), cz = mc.cell_of(o.z, mc.mz);
   auto axis = [](float oa, float va, int32_t c, int32_t& step, float& t_max, float& t_delta) {
     if (va > 0.0f) {
       step = 1;
@@ -65,14 +64,20 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   // Per axis in small arrays indexed by the stepping axis: the step is then
   // branch-free (which axis steps next is data-dependent and would be
   // mispredicted often).
-  int32_t step[3], cell[3] = {cx, cy, cz};
+  const float oa[3] = {o.x, o.y, o.z}, va[3] = {v.x, v.y, v.z};
   const int32_t count[3] = {mc.mx, mc.my, mc.mz};
+  int32_t step[3], cell[3];
   float t_max[3], t_delta[3];
-  axis(o.x, v.x, cx, step[0], t_max[0], t_delta[0]);
-  axis(o.y, v.y, cy, step[1], t_max[1], t_delta[1]);
-  axis(o.z, v.z, cz, step[2], t_max[2], t_delta[2]);
+  // The cell at DDA parameter t and its next faces (the start, and after a leap).
+  auto enter = [&](float t) {
+    for (int a = 0; a < 3; ++a) {
+      cell[a] = mc.cell_of(oa[a] + va[a] * t, count[a]);
+      axis(oa[a], va[a], cell[a], step[a], t_max[a], t_delta[a]);
+    }
+    return int64_t(cell[0]) + int64_t(mc.mx) * (int64_t(cell[1]) + int64_t(mc.my) * int64_t(cell[2]));
+  };
+  int64_t idx = enter(0.0f);
   const int64_t stride[3] = {step[0], int64_t(step[1]) * mc.mx, int64_t(step[2]) * mc.mx * mc.my};
-  int64_t idx = int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz));
   auto flush = [&](float ra, float rb) {
     return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
   };
@@ -99,24 +104,17 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
         // around this cell (one cell of slack for rounding) without meeting
         // a non-empty one; the walk resumes in the cell it is in there.
         const int32_t r = e - 2;
-        const float oo[3] = {o.x, o.y, o.z}, vv[3] = {v.x, v.y, v.z};
         float tl = L;
         for (int a = 0; a < 3; ++a)
           if (step[a] != 0) {
             const int32_t face = step[a] > 0 ? cell[a] + r + 1 : cell[a] - r;
-            const float ta = (float(face * kMacro) - oo[a]) / vv[a];
+            const float ta = (float(face * kMacro) - oa[a]) / va[a];
             tl = ta < tl ? ta : tl;
           }
         if (tl >= L) break;
         if (tl > te) {
           tc = tl;
-          for (int a = 0; a < 3; ++a) {
-            if (step[a] == 0) continue;
-            cell[a] = mc.cell_of(oo[a] + vv[a] * tl, count[a]);
-            float unused;
-            axis(oo[a], vv[a], cell[a], step[a], t_max[a], unused);
-          }
-          idx = int64_t(cell[0]) + int64_t(mc.mx) * (int64_t(cell[1]) + int64_t(mc.my) * int64_t(cell[2]));
+          idx = enter(tl);
           continue;
         }
       }

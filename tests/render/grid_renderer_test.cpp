@@ -23,6 +23,23 @@ using test::exact_options;
 using test::max_abs_diff;
 using test::unit_volume;
 
+// Writes round(f * scale + offset) of every sample of `f` as dtype t into
+// `out` (dtype_size(t) bytes per sample): integer test volumes of a field.
+void quantize(const Volume& f, DType t, float scale, float offset, uint8_t* out) {
+  for (size_t i = 0; i < f.sample_count(); ++i) {
+    const long q = std::lround(f.value_at(i) * scale + offset);
+    if (t == DType::U8) out[i] = uint8_t(q);
+    if (t == DType::I16) {
+      const int16_t v = int16_t(q);
+      std::memcpy(out + 2 * i, &v, 2);
+    }
+    if (t == DType::U16) {
+      const uint16_t v = uint16_t(q);
+      std::memcpy(out + 2 * i, &v, 2);
+    }
+  }
+}
+
 RenderOptions blob_options(int n = 24) {
   RenderOptions o = exact_options(n, n);
   o.threads = 0;
@@ -181,7 +198,7 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   auto f32 = unit_volume(37, test::blobs);
   GridGeometry g = f32->geometry();
   auto bytes = std::make_shared<std::vector<uint8_t>>(f32->sample_count());
-  for (size_t i = 0; i < bytes->size(); ++i) (*bytes)[i] = uint8_t(std::lround(f32->value_at(i) * 255));
+  quantize(*f32, DType::U8, 255, 0, bytes->data());
   Volume u8(DType::U8, g, bytes->data(), bytes, "u8 blobs");
   // A TF with a step and narrow pieces, so that lanes fall in different pieces.
   TransferFunction steppy({{20, 0, 0, 0, 0}, {60, 1, 0, 0, 6}, {60, 0, 1, 0, 2}, {61, 0, 0, 1, 12}, {200, 1, 1, 1, 20}},
@@ -202,16 +219,7 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   // steppy TF on its value axis.
   auto ints = [&](DType t, float scale, float offset) {
     auto bytes = std::make_shared<std::vector<uint8_t>>(2 * f32->sample_count());
-    for (size_t i = 0; i < f32->sample_count(); ++i) {
-      const long q = std::lround(f32->value_at(i) * scale + offset);
-      if (t == DType::I16) {
-        const int16_t v = int16_t(q);
-        std::memcpy(bytes->data() + 2 * i, &v, 2);
-      } else {
-        const uint16_t v = uint16_t(q);
-        std::memcpy(bytes->data() + 2 * i, &v, 2);
-      }
-    }
+    quantize(*f32, t, scale, offset, bytes->data());
     return Volume(t, g, bytes->data(), bytes, t == DType::I16 ? "i16 blobs" : "u16 blobs");
   };
   const Volume i16 = ints(DType::I16, 20000, -10000), u16 = ints(DType::U16, 25000, 40000);
@@ -277,18 +285,7 @@ TEST(Simd, IntegerLoadsStopAtTheSamplesEnd) {
     uint8_t* end = static_cast<uint8_t*>(base) + span;
     ASSERT_EQ(mprotect(end, size_t(page), PROT_NONE), 0);
     uint8_t* data = end - bytes;
-    for (size_t i = 0; i < n; ++i) {
-      const float x = f32->value_at(i);
-      if (t == DType::U8) data[i] = uint8_t(std::lround(x * 255));
-      if (t == DType::I16) {
-        const int16_t v = int16_t(std::lround(x * 255));
-        std::memcpy(data + 2 * i, &v, 2);
-      }
-      if (t == DType::U16) {
-        const uint16_t v = uint16_t(std::lround(x * 255));
-        std::memcpy(data + 2 * i, &v, 2);
-      }
-    }
+    quantize(*f32, t, 255, 0, data);
     const Volume v(t, g, data, keep, "guarded");
     // Every value visible (no empty space), so rays sample the corner cell.
     const TransferFunction tf({{0, 0.2f, 0.5f, 1, 1}, {255, 1, 0.8f, 0.2f, 30}}, false);
@@ -317,7 +314,7 @@ TEST(Simd, IntegerLoadsStopAtTheSamplesEnd) {
 TEST(GridRenderer, RescaledVolumesRenderAsTheirValues) {
   auto f32 = unit_volume(29, test::blobs);
   auto bytes = std::make_shared<std::vector<uint8_t>>(f32->sample_count());
-  for (size_t i = 0; i < bytes->size(); ++i) (*bytes)[i] = uint8_t(std::lround(f32->value_at(i) * 255));
+  quantize(*f32, DType::U8, 255, 0, bytes->data());
   for (const auto& [a, b] : {std::pair<double, double>{2, 10}, {-0.5, 200}}) {
     auto stored = std::make_shared<Volume>(DType::U8, f32->geometry(), bytes->data(), bytes, "rescaled");
     stored->set_rescale(a, b);

@@ -200,10 +200,13 @@ OPTIVOL_INLINE void gradient_lanes_half(const GradientView& v, const CellLanes& 
     for (int r = 0; r < 4; ++r) {
       const __m512i z = four_lanes(load, 4 * r);
       // Lanes 4r, 4r+1 as (corner o, corner o+1) each, then 4r+2, 4r+3.
-      const __m512 a = _mm512_cvtph_ps(_mm512_castsi512_si256(z));
-      const __m512 d = _mm512_cvtph_ps(_mm512_extracti64x4_epi64(z, 1));
-      q0.v[r] = _mm512_shuffle_f32x4(a, d, _MM_SHUFFLE(2, 0, 2, 0));
-      q1.v[r] = _mm512_shuffle_f32x4(a, d, _MM_SHUFFLE(3, 1, 3, 1));
+      // (The zero-masked forms: GCC 12's plain ones start from an undefined
+      // register and warn -Wmaybe-uninitialized.)
+      const __mmask16 all = 0xffff;
+      const __m512 a = _mm512_maskz_cvtph_ps(all, _mm512_maskz_extracti64x4_epi64(0xff, z, 0));
+      const __m512 d = _mm512_maskz_cvtph_ps(all, _mm512_maskz_extracti64x4_epi64(0xff, z, 1));
+      q0.v[r] = _mm512_maskz_shuffle_f32x4(all, a, d, _MM_SHUFFLE(2, 0, 2, 0));
+      q1.v[r] = _mm512_maskz_shuffle_f32x4(all, a, d, _MM_SHUFFLE(3, 1, 3, 1));
     }
   };
   // Each lane's weight repeated over its 4 components.
@@ -212,7 +215,7 @@ OPTIVOL_INLINE void gradient_lanes_half(const GradientView& v, const CellLanes& 
       const __m512i idx =
           _mm512_set_epi32(4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 3, 4 * r + 2, 4 * r + 2, 4 * r + 2, 4 * r + 2,
                            4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r + 1, 4 * r, 4 * r, 4 * r, 4 * r);
-      out.v[r] = _mm512_permutexvar_ps(idx, reinterpret_cast<__m512>(w));
+      out.v[r] = _mm512_maskz_permutexvar_ps(__mmask16(0xffff), idx, reinterpret_cast<__m512>(w));
     }
   };
   Q wx, wy, wz;

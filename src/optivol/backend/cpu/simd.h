@@ -32,7 +32,8 @@ struct Lanes<V16f> {
   static OPTIVOL_INLINE I bits(V16f f) { return reinterpret_cast<I>(f); }
   static OPTIVOL_INLINE V16f sqrt(V16f x) {
 #if defined(__AVX512F__)
-    return reinterpret_cast<V16f>(_mm512_sqrt_ps(reinterpret_cast<__m512>(x)));
+    // (The zero-masked form: GCC 12's plain one warns -Wmaybe-uninitialized.)
+    return reinterpret_cast<V16f>(_mm512_maskz_sqrt_ps(__mmask16(0xffff), reinterpret_cast<__m512>(x)));
 #else
     for (int l = 0; l < 16; ++l) x[l] = __builtin_sqrtf(x[l]);
     return x;

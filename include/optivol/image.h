@@ -5,32 +5,14 @@
 #include <string>
 #include <vector>
 
-namespace optivol {
+#include "optivol/bulk_allocator.h"
 
-// Leaves new floats uninitialised: the renderer writes every pixel, and a
-// zero-fill would touch (and page-fault) the whole image on one thread before
-// the parallel render starts.
-template <class T>
-struct DefaultInitAllocator : std::allocator<T> {
-  template <class U>
-  struct rebind {
-    using other = DefaultInitAllocator<U>;
-  };
-  using std::allocator<T>::allocator;
-  template <class U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
-  }
-  template <class U, class... A>
-  void construct(U* p, A&&... a) {
-    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-  }
-};
+namespace optivol {
 
 struct Image {
   int width = 0;
   int height = 0;
-  std::vector<float, DefaultInitAllocator<float>> rgba;  // width * height * 4, row-major from the top
+  std::vector<float, BulkAllocator<float>> rgba;  // width * height * 4, row-major from the top
   // What the render behind it measured, written into EXR headers as
   // optivol:samplesPerPixel and optivol:stdError (0 and < 0: not known).
   int samples_per_pixel = 0;

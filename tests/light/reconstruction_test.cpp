@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <random>
 
+#include "optivol/backend/cpu/simd.h"
 #include "optivol/error.h"
 #include "optivol/field/gradient.h"
 #include "optivol/field/synthetic.h"
@@ -204,6 +205,40 @@ TEST(Gradient, QuantizedGradientsWithinTheirBounds) {
   EXPECT_FALSE(GridRenderer(ml).gradients(GradientEstimator::Central).compact);
   EXPECT_GT(worst_angle, 0.25 * kGradientNormalError);
   EXPECT_LE(worst_angle, kGradientNormalError);
+}
+
+// The gradient volume's build encodes 16 lanes at a time (grid_fields.cpp):
+// the lanes give exactly the scalar codes, on gradients in every octant over
+// 40 binades of magnitude, at the code's rounding edges (magnitudes just
+// around the 10-bit float's steps, the subnormal boundary 2^-7 and its carry,
+// and the largest), and zero.
+TEST(Gradient, LaneEncodingEqualsTheScalarOne) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> dir(-1, 1), expo(-30, 10);
+  std::vector<Vec3> gs = {Vec3(), Vec3(0, 0, -1), Vec3(1, 0, 0), Vec3(0, -1, 0)};
+  const float inv_scale = 1.0f / 37.5f, S = 37.5f * kGradientScaleMargin;
+  for (int n = 0; n < 4000; ++n) {
+    const Vec3 d = normalize(Vec3(dir(rng), dir(rng), dir(rng)));
+    gs.push_back(d * std::exp2(expo(rng)));
+    // Magnitudes at the code's steps: r = 2^(e-8) (1 + (f + 1/2)/128) and just around, and 2^-7 r = f 2^-14.
+    const int e = n % 8, f = (n / 8) % 128;
+    const float r = e == 0 ? (float(f) + 0.5f) / 16384.0f : std::exp2(float(e - 8)) * (1 + (float(f) + 0.5f) / 128);
+    for (float nudge : {1 - 1e-7f, 1.0f, 1 + 1e-7f}) gs.push_back(d * (r * S * nudge));
+  }
+  gs.push_back(Vec3(0, 0, 37.5f));
+  gs.push_back(Vec3(0, 0, 1e30f));
+  using PL = Lanes<V16f>;
+  int mismatches = 0;
+  for (size_t i = 0; i + PL::width <= gs.size(); i += PL::width) {
+    V16f x, y, z;
+    for (int l = 0; l < PL::width; ++l) x[l] = gs[i + l].x, y[l] = gs[i + l].y, z[l] = gs[i + l].z;
+    const V16i w = encode_gradient_lanes<V16f>(x, y, z, inv_scale);
+    for (int l = 0; l < PL::width; ++l) mismatches += uint32_t(w[l]) != encode_gradient(gs[i + l], inv_scale);
+  }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_EQ(encode_gradient(Vec3(), inv_scale), 0u);
+  // The largest magnitude codes as e = 7, f = 127 (r = 1 / (1 + 2^-8), the top code).
+  EXPECT_EQ(encode_gradient(Vec3(0, 0, 37.5f), inv_scale) >> 22, (7u << 7) | 127u);
 }
 
 TEST(Gradient, MarschnerLobbErrorAndConvergencePerEstimator) {

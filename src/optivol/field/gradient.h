@@ -184,42 +184,57 @@ OPTIVOL_HD inline float gradient_code_error(float m, float scale) {
   return gradient_magnitude_error(m, scale) + m * kGradientNormalError;
 }
 
-// The 4-byte code of gradient g, with inv_scale = 1 / the volume's largest
-// magnitude (0 for a zero gradient: it decodes to exactly 0). Rounding to
-// nearest throughout (ties up), by the float's bits.
-inline uint32_t encode_gradient(Vec3 g, float inv_scale) {
-  const float m2 = g.x * g.x + g.y * g.y + g.z * g.z;
-  if (!(m2 > 0)) return 0;
-  const float l1 = std::fabs(g.x) + std::fabs(g.y) + std::fabs(g.z);
-  float u = g.x / l1, v = g.y / l1;
-  if (g.z < 0) {
-    const float fu = (1.0f - std::fabs(v)) * (u >= 0 ? 1.0f : -1.0f);
-    v = (1.0f - std::fabs(u)) * (v >= 0 ? 1.0f : -1.0f);
-    u = fu;
-  }
-  auto q11 = [](float x) {
-    const int32_t q = int32_t((x * 0.5f + 0.5f) * 2047.0f + 0.5f);
-    return uint32_t(q < 0 ? 0 : (q > 2047 ? 2047 : q));
+// The 4-byte code of gradient (x, y, z), with inv_scale = 1 / the volume's
+// largest magnitude (0 for a zero gradient: it decodes to exactly 0), on one
+// lane or many (core/lanes.h: the volume's build encodes 16 at a time).
+// Rounding to nearest throughout (ties up), by the float's bits.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE typename Lanes<F>::I encode_gradient_lanes(F x, F y, F z, float inv_scale) {
+  using L = Lanes<F>;
+  using I = typename L::I;
+  const F zero = L::splat(0.0f), one = L::splat(1.0f);
+  auto abs = [&](F a) { return L::select(a < 0.0f, -a, a); };
+  const F m2 = x * x + y * y + z * z;
+  // (A zero gradient divides by 1, so every lane stays finite.)
+  const F l1 = L::select(m2 > zero, abs(x) + abs(y) + abs(z), one);
+  F u = x / l1, v = y / l1;
+  // The lower hemisphere folded over the diamond's edges.
+  const F fu = (1.0f - abs(v)) * L::select(u >= 0.0f, one, -one);
+  const F fv = (1.0f - abs(u)) * L::select(v >= 0.0f, one, -one);
+  const auto lower = z < 0.0f;
+  u = L::select(lower, fu, u);
+  v = L::select(lower, fv, v);
+  auto q11 = [&](F a) {
+    const I q = L::trunc((a * 0.5f + 0.5f) * 2047.0f + 0.5f);
+    return L::select_i(q < 0, L::splat_i(0), L::select_i(q > 2047, L::splat_i(2047), q));
   };
   // The magnitude's 10-bit float: r = 1.m 2^x from the bits, e = x + 8 and
   // the mantissa's top 7 bits rounded (a carry moves to the next exponent);
   // below 2^-7, f = round(r 2^14).
-  const float r = std::fmin(std::sqrt(m2) * inv_scale / kGradientScaleMargin, 1.0f);
-  uint32_t bits;
-  std::memcpy(&bits, &r, sizeof bits);
-  const int32_t x = int32_t((bits >> 23) & 0xff) - 127;
-  uint32_t e, f;
-  if (x >= -7) {
-    e = uint32_t(x + 8);
-    f = ((bits & 0x7fffff) + 0x8000) >> 16;
-    if (f == 128) f = 0, ++e;
-    if (e > 7) e = 7, f = 127;
-  } else {
-    f = uint32_t(r * 16384.0f + 0.5f);
-    e = 0;
-    if (f == 128) e = 1, f = 0;
-  }
-  return q11(u) | (q11(v) << 11) | (((e << 7) | f) << 22);
+  const F r = L::min(L::sqrt(m2) * inv_scale / kGradientScaleMargin, one);
+  const I bits = L::bits(r);
+  const I ex = ((bits >> 23) & 0xff) - 127;
+  // Normal: e = x + 8, f rounded; a carry (f = 128) moves to e + 1; e = 7 at most.
+  I fn = ((bits & 0x7fffff) + 0x8000) >> 16;
+  I en = ex + 8;
+  const auto carry = fn == 128;
+  fn = L::select_i(carry, L::splat_i(0), fn);
+  en = L::select_i(carry, en + 1, en);
+  const auto top = en > 7;
+  fn = L::select_i(top, L::splat_i(127), fn);
+  en = L::select_i(top, L::splat_i(7), en);
+  // Gradual underflow: e = 0, f = round(r 2^14); f = 128 is e = 1, f = 0.
+  const I fs = L::trunc(r * 16384.0f + 0.5f);
+  const auto up = fs == 128;
+  const I es = L::select_i(up, L::splat_i(1), L::splat_i(0));
+  const I fsub = L::select_i(up, L::splat_i(0), fs);
+  const auto normal = ex >= -7;
+  const I e = L::select_i(normal, en, es), f = L::select_i(normal, fn, fsub);
+  const I code = q11(u) | (q11(v) << 11) | (((e << 7) | f) << 22);
+  return L::select_i(m2 > zero, code, L::splat_i(0));
+}
+inline uint32_t encode_gradient(Vec3 g, float inv_scale) {
+  return uint32_t(encode_gradient_lanes<float>(g.x, g.y, g.z, inv_scale));
 }
 
 // The gradient of code w times S, on one lane or many (core/lanes.h): the

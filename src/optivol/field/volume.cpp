@@ -148,12 +148,25 @@ float Volume::stored_at(size_t i) const {
   return 0;
 }
 
-std::shared_ptr<Volume> make_float_volume(const GridGeometry& g, std::shared_ptr<std::vector<float>> samples,
-                                          std::string source) {
+namespace {
+template <class Samples>
+std::shared_ptr<Volume> owned_float_volume(const GridGeometry& g, std::shared_ptr<Samples> samples,
+                                           std::string source) {
   const size_t n = validate_geometry(g, DType::F32, source);
   if (samples->size() != n) fail(source, "sample count does not match dims");
   const float* p = samples->data();
   return std::make_shared<Volume>(DType::F32, g, p, std::shared_ptr<const void>(samples), std::move(source));
+}
+}  // namespace
+
+std::shared_ptr<Volume> make_float_volume(const GridGeometry& g, std::shared_ptr<std::vector<float>> samples,
+                                          std::string source) {
+  return owned_float_volume(g, std::move(samples), std::move(source));
+}
+std::shared_ptr<Volume> make_float_volume(const GridGeometry& g,
+                                          std::shared_ptr<std::vector<float, BulkAllocator<float>>> samples,
+                                          std::string source) {
+  return owned_float_volume(g, std::move(samples), std::move(source));
 }
 
 }  // namespace optivol

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/field/grid.h"
 
 namespace optivol {
@@ -89,6 +90,9 @@ class Volume {
 
 // Makes an owned float32 volume (tests, synthetic data, conversions).
 std::shared_ptr<Volume> make_float_volume(const GridGeometry& g, std::shared_ptr<std::vector<float>> samples,
+                                          std::string source);
+std::shared_ptr<Volume> make_float_volume(const GridGeometry& g,
+                                          std::shared_ptr<std::vector<float, BulkAllocator<float>>> samples,
                                           std::string source);
 
 }  // namespace optivol

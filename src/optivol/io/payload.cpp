@@ -153,12 +153,12 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
   const bool swap = spec.big_endian != host_big_endian();
 
   const uint8_t* raw = nullptr;
-  std::shared_ptr<std::vector<uint8_t>> decoded;
+  std::shared_ptr<std::vector<uint8_t, BulkAllocator<uint8_t>>> decoded;
   if (spec.gzip) {
     if (spec.offset > file->size())
       fail(data_name, "payload offset " + std::to_string(spec.offset) + " is beyond the end of the file (" +
                           std::to_string(file->size()) + " bytes)");
-    decoded = std::make_shared<std::vector<uint8_t>>(bytes);
+    decoded = std::make_shared<std::vector<uint8_t, BulkAllocator<uint8_t>>>(bytes);  // every byte inflated
     Inflater inf(file->data() + spec.offset, file->size() - spec.offset, data_name);
     inf.skip(spec.skip_decoded);
     inf.read(decoded->data(), bytes);
@@ -184,7 +184,7 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
     return rescaled(std::make_shared<Volume>(kernel_type, spec.geometry, raw, file, source));  // memory-mapped
   }
   if (native) {
-    auto buf = decoded ? decoded : std::make_shared<std::vector<uint8_t>>(raw, raw + bytes);
+    auto buf = decoded ? decoded : std::make_shared<std::vector<uint8_t, BulkAllocator<uint8_t>>>(raw, raw + bytes);
     if (swap) swap_bytes(buf->data(), count, ssize);
     return rescaled(std::make_shared<Volume>(kernel_type, spec.geometry, buf->data(), buf, source));
   }
@@ -196,7 +196,7 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
     swap_bytes(swapped.data(), count, ssize);
     src = swapped.data();
   }
-  auto out = std::make_shared<std::vector<float>>(count);
+  auto out = std::make_shared<std::vector<float, BulkAllocator<float>>>(count);  // every sample converted
   to_float(spec.type, src, out->data(), count, spec.slope, spec.intercept);
   const float* p = out->data();
   return std::make_shared<Volume>(DType::F32, spec.geometry, p, out, source);

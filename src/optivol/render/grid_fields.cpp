@@ -3,9 +3,11 @@
 // kernel, the gradient volume, vicinity fractions, all built once and cached.
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include "optivol/backend/cpu/parallel.h"
+#include "optivol/backend/cpu/simd.h"
 #include "optivol/error.h"
 #include "optivol/render/grid_renderer.h"
 
@@ -13,33 +15,35 @@ namespace optivol {
 
 namespace {
 // World-unit gradients of row (j, k), i = 0..nx-1, exactly as
-// grid_gradient(g, i, j, k, e) * inv: central differences in the interior by
-// direct offsets (the same float operations), everything else by
+// grid_gradient(g, i, j, k, e) * inv, into x, y, z (nx floats each):
+// central differences in the interior by direct offsets (the same float
+// operations, in a loop the compiler vectorizes), everything else by
 // grid_gradient itself.
 template <class T>
-void gradient_row(const GridView<T>& g, int j, int k, GradientEstimator e, Vec3 inv, Vec3* out) {
+void gradient_row(const GridView<T>& g, int j, int k, GradientEstimator e, Vec3 inv, float* __restrict x,
+                  float* __restrict y, float* __restrict z) {
   const int nx = g.nx;
+  auto put = [&](int i, Vec3 d) { x[i] = d.x, y[i] = d.y, z[i] = d.z; };
   const bool interior = e == GradientEstimator::Central && j > 0 && j < g.ny - 1 && k > 0 && k < g.nz - 1 && nx > 2;
   if (!interior) {
-    for (int i = 0; i < nx; ++i) out[i] = grid_gradient(g, i, j, k, e) * inv;
+    for (int i = 0; i < nx; ++i) put(i, grid_gradient(g, i, j, k, e) * inv);
     return;
   }
-  const size_t sy = size_t(nx), sz = size_t(nx) * size_t(g.ny);
-  const T* p = g.data + g.index(0, j, k);
-  out[0] = grid_gradient(g, 0, j, k, e) * inv;
+  const ptrdiff_t sy = nx, sz = ptrdiff_t(nx) * g.ny;
+  const T* __restrict p = g.data + g.index(0, j, k);
+  put(0, grid_gradient(g, 0, j, k, e) * inv);
   for (int i = 1; i < nx - 1; ++i) {
-    const T* q = p + i;
-    const Vec3 d(0.5f * (float(q[1]) - float(q[-1])), 0.5f * (float(q[sy]) - float(*(q - sy))),
-                 0.5f * (float(q[sz]) - float(*(q - sz))));
-    out[i] = d * inv;
+    x[i] = (0.5f * (float(p[i + 1]) - float(p[i - 1]))) * inv.x;
+    y[i] = (0.5f * (float(p[i + sy]) - float(p[i - sy]))) * inv.y;
+    z[i] = (0.5f * (float(p[i + sz]) - float(p[i - sz]))) * inv.z;
   }
-  out[nx - 1] = grid_gradient(g, nx - 1, j, k, e) * inv;
+  put(nx - 1, grid_gradient(g, nx - 1, j, k, e) * inv);
 }
 
 // The samples as float32, in parallel over z-slices: as stored, or the data's
 // values (the volume's rescale applied).
-std::shared_ptr<std::vector<float>> float_samples(const Volume& v, bool values) {
-  auto out = std::make_shared<std::vector<float>>(v.sample_count());
+std::shared_ptr<std::vector<float, BulkAllocator<float>>> float_samples(const Volume& v, bool values) {
+  auto out = std::make_shared<std::vector<float, BulkAllocator<float>>>(v.sample_count());
   float* o = out->data();
   const auto& d = v.geometry().dims;
   const size_t slice = size_t(d[0]) * size_t(d[1]);
@@ -91,7 +95,7 @@ GridView<float> GridRenderer::vicinity(int radius) const {
   std::lock_guard<std::mutex> lock(m_vicinity_mutex);
   const Volume& v = *m_volume;
   if (!m_vicinity || m_vicinity_radius != radius) {
-    auto out = std::make_shared<std::vector<float>>(v.sample_count());
+    auto out = std::make_shared<std::vector<float, BulkAllocator<float>>>(v.sample_count());
     const auto& d = v.geometry().dims;
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
@@ -164,37 +168,53 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, Gradi
     // which costs less than writing and reading back 12 bytes per sample.
     const size_t rows = size_t(d[1]) * size_t(d[2]), nx = size_t(d[0]);
     std::vector<float> row_mag(rows, 0.0f), row_comp(rows, 0.0f);
-    auto codes =
-        std::make_shared<std::vector<uint32_t, DefaultInitAllocator<uint32_t>>>(v.sample_count() * (compact ? 1 : 2));
+    auto codes = std::make_shared<std::vector<uint32_t, BulkAllocator<uint32_t>>>(v.sample_count() * (compact ? 1 : 2));
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
       const GridView<T> gv = v.view<T>();
-      // Each row's gradients into a buffer of the thread's (a row fits in
-      // L1/L2), then reduced or encoded from there.
+      // Each row's gradients into buffers of the thread's (x, y, z apart:
+      // a row fits in L1/L2 and every loop below runs 16 lanes at a time),
+      // then reduced or encoded from there.
       auto each_row = [&](auto&& fn) {
         parallel_for(rows, 0, [&](size_t r) {
-          thread_local std::vector<Vec3> buf;
-          buf.resize(nx);
+          thread_local std::vector<float> buf;
+          const size_t stride = (nx + 15) & ~size_t(15);
+          buf.resize(3 * stride);
+          float *x = buf.data(), *y = x + stride, *z = y + stride;
           const int j = int(r % size_t(d[1])), k = int(r / size_t(d[1]));
-          gradient_row(gv, j, k, e, inv, buf.data());
-          fn(r, buf.data());
+          gradient_row(gv, j, k, e, inv, x, y, z);
+          fn(r, x, y, z);
         });
       };
-      each_row([&](size_t r, const Vec3* g) {
-        // (Comparisons, not std::fmax, which is a library call. Samples are
-        // finite (Volume), so an overflow to infinity is what the finiteness
-        // check below catches.)
-        float m2 = 0, c = 0;
-        for (size_t i = 0; i < nx; ++i) {
-          const float q = g[i].x * g[i].x + g[i].y * g[i].y + g[i].z * g[i].z;
-          const float a = std::fabs(g[i].x), b = std::fabs(g[i].y), z = std::fabs(g[i].z);
-          const float mc = a > b ? a : b;
-          m2 = q > m2 ? q : m2;
-          c = mc > c ? mc : c;
-          c = z > c ? z : c;
+      using PL = Lanes<V16f>;
+      constexpr size_t W = PL::width;
+      auto load = [](const float* p) {
+        V16f v;
+        std::memcpy(&v, p, sizeof v);
+        return v;
+      };
+      each_row([&](size_t r, const float* x, const float* y, const float* z) {
+        // The largest squared magnitude and component, per lane, then over
+        // the lanes (comparisons, not std::fmax, which is a library call;
+        // samples are finite (Volume), so an overflow to infinity is what
+        // the finiteness check below catches).
+        V16f m2 = PL::splat(0.0f), c = m2;
+        auto step = [&](V16f gx, V16f gy, V16f gz) {
+          const V16f q = gx * gx + gy * gy + gz * gz;
+          const V16f a = PL::select(gx < 0.0f, -gx, gx), b = PL::select(gy < 0.0f, -gy, gy);
+          const V16f w = PL::select(gz < 0.0f, -gz, gz);
+          m2 = PL::max(q, m2);
+          c = PL::max(PL::max(PL::max(a, b), w), c);
+        };
+        size_t i = 0;
+        for (; i + W <= nx; i += W) step(load(x + i), load(y + i), load(z + i));
+        for (; i < nx; ++i) {
+          V16f gx = PL::splat(0.0f), gy = gx, gz = gx;
+          gx[0] = x[i], gy[0] = y[i], gz[0] = z[i];
+          step(gx, gy, gz);
         }
-        row_mag[r] = std::sqrt(m2);
-        row_comp[r] = c;
+        row_mag[r] = std::sqrt(PL::hmax(m2));
+        row_comp[r] = PL::hmax(c);
       });
       float m = 0, c = 0;
       for (size_t r = 0; r < rows; ++r) m = std::fmax(m, row_mag[r]), c = std::fmax(c, row_comp[r]);
@@ -202,16 +222,21 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, Gradi
       m_grad_scale = compact ? (m > 0 ? m : 1.0f) : (c > 0 ? c : 1.0f);
       const float inv_scale = 1.0f / m_grad_scale;
       uint32_t* out = codes->data();
-      each_row([&](size_t r, const Vec3* g) {
+      each_row([&](size_t r, const float* x, const float* y, const float* z) {
         if (compact) {
           uint32_t* q = out + r * nx;
-          for (size_t i = 0; i < nx; ++i) q[i] = encode_gradient(g[i], inv_scale);
+          size_t i = 0;
+          for (; i + W <= nx; i += W) {
+            const V16i w = encode_gradient_lanes<V16f>(load(x + i), load(y + i), load(z + i), inv_scale);
+            std::memcpy(q + i, &w, sizeof w);
+          }
+          for (; i < nx; ++i) q[i] = encode_gradient(Vec3(x[i], y[i], z[i]), inv_scale);
         } else {
           uint16_t* q = reinterpret_cast<uint16_t*>(out) + 4 * r * nx;
           for (size_t i = 0; i < nx; ++i, q += 4) {
-            q[0] = float_to_half(g[i].x * inv_scale);
-            q[1] = float_to_half(g[i].y * inv_scale);
-            q[2] = float_to_half(g[i].z * inv_scale);
+            q[0] = float_to_half(x[i] * inv_scale);
+            q[1] = float_to_half(y[i] * inv_scale);
+            q[2] = float_to_half(z[i] * inv_scale);
             q[3] = 0;
           }
         }

@@ -209,7 +209,7 @@ class GridRenderer {
   ShadingCache m_tables;  // tabulated BRDFs/BTDFs of the last sources
   // Vicinity shading's unoccluded fractions for `radius` (cached).
   mutable std::mutex m_vicinity_mutex;
-  mutable std::shared_ptr<std::vector<float>> m_vicinity;
+  mutable std::shared_ptr<std::vector<float, BulkAllocator<float>>> m_vicinity;
   mutable int m_vicinity_radius = 0;
   GridView<float> vicinity(int radius) const;
   // The largest gradient magnitude of the estimator's volume (1 if flat).
@@ -217,7 +217,7 @@ class GridRenderer {
   // float32 copy of integer-typed samples for the kernels that read floats,
   // made by float_view() on first use (null until then, and for float32).
   mutable std::mutex m_float_mutex;
-  mutable std::shared_ptr<std::vector<float>> m_float_copy;
+  mutable std::shared_ptr<std::vector<float, BulkAllocator<float>>> m_float_copy;
   bool m_packets_ok = false;  // the volume is addressable with 32-bit lane indices
   // Pre-classified grid of the last TF (recomputed when the TF changes).
   struct PreClassified {
@@ -231,7 +231,7 @@ class GridRenderer {
   // World-unit gradients at the grid points for the last estimator and
   // encoding (field/gradient.h), built on the first shaded frame.
   mutable std::mutex m_grad_mutex;
-  mutable std::shared_ptr<std::vector<uint32_t, DefaultInitAllocator<uint32_t>>> m_grad;  // every word written
+  mutable std::shared_ptr<std::vector<uint32_t, BulkAllocator<uint32_t>>> m_grad;  // every word written
   mutable bool m_grad_compact = false;
   mutable float m_grad_scale = 1;
   mutable GradientEstimator m_grad_estimator = GradientEstimator::Central;

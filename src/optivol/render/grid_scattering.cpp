@@ -45,8 +45,8 @@ const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, In
     const Macrocells& mc = ranges(interp);
     m_majorant.resize(mc.size());
     m_minorant.resize(mc.size());
-    const std::vector<float>& lo = mc.lo();
-    const std::vector<float>& hi = mc.hi();
+    const auto& lo = mc.lo();
+    const auto& hi = mc.hi();
     const size_t n = mc.size(), block = 4096;
     parallel_for((n + block - 1) / block, threads, [&](size_t b) {
       for (size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) {

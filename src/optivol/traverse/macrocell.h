@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/core/ray.h"
 
 namespace optivol {
@@ -52,8 +53,8 @@ class EmptyMask {
       int32_t lo[3] = {1 << 30, 1 << 30, 1 << 30}, hi[3] = {-1, -1, -1};
     };
     std::vector<Bounds> layer(size_t(m_mz > 0 ? m_mz : 0));
-    const std::vector<float>& lo = r.lo();
-    const std::vector<float>& hi = r.hi();
+    const auto& lo = r.lo();
+    const auto& hi = r.hi();
     for_each(size_t(m_mz), [&](size_t c) {
       Bounds& bd = layer[c];
       for (int32_t b = 0; b < m_my; ++b)
@@ -98,7 +99,7 @@ class EmptyMask {
     if (nx <= 0 || ny <= 0 || nz <= 0) return;
     const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny), n = m_empty.size();
     for (uint8_t& e : m_empty) e = e ? kLeapCap : 0;
-    std::vector<uint8_t> a(n), b(n);
+    std::vector<uint8_t, BulkAllocator<uint8_t>> a(n), b(n);  // every byte written per round
     std::vector<uint8_t> changed(static_cast<size_t>(nz), 0);
     auto min3 = [](uint8_t p, uint8_t q, uint8_t r) { return std::min(p, std::min(q, r)); };
     for (int round = 1; round < kLeapCap; ++round) {
@@ -149,7 +150,7 @@ class EmptyMask {
     }
   }
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
-  std::vector<uint8_t> m_empty;
+  std::vector<uint8_t, BulkAllocator<uint8_t>> m_empty;  // every byte written
   Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
 };
 
@@ -170,8 +171,10 @@ class Macrocells {
     m_mx = cells(nx);
     m_my = cells(ny);
     m_mz = cells(nz);
-    m_lo.assign(size_t(m_mx) * m_my * m_mz, 3.0e38f);
-    m_hi.assign(m_lo.size(), -3.0e38f);
+    // Not filled first: the loop below writes every macrocell, in parallel
+    // (a serial fill would page-fault the whole array on one thread).
+    m_lo.resize(size_t(m_mx) * m_my * m_mz);
+    m_hi.resize(m_lo.size());
     for_each(size_t(m_mz), [&](size_t c) {
       auto lo_of = [halo](int c0) { return c0 - halo > 0 ? c0 - halo : 0; };
       auto hi_of = [halo](int c0, int n) { return c0 + kMacro + halo < n - 1 ? c0 + kMacro + halo : n - 1; };
@@ -204,8 +207,8 @@ class Macrocells {
     });
   }
   // Per-macrocell value ranges (x fastest) and the macrocell grid's size.
-  const std::vector<float>& lo() const { return m_lo; }
-  const std::vector<float>& hi() const { return m_hi; }
+  const std::vector<float, BulkAllocator<float>>& lo() const { return m_lo; }
+  const std::vector<float, BulkAllocator<float>>& hi() const { return m_hi; }
   int32_t mx() const { return m_mx; }
   int32_t my() const { return m_my; }
   int32_t mz() const { return m_mz; }
@@ -232,7 +235,7 @@ class Macrocells {
 
  private:
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
-  std::vector<float> m_lo, m_hi;
+  std::vector<float, BulkAllocator<float>> m_lo, m_hi;
   EmptyMask m_mask;
 };
 

@@ -1,0 +1,56 @@
+// The allocator of optivol's large arrays (volumes, gradient volumes, float
+// copies, macrocell structures, images): new elements are left
+// uninitialised (their writer fills them all, in parallel, so a zero-fill
+// would touch and page-fault the whole array on one thread first), and an
+// allocation of 2 MiB or more is 2 MiB-aligned and advised for transparent
+// huge pages (Linux madvise(MADV_HUGEPAGE)). The first touch of fresh memory
+// is a page fault per page: 4 KiB pages cost about 2 ms per MiB on this
+// project's VMs (a 140 MB gradient volume 0.28 s), huge pages about 0.07 ms
+// (docs/performance.md).
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <new>
+
+namespace optivol {
+
+// Bytes from which an allocation takes huge pages.
+constexpr size_t kBulkHugeBytes = size_t(2) << 20;
+// Allocates and frees `bytes` (>= kBulkHugeBytes) 2 MiB-aligned, advised for huge pages.
+void* bulk_allocate(size_t bytes);
+void bulk_free(void* p, size_t bytes) noexcept;
+
+template <class T>
+struct BulkAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = BulkAllocator<U>;
+  };
+  BulkAllocator() noexcept = default;
+  template <class U>
+  BulkAllocator(const BulkAllocator<U>&) noexcept {}
+  T* allocate(size_t n) {
+    if (n * sizeof(T) < kBulkHugeBytes) return std::allocator<T>::allocate(n);
+    if (n > size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(bulk_allocate(n * sizeof(T)));
+  }
+  void deallocate(T* p, size_t n) noexcept {
+    if (n * sizeof(T) < kBulkHugeBytes) return std::allocator<T>::deallocate(p, n);
+    bulk_free(p, n * sizeof(T));
+  }
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
+template <class T, class U>
+bool operator==(const BulkAllocator<T>&, const BulkAllocator<U>&) noexcept {
+  return true;
+}
+
+}  // namespace optivol

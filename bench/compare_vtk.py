@@ -167,19 +167,30 @@ if args.shade:
     prop.SetSpecularPower(32)
 else:
     prop.ShadeOff()
-mapper = vtk.vtkFixedPointVolumeRayCastMapper()
-mapper.SetInputData(img)
-mapper.SetAutoAdjustSampleDistances(0)
-mapper.SetSampleDistance(step)
-mapper.SetNumberOfThreads(os.cpu_count())
+
+
+def make_mapper():
+    m = vtk.vtkFixedPointVolumeRayCastMapper()
+    m.SetInputData(img)
+    m.SetAutoAdjustSampleDistances(0)
+    m.SetSampleDistance(step)
+    m.SetNumberOfThreads(os.cpu_count())
+    return m
+
+
 # Each round: optivol in one process renders `frames` frames (loading
 # excluded) and reports their median; then VTK's median of its frames after
-# the first.
+# the first. Each round's first frames are first frames of the volume: a new
+# optivol process (its per-volume set-up plus the first render) and a new VTK
+# mapper (whose first render builds its gradients and encodings) in a window
+# already made.
 rounds = []
+firsts = []
 for _ in range(max(1, args.rounds)):
     ov_stats = optivol(step * args.step_factor, ov_path, ["--repeat", str(args.frames + 1), *shade_args])
-    vtk_times, vimg = render_timed(mapper, prop, cam, W, H, args.frames)
+    vtk_times, vimg = render_timed(make_mapper(), prop, cam, W, H, args.frames)
     rounds.append((ov_stats["seconds"], statistics.median(vtk_times[1:])))
+    firsts.append((ov_stats["setup_seconds"] + ov_stats["first_seconds"], vtk_times[0]))
 ov = read_pfm(ov_path)
 
 
@@ -206,9 +217,10 @@ res = {
     "shaded": args.shade,
     "optivol_step": step * args.step_factor, "vtk_step": step,
     "optivol_seconds_median": statistics.median(r[0] for r in rounds),
-    "optivol_first_frame_seconds": ov_stats["first_seconds"],
+    "optivol_first_frame_seconds": statistics.median(f[0] for f in firsts),
     "vtk_seconds_median": statistics.median(r[1] for r in rounds),
-    "vtk_first_frame_seconds": vtk_times[0],
+    "vtk_first_frame_seconds": statistics.median(f[1] for f in firsts),
+    "first_frame_speedup": statistics.median(v / o for o, v in firsts),
     "optivol_rms_error": err(ov)[0], "optivol_max_error": err(ov)[1],
     "vtk_rms_error": err(vimg)[0], "vtk_max_error": err(vimg)[1],
 }

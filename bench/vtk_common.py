@@ -35,6 +35,12 @@ def render_timed(mapper, prop, cam, width, height, frames):
     win.SetOffScreenRendering(1)
     win.SetSize(width, height)
     win.AddRenderer(ren)
+    # One render with the volume hidden first, so that the first timed frame
+    # is the mapper's first (its per-volume set-up: gradients, encodings)
+    # and not the window's (the GL context).
+    volume.VisibilityOff()
+    win.Render()
+    volume.VisibilityOn()
     times = []
     for _ in range(frames + 1):
         volume.Modified()

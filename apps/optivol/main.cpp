@@ -317,6 +317,7 @@ int main(int argc, char** argv) {
       }
     } else {
       const optivol::GridRenderer renderer(s.volume, s.options.threads);
+      setup = renderer.setup_seconds();
       double gradient_seconds = 0, empty_seconds = 0;
       unsigned empty_builds = 0;
       for (int i = 0; i < repeat; ++i) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <random>
 #include <utility>
@@ -178,6 +179,50 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
     }
   }
   EXPECT_GT(leaps_possible, 300) << "masks with room to leap";
+}
+
+}  // namespace
+}  // namespace optivol
+
+namespace optivol {
+namespace {
+
+// Each macrocell's value range is the minimum and maximum over exactly its
+// vertices (kMacro + 1 per axis, clamped at the faces; widened by the halo
+// and the overshoot for the cubic filters), by brute force over those
+// vertices, on random samples whose dims are not multiples of kMacro (partial
+// macrocells at the far faces), and one cell thick in x.
+TEST(GridMarch, MacrocellRangesAreTheirVerticesExtremes) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-3, 7);
+  for (const std::array<int, 3> dims : {std::array<int, 3>{19, 11, 14}, std::array<int, 3>{2, 9, 5}}) {
+    const int nx = dims[0], ny = dims[1], nz = dims[2];
+    std::vector<float> v(size_t(nx) * ny * nz);
+    for (float& x : v) x = u(rng);
+    for (const auto& [halo, over] : {std::pair<int, float>{0, 0.0f}, std::pair<int, float>{1, 0.25f}}) {
+      const Macrocells mc(
+          nx, ny, nz, [&](size_t i) { return v[i]; },
+          [](size_t n, auto&& fn) {
+            for (size_t c = 0; c < n; ++c) fn(c);
+          },
+          halo, over);
+      ASSERT_EQ(mc.mx(), (nx - 1 + kMacro - 1) / kMacro);
+      for (int c = 0; c < mc.mz(); ++c)
+        for (int b = 0; b < mc.my(); ++b)
+          for (int a = 0; a < mc.mx(); ++a) {
+            float lo = 1e30f, hi = -1e30f;
+            for (int k = std::max(0, c * kMacro - halo); k <= std::min(nz - 1, c * kMacro + kMacro + halo); ++k)
+              for (int j = std::max(0, b * kMacro - halo); j <= std::min(ny - 1, b * kMacro + kMacro + halo); ++j)
+                for (int i = std::max(0, a * kMacro - halo); i <= std::min(nx - 1, a * kMacro + kMacro + halo); ++i) {
+                  lo = std::min(lo, v[size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k))]);
+                  hi = std::max(hi, v[size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k))]);
+                }
+            const size_t m = size_t(a) + size_t(mc.mx()) * (size_t(b) + size_t(mc.my()) * size_t(c));
+            ASSERT_EQ(mc.lo()[m], lo - over * (hi - lo)) << a << " " << b << " " << c;
+            ASSERT_EQ(mc.hi()[m], hi + over * (hi - lo)) << a << " " << b << " " << c;
+          }
+    }
+  }
 }
 
 }  // namespace

@@ -59,6 +59,7 @@ std::shared_ptr<std::vector<float, BulkAllocator<float>>> float_samples(const Vo
 }  // namespace
 
 GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : m_volume(std::move(volume)) {
+  const auto t0 = std::chrono::steady_clock::now();
   const Volume& v = *m_volume;
   const auto& d = v.geometry().dims;
   with_dtype(v.dtype(), [&](auto tag) {
@@ -71,6 +72,7 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
   // 32-bit lane indices address base + nx*ny + nx + 1 at most.
   const size_t reach = v.sample_count() + size_t(d[0]) * size_t(d[1]) + size_t(d[0]) + 1;
   m_packets_ok = reach < (size_t(1) << 31);
+  m_setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 const Macrocells& GridRenderer::ranges(Interpolation interp) const {

@@ -75,6 +75,9 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v);
 class GridRenderer {
  public:
   explicit GridRenderer(std::shared_ptr<const Volume> volume, int threads = 0);
+  // The per-volume preparation's time (the macrocell value ranges), which
+  // every first frame of a volume pays (--stats setup_seconds).
+  double setup_seconds() const { return m_setup_seconds; }
   Image render(const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                RenderStats* stats = nullptr) const;
   // The same into `out`, reusing its storage when the size matches (frame
@@ -198,6 +201,7 @@ class GridRenderer {
   mutable std::vector<LightVolumeEntry> m_light_volumes;
   std::shared_ptr<const Volume> m_volume;
   Macrocells m_ranges;  // scalar ranges per macrocell (TF-independent)
+  double m_setup_seconds = 0;
   // The same for the cubic filters (B-spline, Catmull–Rom: a halo and a
   // widened range), built on first use.
   mutable std::mutex m_cubic_mutex;

@@ -34,6 +34,18 @@
 namespace optivol {
 
 constexpr int kTile = 16;
+// The tile side for a w x h image: kTile, halved (to 4 at least) while the
+// image has fewer than kMinTiles tiles, so that a small image still spreads
+// over the threads (a 64 x 64 frame is 16 tiles of 16, of which the few that
+// meet the volume would take all the time). The image does not depend on it
+// (each pixel's sample stream is its own).
+constexpr size_t kMinTiles = 64;
+inline int tile_side(int w, int h) {
+  int s = kTile;
+  auto tiles = [&](int t) { return size_t((w + t - 1) / t) * size_t((h + t - 1) / t); };
+  while (s > 4 && tiles(s) < kMinTiles) s /= 2;
+  return s;
+}
 
 namespace tiles_detail {
 struct NoTally {
@@ -70,11 +82,12 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
                   uint64_t seed, int threads, Progress* progress = nullptr) {
   using Tally = typename tiles_detail::TallyOf<Estimator>::type;
   const int w = film.width(), h = film.height();
-  const int tx = (w + kTile - 1) / kTile, ty = (h + kTile - 1) / kTile;
+  const int side = tile_side(w, h);
+  const int tx = (w + side - 1) / side, ty = (h + side - 1) / side;
   std::vector<TileTotals<Tally>> per_tile(size_t(tx) * size_t(ty));
   parallel_for(per_tile.size(), threads, [&](size_t tile) {
-    const int x0 = int(tile % size_t(tx)) * kTile, y0 = int(tile / size_t(tx)) * kTile;
-    const int x1 = x0 + kTile < w ? x0 + kTile : w, y1 = y0 + kTile < h ? y0 + kTile : h;
+    const int x0 = int(tile % size_t(tx)) * side, y0 = int(tile / size_t(tx)) * side;
+    const int x1 = x0 + side < w ? x0 + side : w, y1 = y0 + side < h ? y0 + side : h;
     TileTotals<Tally> t;
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
@@ -114,6 +127,9 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
 }
 
 // Tiles of a w x h image (a progress bar's total).
-inline size_t tile_count(int w, int h) { return size_t((w + kTile - 1) / kTile) * size_t((h + kTile - 1) / kTile); }
+inline size_t tile_count(int w, int h) {
+  const int s = tile_side(w, h);
+  return size_t((w + s - 1) / s) * size_t((h + s - 1) / s);
+}
 
 }  // namespace optivol

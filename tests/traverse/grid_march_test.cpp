@@ -121,6 +121,7 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
     const std::vector<float>& hi() const { return h; }
   };
   int leaps_possible = 0;
+  size_t runs = 0;
   for (int trial = 0; trial < 12; ++trial) {
     const int32_t n = 6 + trial * 3;
     Ranges r{n, std::vector<float>(size_t(n) * n * n, 0.0f), std::vector<float>(size_t(n) * n * n, 0.0f)};
@@ -175,10 +176,66 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
           walk_macrocells<false>(flat, ray.o, ray.d, a, b, collect(want));
           walk_macrocells<false>(leap, ray.o, ray.d, a, b, collect(got));
         }
+        ASSERT_EQ(got.size(), want.size()) << "trial " << trial << " ray " << q << " forward " << forward;
+        for (size_t i = 0; i < got.size(); ++i) {
+          EXPECT_NEAR(got[i].first, want[i].first, 1e-4f * (b - a)) << trial << " " << q << " run " << i;
+          EXPECT_NEAR(got[i].second, want[i].second, 1e-4f * (b - a)) << trial << " " << q << " run " << i;
+        }
+        runs += got.size();
       }
     }
   }
   EXPECT_GT(leaps_possible, 300) << "masks with room to leap";
+  EXPECT_GT(runs, 1000u) << "rays that met non-empty cells";
+}
+
+// Long runs handed over in pieces (march_ranges with a range that takes
+// `more`): on random masks and rays, the pieces of each run chain (each
+// piece's ka the previous one's kb), every piece but a run's last spans at
+// least kPieceSamples - 1 samples (it ends at the first macrocell face past
+// kPieceSamples steps, less the DDA's margin), and the chained pieces are
+// exactly the whole runs that a range without `more` gets.
+TEST(GridMarch, LongRunsComeInChainedPieces) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> U(0, 1);
+  const int32_t n = 24;
+  std::vector<uint8_t> empty(size_t(n) * n * n);
+  for (uint8_t& e : empty) e = U(rng) < 0.3f ? 1 : 0;
+  MacrocellView mc{empty.data(), n, n, n, Bbox{Vec3(0.0f), Vec3(float(n * kMacro))}};
+  const Bbox box{Vec3(0.0f), Vec3(float(n * kMacro))};
+  int pieces = 0;
+  for (int q = 0; q < 400; ++q) {
+    const Vec3 o(U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f);
+    const Ray ray{o * float(n * kMacro), normalize(Vec3(U(rng), U(rng), U(rng)) - o)};
+    MarchSetup setup;
+    setup.dt = 0.25f + U(rng);
+    const float jitter = U(rng);
+    auto identity = [](Vec3 p) { return p; };
+    std::vector<std::pair<int64_t, int64_t>> whole, chained;
+    march_ranges<true>(mc, box, identity, ray, jitter, setup, [&](const RayLattice&, int64_t ka, int64_t kb) {
+      whole.push_back({ka, kb});
+      return true;
+    });
+    bool open = false;
+    march_ranges<true>(mc, box, identity, ray, jitter, setup,
+                       [&](const RayLattice&, int64_t ka, int64_t kb, bool more) {
+                         if (open) {
+                           EXPECT_EQ(ka, chained.back().second) << "ray " << q;
+                           chained.back().second = kb;
+                         } else {
+                           chained.push_back({ka, kb});
+                         }
+                         if (more) {
+                           EXPECT_GE(kb - ka, kPieceSamples - 1) << "ray " << q;
+                           ++pieces;
+                         }
+                         open = more;
+                         return true;
+                       });
+    EXPECT_FALSE(open);
+    EXPECT_EQ(chained, whole) << "ray " << q;
+  }
+  EXPECT_GT(pieces, 200) << "runs long enough to be cut";
 }
 
 }  // namespace

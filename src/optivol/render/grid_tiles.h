@@ -67,9 +67,12 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, co
       if (job.packets && job.ea.front_to_back) {
         Accum a;
         RayRadiance out;
-        job.lattice.for_each_range<true>(ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb) {
-          return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold, a, out.samples);
-        });
+        PacketCarry carry;
+        job.lattice.for_each_range<true>(
+            ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
+              return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold, a,
+                                                     out.samples, NoPacketShading{}, &carry, more);
+            });
         out.L = a.L + job.ea.background * a.T;
         out.T = a.T;
         return out;
@@ -81,10 +84,12 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, co
         Accum a;
         RayRadiance out;
         const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing)};
-        job.lattice.for_each_range<true>(ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb) {
-          return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
-                                                 out.samples, sh);
-        });
+        PacketCarry carry;
+        job.lattice.for_each_range<true>(
+            ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
+              return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
+                                                     out.samples, sh, &carry, more);
+            });
         out.L = a.L + job.ea.background * a.T;
         out.T = a.T;
         return out;

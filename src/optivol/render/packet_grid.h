@@ -371,15 +371,38 @@ OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f&
   }
 }
 
+// What a range handed over in pieces (march_ranges, more = true) leaves for
+// the next piece of the same run: the next sample to take, and the last one
+// taken (the front of the next segment), if any.
+struct PacketCarry {
+  bool open = false;  // the last range had more = true
+  bool have_prev = false;
+  int64_t next = 0;
+  float t = 0, tau = 0, r = 0, g = 0, b = 0;
+};
+
 // Integrates the segments of samples ka..kb of one lattice, front to back,
-// into `a`; returns false when early ray termination stopped the ray.
+// into `a`; returns false when early ray termination stopped the ray. With
+// `more` (a piece of a longer run: the next range starts at kb) only whole
+// packets are taken and the rest is left in `carry` for the next piece, so
+// that pieces cost neither a partial packet nor a repeated sample each.
 template <class Scheme, class Shading = NoPacketShading, class Sample>
 OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
                                             const RayLattice& lat, int64_t ka, int64_t kb, float ert_threshold,
-                                            Accum& a, uint64_t& samples, const Shading& shading = {}) {
+                                            Accum& a, uint64_t& samples, const Shading& shading = {},
+                                            PacketCarry* carry = nullptr, bool more = false) {
   constexpr int W = PL::width;
   float prev_t = 0, prev_tau = 0, prev_r = 0, prev_g = 0, prev_b = 0;
   bool have_prev = false;
+  int64_t k0 = ka;
+  if (carry && carry->open) {
+    // The same run goes on: from the first sample not yet taken.
+    k0 = carry->next;
+    have_prev = carry->have_prev;
+    prev_t = carry->t, prev_tau = carry->tau, prev_r = carry->r, prev_g = carry->g, prev_b = carry->b;
+  }
+  // A piece takes whole packets only (at least the rest up to kb when it is the last).
+  const int64_t k1 = more ? k0 + (kb - k0 + 1) / W * W - 1 : kb;
   alignas(64) float E_r[W], E_g[W], E_b[W], T_s[W];
   // The packets' weighted emissions, summed per lane and reduced once, when
   // the range ends (the reduction of 16 lanes costs more than a packet's
@@ -391,8 +414,8 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     a.L.z += PL::sum(L_b);
     L_r = L_g = L_b = PL::splat(0.0f);  // (the ray may go on after the serial path)
   };
-  for (int64_t k = ka; k <= kb; k += W) {
-    const int n = kb - k + 1 < W ? int(kb - k + 1) : W;
+  for (int64_t k = k0; k <= k1; k += W) {
+    const int n = k1 - k + 1 < W ? int(k1 - k + 1) : W;
     // Sample parameters, as RayLattice::t_of.
     const V16f kk = PL::iota() + float(k);
     V16f t = lat.t_in + (kk + lat.u) * lat.dt;
@@ -403,7 +426,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     V16f tau;
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
-    const V16i in_range = kk < float(kb + 1);  // lanes past kb repeat t_out
+    const V16i in_range = kk < float(k1 + 1);  // lanes past k1 repeat t_out (or later samples)
     classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
     if constexpr (std::is_same_v<Shading, PacketShading>) {
       // Survey §3: the source term lit at each sample that has one; dark
@@ -463,6 +486,12 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     have_prev = true;
   }
   flush();
+  if (carry) {
+    carry->open = more;
+    carry->next = k1 + 1 > k0 ? k1 + 1 : k0;
+    carry->have_prev = have_prev;
+    carry->t = prev_t, carry->tau = prev_tau, carry->r = prev_r, carry->g = prev_g, carry->b = prev_b;
+  }
   return true;
 }
 

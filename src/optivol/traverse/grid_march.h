@@ -30,73 +30,82 @@ struct MarchSetup {
 // Walks the macrocells met by u(t) = u0 + t du for t in [t_in, t_out], in the
 // marching direction, and calls run(a, b) (a < b, forward t) for each maximal
 // run of non-empty macrocells. run returns false to stop. Empty cells are
-// leapt over by the mask's chessboard distances (EmptyMask). (Handing long
-// runs over in pieces, so that early ray termination would stop the walk
-// inside an opaque run, was measured: 5 % faster on ch2better, 12 % slower on
-// the blob scene, whose long semi-transparent runs paid a partial packet and
-// a repeated sample per piece; not kept.)
+// leapt over by the mask's chessboard distances (EmptyMask).
+// With a finite `piece` (front to back only), a run longer than that is
+// handed over in pieces as the walk goes, run(a, b, more) with more = true
+// for every piece but a run's last, so that early ray termination inside a
+// long run stops the walk there rather than after the whole run (a piece ends
+// at the first macrocell face past `piece`; consecutive pieces share their
+// end). run may take (a, b) only, and then gets whole runs.
+// The per-axis state lives in named scalars and the stepping axis is picked
+// without branches (which axis steps next is data-dependent and would be
+// mispredicted often), so the loop runs in registers.
 template <bool FrontToBack, class Run>
 OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
-                                               Run&& run) {
+                                               Run&& run, float piece = 3.0e38f) {
+  constexpr bool kPieces = requires { run(0.0f, 0.0f, true); };
   const float L = t_out - t_in;
   const float start = FrontToBack ? t_in : t_out;
   const float dir = FrontToBack ? 1.0f : -1.0f;
   const Vec3 o = u0 + du * start;  // DDA origin, parameter tau' in [0, L]
   const Vec3 v = du * dir;
   // Per axis: the cell, the parameter of its next face, the parameter per
-  // cell and the step of the linear cell index, in plain scalars so that the
-  // loop runs in registers.
-  auto axis = [](float oa, float va, int32_t c, int32_t& step, float& t_max, float& t_delta) {
+  // cell and the step of the cell index.
+  auto axis = [](float oa, float va, int32_t c, float& t_max, float& t_delta) {
     if (va > 0.0f) {
-      step = 1;
       t_max = (float((c + 1) << kMacroShift) - oa) / va;
       t_delta = float(kMacro) / va;
     } else if (va < 0.0f) {
-      step = -1;
       t_max = (float(c << kMacroShift) - oa) / va;
       t_delta = -float(kMacro) / va;
     } else {
-      step = 0;
       t_max = 3.0e38f;
       t_delta = 3.0e38f;
     }
   };
-  // Per axis in small arrays indexed by the stepping axis: the step is then
-  // branch-free (which axis steps next is data-dependent and would be
-  // mispredicted often).
-  const float oa[3] = {o.x, o.y, o.z}, va[3] = {v.x, v.y, v.z};
-  const int32_t count[3] = {mc.mx, mc.my, mc.mz};
-  int32_t step[3], cell[3];
-  float t_max[3], t_delta[3];
+  const int32_t sx = v.x > 0.0f ? 1 : (v.x < 0.0f ? -1 : 0);
+  const int32_t sy = v.y > 0.0f ? 1 : (v.y < 0.0f ? -1 : 0);
+  const int32_t sz = v.z > 0.0f ? 1 : (v.z < 0.0f ? -1 : 0);
+  const int64_t stride_x = sx, stride_y = int64_t(sy) * mc.mx, stride_z = int64_t(sz) * mc.mx * mc.my;
+  int32_t cx, cy, cz;
+  float tx, ty, tz, dx, dy, dz;
   // The cell at DDA parameter t and its next faces (the start, and after a leap).
   auto enter = [&](float t) {
-    for (int a = 0; a < 3; ++a) {
-      cell[a] = mc.cell_of(oa[a] + va[a] * t, count[a]);
-      axis(oa[a], va[a], cell[a], step[a], t_max[a], t_delta[a]);
-    }
-    return int64_t(cell[0]) + int64_t(mc.mx) * (int64_t(cell[1]) + int64_t(mc.my) * int64_t(cell[2]));
+    cx = mc.cell_of(o.x + v.x * t, mc.mx);
+    cy = mc.cell_of(o.y + v.y * t, mc.my);
+    cz = mc.cell_of(o.z + v.z * t, mc.mz);
+    axis(o.x, v.x, cx, tx, dx);
+    axis(o.y, v.y, cy, ty, dy);
+    axis(o.z, v.z, cz, tz, dz);
+    return int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz));
   };
   int64_t idx = enter(0.0f);
-  const int64_t stride[3] = {step[0], int64_t(step[1]) * mc.mx, int64_t(step[2]) * mc.mx * mc.my};
-  auto flush = [&](float ra, float rb) {
-    return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
+  auto flush = [&](float ra, float rb, bool more) {
+    if constexpr (kPieces)
+      return FrontToBack ? run(start + ra, start + rb, more) : run(start - rb, start - ra, more);
+    else
+      return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
   };
+  const bool pieces = kPieces && FrontToBack;
   float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
   bool in_run = false;
   for (;;) {
-    const float tx = t_max[0], ty = t_max[1], tz = t_max[2];
-    const int ax = tx < ty ? (tx < tz ? 0 : 2) : (ty < tz ? 1 : 2);
-    const float tm = t_max[ax];
+    const bool x_next = tx < ty && tx < tz, y_next = !x_next && ty < tz;
+    const float tm = x_next ? tx : (y_next ? ty : tz);
     const float te = tm < L ? tm : L;
     const int32_t e = mc.empty[idx];
     if (!e) {
       if (!in_run) run_a = tc;
       run_b = te;
       in_run = true;
+      if (pieces && te - run_a > piece && te < L) {
+        if (!flush(run_a, te, true)) return;
+        run_a = te;
+      }
     } else {
       if (in_run) {
         in_run = false;
-        if (!flush(run_a, run_b)) return;
+        if (!flush(run_a, run_b, false)) return;
       }
       if (e >= 3) {
         // Empty-space leaping: every cell within chessboard distance e - 1
@@ -105,12 +114,15 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
         // a non-empty one; the walk resumes in the cell it is in there.
         const int32_t r = e - 2;
         float tl = L;
-        for (int a = 0; a < 3; ++a)
-          if (step[a] != 0) {
-            const int32_t face = step[a] > 0 ? cell[a] + r + 1 : cell[a] - r;
-            const float ta = (float(face * kMacro) - oa[a]) / va[a];
-            tl = ta < tl ? ta : tl;
-          }
+        auto leave = [&](int32_t step, int32_t c, float oa, float va) {
+          if (step == 0) return;
+          const int32_t face = step > 0 ? c + r + 1 : c - r;
+          const float ta = (float(face * kMacro) - oa) / va;
+          tl = ta < tl ? ta : tl;
+        };
+        leave(sx, cx, o.x, v.x);
+        leave(sy, cy, o.y, v.y);
+        leave(sz, cz, o.z, v.z);
         if (tl >= L) break;
         if (tl > te) {
           tc = tl;
@@ -121,14 +133,24 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
     }
     if (te >= L) break;
     tc = te;
-    const int32_t c = cell[ax] + step[ax];
-    if (uint32_t(c) >= uint32_t(count[ax])) break;
-    cell[ax] = c;
-    idx += stride[ax];
-    t_max[ax] = tm + t_delta[ax];
+    // One step along the axis whose face comes first (selects, no branches).
+    const int32_t nx_ = x_next ? cx + sx : cx, ny_ = y_next ? cy + sy : cy;
+    const bool z_next = !x_next && !y_next;
+    const int32_t nz_ = z_next ? cz + sz : cz;
+    if ((uint32_t(nx_) >= uint32_t(mc.mx)) | (uint32_t(ny_) >= uint32_t(mc.my)) | (uint32_t(nz_) >= uint32_t(mc.mz)))
+      break;
+    cx = nx_, cy = ny_, cz = nz_;
+    idx += x_next ? stride_x : (y_next ? stride_y : stride_z);
+    tx = x_next ? tm + dx : tx;
+    ty = y_next ? tm + dy : ty;
+    tz = z_next ? tm + dz : tz;
   }
-  if (in_run) flush(run_a, L);
+  if (in_run) flush(run_a, L, false);
 }
+
+// Samples per piece of a long run (march_ranges): two packets of the packet
+// kernel.
+constexpr int kPieceSamples = 32;
 
 // The sample lattice of one ray (see the top of this file).
 struct RayLattice {
@@ -147,6 +169,11 @@ struct RayLattice {
 // Cuts `ray` into its lattice and calls range(lattice, ka, kb) for each range
 // of samples ka < kb whose segments must be integrated, in marching order and
 // without overlap; range returns false to stop (early ray termination).
+// A range that takes (lattice, ka, kb, more) gets long runs front to back in
+// pieces of about kPieceSamples samples (walk_macrocells), consecutive ones
+// sharing a sample (the next piece's ka is this one's kb), more = true for
+// all but a run's last; a run's last may then be empty (ka == kb, nothing
+// new) when the run ended right after a piece.
 template <bool FrontToBack, class ToVoxel, class Range>
 OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel, const Ray& ray,
                                             float jitter, const MarchSetup& setup, Range&& range) {
@@ -160,21 +187,33 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
   lat.u0 = to_voxel(ray.o);
   lat.du = to_voxel(ray.o + ray.d) - lat.u0;  // voxel-space velocity per unit t
 
+  constexpr bool kPieces = requires { range(lat, int64_t(0), int64_t(0), true); };
+  auto call = [&](int64_t ka, int64_t kb, bool more) {
+    if constexpr (kPieces)
+      return range(lat, ka, kb, more);
+    else
+      return range(lat, ka, kb);
+  };
   if (!setup.skip_empty) {
-    range(lat, int64_t(-1), K);
+    call(int64_t(-1), K, false);
     return;
   }
   // `done` is where the previous range ended, so overlapping ranges are clipped.
   int64_t done = FrontToBack ? -2 : K + 1;
-  bool go = true;
-  auto emit = [&](int64_t ka, int64_t kb) {
+  bool go = true, open = false;  // open: the last range had more = true
+  auto emit = [&](int64_t ka, int64_t kb, bool more) {
     if (FrontToBack) {
       if (ka < done) ka = done;
     } else if (kb > done) {
       kb = done;
     }
-    if (ka >= kb) return;
-    go = range(lat, ka, kb);
+    if (ka >= kb) {
+      if (open && !more) go = call(done, done, false);  // the run ended with the last piece
+      open = open && more;
+      return;
+    }
+    go = call(ka, kb, more);
+    open = more;
     done = FrontToBack ? kb : ka;
   };
   // Sample index at or before forward time a, and at or after b (clamped to [-1, K]).
@@ -203,10 +242,13 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
   ta = ta - margin > t_in ? ta - margin : t_in;
   tb = tb + margin < t_out ? tb + margin : t_out;
   if (!(ta < tb)) return;
-  walk_macrocells<FrontToBack>(mc, lat.u0, lat.du, ta, tb, [&](float a, float b) {
-    emit(index_before(a), index_after(b));
-    return go;
-  });
+  walk_macrocells<FrontToBack>(
+      mc, lat.u0, lat.du, ta, tb,
+      [&](float a, float b, bool more) {
+        emit(index_before(a), index_after(b), more);
+        return go;
+      },
+      kPieces ? float(kPieceSamples) * dt : 3.0e38f);
 }
 
 // Walks the segments of `ray` inside `box`, one sample at a time.

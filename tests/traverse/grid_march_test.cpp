@@ -200,7 +200,7 @@ TEST(GridMarch, LongRunsComeInChainedPieces) {
   std::uniform_real_distribution<float> U(0, 1);
   const int32_t n = 24;
   std::vector<uint8_t> empty(size_t(n) * n * n);
-  for (uint8_t& e : empty) e = U(rng) < 0.3f ? 1 : 0;
+  for (uint8_t& e : empty) e = U(rng) < 0.1f ? 1 : 0;
   MacrocellView mc{empty.data(), n, n, n, Bbox{Vec3(0.0f), Vec3(float(n * kMacro))}};
   const Bbox box{Vec3(0.0f), Vec3(float(n * kMacro))};
   int pieces = 0;
@@ -208,7 +208,7 @@ TEST(GridMarch, LongRunsComeInChainedPieces) {
     const Vec3 o(U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f);
     const Ray ray{o * float(n * kMacro), normalize(Vec3(U(rng), U(rng), U(rng)) - o)};
     MarchSetup setup;
-    setup.dt = 0.25f + U(rng);
+    setup.dt = 0.1f + 0.5f * U(rng);
     const float jitter = U(rng);
     auto identity = [](Vec3 p) { return p; };
     std::vector<std::pair<int64_t, int64_t>> whole, chained;

@@ -379,6 +379,7 @@ struct PacketCarry {
   bool have_prev = false;
   int64_t next = 0;
   float t = 0, tau = 0, r = 0, g = 0, b = 0;
+  V16f L_r{}, L_g{}, L_b{};  // the weighted emissions not yet reduced
 };
 
 // Integrates the segments of samples ka..kb of one lattice, front to back,
@@ -395,19 +396,21 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
   float prev_t = 0, prev_tau = 0, prev_r = 0, prev_g = 0, prev_b = 0;
   bool have_prev = false;
   int64_t k0 = ka;
+  V16f L_r = PL::splat(0.0f), L_g = L_r, L_b = L_r;
   if (carry && carry->open) {
-    // The same run goes on: from the first sample not yet taken.
+    // The same run goes on: from the first sample not yet taken, with the
+    // emissions still in lanes.
     k0 = carry->next;
     have_prev = carry->have_prev;
     prev_t = carry->t, prev_tau = carry->tau, prev_r = carry->r, prev_g = carry->g, prev_b = carry->b;
+    L_r = carry->L_r, L_g = carry->L_g, L_b = carry->L_b;
   }
   // A piece takes whole packets only (at least the rest up to kb when it is the last).
   const int64_t k1 = more ? k0 + (kb - k0 + 1) / W * W - 1 : kb;
   alignas(64) float E_r[W], E_g[W], E_b[W], T_s[W];
-  // The packets' weighted emissions, summed per lane and reduced once, when
-  // the range ends (the reduction of 16 lanes costs more than a packet's
-  // other compositing).
-  V16f L_r = PL::splat(0.0f), L_g = L_r, L_b = L_r;
+  // The packets' weighted emissions (L_r, L_g, L_b above), summed per lane
+  // and reduced once, when the run ends (the reduction of 16 lanes costs
+  // more than a packet's other compositing).
   auto flush = [&] {
     a.L.x += PL::sum(L_r);
     a.L.y += PL::sum(L_g);
@@ -485,13 +488,17 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     prev_b = C.b[n - 1];
     have_prev = true;
   }
-  flush();
   if (carry) {
     carry->open = more;
     carry->next = k1 + 1 > k0 ? k1 + 1 : k0;
     carry->have_prev = have_prev;
     carry->t = prev_t, carry->tau = prev_tau, carry->r = prev_r, carry->g = prev_g, carry->b = prev_b;
+    if (more) {
+      carry->L_r = L_r, carry->L_g = L_g, carry->L_b = L_b;
+      return true;
+    }
   }
+  flush();
   return true;
 }
 

@@ -35,8 +35,10 @@ struct MarchSetup {
 // handed over in pieces as the walk goes, run(a, b, more) with more = true
 // for every piece but a run's last, so that early ray termination inside a
 // long run stops the walk there rather than after the whole run (a piece ends
-// at the first macrocell face past `piece`; consecutive pieces share their
-// end). run may take (a, b) only, and then gets whole runs.
+// at the first macrocell face past `piece`, and each piece is twice as long
+// as the one before, so that a long transparent run costs few pieces;
+// consecutive pieces share their end). run may take (a, b) only, and then
+// gets whole runs.
 // The per-axis state lives in named scalars and the stepping axis is picked
 // without branches (which axis steps next is data-dependent and would be
 // mispredicted often), so the loop runs in registers.
@@ -101,6 +103,7 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
       if (pieces && te - run_a > piece && te < L) {
         if (!flush(run_a, te, true)) return;
         run_a = te;
+        piece *= 2.0f;  // a run that goes on is likely not opaque: fewer, longer pieces
       }
     } else {
       if (in_run) {
@@ -148,9 +151,11 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   if (in_run) flush(run_a, L, false);
 }
 
-// Samples per piece of a long run (march_ranges): two packets of the packet
-// kernel.
-constexpr int kPieceSamples = 32;
+// Samples in the first piece of a long run (march_ranges; each next piece
+// twice as many): four packets of the packet kernel. (32 was as fast on
+// ch2better, whose rays mostly end within 40 samples, and 2 % slower on the
+// blob scene, whose long translucent runs pay for each piece.)
+constexpr int kPieceSamples = 64;
 
 // The sample lattice of one ray (see the top of this file).
 struct RayLattice {
@@ -170,7 +175,7 @@ struct RayLattice {
 // of samples ka < kb whose segments must be integrated, in marching order and
 // without overlap; range returns false to stop (early ray termination).
 // A range that takes (lattice, ka, kb, more) gets long runs front to back in
-// pieces of about kPieceSamples samples (walk_macrocells), consecutive ones
+// pieces of about kPieceSamples, 2 kPieceSamples, ... samples (walk_macrocells), consecutive ones
 // sharing a sample (the next piece's ka is this one's kb), more = true for
 // all but a run's last; a run's last may then be empty (ka == kb, nothing
 // new) when the run ended right after a piece.

@@ -2,11 +2,13 @@
 // and on broken ones.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
@@ -149,6 +151,33 @@ TEST_F(BadInput, HeaderDimsLargerThanTheFile) {
   const size_t p = mha.find("DimSize = 32 32 12");
   mha.replace(p, 18, "DimSize = 32 32 99");
   expect_error(write("lies.mha", mha), "truncated");
+}
+
+// Large uncompressed payloads are read (read_file_range, in parallel chunks)
+// rather than mapped: a 5 MiB + 3-byte range at an odd offset comes back
+// byte for byte, a range past the file's end is an error naming the file
+// and the byte counts, and a raw volume of 6 MiB loads its samples.
+TEST_F(BadInput, LargePayloadsReadInChunks) {
+  std::string bytes(size_t(5 << 20) + 40, '\0');
+  uint32_t x = 1;
+  for (char& c : bytes) c = char((x = x * 1664525u + 1013904223u) >> 24);
+  const std::string path = write("big.bin", bytes);
+  std::vector<char> got(size_t(5 << 20) + 3);
+  read_file_range(path, 17, got.size(), got.data(), "big.bin");
+  EXPECT_TRUE(std::equal(got.begin(), got.end(), bytes.begin() + 17));
+  try {
+    read_file_range(path, 100, got.size(), got.data(), "big.bin");
+    ADD_FAILURE() << "no error for a range past the end";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("big.bin"), std::string::npos) << m;
+    EXPECT_NE(m.find(std::to_string(got.size()) + " bytes"), std::string::npos) << m;
+  }
+  write("big6.raw", bytes + std::string((size_t(6) << 20) - bytes.size(), '\7'));
+  const auto v = read_volume(write("big6.json", R"({"file":"big6.raw","dims":[256,256,96],"dtype":"uint8"})"));
+  ASSERT_EQ(v->sample_count(), size_t(6) << 20);
+  EXPECT_EQ(v->value_at(12345), float(uint8_t(bytes[12345])));
+  EXPECT_EQ(v->value_at((size_t(6) << 20) - 1), 7.0f);
 }
 
 TEST_F(BadInput, AbsurdDimensions) {

@@ -1,5 +1,6 @@
 #include "optivol/io/payload.h"
 
+#include <unistd.h>
 #include <zlib.h>
 
 #include <cmath>
@@ -10,6 +11,13 @@
 #include "optivol/util/mapped_file.h"
 
 namespace optivol {
+
+namespace {
+size_t physical_memory() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : 0;
+}
+}  // namespace
 
 StoredType parse_stored_type(const std::string& s, const std::string& where) {
   if (s == "uint8" || s == "uchar" || s == "unsigned char" || s == "uint8_t") return StoredType::U8;
@@ -170,6 +178,14 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
                           std::to_string(off) + ", but the file holds only " + std::to_string(file->size()) +
                           " bytes (truncated file or a header that lies)");
     raw = file->data() + off;
+    if (bytes >= kBulkHugeBytes && bytes <= physical_memory() / 2) {
+      // Large payloads are read into huge pages rather than referenced in the
+      // map (read_file_range); the map is only the header's. Payloads beyond
+      // half the machine's memory stay mapped (the page cache holds them).
+      decoded = std::make_shared<std::vector<uint8_t, BulkAllocator<uint8_t>>>(bytes);  // every byte read
+      read_file_range(spec.data_file, off, bytes, decoded->data(), data_name);
+      raw = decoded->data();
+    }
   }
 
   // Memory-map when the samples sit at an offset aligned for their type (an

@@ -5,12 +5,15 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <utility>
 
+#include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 
 namespace optivol {
@@ -50,6 +53,33 @@ MappedFile& MappedFile::operator=(MappedFile&& o) noexcept {
     m_path = std::move(o.m_path);
   }
   return *this;
+}
+
+void read_file_range(const std::string& path, uint64_t offset, size_t n, void* out, const std::string& source) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail(source, std::string("cannot open: ") + std::strerror(errno));
+  constexpr size_t kChunk = size_t(32) << 20;
+  std::atomic<bool> short_read{false};
+  std::atomic<int> error{0};
+  parallel_for((n + kChunk - 1) / kChunk, 0, [&](size_t c) {
+    size_t at = c * kChunk;
+    const size_t end = std::min(n, at + kChunk);
+    while (at < end) {
+      const ssize_t r = ::pread(fd, static_cast<uint8_t*>(out) + at, end - at, off_t(offset + at));
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) {
+        if (r < 0) error = errno;
+        short_read = true;
+        return;
+      }
+      at += size_t(r);
+    }
+  });
+  ::close(fd);
+  if (error) fail(source, std::string("cannot read: ") + std::strerror(error));
+  if (short_read)
+    fail(source, "the file ended before its " + std::to_string(n) + " bytes of samples at offset " +
+                     std::to_string(offset) + " (truncated while reading?)");
 }
 
 std::string read_text_file(const std::string& path) {

@@ -28,6 +28,14 @@ class MappedFile {
   std::string m_path;
 };
 
+// Bytes [offset, offset + n) of file `path` into out, read by pread in
+// parallel chunks; throws naming `source` when the file holds fewer bytes.
+// (What a large uncompressed payload is read with rather than referenced in
+// a memory map: reading into huge pages (bulk_allocator.h) costs a tenth of
+// the first touches of a map's 4 KiB file pages on this project's VMs, and
+// every later access avoids their TLB misses; docs/performance.md.)
+void read_file_range(const std::string& path, uint64_t offset, size_t n, void* out, const std::string& source);
+
 // Whole file into memory (for small headers and compressed payloads).
 std::string read_text_file(const std::string& path);
 

@@ -57,10 +57,18 @@ class EmptyMask {
     const auto& hi = r.hi();
     for_each(size_t(m_mz), [&](size_t c) {
       Bounds& bd = layer[c];
+      // Neighbouring macrocells often have the same range (air, a constant
+      // background): the last answer is reused for an equal one.
+      float last_lo = 0, last_hi = -1;
+      bool last = false;
       for (int32_t b = 0; b < m_my; ++b)
         for (int32_t a = 0; a < m_mx; ++a) {
           const size_t i = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * c);
-          m_empty[i] = is_zero(lo[i], hi[i]) ? 1 : 0;
+          if (!(lo[i] == last_lo && hi[i] == last_hi)) {
+            last_lo = lo[i], last_hi = hi[i];
+            last = is_zero(last_lo, last_hi);
+          }
+          m_empty[i] = last ? 1 : 0;
           if (!m_empty[i]) {
             const int32_t q[3] = {a, b, int32_t(c)};
             for (int k = 0; k < 3; ++k) {
@@ -89,65 +97,61 @@ class EmptyMask {
   // cells, to the nearest non-empty cell, capped at kLeapCap (0: non-empty;
   // every non-zero byte still reads as empty): every cell within distance
   // d - 1 of a cell of distance d is empty, which walk_macrocells uses to
-  // leap. Built by kLeapCap - 1 rounds of d = min(d, 1 + the 3x3x3 minimum of
-  // d), the minimum separable into three 3-tap passes, each round parallel
-  // over the z-layers (after round k every distance below k + 1 is exact);
-  // it stops early when a round changes nothing.
+  // leap. The distance is separable, d = min over k' of max(|k - k'|,
+  // min over j' of max(|j - j'|, d_x)), with d_x the distance along the row:
+  // one pass per axis (x by two sweeps per row; y and z as the minimum over
+  // the 2 kLeapCap + 1 cells of a window, whole rows at a time, so the loops
+  // vectorize), each parallel over the z-layers (x and y) or the y-rows (z).
+  // Capping each pass at kLeapCap gives the capped distance: a term from
+  // beyond the window is at least kLeapCap + 1.
   template <class ForEach>
   void chessboard_distances(ForEach for_each) {
     const int32_t nx = m_mx, ny = m_my, nz = m_mz;
     if (nx <= 0 || ny <= 0 || nz <= 0) return;
     const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny), n = m_empty.size();
-    for (uint8_t& e : m_empty) e = e ? kLeapCap : 0;
-    std::vector<uint8_t, BulkAllocator<uint8_t>> a(n), b(n);  // every byte written per round
-    std::vector<uint8_t> changed(static_cast<size_t>(nz), 0);
-    auto min3 = [](uint8_t p, uint8_t q, uint8_t r) { return std::min(p, std::min(q, r)); };
-    for (int round = 1; round < kLeapCap; ++round) {
-      const uint8_t* d = m_empty.data();
-      // (Rows and layers whole, the faces apart: the inner loops vectorize.)
-      for_each(size_t(nz), [&](size_t c) {  // a: the minimum over x-neighbours
-        for (int32_t j = 0; j < ny; ++j) {
-          const size_t row = sy * size_t(j) + sz * c;
-          const uint8_t* __restrict p = d + row;
-          uint8_t* __restrict q = a.data() + row;
-          if (nx == 1) {
-            q[0] = p[0];
-            continue;
+    constexpr int32_t C = kLeapCap;
+    std::vector<uint8_t, BulkAllocator<uint8_t>> a(n);  // every byte written
+    uint8_t* d = m_empty.data();
+    // x: the distance along the row, forward then backward sweeps.
+    for_each(size_t(nz), [&](size_t c) {
+      for (int32_t j = 0; j < ny; ++j) {
+        uint8_t* p = d + sy * size_t(j) + sz * c;
+        uint8_t run = C;
+        for (int32_t i = 0; i < nx; ++i) {
+          run = p[i] ? uint8_t(run < C ? run + 1 : C) : 0;
+          p[i] = run;
+        }
+        run = C;
+        for (int32_t i = nx - 1; i >= 0; --i) {
+          run = p[i] == 0 ? 0 : uint8_t(run < C ? run + 1 : C);
+          p[i] = p[i] < run ? p[i] : run;
+        }
+      }
+    });
+    // One windowed pass: out = min over |o| <= C of max(|o|, in at offset o
+    // rows of `stride` bytes), for the `len` rows along the axis.
+    auto window = [&](const uint8_t* in, uint8_t* out, size_t stride, int32_t len, int32_t at, size_t width) {
+      uint8_t* __restrict q = out + stride * size_t(at);
+      for (size_t i = 0; i < width; ++i) q[i] = in[stride * size_t(at) + i];
+      for (int32_t o = 1; o <= C; ++o) {
+        const uint8_t w = uint8_t(o);
+        for (int32_t r : {at - o, at + o}) {
+          if (r < 0 || r >= len) continue;
+          const uint8_t* __restrict p = in + stride * size_t(r);
+          for (size_t i = 0; i < width; ++i) {
+            const uint8_t v = p[i] > w ? p[i] : w;
+            q[i] = v < q[i] ? v : q[i];
           }
-          q[0] = std::min(p[0], p[1]);
-          for (int32_t i = 1; i + 1 < nx; ++i) q[i] = min3(p[i - 1], p[i], p[i + 1]);
-          q[nx - 1] = std::min(p[nx - 2], p[nx - 1]);
         }
-      });
-      for_each(size_t(nz), [&](size_t c) {  // b: then over y-neighbours
-        for (int32_t j = 0; j < ny; ++j) {
-          const uint8_t* __restrict p0 = a.data() + sy * size_t(j > 0 ? j - 1 : j) + sz * c;
-          const uint8_t* __restrict p1 = a.data() + sy * size_t(j) + sz * c;
-          const uint8_t* __restrict p2 = a.data() + sy * size_t(j + 1 < ny ? j + 1 : j) + sz * c;
-          uint8_t* __restrict q = b.data() + sy * size_t(j) + sz * c;
-          for (int32_t i = 0; i < nx; ++i) q[i] = min3(p0[i], p1[i], p2[i]);
-        }
-      });
-      for_each(size_t(nz), [&](size_t c) {  // then over z-neighbours, plus one, into a
-        const uint8_t* __restrict p0 = b.data() + sz * (c > 0 ? c - 1 : c);
-        const uint8_t* __restrict p1 = b.data() + sz * c;
-        const uint8_t* __restrict p2 = b.data() + sz * (c + 1 < size_t(nz) ? c + 1 : c);
-        const uint8_t* __restrict dc = d + sz * c;
-        uint8_t* __restrict q = a.data() + sz * c;
-        uint8_t ch = 0;
-        for (size_t k = 0; k < sz; ++k) {
-          const uint8_t m = uint8_t(min3(p0[k], p1[k], p2[k]) + 1);  // <= kLeapCap + 1: no overflow
-          const uint8_t v = dc[k] < m ? dc[k] : m;
-          ch |= uint8_t(v ^ dc[k]);
-          q[k] = v;
-        }
-        changed[c] = ch;
-      });
-      m_empty.swap(a);
-      bool any = false;
-      for (uint8_t ch : changed) any |= ch != 0;
-      if (!any) break;
-    }
+      }
+    };
+    // y into a (per z-layer), then z back into the mask (per row of y).
+    for_each(size_t(nz), [&](size_t c) {
+      for (int32_t j = 0; j < ny; ++j) window(d + sz * c, a.data() + sz * c, sy, ny, j, sy);
+    });
+    for_each(size_t(ny), [&](size_t j) {
+      for (int32_t k = 0; k < nz; ++k) window(a.data() + sy * j, d + sy * j, sz, nz, k, sy);
+    });
   }
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
   std::vector<uint8_t, BulkAllocator<uint8_t>> m_empty;  // every byte written

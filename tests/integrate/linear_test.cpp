@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <initializer_list>
+#include <random>
 
 namespace optivol {
 namespace {
@@ -89,6 +92,55 @@ TEST(WilliamsMax, SegmentRadianceAgainstQuadrature) {
           EXPECT_NEAR(r.E[c], double(ref), 1e-11 * (1 + double(ref))) << tf << " " << tb << " " << pre << " " << c;
         }
       }
+}
+
+}  // namespace
+}  // namespace optivol
+
+namespace optivol {
+namespace {
+
+// The float form for thin segments (williams_max_thin) against the double
+// closed form, over a, b = tau D from 1e-7 to 1/8 (log-uniform, and 0), both
+// colour conventions: E within 1e-6 of its scale (premultiplied D (|C_f| +
+// |C_b|), particle (|c_f| + |c_b|)(1 - T): the particle terms are O(a), so
+// this is relative and checks that no cancellation is left) and T within
+// 3e-7 (a few float roundings). The derivation (linear.h) gives truncation below 1e-8 and
+// a few float roundings (6e-8 each) of terms at most the scale; the bound
+// leaves room for about 15 of them. Above 1/8 the form declines.
+TEST(WilliamsMax, ThinFloatFormAgainstDouble) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> lg(-7, std::log10(0.125)), u(0, 1);
+  double worst_e = 0, worst_t = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const float D = float(0.01 + 3 * u(rng));
+    const float a = trial % 50 == 0 ? 0.0f : float(std::pow(10.0, lg(rng)));
+    const float b = trial % 70 == 0 ? 0.0f : float(std::pow(10.0, lg(rng)));
+    const float tf = a / D, tb = b / D;
+    const float cf[3] = {float(u(rng)), float(u(rng)), float(2 * u(rng))};
+    const float cb[3] = {float(u(rng)), float(3 * u(rng)), float(u(rng))};
+    for (bool pre : {true, false}) {
+      float E[3], T;
+      ASSERT_TRUE(williams_max_thin(D, tf, tb, cf, cb, pre, E, T)) << a << " " << b;
+      const LinearSegmentResult r = williams_max(D, tf, tb, cf, cb, pre);
+      for (int c = 0; c < 3; ++c) {
+        const double scale =
+            pre ? D * (std::fabs(cf[c]) + std::fabs(cb[c])) : (std::fabs(cf[c]) + std::fabs(cb[c])) * (1 - r.T) + 1e-30;
+        const double e = std::fabs(E[c] - r.E[c]) / scale;
+        worst_e = std::max(worst_e, e);
+        ASSERT_LE(e, 1e-6) << "a " << a << " b " << b << " pre " << pre << " channel " << c;
+      }
+      const double et = std::fabs(T - r.T) / r.T;
+      worst_t = std::max(worst_t, et);
+      ASSERT_LE(et, 3e-7) << a << " " << b;
+    }
+  }
+  EXPECT_GT(worst_e, 1e-9) << "the float form is not the double one";
+  float E[3], T;
+  const float c[3] = {1, 1, 1};
+  EXPECT_FALSE(williams_max_thin(1.0f, 0.13f, 0.01f, c, c, true, E, T));
+  EXPECT_FALSE(williams_max_thin(1.0f, 0.01f, 0.126f, c, c, false, E, T));
+  std::printf("thin float Williams-Max: worst E error %.2e of its scale, T %.2e relative\n", worst_e, worst_t);
 }
 
 }  // namespace

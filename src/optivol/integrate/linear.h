@@ -24,6 +24,7 @@
 #include <cmath>
 
 #include "optivol/core/hd.h"
+#include "optivol/math/exp.h"
 #include "optivol/math/special.h"
 
 namespace optivol {
@@ -159,6 +160,76 @@ OPTIVOL_HD inline LinearSegmentResult williams_max(double D, double tau_f, doubl
     r.E[c] = premultiplied ? D * (f * m.J0 + (b - f) * m.J1) : f - b * m.T + (b - f) * m.J0;
   }
   return r;
+}
+
+// Thin segments in float (the mesh walk's common case: many short segments
+// per ray), for a = tau_f D and b = tau_b D both <= kThinFloat = 1/8; false
+// (nothing written) otherwise, for williams_max. The same double series as
+// thin_series, truncated for float: n < 5 (|Delta/2| <= 1/16: the tail is
+// below (1/16)^5 / 5! = 8e-9) and i < 6 (a <= 1/8: below (1/8)^6 / 6! =
+// 5e-9), 30 terms per moment. 1 - J0 is summed without its leading 1 and
+// 1 - T by one_minus_exp_neg, so the particle form E = c_f (1 - J0) +
+// c_b (J0 - T), whose terms are O(a), loses nothing to cancellation; T as
+// 1 - that (within a float rounding of exp(-h)). Against the double form the error is a few float
+// roundings of the largest term (WilliamsMax.ThinFloatFormAgainstDouble).
+constexpr float kThinFloat = 0.125f;
+namespace detail {
+constexpr int kThinFN = 5, kThinFI = 6;
+struct ThinFloatTable {
+  float t[2][kThinFI][kThinFN];  // 1 / (2n + i + k + 1)
+  float inv[kThinFI + 1];        // 1 / j
+  constexpr ThinFloatTable() : t(), inv() {
+    for (int k = 0; k < 2; ++k)
+      for (int i = 0; i < kThinFI; ++i)
+        for (int n = 0; n < kThinFN; ++n) t[k][i][n] = float(1.0 / double(2 * n + i + k + 1));
+    inv[0] = 0;
+    for (int j = 1; j <= kThinFI; ++j) inv[j] = float(1.0 / double(j));
+  }
+};
+inline constexpr ThinFloatTable kThinF{};
+}  // namespace detail
+
+OPTIVOL_HD OPTIVOL_INLINE bool williams_max_thin(float D, float tau_f, float tau_b, const float* col_f,
+                                                 const float* col_b, bool premultiplied, float E[3], float& T) {
+  const float a = tau_f * D, b = tau_b * D;
+  if (!(a <= kThinFloat && b <= kThinFloat)) return false;
+  using detail::kThinF;
+  using detail::kThinFI;
+  using detail::kThinFN;
+  // S_k[n] = sum_i (-a)^i / i! / (2n + i + k + 1); S0[0] without its i = 0 term (1).
+  float S0[kThinFN], S1[kThinFN];
+  for (int n = 0; n < kThinFN; ++n) {
+    S0[n] = n == 0 ? 0.0f : kThinF.t[0][0][n];
+    S1[n] = kThinF.t[1][0][n];
+  }
+  float ci = 1.0f;
+  for (int i = 1; i < kThinFI; ++i) {
+    ci *= -a * kThinF.inv[i];
+    for (int n = 0; n < kThinFN; ++n) {
+      S0[n] += ci * kThinF.t[0][i][n];
+      S1[n] += ci * kThinF.t[1][i][n];
+    }
+  }
+  const float q = -0.5f * (b - a);
+  float qn = 1.0f, om0 = S0[0], J1 = S1[0];  // om0 = J0 - 1 until negated
+  for (int n = 1; n < kThinFN; ++n) {
+    qn *= q * kThinF.inv[n];
+    om0 += qn * S0[n];
+    J1 += qn * S1[n];
+  }
+  om0 = -om0;  // 1 - J0
+  // 1 - T by its series (h <= 1/8 < 1/4: one_minus_exp_neg's own branch),
+  // and T from it: |T - exp(-h)| is the series' 1.5e-9 relative to h.
+  const float h = 0.5f * (a + b);
+  const float om_t = one_minus_exp_series(h);
+  T = 1.0f - om_t;
+  if (premultiplied) {
+    for (int c = 0; c < 3; ++c) E[c] = D * (col_f[c] * (1.0f - om0) + (col_b[c] - col_f[c]) * J1);
+  } else {
+    const float j0_minus_t = om_t - om0;
+    for (int c = 0; c < 3; ++c) E[c] = col_f[c] * om0 + col_b[c] * j0_minus_t;
+  }
+  return true;
 }
 
 }  // namespace optivol

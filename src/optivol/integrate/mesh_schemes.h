@@ -79,7 +79,8 @@ struct MeshOptics {
 };
 
 // The linear scheme on one segment: cut at the TF breakpoints between f0 and
-// f1, each piece by the Williams–Max closed form.
+// f1, each piece by the Williams–Max closed form (thin pieces in float:
+// williams_max_thin).
 OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, float f0, float f1, Accum& a) {
   if (!(D > 0.0f)) return;
   auto piece = [&](int32_t k, float fa, float fb, float len) {
@@ -89,6 +90,11 @@ OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, f
     const float ta = fmaxf(0.0f, p.tau0 + da * p.dtau), tb = fmaxf(0.0f, p.tau0 + db * p.dtau);
     const float ca[3] = {p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db};
     const float cb[3] = {p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db};
+    float E[3], T;
+    if (williams_max_thin(len, ta, tb, ca, cb, tf.premultiplied, E, T)) {
+      composite_behind(a, {Rgb(E[0], E[1], E[2]), T});
+      return;
+    }
     const LinearSegmentResult r = williams_max(len, ta, tb, ca, cb, tf.premultiplied);
     composite_behind(a, {Rgb(float(r.E[0]), float(r.E[1]), float(r.E[2])), float(r.T)});
   };

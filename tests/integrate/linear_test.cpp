@@ -120,8 +120,10 @@ TEST(WilliamsMax, ThinFloatFormAgainstDouble) {
     const float cf[3] = {float(u(rng)), float(u(rng)), float(2 * u(rng))};
     const float cb[3] = {float(u(rng)), float(3 * u(rng)), float(u(rng))};
     for (bool pre : {true, false}) {
-      float E[3], T;
-      ASSERT_TRUE(williams_max_thin(D, tf, tb, cf, cb, pre, E, T)) << a << " " << b;
+      Vec3 E;
+      float T;
+      ASSERT_TRUE(williams_max_thin(D, tf, tb, Vec3(cf[0], cf[1], cf[2]), Vec3(cb[0], cb[1], cb[2]), pre, E, T))
+          << a << " " << b;
       const LinearSegmentResult r = williams_max(D, tf, tb, cf, cb, pre);
       for (int c = 0; c < 3; ++c) {
         const double scale =
@@ -136,8 +138,9 @@ TEST(WilliamsMax, ThinFloatFormAgainstDouble) {
     }
   }
   EXPECT_GT(worst_e, 1e-9) << "the float form is not the double one";
-  float E[3], T;
-  const float c[3] = {1, 1, 1};
+  Vec3 E;
+  float T;
+  const Vec3 c(1, 1, 1);
   EXPECT_FALSE(williams_max_thin(1.0f, 0.13f, 0.01f, c, c, true, E, T));
   EXPECT_FALSE(williams_max_thin(1.0f, 0.01f, 0.126f, c, c, false, E, T));
   std::printf("thin float Williams-Max: worst E error %.2e of its scale, T %.2e relative\n", worst_e, worst_t);

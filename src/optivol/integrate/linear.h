@@ -24,6 +24,7 @@
 #include <cmath>
 
 #include "optivol/core/hd.h"
+#include "optivol/core/vec.h"
 #include "optivol/math/exp.h"
 #include "optivol/math/special.h"
 
@@ -189,8 +190,8 @@ struct ThinFloatTable {
 inline constexpr ThinFloatTable kThinF{};
 }  // namespace detail
 
-OPTIVOL_HD OPTIVOL_INLINE bool williams_max_thin(float D, float tau_f, float tau_b, const float* col_f,
-                                                 const float* col_b, bool premultiplied, float E[3], float& T) {
+OPTIVOL_HD OPTIVOL_INLINE bool williams_max_thin(float D, float tau_f, float tau_b, Vec3 col_f, Vec3 col_b,
+                                                 bool premultiplied, Vec3& E, float& T) {
   const float a = tau_f * D, b = tau_b * D;
   if (!(a <= kThinFloat && b <= kThinFloat)) return false;
   using detail::kThinF;
@@ -223,12 +224,12 @@ OPTIVOL_HD OPTIVOL_INLINE bool williams_max_thin(float D, float tau_f, float tau
   const float h = 0.5f * (a + b);
   const float om_t = one_minus_exp_series(h);
   T = 1.0f - om_t;
-  if (premultiplied) {
-    for (int c = 0; c < 3; ++c) E[c] = D * (col_f[c] * (1.0f - om0) + (col_b[c] - col_f[c]) * J1);
-  } else {
-    const float j0_minus_t = om_t - om0;
-    for (int c = 0; c < 3; ++c) E[c] = col_f[c] * om0 + col_b[c] * j0_minus_t;
-  }
+  // (Whole vectors, not channels through arrays: the stores and the
+  // narrower loads of an array stall store forwarding.)
+  if (premultiplied)
+    E = (col_f * (1.0f - om0) + (col_b - col_f) * J1) * D;
+  else
+    E = col_f * om0 + col_b * (om_t - om0);
   return true;
 }
 

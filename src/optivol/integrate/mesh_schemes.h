@@ -87,14 +87,18 @@ OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, f
     if (!(len > 0.0f)) return;
     const TfPiece& p = tf.piece[k];
     const float da = fa - p.x0, db = fb - p.x0;
-    const float ta = fmaxf(0.0f, p.tau0 + da * p.dtau), tb = fmaxf(0.0f, p.tau0 + db * p.dtau);
-    const float ca[3] = {p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db};
-    const float cb[3] = {p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db};
-    float E[3], T;
-    if (williams_max_thin(len, ta, tb, ca, cb, tf.premultiplied, E, T)) {
-      composite_behind(a, {Rgb(E[0], E[1], E[2]), T});
+    // (Comparisons, not fmaxf, which is a library call; NaN gives 0 as fmaxf does.)
+    const float ua = p.tau0 + da * p.dtau, ub = p.tau0 + db * p.dtau;
+    const float ta = ua > 0.0f ? ua : 0.0f, tb = ub > 0.0f ? ub : 0.0f;
+    const Rgb ra(p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db);
+    const Rgb rb(p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db);
+    Rgb E;
+    float T;
+    if (williams_max_thin(len, ta, tb, ra, rb, tf.premultiplied, E, T)) {
+      composite_behind(a, {E, T});
       return;
     }
+    const float ca[3] = {ra.x, ra.y, ra.z}, cb[3] = {rb.x, rb.y, rb.z};
     const LinearSegmentResult r = williams_max(len, ta, tb, ca, cb, tf.premultiplied);
     composite_behind(a, {Rgb(float(r.E[0]), float(r.E[1]), float(r.E[2])), float(r.T)});
   };

@@ -116,13 +116,10 @@ GridView<float> GridRenderer::vicinity(int radius) const {
 }
 
 float GridRenderer::max_gradient(GradientEstimator e) const {
-  const GradientView g = gradients(e);
-  if (g.compact) return g.scale;  // the codes' scale is the largest magnitude
-  const size_t n = m_volume->sample_count();
-  float m = 0;
-  for (size_t i = 0; i < n; ++i) m = std::fmax(m, length(g.halves(i)));
-  m *= g.scale;
-  return m > 0 ? m : 1.0f;
+  // Kept with the gradient volume when it is built (no pass per frame).
+  gradients(e);
+  std::lock_guard<std::mutex> lock(m_grad_mutex);
+  return m_grad_max;
 }
 
 GridView<float> GridRenderer::float_view() const {
@@ -235,14 +232,29 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, Gradi
           for (; i < nx; ++i) q[i] = encode_gradient(Vec3(x[i], y[i], z[i]), inv_scale);
         } else {
           uint16_t* q = reinterpret_cast<uint16_t*>(out) + 4 * r * nx;
+          // The row's largest stored magnitude, as GradientView::halves
+          // decodes it (max_gradient: the same value a pass over the stored
+          // volume would find).
+          float stored = 0;
           for (size_t i = 0; i < nx; ++i, q += 4) {
             q[0] = float_to_half(x[i] * inv_scale);
             q[1] = float_to_half(y[i] * inv_scale);
             q[2] = float_to_half(z[i] * inv_scale);
             q[3] = 0;
+            const float l = length(Vec3(half_to_float(q[0]), half_to_float(q[1]), half_to_float(q[2])));
+            stored = l > stored ? l : stored;
           }
+          row_mag[r] = stored;
         }
       });
+      if (compact) {
+        m_grad_max = m_grad_scale;  // the codes' scale is the largest magnitude
+      } else {
+        float stored = 0;
+        for (size_t r = 0; r < rows; ++r) stored = std::fmax(stored, row_mag[r]);
+        stored *= m_grad_scale;
+        m_grad_max = stored > 0 ? stored : 1.0f;
+      }
     });
     m_grad = codes;
     m_grad_estimator = e;

@@ -116,9 +116,28 @@ GridView<float> GridRenderer::vicinity(int radius) const {
 }
 
 float GridRenderer::max_gradient(GradientEstimator e) const {
-  // Kept with the gradient volume when it is built (no pass per frame).
-  gradients(e);
+  const GradientView g = gradients(e);
   std::lock_guard<std::mutex> lock(m_grad_mutex);
+  if (!(m_grad_max > 0)) {
+    // Halves: found once per gradient volume, on first use (boundary presence
+    // only), in parallel over rows of the stored volume; kept until the
+    // volume is rebuilt, so no frame repeats it. (Codes: their scale is set
+    // at the build.)
+    const size_t nx = size_t(g.nx), rows = size_t(g.ny) * size_t(g.nz);
+    std::vector<float> row_max(rows, 0.0f);
+    parallel_for(rows, 0, [&](size_t r) {
+      float m = 0;
+      for (size_t i = r * nx; i < (r + 1) * nx; ++i) {
+        const float l = length(g.halves(i));
+        m = l > m ? l : m;
+      }
+      row_max[r] = m;
+    });
+    float m = 0;
+    for (float x : row_max) m = std::fmax(m, x);
+    m *= g.scale;
+    m_grad_max = m > 0 ? m : 1.0f;
+  }
   return m_grad_max;
 }
 
@@ -232,29 +251,16 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, Gradi
           for (; i < nx; ++i) q[i] = encode_gradient(Vec3(x[i], y[i], z[i]), inv_scale);
         } else {
           uint16_t* q = reinterpret_cast<uint16_t*>(out) + 4 * r * nx;
-          // The row's largest stored magnitude, as GradientView::halves
-          // decodes it (max_gradient: the same value a pass over the stored
-          // volume would find).
-          float stored = 0;
           for (size_t i = 0; i < nx; ++i, q += 4) {
             q[0] = float_to_half(x[i] * inv_scale);
             q[1] = float_to_half(y[i] * inv_scale);
             q[2] = float_to_half(z[i] * inv_scale);
             q[3] = 0;
-            const float l = length(Vec3(half_to_float(q[0]), half_to_float(q[1]), half_to_float(q[2])));
-            stored = l > stored ? l : stored;
           }
-          row_mag[r] = stored;
         }
       });
-      if (compact) {
-        m_grad_max = m_grad_scale;  // the codes' scale is the largest magnitude
-      } else {
-        float stored = 0;
-        for (size_t r = 0; r < rows; ++r) stored = std::fmax(stored, row_mag[r]);
-        stored *= m_grad_scale;
-        m_grad_max = stored > 0 ? stored : 1.0f;
-      }
+      // The codes' scale is the largest magnitude; halves: max_gradient finds it on first use.
+      m_grad_max = compact ? m_grad_scale : 0.0f;
     });
     m_grad = codes;
     m_grad_estimator = e;

@@ -238,7 +238,7 @@ class GridRenderer {
   mutable std::shared_ptr<std::vector<uint32_t, BulkAllocator<uint32_t>>> m_grad;  // every word written
   mutable bool m_grad_compact = false;
   mutable float m_grad_scale = 1;
-  mutable float m_grad_max = 1;  // the largest stored gradient's magnitude (max_gradient)
+  mutable float m_grad_max = 0;  // the largest stored gradient's magnitude (max_gradient; 0: not found yet)
   mutable GradientEstimator m_grad_estimator = GradientEstimator::Central;
 
  public:

@@ -490,7 +490,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
   }
   if (carry) {
     carry->open = more;
-    carry->next = k1 + 1 > k0 ? k1 + 1 : k0;
+    carry->next = k1 + 1;  // k1 >= k0 - 1, since k0 <= kb + 1 (a piece starts at most one past kb)
     carry->have_prev = have_prev;
     carry->t = prev_t, carry->tau = prev_tau, carry->r = prev_r, carry->g = prev_g, carry->b = prev_b;
     if (more) {

@@ -25,7 +25,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 
 #include "optivol/core/half.h"
 #include "optivol/core/lanes.h"

@@ -328,10 +328,12 @@ int main(int argc, char** argv) {
         empty_seconds += st.empty_space_seconds;
       }
       {
-        // The per-TF empty-space masks: built once per TF, not per frame.
-        char buf[120];
-        std::snprintf(buf, sizeof buf, ", \"empty_space_builds\": %u, \"empty_space_seconds\": %.6f", empty_builds,
-                      empty_seconds);
+        // The per-TF empty-space masks: built once per TF, not per frame;
+        // the pixels they let the frame cull (the last frame's).
+        char buf[160];
+        std::snprintf(buf, sizeof buf,
+                      ", \"empty_space_builds\": %u, \"empty_space_seconds\": %.6f, \"culled_pixels\": %llu",
+                      empty_builds, empty_seconds, static_cast<unsigned long long>(st.culled_pixels));
         extra_stats += buf;
       }
       if (s.options.shading != optivol::ShadingChoice::None || s.options.tf2d ||

@@ -173,6 +173,9 @@ struct RenderStats {
   // and the seconds that took; a mask is built once per TF.
   uint32_t empty_space_builds = 0;
   double empty_space_seconds = 0;
+  // Grids: pixels culled (their rays cannot meet the medium: render/camera.h,
+  // PixelCoverage) and not traced.
+  uint64_t culled_pixels = 0;
   // Scattering estimators: samples per pixel taken, the film's RMS standard
   // error (render/film.h), non-finite samples dropped, and the standard-error
   // image when RenderOptions::error_image is set.

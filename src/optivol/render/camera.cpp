@@ -1,5 +1,6 @@
 #include "optivol/render/camera.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "optivol/error.h"
@@ -59,6 +60,36 @@ PixelRect project_box(const CameraView& c, const Bbox& box, int width, int heigh
   auto clampi = [](float v, int lo, int hi) { return v < float(lo) ? lo : (v > float(hi) ? hi : int(v)); };
   return {clampi(std::floor(xmin) - 1, 0, width), clampi(std::floor(ymin) - 1, 0, height),
           clampi(std::ceil(xmax) + 2, 0, width), clampi(std::ceil(ymax) + 2, 0, height)};
+}
+
+PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, Vec3 origin, Vec3 spacing, const Bbox& clip,
+                          int width, int height) {
+  PixelCoverage cov;
+  cov.rect = {width, height, 0, 0};
+  if (width <= 0 || height <= 0) return {};
+  cov.bw = (width + kCoverBlock - 1) / kCoverBlock;
+  const int bh = (height + kCoverBlock - 1) / kCoverBlock;
+  cov.blocks.assign(size_t(cov.bw) * size_t(bh), 0);
+  for (int i = 0; i < n; ++i) {
+    Bbox w{origin + boxes[i].lo * spacing, origin + boxes[i].hi * spacing};
+    w = {vmax(w.lo, clip.lo), vmin(w.hi, clip.hi)};
+    const PixelRect r = project_box(c, w, width, height);
+    if (r.x0 >= r.x1 || r.y0 >= r.y1) continue;
+    cov.rect = {std::min(cov.rect.x0, r.x0), std::min(cov.rect.y0, r.y0), std::max(cov.rect.x1, r.x1),
+                std::max(cov.rect.y1, r.y1)};
+    for (int by = r.y0 >> kCoverShift; by <= (r.y1 - 1) >> kCoverShift; ++by)
+      for (int bx = r.x0 >> kCoverShift; bx <= (r.x1 - 1) >> kCoverShift; ++bx)
+        cov.blocks[size_t(by) * size_t(cov.bw) + size_t(bx)] = 1;
+  }
+  if (cov.rect.x0 >= cov.rect.x1) cov.rect = {0, 0, 0, 0};
+  return cov;
+}
+
+size_t PixelCoverage::culled(int width, int height) const {
+  size_t n = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) n += active(x, y) ? 0 : 1;
+  return n;
 }
 
 }  // namespace optivol

@@ -6,6 +6,7 @@
 
 #include <climits>
 #include <string>
+#include <vector>
 
 #include "optivol/core/ray.h"
 #include "optivol/core/sampler.h"
@@ -46,6 +47,29 @@ struct PixelRect {
 };
 PixelRect project_box(const CameraView& c, const Bbox& box, int width, int height);
 
+// The pixels whose rays can meet the medium: those in `rect` and, where
+// `blocks` is not empty, in the kCoverBlock x kCoverBlock-pixel blocks marked
+// there (bw per row): the union of the projections of a set of boxes.
+constexpr int kCoverShift = 3;
+constexpr int kCoverBlock = 1 << kCoverShift;
+struct PixelCoverage {
+  PixelRect rect;
+  std::vector<uint8_t> blocks;
+  int bw = 0;
+  bool active(int x, int y) const {
+    return rect.contains(x, y) &&
+           (blocks.empty() || blocks[size_t(y >> kCoverShift) * size_t(bw) + size_t(x >> kCoverShift)] != 0);
+  }
+  // Pixels of this coverage not marked: a test's and the stats' count.
+  size_t culled(int width, int height) const;
+};
+// The coverage of the union of n voxel-space boxes mapped to world space by
+// p = origin + u * spacing (spacing > 0) and clipped to `clip`: each box's
+// project_box, marked block by block. Boxes reaching behind the eye cover the
+// whole image (project_box).
+PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, Vec3 origin, Vec3 spacing, const Bbox& clip,
+                          int width, int height);
+
 // The cameras of the tile loop (backend/cpu/tiles.h): how a pixel sample's
 // stream is seeded and where its ray goes.
 //
@@ -56,11 +80,16 @@ PixelRect project_box(const CameraView& c, const Bbox& box, int width, int heigh
 struct CentreCamera {
   CameraView view;
   PixelRect active_rect{0, 0, INT_MAX, INT_MAX};
+  const uint8_t* blocks = nullptr;  // PixelCoverage::blocks (null: all of active_rect)
+  int blocks_w = 0;
   OPTIVOL_HD Sampler sampler(uint64_t pixel, uint32_t s, uint64_t seed) const {
     return Sampler::jitter_stream(pixel, s, seed);
   }
   OPTIVOL_HD Ray ray(int x, int y, int w, int h, Sampler&) const { return view.ray(x, y, w, h); }
-  OPTIVOL_HD bool active(int x, int y) const { return active_rect.contains(x, y); }
+  OPTIVOL_HD bool active(int x, int y) const {
+    return active_rect.contains(x, y) &&
+           (!blocks || blocks[size_t(y >> kCoverShift) * size_t(blocks_w) + size_t(x >> kCoverShift)] != 0);
+  }
 };
 
 // BoxCamera: a uniformly jittered point of the pixel (a box filter; two

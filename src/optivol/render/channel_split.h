@@ -63,6 +63,7 @@ void render_channels(Image& img, const TransferFunction& tf, const RenderOptions
     total.gradient_seconds += st.gradient_seconds;
     total.empty_space_builds += st.empty_space_builds;
     total.empty_space_seconds += st.empty_space_seconds;
+    total.culled_pixels += st.culled_pixels;
     total.non_finite += st.non_finite;
     total.samples_per_pixel = c == 0 ? st.samples_per_pixel : std::min(total.samples_per_pixel, st.samples_per_pixel);
     // Channel c's standard error from its render; alpha's the mean of the

@@ -193,17 +193,19 @@ void with_any_interpolation(Interpolation i, Fn&& fn) {
   }
 }
 
-// The pixels whose rays can meet the medium: those seeing the occupied
-// macrocells with empty-space skipping, the grid box without.
-PixelRect active_pixels(const GridJob& job, const GridView<uint8_t>& geom) {
-  Bbox b = job.lattice.box;
-  if (job.ea.march.skip_empty) {
-    const Bbox& o = job.lattice.empty.occupied;  // voxel space
-    if (!(o.lo.x <= o.hi.x)) return {0, 0, 0, 0};
-    b = {geom.origin + o.lo * geom.spacing, geom.origin + o.hi * geom.spacing};
-    b = {vmax(b.lo, job.lattice.box.lo), vmin(b.hi, job.lattice.box.hi)};
-  }
-  return project_box(job.camera, b, job.width, job.height);
+// The pixels whose rays can meet the medium: with empty-space skipping those
+// seeing the empty mask's shell (EmptyMask::shell; its boxes' projections,
+// block by block), or the occupied box where the mask has no shell; the grid
+// box without.
+PixelCoverage active_pixels(const GridJob& job, const GridView<uint8_t>& geom) {
+  const Bbox& box = job.lattice.box;
+  if (!job.ea.march.skip_empty) return {project_box(job.camera, box, job.width, job.height)};
+  const MacrocellView& mc = job.lattice.empty;
+  const Bbox& o = mc.occupied;  // voxel space
+  if (!(o.lo.x <= o.hi.x)) return {};
+  if (mc.shell)
+    return cover_boxes(job.camera, mc.shell, mc.nshell, geom.origin, geom.spacing, box, job.width, job.height);
+  return cover_boxes(job.camera, &o, 1, geom.origin, geom.spacing, box, job.width, job.height);
 }
 }  // namespace
 
@@ -405,6 +407,7 @@ void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const C
     stats->gradient_seconds = c.gradient_seconds;
     stats->empty_space_builds = c.masks_built;
     stats->empty_space_seconds = c.mask_seconds;
+    stats->culled_pixels = job.active.culled(f.width, f.height);  // (after the timing)
   }
 }
 
@@ -430,8 +433,8 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
                                    FrameCounters& c) const {
   const auto mc = iso_mask(f.isovalues, c);
   job.lattice.empty = mc->view();
-  job.active = f.shading.env.on() ? PixelRect{0, 0, f.width, f.height}
-                                  : project_box(job.camera, job.lattice.box, f.width, f.height);
+  job.active = {f.shading.env.on() ? PixelRect{0, 0, f.width, f.height}
+                                   : project_box(job.camera, job.lattice.box, f.width, f.height)};
   const GridView<float> g = float_view();
   const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
   with_scheme(f.scheme, [&](auto scheme) {

@@ -46,9 +46,10 @@ struct GridJob {
   EmissionAbsorptionSetup ea;
   GridLattice lattice;  // the grid medium's segments (medium/grid_medium.h)
   bool packets = true;  // the SIMD packet kernel where it applies (packet_grid.h)
-  // Pixels outside this rectangle cannot meet the medium (project_box of the
-  // occupied or grid box): their rays would return exactly B with T = 1.
-  PixelRect active;
+  // Pixels outside this coverage cannot meet the medium (the projections of
+  // the empty mask's shell, or of the grid box): their rays would return
+  // exactly B with T = 1.
+  PixelCoverage active;
 };
 
 // One ray: the packet kernel for post-classified trilinear front to back (any
@@ -125,7 +126,8 @@ struct GridEaEstimator {
 template <class Scheme, class Cls>
 uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progress* progress) {
   const GridEaEstimator<Scheme, Cls> est{&cls, &job};
-  const CentreCamera camera{job.camera, job.active};
+  const CentreCamera camera{job.camera, job.active.rect, job.active.blocks.empty() ? nullptr : job.active.blocks.data(),
+                            job.active.bw};
   ImageFilm film(out, uint32_t(job.samples));
   const uint32_t s0 = job.first_sample;
   return render_tiles(camera, est, film, s0, s0 + uint32_t(job.samples), job.seed, job.threads, progress).tally.samples;

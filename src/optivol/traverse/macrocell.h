@@ -28,6 +28,10 @@ struct MacrocellView {
   // Voxel-space box around every non-empty macrocell (lo > hi when all are
   // empty): rays are clipped to it before the DDA.
   Bbox occupied{{0, 0, 0}, {-1, -1, -1}};
+  // The shell (EmptyMask::shell): voxel-space boxes that every ray meeting a
+  // non-empty macrocell meets too; null when not built.
+  const Bbox* shell = nullptr;
+  int32_t nshell = 0;
 
   OPTIVOL_HD OPTIVOL_INLINE int32_t cell_of(float u, int32_t m) const {
     int32_t c = int32_t(u) >> kMacroShift;
@@ -89,8 +93,27 @@ class EmptyMask {
           Vec3(float(all.lo[0] * kMacro), float(all.lo[1] * kMacro), float(all.lo[2] * kMacro)),
           Vec3(float((all.hi[0] + 1) * kMacro), float((all.hi[1] + 1) * kMacro), float((all.hi[2] + 1) * kMacro))};
     chessboard_distances(for_each);
+    build_shell(for_each);
   }
-  MacrocellView view() const { return {m_empty.data(), m_mx, m_my, m_mz, m_occupied}; }
+  MacrocellView view() const {
+    return {m_empty.data(), m_mx, m_my, m_mz, m_occupied, m_shell.data(), int32_t(m_shell.size())};
+  }
+  // The shell of the non-empty macrocells, for culling pixels (render/
+  // camera.h, PixelCoverage): the macrocells grouped into bricks of
+  // shell_brick()^3, and for each row of bricks that are non-empty and have
+  // an empty or missing brick among their 26 neighbours (the boundary of the
+  // union of non-empty bricks), one voxel-space box. A ray that meets a
+  // non-empty macrocell at t >= 0 meets the union U of non-empty bricks, and
+  // meets its boundary there: from outside U it enters U through a boundary
+  // brick (the points just before the entry lie in an empty brick or outside
+  // the grid, touching the brick entered); from inside U it leaves through
+  // one, or ends at the grid's box, whose bricks are boundary bricks. So no
+  // ray that misses every shell box meets a non-empty macrocell. The brick
+  // side doubles until the shell has at most kMaxShell boxes, which bounds
+  // the per-frame projection (the cost of a frame stays with its pixels).
+  static constexpr size_t kMaxShell = 2048;
+  const std::vector<Bbox>& shell() const { return m_shell; }
+  int32_t shell_brick() const { return m_brick; }
 
  private:
   // Each empty cell's byte becomes its chessboard (L-infinity) distance, in
@@ -153,9 +176,71 @@ class EmptyMask {
       for (int32_t k = 0; k < nz; ++k) window(a.data() + sy * j, d + sy * j, sz, nz, k, sy);
     });
   }
+  template <class ForEach>
+  void build_shell(ForEach for_each) {
+    const int32_t nx = m_mx, ny = m_my, nz = m_mz;
+    if (nx <= 0 || ny <= 0 || nz <= 0 || !(m_occupied.lo.x <= m_occupied.hi.x)) return;
+    // Brick side: at most about 32768 bricks to start with.
+    const double cells = double(nx) * double(ny) * double(nz);
+    int32_t bs = 0;  // the brick side is b = 2^bs macrocells
+    while (double(1 << (3 * bs)) * 32768.0 < cells) ++bs;
+    for (;; ++bs) {
+      const int32_t b = 1 << bs;
+      const int32_t bx = (nx + b - 1) / b, by = (ny + b - 1) / b, bz = (nz + b - 1) / b;
+      const size_t sy = size_t(bx), sz = size_t(bx) * size_t(by);
+      // Occupancy of the bricks, per z-layer of bricks.
+      std::vector<uint8_t> occ(sz * size_t(bz), 0);
+      for_each(size_t(bz), [&](size_t kb) {
+        const int32_t k1 = int32_t(kb + 1) * b < nz ? int32_t(kb + 1) * b : nz;
+        for (int32_t k = int32_t(kb) * b; k < k1; ++k)
+          for (int32_t j = 0; j < ny; ++j) {
+            const uint8_t* row = m_empty.data() + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k));
+            uint8_t* o = occ.data() + sy * size_t(j >> bs) + sz * kb;
+            for (int32_t i = 0; i < nx; ++i) o[i >> bs] |= uint8_t(row[i] == 0);
+          }
+      });
+      auto on = [&](int32_t i, int32_t j, int32_t k) {
+        if (i < 0 || j < 0 || k < 0 || i >= bx || j >= by || k >= bz) return false;
+        return occ[size_t(i) + sy * size_t(j) + sz * size_t(k)] != 0;
+      };
+      auto boundary = [&](int32_t i, int32_t j, int32_t k) {
+        for (int32_t dk = -1; dk <= 1; ++dk)
+          for (int32_t dj = -1; dj <= 1; ++dj)
+            for (int32_t di = -1; di <= 1; ++di)
+              if (!on(i + di, j + dj, k + dk)) return true;
+        return false;
+      };
+      std::vector<Bbox> shell;
+      bool over = false;
+      const float edge = float(b * kMacro);
+      auto cap = [](float v, int32_t m) { return v < float(m * kMacro) ? v : float(m * kMacro); };
+      for (int32_t k = 0; k < bz && !over; ++k)
+        for (int32_t j = 0; j < by && !over; ++j)
+          for (int32_t i = 0; i < bx; ++i) {
+            if (!on(i, j, k) || !boundary(i, j, k)) continue;
+            int32_t e = i + 1;  // the row of boundary bricks from i
+            while (e < bx && on(e, j, k) && boundary(e, j, k)) ++e;
+            shell.push_back(
+                {Vec3(float(i) * edge, float(j) * edge, float(k) * edge),
+                 Vec3(cap(float(e) * edge, nx), cap(float(j + 1) * edge, ny), cap(float(k + 1) * edge, nz))});
+            i = e - 1;
+            if (shell.size() > kMaxShell) {
+              over = true;
+              break;
+            }
+          }
+      if (!over || (bx == 1 && by == 1 && bz == 1)) {
+        m_shell = std::move(shell);
+        m_brick = b;
+        return;
+      }
+    }
+  }
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
   std::vector<uint8_t, BulkAllocator<uint8_t>> m_empty;  // every byte written
   Bbox m_occupied{{0, 0, 0}, {-1, -1, -1}};
+  std::vector<Bbox> m_shell;
+  int32_t m_brick = 0;
 };
 
 // Host owner: per-macrocell value ranges, and the empty mask for one classification.

@@ -1,0 +1,144 @@
+// Pixel culling by the empty mask's shell (traverse/macrocell.h,
+// EmptyMask::shell; render/camera.h, cover_boxes): no pixel whose ray meets a
+// non-empty macrocell is culled, and the shell culls what the occupied box
+// alone would not.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "optivol/render/camera.h"
+#include "optivol/traverse/grid_march.h"
+#include "optivol/traverse/macrocell.h"
+
+namespace optivol {
+namespace {
+
+struct Ranges {  // what EmptyMask reads of a Macrocells
+  int32_t n;
+  std::vector<float> l, h;
+  int32_t mx() const { return n; }
+  int32_t my() const { return n; }
+  int32_t mz() const { return n; }
+  size_t size() const { return l.size(); }
+  const std::vector<float>& lo() const { return l; }
+  const std::vector<float>& hi() const { return h; }
+};
+
+EmptyMask mask_of(const Ranges& r) {
+  return EmptyMask(
+      r, [](float, float hi) { return hi == 0.0f; },
+      [](size_t m, auto&& fn) {
+        for (size_t i = 0; i < m; ++i) fn(i);
+      });
+}
+
+struct Counts {
+  size_t hit = 0;             // pixels whose ray gets a range (meets a non-empty macrocell)
+  size_t culled_in_rect = 0;  // culled pixels inside the occupied box's projection
+  size_t rect = 0;            // pixels inside it
+};
+
+// Every pixel of a w x h view: the ray walked through the mask (march_ranges,
+// voxel space = world space) must be active in the coverage if it gets any
+// range.
+Counts check(const EmptyMask& mask, int32_t n, const Camera& cam, int w, int h, const char* what) {
+  const MacrocellView mc = mask.view();
+  const CameraView view = cam.view();
+  const Bbox box{{0, 0, 0}, Vec3(float(n * kMacro))};
+  const PixelCoverage cov =
+      cover_boxes(view, mask.shell().data(), int(mask.shell().size()), Vec3(0.0f), Vec3(1.0f), box, w, h);
+  const PixelRect occ = project_box(view, mc.occupied, w, h);
+  MarchSetup setup;
+  setup.dt = 0.7f;
+  Counts c;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      bool hit = false;
+      march_ranges<true>(
+          mc, box, [](Vec3 p) { return p; }, view.ray(x, y, w, h), 0.5f, setup,
+          [&](const RayLattice&, int64_t, int64_t) {
+            hit = true;
+            return false;
+          });
+      c.hit += hit;
+      if (hit) EXPECT_TRUE(cov.active(x, y)) << what << ": pixel " << x << "," << y << " meets the medium";
+      if (occ.contains(x, y)) {
+        ++c.rect;
+        c.culled_in_rect += !cov.active(x, y);
+      }
+    }
+  return c;
+}
+
+TEST(Coverage, ShellCoversEveryRayThatMeetsTheMedium) {
+  // A solid ball of macrocells (interior bricks: only its boundary is shell)
+  // and a few isolated cells, on grids whose brick side is 1 (n = 24) and 2
+  // (n = 40: 64 000 cells, over the 32 768 bricks a side of 1 allows).
+  std::mt19937 rng(5);
+  for (int32_t n : {24, 40}) {
+    Ranges r{n, std::vector<float>(size_t(n) * n * n, 0.0f), std::vector<float>(size_t(n) * n * n, 0.0f)};
+    const float c = 0.5f * float(n), R = 0.3f * float(n);
+    for (int32_t k = 0; k < n; ++k)
+      for (int32_t j = 0; j < n; ++j)
+        for (int32_t i = 0; i < n; ++i) {
+          const float dx = float(i) + 0.5f - c, dy = float(j) + 0.5f - c, dz = float(k) + 0.5f - c;
+          if (dx * dx + dy * dy + dz * dz < R * R) r.h[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * k)] = 1;
+        }
+    for (int q = 0; q < 3; ++q) r.h[size_t(rng() % r.h.size())] = 1;
+    const EmptyMask mask = mask_of(r);
+    EXPECT_EQ(mask.shell_brick(), n == 24 ? 1 : 2);
+    // The ball's centre brick is inside the ball: in no shell box.
+    const Vec3 centre(c * kMacro);
+    for (const Bbox& b : mask.shell())
+      EXPECT_FALSE(centre.x > b.lo.x && centre.x < b.hi.x && centre.y > b.lo.y && centre.y < b.hi.y &&
+                   centre.z > b.lo.z && centre.z < b.hi.z);
+    const float side = float(n * kMacro);
+    Camera outside;
+    outside.position = Vec3(1.9f, 1.4f, 2.3f) * side;
+    outside.focal_point = Vec3(0.5f * side);
+    Camera above = outside;  // looking down at the ball's pole, where its boundary bricks lie side by side
+    above.position = Vec3(0.53f, 1.7f, 0.58f) * side;
+    above.view_up = Vec3(0, 0, 1);
+    Camera inside = outside;  // at the ball's centre: every ray starts in the medium
+    inside.position = centre + Vec3(0.3f, 0.2f, 0.1f);
+    inside.view_angle = 90;
+    Camera ortho = outside;
+    ortho.parallel_scale = 0.8f * side;
+    for (auto [cam, what] : {std::pair{outside, "outside"}, std::pair{above, "above"}, std::pair{inside, "inside"},
+                             std::pair{ortho, "ortho"}}) {
+      const Counts k = check(mask, n, cam, 160, 128, what);
+      EXPECT_GT(k.hit, 500u) << what;
+      if (std::string(what) == "outside" || std::string(what) == "ortho") {
+        // The isolated cells make the occupied box the whole grid; the ball
+        // (diameter 0.6 of the grid) covers well under half of its projection,
+        // and the shell's blocks (8 pixels, one brick of rounding) cull at
+        // least a quarter of it.
+        EXPECT_GT(double(k.culled_in_rect), 0.25 * double(k.rect)) << what;
+      }
+    }
+  }
+}
+
+TEST(Coverage, ShellCoarsensToItsBoxLimit) {
+  // Scattered noise: every non-empty macrocell is a boundary cell, so at a
+  // brick side of 1 the shell would have ~ 3 000 boxes; the side doubles
+  // until kMaxShell bounds it, and the coarser shell still covers every ray.
+  std::mt19937 rng(9);
+  const int32_t n = 30;
+  Ranges r{n, std::vector<float>(size_t(n) * n * n, 0.0f), std::vector<float>(size_t(n) * n * n, 0.0f)};
+  for (float& v : r.h) v = (rng() % 1000) < 110 ? 1.0f : 0.0f;
+  const EmptyMask mask = mask_of(r);
+  EXPECT_GE(mask.shell_brick(), 2);
+  EXPECT_LE(mask.shell().size(), EmptyMask::kMaxShell);
+  Camera cam;
+  cam.position = Vec3(-0.7f, 1.3f, 2.1f) * float(n * kMacro);
+  cam.focal_point = Vec3(0.5f * float(n * kMacro));
+  const Counts k = check(mask, n, cam, 64, 64, "noise");
+  EXPECT_GT(k.hit, 1000u);
+}
+
+}  // namespace
+}  // namespace optivol

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "optivol/render/camera.h"
@@ -39,32 +40,45 @@ struct Counts {
   size_t hit = 0;             // pixels whose ray gets a range (meets a non-empty macrocell)
   size_t culled_in_rect = 0;  // culled pixels inside the occupied box's projection
   size_t rect = 0;            // pixels inside it
+  size_t spanned = 0;         // hit pixels whose span is shorter than the grid's diagonal
 };
 
 // Every pixel of a w x h view: the ray walked through the mask (march_ranges,
 // voxel space = world space) must be active in the coverage if it gets any
-// range.
+// range, and walked over the coverage's span only it must get the same
+// ranges (the same samples: the image is unchanged).
 Counts check(const EmptyMask& mask, int32_t n, const Camera& cam, int w, int h, const char* what) {
   const MacrocellView mc = mask.view();
   const CameraView view = cam.view();
   const Bbox box{{0, 0, 0}, Vec3(float(n * kMacro))};
   const PixelCoverage cov =
-      cover_boxes(view, mask.shell().data(), int(mask.shell().size()), Vec3(0.0f), Vec3(1.0f), box, w, h);
+      cover_boxes(view, mask.shell().data(), int(mask.shell().size()), mc.occupied, Vec3(0.0f), Vec3(1.0f), box, w, h);
   const PixelRect occ = project_box(view, mc.occupied, w, h);
   MarchSetup setup;
   setup.dt = 0.7f;
   Counts c;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
-      bool hit = false;
-      march_ranges<true>(
-          mc, box, [](Vec3 p) { return p; }, view.ray(x, y, w, h), 0.5f, setup,
-          [&](const RayLattice&, int64_t, int64_t) {
-            hit = true;
-            return false;
-          });
+      auto ranges = [&](RaySpan span) {
+        std::vector<std::pair<int64_t, int64_t>> v;
+        march_ranges<true>(
+            mc, box, [](Vec3 p) { return p; }, view.ray(x, y, w, h), 0.5f, setup,
+            [&](const RayLattice&, int64_t ka, int64_t kb) {
+              v.push_back({ka, kb});
+              return true;
+            },
+            span);
+        return v;
+      };
+      const auto all = ranges({});
+      const bool hit = !all.empty();
       c.hit += hit;
-      if (hit) EXPECT_TRUE(cov.active(x, y)) << what << ": pixel " << x << "," << y << " meets the medium";
+      if (hit) {
+        EXPECT_TRUE(cov.active(x, y)) << what << ": pixel " << x << "," << y << " meets the medium";
+        EXPECT_EQ(ranges(cov.span(x, y)), all) << what << ": pixel " << x << "," << y;
+        const RaySpan s = cov.span(x, y);
+        c.spanned += s.t1 - s.t0 < 0.9f * float(n * kMacro) * std::sqrt(3.0f);
+      }
       if (occ.contains(x, y)) {
         ++c.rect;
         c.culled_in_rect += !cov.active(x, y);
@@ -111,6 +125,7 @@ TEST(Coverage, ShellCoversEveryRayThatMeetsTheMedium) {
                              std::pair{ortho, "ortho"}}) {
       const Counts k = check(mask, n, cam, 160, 128, what);
       EXPECT_GT(k.hit, 500u) << what;
+      if (std::string(what) != "inside") EXPECT_GT(k.spanned, k.hit / 2) << what << ": spans that clip the walk";
       if (std::string(what) == "outside" || std::string(what) == "ortho") {
         // The isolated cells make the occupied box the whole grid; the ball
         // (diameter 0.6 of the grid) covers well under half of its projection,

@@ -12,6 +12,12 @@ struct Ray {
   OPTIVOL_HD constexpr Vec3 at(float t) const { return o + d * t; }
 };
 
+// The part [t0, t1] of a ray outside which it cannot meet the medium (the
+// tile loop's culling: render/camera.h, PixelCoverage).
+struct RaySpan {
+  float t0 = 0.0f, t1 = 3.0e38f;
+};
+
 // Axis-aligned box.
 struct Bbox {
   Vec3 lo;

@@ -41,11 +41,12 @@ struct GridLattice {
   OPTIVOL_HD OPTIVOL_INLINE auto to_voxel() const {
     return [o = origin, inv = inv_spacing](Vec3 p) { return (p - o) * inv; };
   }
-  // range(lattice, ka, kb) -> bool for the ranges of samples to integrate.
+  // range(lattice, ka, kb) -> bool for the ranges of samples to integrate;
+  // `span` bounds where the ray can meet the medium (the tile loop's culling).
   template <bool FrontToBack, class Range>
-  OPTIVOL_HD OPTIVOL_INLINE void for_each_range(const Ray& ray, float jitter, const MarchSetup& s,
-                                                Range&& range) const {
-    march_ranges<FrontToBack>(empty, box, to_voxel(), ray, jitter, s, range);
+  OPTIVOL_HD OPTIVOL_INLINE void for_each_range(const Ray& ray, float jitter, const MarchSetup& s, Range&& range,
+                                                RaySpan span = {}) const {
+    march_ranges<FrontToBack>(empty, box, to_voxel(), ray, jitter, s, range, span);
   }
   // visit(Segment) -> bool for each segment, its ends classified by cls;
   // returns the field samples taken.

@@ -62,14 +62,15 @@ PixelRect project_box(const CameraView& c, const Bbox& box, int width, int heigh
           clampi(std::ceil(xmax) + 2, 0, width), clampi(std::ceil(ymax) + 2, 0, height)};
 }
 
-PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, Vec3 origin, Vec3 spacing, const Bbox& clip,
-                          int width, int height) {
+PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, const Bbox& hull, Vec3 origin, Vec3 spacing,
+                          const Bbox& clip, int width, int height) {
   PixelCoverage cov;
   cov.rect = {width, height, 0, 0};
   if (width <= 0 || height <= 0) return {};
   cov.bw = (width + kCoverBlock - 1) / kCoverBlock;
   const int bh = (height + kCoverBlock - 1) / kCoverBlock;
-  cov.blocks.assign(size_t(cov.bw) * size_t(bh), 0);
+  cov.near.assign(size_t(cov.bw) * size_t(bh), 3.0e38f);
+  cov.far.assign(cov.near.size(), -3.0e38f);
   for (int i = 0; i < n; ++i) {
     Bbox w{origin + boxes[i].lo * spacing, origin + boxes[i].hi * spacing};
     w = {vmax(w.lo, clip.lo), vmin(w.hi, clip.hi)};
@@ -77,11 +78,51 @@ PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, Vec3 or
     if (r.x0 >= r.x1 || r.y0 >= r.y1) continue;
     cov.rect = {std::min(cov.rect.x0, r.x0), std::min(cov.rect.y0, r.y0), std::max(cov.rect.x1, r.x1),
                 std::max(cov.rect.y1, r.y1)};
+    // The box's t range for rays from the eye, widened by a relative 1e-5
+    // against rounding (the walk adds its own margin).
+    float t0, t1;
+    if (c.orthographic) {
+      t0 = 3.0e38f, t1 = -3.0e38f;
+      for (int k = 0; k < 8; ++k) {
+        const Vec3 p((k & 1) ? w.hi.x : w.lo.x, (k & 2) ? w.hi.y : w.lo.y, (k & 4) ? w.hi.z : w.lo.z);
+        const float t = dot(p - c.position, c.forward);
+        t0 = std::min(t0, t);
+        t1 = std::max(t1, t);
+      }
+    } else {
+      const Vec3 q = vmin(vmax(c.position, w.lo), w.hi);  // the box's nearest point
+      const Vec3 f(std::max(std::abs(w.lo.x - c.position.x), std::abs(w.hi.x - c.position.x)),
+                   std::max(std::abs(w.lo.y - c.position.y), std::abs(w.hi.y - c.position.y)),
+                   std::max(std::abs(w.lo.z - c.position.z), std::abs(w.hi.z - c.position.z)));
+      t0 = length(q - c.position);
+      t1 = length(f);
+    }
+    const float slack = 1e-5f * std::max(std::abs(t0), std::abs(t1));
+    t0 -= slack;
+    t1 += slack;
     for (int by = r.y0 >> kCoverShift; by <= (r.y1 - 1) >> kCoverShift; ++by)
-      for (int bx = r.x0 >> kCoverShift; bx <= (r.x1 - 1) >> kCoverShift; ++bx)
-        cov.blocks[size_t(by) * size_t(cov.bw) + size_t(bx)] = 1;
+      for (int bx = r.x0 >> kCoverShift; bx <= (r.x1 - 1) >> kCoverShift; ++bx) {
+        const size_t b = size_t(by) * size_t(cov.bw) + size_t(bx);
+        cov.near[b] = std::min(cov.near[b], t0);
+        cov.far[b] = std::max(cov.far[b], t1);
+      }
   }
   if (cov.rect.x0 >= cov.rect.x1) cov.rect = {0, 0, 0, 0};
+  const Bbox h{origin + hull.lo * spacing, origin + hull.hi * spacing};
+  bool starts_inside;
+  if (c.orthographic) {
+    float d = 3.0e38f;
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 p((k & 1) ? h.hi.x : h.lo.x, (k & 2) ? h.hi.y : h.lo.y, (k & 4) ? h.hi.z : h.lo.z);
+      d = std::min(d, dot(p - c.position, c.forward));
+    }
+    starts_inside = d <= 0.0f;
+  } else {
+    const Vec3& e = c.position;
+    starts_inside = e.x >= h.lo.x && e.x <= h.hi.x && e.y >= h.lo.y && e.y <= h.hi.y && e.z >= h.lo.z && e.z <= h.hi.z;
+  }
+  if (starts_inside)
+    for (float& t : cov.near) t = std::min(t, 0.0f);
   return cov;
 }
 

@@ -48,27 +48,35 @@ struct PixelRect {
 PixelRect project_box(const CameraView& c, const Bbox& box, int width, int height);
 
 // The pixels whose rays can meet the medium: those in `rect` and, where
-// `blocks` is not empty, in the kCoverBlock x kCoverBlock-pixel blocks marked
-// there (bw per row): the union of the projections of a set of boxes.
+// `near` is not empty, in the kCoverBlock x kCoverBlock-pixel blocks with
+// near <= far (bw blocks per row); a ray of such a block can meet it only at
+// t in [near, far] of its block (RaySpan).
 constexpr int kCoverShift = 3;
 constexpr int kCoverBlock = 1 << kCoverShift;
 struct PixelCoverage {
   PixelRect rect;
-  std::vector<uint8_t> blocks;
+  std::vector<float> near, far;
   int bw = 0;
+  size_t block(int x, int y) const { return size_t(y >> kCoverShift) * size_t(bw) + size_t(x >> kCoverShift); }
   bool active(int x, int y) const {
-    return rect.contains(x, y) &&
-           (blocks.empty() || blocks[size_t(y >> kCoverShift) * size_t(bw) + size_t(x >> kCoverShift)] != 0);
+    return rect.contains(x, y) && (near.empty() || near[block(x, y)] <= far[block(x, y)]);
   }
-  // Pixels of this coverage not marked: a test's and the stats' count.
+  RaySpan span(int x, int y) const { return near.empty() ? RaySpan{} : RaySpan{near[block(x, y)], far[block(x, y)]}; }
+  // Pixels of this coverage not active: a test's and the stats' count.
   size_t culled(int width, int height) const;
 };
 // The coverage of the union of n voxel-space boxes mapped to world space by
 // p = origin + u * spacing (spacing > 0) and clipped to `clip`: each box's
-// project_box, marked block by block. Boxes reaching behind the eye cover the
-// whole image (project_box).
-PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, Vec3 origin, Vec3 spacing, const Bbox& clip,
-                          int width, int height);
+// project_box, marked block by block, with the least and the greatest ray
+// parameter t at which a ray from the eye can be inside the box (its
+// distance to the box and to its farthest corner; orthographic: the corners'
+// depths along the view), kept per block as its span. Boxes reaching behind
+// the eye cover the whole image (project_box). `hull` (voxel space) holds
+// all the boxes and what they enclose: where rays can start inside it (the
+// eye inside it; orthographic: the hull reaching the eye's plane), a ray may
+// be in the medium before it meets a box, and the spans start at 0.
+PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, const Bbox& hull, Vec3 origin, Vec3 spacing,
+                          const Bbox& clip, int width, int height);
 
 // The cameras of the tile loop (backend/cpu/tiles.h): how a pixel sample's
 // stream is seeded and where its ray goes.
@@ -80,15 +88,24 @@ PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, Vec3 or
 struct CentreCamera {
   CameraView view;
   PixelRect active_rect{0, 0, INT_MAX, INT_MAX};
-  const uint8_t* blocks = nullptr;  // PixelCoverage::blocks (null: all of active_rect)
+  const float* near = nullptr;  // PixelCoverage::near and far (null: all of active_rect)
+  const float* far = nullptr;
   int blocks_w = 0;
   OPTIVOL_HD Sampler sampler(uint64_t pixel, uint32_t s, uint64_t seed) const {
     return Sampler::jitter_stream(pixel, s, seed);
   }
   OPTIVOL_HD Ray ray(int x, int y, int w, int h, Sampler&) const { return view.ray(x, y, w, h); }
   OPTIVOL_HD bool active(int x, int y) const {
-    return active_rect.contains(x, y) &&
-           (!blocks || blocks[size_t(y >> kCoverShift) * size_t(blocks_w) + size_t(x >> kCoverShift)] != 0);
+    if (!active_rect.contains(x, y)) return false;
+    if (!near) return true;
+    const size_t b = size_t(y >> kCoverShift) * size_t(blocks_w) + size_t(x >> kCoverShift);
+    return near[b] <= far[b];
+  }
+  // The part of an active pixel's ray that can meet the medium.
+  OPTIVOL_HD RaySpan span(int x, int y) const {
+    if (!near) return {};
+    const size_t b = size_t(y >> kCoverShift) * size_t(blocks_w) + size_t(x >> kCoverShift);
+    return {near[b], far[b]};
   }
 };
 

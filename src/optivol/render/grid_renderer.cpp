@@ -204,8 +204,8 @@ PixelCoverage active_pixels(const GridJob& job, const GridView<uint8_t>& geom) {
   const Bbox& o = mc.occupied;  // voxel space
   if (!(o.lo.x <= o.hi.x)) return {};
   if (mc.shell)
-    return cover_boxes(job.camera, mc.shell, mc.nshell, geom.origin, geom.spacing, box, job.width, job.height);
-  return cover_boxes(job.camera, &o, 1, geom.origin, geom.spacing, box, job.width, job.height);
+    return cover_boxes(job.camera, mc.shell, mc.nshell, o, geom.origin, geom.spacing, box, job.width, job.height);
+  return cover_boxes(job.camera, &o, 1, o, geom.origin, geom.spacing, box, job.width, job.height);
 }
 }  // namespace
 

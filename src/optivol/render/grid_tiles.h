@@ -55,7 +55,8 @@ struct GridJob {
 // One ray: the packet kernel for post-classified trilinear front to back (any
 // sample type), the scalar estimator otherwise.
 template <class Scheme, class Cls>
-OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, const Ray& ray, float jitter) {
+OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, const Ray& ray, float jitter,
+                                          RaySpan span = {}) {
   if constexpr (requires { cls.chromatic; }) {
     // Per-channel extinction (render/chromatic_ea.h).
     return cls.template trace_ea<Scheme>(job, ray, jitter);
@@ -70,10 +71,12 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, co
         RayRadiance out;
         PacketCarry carry;
         job.lattice.for_each_range<true>(
-            ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
+            ray, jitter, job.ea.march,
+            [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
               return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold, a,
                                                      out.samples, NoPacketShading{}, &carry, more);
-            });
+            },
+            span);
         out.L = a.L + job.ea.background * a.T;
         out.T = a.T;
         return out;
@@ -87,10 +90,12 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, co
         const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing)};
         PacketCarry carry;
         job.lattice.for_each_range<true>(
-            ray, jitter, job.ea.march, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
+            ray, jitter, job.ea.march,
+            [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
               return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
                                                      out.samples, sh, &carry, more);
-            });
+            },
+            span);
         out.L = a.L + job.ea.background * a.T;
         out.T = a.T;
         return out;
@@ -113,9 +118,9 @@ struct GridEaEstimator {
   const Cls* cls;
   const GridJob* job;
   using Tally = SampleCount;
-  OPTIVOL_INLINE RayRadiance operator()(const Ray& ray, Sampler& smp) const {
+  OPTIVOL_INLINE RayRadiance operator()(const Ray& ray, Sampler& smp, RaySpan span = {}) const {
     const float jitter = job->jitter ? smp.next() : 0.0f;
-    return trace_grid_ray<Scheme>(*cls, *job, ray, jitter);
+    return trace_grid_ray<Scheme>(*cls, *job, ray, jitter, span);
   }
   RayRadiance miss() const { return {job->ea.background, 1.0f, 0}; }
   static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
@@ -126,8 +131,9 @@ struct GridEaEstimator {
 template <class Scheme, class Cls>
 uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progress* progress) {
   const GridEaEstimator<Scheme, Cls> est{&cls, &job};
-  const CentreCamera camera{job.camera, job.active.rect, job.active.blocks.empty() ? nullptr : job.active.blocks.data(),
-                            job.active.bw};
+  const PixelCoverage& c = job.active;
+  const CentreCamera camera{job.camera, c.rect, c.near.empty() ? nullptr : c.near.data(),
+                            c.far.empty() ? nullptr : c.far.data(), c.bw};
   ImageFilm film(out, uint32_t(job.samples));
   const uint32_t s0 = job.first_sample;
   return render_tiles(camera, est, film, s0, s0 + uint32_t(job.samples), job.seed, job.threads, progress).tally.samples;

@@ -179,9 +179,13 @@ struct RayLattice {
 // sharing a sample (the next piece's ka is this one's kb), more = true for
 // all but a run's last; a run's last may then be empty (ka == kb, nothing
 // new) when the run ended right after a piece.
+// With empty-space skipping, the walk covers `reach` only (the part of the
+// ray that can meet a non-empty macrocell, from the tile loop's culling:
+// render/camera.h, cover_boxes), widened by the margin below; the lattice is
+// still the whole box's, so the image is unchanged.
 template <bool FrontToBack, class ToVoxel, class Range>
 OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel, const Ray& ray,
-                                            float jitter, const MarchSetup& setup, Range&& range) {
+                                            float jitter, const MarchSetup& setup, Range&& range, RaySpan reach = {}) {
   RayLattice lat;
   if (!intersect(box, ray, lat.t_in, lat.t_out)) return;
   const float t_in = lat.t_in, t_out = lat.t_out, dt = setup.dt;
@@ -244,6 +248,8 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
   float ta, tb;
   const Ray vray{lat.u0, lat.du};
   if (!(mc.occupied.lo.x <= mc.occupied.hi.x) || !intersect(mc.occupied, vray, ta, tb)) return;
+  ta = ta > reach.t0 ? ta : reach.t0;
+  tb = tb < reach.t1 ? tb : reach.t1;
   ta = ta - margin > t_in ? ta - margin : t_in;
   tb = tb + margin < t_out ? tb + margin : t_out;
   if (!(ta < tb)) return;

@@ -10,7 +10,11 @@
 //              Ray ray(int x, int y, int w, int h, Sampler&) const
 //              bool active(int x, int y) const  -- false: the pixel's rays
 //                  cannot meet the medium, and the film gets estimator.miss()
-//   Estimator: Value operator()(const Ray&, Sampler&) const
+//              RaySpan span(int x, int y) const  (optional: the part of the
+//                  pixel's rays that can meet the medium)
+//   Estimator: Value operator()(const Ray&, Sampler&) const, or
+//              Value operator()(const Ray&, Sampler&, RaySpan) const  (with
+//                  a camera that has span)
 //              Value miss() const                 (only if a pixel can be inactive)
 //              typename Tally; static void tally(Tally&, const Value&)  (optional:
 //                  per-frame counters such as field samples, summed over tiles)
@@ -28,6 +32,7 @@
 #include <vector>
 
 #include "optivol/backend/cpu/parallel.h"
+#include "optivol/core/ray.h"
 #include "optivol/core/sampler.h"
 #include "optivol/util/progress.h"
 
@@ -100,7 +105,10 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
               if (!active) return estimator.miss();
             }
             Sampler smp = camera.sampler(pixel, s, seed);
-            return estimator(camera.ray(x, y, w, h, smp), smp);
+            if constexpr (requires { estimator(camera.ray(x, y, w, h, smp), smp, camera.span(x, y)); })
+              return estimator(camera.ray(x, y, w, h, smp), smp, camera.span(x, y));
+            else
+              return estimator(camera.ray(x, y, w, h, smp), smp);
           }();
           using V = decltype(v);
           if constexpr (requires { V::kChannels; }) {

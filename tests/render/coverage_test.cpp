@@ -1,16 +1,19 @@
 // Pixel culling by the empty mask's shell (traverse/macrocell.h,
 // EmptyMask::shell; render/camera.h, cover_boxes): no pixel whose ray meets a
 // non-empty macrocell is culled, and the shell culls what the occupied box
-// alone would not.
+// alone would not. And the ray set-up in lanes (render/packet_grid.h): the
+// same starts as march_start's, bit for bit.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "optivol/render/camera.h"
+#include "optivol/render/packet_grid.h"
 #include "optivol/traverse/grid_march.h"
 #include "optivol/traverse/macrocell.h"
 
@@ -153,6 +156,77 @@ TEST(Coverage, ShellCoarsensToItsBoxLimit) {
   cam.focal_point = Vec3(0.5f * float(n * kMacro));
   const Counts k = check(mask, n, cam, 64, 64, "noise");
   EXPECT_GT(k.hit, 1000u);
+}
+
+bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
+  // Camera rays through pixel centres, the grid box and the occupied box
+  // clips, the lattice and the walk's interval, for 16 rays at once: the
+  // same operations as CameraView::ray and march_start, so every field must
+  // be bit-identical (the packet frames' samples depend on them), for
+  // perspective and orthographic views, with and without skipping, spans
+  // and jitter, and rays that miss.
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> U(0, 1);
+  GridLattice g;
+  g.box = {Vec3(-0.3f, 0.1f, -0.5f), Vec3(0.9f, 1.2f, 0.4f)};
+  g.origin = g.box.lo;
+  g.inv_spacing = Vec3(40.0f, 25.0f, 33.0f);
+  g.empty.occupied = {Vec3(6, 3, 5), Vec3(30, 22, 26)};  // voxel space
+  size_t walks = 0, wholes = 0, misses = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    Camera cam;
+    cam.position = Vec3(U(rng) * 6 - 3, U(rng) * 6 - 3, U(rng) * 6 - 3);
+    cam.focal_point = Vec3(0.3f, 0.6f, 0.0f) + Vec3(U(rng), U(rng), U(rng)) * 0.2f;
+    cam.view_angle = 20 + 40 * U(rng);
+    if (trial % 3 == 2) cam.parallel_scale = 0.4f + U(rng);
+    const CameraView view = cam.view();
+    const int w = 40 + int(rng() % 50), h = 30 + int(rng() % 40);
+    MarchSetup setup;
+    setup.dt = 0.002f + 0.03f * U(rng);
+    setup.skip_empty = trial % 4 != 3;
+    V16f px, py, jit, r0, r1;
+    int x[16], y[16];
+    for (int l = 0; l < 16; ++l) {
+      x[l] = int(rng() % uint32_t(w)), y[l] = int(rng() % uint32_t(h));
+      px[l] = float(x[l]) + 0.5f, py[l] = float(y[l]) + 0.5f;
+      jit[l] = l % 5 == 0 ? 0.0f : U(rng);
+      r0[l] = l % 3 == 0 ? 0.0f : U(rng) * 3;
+      r1[l] = l % 3 == 0 ? 3.0e38f : r0[l] + U(rng) * 4;
+    }
+    const RayLanes rays = camera_rays_lanes(view, px, py, w, h);
+    MarchStart st[16];
+    march_start_lanes(g, rays, jit, setup, r0, r1, st);
+    for (int l = 0; l < 16; ++l) {
+      const Ray want = view.ray(x[l], y[l], w, h), got = rays.ray(l);
+      for (int a = 0; a < 3; ++a) {
+        ASSERT_TRUE(same_bits(got.o[a], want.o[a])) << trial << " lane " << l;
+        ASSERT_TRUE(same_bits(got.d[a], want.d[a])) << trial << " lane " << l;
+      }
+      const MarchStart s = march_start(g.empty, g.box, g.to_voxel(), want, jit[l], setup, RaySpan{r0[l], r1[l]});
+      ASSERT_EQ(st[l].mode, s.mode) << trial << " lane " << l;
+      walks += s.mode == MarchStart::Walk;
+      wholes += s.mode == MarchStart::Whole;
+      misses += s.mode == MarchStart::None;
+      if (s.mode == MarchStart::None) continue;
+      const RayLattice &a = st[l].lat, &b = s.lat;
+      EXPECT_EQ(a.K, b.K) << trial << " lane " << l;
+      for (auto [p, q] :
+           {std::pair{a.t_in, b.t_in}, std::pair{a.t_out, b.t_out}, std::pair{a.dt, b.dt}, std::pair{a.u, b.u},
+            std::pair{a.u0.x, b.u0.x}, std::pair{a.u0.y, b.u0.y}, std::pair{a.u0.z, b.u0.z}, std::pair{a.du.x, b.du.x},
+            std::pair{a.du.y, b.du.y}, std::pair{a.du.z, b.du.z}})
+        EXPECT_TRUE(same_bits(p, q)) << trial << " lane " << l << ": " << p << " vs " << q;
+      if (s.mode == MarchStart::Walk)
+        for (auto [p, q] : {std::pair{st[l].ta, s.ta}, std::pair{st[l].tb, s.tb}, std::pair{st[l].margin, s.margin}})
+          EXPECT_TRUE(same_bits(p, q)) << trial << " lane " << l << ": " << p << " vs " << q;
+    }
+  }
+  // Every kind of start met (of the 384 rays, seed 21: 37 walks, 52 whole
+  // lattices, 295 misses).
+  EXPECT_GT(walks, 30u);
+  EXPECT_GT(wholes, 30u);
+  EXPECT_GT(misses, 30u);
 }
 
 }  // namespace

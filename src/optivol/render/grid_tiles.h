@@ -52,6 +52,39 @@ struct GridJob {
   PixelCoverage active;
 };
 
+// The classifiers that the packet kernel takes, and whether this job runs it.
+template <class Cls>
+inline constexpr bool is_packet_kernel = is_packet_post<Cls> || is_packet_shaded<Cls>;
+inline bool packet_job(const GridJob& job) { return job.packets && job.ea.front_to_back; }
+
+// One ray on the packet kernel from its set-up (march_start or the lanes
+// form): the lattice ranges integrated 16 samples at a time, long runs in
+// pieces with the packets carried between them.
+template <class Scheme, class Cls>
+OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job, const Ray& ray,
+                                              const MarchStart& st) {
+  Accum a;
+  RayRadiance out;
+  PacketCarry carry;
+  if constexpr (is_packet_post<Cls>) {
+    (void)ray;
+    job.lattice.walk<true>(st, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
+      return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold, a, out.samples,
+                                             NoPacketShading{}, &carry, more);
+    });
+  } else {
+    // Shaded samples on the packet kernel (light/shade_lanes.h).
+    const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing)};
+    job.lattice.walk<true>(st, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
+      return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
+                                             out.samples, sh, &carry, more);
+    });
+  }
+  out.L = a.L + job.ea.background * a.T;
+  out.T = a.T;
+  return out;
+}
+
 // One ray: the packet kernel for post-classified trilinear front to back (any
 // sample type), the scalar estimator otherwise.
 template <class Scheme, class Cls>
@@ -65,41 +98,9 @@ OPTIVOL_INLINE RayRadiance trace_grid_ray(const Cls& cls, const GridJob& job, co
     (void)jitter;
     return cls.trace(job, ray);
   } else {
-    if constexpr (is_packet_post<Cls>) {
-      if (job.packets && job.ea.front_to_back) {
-        Accum a;
-        RayRadiance out;
-        PacketCarry carry;
-        job.lattice.for_each_range<true>(
-            ray, jitter, job.ea.march,
-            [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
-              return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold, a,
-                                                     out.samples, NoPacketShading{}, &carry, more);
-            },
-            span);
-        out.L = a.L + job.ea.background * a.T;
-        out.T = a.T;
-        return out;
-      }
-    }
-    if constexpr (is_packet_shaded<Cls>) {
-      if (job.packets && job.ea.front_to_back) {
-        // Shaded samples on the packet kernel (light/shade_lanes.h).
-        Accum a;
-        RayRadiance out;
-        const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing)};
-        PacketCarry carry;
-        job.lattice.for_each_range<true>(
-            ray, jitter, job.ea.march,
-            [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
-              return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
-                                                     out.samples, sh, &carry, more);
-            },
-            span);
-        out.L = a.L + job.ea.background * a.T;
-        out.T = a.T;
-        return out;
-      }
+    if constexpr (is_packet_kernel<Cls>) {
+      if (packet_job(job))
+        return trace_packet_start<Scheme>(cls, job, ray, job.lattice.start(ray, jitter, job.ea.march, span));
     }
     if constexpr (requires { cls.bind(ray); }) {
       // Classifiers that depend on the ray (shading: the eye direction).
@@ -121,6 +122,39 @@ struct GridEaEstimator {
   OPTIVOL_INLINE RayRadiance operator()(const Ray& ray, Sampler& smp, RaySpan span = {}) const {
     const float jitter = job->jitter ? smp.next() : 0.0f;
     return trace_grid_ray<Scheme>(*cls, *job, ray, jitter, span);
+  }
+  // Up to 16 active pixels' sample s at once (the tile loop's lanes): on the
+  // packet kernel, the camera rays and their set-up in lanes
+  // (march_start_lanes), then each ray's walk; otherwise one by one.
+  template <class Camera>
+  void trace_lanes(const Camera& cam, const int* x, const int* y, int n, int w, int h, uint32_t s, uint64_t seed,
+                   RayRadiance* out) const {
+    if constexpr (is_packet_kernel<Cls>) {
+      if (packet_job(*job)) {
+        V16f px, py, jit, r0, r1;
+        for (int l = 0; l < PL::width; ++l) {
+          const int i = l < n ? l : 0;  // lanes past n repeat pixel 0
+          Sampler smp = cam.sampler(uint64_t(y[i]) * uint64_t(w) + uint64_t(x[i]), s, seed);
+          jit[l] = job->jitter ? smp.next() : 0.0f;
+          px[l] = float(x[i]) + 0.5f;
+          py[l] = float(y[i]) + 0.5f;
+          const RaySpan sp = cam.span(x[i], y[i]);
+          r0[l] = sp.t0;
+          r1[l] = sp.t1;
+        }
+        const RayLanes rays = camera_rays_lanes(cam.view, px, py, w, h);
+        MarchStart st[PL::width];
+        march_start_lanes(job->lattice, rays, jit, job->ea.march, r0, r1, st);
+        for (int l = 0; l < n; ++l)
+          out[l] = st[l].mode == MarchStart::None ? RayRadiance{job->ea.background, 1.0f, 0}
+                                                  : trace_packet_start<Scheme>(*cls, *job, rays.ray(l), st[l]);
+        return;
+      }
+    }
+    for (int l = 0; l < n; ++l) {
+      Sampler smp = cam.sampler(uint64_t(y[l]) * uint64_t(w) + uint64_t(x[l]), s, seed);
+      out[l] = (*this)(cam.ray(x[l], y[l], w, h, smp), smp, cam.span(x[l], y[l]));
+    }
   }
   RayRadiance miss() const { return {job->ea.background, 1.0f, 0}; }
   static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }

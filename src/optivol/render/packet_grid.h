@@ -16,7 +16,9 @@
 #include "optivol/field/gradient.h"
 #include "optivol/field/grid.h"
 #include "optivol/light/shade_lanes.h"
+#include "optivol/medium/grid_medium.h"
 #include "optivol/optics/transfer_function.h"
+#include "optivol/render/camera.h"
 #include "optivol/render/composite.h"
 #include "optivol/traverse/grid_march.h"
 
@@ -368,6 +370,110 @@ OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f&
     C.r *= tau;
     C.g *= tau;
     C.b *= tau;
+  }
+}
+
+// Ray set-up 16 rays at a time (issue 13): the camera's rays through pixel
+// centres, their clipping to the grid box and the occupied box, their
+// lattices and the walk's intervals, the same operations as CameraView::ray
+// and march_start lane by lane, so that each lane's start is theirs bit for
+// bit (GridMarch.LaneStartsEqualTheScalarOnes).
+struct RayLanes {
+  V16f ox, oy, oz, dx, dy, dz;
+  Ray ray(int l) const { return {Vec3(ox[l], oy[l], oz[l]), Vec3(dx[l], dy[l], dz[l])}; }
+};
+
+// CameraView::ray_at on 16 image points (px, py).
+OPTIVOL_INLINE RayLanes camera_rays_lanes(const CameraView& c, V16f px, V16f py, int width, int height) {
+  const float aspect = float(width) / float(height);
+  const V16f x = 2.0f * px / float(width) - 1.0f;
+  const V16f y = 1.0f - 2.0f * py / float(height);
+  RayLanes r;
+  if (c.orthographic) {
+    const V16f sx = x * c.parallel_scale * aspect, sy = y * c.parallel_scale;
+    r.ox = c.position.x + c.right.x * sx + c.up.x * sy;
+    r.oy = c.position.y + c.right.y * sx + c.up.y * sy;
+    r.oz = c.position.z + c.right.z * sx + c.up.z * sy;
+    r.dx = PL::splat(c.forward.x), r.dy = PL::splat(c.forward.y), r.dz = PL::splat(c.forward.z);
+    return r;
+  }
+  const V16f sx = x * c.tan_half * aspect, sy = y * c.tan_half;
+  const V16f dx = c.forward.x + c.right.x * sx + c.up.x * sy;
+  const V16f dy = c.forward.y + c.right.y * sx + c.up.y * sy;
+  const V16f dz = c.forward.z + c.right.z * sx + c.up.z * sy;
+  const V16f inv = 1.0f / PL::sqrt(dx * dx + dy * dy + dz * dz);  // normalize: a * (1 / |a|)
+  r.ox = PL::splat(c.position.x), r.oy = PL::splat(c.position.y), r.oz = PL::splat(c.position.z);
+  r.dx = dx * inv, r.dy = dy * inv, r.dz = dz * inv;
+  return r;
+}
+
+// intersect (core/ray.h) on 16 rays: the lanes that meet the box.
+OPTIVOL_INLINE V16i intersect_lanes(const Bbox& b, const V16f o[3], const V16f d[3], V16f& t0, V16f& t1) {
+  V16f tn = PL::splat(0.0f), tf = PL::splat(3.0e38f);
+  for (int a = 0; a < 3; ++a) {
+    const V16f inv = 1.0f / d[a];
+    const V16f ta = (b.lo[a] - o[a]) * inv, tb = (b.hi[a] - o[a]) * inv;
+    const V16i swap = ta > tb;
+    const V16f lo = swap ? tb : ta, hi = swap ? ta : tb;
+    // NaN (0 * inf) compares false and keeps the old bound, as in intersect.
+    tn = lo > tn ? lo : tn;
+    tf = hi < tf ? hi : tf;
+  }
+  t0 = tn;
+  t1 = tf;
+  return tn < tf;
+}
+
+// march_start on 16 rays (GridLattice's box, mask and voxel map), jitter and
+// reach per lane, into st[0..15]. Lanes whose lattice would need more than
+// 2^30 samples are set up by march_start itself.
+OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V16f jitter, const MarchSetup& setup,
+                                      V16f reach0, V16f reach1, MarchStart* st) {
+  const V16f o[3] = {r.ox, r.oy, r.oz}, d[3] = {r.dx, r.dy, r.dz};
+  V16f t_in, t_out;
+  const V16i hit = intersect_lanes(g.box, o, d, t_in, t_out);
+  const float dt = setup.dt;
+  const V16f u = 1.0f - jitter;
+  const V16f span = (t_out - t_in) / dt - u;
+  const V16i whole = span < 1.0e9f;
+  const V16f cs = (span > 0.0f) & whole ? span : PL::splat(0.0f);
+  const V16i ks = PL::trunc(cs);
+  const V16i K = span > 0.0f ? ks - (PL::to_float(ks) < span) : PL::splat_i(0);  // (true is -1)
+  V16f u0[3], du[3];
+  for (int a = 0; a < 3; ++a) {
+    u0[a] = (o[a] - g.origin[a]) * g.inv_spacing[a];
+    du[a] = ((o[a] + d[a]) - g.origin[a]) * g.inv_spacing[a] - u0[a];
+  }
+  V16f margin = PL::splat(0.0f), ta = margin, tb = margin;
+  V16i walk = hit;
+  if (setup.skip_empty) {
+    margin = 1e-4f * (t_out - t_in) + 1e-6f * dt;
+    const MacrocellView& mc = g.empty;
+    if (!(mc.occupied.lo.x <= mc.occupied.hi.x)) {
+      walk = PL::splat_i(0);
+    } else {
+      walk &= intersect_lanes(mc.occupied, u0, du, ta, tb);
+      ta = ta > reach0 ? ta : reach0;
+      tb = tb < reach1 ? tb : reach1;
+      ta = ta - margin > t_in ? ta - margin : t_in;
+      tb = tb + margin < t_out ? tb + margin : t_out;
+      walk &= ta < tb;
+    }
+  }
+  for (int l = 0; l < PL::width; ++l) {
+    MarchStart& s = st[l];
+    if (!whole[l] && hit[l]) {  // a lattice too long for 32-bit lanes
+      s = march_start(g.empty, g.box, g.to_voxel(), r.ray(l), jitter[l], setup, RaySpan{reach0[l], reach1[l]});
+      continue;
+    }
+    s.mode = !hit[l] ? MarchStart::None
+                     : (!setup.skip_empty ? MarchStart::Whole : (walk[l] ? MarchStart::Walk : MarchStart::None));
+    if (s.mode == MarchStart::None) continue;
+    RayLattice& lat = s.lat;
+    lat.t_in = t_in[l], lat.t_out = t_out[l], lat.dt = dt, lat.u = u[l], lat.K = K[l];
+    lat.u0 = Vec3(u0[0][l], u0[1][l], u0[2][l]);
+    lat.du = Vec3(du[0][l], du[1][l], du[2][l]);
+    s.margin = margin[l], s.ta = ta[l], s.tb = tb[l];
   }
 }
 

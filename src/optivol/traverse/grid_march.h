@@ -183,19 +183,62 @@ struct RayLattice {
 // ray that can meet a non-empty macrocell, from the tile loop's culling:
 // render/camera.h, cover_boxes), widened by the margin below; the lattice is
 // still the whole box's, so the image is unchanged.
-template <bool FrontToBack, class ToVoxel, class Range>
-OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel, const Ray& ray,
-                                            float jitter, const MarchSetup& setup, Range&& range, RaySpan reach = {}) {
+// march_ranges is march_start (the lattice and the walk's interval) and then
+// march_walk; the CPU tile loop sets up 16 rays at once with the lanes form
+// of march_start (render/packet_grid.h, march_start_lanes), whose starts are
+// the same bit for bit, and walks each.
+
+// One ray's set-up: its lattice, and the interval [ta, tb] the walk covers
+// (mode Walk), the whole lattice as one range (Whole: no skipping), or
+// nothing (None: the ray misses the box or the occupied region).
+struct MarchStart {
+  enum Mode : int32_t { None = 0, Walk = 1, Whole = 2 };
   RayLattice lat;
-  if (!intersect(box, ray, lat.t_in, lat.t_out)) return;
+  float ta = 0, tb = 0, margin = 0;
+  int32_t mode = None;
+};
+
+template <class ToVoxel>
+OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel,
+                                                 const Ray& ray, float jitter, const MarchSetup& setup,
+                                                 RaySpan reach = {}) {
+  MarchStart st;
+  RayLattice& lat = st.lat;
+  if (!intersect(box, ray, lat.t_in, lat.t_out)) return st;
   const float t_in = lat.t_in, t_out = lat.t_out, dt = setup.dt;
   lat.dt = dt;
   const float u = lat.u = 1.0f - jitter;
   const float span = (t_out - t_in) / dt - u;  // interior k satisfy k < span
-  const int64_t K = lat.K = span > 0.0f ? int64_t(span) + (float(int64_t(span)) < span ? 1 : 0) : 0;
+  lat.K = span > 0.0f ? int64_t(span) + (float(int64_t(span)) < span ? 1 : 0) : 0;
   lat.u0 = to_voxel(ray.o);
   lat.du = to_voxel(ray.o + ray.d) - lat.u0;  // voxel-space velocity per unit t
+  if (!setup.skip_empty) {
+    st.mode = MarchStart::Whole;
+    return st;
+  }
+  const float margin = st.margin = 1e-4f * (t_out - t_in) + 1e-6f * dt;
+  // Clip to the occupied box (voxel space), widened by the margin; the sample
+  // lattice stays that of the whole grid box, so the image is unchanged.
+  float ta, tb;
+  const Ray vray{lat.u0, lat.du};
+  if (!(mc.occupied.lo.x <= mc.occupied.hi.x) || !intersect(mc.occupied, vray, ta, tb)) return st;
+  ta = ta > reach.t0 ? ta : reach.t0;
+  tb = tb < reach.t1 ? tb : reach.t1;
+  ta = ta - margin > t_in ? ta - margin : t_in;
+  tb = tb + margin < t_out ? tb + margin : t_out;
+  if (!(ta < tb)) return st;
+  st.ta = ta;
+  st.tb = tb;
+  st.mode = MarchStart::Walk;
+  return st;
+}
 
+template <bool FrontToBack, class Range>
+OPTIVOL_HD OPTIVOL_INLINE void march_walk(const MacrocellView& mc, const MarchStart& st, Range&& range) {
+  if (st.mode == MarchStart::None) return;
+  const RayLattice& lat = st.lat;
+  const float t_in = lat.t_in, t_out = lat.t_out, dt = lat.dt, u = lat.u;
+  const int64_t K = lat.K;
   constexpr bool kPieces = requires { range(lat, int64_t(0), int64_t(0), true); };
   auto call = [&](int64_t ka, int64_t kb, bool more) {
     if constexpr (kPieces)
@@ -203,7 +246,7 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
     else
       return range(lat, ka, kb);
   };
-  if (!setup.skip_empty) {
+  if (st.mode == MarchStart::Whole) {
     call(int64_t(-1), K, false);
     return;
   }
@@ -226,7 +269,7 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
     done = FrontToBack ? kb : ka;
   };
   // Sample index at or before forward time a, and at or after b (clamped to [-1, K]).
-  const float margin = 1e-4f * (t_out - t_in) + 1e-6f * dt;
+  const float margin = st.margin;
   auto index_before = [&](float a) -> int64_t {
     a -= margin;
     if (a <= t_in) return -1;
@@ -243,23 +286,19 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
     const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
     return k < K ? k : K;
   };
-  // Clip to the occupied box (voxel space), widened by the margin; the sample
-  // lattice stays that of the whole grid box, so the image is unchanged.
-  float ta, tb;
-  const Ray vray{lat.u0, lat.du};
-  if (!(mc.occupied.lo.x <= mc.occupied.hi.x) || !intersect(mc.occupied, vray, ta, tb)) return;
-  ta = ta > reach.t0 ? ta : reach.t0;
-  tb = tb < reach.t1 ? tb : reach.t1;
-  ta = ta - margin > t_in ? ta - margin : t_in;
-  tb = tb + margin < t_out ? tb + margin : t_out;
-  if (!(ta < tb)) return;
   walk_macrocells<FrontToBack>(
-      mc, lat.u0, lat.du, ta, tb,
+      mc, lat.u0, lat.du, st.ta, st.tb,
       [&](float a, float b, bool more) {
         emit(index_before(a), index_after(b), more);
         return go;
       },
       kPieces ? float(kPieceSamples) * dt : 3.0e38f);
+}
+
+template <bool FrontToBack, class ToVoxel, class Range>
+OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel, const Ray& ray,
+                                            float jitter, const MarchSetup& setup, Range&& range, RaySpan reach = {}) {
+  march_walk<FrontToBack>(mc, march_start(mc, box, to_voxel, ray, jitter, setup, reach), range);
 }
 
 // Walks the segments of `ray` inside `box`, one sample at a time.

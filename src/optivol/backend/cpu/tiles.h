@@ -15,6 +15,10 @@
 //   Estimator: Value operator()(const Ray&, Sampler&) const, or
 //              Value operator()(const Ray&, Sampler&, RaySpan) const  (with
 //                  a camera that has span)
+//              void trace_lanes(const Camera&, const int* x, const int* y,
+//                  int n, int w, int h, uint32_t s, uint64_t seed, Value* out)
+//                  const  (optional: sample s of n <= 16 active pixels at
+//                  once, each as operator() would give it)
 //              Value miss() const                 (only if a pixel can be inactive)
 //              typename Tally; static void tally(Tally&, const Value&)  (optional:
 //                  per-frame counters such as field samples, summed over tiles)
@@ -94,35 +98,70 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
     const int x0 = int(tile % size_t(tx)) * side, y0 = int(tile / size_t(tx)) * side;
     const int x1 = x0 + side < w ? x0 + side : w, y1 = y0 + side < h ? y0 + side : h;
     TileTotals<Tally> t;
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) {
-        if constexpr (requires { film.begin(x, y); }) film.begin(x, y);
-        const bool active = camera.active(x, y);
-        const uint64_t pixel = uint64_t(y) * uint64_t(w) + uint64_t(x);
-        for (uint32_t s = s0; s < s1; ++s) {
-          auto v = [&] {
-            if constexpr (requires { estimator.miss(); }) {
-              if (!active) return estimator.miss();
-            }
-            Sampler smp = camera.sampler(pixel, s, seed);
-            if constexpr (requires { estimator(camera.ray(x, y, w, h, smp), smp, camera.span(x, y)); })
-              return estimator(camera.ray(x, y, w, h, smp), smp, camera.span(x, y));
-            else
-              return estimator(camera.ray(x, y, w, h, smp), smp);
-          }();
-          using V = decltype(v);
-          if constexpr (requires { V::kChannels; }) {
-            bool finite = true;
-            for (int c = 0; c < V::kChannels; ++c) finite = finite && std::isfinite(v[c]);
-            if (!finite) {
-              ++t.non_finite;
-              v = V(0.0f);
-            }
-          }
-          if constexpr (!std::is_same_v<Tally, tiles_detail::NoTally>) Estimator::tally(t.tally, v);
-          film.add(x, y, v);
+    // One sample's value to the film: checked, tallied, added.
+    auto take = [&](int x, int y, auto v) {
+      using V = decltype(v);
+      if constexpr (requires { V::kChannels; }) {
+        bool finite = true;
+        for (int c = 0; c < V::kChannels; ++c) finite = finite && std::isfinite(v[c]);
+        if (!finite) {
+          ++t.non_finite;
+          v = V(0.0f);
         }
       }
+      if constexpr (!std::is_same_v<Tally, tiles_detail::NoTally>) Estimator::tally(t.tally, v);
+      film.add(x, y, v);
+    };
+    if constexpr (requires(const int* p, decltype(estimator.miss())* o) {
+                    estimator.trace_lanes(camera, p, p, 1, w, h, s0, seed, o);
+                  }) {
+      // The estimator's lanes: each sample index over the tile's active
+      // pixels, kLanes at a time (the film's sums per pixel are in the same
+      // sample order, so the image is that of the pixel loop below).
+      using V = decltype(estimator.miss());
+      constexpr int kLanes = 16;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x)
+          if constexpr (requires { film.begin(x, y); }) film.begin(x, y);
+      for (uint32_t s = s0; s < s1; ++s) {
+        int bx[kLanes], by[kLanes], n = 0;
+        V out[kLanes];
+        auto flush = [&] {
+          estimator.trace_lanes(camera, bx, by, n, w, h, s, seed, out);
+          for (int l = 0; l < n; ++l) take(bx[l], by[l], out[l]);
+          n = 0;
+        };
+        for (int y = y0; y < y1; ++y)
+          for (int x = x0; x < x1; ++x) {
+            if (!camera.active(x, y)) {
+              take(x, y, estimator.miss());
+              continue;
+            }
+            bx[n] = x, by[n] = y;
+            if (++n == kLanes) flush();
+          }
+        if (n) flush();
+      }
+    } else {
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          if constexpr (requires { film.begin(x, y); }) film.begin(x, y);
+          const bool active = camera.active(x, y);
+          const uint64_t pixel = uint64_t(y) * uint64_t(w) + uint64_t(x);
+          for (uint32_t s = s0; s < s1; ++s) {
+            take(x, y, [&] {
+              if constexpr (requires { estimator.miss(); }) {
+                if (!active) return estimator.miss();
+              }
+              Sampler smp = camera.sampler(pixel, s, seed);
+              if constexpr (requires { estimator(camera.ray(x, y, w, h, smp), smp, camera.span(x, y)); })
+                return estimator(camera.ray(x, y, w, h, smp), smp, camera.span(x, y));
+              else
+                return estimator(camera.ray(x, y, w, h, smp), smp);
+            }());
+          }
+        }
+    }
     per_tile[tile] = t;
     if (progress) progress->add(1);
   });

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -173,6 +174,19 @@ struct SpreadRatio {
     }
     return emp / predicted();
   }
+};
+
+// Per-macrocell value ranges on an n^3 macrocell grid, x fastest: what
+// EmptyMask reads of a Macrocells (traverse/macrocell.h).
+struct MaskRanges {
+  int32_t n;
+  std::vector<float> l, h;
+  int32_t mx() const { return n; }
+  int32_t my() const { return n; }
+  int32_t mz() const { return n; }
+  size_t size() const { return l.size(); }
+  const std::vector<float>& lo() const { return l; }
+  const std::vector<float>& hi() const { return h; }
 };
 
 }  // namespace optivol::test

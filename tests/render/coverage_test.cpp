@@ -16,20 +16,12 @@
 #include "optivol/render/packet_grid.h"
 #include "optivol/traverse/grid_march.h"
 #include "optivol/traverse/macrocell.h"
+#include "test_util.h"
 
 namespace optivol {
 namespace {
 
-struct Ranges {  // what EmptyMask reads of a Macrocells
-  int32_t n;
-  std::vector<float> l, h;
-  int32_t mx() const { return n; }
-  int32_t my() const { return n; }
-  int32_t mz() const { return n; }
-  size_t size() const { return l.size(); }
-  const std::vector<float>& lo() const { return l; }
-  const std::vector<float>& hi() const { return h; }
-};
+using Ranges = test::MaskRanges;
 
 EmptyMask mask_of(const Ranges& r) {
   return EmptyMask(

@@ -110,16 +110,7 @@ TEST(GridMarch, MacrocellWalkVisitsEveryNonEmptyCellTheRayCrosses) {
 TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
   std::mt19937 rng(17);
   std::uniform_real_distribution<float> U(0, 1);
-  struct Ranges {  // what EmptyMask reads of a Macrocells
-    int32_t n;
-    std::vector<float> l, h;
-    int32_t mx() const { return n; }
-    int32_t my() const { return n; }
-    int32_t mz() const { return n; }
-    size_t size() const { return l.size(); }
-    const std::vector<float>& lo() const { return l; }
-    const std::vector<float>& hi() const { return h; }
-  };
+  using Ranges = test::MaskRanges;
   int leaps_possible = 0;
   size_t runs = 0;
   for (int trial = 0; trial < 12; ++trial) {

@@ -56,6 +56,16 @@ inline int tile_side(int w, int h) {
   return s;
 }
 
+// The tiles of a w x h image: their side and how many across and down.
+struct TileGrid {
+  int side, tx, ty;
+  size_t count() const { return size_t(tx) * size_t(ty); }
+};
+inline TileGrid tile_grid(int w, int h) {
+  const int s = tile_side(w, h);
+  return {s, (w + s - 1) / s, (h + s - 1) / s};
+}
+
 namespace tiles_detail {
 struct NoTally {
   NoTally& operator+=(const NoTally&) { return *this; }
@@ -91,9 +101,9 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
                   uint64_t seed, int threads, Progress* progress = nullptr) {
   using Tally = typename tiles_detail::TallyOf<Estimator>::type;
   const int w = film.width(), h = film.height();
-  const int side = tile_side(w, h);
-  const int tx = (w + side - 1) / side, ty = (h + side - 1) / side;
-  std::vector<TileTotals<Tally>> per_tile(size_t(tx) * size_t(ty));
+  const TileGrid grid = tile_grid(w, h);
+  const int side = grid.side, tx = grid.tx;
+  std::vector<TileTotals<Tally>> per_tile(grid.count());
   parallel_for(per_tile.size(), threads, [&](size_t tile) {
     const int x0 = int(tile % size_t(tx)) * side, y0 = int(tile / size_t(tx)) * side;
     const int x1 = x0 + side < w ? x0 + side : w, y1 = y0 + side < h ? y0 + side : h;
@@ -174,9 +184,6 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
 }
 
 // Tiles of a w x h image (a progress bar's total).
-inline size_t tile_count(int w, int h) {
-  const int s = tile_side(w, h);
-  return size_t((w + s - 1) / s) * size_t((h + s - 1) / s);
-}
+inline size_t tile_count(int w, int h) { return tile_grid(w, h).count(); }
 
 }  // namespace optivol

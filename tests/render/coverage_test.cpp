@@ -120,7 +120,9 @@ TEST(Coverage, ShellCoversEveryRayThatMeetsTheMedium) {
                              std::pair{ortho, "ortho"}}) {
       const Counts k = check(mask, n, cam, 160, 128, what);
       EXPECT_GT(k.hit, 500u) << what;
-      if (std::string(what) != "inside") EXPECT_GT(k.spanned, k.hit / 2) << what << ": spans that clip the walk";
+      if (std::string(what) != "inside") {
+        EXPECT_GT(k.spanned, k.hit / 2) << what << ": spans that clip the walk";
+      }
       if (std::string(what) == "outside" || std::string(what) == "ortho") {
         // The isolated cells make the occupied box the whole grid; the ball
         // (diameter 0.6 of the grid) covers well under half of its projection,
@@ -209,9 +211,10 @@ TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
             std::pair{a.u0.x, b.u0.x}, std::pair{a.u0.y, b.u0.y}, std::pair{a.u0.z, b.u0.z}, std::pair{a.du.x, b.du.x},
             std::pair{a.du.y, b.du.y}, std::pair{a.du.z, b.du.z}})
         EXPECT_TRUE(same_bits(p, q)) << trial << " lane " << l << ": " << p << " vs " << q;
-      if (s.mode == MarchStart::Walk)
+      if (s.mode == MarchStart::Walk) {
         for (auto [p, q] : {std::pair{st[l].ta, s.ta}, std::pair{st[l].tb, s.tb}, std::pair{st[l].margin, s.margin}})
           EXPECT_TRUE(same_bits(p, q)) << trial << " lane " << l << ": " << p << " vs " << q;
+      }
     }
   }
   // Every kind of start met (of the 384 rays, seed 21: 37 walks, 52 whole

@@ -64,9 +64,19 @@ PixelRect project_box(const CameraView& c, const Bbox& box, int width, int heigh
 
 PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, const Bbox& hull, Vec3 origin, Vec3 spacing,
                           const Bbox& clip, int width, int height) {
+  if (width <= 0 || height <= 0) return {};
   PixelCoverage cov;
   cov.rect = {width, height, 0, 0};
-  if (width <= 0 || height <= 0) return {};
+  // The least and the greatest depth along the view of a box's corners.
+  auto depths = [&c](const Bbox& b, float& lo, float& hi) {
+    lo = 3.0e38f, hi = -3.0e38f;
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 p((k & 1) ? b.hi.x : b.lo.x, (k & 2) ? b.hi.y : b.lo.y, (k & 4) ? b.hi.z : b.lo.z);
+      const float t = dot(p - c.position, c.forward);
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
+    }
+  };
   cov.bw = (width + kCoverBlock - 1) / kCoverBlock;
   const int bh = (height + kCoverBlock - 1) / kCoverBlock;
   cov.near.assign(size_t(cov.bw) * size_t(bh), 3.0e38f);
@@ -82,13 +92,7 @@ PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, const B
     // against rounding (the walk adds its own margin).
     float t0, t1;
     if (c.orthographic) {
-      t0 = 3.0e38f, t1 = -3.0e38f;
-      for (int k = 0; k < 8; ++k) {
-        const Vec3 p((k & 1) ? w.hi.x : w.lo.x, (k & 2) ? w.hi.y : w.lo.y, (k & 4) ? w.hi.z : w.lo.z);
-        const float t = dot(p - c.position, c.forward);
-        t0 = std::min(t0, t);
-        t1 = std::max(t1, t);
-      }
+      depths(w, t0, t1);
     } else {
       const Vec3 q = vmin(vmax(c.position, w.lo), w.hi);  // the box's nearest point
       const Vec3 f(std::max(std::abs(w.lo.x - c.position.x), std::abs(w.hi.x - c.position.x)),
@@ -111,12 +115,9 @@ PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, const B
   const Bbox h{origin + hull.lo * spacing, origin + hull.hi * spacing};
   bool starts_inside;
   if (c.orthographic) {
-    float d = 3.0e38f;
-    for (int k = 0; k < 8; ++k) {
-      const Vec3 p((k & 1) ? h.hi.x : h.lo.x, (k & 2) ? h.hi.y : h.lo.y, (k & 4) ? h.hi.z : h.lo.z);
-      d = std::min(d, dot(p - c.position, c.forward));
-    }
-    starts_inside = d <= 0.0f;
+    float d0, d1;
+    depths(h, d0, d1);
+    starts_inside = d0 <= 0.0f;
   } else {
     const Vec3& e = c.position;
     starts_inside = e.x >= h.lo.x && e.x <= h.hi.x && e.y >= h.lo.y && e.y <= h.hi.y && e.z >= h.lo.z && e.z <= h.hi.z;
@@ -127,9 +128,10 @@ PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, const B
 }
 
 size_t PixelCoverage::culled(int width, int height) const {
+  const CoverageView v = view();
   size_t n = 0;
   for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) n += active(x, y) ? 0 : 1;
+    for (int x = 0; x < width; ++x) n += v.active(x, y) ? 0 : 1;
   return n;
 }
 

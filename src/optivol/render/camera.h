@@ -53,15 +53,32 @@ PixelRect project_box(const CameraView& c, const Bbox& box, int width, int heigh
 // t in [near, far] of its block (RaySpan).
 constexpr int kCoverShift = 3;
 constexpr int kCoverBlock = 1 << kCoverShift;
+// A coverage as the tile loop's camera reads it (null near: all of rect).
+struct CoverageView {
+  PixelRect rect{0, 0, INT_MAX, INT_MAX};
+  const float* near = nullptr;
+  const float* far = nullptr;
+  int bw = 0;
+  OPTIVOL_HD size_t block(int x, int y) const {
+    return size_t(y >> kCoverShift) * size_t(bw) + size_t(x >> kCoverShift);
+  }
+  OPTIVOL_HD bool active(int x, int y) const {
+    return rect.contains(x, y) && (!near || near[block(x, y)] <= far[block(x, y)]);
+  }
+  // The part of an active pixel's ray that can meet the medium.
+  OPTIVOL_HD RaySpan span(int x, int y) const {
+    return near ? RaySpan{near[block(x, y)], far[block(x, y)]} : RaySpan{};
+  }
+};
 struct PixelCoverage {
   PixelRect rect;
   std::vector<float> near, far;
   int bw = 0;
-  size_t block(int x, int y) const { return size_t(y >> kCoverShift) * size_t(bw) + size_t(x >> kCoverShift); }
-  bool active(int x, int y) const {
-    return rect.contains(x, y) && (near.empty() || near[block(x, y)] <= far[block(x, y)]);
+  CoverageView view() const {
+    return {rect, near.empty() ? nullptr : near.data(), far.empty() ? nullptr : far.data(), bw};
   }
-  RaySpan span(int x, int y) const { return near.empty() ? RaySpan{} : RaySpan{near[block(x, y)], far[block(x, y)]}; }
+  bool active(int x, int y) const { return view().active(x, y); }
+  RaySpan span(int x, int y) const { return view().span(x, y); }
   // Pixels of this coverage not active: a test's and the stats' count.
   size_t culled(int width, int height) const;
 };
@@ -84,29 +101,16 @@ PixelCoverage cover_boxes(const CameraView& c, const Bbox* boxes, int n, const B
 // CentreCamera: emission-absorption's rays through pixel centres, each
 // sample's stream the jitter stream (its first draw the ray-start jitter of
 // earlier releases: Sampler::jitter_stream), and the pixels outside
-// `active_rect` culled (their rays cannot meet the medium).
+// `cover` culled (their rays cannot meet the medium).
 struct CentreCamera {
   CameraView view;
-  PixelRect active_rect{0, 0, INT_MAX, INT_MAX};
-  const float* near = nullptr;  // PixelCoverage::near and far (null: all of active_rect)
-  const float* far = nullptr;
-  int blocks_w = 0;
+  CoverageView cover;  // the pixels whose rays can meet the medium (default: all)
   OPTIVOL_HD Sampler sampler(uint64_t pixel, uint32_t s, uint64_t seed) const {
     return Sampler::jitter_stream(pixel, s, seed);
   }
   OPTIVOL_HD Ray ray(int x, int y, int w, int h, Sampler&) const { return view.ray(x, y, w, h); }
-  OPTIVOL_HD bool active(int x, int y) const {
-    if (!active_rect.contains(x, y)) return false;
-    if (!near) return true;
-    const size_t b = size_t(y >> kCoverShift) * size_t(blocks_w) + size_t(x >> kCoverShift);
-    return near[b] <= far[b];
-  }
-  // The part of an active pixel's ray that can meet the medium.
-  OPTIVOL_HD RaySpan span(int x, int y) const {
-    if (!near) return {};
-    const size_t b = size_t(y >> kCoverShift) * size_t(blocks_w) + size_t(x >> kCoverShift);
-    return {near[b], far[b]};
-  }
+  OPTIVOL_HD bool active(int x, int y) const { return cover.active(x, y); }
+  OPTIVOL_HD RaySpan span(int x, int y) const { return cover.span(x, y); }
 };
 
 // BoxCamera: a uniformly jittered point of the pixel (a box filter; two

@@ -165,9 +165,7 @@ struct GridEaEstimator {
 template <class Scheme, class Cls>
 uint64_t render_grid_tiles(const Cls& cls, const GridJob& job, Image& out, Progress* progress) {
   const GridEaEstimator<Scheme, Cls> est{&cls, &job};
-  const PixelCoverage& c = job.active;
-  const CentreCamera camera{job.camera, c.rect, c.near.empty() ? nullptr : c.near.data(),
-                            c.far.empty() ? nullptr : c.far.data(), c.bw};
+  const CentreCamera camera{job.camera, job.active.view()};
   ImageFilm film(out, uint32_t(job.samples));
   const uint32_t s0 = job.first_sample;
   return render_tiles(camera, est, film, s0, s0 + uint32_t(job.samples), job.seed, job.threads, progress).tally.samples;

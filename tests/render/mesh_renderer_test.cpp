@@ -158,6 +158,35 @@ TEST(MeshRenderer, LinearSchemeIsExactForALinearFieldAndPiecewiseLinearTf) {
   }
 }
 
+// The renderer with the batch (the default) and without it (simd off: the
+// per-segment estimator) gives the same image bit for bit, on a curved field
+// whose TF has breakpoints crossed inside tets and early termination on.
+TEST(MeshRenderer, BatchedLinearSchemeGivesTheSameImage) {
+  auto vol = unit_volume(17, [](float x, float y, float z) {
+    return 0.5f + 0.25f * std::sin(6 * x) * std::cos(5 * y) + 0.2f * std::sin(4 * z + x);
+  });
+  const MeshRenderer r(tetrahedralize(*vol, GridSplit::Kuhn6));
+  for (bool pre : {false, true}) {
+    const TransferFunction tf({{0.0f, 0, 0, 0, 0},
+                               {0.3f, 0.9f, 0.4f, 0.1f, 4.0f},
+                               {0.45f, 0.2f, 0.8f, 0.3f, 30.0f},
+                               {0.5f, 0.3f, 0.2f, 0.9f, 2.0f},
+                               {0.7f, 1.0f, 1.0f, 1.0f, 60.0f},
+                               {1.0f, 0.1f, 0.5f, 0.2f, 10.0f}},
+                              pre);
+    RenderOptions o = mesh_options(48, 48, "linear");
+    o.ert_threshold = 0.02f;
+    const Image batched = r.render(tf, test::oblique_camera(), o);
+    o.simd = false;
+    const Image one_by_one = r.render(tf, test::oblique_camera(), o);
+    EXPECT_EQ(test::max_abs_diff(batched, one_by_one), 0.0) << pre;
+    int opaque = 0;
+    for (int y = 0; y < 48; ++y)
+      for (int x = 0; x < 48; ++x) opaque += batched.pixel(x, y)[3] > 0.98f;
+    EXPECT_GT(opaque, 100) << "early termination must be exercised";
+  }
+}
+
 TEST(MeshRenderer, OtherSchemesConvergeToTheExactIntegralAtTheirOrders) {
   const MeshRenderer r(linear_cube(3));
   const TransferFunction tf = kinked_tf(false);

@@ -6,11 +6,16 @@
 #define OPTIVOL_HD __host__ __device__
 #define OPTIVOL_INLINE __forceinline__
 #define OPTIVOL_NOINLINE __noinline__
+#define OPTIVOL_LAMBDA_INLINE
 #else
 #define OPTIVOL_HD
 #define OPTIVOL_INLINE inline __attribute__((always_inline))
 // For a rare branch kept out of a hot loop's code (its call stays a call).
 #define OPTIVOL_NOINLINE __attribute__((noinline))
+// After a lambda's parameter list: always inlined, so it rounds as the
+// including translation unit's flags say (an out-of-line copy of an inline
+// function's lambda is the same symbol in every unit; the linker keeps one).
+#define OPTIVOL_LAMBDA_INLINE __attribute__((always_inline))
 #endif
 
 #if defined(NDEBUG)

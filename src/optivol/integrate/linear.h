@@ -190,39 +190,50 @@ struct ThinFloatTable {
 inline constexpr ThinFloatTable kThinF{};
 }  // namespace detail
 
-OPTIVOL_HD OPTIVOL_INLINE bool williams_max_thin(float D, float tau_f, float tau_b, Vec3 col_f, Vec3 col_b,
-                                                 bool premultiplied, Vec3& E, float& T) {
-  const float a = tau_f * D, b = tau_b * D;
-  if (!(a <= kThinFloat && b <= kThinFloat)) return false;
+// The thin float form's moments for a, b <= kThinFloat, on one float or on
+// lanes of pieces (Lanes<F>; the batched mesh walk, render/mesh_estimators.h):
+// om0 = 1 - J0, J1, om_t = 1 - T. The same operations in the same order for
+// every F, so a lane equals the scalar result bit for bit.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE void thin_float_moments(F a, F b, F& om0, F& J1, F& om_t) {
+  using L = Lanes<F>;
   using detail::kThinF;
   using detail::kThinFI;
   using detail::kThinFN;
   // S_k[n] = sum_i (-a)^i / i! / (2n + i + k + 1); S0[0] without its i = 0 term (1).
-  float S0[kThinFN], S1[kThinFN];
+  F S0[kThinFN], S1[kThinFN];
   for (int n = 0; n < kThinFN; ++n) {
-    S0[n] = n == 0 ? 0.0f : kThinF.t[0][0][n];
-    S1[n] = kThinF.t[1][0][n];
+    S0[n] = L::splat(n == 0 ? 0.0f : kThinF.t[0][0][n]);
+    S1[n] = L::splat(kThinF.t[1][0][n]);
   }
-  float ci = 1.0f;
+  F ci = L::splat(1.0f);
   for (int i = 1; i < kThinFI; ++i) {
-    ci *= -a * kThinF.inv[i];
+    ci = ci * (-a * L::splat(kThinF.inv[i]));
     for (int n = 0; n < kThinFN; ++n) {
-      S0[n] += ci * kThinF.t[0][i][n];
-      S1[n] += ci * kThinF.t[1][i][n];
+      S0[n] = S0[n] + ci * L::splat(kThinF.t[0][i][n]);
+      S1[n] = S1[n] + ci * L::splat(kThinF.t[1][i][n]);
     }
   }
-  const float q = -0.5f * (b - a);
-  float qn = 1.0f, om0 = S0[0], J1 = S1[0];  // om0 = J0 - 1 until negated
+  const F q = L::splat(-0.5f) * (b - a);
+  F qn = L::splat(1.0f), m0 = S0[0], j1 = S1[0];  // m0 = J0 - 1 until negated
   for (int n = 1; n < kThinFN; ++n) {
-    qn *= q * kThinF.inv[n];
-    om0 += qn * S0[n];
-    J1 += qn * S1[n];
+    qn = qn * (q * L::splat(kThinF.inv[n]));
+    m0 = m0 + qn * S0[n];
+    j1 = j1 + qn * S1[n];
   }
-  om0 = -om0;  // 1 - J0
+  om0 = -m0;  // 1 - J0
+  J1 = j1;
   // 1 - T by its series (h <= 1/8 < 1/4: one_minus_exp_neg's own branch),
   // and T from it: |T - exp(-h)| is the series' 1.5e-9 relative to h.
-  const float h = 0.5f * (a + b);
-  const float om_t = one_minus_exp_series(h);
+  om_t = one_minus_exp_series(L::splat(0.5f) * (a + b));
+}
+
+OPTIVOL_HD OPTIVOL_INLINE bool williams_max_thin(float D, float tau_f, float tau_b, Vec3 col_f, Vec3 col_b,
+                                                 bool premultiplied, Vec3& E, float& T) {
+  const float a = tau_f * D, b = tau_b * D;
+  if (!(a <= kThinFloat && b <= kThinFloat)) return false;
+  float om0, J1, om_t;
+  thin_float_moments(a, b, om0, J1, om_t);
   T = 1.0f - om_t;
   // (Whole vectors, not channels through arrays: the stores and the
   // narrower loads of an array stall store forwarding.)

@@ -78,33 +78,26 @@ struct MeshOptics {
   float iso_opacity = 1;
 };
 
-// The linear scheme on one segment: cut at the TF breakpoints between f0 and
-// f1, each piece by the Williams–Max closed form (thin pieces in float:
-// williams_max_thin).
-OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, float f0, float f1, Accum& a) {
+// The linear scheme's pieces of one segment: cut at the TF breakpoints
+// between f0 and f1, each piece (length len > 0) with tau and the colour at
+// its two ends, linear in between: piece(len, tau_a, tau_b, colour_a, colour_b).
+template <class Piece>
+OPTIVOL_HD OPTIVOL_INLINE void linear_pieces(const TransferFunctionView& tf, float D, float f0, float f1,
+                                             Piece&& piece) {
   if (!(D > 0.0f)) return;
-  auto piece = [&](int32_t k, float fa, float fb, float len) {
+  auto cut = [&](int32_t k, float fa, float fb, float len) OPTIVOL_LAMBDA_INLINE {
     if (!(len > 0.0f)) return;
     const TfPiece& p = tf.piece[k];
     const float da = fa - p.x0, db = fb - p.x0;
     // (Comparisons, not fmaxf, which is a library call; NaN gives 0 as fmaxf does.)
     const float ua = p.tau0 + da * p.dtau, ub = p.tau0 + db * p.dtau;
     const float ta = ua > 0.0f ? ua : 0.0f, tb = ub > 0.0f ? ub : 0.0f;
-    const Rgb ra(p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db);
-    const Rgb rb(p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db);
-    Rgb E;
-    float T;
-    if (williams_max_thin(len, ta, tb, ra, rb, tf.premultiplied, E, T)) {
-      composite_behind(a, {E, T});
-      return;
-    }
-    const float ca[3] = {ra.x, ra.y, ra.z}, cb[3] = {rb.x, rb.y, rb.z};
-    const LinearSegmentResult r = williams_max(len, ta, tb, ca, cb, tf.premultiplied);
-    composite_behind(a, {Rgb(float(r.E[0]), float(r.E[1]), float(r.E[2])), float(r.T)});
+    piece(len, ta, tb, Rgb(p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db),
+          Rgb(p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db));
   };
   const int32_t k0 = tf.piece_index(f0), k1 = tf.piece_index(f1);
   if (k0 == k1) {
-    piece(k0, f0, f1, D);
+    cut(k0, f0, f1, D);
     return;
   }
   // Piece k covers [x[k-1], x[k]); the crossings are the breakpoints between.
@@ -114,11 +107,32 @@ OPTIVOL_HD inline void linear_segment(const TransferFunctionView& tf, float D, f
   for (int32_t k = k0; k != k1; k += step) {
     const float xb = step > 0 ? tf.x[k] : tf.x[k - 1];
     const float s = (xb - f0) * inv;
-    piece(k, f_prev, xb, (s - s_prev) * D);
+    cut(k, f_prev, xb, (s - s_prev) * D);
     s_prev = s;
     f_prev = xb;
   }
-  piece(k1, f_prev, f1, (1.0f - s_prev) * D);
+  cut(k1, f_prev, f1, (1.0f - s_prev) * D);
+}
+
+// One piece by the Williams–Max closed form (thin pieces in float:
+// williams_max_thin; else the double form). Always inlined, so the float form
+// rounds as the including translation unit says (an out-of-line copy is one
+// the linker picks from any unit, with its own contraction of multiply-adds).
+OPTIVOL_HD OPTIVOL_INLINE SegmentResult linear_piece(float len, float ta, float tb, Rgb ra, Rgb rb,
+                                                     bool premultiplied) {
+  SegmentResult r;
+  if (williams_max_thin(len, ta, tb, ra, rb, premultiplied, r.E, r.T)) return r;
+  const float ca[3] = {ra.x, ra.y, ra.z}, cb[3] = {rb.x, rb.y, rb.z};
+  const LinearSegmentResult w = williams_max(len, ta, tb, ca, cb, premultiplied);
+  return {Rgb(float(w.E[0]), float(w.E[1]), float(w.E[2])), float(w.T)};
+}
+
+// The linear scheme on one segment: its pieces composited in order (always
+// inlined, as linear_piece is: preintegration.cpp, which contracts, calls it too).
+OPTIVOL_HD OPTIVOL_INLINE void linear_segment(const TransferFunctionView& tf, float D, float f0, float f1, Accum& a) {
+  linear_pieces(tf, D, f0, f1, [&](float len, float ta, float tb, Rgb ra, Rgb rb) OPTIVOL_LAMBDA_INLINE {
+    composite_behind(a, linear_piece(len, ta, tb, ra, rb, tf.premultiplied));
+  });
 }
 
 // The optical properties at the last segment's back end: a ray's next segment

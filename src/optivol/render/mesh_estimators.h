@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "optivol/backend/cpu/simd.h"
 #include "optivol/backend/cpu/tiles.h"
 #include "optivol/medium/mesh_medium.h"
 #include "optivol/render/emission_absorption.h"
@@ -58,6 +59,106 @@ struct MeshEaEstimator {
     t.aborted += r.aborted ? 1 : 0;
   }
 };
+// The linear scheme's pieces of one ray, integrated 16 at a time: the walk
+// and the TF cut each segment into pieces (linear_pieces), which wait here;
+// a full batch (or the ray's end) integrates them in lanes
+// (thin_float_moments on V16f; the rare thick piece by the double form) and
+// composites them in order, stopping where early termination falls, at a
+// segment's end as the per-segment estimator does. Each lane computes what
+// linear_piece computes, by the same operations, so the image is the same
+// bit for bit (MeshWalk.BatchedLinearPiecesEqualTheSegmentLoop); the walk
+// runs at most a batch beyond the terminating segment.
+struct LinearPieceBatch {
+  static constexpr int kMax = 16;
+  // (Zeroed: lanes past the pieces are computed too, never from garbage.)
+  alignas(64) float len[kMax] = {}, ta[kMax] = {}, tb[kMax] = {}, ca[3][kMax] = {}, cb[3][kMax] = {};
+  uint32_t ends = 0;  // bit i: piece i is the last of its segment
+  int n = 0;
+
+  OPTIVOL_INLINE void push(float l, float a, float b, Rgb c0, Rgb c1) {
+    len[n] = l;
+    ta[n] = a;
+    tb[n] = b;
+    ca[0][n] = c0.x, ca[1][n] = c0.y, ca[2][n] = c0.z;
+    cb[0][n] = c1.x, cb[1][n] = c1.y, cb[2][n] = c1.z;
+    ++n;
+  }
+  // The pieces composited behind acc; false where acc.T fell below
+  // `threshold` at a segment's end (the rest is dropped).
+  inline bool flush(bool premultiplied, float threshold, Accum& acc) {
+    using L = Lanes<V16f>;
+    auto load = [](const float* p) {
+      V16f v;
+      __builtin_memcpy(&v, p, sizeof v);
+      return v;
+    };
+    const int m = n;
+    n = 0;
+    const uint32_t seg_ends = ends;
+    ends = 0;
+    if (m == 0) return true;
+    // Lanes past m hold stale pieces: computed and ignored.
+    const V16f D = load(len), a = load(ta) * D, b = load(tb) * D;
+    V16f om0, J1, om_t;
+    thin_float_moments(a, b, om0, J1, om_t);
+    alignas(64) float E[3][kMax], T[kMax];
+    for (int c = 0; c < 3; ++c) {
+      const V16f f = load(ca[c]), g = load(cb[c]);
+      const V16f e = premultiplied ? (f * (L::splat(1.0f) - om0) + (g - f) * J1) * D : f * om0 + g * (om_t - om0);
+      __builtin_memcpy(E[c], &e, sizeof e);
+    }
+    const V16f t = L::splat(1.0f) - om_t;
+    __builtin_memcpy(T, &t, sizeof t);
+    for (int i = 0; i < m; ++i) {
+      Rgb e(E[0][i], E[1][i], E[2][i]);
+      float ti = T[i];
+      if (!(ta[i] * len[i] <= kThinFloat && tb[i] * len[i] <= kThinFloat)) {
+        const SegmentResult r = linear_piece(len[i], ta[i], tb[i], Rgb(ca[0][i], ca[1][i], ca[2][i]),
+                                             Rgb(cb[0][i], cb[1][i], cb[2][i]), premultiplied);
+        e = r.E;
+        ti = r.T;
+      }
+      composite_behind(acc, {e, ti});
+      if (((seg_ends >> i) & 1u) && acc.T < threshold) return false;
+    }
+    return true;
+  }
+};
+
+// Emission-absorption by the linear scheme without shading or isosurfaces,
+// its pieces in batches (LinearPieceBatch): what MeshEaEstimator<Linear>
+// gives, faster.
+struct MeshLinearBatchEstimator {
+  const MeshMedium* medium;
+  const MeshOptics* optics;
+  float ert_threshold;
+  Rgb background;
+  using Tally = MeshTally;
+  MeshRay operator()(const Ray& ray, Sampler&) const {
+    Accum acc;
+    LinearPieceBatch batch;
+    const TransferFunctionView& tf = optics->tf;
+    bool go = true;
+    const WalkStats w = medium->for_each_segment(ray, [&](float ta, float tb, float fa, float fb, int32_t) {
+      linear_pieces(tf, tb - ta, fa, fb, [&](float len, float a, float b, Rgb c0, Rgb c1) {
+        if (batch.n == LinearPieceBatch::kMax) go = go && batch.flush(tf.premultiplied, ert_threshold, acc);
+        if (go) batch.push(len, a, b, c0, c1);
+      });
+      if (batch.n > 0) batch.ends |= 1u << (batch.n - 1);
+      return go;
+    });
+    if (go) batch.flush(tf.premultiplied, ert_threshold, acc);
+    MeshRay r;
+    r.L = acc.L + background * acc.T;
+    r.T = acc.T;
+    r.samples = w.segments;
+    r.ties = w.ties;
+    r.aborted = w.aborted;
+    return r;
+  }
+  static void tally(MeshTally& t, const MeshRay& r) { MeshEaEstimator<MeshScheme::Linear>::tally(t, r); }
+};
+
 // Per-channel extinction (the mesh form of render/chromatic_ea.h): each tet
 // segment through scheme S once per channel, with that channel's grey TF
 // (TransferFunction::channel: colour c_c, tau_c); termination when every

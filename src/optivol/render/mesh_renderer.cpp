@@ -326,6 +326,7 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.stop = decode_ea_stop(o);
   f.seed = o.seed;
   f.skip_empty = o.empty_space_skipping;
+  f.simd = o.simd;
   f.projected = o.method == MeshMethod::Projected;
   if (f.projected && (f.stop.progressive || f.stop.stop.max_samples > 1))
     fail("samples",
@@ -528,9 +529,12 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
           &medium, {&oc[0], &oc[1], &oc[2]}, f.ert_threshold, f.background});
     });
   } else {
-    with_mesh_scheme(f.scheme, [&](auto tag) {
-      draw(MeshEaEstimator<decltype(tag)::value>{&medium, &sh, &optics, f.ert_threshold, f.background});
-    });
+    if (f.scheme == MeshScheme::Linear && sh.plain() && optics.niso == 0 && f.simd)
+      draw(MeshLinearBatchEstimator{&medium, &optics, f.ert_threshold, f.background});
+    else
+      with_mesh_scheme(f.scheme, [&](auto tag) {
+        draw(MeshEaEstimator<decltype(tag)::value>{&medium, &sh, &optics, f.ert_threshold, f.background});
+      });
   }
   finish_stats(stats, t0, total, f, img);
 }

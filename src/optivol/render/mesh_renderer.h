@@ -39,6 +39,7 @@ struct MeshFrame {
   EaStop stop;  // samples per pixel (over 1: jittered in the pixel, a box filter) or the film's rules
   uint64_t seed = 0;
   bool skip_empty = true;
+  bool simd = true;        // the linear scheme's pieces integrated in lanes (MeshLinearBatchEstimator)
   bool projected = false;  // method projected (else raycast)
   // Local illumination (survey §3): the source term C becomes C L(n), the
   // normal from each tet's gradient or from least-squares vertex gradients.

@@ -170,6 +170,10 @@ struct MeshShading {
     }
   };
 
+  // Whether segment() composites the scheme's bare segments (no lighting,
+  // no silhouettes, no sampled models).
+  OPTIVOL_HD bool plain() const { return !sampled && !terms.lit && !(terms.shading.silhouette > 0.0f); }
+
   // The segment composited behind a. ray_hint: where the lighting TF's two
   // walks of the ray's previous sample ended ({-1, -1} at the ray's start;
   // null: each segment starts them from its tet).

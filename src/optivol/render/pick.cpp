@@ -71,8 +71,9 @@ std::vector<ParamSpec> integration_params() {
                        "--no-jitter", &IntegrationOptions::jitter),
           member_param(
               P{"simd", ParamType::Bool, "true",
-                "CPU SIMD packet kernel where it applies (post-classification, trilinear, front to back); the image "
-                "equals the scalar kernel's within float rounding"},
+                "CPU SIMD packet kernel where it applies (grids: post-classification, trilinear, front to back, the "
+                "image equal to the scalar kernel's within float rounding; meshes: the linear scheme's pieces "
+                "integrated 16 at a time, the image the same bit for bit)"},
               "--no-simd", &IntegrationOptions::simd),
           member_param(P{"threads", ParamType::Integer, "0",
                          "worker threads (0: all cores); the image does not depend on it", 0, 4096},

@@ -162,8 +162,7 @@ Scene load_scene(const SceneInput& in) {
   for (const char* k : {"field", "method"}) only(k, mesh, "meshes");
   // Shading, presence, the 2D and lighting TFs and refraction apply to both;
   // meshes have no gradient volume to store.
-  for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "jitter", "simd"})
-    only(k, !mesh, "grids");
+  for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "jitter"}) only(k, !mesh, "grids");
   if (o.estimator == EstimatorKind::Emission)
     for (const char* k :
          {"max_depth", "exposure", "phase", "g1", "g2", "hg_weight", "emission_scale", "light_sampling"})

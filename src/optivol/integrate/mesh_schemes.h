@@ -78,12 +78,19 @@ struct MeshOptics {
   float iso_opacity = 1;
 };
 
+// The TF piece of a ray's last segment end: the next segment starts at that
+// very scalar, so its piece is not looked up again.
+struct PieceHint {
+  float f = NAN;
+  int32_t k = 0;
+};
+
 // The linear scheme's pieces of one segment: cut at the TF breakpoints
 // between f0 and f1, each piece (length len > 0) with tau and the colour at
 // its two ends, linear in between: piece(len, tau_a, tau_b, colour_a, colour_b).
 template <class Piece>
-OPTIVOL_HD OPTIVOL_INLINE void linear_pieces(const TransferFunctionView& tf, float D, float f0, float f1,
-                                             Piece&& piece) {
+OPTIVOL_HD OPTIVOL_INLINE void linear_pieces(const TransferFunctionView& tf, float D, float f0, float f1, Piece&& piece,
+                                             PieceHint* hint = nullptr) {
   if (!(D > 0.0f)) return;
   auto cut = [&](int32_t k, float fa, float fb, float len) OPTIVOL_LAMBDA_INLINE {
     if (!(len > 0.0f)) return;
@@ -95,7 +102,8 @@ OPTIVOL_HD OPTIVOL_INLINE void linear_pieces(const TransferFunctionView& tf, flo
     piece(len, ta, tb, Rgb(p.r0 + da * p.dr, p.g0 + da * p.dg, p.b0 + da * p.db),
           Rgb(p.r0 + db * p.dr, p.g0 + db * p.dg, p.b0 + db * p.db));
   };
-  const int32_t k0 = tf.piece_index(f0), k1 = tf.piece_index(f1);
+  const int32_t k0 = hint && hint->f == f0 ? hint->k : tf.piece_index(f0), k1 = tf.piece_index(f1);
+  if (hint) *hint = {f1, k1};
   if (k0 == k1) {
     cut(k0, f0, f1, D);
     return;

@@ -134,27 +134,43 @@ struct MeshLinearBatchEstimator {
   float ert_threshold;
   Rgb background;
   using Tally = MeshTally;
-  MeshRay operator()(const Ray& ray, Sampler&) const {
+
+  // One ray's compositing: its pieces batched, stopped at termination.
+  struct RayAcc {
     Accum acc;
     LinearPieceBatch batch;
-    const TransferFunctionView& tf = optics->tf;
+    PieceHint hint;
     bool go = true;
-    const WalkStats w = medium->for_each_segment(ray, [&](float ta, float tb, float fa, float fb, int32_t) {
-      linear_pieces(tf, tb - ta, fa, fb, [&](float len, float a, float b, Rgb c0, Rgb c1) {
-        if (batch.n == LinearPieceBatch::kMax) go = go && batch.flush(tf.premultiplied, ert_threshold, acc);
-        if (go) batch.push(len, a, b, c0, c1);
-      });
+    OPTIVOL_INLINE bool segment(const TransferFunctionView& tf, float thr, float ta, float tb, float fa, float fb) {
+      linear_pieces(
+          tf, tb - ta, fa, fb,
+          [&](float len, float a, float b, Rgb c0, Rgb c1) OPTIVOL_LAMBDA_INLINE {
+            if (batch.n == LinearPieceBatch::kMax) go = go && batch.flush(tf.premultiplied, thr, acc);
+            if (go) batch.push(len, a, b, c0, c1);
+          },
+          &hint);
       if (batch.n > 0) batch.ends |= 1u << (batch.n - 1);
       return go;
+    }
+    OPTIVOL_INLINE MeshRay finish(const TransferFunctionView& tf, float thr, Rgb bg, const WalkStats& w) {
+      if (go) batch.flush(tf.premultiplied, thr, acc);
+      MeshRay r;
+      r.L = acc.L + bg * acc.T;
+      r.T = acc.T;
+      r.samples = w.segments;
+      r.ties = w.ties;
+      r.aborted = w.aborted;
+      return r;
+    }
+  };
+
+  MeshRay operator()(const Ray& ray, Sampler&) const {
+    RayAcc ra;
+    const TransferFunctionView& tf = optics->tf;
+    const WalkStats w = medium->for_each_segment(ray, [&](float ta, float tb, float fa, float fb, int32_t) {
+      return ra.segment(tf, ert_threshold, ta, tb, fa, fb);
     });
-    if (go) batch.flush(tf.premultiplied, ert_threshold, acc);
-    MeshRay r;
-    r.L = acc.L + background * acc.T;
-    r.T = acc.T;
-    r.samples = w.segments;
-    r.ties = w.ties;
-    r.aborted = w.aborted;
-    return r;
+    return ra.finish(tf, ert_threshold, background, w);
   }
   static void tally(MeshTally& t, const MeshRay& r) { MeshEaEstimator<MeshScheme::Linear>::tally(t, r); }
 };

@@ -292,135 +292,199 @@ OPTIVOL_HD inline void boundary_crossings(const TetMeshView& mesh, const Ray& ra
   }
 }
 
+// A ray's walk as explicit state: walk_begin, then walk_step per tet.
+// (Stepping two or four rays in turn, so that their latency chains overlap,
+// was measured slower: a mispredicted exit face flushes the other rays'
+// work, and a branch-free exit choice waits on its data; docs/performance.md.)
+struct WalkState {
+  Ray ray;
+  RayFrame fr;
+  // The entry face's points A, B, C live in slots v[ia], v[ib], v[ic]; the
+  // fourth slot takes each new apex, so no vertex is copied twice.
+  WalkVertex v[4];
+  int ia, ib, ic, ifree;
+  float eab, ebc, eca;
+  int32_t tet;
+  float t, f;
+  float t_entry;  // this component's entry
+  float t_lo;     // a boundary entry is looked for beyond this
+  int32_t steps;
+  bool enter;  // the next step starts with a boundary entry beyond t_lo
+  bool done;
+  WalkStats st;
+};
+
+// One segment of the walk: ray parameters, scalars at both ends, its tet.
+struct WalkSegment {
+  float ta, tb, fa, fb;
+  int32_t tet;
+};
+
+OPTIVOL_HD OPTIVOL_INLINE void walk_enter(WalkState& w, const WalkFace& entry) {
+  ++w.st.entries;
+  w.t_entry = entry.t;
+  w.v[0] = entry.a, w.v[1] = entry.b, w.v[2] = entry.c, w.v[3] = entry.a;
+  w.ia = 0, w.ib = 1, w.ic = 2, w.ifree = 3;
+  w.eab = entry.eab, w.ebc = entry.ebc, w.eca = entry.eca;
+  w.tet = entry.tet;
+  w.t = entry.t;
+  w.f = entry.f;
+  w.enter = false;
+}
+
+// The walk of `ray` from t = 0, before its first step.
+OPTIVOL_HD inline void walk_begin(const TetMeshView& mesh, const Ray& ray, WalkState& w) {
+  w.st = {};
+  w.ray = ray;
+  w.fr = ray_frame(ray);
+  w.t_lo = -FLT_MAX;
+  w.steps = 0;
+  w.done = false;
+  w.enter = true;
+  // From inside the start tet: the face where the ray's line enters it (all
+  // three products positive, behind the eye), so the walk begins as if the
+  // ray had come from there; segments are clipped to t >= 0 by walk_step.
+  if (mesh.start_tet >= 0) {
+    WalkFace entry;
+    bool have = false;
+    for (int i = 0; i < 4 && !have; ++i) have = enters_face(mesh, mesh.start_faces[i], w.fr, entry);
+    // A start on a face of its tet with the ray in that face's plane (a
+    // sample on a Kuhn diagonal plane, a shadow ray along it): the exact
+    // predicates decide for a perturbed line, which may pass beside the start
+    // tet, through a neighbour. Then the walk starts at the line's first
+    // boundary entry, behind the eye; segments before t = 0 are clipped.
+    if (!have) have = first_entry(mesh, ray, w.fr, -FLT_MAX, entry, true);
+    if (have) walk_enter(w, entry);
+  }
+}
+
+// One tet of the walk: true with its segment in `seg` when the tet's part at
+// t > 0 is nonempty; sets w.done where the walk ends (no further boundary
+// entry, or the step guard fired).
+OPTIVOL_HD OPTIVOL_INLINE bool walk_step(const TetMeshView& mesh, WalkState& w, WalkSegment& seg) {
+  if (w.enter) {
+    WalkFace entry;
+    if (!first_entry(mesh, w.ray, w.fr, w.t_lo, entry)) {
+      w.done = true;
+      return false;
+    }
+    walk_enter(w, entry);
+  }
+  if (++w.steps > mesh.max_steps) {
+    w.st.aborted = true;
+    w.done = true;
+    return false;
+  }
+  const RayFrame& fr = w.fr;
+  const Vec3 d = fr.d;
+  WalkVertex* v = w.v;
+  const int ia = w.ia, ib = w.ib, ic = w.ic;
+  const TetRecord& r = mesh.tets[w.tet];
+#if !defined(__CUDA_ARCH__)
+  // The next tet is one of these: start loading them while this one is
+  // worked on (the walk is bound by memory latency on large meshes).
+  for (int k = 0; k < 4; ++k)
+    if (r.nb[k] >= 0) __builtin_prefetch(&mesh.tets[r.nb[k]]);
+#endif
+  // Local slots of A, B, C in this tet; the apex D is the fourth point
+  // (slots sum to 6). Branch-free: which slot matches is unpredictable.
+  const int32_t ida = v[ia].id, idb = v[ib].id, idc = v[ic].id;
+  const int la = (r.v[1] == ida) + 2 * (r.v[2] == ida) + 3 * (r.v[3] == ida);
+  const int lb = (r.v[1] == idb) + 2 * (r.v[2] == idb) + 3 * (r.v[3] == idb);
+  const int lc = (r.v[1] == idc) + 2 * (r.v[2] == idc) + 3 * (r.v[3] == idc);
+  const int ld = 6 - la - lb - lc;
+  WalkVertex& D = v[w.ifree];
+  D = walk_vertex(mesh, r.v[ld], fr);
+  const WalkVertex &A = v[ia], &B = v[ib], &C = v[ic];
+  const float xa = edge_product(D, A, fr), xb = edge_product(D, B, fr), xc = edge_product(D, C, fr);
+  // The exit face is ABD iff e(B,D) > 0 and e(D,A) > 0 (with e(A,B) > 0
+  // from the entry), i.e. xa > 0 > xb; likewise BCD and CAD.
+  int exit;
+  if (xa > 0.0f && xb < 0.0f)
+    exit = 0;
+  else if (xb > 0.0f && xc < 0.0f)
+    exit = 1;
+  else if (xc > 0.0f && xa < 0.0f)
+    exit = 2;
+  else {
+    // (+,+,+) or (-,-,-): no line gives these, so exact signs never do;
+    // kept as a guard (a degenerate tet), taking the face whose
+    // condition fails by the least.
+    ++w.st.ties;
+    if (xa > 0.0f)
+      exit = (xa <= xb && xa <= xc) ? 2 : (xb <= xc ? 0 : 1);
+    else
+      exit = (-xa <= -xb && -xa <= -xc) ? 0 : (-xb <= -xc ? 1 : 2);
+  }
+  // Exit face (X, Y, D) with products e(X,Y), e(Y,D), e(D,X), opposite Z;
+  // barycentric weights e(Y,D) for X, e(D,X) for Y, e(X,Y) for D.
+  int sx, sy, sz, lz;
+  float exy, eyd, edx;
+  if (exit == 0) {  // ABD, opposite C
+    sx = ia, sy = ib, sz = ic, lz = lc, exy = w.eab, eyd = -xb, edx = xa;
+  } else if (exit == 1) {  // BCD, opposite A
+    sx = ib, sy = ic, sz = ia, lz = la, exy = w.ebc, eyd = -xc, edx = xb;
+  } else {  // CAD, opposite B
+    sx = ic, sy = ia, sz = ib, lz = lb, exy = w.eca, eyd = -xa, edx = xc;
+  }
+  const float w0 = eyd > 0.0f ? eyd : 0.0f, w1 = edx > 0.0f ? edx : 0.0f, w2 = exy > 0.0f ? exy : 0.0f;
+  const float sum = w0 + w1 + w2;
+  const float t = w.t, f = w.f;
+  float t_out = t, f_out = f;
+  if (sum > 0.0f) {
+    const float s = 1.0f / sum;
+    const float u0 = w0 * s, u1 = w1 * s, u2 = w2 * s;
+    t_out = dot(v[sx].p * u0 + v[sy].p * u1 + D.p * u2, d);
+    f_out = v[sx].f * u0 + v[sy].f * u1 + D.f * u2;
+  }
+  t_out = t_out > t ? t_out : t;  // never backwards
+  ++w.st.segments;
+  bool emitted = false;
+  if (t_out > 0.0f) {
+    // Behind the eye (a start inside the mesh): clip at t = 0.
+    float ta = t, fa = f;
+    if (ta < 0.0f) {
+      fa = f + (f_out - f) * (-ta / (t_out - ta));
+      ta = 0.0f;
+    }
+    if (mesh.cell_scalar)
+      seg = {ta, t_out, mesh.cell_scalar[w.tet], mesh.cell_scalar[w.tet], w.tet};
+    else
+      seg = {ta, t_out, fa, f_out, w.tet};
+    emitted = true;
+  }
+  const int32_t nt = r.nb[lz];
+  if (nt < 0 || (mesh.inactive && mesh.inactive[nt])) {
+    // Left through a boundary face: the next step looks for the next entry
+    // beyond here, but not at or before this component's entry (a sliver
+    // thinner than the rounding must not be entered twice).
+    float t_lo = t_out - 1e-6f * (t_out > 1.0f ? t_out : 1.0f);
+    w.t_lo = t_lo > w.t_entry ? t_lo : w.t_entry;
+    w.enter = true;
+    return emitted;
+  }
+  // The new entry face is (X, Y, D): D takes Z's slot role, Z's slot is free.
+  const int slot_d = w.ifree;
+  w.ia = sx, w.ib = sy, w.ic = slot_d, w.ifree = sz;
+  w.eab = exy, w.ebc = eyd, w.eca = edx;
+  w.tet = nt;
+  w.t = t_out;
+  w.f = f_out;
+  return emitted;
+}
+
 // Walks the ray through the mesh from t = 0, calling
 // on_segment(t_front, t_back, f_front, f_back, tet) -> bool (false stops the
 // walk: early ray termination). Segments come in order along the ray.
 template <class OnSegment>
 OPTIVOL_HD inline WalkStats walk_mesh(const TetMeshView& mesh, const Ray& ray, OnSegment&& on_segment) {
-  WalkStats st;
-  const RayFrame fr = ray_frame(ray);
-  const Vec3 d = ray.d;
-  WalkFace entry;
-  float t_lo = -FLT_MAX;
-  int32_t steps = 0;
-  // From inside the start tet: the face where the ray's line enters it (all
-  // three products positive, behind the eye), so the walk begins as if the
-  // ray had come from there; segments are clipped to t >= 0 below.
-  bool have_start = false;
-  if (mesh.start_tet >= 0) {
-    for (int i = 0; i < 4 && !have_start; ++i) have_start = enters_face(mesh, mesh.start_faces[i], fr, entry);
-    // A start on a face of its tet with the ray in that face's plane (a
-    // sample on a Kuhn diagonal plane, a shadow ray along it): the exact
-    // predicates decide for a perturbed line, which may pass beside the start
-    // tet, through a neighbour. Then the walk starts at the line's first
-    // boundary entry, behind the eye; segments before t = 0 are clipped below.
-    if (!have_start) have_start = first_entry(mesh, ray, fr, -FLT_MAX, entry, true);
+  WalkState w;
+  walk_begin(mesh, ray, w);
+  while (!w.done) {
+    WalkSegment s{};
+    if (walk_step(mesh, w, s) && !on_segment(s.ta, s.tb, s.fa, s.fb, s.tet)) w.done = true;
   }
-  while (have_start || first_entry(mesh, ray, fr, t_lo, entry)) {
-    have_start = false;
-    ++st.entries;
-    const float t_entry = entry.t;
-    // The entry face's points A, B, C live in slots v[ia], v[ib], v[ic]; the
-    // fourth slot takes each new apex, so no vertex is copied twice.
-    WalkVertex v[4] = {entry.a, entry.b, entry.c, entry.a};
-    int ia = 0, ib = 1, ic = 2, ifree = 3;
-    float eab = entry.eab, ebc = entry.ebc, eca = entry.eca;
-    int32_t tet = entry.tet;
-    float t = entry.t, f = entry.f;
-    for (;;) {
-      if (++steps > mesh.max_steps) {
-        st.aborted = true;
-        return st;
-      }
-      const TetRecord& r = mesh.tets[tet];
-#if !defined(__CUDA_ARCH__)
-      // The next tet is one of these: start loading them while this one is
-      // worked on (the walk is bound by memory latency on large meshes).
-      for (int k = 0; k < 4; ++k)
-        if (r.nb[k] >= 0) __builtin_prefetch(&mesh.tets[r.nb[k]]);
-#endif
-      // Local slots of A, B, C in this tet; the apex D is the fourth point
-      // (slots sum to 6). Branch-free: which slot matches is unpredictable.
-      const int32_t ida = v[ia].id, idb = v[ib].id, idc = v[ic].id;
-      const int la = (r.v[1] == ida) + 2 * (r.v[2] == ida) + 3 * (r.v[3] == ida);
-      const int lb = (r.v[1] == idb) + 2 * (r.v[2] == idb) + 3 * (r.v[3] == idb);
-      const int lc = (r.v[1] == idc) + 2 * (r.v[2] == idc) + 3 * (r.v[3] == idc);
-      const int ld = 6 - la - lb - lc;
-      WalkVertex& D = v[ifree];
-      D = walk_vertex(mesh, r.v[ld], fr);
-      const WalkVertex &A = v[ia], &B = v[ib], &C = v[ic];
-      const float xa = edge_product(D, A, fr), xb = edge_product(D, B, fr), xc = edge_product(D, C, fr);
-      // The exit face is ABD iff e(B,D) > 0 and e(D,A) > 0 (with e(A,B) > 0
-      // from the entry), i.e. xa > 0 > xb; likewise BCD and CAD.
-      int exit;
-      if (xa > 0.0f && xb < 0.0f)
-        exit = 0;
-      else if (xb > 0.0f && xc < 0.0f)
-        exit = 1;
-      else if (xc > 0.0f && xa < 0.0f)
-        exit = 2;
-      else {
-        // (+,+,+) or (-,-,-): no line gives these, so exact signs never do;
-        // kept as a guard (a degenerate tet), taking the face whose
-        // condition fails by the least.
-        ++st.ties;
-        if (xa > 0.0f)
-          exit = (xa <= xb && xa <= xc) ? 2 : (xb <= xc ? 0 : 1);
-        else
-          exit = (-xa <= -xb && -xa <= -xc) ? 0 : (-xb <= -xc ? 1 : 2);
-      }
-      // Exit face (X, Y, D) with products e(X,Y), e(Y,D), e(D,X), opposite Z;
-      // barycentric weights e(Y,D) for X, e(D,X) for Y, e(X,Y) for D.
-      int sx, sy, sz, lz;
-      float exy, eyd, edx;
-      if (exit == 0) {  // ABD, opposite C
-        sx = ia, sy = ib, sz = ic, lz = lc, exy = eab, eyd = -xb, edx = xa;
-      } else if (exit == 1) {  // BCD, opposite A
-        sx = ib, sy = ic, sz = ia, lz = la, exy = ebc, eyd = -xc, edx = xb;
-      } else {  // CAD, opposite B
-        sx = ic, sy = ia, sz = ib, lz = lb, exy = eca, eyd = -xa, edx = xc;
-      }
-      const float w0 = eyd > 0.0f ? eyd : 0.0f, w1 = edx > 0.0f ? edx : 0.0f, w2 = exy > 0.0f ? exy : 0.0f;
-      const float sum = w0 + w1 + w2;
-      float t_out = t, f_out = f;
-      if (sum > 0.0f) {
-        const float s = 1.0f / sum;
-        const float u0 = w0 * s, u1 = w1 * s, u2 = w2 * s;
-        t_out = dot(v[sx].p * u0 + v[sy].p * u1 + D.p * u2, d);
-        f_out = v[sx].f * u0 + v[sy].f * u1 + D.f * u2;
-      }
-      t_out = t_out > t ? t_out : t;  // never backwards
-      ++st.segments;
-      if (t_out > 0.0f) {
-        // Behind the eye (a start inside the mesh): clip at t = 0.
-        float ta = t, fa = f;
-        if (ta < 0.0f) {
-          fa = f + (f_out - f) * (-ta / (t_out - ta));
-          ta = 0.0f;
-        }
-        const bool go = mesh.cell_scalar ? on_segment(ta, t_out, mesh.cell_scalar[tet], mesh.cell_scalar[tet], tet)
-                                         : on_segment(ta, t_out, fa, f_out, tet);
-        if (!go) return st;
-      }
-      const int32_t nt = r.nb[lz];
-      if (nt < 0 || (mesh.inactive && mesh.inactive[nt])) {
-        // Left through a boundary face: look for the next entry beyond here,
-        // but not at or before this component's entry (a sliver thinner than
-        // the rounding must not be entered twice).
-        t_lo = t_out - 1e-6f * (t_out > 1.0f ? t_out : 1.0f);
-        t_lo = t_lo > t_entry ? t_lo : t_entry;
-        break;
-      }
-      // The new entry face is (X, Y, D): D takes Z's slot role, Z's slot is free.
-      const int slot_d = ifree;
-      ia = sx, ib = sy, ic = slot_d, ifree = sz;
-      eab = exy, ebc = eyd, eca = edx;
-      tet = nt;
-      t = t_out;
-      f = f_out;
-    }
-  }
-  return st;
+  return w.st;
 }
 
 // The face of tet r opposite slot i, ordered to face into the tet (its

@@ -83,6 +83,11 @@ struct LinearPieceBatch {
     cb[0][n] = c1.x, cb[1][n] = c1.y, cb[2][n] = c1.z;
     ++n;
   }
+  static OPTIVOL_INLINE uint32_t mask_of(V16i m) {
+    uint32_t r = 0;
+    for (int l = 0; l < kMax; ++l) r |= (m[l] != 0 ? 1u : 0u) << l;
+    return r;
+  }
   // The pieces composited behind acc; false where acc.T fell below
   // `threshold` at a segment's end (the rest is dropped).
   inline bool flush(bool premultiplied, float threshold, Accum& acc) {
@@ -109,19 +114,27 @@ struct LinearPieceBatch {
     }
     const V16f t = L::splat(1.0f) - om_t;
     __builtin_memcpy(T, &t, sizeof t);
-    for (int i = 0; i < m; ++i) {
-      Rgb e(E[0][i], E[1][i], E[2][i]);
-      float ti = T[i];
-      if (!(ta[i] * len[i] <= kThinFloat && tb[i] * len[i] <= kThinFloat)) {
-        const SegmentResult r = linear_piece(len[i], ta[i], tb[i], Rgb(ca[0][i], ca[1][i], ca[2][i]),
-                                             Rgb(cb[0][i], cb[1][i], cb[2][i]), premultiplied);
-        e = r.E;
-        ti = r.T;
-      }
-      composite_behind(acc, {e, ti});
-      if (((seg_ends >> i) & 1u) && acc.T < threshold) return false;
+    // The thick pieces by the double form, in place.
+    const uint32_t thick = mask_of(~((a <= L::splat(kThinFloat)) & (b <= L::splat(kThinFloat)))) & ((1u << m) - 1u);
+    for (uint32_t k = thick; k != 0; k &= k - 1) {
+      const int i = __builtin_ctz(k);
+      const SegmentResult r = linear_piece(len[i], ta[i], tb[i], Rgb(ca[0][i], ca[1][i], ca[2][i]),
+                                           Rgb(cb[0][i], cb[1][i], cb[2][i]), premultiplied);
+      E[0][i] = r.E.x, E[1][i] = r.E.y, E[2][i] = r.E.z;
+      T[i] = r.T;
     }
-    return true;
+    // In order, on a local copy (acc may alias this batch).
+    Accum c = acc;
+    bool go = true;
+    for (int i = 0; i < m; ++i) {
+      composite_behind(c, {Rgb(E[0][i], E[1][i], E[2][i]), T[i]});
+      if (((seg_ends >> i) & 1u) && c.T < threshold) {
+        go = false;
+        break;
+      }
+    }
+    acc = c;
+    return go;
   }
 };
 

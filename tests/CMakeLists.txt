@@ -17,10 +17,10 @@ optivol_test(optivol_unit_tests unit
   optics/transfer_function_test.cpp render/grid_renderer_test.cpp io/readers_test.cpp io/mesh_readers_test.cpp
   scene/scene_test.cpp render/scattering_test.cpp render/slab_reference_test.cpp
   render/ea_film_test.cpp render/chromatic_ea_test.cpp render/placement_test.cpp render/coverage_test.cpp integrate/tracking_test.cpp
-  util/bulk_allocator_test.cpp render/mesh_batch_test.cpp)
+  util/bulk_allocator_test.cpp render/mesh_batch_test.cpp traverse/tet_walk_test.cpp)
 # Rounds as the mesh renderer's sources do (src/optivol/CMakeLists.txt): the
 # batched and one-by-one forms compared bit for bit.
-set_source_files_properties(render/mesh_batch_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 optivol_test(optivol_regression_tests image render/regression_test.cpp)
 # Slow statistical cases (label "slow"): the release build runs them once; the
 # sanitizer build runs the "unit" label only.

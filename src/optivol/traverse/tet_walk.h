@@ -93,6 +93,20 @@ OPTIVOL_HD inline int exact_sign(Vec3 p, Vec3 q, Vec3 d) {
   const double a[6] = {double(p.x) * q.y,  -double(p.x) * q.z, double(p.y) * q.z,
                        -double(p.y) * q.x, double(p.z) * q.x,  -double(p.z) * q.y};
   const double c[6] = {d.z, d.y, d.x, d.z, d.y, d.x};
+  // A double filter first: the sum of the six products a_i c_i in double is
+  // a dot product of length 6, within gamma_6 = 6u / (1 - 6u) of sum |a_i c_i|
+  // (u = 2^-53; Higham, Accuracy and Stability, 3.1); 16u taken. It decides
+  // the sign of all but rays within ~1e-15 relative of the edge's line, for
+  // which the expansion below runs (MeshWalk.EdgeSignsAreExact).
+  {
+    double sum = 0.0, mag = 0.0;
+    for (int i = 0; i < 6; ++i) {
+      const double t = a[i] * c[i];
+      sum += t;
+      mag += std::fabs(t);
+    }
+    if (std::fabs(sum) > 1.8e-15 * mag) return sum > 0.0 ? 1 : -1;
+  }
   double h[12];
   int n = 0;
   for (int i = 0; i < 6; ++i) {

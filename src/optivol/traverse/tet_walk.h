@@ -396,9 +396,12 @@ OPTIVOL_HD OPTIVOL_INLINE bool walk_step(const TetMeshView& mesh, WalkState& w, 
   const TetRecord& r = mesh.tets[w.tet];
 #if !defined(__CUDA_ARCH__)
   // The next tet is one of these: start loading them while this one is
-  // worked on (the walk is bound by memory latency on large meshes).
-  for (int k = 0; k < 4; ++k)
-    if (r.nb[k] >= 0) __builtin_prefetch(&mesh.tets[r.nb[k]]);
+  // worked on (the walk is bound by memory latency on large meshes); on a
+  // mesh whose records fit in cache (under 2^18 tets, 8 MB) the prefetches
+  // only cost (2 % of disk_out_ref's frame).
+  if (mesh.ntets >= (1 << 18))
+    for (int k = 0; k < 4; ++k)
+      if (r.nb[k] >= 0) __builtin_prefetch(&mesh.tets[r.nb[k]]);
 #endif
   // Local slots of A, B, C in this tet; the apex D is the fourth point
   // (slots sum to 6). Branch-free: which slot matches is unpredictable.

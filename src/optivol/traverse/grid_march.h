@@ -52,14 +52,18 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   const Vec3 o = u0 + du * start;  // DDA origin, parameter tau' in [0, L]
   const Vec3 v = du * dir;
   // Per axis: the cell, the parameter of its next face, the parameter per
-  // cell and the step of the cell index.
-  auto axis = [](float oa, float va, int32_t c, float& t_max, float& t_delta) {
+  // cell and the step of the cell index. Faces by one reciprocal per axis
+  // (the walk's divisions, at every entry and leap, were a measurable part of
+  // a ray's set-up); a zero component never reaches a face.
+  const float ivx = v.x != 0.0f ? 1.0f / v.x : 0.0f, ivy = v.y != 0.0f ? 1.0f / v.y : 0.0f,
+              ivz = v.z != 0.0f ? 1.0f / v.z : 0.0f;
+  auto axis = [](float oa, float va, float iva, int32_t c, float& t_max, float& t_delta) {
     if (va > 0.0f) {
-      t_max = (float((c + 1) << kMacroShift) - oa) / va;
-      t_delta = float(kMacro) / va;
+      t_max = (float((c + 1) << kMacroShift) - oa) * iva;
+      t_delta = float(kMacro) * iva;
     } else if (va < 0.0f) {
-      t_max = (float(c << kMacroShift) - oa) / va;
-      t_delta = -float(kMacro) / va;
+      t_max = (float(c << kMacroShift) - oa) * iva;
+      t_delta = -float(kMacro) * iva;
     } else {
       t_max = 3.0e38f;
       t_delta = 3.0e38f;
@@ -76,9 +80,9 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
     cx = mc.cell_of(o.x + v.x * t, mc.mx);
     cy = mc.cell_of(o.y + v.y * t, mc.my);
     cz = mc.cell_of(o.z + v.z * t, mc.mz);
-    axis(o.x, v.x, cx, tx, dx);
-    axis(o.y, v.y, cy, ty, dy);
-    axis(o.z, v.z, cz, tz, dz);
+    axis(o.x, v.x, ivx, cx, tx, dx);
+    axis(o.y, v.y, ivy, cy, ty, dy);
+    axis(o.z, v.z, ivz, cz, tz, dz);
     return int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz));
   };
   int64_t idx = enter(0.0f);
@@ -117,15 +121,15 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
         // a non-empty one; the walk resumes in the cell it is in there.
         const int32_t r = e - 2;
         float tl = L;
-        auto leave = [&](int32_t step, int32_t c, float oa, float va) {
+        auto leave = [&](int32_t step, int32_t c, float oa, float iva) {
           if (step == 0) return;
           const int32_t face = step > 0 ? c + r + 1 : c - r;
-          const float ta = (float(face * kMacro) - oa) / va;
+          const float ta = (float(face * kMacro) - oa) * iva;
           tl = ta < tl ? ta : tl;
         };
-        leave(sx, cx, o.x, v.x);
-        leave(sy, cy, o.y, v.y);
-        leave(sz, cz, o.z, v.z);
+        leave(sx, cx, o.x, ivx);
+        leave(sy, cy, o.y, ivy);
+        leave(sz, cz, o.z, ivz);
         if (tl >= L) break;
         if (tl > te) {
           tc = tl;

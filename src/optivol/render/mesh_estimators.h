@@ -29,6 +29,16 @@ struct MeshRay : RayRadiance {
   uint32_t ties = 0;
   bool aborted = false;
 };
+// A walked ray's value: its radiance over the background, and the walk's counters.
+inline MeshRay mesh_ray(const Accum& a, Rgb background, const WalkStats& w) {
+  MeshRay r;
+  r.L = a.L + background * a.T;
+  r.T = a.T;
+  r.samples = w.segments;
+  r.ties = w.ties;
+  r.aborted = w.aborted;
+  return r;
+}
 template <MeshScheme S>
 struct MeshEaEstimator {
   const MeshMedium* medium;
@@ -45,13 +55,7 @@ struct MeshEaEstimator {
       sh->template segment<S>(*optics, ray, t, ta, tb, fa, fb, a, oc, hint);
       return !(a.T < ert_threshold);
     });
-    MeshRay r;
-    r.L = a.L + background * a.T;
-    r.T = a.T;
-    r.samples = w.segments;
-    r.ties = w.ties;
-    r.aborted = w.aborted;
-    return r;
+    return mesh_ray(a, background, w);
   }
   static void tally(MeshTally& t, const MeshRay& r) {
     t.samples += r.samples;
@@ -167,13 +171,7 @@ struct MeshLinearBatchEstimator {
     }
     OPTIVOL_INLINE MeshRay finish(const TransferFunctionView& tf, float thr, Rgb bg, const WalkStats& w) {
       if (go) batch.flush(tf.premultiplied, thr, acc);
-      MeshRay r;
-      r.L = acc.L + bg * acc.T;
-      r.T = acc.T;
-      r.samples = w.segments;
-      r.ties = w.ties;
-      r.aborted = w.aborted;
-      return r;
+      return mesh_ray(acc, bg, w);
     }
   };
 

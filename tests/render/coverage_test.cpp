@@ -156,7 +156,8 @@ bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
   // Camera rays through pixel centres, the grid box and the occupied box
-  // clips, the lattice and the walk's interval, for 16 rays at once: the
+  // clips, the lattice, the walk's interval and its first macrocell (cell,
+  // reciprocals, faces), for 16 rays at once: the
   // same operations as CameraView::ray and march_start, so every field must
   // be bit-identical (the packet frames' samples depend on them), for
   // perspective and orthographic views, with and without skipping, spans
@@ -168,6 +169,7 @@ TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
   g.origin = g.box.lo;
   g.inv_spacing = Vec3(40.0f, 25.0f, 33.0f);
   g.empty.occupied = {Vec3(6, 3, 5), Vec3(30, 22, 26)};  // voxel space
+  g.empty.mx = 12, g.empty.my = 7, g.empty.mz = 8;       // the box's 48 x 27.5 x 29.7 voxels
   size_t walks = 0, wholes = 0, misses = 0;
   for (int trial = 0; trial < 24; ++trial) {
     Camera cam;
@@ -214,6 +216,17 @@ TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
       if (s.mode == MarchStart::Walk) {
         for (auto [p, q] : {std::pair{st[l].ta, s.ta}, std::pair{st[l].tb, s.tb}, std::pair{st[l].margin, s.margin}})
           EXPECT_TRUE(same_bits(p, q)) << trial << " lane " << l << ": " << p << " vs " << q;
+        // The walk's first macrocell, as walk_macrocells sets it up front to back.
+        ASSERT_TRUE(st[l].has_entry) << trial << " lane " << l;
+        const MacroEntry want_e = macro_entry(g.empty, s.lat.u0 + s.lat.du * s.ta, s.lat.du);
+        const MacroEntry& got_e = st[l].entry;
+        for (int a = 0; a < 3; ++a) {
+          EXPECT_EQ(got_e.c[a], want_e.c[a]) << trial << " lane " << l << " axis " << a;
+          for (auto [p, q] :
+               {std::pair{got_e.o[a], want_e.o[a]}, std::pair{got_e.iv[a], want_e.iv[a]},
+                std::pair{got_e.t_max[a], want_e.t_max[a]}, std::pair{got_e.t_delta[a], want_e.t_delta[a]}})
+            EXPECT_TRUE(same_bits(p, q)) << trial << " lane " << l << " axis " << a << ": " << p << " vs " << q;
+        }
       }
     }
   }

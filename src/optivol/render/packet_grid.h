@@ -460,6 +460,16 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
       walk &= ta < tb;
     }
   }
+  // The walk's first macrocell front to back from ta (macro_entry in lanes).
+  V16f eo[3], eiv[3], etm[3], etd[3];
+  V16i ec[3];
+  if (setup.skip_empty) {
+    const int32_t m[3] = {g.empty.mx, g.empty.my, g.empty.mz};
+    for (int a = 0; a < 3; ++a) {
+      eo[a] = u0[a] + du[a] * ta;
+      macro_axis(eo[a] + du[a] * 0.0f, eo[a], du[a], m[a], ec[a], eiv[a], etm[a], etd[a]);
+    }
+  }
   for (int l = 0; l < PL::width; ++l) {
     MarchStart& s = st[l];
     if (!whole[l] && hit[l]) {  // a lattice too long for 32-bit lanes
@@ -474,6 +484,13 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
     lat.u0 = Vec3(u0[0][l], u0[1][l], u0[2][l]);
     lat.du = Vec3(du[0][l], du[1][l], du[2][l]);
     s.margin = margin[l], s.ta = ta[l], s.tb = tb[l];
+    if (s.mode == MarchStart::Walk) {
+      s.has_entry = true;
+      MacroEntry& e = s.entry;
+      e.o = Vec3(eo[0][l], eo[1][l], eo[2][l]);
+      for (int a = 0; a < 3; ++a)
+        e.c[a] = ec[a][l], e.iv[a] = eiv[a][l], e.t_max[a] = etm[a][l], e.t_delta[a] = etd[a][l];
+    }
   }
 }
 

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 
+#include "optivol/core/lanes.h"
 #include "optivol/core/ray.h"
 #include "optivol/integrate/segment.h"
 #include "optivol/traverse/macrocell.h"
@@ -42,50 +43,81 @@ struct MarchSetup {
 // The per-axis state lives in named scalars and the stepping axis is picked
 // without branches (which axis steps next is data-dependent and would be
 // mispredicted often), so the loop runs in registers.
+// One axis of a walk's cell (the macrocell holding coordinate u, among m)
+// for the DDA from origin coordinate oa with velocity va, on one float or on
+// lanes of rays (Lanes<F>; march_start_lanes): the cell, the reciprocal of
+// va (0 for 0), the parameter (from the origin) of the cell's next face and
+// the parameter per cell. The same operations for every F, so lanes equal
+// the scalar walk's start bit for bit.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE void macro_axis(F u, F oa, F va, int32_t m, typename Lanes<F>::I& c, F& iva, F& t_max,
+                                          F& t_delta) {
+  using L = Lanes<F>;
+  using I = typename L::I;
+  // MacrocellView::cell_of.
+  I k = L::trunc(u) >> kMacroShift;
+  k = L::select_i(k < L::splat_i(0), L::splat_i(0), k);
+  c = L::select_i(k >= L::splat_i(m), L::splat_i(m - 1), k);
+  // Faces by one reciprocal per axis (the walk's divisions, at every entry
+  // and leap, were a measurable part of a ray's set-up); a zero component
+  // never reaches a face.
+  const auto pos = va > L::splat(0.0f), neg = va < L::splat(0.0f);
+  iva = L::select(pos | neg, L::splat(1.0f) / va, L::splat(0.0f));
+  const F face = L::to_float(L::select_i(pos, (c + L::splat_i(1)) << kMacroShift, c << kMacroShift));
+  t_max = L::select(pos | neg, (face - oa) * iva, L::splat(3.0e38f));
+  t_delta =
+      L::select(pos, L::splat(float(kMacro)) * iva, L::select(neg, -L::splat(float(kMacro)) * iva, L::splat(3.0e38f)));
+}
+
+// The walk's start front to back from t_in (walk_macrocells): the DDA origin
+// u0 + t_in du, and per axis the cell, reciprocal, next face and step.
+struct MacroEntry {
+  Vec3 o;
+  int32_t c[3];
+  float iv[3], t_max[3], t_delta[3];
+};
+
+OPTIVOL_HD OPTIVOL_INLINE MacroEntry macro_entry(const MacrocellView& mc, Vec3 o, Vec3 v) {
+  MacroEntry e;
+  e.o = o;
+  const int32_t m[3] = {mc.mx, mc.my, mc.mz};
+  for (int a = 0; a < 3; ++a)
+    macro_axis(o[a] + v[a] * 0.0f, o[a], v[a], m[a], e.c[a], e.iv[a], e.t_max[a], e.t_delta[a]);
+  return e;
+}
+
+// entry: the start front to back, set up already (march_start_lanes); null:
+// computed here.
 template <bool FrontToBack, class Run>
 OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
-                                               Run&& run, float piece = 3.0e38f) {
+                                               Run&& run, float piece = 3.0e38f, const MacroEntry* entry = nullptr) {
   constexpr bool kPieces = requires { run(0.0f, 0.0f, true); };
   const float L = t_out - t_in;
   const float start = FrontToBack ? t_in : t_out;
   const float dir = FrontToBack ? 1.0f : -1.0f;
-  const Vec3 o = u0 + du * start;  // DDA origin, parameter tau' in [0, L]
   const Vec3 v = du * dir;
-  // Per axis: the cell, the parameter of its next face, the parameter per
-  // cell and the step of the cell index. Faces by one reciprocal per axis
-  // (the walk's divisions, at every entry and leap, were a measurable part of
-  // a ray's set-up); a zero component never reaches a face.
-  const float ivx = v.x != 0.0f ? 1.0f / v.x : 0.0f, ivy = v.y != 0.0f ? 1.0f / v.y : 0.0f,
-              ivz = v.z != 0.0f ? 1.0f / v.z : 0.0f;
-  auto axis = [](float oa, float va, float iva, int32_t c, float& t_max, float& t_delta) {
-    if (va > 0.0f) {
-      t_max = (float((c + 1) << kMacroShift) - oa) * iva;
-      t_delta = float(kMacro) * iva;
-    } else if (va < 0.0f) {
-      t_max = (float(c << kMacroShift) - oa) * iva;
-      t_delta = -float(kMacro) * iva;
-    } else {
-      t_max = 3.0e38f;
-      t_delta = 3.0e38f;
-    }
-  };
+  // DDA origin, parameter tau' in [0, L]; per axis the cell, the parameter
+  // of its next face, the parameter per cell and the step of the cell index.
+  const MacroEntry e0 = FrontToBack && entry ? *entry : macro_entry(mc, u0 + du * start, v);
+  const Vec3 o = e0.o;
+  const float ivx = e0.iv[0], ivy = e0.iv[1], ivz = e0.iv[2];
   const int32_t sx = v.x > 0.0f ? 1 : (v.x < 0.0f ? -1 : 0);
   const int32_t sy = v.y > 0.0f ? 1 : (v.y < 0.0f ? -1 : 0);
   const int32_t sz = v.z > 0.0f ? 1 : (v.z < 0.0f ? -1 : 0);
   const int64_t stride_x = sx, stride_y = int64_t(sy) * mc.mx, stride_z = int64_t(sz) * mc.mx * mc.my;
-  int32_t cx, cy, cz;
-  float tx, ty, tz, dx, dy, dz;
-  // The cell at DDA parameter t and its next faces (the start, and after a leap).
+  int32_t cx = e0.c[0], cy = e0.c[1], cz = e0.c[2];
+  float tx = e0.t_max[0], ty = e0.t_max[1], tz = e0.t_max[2];
+  float dx = e0.t_delta[0], dy = e0.t_delta[1], dz = e0.t_delta[2];
+  auto index = [&] { return int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz)); };
+  // The cell at DDA parameter t and its next faces (after a leap).
   auto enter = [&](float t) {
-    cx = mc.cell_of(o.x + v.x * t, mc.mx);
-    cy = mc.cell_of(o.y + v.y * t, mc.my);
-    cz = mc.cell_of(o.z + v.z * t, mc.mz);
-    axis(o.x, v.x, ivx, cx, tx, dx);
-    axis(o.y, v.y, ivy, cy, ty, dy);
-    axis(o.z, v.z, ivz, cz, tz, dz);
-    return int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz));
+    float iv;
+    macro_axis(o.x + v.x * t, o.x, v.x, mc.mx, cx, iv, tx, dx);
+    macro_axis(o.y + v.y * t, o.y, v.y, mc.my, cy, iv, ty, dy);
+    macro_axis(o.z + v.z * t, o.z, v.z, mc.mz, cz, iv, tz, dz);
+    return index();
   };
-  int64_t idx = enter(0.0f);
+  int64_t idx = index();
   auto flush = [&](float ra, float rb, bool more) {
     if constexpr (kPieces)
       return FrontToBack ? run(start + ra, start + rb, more) : run(start - rb, start - ra, more);
@@ -200,6 +232,10 @@ struct MarchStart {
   RayLattice lat;
   float ta = 0, tb = 0, margin = 0;
   int32_t mode = None;
+  // The walk's first macrocell front to back from ta, when set up already
+  // (march_start_lanes; the scalar march_start leaves it to the walk).
+  bool has_entry = false;
+  MacroEntry entry;
 };
 
 template <class ToVoxel>
@@ -296,7 +332,7 @@ OPTIVOL_HD OPTIVOL_INLINE void march_walk(const MacrocellView& mc, const MarchSt
         emit(index_before(a), index_after(b), more);
         return go;
       },
-      kPieces ? float(kPieceSamples) * dt : 3.0e38f);
+      kPieces ? float(kPieceSamples) * dt : 3.0e38f, st.has_entry ? &st.entry : nullptr);
 }
 
 template <bool FrontToBack, class ToVoxel, class Range>

@@ -28,21 +28,6 @@ struct MarchSetup {
   bool skip_empty = true;  // use the macrocell mask
 };
 
-// Walks the macrocells met by u(t) = u0 + t du for t in [t_in, t_out], in the
-// marching direction, and calls run(a, b) (a < b, forward t) for each maximal
-// run of non-empty macrocells. run returns false to stop. Empty cells are
-// leapt over by the mask's chessboard distances (EmptyMask).
-// With a finite `piece` (front to back only), a run longer than that is
-// handed over in pieces as the walk goes, run(a, b, more) with more = true
-// for every piece but a run's last, so that early ray termination inside a
-// long run stops the walk there rather than after the whole run (a piece ends
-// at the first macrocell face past `piece`, and each piece is twice as long
-// as the one before, so that a long transparent run costs few pieces;
-// consecutive pieces share their end). run may take (a, b) only, and then
-// gets whole runs.
-// The per-axis state lives in named scalars and the stepping axis is picked
-// without branches (which axis steps next is data-dependent and would be
-// mispredicted often), so the loop runs in registers.
 // One axis of a walk's cell (the macrocell holding coordinate u, among m)
 // for the DDA from origin coordinate oa with velocity va, on one float or on
 // lanes of rays (Lanes<F>; march_start_lanes): the cell, the reciprocal of
@@ -86,8 +71,22 @@ OPTIVOL_HD OPTIVOL_INLINE MacroEntry macro_entry(const MacrocellView& mc, Vec3 o
   return e;
 }
 
-// entry: the start front to back, set up already (march_start_lanes); null:
-// computed here.
+// Walks the macrocells met by u(t) = u0 + t du for t in [t_in, t_out], in the
+// marching direction, and calls run(a, b) (a < b, forward t) for each maximal
+// run of non-empty macrocells. run returns false to stop. Empty cells are
+// leapt over by the mask's chessboard distances (EmptyMask).
+// With a finite `piece` (front to back only), a run longer than that is
+// handed over in pieces as the walk goes, run(a, b, more) with more = true
+// for every piece but a run's last, so that early ray termination inside a
+// long run stops the walk there rather than after the whole run (a piece ends
+// at the first macrocell face past `piece`, and each piece is twice as long
+// as the one before, so that a long transparent run costs few pieces;
+// consecutive pieces share their end). run may take (a, b) only, and then
+// gets whole runs.
+// The per-axis state lives in named scalars and the stepping axis is picked
+// without branches (which axis steps next is data-dependent and would be
+// mispredicted often), so the loop runs in registers. entry: the start front
+// to back, set up already (march_start_lanes); null: computed here.
 template <bool FrontToBack, class Run>
 OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
                                                Run&& run, float piece = 3.0e38f, const MacroEntry* entry = nullptr) {

@@ -467,7 +467,8 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
     const int32_t m[3] = {g.empty.mx, g.empty.my, g.empty.mz};
     for (int a = 0; a < 3; ++a) {
       eo[a] = u0[a] + du[a] * ta;
-      macro_axis(eo[a] + du[a] * 0.0f, eo[a], du[a], m[a], ec[a], eiv[a], etm[a], etd[a]);
+      eiv[a] = macro_reciprocal(du[a]);
+      macro_axis(eo[a] + du[a] * 0.0f, eo[a], du[a], eiv[a], m[a], ec[a], etm[a], etd[a]);
     }
   }
   for (int l = 0; l < PL::width; ++l) {

@@ -28,14 +28,24 @@ struct MarchSetup {
   bool skip_empty = true;  // use the macrocell mask
 };
 
-// One axis of a walk's cell (the macrocell holding coordinate u, among m)
-// for the DDA from origin coordinate oa with velocity va, on one float or on
-// lanes of rays (Lanes<F>; march_start_lanes): the cell, the reciprocal of
-// va (0 for 0), the parameter (from the origin) of the cell's next face and
-// the parameter per cell. The same operations for every F, so lanes equal
-// the scalar walk's start bit for bit.
+// 1 / va for the walk's faces (0 for 0: a zero component never reaches a
+// face), on one float or on lanes of rays. One reciprocal per axis and ray
+// (the walk's divisions, at every entry and leap, were a measurable part of
+// a ray's set-up).
 template <class F>
-OPTIVOL_HD OPTIVOL_INLINE void macro_axis(F u, F oa, F va, int32_t m, typename Lanes<F>::I& c, F& iva, F& t_max,
+OPTIVOL_HD OPTIVOL_INLINE F macro_reciprocal(F va) {
+  using L = Lanes<F>;
+  return L::select((va > L::splat(0.0f)) | (va < L::splat(0.0f)), L::splat(1.0f) / va, L::splat(0.0f));
+}
+
+// One axis of a walk's cell (the macrocell holding coordinate u, among m)
+// for the DDA from origin coordinate oa with velocity va (iva =
+// macro_reciprocal(va)), on one float or on lanes of rays (Lanes<F>;
+// march_start_lanes): the cell, the parameter (from the origin) of the
+// cell's next face and the parameter per cell. The same operations for every
+// F, so lanes equal the scalar walk's start bit for bit.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE void macro_axis(F u, F oa, F va, F iva, int32_t m, typename Lanes<F>::I& c, F& t_max,
                                           F& t_delta) {
   using L = Lanes<F>;
   using I = typename L::I;
@@ -43,11 +53,7 @@ OPTIVOL_HD OPTIVOL_INLINE void macro_axis(F u, F oa, F va, int32_t m, typename L
   I k = L::trunc(u) >> kMacroShift;
   k = L::select_i(k < L::splat_i(0), L::splat_i(0), k);
   c = L::select_i(k >= L::splat_i(m), L::splat_i(m - 1), k);
-  // Faces by one reciprocal per axis (the walk's divisions, at every entry
-  // and leap, were a measurable part of a ray's set-up); a zero component
-  // never reaches a face.
   const auto pos = va > L::splat(0.0f), neg = va < L::splat(0.0f);
-  iva = L::select(pos | neg, L::splat(1.0f) / va, L::splat(0.0f));
   const F face = L::to_float(L::select_i(pos, (c + L::splat_i(1)) << kMacroShift, c << kMacroShift));
   t_max = L::select(pos | neg, (face - oa) * iva, L::splat(3.0e38f));
   t_delta =
@@ -66,8 +72,10 @@ OPTIVOL_HD OPTIVOL_INLINE MacroEntry macro_entry(const MacrocellView& mc, Vec3 o
   MacroEntry e;
   e.o = o;
   const int32_t m[3] = {mc.mx, mc.my, mc.mz};
-  for (int a = 0; a < 3; ++a)
-    macro_axis(o[a] + v[a] * 0.0f, o[a], v[a], m[a], e.c[a], e.iv[a], e.t_max[a], e.t_delta[a]);
+  for (int a = 0; a < 3; ++a) {
+    e.iv[a] = macro_reciprocal(v[a]);
+    macro_axis(o[a] + v[a] * 0.0f, o[a], v[a], e.iv[a], m[a], e.c[a], e.t_max[a], e.t_delta[a]);
+  }
   return e;
 }
 
@@ -110,10 +118,9 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   auto index = [&] { return int64_t(cx) + int64_t(mc.mx) * (int64_t(cy) + int64_t(mc.my) * int64_t(cz)); };
   // The cell at DDA parameter t and its next faces (after a leap).
   auto enter = [&](float t) {
-    float iv;
-    macro_axis(o.x + v.x * t, o.x, v.x, mc.mx, cx, iv, tx, dx);
-    macro_axis(o.y + v.y * t, o.y, v.y, mc.my, cy, iv, ty, dy);
-    macro_axis(o.z + v.z * t, o.z, v.z, mc.mz, cz, iv, tz, dz);
+    macro_axis(o.x + v.x * t, o.x, v.x, ivx, mc.mx, cx, tx, dx);
+    macro_axis(o.y + v.y * t, o.y, v.y, ivy, mc.my, cy, ty, dy);
+    macro_axis(o.z + v.z * t, o.z, v.z, ivz, mc.mz, cz, tz, dz);
     return index();
   };
   int64_t idx = index();

@@ -146,8 +146,7 @@ struct GridEaEstimator {
         MarchStart st[PL::width];
         march_start_lanes(job->lattice, rays, jit, job->ea.march, r0, r1, st);
         for (int l = 0; l < n; ++l)
-          out[l] = st[l].mode == MarchStart::None ? RayRadiance{job->ea.background, 1.0f, 0}
-                                                  : trace_packet_start<Scheme>(*cls, *job, rays.ray(l), st[l]);
+          out[l] = st[l].mode == MarchStart::None ? miss() : trace_packet_start<Scheme>(*cls, *job, rays.ray(l), st[l]);
         return;
       }
     }

@@ -54,16 +54,15 @@ TEST(MeshWalk, BatchedLinearPiecesEqualTheSegmentLoop) {
         break;
       }
     }
-    // The batch, flushed when full as the estimator does.
+    // The batch, through the estimator's protocol (add, end_segment).
     Accum acc;
     LinearPieceBatch batch;
     bool go = true;
     int pushed = 0;
     for (int i = 0; i < n && go; ++i) {
-      if (batch.n == LinearPieceBatch::kMax) go = batch.flush(pre, threshold, acc);
+      go = batch.add(pre, threshold, acc, ps[i].len, ps[i].ta, ps[i].tb, ps[i].ca, ps[i].cb);
       if (!go) break;
-      batch.push(ps[i].len, ps[i].ta, ps[i].tb, ps[i].ca, ps[i].cb);
-      if (ps[i].end) batch.ends |= 1u << (batch.n - 1);
+      if (ps[i].end) batch.end_segment();
       ++pushed;
     }
     if (go) go = batch.flush(pre, threshold, acc);

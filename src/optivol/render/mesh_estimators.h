@@ -87,6 +87,17 @@ struct LinearPieceBatch {
     cb[0][n] = c1.x, cb[1][n] = c1.y, cb[2][n] = c1.z;
     ++n;
   }
+  // One ray's protocol: add each piece (a full batch is integrated first;
+  // false once the ray has terminated, and the piece is dropped), then
+  // end_segment after each segment's pieces.
+  OPTIVOL_INLINE bool add(bool premultiplied, float threshold, Accum& acc, float l, float a, float b, Rgb c0, Rgb c1) {
+    if (n == kMax && !flush(premultiplied, threshold, acc)) return false;
+    push(l, a, b, c0, c1);
+    return true;
+  }
+  OPTIVOL_INLINE void end_segment() {
+    if (n > 0) ends |= 1u << (n - 1);
+  }
   static OPTIVOL_INLINE uint32_t mask_of(V16i m) {
     uint32_t r = 0;
     for (int l = 0; l < kMax; ++l) r |= (m[l] != 0 ? 1u : 0u) << l;
@@ -161,12 +172,10 @@ struct MeshLinearBatchEstimator {
     OPTIVOL_INLINE bool segment(const TransferFunctionView& tf, float thr, float ta, float tb, float fa, float fb) {
       linear_pieces(
           tf, tb - ta, fa, fb,
-          [&](float len, float a, float b, Rgb c0, Rgb c1) OPTIVOL_LAMBDA_INLINE {
-            if (batch.n == LinearPieceBatch::kMax) go = go && batch.flush(tf.premultiplied, thr, acc);
-            if (go) batch.push(len, a, b, c0, c1);
-          },
+          [&](float len, float a, float b, Rgb c0, Rgb c1)
+              OPTIVOL_LAMBDA_INLINE { go = go && batch.add(tf.premultiplied, thr, acc, len, a, b, c0, c1); },
           &hint);
-      if (batch.n > 0) batch.ends |= 1u << (batch.n - 1);
+      batch.end_segment();
       return go;
     }
     OPTIVOL_INLINE MeshRay finish(const TransferFunctionView& tf, float thr, Rgb bg, const WalkStats& w) {

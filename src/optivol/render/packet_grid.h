@@ -407,23 +407,6 @@ OPTIVOL_INLINE RayLanes camera_rays_lanes(const CameraView& c, V16f px, V16f py,
   return r;
 }
 
-// intersect (core/ray.h) on 16 rays: the lanes that meet the box.
-OPTIVOL_INLINE V16i intersect_lanes(const Bbox& b, const V16f o[3], const V16f d[3], V16f& t0, V16f& t1) {
-  V16f tn = PL::splat(0.0f), tf = PL::splat(3.0e38f);
-  for (int a = 0; a < 3; ++a) {
-    const V16f inv = 1.0f / d[a];
-    const V16f ta = (b.lo[a] - o[a]) * inv, tb = (b.hi[a] - o[a]) * inv;
-    const V16i swap = ta > tb;
-    const V16f lo = swap ? tb : ta, hi = swap ? ta : tb;
-    // NaN (0 * inf) compares false and keeps the old bound, as in intersect.
-    tn = lo > tn ? lo : tn;
-    tf = hi < tf ? hi : tf;
-  }
-  t0 = tn;
-  t1 = tf;
-  return tn < tf;
-}
-
 // march_start on 16 rays (GridLattice's box, mask and voxel map), jitter and
 // reach per lane, into st[0..15]. Lanes whose lattice would need more than
 // 2^30 samples are set up by march_start itself.
@@ -431,7 +414,7 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
                                       V16f reach0, V16f reach1, MarchStart* st) {
   const V16f o[3] = {r.ox, r.oy, r.oz}, d[3] = {r.dx, r.dy, r.dz};
   V16f t_in, t_out;
-  const V16i hit = intersect_lanes(g.box, o, d, t_in, t_out);
+  const V16i hit = intersect_slabs(g.box, o, d, t_in, t_out);
   const float dt = setup.dt;
   const V16f u = 1.0f - jitter;
   const V16f span = (t_out - t_in) / dt - u;
@@ -452,7 +435,7 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
     if (!(mc.occupied.lo.x <= mc.occupied.hi.x)) {
       walk = PL::splat_i(0);
     } else {
-      walk &= intersect_lanes(mc.occupied, u0, du, ta, tb);
+      walk &= intersect_slabs(mc.occupied, u0, du, ta, tb);
       ta = ta > reach0 ? ta : reach0;
       tb = tb < reach1 ? tb : reach1;
       ta = ta - margin > t_in ? ta - margin : t_in;

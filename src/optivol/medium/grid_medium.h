@@ -38,9 +38,7 @@ struct GridLattice {
   Bbox box;                  // the grid's box (frame coordinates)
   Vec3 origin, inv_spacing;  // frame -> voxel coordinates
   // frame -> voxel coordinates, as a value the march keeps in registers.
-  OPTIVOL_HD OPTIVOL_INLINE auto to_voxel() const {
-    return [o = origin, inv = inv_spacing](Vec3 p) { return (p - o) * inv; };
-  }
+  OPTIVOL_HD OPTIVOL_INLINE VoxelMap to_voxel() const { return {origin, inv_spacing}; }
   // range(lattice, ka, kb) -> bool for the ranges of samples to integrate;
   // `span` bounds where the ray can meet the medium (the tile loop's culling).
   template <bool FrontToBack, class Range>

@@ -425,7 +425,7 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
   V16f u0[3], du[3];
   for (int a = 0; a < 3; ++a) {
     u0[a] = (o[a] - g.origin[a]) * g.inv_spacing[a];
-    du[a] = ((o[a] + d[a]) - g.origin[a]) * g.inv_spacing[a] - u0[a];
+    du[a] = d[a] * g.inv_spacing[a];  // VoxelMap::linear
   }
   V16f margin = PL::splat(0.0f), ta = margin, tb = margin;
   V16i walk = hit;

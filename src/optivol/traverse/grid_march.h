@@ -244,6 +244,18 @@ struct MarchStart {
   MacroEntry entry;
 };
 
+// Frame -> voxel coordinates, (p - origin) * inv, with its linear part for
+// directions. A ray's voxel velocity is d * inv: the difference of the map at
+// o + d and at o loses the bits of d below the magnitude of o's voxel
+// coordinates (a camera 350 voxels from the origin: 3e-5 voxel per unit t,
+// 1e-2 voxel after 300 steps, enough to change an MRI's samples by a few
+// units; Orientation.SameAnatomyInOtherIndexOrdersRendersTheSameImage).
+struct VoxelMap {
+  Vec3 origin, inv;
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 operator()(Vec3 p) const { return (p - origin) * inv; }
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 linear(Vec3 d) const { return d * inv; }
+};
+
 template <class ToVoxel>
 OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel,
                                                  const Ray& ray, float jitter, const MarchSetup& setup,
@@ -257,7 +269,13 @@ OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const 
   const float span = (t_out - t_in) / dt - u;  // interior k satisfy k < span
   lat.K = span > 0.0f ? int64_t(span) + (float(int64_t(span)) < span ? 1 : 0) : 0;
   lat.u0 = to_voxel(ray.o);
-  lat.du = to_voxel(ray.o + ray.d) - lat.u0;  // voxel-space velocity per unit t
+  // The voxel-space velocity per unit t: the map's linear part where it has
+  // one (VoxelMap), exact to a rounding of d; (o + d) - o would keep only the
+  // bits of d above o's magnitude.
+  if constexpr (requires { to_voxel.linear(ray.d); })
+    lat.du = to_voxel.linear(ray.d);
+  else
+    lat.du = to_voxel(ray.o + ray.d) - lat.u0;
   if (!setup.skip_empty) {
     st.mode = MarchStart::Whole;
     return st;

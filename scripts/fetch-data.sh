@@ -31,7 +31,16 @@ fetch mayavi2 usr/share/doc/mayavi2/examples/mayavi/data/fire_ug.vtu fire_ug.vtu
 fetch mayavi2 usr/lib/python3/dist-packages/mayavi/tests/data/disk_out_ref.ex2 disk_out_ref.ex2
 fetch dxsamples usr/share/dx/samples/data/hyper.dx hyper.dx
 fetch dxsamples usr/share/dx/samples/data/irregular.dx irregular.dx
+# More of mricron-data's templates, for the orientation tests: flipped x
+# (sform and qform), qfac = -1, codes 2 and 4.
+mkdir -p "$cache/mricron"
+for t in AICHAmc HarvardOxford-cort-maxprob-thr0-1mm jhu189 natbrainlab JHU-WhiteMatter-labels-1mm \
+         JHU-WhiteMatter-labels-2mm aal inia19-NeuroMaps; do
+  fetch mricron-data "usr/share/mricron/templates/$t.nii.gz" "mricron/$t.nii.gz"
+done
 /usr/bin/python3 "$root/scripts/derive-formats.py" "$cache"
+# Placements written by nibabel, teem and VTK, with their references.
+/usr/bin/python3 "$root/scripts/derive-orientation.py" "$cache" "$cache/mricron"
 # A synthetic checkered sky (lat-long PFM) for the refraction example scene,
 # where the checks seen through the volume show how the paths bend.
 [ -s "$cache/checker-sky.pfm" ] ||

@@ -58,16 +58,32 @@ int cmd_info_mesh(const std::string& path) {
   return 0;
 }
 
-int cmd_info(const std::string& path) {
+int cmd_info(const std::string& path, const std::string& world_name) {
   if (optivol::is_mesh_file(path)) return cmd_info_mesh(path);
-  auto v = optivol::read_volume(path);
+  const optivol::WorldFrame world = optivol::parse_world_frame(world_name, "--world");
+  const auto file = optivol::read_volume(path, optivol::WorldFrame::RAS);
+  const optivol::AnatomicalFrame declared = file->geometry().frame;
+  auto v = file;
+  v->place_in(world);
   const auto& g = v->geometry();
   std::printf("file:     %s\n", path.c_str());
   std::printf("dims:     %lld x %lld x %lld (%zu samples)\n", (long long)g.dims[0], (long long)g.dims[1],
               (long long)g.dims[2], v->sample_count());
   std::printf("spacing:  %g %g %g\n", g.spacing.x, g.spacing.y, g.spacing.z);
   std::printf("origin:   %g %g %g\n", g.origin.x, g.origin.y, g.origin.z);
-  const auto b = v->bounds();
+  // The world frame: what the file declares, and what the coordinates here are in.
+  if (world == optivol::WorldFrame::Index)
+    std::printf("world:    index (sample (i, j, k) at (i, j, k))\n");
+  else if (declared == optivol::AnatomicalFrame::None)
+    std::printf("world:    the file's own coordinates (no anatomical frame declared)\n");
+  else
+    std::printf("world:    %s (the file's anatomy, in millimetres)\n", optivol::frame_name(g.frame));
+  const optivol::Affine3 a = g.index_to_world();
+  for (int r = 0; r < 3; ++r)
+    std::printf("%s[%10.6g %10.6g %10.6g %12.6g ]\n", r == 0 ? "affine:   " : "          ", a.m[3 * r] + 0.0f,
+                a.m[3 * r + 1] + 0.0f, a.m[3 * r + 2] + 0.0f, a.t[r] + 0.0f);  // (+ 0: no "-0")
+  std::printf("axes:     %s (where index axes i, j, k point)\n", optivol::orientation_code(g).c_str());
+  const auto b = g.world_bounds();
   std::printf("bounds:   [%g, %g] x [%g, %g] x [%g, %g]\n", b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z);
   std::printf("type:     %s\n", optivol::dtype_name(v->dtype()));
   std::printf("range:    %g .. %g\n", v->value_min(), v->value_max());
@@ -171,6 +187,9 @@ int main(int argc, char** argv) {
   auto* info = app.add_subcommand("info", "describe a volume file");
   std::string info_path;
   info->add_option("file", info_path, "volume file")->required();
+  std::string info_world = "ras";
+  info->add_option("--world", info_world, "world frame of the reported placement: ras, lps or index")
+      ->check(CLI::IsMember({"ras", "lps", "index"}));
 
   auto* tf_cmd = app.add_subcommand("tf", "transfer-function tools");
   tf_cmd->require_subcommand(1);
@@ -199,7 +218,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (info->parsed()) return cmd_info(info_path);
+    if (info->parsed()) return cmd_info(info_path, info_world);
     if (tf_auto_cmd->parsed()) return cmd_tf_auto(tf_in, tf_out, tf_plot, tf_opts);
     if (help->parsed()) {
       std::cout << optivol::help_text(help_name);

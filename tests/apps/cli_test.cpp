@@ -185,6 +185,35 @@ TEST(Cli, InfoHelpAndFormats) {
   EXPECT_NE(r.out.find("none.nrrd"), std::string::npos);
 }
 
+// info reports the placement: mricron-data's AICHAmc (sform x row -2, 0, 0,
+// offset +90) lies over x in [-90, 90] with its i axis pointing left (LAS),
+// in RAS; in LPS the y bounds change sign (x's are symmetric) while the axis
+// codes, which name anatomy, stay; an unknown world frame is an error naming
+// the flag, in info and in render.
+TEST(Cli, InfoReportsTheAffineAxisCodesAndWorldBounds) {
+  const std::string f = optivol::test::data_dir() + "/mricron/AICHAmc.nii.gz";
+  Result r = run("info " + f);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("axes:     LAS"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bounds:   [-90, 90] x [-126, 90] x [-72, 108]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("world:    RAS"), std::string::npos) << r.out;
+  r = run("info --world lps " + f);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("axes:     LAS"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("world:    LPS"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bounds:   [-90, 90] x [-90, 126] x [-72, 108]"), std::string::npos) << r.out;
+  r = run("info --world index " + f);
+  EXPECT_NE(r.out.find("bounds:   [0, 90] x [0, 108] x [0, 90]"), std::string::npos) << r.out;
+  r = run("info --world scanner " + f);
+  EXPECT_NE(r.code, 0);
+  const std::string out = tmp("cli_world.png");
+  std::remove(out.c_str());
+  r = run("render --volume " + f + " --tf " + kTf + " --world scanner --size 8x8 -o " + out);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("world"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(out).good()) << "no image on an error";
+}
+
 }  // namespace
 
 namespace {

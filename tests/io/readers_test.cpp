@@ -206,7 +206,7 @@ TEST_F(BadInput, UnknownKeysAndTypes) {
   expect_error(write("enc.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2\n\n12345678"),
                "encoding 'bzip2'");
   expect_error(write("x.unknownext", "x"), "unknown volume format");
-  expect_error(write("bad.nii", std::string(400, 'x')), "not a NIfTI-1 file");
+  expect_error(write("bad.nii", std::string(400, 'x')), "not a NIfTI file");
   expect_error(dir + "/does_not_exist.nrrd", "cannot open");
 }
 

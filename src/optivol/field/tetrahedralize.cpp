@@ -13,12 +13,14 @@ std::shared_ptr<TetMesh> tetrahedralize(const Volume& v, GridSplit split, const 
     fail(v.source(), "tetrahedralize: the grid is too large for 32-bit tet indices");
   auto mesh = std::make_shared<TetMesh>(v.source() + " (tetrahedralized)");
   mesh->points.reserve(size_t(nx * ny * nz));
+  const Affine3 place = g.index_to_world();  // rotations, flips and shear included
   MeshField f{field_name, false, {}};
   f.values.reserve(size_t(nx * ny * nz));
   for (int64_t k = 0; k < nz; ++k)
     for (int64_t j = 0; j < ny; ++j)
       for (int64_t i = 0; i < nx; ++i) {
-        mesh->points.push_back(g.origin + Vec3(float(i), float(j), float(k)) * g.spacing);
+        mesh->points.push_back(g.axis_aligned() ? g.origin + Vec3(float(i), float(j), float(k)) * g.spacing
+                                                : place(Vec3(float(i), float(j), float(k))));
         f.values.push_back(v.value_at(size_t(i + nx * (j + ny * k))));
       }
   mesh->fields.push_back(std::move(f));

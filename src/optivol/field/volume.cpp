@@ -51,6 +51,124 @@ size_t memory_limit_bytes() {
 }
 }  // namespace
 
+Affine3 GridGeometry::index_to_world() const {
+  Affine3 a;
+  const float s[3] = {spacing.x, spacing.y, spacing.z};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) a.m[3 * r + c] = direction[size_t(3 * r + c)] * s[c];
+  a.t = origin;
+  return a;
+}
+
+Bbox GridGeometry::world_bounds() const {
+  const Affine3 a = index_to_world();
+  Vec3 lo(INFINITY), hi(-INFINITY);
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 p = a(
+        Vec3(c & 1 ? float(dims[0] - 1) : 0.0f, c & 2 ? float(dims[1] - 1) : 0.0f, c & 4 ? float(dims[2] - 1) : 0.0f));
+    lo = vmin(lo, p);
+    hi = vmax(hi, p);
+  }
+  return {lo, hi};
+}
+
+void set_index_to_world(GridGeometry& g, const double M[9], const double t[3], const std::string& source) {
+  for (int k = 0; k < 9; ++k)
+    if (!std::isfinite(M[k])) fail(source, "the index-to-world matrix is not finite");
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(t[a])) fail(source, "the index-to-world offset (origin) is not finite");
+  const double det =
+      M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
+  double len[3];
+  for (int c = 0; c < 3; ++c) {
+    len[c] = std::sqrt(M[c] * M[c] + M[3 + c] * M[3 + c] + M[6 + c] * M[6 + c]);
+    if (!(len[c] > 0)) fail(source, "index axis " + std::to_string(c) + " has a zero step in the world");
+  }
+  // Singular: the columns' volume is a vanishing fraction of their lengths'.
+  if (!(std::fabs(det) > 1e-6 * len[0] * len[1] * len[2]))
+    fail(source, "the index-to-world matrix is singular (the index axes are not independent)");
+  for (int c = 0; c < 3; ++c) {
+    g.spacing[c] = float(len[c]);
+    for (int r = 0; r < 3; ++r) g.direction[size_t(3 * r + c)] = float(M[3 * r + c] / len[c]);
+  }
+  g.origin = Vec3(float(t[0]), float(t[1]), float(t[2]));
+}
+
+const char* frame_name(AnatomicalFrame f) {
+  switch (f) {
+    case AnatomicalFrame::RAS: return "RAS";
+    case AnatomicalFrame::LPS: return "LPS";
+    case AnatomicalFrame::None: break;
+  }
+  return "none";
+}
+
+std::string orientation_code(const GridGeometry& g) {
+  // Each index axis takes the world axis along which its direction is
+  // longest, the largest components first, so that the three axes are
+  // distinct even for oblique directions (as nibabel's io_orientation picks
+  // them from the affine's rotation).
+  int axis[3] = {-1, -1, -1};
+  bool used[3] = {false, false, false};
+  for (int round = 0; round < 3; ++round) {
+    int bc = -1, br = -1;
+    float best = -1;
+    for (int c = 0; c < 3; ++c) {
+      if (axis[c] >= 0) continue;
+      for (int r = 0; r < 3; ++r) {
+        const float v = std::fabs(g.direction[size_t(3 * r + c)]);
+        if (!used[r] && v > best) best = v, bc = c, br = r;
+      }
+    }
+    axis[bc] = br;
+    used[br] = true;
+  }
+  static const char* ras[3][2] = {{"R", "L"}, {"A", "P"}, {"S", "I"}};
+  static const char* lps[3][2] = {{"L", "R"}, {"P", "A"}, {"S", "I"}};
+  static const char* xyz[3][2] = {{"+x", "-x"}, {"+y", "-y"}, {"+z", "-z"}};
+  const auto& names = g.frame == AnatomicalFrame::RAS ? ras : (g.frame == AnatomicalFrame::LPS ? lps : xyz);
+  std::string code;
+  for (int c = 0; c < 3; ++c) code += names[axis[c]][g.direction[size_t(3 * axis[c] + c)] < 0 ? 1 : 0];
+  return code;
+}
+
+WorldFrame parse_world_frame(const std::string& s, const std::string& where) {
+  if (s == "ras" || s == "RAS") return WorldFrame::RAS;
+  if (s == "lps" || s == "LPS") return WorldFrame::LPS;
+  if (s == "index") return WorldFrame::Index;
+  fail(where, "unknown world frame '" + s + "' (expected ras, lps or index)");
+}
+
+const char* world_frame_name(WorldFrame w) {
+  switch (w) {
+    case WorldFrame::RAS: return "ras";
+    case WorldFrame::LPS: return "lps";
+    case WorldFrame::Index: break;
+  }
+  return "index";
+}
+
+GridGeometry in_world(const GridGeometry& g, WorldFrame w) {
+  GridGeometry r = g;
+  if (w == WorldFrame::Index) {
+    r.spacing = Vec3(1, 1, 1);
+    r.origin = Vec3(0, 0, 0);
+    r.direction = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    r.frame = AnatomicalFrame::None;
+    return r;
+  }
+  const AnatomicalFrame want = w == WorldFrame::RAS ? AnatomicalFrame::RAS : AnatomicalFrame::LPS;
+  if (g.frame == AnatomicalFrame::None || g.frame == want) return r;
+  // RAS <-> LPS: x and y change sign (the same map both ways).
+  for (int c = 0; c < 3; ++c) {
+    r.direction[size_t(c)] = -g.direction[size_t(c)];
+    r.direction[size_t(3 + c)] = -g.direction[size_t(3 + c)];
+  }
+  r.origin = Vec3(-g.origin.x, -g.origin.y, g.origin.z);
+  r.frame = want;
+  return r;
+}
+
 size_t validate_geometry(const GridGeometry& g, DType t, const std::string& source) {
   size_t n = 1;
   for (int a = 0; a < 3; ++a) {
@@ -72,6 +190,8 @@ size_t validate_geometry(const GridGeometry& g, DType t, const std::string& sour
       fail(source, "spacing along axis " + std::to_string(a) + " must be finite and positive");
     if (!std::isfinite(g.origin[a])) fail(source, "origin must be finite");
   }
+  for (float d : g.direction)
+    if (!std::isfinite(d)) fail(source, "the direction matrix must be finite");
   return n;
 }
 

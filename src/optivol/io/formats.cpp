@@ -71,8 +71,10 @@ std::shared_ptr<TetMesh> read_mesh(const std::string& path) {
   return m;
 }
 
-std::shared_ptr<Volume> read_volume(const std::string& path) {
-  return FormatRegistry::instance().volume_format_for(path).read(path);
+std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world) {
+  auto v = FormatRegistry::instance().volume_format_for(path).read(path);
+  v->place_in(world);
+  return v;
 }
 
 void register_core_formats(FormatRegistry& r) {
@@ -81,8 +83,10 @@ void register_core_formats(FormatRegistry& r) {
                      "raw samples described by a JSON sidecar {file, dims, spacing, origin, dtype, endian}",
                      read_raw_sidecar});
   r.add(VolumeFormat{"nrrd", {".nrrd", ".nhdr"}, "NRRD, attached or detached header, raw or gzip encoding", read_nrrd});
-  r.add(VolumeFormat{
-      "nifti", {".nii", ".nii.gz", ".hdr"}, "NIfTI-1 (single file or .hdr/.img pair), scl_slope/inter", read_nifti});
+  r.add(VolumeFormat{"nifti",
+                     {".nii", ".nii.gz", ".hdr"},
+                     "NIfTI-1 and NIfTI-2 (single file or .hdr/.img pair), RAS affine, scl_slope/inter",
+                     read_nifti});
   r.add(VolumeFormat{
       "metaimage", {".mha", ".mhd"}, "MetaImage (ITK), local or detached data, zlib compression", read_metaimage});
   r.add(MeshFormat{"opendx",

@@ -61,8 +61,9 @@ class FormatRegistry {
   std::vector<MeshFormat> m_meshes;
 };
 
-// Reads any registered volume format.
-std::shared_ptr<Volume> read_volume(const std::string& path);
+// Reads any registered volume format, placed in world frame `world`
+// (field/volume.h: files that declare anatomy land in RAS by default).
+std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world = WorldFrame::RAS);
 // Reads any registered mesh format (finalized: adjacency built); throws naming
 // the path when no mesh format takes it.
 std::shared_ptr<TetMesh> read_mesh(const std::string& path);

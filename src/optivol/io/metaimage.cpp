@@ -1,6 +1,8 @@
 // MetaImage (ITK's MetaIO): "Key = Value" header (.mha with the data attached
-// after ElementDataFile = LOCAL, or .mhd naming a data file), zlib compression.
+// after ElementDataFile = LOCAL, or .mhd naming a data file), zlib compression,
+// TransformMatrix and Offset as the index-to-world affine.
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "optivol/error.h"
@@ -54,14 +56,39 @@ std::shared_ptr<Volume> read_metaimage(const std::string& path) {
     if (v.size() != 3) fail(path, "ElementSpacing must list 3 values");
     for (int a = 0; a < 3; ++a) spec.geometry.spacing[a] = float(parse_number(v[a], path + ": ElementSpacing"));
   }
+  // Index-to-world: Offset + D diag(ElementSpacing) index, where
+  // TransformMatrix (or its synonyms Rotation, Orientation) lists the world
+  // direction of index axis 0, then 1, then 2, as ITK's MetaImageIO reads it
+  // (the rows as written are D's columns). ITK's physical space is LPS: a
+  // file whose AnatomicalOrientation names one (ITK writes e.g. RAI) is in
+  // LPS; VTK's writer puts "???" there, and such files, and files without
+  // the key, declare no anatomy.
+  double M[9] = {spec.geometry.spacing.x, 0, 0, 0, spec.geometry.spacing.y, 0, 0, 0, spec.geometry.spacing.z};
+  double off[3] = {0, 0, 0};
+  for (const char* k : {"TransformMatrix", "Rotation", "Orientation"}) {
+    if (const std::string* o = get(k)) {
+      const auto v = split_ws(*o);
+      if (v.size() != 9) fail(path, std::string(k) + " must list 9 values");
+      for (int axis = 0; axis < 3; ++axis)
+        for (int r = 0; r < 3; ++r)
+          M[3 * r + axis] = parse_number(v[size_t(3 * axis + r)], path + ": " + k) * spec.geometry.spacing[axis];
+      break;
+    }
+  }
   for (const char* k : {"Offset", "Position", "Origin"}) {
     if (const std::string* o = get(k)) {
       const auto v = split_ws(*o);
       if (v.size() != 3) fail(path, std::string(k) + " must list 3 values");
-      for (int a = 0; a < 3; ++a) spec.geometry.origin[a] = float(parse_number(v[a], path + ": " + k));
+      for (int a = 0; a < 3; ++a) off[a] = parse_number(v[size_t(a)], path + ": " + k);
       break;
     }
   }
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(spec.geometry.spacing[a]) || !(spec.geometry.spacing[a] > 0))
+      fail(path, "ElementSpacing along axis " + std::to_string(a) + " must be finite and positive");
+  set_index_to_world(spec.geometry, M, off, path);
+  if (const std::string* ao = get("AnatomicalOrientation"))
+    if (ao->find('?') == std::string::npos && !ao->empty()) spec.geometry.frame = AnatomicalFrame::LPS;
   const std::string* et = get("ElementType");
   if (!et) fail(path, "missing ElementType");
   static const std::map<std::string, StoredType> types = {

@@ -1,5 +1,6 @@
 // NRRD (teem's "nearly raw raster data"): attached (.nrrd) or detached (.nhdr)
-// headers, raw and gzip encodings, spacings or space directions + space origin.
+// headers, raw and gzip encodings, spacings or space directions + space origin
+// (the full affine: rotations, flips, shear), in the `space` frame.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -98,22 +99,52 @@ std::shared_ptr<Volume> read_nrrd(const std::string& path) {
     for (int a = 0; a < 3; ++a)
       spec.geometry.spacing[a] = float(std::fabs(parse_number(v[a], path + ": field 'spacings'")));
   }
+  // The world frame (`space`): RAS, LAS and LPS declare anatomy (LAS is
+  // turned into RAS here, x negated); scanner-xyz and the 3D-handed spaces do
+  // not. Spaces with time are not 3D scalar volumes.
+  double flip_x = 1.0;
+  if (const std::string* s = get("space")) {
+    std::string sp = *s;
+    std::transform(sp.begin(), sp.end(), sp.begin(), ::tolower);
+    if (sp == "right-anterior-superior" || sp == "ras") {
+      spec.geometry.frame = AnatomicalFrame::RAS;
+    } else if (sp == "left-anterior-superior" || sp == "las") {
+      spec.geometry.frame = AnatomicalFrame::RAS;
+      flip_x = -1.0;
+    } else if (sp == "left-posterior-superior" || sp == "lps") {
+      spec.geometry.frame = AnatomicalFrame::LPS;
+    } else if (sp == "scanner-xyz" || sp == "3d-right-handed" || sp == "3d-left-handed") {
+      spec.geometry.frame = AnatomicalFrame::None;
+    } else {
+      fail(path, "space '" + *s +
+                     "' is not a 3D space optivol reads (RAS, LAS, LPS, scanner-xyz, 3D-right-handed, 3D-left-handed)");
+    }
+  }
+  if (const std::string* s = get("space dimension")) {
+    if (parse_integer(*s, path + ": field 'space dimension'") != 3) fail(path, "'space dimension' must be 3");
+  }
+  // Index-to-world: `space directions` are the columns (the world step of
+  // each index axis), `space origin` the offset; both in the `space` frame.
+  double M[9] = {spec.geometry.spacing.x, 0, 0, 0, spec.geometry.spacing.y, 0, 0, 0, spec.geometry.spacing.z};
+  double t[3] = {0, 0, 0};
   if (const std::string* s = get("space directions")) {
     const auto v = parse_vectors(*s, path + ": field 'space directions'");
     if (v.size() != 3) fail(path, "'space directions' must give 3 vectors");
     for (int a = 0; a < 3; ++a) {
-      if (v[a].size() != 3) fail(path, "'space directions' vectors must have 3 components");
-      double len = 0;
-      for (double c : v[a]) len += c * c;
-      // Axis-aligned grids only: rotations reduce to the axis lengths.
-      spec.geometry.spacing[a] = float(std::sqrt(len));
+      if (v[a].size() != 3)
+        fail(path,
+             "'space directions' vector " + std::to_string(a) + " must have 3 components (none: a non-spatial axis)");
+      for (int r = 0; r < 3; ++r) M[3 * r + a] = v[a][size_t(r)];
     }
   }
   if (const std::string* s = get("space origin")) {
     const auto v = parse_vectors(*s, path + ": field 'space origin'");
     if (v.size() != 1 || v[0].size() != 3) fail(path, "'space origin' must be one (x,y,z) vector");
-    for (int a = 0; a < 3; ++a) spec.geometry.origin[a] = float(v[0][a]);
+    for (int a = 0; a < 3; ++a) t[a] = v[0][size_t(a)];
   }
+  for (int c = 0; c < 3; ++c) M[c] *= flip_x;
+  t[0] *= flip_x;
+  set_index_to_world(spec.geometry, M, t, path);
   const std::string* data_file = get("data file");
   if (!data_file) data_file = get("datafile");
   uint64_t line_skip = 0;

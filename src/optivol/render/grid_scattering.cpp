@@ -15,15 +15,7 @@
 
 namespace optivol {
 
-Affine3 GridRenderer::index_to_world() const {
-  const GridGeometry& g = m_volume->geometry();
-  Affine3 a;
-  const float s[3] = {g.spacing.x, g.spacing.y, g.spacing.z};
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) a.m[3 * r + c] = g.direction[size_t(3 * r + c)] * s[c];
-  a.t = g.origin;
-  return a;
-}
+Affine3 GridRenderer::index_to_world() const { return m_volume->geometry().index_to_world(); }
 
 Affine3 GridRenderer::world_to_index() const {
   bool ok = false;

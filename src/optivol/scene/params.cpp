@@ -46,6 +46,17 @@ std::vector<ComponentSpec> make_components() {
                  "volume file: a grid (.json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk) or a "
                  "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx); see 'optivol formats'"},
                "--volume"),
+           cli(P{"world",
+                 ParamType::Choice,
+                 "ras",
+                 "grids: the world frame of positions (camera, lights, crops): ras (3D Slicer's; files in LPS, "
+                 "as DICOM, MetaImage and NRRD's left-posterior-superior, are converted), lps (RAS files "
+                 "converted), or index (sample (i, j, k) at (i, j, k)); files without an anatomical frame keep "
+                 "their coordinates under ras and lps",
+                 -1e300,
+                 1e300,
+                 {"ras", "lps", "index"}},
+               "--world"),
            opt(P{"field", ParamType::String, "(the first)", "meshes: the point or cell field to render"}, "--field",
                &ImageOptions::field),
            cli(P{"tf", ParamType::PathOrObject, "(required unless tf2d)",

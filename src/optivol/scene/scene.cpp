@@ -50,7 +50,7 @@ Camera parse_camera(const json& j, const Camera& base, const std::string& source
 }
 
 Bbox scene_bounds(const Scene& s) {
-  if (s.volume) return s.volume->bounds();
+  if (s.volume) return s.volume->geometry().world_bounds();
   Vec3 lo(3e38f), hi(-3e38f);
   for (const Vec3& p : s.mesh->points) lo = vmin(lo, p), hi = vmax(hi, p);
   return {lo, hi};
@@ -90,7 +90,9 @@ Scene load_scene(const SceneInput& in) {
   if (is_mesh_file(vpath))
     s.mesh = read_mesh(vpath);
   else
-    s.volume = read_volume(vpath);
+    s.volume = read_volume(vpath, merged.contains("world")
+                                      ? parse_world_frame(merged["world"].get<std::string>(), where("world"))
+                                      : WorldFrame::RAS);
 
   if (merged.contains("tf2d")) {
     const json& t2 = merged["tf2d"];

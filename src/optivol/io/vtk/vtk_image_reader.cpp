@@ -4,6 +4,7 @@
 #include <vtkCallbackCommand.h>
 #include <vtkDataArray.h>
 #include <vtkImageData.h>
+#include <vtkMatrix3x3.h>
 #include <vtkPointData.h>
 #include <vtkSmartPointer.h>
 #include <vtkStructuredPoints.h>
@@ -37,12 +38,22 @@ std::shared_ptr<Volume> to_volume(vtkImageData* img, const std::string& path) {
   img->GetOrigin(org);
   int ext[6];
   img->GetExtent(ext);
-  for (int a = 0; a < 3; ++a) {
-    g.dims[a] = dims[a];
-    g.spacing[a] = float(sp[a] < 0 ? -sp[a] : sp[a]);
-    g.origin[a] = float(org[a] + ext[2 * a] * sp[a]);
-  }
+  for (int a = 0; a < 3; ++a) g.dims[a] = dims[a];
   const size_t n = validate_geometry(g, DType::F32, path);
+  // VTK's index-to-physical map (vtkImageData::TransformIndexToPhysicalPoint):
+  // origin + D diag(spacing) (i, j, k), i, j, k counted from extent 0, so
+  // the first sample (ext[0], ext[2], ext[4]) is optivol's index 0. VTK's
+  // image data declare no anatomical frame.
+  const double* D = img->GetDirectionMatrix()->GetData();  // row-major 3x3
+  double M[9], off[3];
+  for (int r = 0; r < 3; ++r) {
+    off[r] = org[r];
+    for (int c = 0; c < 3; ++c) {
+      M[3 * r + c] = D[3 * r + c] * sp[c];
+      off[r] += M[3 * r + c] * double(ext[2 * c]);
+    }
+  }
+  set_index_to_world(g, M, off, path);
   if (size_t(arr->GetNumberOfTuples()) != n) fail(path, "the scalar array's length does not match the dimensions");
   vtkSmartPointer<vtkDataArray> keep = arr;
   auto holder = std::make_shared<vtkSmartPointer<vtkDataArray>>(keep);

@@ -29,6 +29,17 @@ if(OPTIVOL_WITH_VTK)
   endif()
 endif()
 
+# GDCM 3 (libgdcm-dev): DICOM series.
+set(OPTIVOL_HAVE_GDCM OFF)
+if(OPTIVOL_WITH_GDCM)
+  find_package(GDCM CONFIG QUIET)
+  if(GDCM_FOUND)
+    set(OPTIVOL_HAVE_GDCM ON)
+  else()
+    message(STATUS "optivol: GDCM not found, DICOM reader disabled")
+  endif()
+endif()
+
 if(OPTIVOL_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -41,6 +41,8 @@ done
 /usr/bin/python3 "$root/scripts/derive-formats.py" "$cache"
 # Placements written by nibabel, teem and VTK, with their references.
 /usr/bin/python3 "$root/scripts/derive-orientation.py" "$cache" "$cache/mricron"
+# DICOM series written by pydicom, vtk-dicom, DCMTK and GDCM, with references.
+/usr/bin/python3 "$root/scripts/derive-dicom.py" "$cache"
 # A synthetic checkered sky (lat-long PFM) for the refraction example scene,
 # where the checks seen through the volume show how the paths bend.
 [ -s "$cache/checker-sky.pfm" ] ||

@@ -18,6 +18,10 @@ optivol_test(optivol_unit_tests unit
   scene/scene_test.cpp render/scattering_test.cpp render/slab_reference_test.cpp
   render/ea_film_test.cpp render/chromatic_ea_test.cpp render/placement_test.cpp render/coverage_test.cpp integrate/tracking_test.cpp
   util/bulk_allocator_test.cpp render/mesh_batch_test.cpp traverse/tet_walk_test.cpp)
+if(OPTIVOL_HAVE_GDCM)
+  # The DICOM reader is an optional adapter: its tests join when it is built.
+  target_sources(optivol_unit_tests PRIVATE io/dicom_test.cpp)
+endif()
 # Rounds as the mesh renderer's sources do (src/optivol/CMakeLists.txt): the
 # batched and one-by-one forms compared bit for bit.
 set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

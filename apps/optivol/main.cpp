@@ -58,10 +58,12 @@ int cmd_info_mesh(const std::string& path) {
   return 0;
 }
 
-int cmd_info(const std::string& path, const std::string& world_name) {
+int cmd_info(const std::string& path, const std::string& world_name, const std::string& series) {
   if (optivol::is_mesh_file(path)) return cmd_info_mesh(path);
   const optivol::WorldFrame world = optivol::parse_world_frame(world_name, "--world");
-  const auto file = optivol::read_volume(path, optivol::WorldFrame::RAS);
+  optivol::VolumeReadOptions ro;
+  ro.series = series;
+  const auto file = optivol::read_volume(path, ro);
   const optivol::AnatomicalFrame declared = file->geometry().frame;
   auto v = file;
   v->place_in(world);
@@ -186,10 +188,12 @@ int main(int argc, char** argv) {
 
   auto* info = app.add_subcommand("info", "describe a volume file");
   std::string info_path;
-  info->add_option("file", info_path, "volume file")->required();
+  info->add_option("file", info_path, "volume file (or a DICOM folder)")->required();
   std::string info_world = "ras";
   info->add_option("--world", info_world, "world frame of the reported placement: ras, lps or index")
       ->check(CLI::IsMember({"ras", "lps", "index"}));
+  std::string info_series;
+  info->add_option("--series", info_series, "DICOM: the SeriesInstanceUID to describe, in a folder of several");
 
   auto* tf_cmd = app.add_subcommand("tf", "transfer-function tools");
   tf_cmd->require_subcommand(1);
@@ -218,7 +222,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (info->parsed()) return cmd_info(info_path, info_world);
+    if (info->parsed()) return cmd_info(info_path, info_world, info_series);
     if (tf_auto_cmd->parsed()) return cmd_tf_auto(tf_in, tf_out, tf_plot, tf_opts);
     if (help->parsed()) {
       std::cout << optivol::help_text(help_name);

@@ -46,5 +46,15 @@ if(OPTIVOL_HAVE_VTK)
   optivol_adapter(vtk_mesh)
 endif()
 
+if(OPTIVOL_HAVE_GDCM)
+  add_library(optivol_dicom OBJECT io/dicom/dicom_reader.cpp)
+  target_include_directories(optivol_dicom PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src
+    ${GDCM_INCLUDE_DIRS})
+  target_link_libraries(optivol_dicom PRIVATE optivol_flags gdcmMSFF)
+  target_sources(optivol_core PRIVATE $<TARGET_OBJECTS:optivol_dicom>)
+  target_link_libraries(optivol_core PRIVATE gdcmMSFF)
+  optivol_adapter(dicom)
+endif()
+
 configure_file(io/adapters.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp @ONLY)
 target_sources(optivol_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp)

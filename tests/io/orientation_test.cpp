@@ -77,7 +77,9 @@ TEST(Orientation, AffinesMatchTheWritersOwn) {
         EXPECT_NEAR(got.m[3 * r + c], M[3 * r + c], 4e-7 * len) << "M[" << r << "][" << c << "]";
     }
     for (int r = 0; r < 3; ++r) EXPECT_NEAR(got.t[r], t[r], 4e-7 * std::fabs(t[r]) + 1e-12) << "t[" << r << "]";
-    if (e.contains("axcodes")) EXPECT_EQ(orientation_code(g), e["axcodes"].get<std::string>());
+    if (e.contains("axcodes")) {
+      EXPECT_EQ(orientation_code(g), e["axcodes"].get<std::string>());
+    }
     const double s = e["sum"];
     EXPECT_NEAR(sum(*v), s, 1e-9 * std::fabs(s));
     if (e.contains("corners")) {

@@ -66,9 +66,9 @@ TEST(Scene, EveryKeyFillsItsComponentsOptions) {
     EXPECT_NE(render_options_part(o, *p.options_type), nullptr) << p.name << ": not a part of RenderOptions";
   }
   // Only the files to load (and the TF's unit, which the TF loader takes, and
-  // the world frame, in which the volume loader places the volume).
+  // the world frame and the DICOM series, which the volume loader takes).
   std::sort(read_by_loader.begin(), read_by_loader.end());
-  EXPECT_EQ(read_by_loader, (std::vector<std::string>{"camera", "lighting_tf", "output", "tf", "tf2d",
+  EXPECT_EQ(read_by_loader, (std::vector<std::string>{"camera", "lighting_tf", "output", "series", "tf", "tf2d",
                                                       "tf_unit_distance", "volume", "world"}));
   write("scene_tf2.json", R"({"points": [[0, 1, 1, 1, 0], [255, 1, 1, 1, 1]]})");
   SceneInput in;

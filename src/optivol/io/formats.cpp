@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <filesystem>
 
 #include "optivol/error.h"
 
@@ -72,8 +73,28 @@ std::shared_ptr<TetMesh> read_mesh(const std::string& path) {
 }
 
 std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world) {
-  auto v = FormatRegistry::instance().volume_format_for(path).read(path);
-  v->place_in(world);
+  VolumeReadOptions o;
+  o.world = world;
+  return read_volume(path, o);
+}
+
+std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOptions& options) {
+  const auto& reg = FormatRegistry::instance();
+  std::error_code ec;
+  std::shared_ptr<Volume> v;
+  if (std::filesystem::is_directory(path, ec)) {
+    const VolumeFormat* dir = nullptr;
+    for (const VolumeFormat& f : reg.volume_formats())
+      if (f.read_series) dir = &f;
+    if (!dir) fail(path, "is a directory, and no reader in this build reads folders (DICOM series need GDCM)");
+    v = dir->read_series(path, options.series);
+  } else {
+    const VolumeFormat& f = reg.volume_format_for(path);
+    if (!options.series.empty() && !f.read_series)
+      fail(path, "a series was chosen ('" + options.series + "'), but " + f.name + " files hold one volume");
+    v = f.read_series ? f.read_series(path, options.series) : f.read(path);
+  }
+  v->place_in(options.world);
   return v;
 }
 

@@ -19,6 +19,17 @@ struct VolumeFormat {
   std::vector<std::string> extensions;  // lower case, with the dot: ".nii.gz"
   std::string description;
   std::function<std::shared_ptr<Volume>(const std::string& path)> read;
+  // Formats that read a folder of files as one volume, or pick one of several
+  // series (DICOM): `series` empty means the only one, else its identifier.
+  // Null for the others.
+  std::function<std::shared_ptr<Volume>(const std::string& path, const std::string& series)> read_series;
+};
+
+// How a volume is read: its world frame (field/volume.h) and, for formats
+// that hold several series in one folder (DICOM), which one.
+struct VolumeReadOptions {
+  WorldFrame world = WorldFrame::RAS;
+  std::string series;
 };
 
 // Unstructured meshes, read into tetrahedra (field/tet_mesh.h).
@@ -64,6 +75,9 @@ class FormatRegistry {
 // Reads any registered volume format, placed in world frame `world`
 // (field/volume.h: files that declare anatomy land in RAS by default).
 std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world = WorldFrame::RAS);
+// The same with a series choice; a directory goes to the format that reads
+// folders (DICOM, where built).
+std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOptions& options);
 // Reads any registered mesh format (finalized: adjacency built); throws naming
 // the path when no mesh format takes it.
 std::shared_ptr<TetMesh> read_mesh(const std::string& path);

@@ -89,10 +89,12 @@ Scene load_scene(const SceneInput& in) {
   const std::string vpath = resolve("volume", merged["volume"].get<std::string>());
   if (is_mesh_file(vpath))
     s.mesh = read_mesh(vpath);
-  else
-    s.volume = read_volume(vpath, merged.contains("world")
-                                      ? parse_world_frame(merged["world"].get<std::string>(), where("world"))
-                                      : WorldFrame::RAS);
+  else {
+    VolumeReadOptions ro;
+    if (merged.contains("world")) ro.world = parse_world_frame(merged["world"].get<std::string>(), where("world"));
+    if (merged.contains("series")) ro.series = merged["series"].get<std::string>();
+    s.volume = read_volume(vpath, ro);
+  }
 
   if (merged.contains("tf2d")) {
     const json& t2 = merged["tf2d"];

@@ -1,0 +1,395 @@
+// DICOM series through GDCM (libgdcm-dev; the adapter is optional at build
+// time, like VTK's): a folder of single-frame images or one multi-frame file
+// as a volume in DICOM's patient frame (LPS), converted to optivol's world
+// like every anatomical file (field/volume.h).
+//
+// Why GDCM: it is the DICOM library of ITK (GDCMImageIO), VTK's vtkgdcm and
+// 3D Slicer's default scalar-volume reader, it decodes the compressed
+// transfer syntaxes Debian builds it with (JPEG baseline and lossless,
+// JPEG-LS, JPEG 2000, RLE, deflate) behind one gdcm::Image::GetBuffer, and
+// its Reader reads a header up to the pixel data, so a folder is scanned
+// without decoding it. DCMTK needs a codec registration per syntax and
+// vtk-dicom carries VTK's image pipeline.
+//
+// Geometry, as the standard defines it (PS3.3 C.7.6.2): ImageOrientationPatient
+// gives the row and column directions, PixelSpacing the spacing between rows
+// (along the column direction) and columns, ImagePositionPatient each
+// slice's first pixel. Slices are sorted by their position along the normal
+// (row x column); the step between slices is taken from the positions, not
+// from SliceThickness or SpacingBetweenSlices, and the third axis is the mean
+// step vector, so a tilted-gantry series (positions drifting in the slice
+// plane) keeps its shear. Non-uniform or repeated positions are refused.
+#include <gdcmAttribute.h>
+#include <gdcmDataSet.h>
+#include <gdcmDirectory.h>
+#include <gdcmImage.h>
+#include <gdcmImageReader.h>
+#include <gdcmReader.h>
+#include <gdcmSequenceOfItems.h>
+#include <gdcmTrace.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <vector>
+
+#include "optivol/bulk_allocator.h"
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+
+namespace optivol {
+
+namespace {
+
+using Tag = gdcm::Tag;
+
+// The value of a DS/IS attribute with up to n numbers in `ds`, or false.
+template <uint16_t G, uint16_t E>
+bool numbers(const gdcm::DataSet& ds, double* out, unsigned n) {
+  if (!ds.FindDataElement(Tag(G, E)) || ds.GetDataElement(Tag(G, E)).IsEmpty()) return false;
+  gdcm::Attribute<G, E> a;
+  a.SetFromDataSet(ds);
+  if (a.GetNumberOfValues() < n) return false;
+  const auto* values = a.GetValues();
+  for (unsigned i = 0; i < n; ++i) out[i] = double(values[i]);
+  return true;
+}
+
+std::string text(const gdcm::DataSet& ds, const Tag& t) {
+  if (!ds.FindDataElement(t)) return "";
+  const gdcm::ByteValue* bv = ds.GetDataElement(t).GetByteValue();
+  if (!bv) return "";
+  std::string s(bv->GetPointer(), bv->GetLength());
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.pop_back();
+  while (!s.empty() && s.front() == ' ') s.erase(s.begin());
+  return s;
+}
+
+// The first item of sequence t in ds, or null.
+const gdcm::DataSet* first_item(const gdcm::DataSet& ds, const Tag& t, size_t index = 1) {
+  if (!ds.FindDataElement(t)) return nullptr;
+  gdcm::SmartPointer<gdcm::SequenceOfItems> sq = ds.GetDataElement(t).GetValueAsSQ();
+  if (!sq || sq->GetNumberOfItems() < index) return nullptr;
+  return &sq->GetItem(index).GetNestedDataSet();
+}
+
+const Tag kPixelData(0x7fe0, 0x0010), kSeriesUid(0x0020, 0x000e), kSeriesDescription(0x0008, 0x103e),
+    kModality(0x0008, 0x0060), kSharedGroups(0x5200, 0x9229), kPerFrameGroups(0x5200, 0x9230),
+    kPlanePosition(0x0020, 0x9113), kPlaneOrientation(0x0020, 0x9116), kPixelMeasures(0x0028, 0x9110),
+    kValueTransform(0x0028, 0x9145);
+
+// One image file's header: what the volume needs.
+struct Slice {
+  std::string file, series, description, modality;
+  int rows = 0, cols = 0, frames = 1;
+  bool has_geometry = false;
+  double ipp[3] = {0, 0, 0}, iop[6] = {1, 0, 0, 0, 1, 0}, spacing[2] = {1, 1};
+  double slope = 1, intercept = 0;
+  std::vector<std::array<double, 3>> frame_ipp;  // multi-frame: each frame's position
+  double along = 0;                              // position along the normal (sorting)
+};
+
+// An attribute of a multi-frame file: the shared functional groups' or the
+// first frame's (sequence `group`, attribute G,E), else the top level's.
+template <uint16_t G, uint16_t E>
+bool functional(const gdcm::DataSet& ds, const Tag& group, double* out, unsigned n) {
+  for (const Tag& groups : {kSharedGroups, kPerFrameGroups})
+    if (const gdcm::DataSet* item = first_item(ds, groups))
+      if (const gdcm::DataSet* g = first_item(*item, group))
+        if (numbers<G, E>(*g, out, n)) return true;
+  return numbers<G, E>(ds, out, n);
+}
+
+bool read_header(const std::string& file, Slice& s) {
+  gdcm::Reader r;
+  r.SetFileName(file.c_str());
+  if (!r.ReadUpToTag(kPixelData)) return false;
+  const gdcm::DataSet& ds = r.GetFile().GetDataSet();
+  if (!ds.FindDataElement(Tag(0x0028, 0x0010))) return false;  // no image (DICOMDIR, reports)
+  s.file = file;
+  s.series = text(ds, kSeriesUid);
+  s.description = text(ds, kSeriesDescription);
+  s.modality = text(ds, kModality);
+  double v[6];
+  if (numbers<0x0028, 0x0010>(ds, v, 1)) s.rows = int(v[0]);
+  if (numbers<0x0028, 0x0011>(ds, v, 1)) s.cols = int(v[0]);
+  if (numbers<0x0028, 0x0008>(ds, v, 1)) s.frames = int(v[0]);
+  if (s.frames > 1) {
+    // Enhanced multi-frame: orientation, spacing and rescale in the functional
+    // groups, each frame's position in its own group.
+    bool ok = functional<0x0020, 0x0037>(ds, kPlaneOrientation, s.iop, 6);
+    ok &= functional<0x0028, 0x0030>(ds, kPixelMeasures, s.spacing, 2);
+    functional<0x0028, 0x1053>(ds, kValueTransform, &s.slope, 1);
+    functional<0x0028, 0x1052>(ds, kValueTransform, &s.intercept, 1);
+    for (int f = 1; f <= s.frames && ok; ++f) {
+      const gdcm::DataSet* item = first_item(ds, kPerFrameGroups, size_t(f));
+      const gdcm::DataSet* pos = item ? first_item(*item, kPlanePosition) : nullptr;
+      std::array<double, 3> p{};
+      if (!pos || !numbers<0x0020, 0x0032>(*pos, p.data(), 3)) {
+        ok = false;
+        break;
+      }
+      s.frame_ipp.push_back(p);
+    }
+    s.has_geometry = ok;
+    if (ok) std::copy(s.frame_ipp[0].begin(), s.frame_ipp[0].end(), s.ipp);
+  } else {
+    s.has_geometry = numbers<0x0020, 0x0032>(ds, s.ipp, 3) && numbers<0x0020, 0x0037>(ds, s.iop, 6);
+    numbers<0x0028, 0x0030>(ds, s.spacing, 2);
+    numbers<0x0028, 0x1053>(ds, &s.slope, 1);
+    numbers<0x0028, 0x1052>(ds, &s.intercept, 1);
+  }
+  return true;
+}
+
+struct Normal {
+  double x, y, z;
+};
+Normal cross(const double a[3], const double b[3]) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// Decoded samples of one file (all its frames), as GDCM gives them.
+struct Pixels {
+  gdcm::PixelFormat format;
+  std::vector<char> bytes;
+};
+Pixels decode(const std::string& file, const std::string& source) {
+  gdcm::ImageReader r;
+  r.SetFileName(file.c_str());
+  if (!r.Read()) fail(source, "GDCM cannot read the image in " + file);
+  const gdcm::Image& img = r.GetImage();
+  Pixels p;
+  p.format = img.GetPixelFormat();
+  if (p.format.GetSamplesPerPixel() != 1)
+    fail(source, file + " has " + std::to_string(p.format.GetSamplesPerPixel()) +
+                     " samples per pixel; optivol reads grey-scale (MONOCHROME) images");
+  p.bytes.resize(img.GetBufferLength());
+  if (!img.GetBuffer(p.bytes.data()))
+    fail(source, "GDCM cannot decode the pixel data of " + file + " (transfer syntax " +
+                     std::string(gdcm::TransferSyntax::GetTSString(img.GetTransferSyntax())) + ")");
+  return p;
+}
+
+template <class T>
+float sample_as_float(const char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return float(v);
+}
+
+std::shared_ptr<Volume> read_series_files(const std::string& source, std::vector<Slice> slices) {
+  const Slice& s0 = slices.front();
+  if (s0.rows < 1 || s0.cols < 1) fail(source, s0.file + " has no rows or columns");
+  const bool multi = slices.size() == 1 && s0.frames > 1;
+  if (!multi)
+    for (const Slice& s : slices)
+      if (s.frames > 1)
+        fail(source, "the series mixes multi-frame files (" + s.file + ") with others; optivol reads one or the other");
+  for (const Slice& s : slices) {
+    if (!s.has_geometry)
+      fail(source, s.file + " has no ImagePositionPatient / ImageOrientationPatient (not a cross-sectional image)");
+    if (s.rows != s0.rows || s.cols != s0.cols)
+      fail(source, s.file + " is " + std::to_string(s.cols) + " x " + std::to_string(s.rows) + ", " + s0.file + " " +
+                       std::to_string(s0.cols) + " x " + std::to_string(s0.rows) + ": slices must agree");
+    for (int k = 0; k < 6; ++k)
+      if (std::fabs(s.iop[k] - s0.iop[k]) > 1e-4)
+        fail(source, s.file + " has another ImageOrientationPatient than " + s0.file);
+    for (int k = 0; k < 2; ++k)
+      if (std::fabs(s.spacing[k] - s0.spacing[k]) > 1e-4 * s0.spacing[k])
+        fail(source, s.file + " has another PixelSpacing than " + s0.file);
+  }
+  const double* row = s0.iop;
+  const double* col = s0.iop + 3;
+  const Normal n = cross(row, col);
+  // The slices' (or frames') positions, sorted along the normal.
+  std::vector<std::array<double, 3>> pos;
+  std::vector<size_t> order;
+  if (multi) {
+    pos = s0.frame_ipp;
+  } else {
+    for (const Slice& s : slices) pos.push_back({s.ipp[0], s.ipp[1], s.ipp[2]});
+  }
+  const size_t nz = pos.size();
+  if (nz < 2) fail(source, "the series has one slice; a volume needs at least 2");
+  std::vector<double> along(nz);
+  for (size_t i = 0; i < nz; ++i) along[i] = pos[i][0] * n.x + pos[i][1] * n.y + pos[i][2] * n.z;
+  order.resize(nz);
+  for (size_t i = 0; i < nz; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return along[a] < along[b]; });
+  const double total = along[order.back()] - along[order.front()];
+  if (!(total > 0)) fail(source, "all slices lie at one position along the slice normal");
+  // Every gap within 1 % of the median (a missing slice, a repeated position
+  // or a second acquisition in the series shows as a gap off it).
+  std::vector<double> gaps(nz - 1);
+  for (size_t i = 1; i < nz; ++i) gaps[i - 1] = along[order[i]] - along[order[i - 1]];
+  std::vector<double> sorted = gaps;
+  std::nth_element(sorted.begin(), sorted.begin() + ptrdiff_t(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  for (size_t i = 1; i < nz; ++i) {
+    const double g = gaps[i - 1];
+    if (!(std::fabs(g - median) <= 0.01 * median)) {
+      const std::string a = multi ? "frame " + std::to_string(order[i - 1] + 1) : slices[order[i - 1]].file;
+      const std::string b = multi ? "frame " + std::to_string(order[i] + 1) : slices[order[i]].file;
+      fail(source, "slice spacing is not uniform: " + a + " and " + b + " are " + std::to_string(g) +
+                       " mm apart along the normal, the other slices " + std::to_string(median) + " mm" +
+                       (g < 0.01 * median ? " (a repeated position: several acquisitions in one series?)"
+                                          : " (a missing slice?)"));
+    }
+  }
+  // Index-to-world (LPS): i along the row direction at the column spacing
+  // (PixelSpacing[1]), j along the column direction at the row spacing
+  // (PixelSpacing[0]), k the mean step between sorted slices.
+  const auto& first = pos[order.front()];
+  const auto& last = pos[order.back()];
+  double M[9], t[3];
+  for (int r = 0; r < 3; ++r) {
+    M[3 * r + 0] = row[r] * s0.spacing[1];
+    M[3 * r + 1] = col[r] * s0.spacing[0];
+    M[3 * r + 2] = (last[size_t(r)] - first[size_t(r)]) / double(nz - 1);
+    t[r] = first[size_t(r)];
+  }
+  GridGeometry g;
+  g.dims = {int64_t(s0.cols), int64_t(s0.rows), int64_t(nz)};
+  set_index_to_world(g, M, t, source);
+  g.frame = AnatomicalFrame::LPS;
+  const size_t n_slice = size_t(s0.cols) * size_t(s0.rows);
+  const size_t count = validate_geometry(g, DType::F32, source);
+
+  // The samples, slice by slice in sorted order. Kept as stored (uint8,
+  // int16, uint16) with one rescale when every slice shares it; otherwise
+  // float32 values (slope * stored + intercept per slice).
+  bool same_rescale = true;
+  for (const Slice& s : slices) same_rescale &= s.slope == s0.slope && s.intercept == s0.intercept;
+  std::vector<Pixels> decoded;
+  if (multi) {
+    decoded.push_back(decode(s0.file, source));
+  } else {
+    decoded.reserve(nz);
+    for (size_t i = 0; i < nz; ++i) decoded.push_back(decode(slices[order[i]].file, source));
+  }
+  const gdcm::PixelFormat pf = decoded.front().format;
+  const auto st = pf.GetScalarType();
+  for (const Pixels& p : decoded)
+    if (p.format.GetScalarType() != st) fail(source, "the slices have different pixel formats");
+  const size_t bpp = pf.GetPixelSize();
+  const size_t file_samples = multi ? n_slice * nz : n_slice;
+  for (const Pixels& p : decoded)
+    if (p.bytes.size() < file_samples * bpp) fail(source, "a slice holds fewer pixels than Rows x Columns");
+  // The stored byte of sample (slice z, index i in the slice).
+  auto at = [&](size_t z, size_t i) -> const char* {
+    return multi ? decoded[0].bytes.data() + (order[z] * n_slice + i) * bpp : decoded[z].bytes.data() + i * bpp;
+  };
+  DType dtype = DType::F32;
+  if (same_rescale && st == gdcm::PixelFormat::UINT8) dtype = DType::U8;
+  if (same_rescale && st == gdcm::PixelFormat::INT16) dtype = DType::I16;
+  if (same_rescale && st == gdcm::PixelFormat::UINT16) dtype = DType::U16;
+  using Buffer = std::vector<uint8_t, BulkAllocator<uint8_t>>;
+  auto buf = std::make_shared<Buffer>(count * dtype_size(dtype));
+  if (dtype != DType::F32) {
+    for (size_t z = 0; z < nz; ++z) std::memcpy(buf->data() + z * n_slice * bpp, at(z, 0), n_slice * bpp);
+  } else {
+    float* out = reinterpret_cast<float*>(buf->data());
+    for (size_t z = 0; z < nz; ++z) {
+      const Slice& s = multi ? s0 : slices[order[z]];
+      for (size_t i = 0; i < n_slice; ++i) {
+        const char* p = at(z, i);
+        float v;
+        switch (st) {
+          case gdcm::PixelFormat::UINT8: v = sample_as_float<uint8_t>(p); break;
+          case gdcm::PixelFormat::INT8: v = sample_as_float<int8_t>(p); break;
+          case gdcm::PixelFormat::UINT16: v = sample_as_float<uint16_t>(p); break;
+          case gdcm::PixelFormat::INT16: v = sample_as_float<int16_t>(p); break;
+          case gdcm::PixelFormat::UINT32: v = sample_as_float<uint32_t>(p); break;
+          case gdcm::PixelFormat::INT32: v = sample_as_float<int32_t>(p); break;
+          case gdcm::PixelFormat::FLOAT32: v = sample_as_float<float>(p); break;
+          case gdcm::PixelFormat::FLOAT64: v = sample_as_float<double>(p); break;
+          default: fail(source, std::string("pixel format ") + pf.GetScalarTypeAsString() + " is not supported");
+        }
+        out[z * n_slice + i] = float(s.slope * double(v) + s.intercept);
+      }
+    }
+  }
+  auto vol = std::make_shared<Volume>(dtype, g, buf->data(), buf, source);
+  if (dtype != DType::F32 && (s0.slope != 1 || s0.intercept != 0)) vol->set_rescale(s0.slope, s0.intercept);
+  return vol;
+}
+
+std::string series_list(const std::map<std::string, std::vector<Slice>>& by_series) {
+  std::string out;
+  for (const auto& [uid, v] : by_series) {
+    const Slice& s = v.front();
+    out += "\n  " + (uid.empty() ? std::string("(no SeriesInstanceUID)") : uid) + "  " + s.modality + " " +
+           std::to_string(s.cols) + " x " + std::to_string(s.rows) + " x " +
+           std::to_string(v.size() == 1 ? s.frames : int(v.size())) +
+           (s.description.empty() ? "" : "  \"" + s.description + "\"");
+  }
+  return out;
+}
+
+// A folder (or the folder of one single-frame file): its image files grouped
+// by SeriesInstanceUID; one series is read, the only one or the chosen one.
+std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& series) {
+  std::error_code ec;
+  const bool is_dir = std::filesystem::is_directory(path, ec);
+  std::vector<std::string> files;
+  Slice given;
+  if (is_dir) {
+    gdcm::Directory d;
+    d.Load(path, false);
+    files = d.GetFilenames();
+    std::sort(files.begin(), files.end());
+  } else {
+    if (!std::filesystem::exists(path, ec)) fail(path, "cannot open: no such file");
+    if (!read_header(path, given)) fail(path, "not a DICOM image that GDCM can read");
+    if (given.frames > 1 && series.empty()) return read_series_files(path, {given});
+    // One slice of a series: the series it belongs to, from its folder.
+    const std::string parent = std::filesystem::path(path).parent_path().string();
+    gdcm::Directory d;
+    d.Load(parent.empty() ? "." : parent, false);
+    files = d.GetFilenames();
+    std::sort(files.begin(), files.end());
+  }
+  std::map<std::string, std::vector<Slice>> by_series;
+  for (const std::string& f : files) {
+    Slice s;
+    if (read_header(f, s)) by_series[s.series].push_back(std::move(s));
+  }
+  if (by_series.empty()) fail(path, "holds no DICOM image that GDCM can read");
+  std::string uid = series;
+  if (uid.empty()) {
+    if (!is_dir) {
+      uid = given.series;
+    } else if (by_series.size() > 1) {
+      fail(path, "holds " + std::to_string(by_series.size()) +
+                     " series; choose one with --series UID (scene key 'series'):" + series_list(by_series));
+    } else {
+      uid = by_series.begin()->first;
+    }
+  }
+  auto it = by_series.find(uid);
+  if (it == by_series.end()) fail(path, "has no series '" + uid + "'; it holds:" + series_list(by_series));
+  std::vector<Slice>& slices = it->second;
+  if (slices.size() == 1 && slices.front().frames > 1) return read_series_files(path, slices);
+  return read_series_files(path, std::move(slices));
+}
+
+}  // namespace
+
+void register_dicom_formats(FormatRegistry& r) {
+  // GDCM's own warnings (e.g. on a rescale in an MR image) go to stderr
+  // otherwise; optivol's errors say what went wrong.
+  gdcm::Trace::WarningOff();
+  VolumeFormat f;
+  f.name = "dicom";
+  f.extensions = {".dcm", ".dicom"};
+  f.description = "DICOM through GDCM: a folder's series (or a slice's), multi-frame files, compressed syntaxes";
+  f.read = [](const std::string& p) { return read_dicom(p, ""); };
+  f.read_series = read_dicom;
+  r.add(std::move(f));
+}
+
+}  // namespace optivol

@@ -13,7 +13,11 @@
 
 namespace optivol {
 
-enum class EstimatorKind : uint8_t { Emission, Path, Single };
+enum class EstimatorKind : uint8_t { Emission, Path, Single, Mip, Minip, Average };
+// The projections (render/projection.h), which show one value per ray.
+inline bool is_projection(EstimatorKind k) {
+  return k == EstimatorKind::Mip || k == EstimatorKind::Minip || k == EstimatorKind::Average;
+}
 // Grids: riemann | exact | taylor; meshes: constant | linear | preintegrated |
 // gauss | riemann | exact; auto: the data's default (exact; linear, or gauss
 // for the sampled models).
@@ -58,7 +62,10 @@ struct ModeNames;
 OPTIVOL_MODE_NAMES(EstimatorKind, "estimator",
                    {{"emission", EstimatorKind::Emission},
                     {"path", EstimatorKind::Path},
-                    {"single", EstimatorKind::Single}})
+                    {"single", EstimatorKind::Single},
+                    {"mip", EstimatorKind::Mip},
+                    {"minip", EstimatorKind::Minip},
+                    {"average", EstimatorKind::Average}})
 OPTIVOL_MODE_NAMES(SchemeChoice, "scheme",
                    {{"auto", SchemeChoice::Auto},
                     {"riemann", SchemeChoice::Riemann},

@@ -65,6 +65,11 @@ struct IntegrationOptions {
   int gauss_points = 4;                           // scheme gauss: Gauss–Legendre nodes per segment
   int preint_size = 128;                          // scheme preintegrated: scalar samples per axis
   int preint_lengths = 64;                        // and length samples
+  // The clip region (issue 14; core/clip.h): a crop box X0,X1,Y0,Y1,Z0,Z1 in
+  // world units (empty: none) and planes "NX,NY,NZ,D", each keeping the
+  // data where n . x + D >= 0.
+  std::vector<float> crop;
+  std::vector<std::string> clip_planes;
 };
 
 // Local illumination (light/shading_options.cpp; grids, post-classification,

@@ -72,6 +72,7 @@ struct GridMedium {
   const float* minorant = nullptr;  // per macrocell: the least sigma_t there (null: 0, no control)
   int32_t mx = 0, my = 0, mz = 0;
   ScatteringTfView optics;
+  ClipRegion clip;  // world coordinates (core/clip.h): no medium outside it
 
   struct Segment {
     float t0, t1, sigma_maj;
@@ -87,6 +88,30 @@ struct GridMedium {
     return optics(grid.template sample<I>(s.o + s.d * t));
   }
 
+  // The scalar along `ray` (world space, |d| = 1) as linear pieces
+  // fn(t0, t1, f0, f1) -> bool (false stops) between the reconstruction's
+  // values at the box entry, at the lattice t_in + (k + 1 - jitter) dt, and
+  // at the exit (the projections: render/projection.h).
+  template <class Fn>
+  OPTIVOL_HD void for_each_value_piece(const Ray& ray, float dt, float jitter, Fn&& fn) const {
+    const Vec3 o = world_to_index(ray.o), d = world_to_index.linear(ray.d);
+    const Bbox box{Vec3(0, 0, 0), Vec3(float(grid.nx - 1), float(grid.ny - 1), float(grid.nz - 1))};
+    float t0, t1;
+    if (!intersect(box, Ray{o, d}, t0, t1)) return;
+    if (clip.active() && !clip_ray(clip, ray, t0, t1)) return;
+    const float u = 1.0f - jitter;
+    float tp = t0, fp = grid.template sample<I>(o + d * t0);
+    for (int64_t k = 0;; ++k) {
+      const float t = t0 + (float(k) + u) * dt;
+      if (!(t < t1)) break;
+      const float f = grid.template sample<I>(o + d * t);
+      if (!fn(tp, t, fp, f)) return;
+      tp = t;
+      fp = f;
+    }
+    fn(tp, t1, fp, grid.template sample<I>(o + d * t1));
+  }
+
   // Calls fn(segment) -> bool (false stops) for the majorant intervals of
   // [0, tmax] along `ray` (world space, |d| = 1), in order.
   template <class Fn>
@@ -95,6 +120,7 @@ struct GridMedium {
     const Bbox box{Vec3(0, 0, 0), Vec3(float(grid.nx - 1), float(grid.ny - 1), float(grid.nz - 1))};
     float t0, t1;
     if (!intersect(box, Ray{o, d}, t0, t1)) return;
+    if (clip.active() && !clip_ray(clip, ray, t0, t1)) return;
     t1 = t1 < tmax ? t1 : tmax;
     if (!(t0 < t1)) return;
     const int32_t m[3] = {mx, my, mz};

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 
+#include "optivol/core/clip.h"
 #include "optivol/optics/optical_properties.h"
 #include "optivol/traverse/tet_walk.h"
 
@@ -23,6 +24,30 @@ struct MeshMedium {
   const float* minorant = nullptr;  // per tet: the least sigma_t there (null: 0, no control)
   int32_t eye_tet = -1;             // the tet holding a perspective eye (-1: outside)
   ScatteringTfView optics;
+  ClipRegion clip;  // world coordinates (core/clip.h): no medium outside it, segments cut exactly
+
+  // fn's segments of a walk, cut to the clip region's interval of the ray
+  // (the scalar linear along each: the cut ends' values interpolated), the
+  // walk stopped past it.
+  template <class Fn>
+  OPTIVOL_HD OPTIVOL_INLINE auto clipped(const Ray& ray, Fn& fn) const {
+    float c0 = 0.0f, c1 = 3.0e38f;
+    const bool any = clip_ray(clip, ray, c0, c1);
+    return [&fn, c0, c1, any](float ta, float tb, float fa, float fb, int32_t tet) {
+      if (!any || !(ta < c1)) return false;
+      if (!(tb > c0)) return true;
+      const float len = tb - ta;
+      if (ta < c0) {
+        fa = fa + (fb - fa) * ((c0 - ta) / len);
+        ta = c0;
+      }
+      if (tb > c1) {
+        fb = fa + (fb - fa) * ((c1 - ta) / (tb - ta));
+        tb = c1;
+      }
+      return !(tb > ta) || fn(ta, tb, fa, fb, tet);
+    };
+  }
 
   struct Segment {
     float t0, t1, sigma_maj;
@@ -51,13 +76,27 @@ struct MeshMedium {
   // returns the walk's counters.
   template <class Fn>
   OPTIVOL_HD OPTIVOL_INLINE WalkStats for_each_segment(const Ray& ray, Fn&& fn) const {
+    if (clip.active()) return walk_mesh(mesh, ray, clipped(ray, fn));
     return walk_mesh(mesh, ray, fn);
+  }
+
+  // The scalar along a camera ray as linear pieces fn(t0, t1, f0, f1) ->
+  // bool: the exact segments of the walk through every tet (`mesh` must not
+  // be an empty-space view), from the eye's tet (the projections:
+  // render/projection.h; the step and jitter are a grid's).
+  template <class Fn>
+  OPTIVOL_HD void for_each_value_piece(const Ray& ray, float, float, Fn&& fn) const {
+    auto piece = [&](float ta, float tb, float fa, float fb, int32_t) { return fn(ta, tb, fa, fb); };
+    if (clip.active())
+      walk_mesh(walk_from(mesh, eye_tet), ray, clipped(ray, piece));
+    else
+      walk_mesh(walk_from(mesh, eye_tet), ray, piece);
   }
 
   template <class Fn>
   OPTIVOL_HD void for_each_majorant(const Ray& ray, float tmax, Hint h, Fn&& fn) const {
     const TetMeshView v = walk_from(mesh, h.tet);
-    walk_mesh(v, ray, [&](float ta, float tb, float fa, float fb, int32_t tet) {
+    auto seg = [&](float ta, float tb, float fa, float fb, int32_t tet) {
       if (!(ta < tmax)) return false;
       if (tb > tmax) {
         fb = fa + (fb - fa) * ((tmax - ta) / (tb - ta));
@@ -65,7 +104,11 @@ struct MeshMedium {
       }
       if (!(tb > ta)) return true;
       return fn(Segment{ta, tb, majorant[tet], fa, fb, tet, minorant ? minorant[tet] : 0.0f});
-    });
+    };
+    if (clip.active())
+      walk_mesh(v, ray, clipped(ray, seg));
+    else
+      walk_mesh(v, ray, seg);
   }
 };
 

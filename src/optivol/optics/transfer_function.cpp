@@ -34,6 +34,7 @@ TransferFunction TransferFunction::on_stored_axis(double slope, double intercept
   TransferFunction out = map(*this);
   if (m_emission) out.m_emission = std::make_shared<const TransferFunction>(map(*m_emission));
   if (m_extinction) out.m_extinction = std::make_shared<const TransferFunction>(map(*m_extinction));
+  out.m_unit = m_unit;
   return out;
 }
 
@@ -233,7 +234,6 @@ TransferFunction parse_native(const json& j, const std::string& source) {
 // their own breakpoints; we take the union of breakpoints, so colour stays
 // exact and tau = -ln(1 - a)/u is exact at every breakpoint.
 TransferFunction parse_paraview(const json& j, const std::string& source, float unit_distance) {
-  if (!(unit_distance > 0) || !std::isfinite(unit_distance)) fail(source, "unit distance must be positive");
   const json& rgb = j["RGBPoints"];
   if (!rgb.is_array() || rgb.empty() || rgb.size() % 4 != 0)
     fail(source, "'RGBPoints' must be a flat array of x, r, g, b quadruples");
@@ -300,9 +300,12 @@ TransferFunction parse_transfer_function(const std::string& text, const std::str
     j = j[0];
   }
   if (!j.is_object()) fail(source, "a transfer function must be a JSON object");
-  if (j.contains("RGBPoints")) return parse_paraview(j, source, unit_distance);
-  if (j.contains("points")) return parse_native(j, source);
-  fail(source, "not a transfer function: expected 'points' (optivol) or 'RGBPoints' (ParaView)");
+  if (!(unit_distance > 0) || !std::isfinite(unit_distance)) fail(source, "unit distance must be positive");
+  if (!j.contains("RGBPoints") && !j.contains("points"))
+    fail(source, "not a transfer function: expected 'points' (optivol) or 'RGBPoints' (ParaView)");
+  TransferFunction tf = j.contains("RGBPoints") ? parse_paraview(j, source, unit_distance) : parse_native(j, source);
+  tf.set_unit_distance(unit_distance);
+  return tf;
 }
 
 TransferFunction load_transfer_function(const std::string& path, float unit_distance) {

@@ -120,6 +120,12 @@ class TransferFunction {
   // slope * s + intercept (slope > 0): each point at (value - intercept) /
   // slope, the emission and per-channel TFs too.
   TransferFunction on_stored_axis(double slope, double intercept) const;
+  // The distance over which an opacity a and tau correspond, a = 1 - e^{-tau u}:
+  // the tf_unit_distance the TF was loaded with (ParaView's opacities are per
+  // that distance), 1 by default. The projections (render/projection.h) show
+  // the projected value with this opacity.
+  float unit_distance() const { return m_unit; }
+  void set_unit_distance(float u) { m_unit = u; }
   // Evaluates at v (host convenience, same code as the kernels).
   Optical operator()(float v) const { return view()(v); }
 
@@ -134,6 +140,7 @@ class TransferFunction {
   std::vector<int32_t> m_nonzero_before;  // prefix count of non-zero breakpoints (is_zero)
   float m_x0 = 0, m_inv_w = 0;
   int32_t m_scan = 1;
+  float m_unit = 1;
   std::shared_ptr<const TransferFunction> m_emission, m_extinction;
 };
 

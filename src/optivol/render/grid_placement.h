@@ -45,6 +45,7 @@ inline bool orthonormal(const std::array<float, 9>& D, double tol = 1e-5) {
 struct GridPlacement {
   Affine3 to_local;   // world -> the grid's frame: o + D^T (p - o)
   float to_world[9];  // D: local directions -> world directions
+  Vec3 origin;        // o
 
   explicit GridPlacement(const GridGeometry& g) {
     for (int r = 0; r < 3; ++r)
@@ -53,8 +54,16 @@ struct GridPlacement {
         to_local.m[3 * r + c] = g.direction[size_t(3 * c + r)];
       }
     to_local.t = g.origin - to_local.linear(g.origin);
+    origin = g.origin;
   }
   Vec3 direction(Vec3 d) const { return to_local.linear(d); }
+  // The inverse map, local -> world: o + D (y - o).
+  Affine3 local_to_world() const {
+    Affine3 a;
+    for (int k = 0; k < 9; ++k) a.m[k] = to_world[k];
+    a.t = origin - a.linear(origin);
+    return a;
+  }
   Vec3 point(Vec3 p) const { return to_local(p); }
 
   // Every pixel's ray mapped: position as a point, the frame as directions.

@@ -322,6 +322,11 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
 void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const Camera& camera,
                                  const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
+  check_clip_support(options, false);
+  if (is_projection(options.estimator)) {
+    render_projection(img, tf, camera, options, stats);
+    return;
+  }
   if (options.estimator != EstimatorKind::Emission) {
     render_scattering(img, tf, camera, options, stats);
     return;
@@ -357,10 +362,14 @@ void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const C
   // A rotated or flipped grid: the frame in its own axes
   // (render/grid_placement.h), where it is axis-aligned.
   std::vector<Light> env_lights;
+  // The clip region (world) in the same frame, where the lattice march cuts
+  // each ray to it (MarchSetup::clip).
+  ClipRegion clip = decode_clip(options);
   if (!v.geometry().axis_aligned()) {
     const GridPlacement place(v.geometry());
     job.camera = place.camera(job.camera);
     place.enter(f.shading, env_lights);
+    clip = clip.in_frame(place.local_to_world());
   }
   job.width = f.width;
   job.height = f.height;
@@ -369,6 +378,7 @@ void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const C
   job.seed = f.seed;
   job.jitter = f.jitter;
   job.ea = f.ea;
+  job.ea.march.clip = clip.active() ? &clip : nullptr;
   job.lattice.box = v.bounds();
   const GridView<uint8_t> geom = v.view<uint8_t>();
   job.lattice.origin = geom.origin;

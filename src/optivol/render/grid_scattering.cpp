@@ -11,6 +11,7 @@
 #include "optivol/render/medium_ea.h"
 #include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
+#include "optivol/render/projection.h"
 #include "optivol/render/scattering_render.h"
 
 namespace optivol {
@@ -80,8 +81,44 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
     auto run = [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;
       GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
+      m.clip = decode_clip(options);
       if (tf.extinction()) m.optics.extinction = tf.extinction()->view();
       const MediumEaEstimator<GridMedium<T, I>> est{&m, f.ea.march.dt, f.ea.ert_threshold, f.ea.background};
+      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                      image_tiles(cam, est, f.seed, f.threads, total));
+    };
+    if (f.interpolation == Interpolation::Trilinear)
+      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
+    else
+      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+  });
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->samples = total.samples;
+    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
+  }
+}
+
+void GridRenderer::render_projection(Image& img, const TransferFunction& tf, const Camera& camera,
+                                     const RenderOptions& options, RenderStats* stats) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Volume& v = *m_volume;
+  check_projection_options(options, tf);
+  const GridFrame f = decode_options(options, v);
+  if (f.interpolation != Interpolation::Trilinear && f.interpolation != Interpolation::Nearest)
+    fail("interpolation",
+         std::string("the projections reconstruct trilinear or nearest, not ") + options.interpolation.name());
+  if (stats) *stats = {};
+  SampleCount total;
+  const CentreCamera cam{camera.view()};
+  std::lock_guard<std::mutex> lock(m_maj_mutex);
+  with_dtype(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    auto run = [&](auto itag) {
+      constexpr Interpolation I = decltype(itag)::value;
+      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
+      m.clip = decode_clip(options);
+      const ProjectionEstimator<GridMedium<T, I>> est{&m, projection_setup(options, tf, f.ea.march.dt)};
       render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
                       image_tiles(cam, est, f.seed, f.threads, total));
     };
@@ -116,6 +153,7 @@ void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, con
       constexpr Interpolation I = decltype(itag)::value;
       GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, options.threads);
       m.optics = f.optics;
+      m.clip = decode_clip(options);
       render_scattering_passes(m, cam, f, out, stats);
     };
     if (interp == Interpolation::Trilinear)

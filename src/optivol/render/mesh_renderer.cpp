@@ -469,11 +469,16 @@ void MeshRenderer::bind_shading(MeshShadingState& state, const MeshFrame& f, con
 
 void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
+  if (is_projection(options.estimator)) {
+    render_projection(img, tf, camera, options, stats);
+    return;
+  }
   if (options.estimator != EstimatorKind::Emission) {
     render_scattering(img, tf, camera, options, stats);
     return;
   }
   const MeshFrame f = decode(options);
+  check_clip_support(options, true);
   if (tf.extinction() && split_channels(f)) {
     render_channels(img, tf, options, stats,
                     [&](Image& im, const TransferFunction& t, const RenderOptions& o, RenderStats* st) {
@@ -511,6 +516,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   // and scattering optics are the scattering estimators').
   MeshMedium medium;
   medium.mesh = walk;
+  medium.clip = decode_clip(options);
 
   if (stats) *stats = {};
   MeshTally total;

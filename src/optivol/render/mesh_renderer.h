@@ -122,6 +122,10 @@ class MeshRenderer {
   // region and optics as the ray caster.
   void render_projected(Image& img, const MeshFrame& f, const CameraView& cam, const TetMeshView& walk,
                         const MeshOptics& optics, const MeshShading& shading, RenderStats* stats) const;
+  // The projections, MIP, MinIP and average (render/projection.h), exact on
+  // the cell walk's linear segments (render/mesh_scattering.cpp).
+  void render_projection(Image& img, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                         RenderStats* stats) const;
   // The scattering estimators (render/mesh_scattering.cpp).
   void render_scattering(Image& img, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                          RenderStats* stats) const;

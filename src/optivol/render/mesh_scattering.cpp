@@ -9,6 +9,7 @@
 #include "optivol/medium/mesh_medium.h"
 #include "optivol/render/mesh_renderer.h"
 #include "optivol/render/pick.h"
+#include "optivol/render/projection.h"
 #include "optivol/render/scattering_render.h"
 
 namespace optivol {
@@ -33,6 +34,31 @@ const std::vector<float>& MeshRenderer::majorants(const TransferFunction& tf, co
   return m_majorant.maj;
 }
 
+void MeshRenderer::render_projection(Image& img, const TransferFunction& tf, const Camera& camera,
+                                     const RenderOptions& options, RenderStats* stats) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  check_projection_options(options, tf);
+  if (options.method != MeshMethod::Raycast)
+    fail("method", "the projections trace rays through the cells (method raycast)");
+  const MeshFrame f = decode(options);
+  const CameraView cv = camera.view();
+  const CentreCamera cam{cv};
+  std::lock_guard<std::mutex> lock(m_mutex);
+  MeshMedium m;
+  m.mesh = view(options.field);  // every tet: a projection sees values where tau is 0 too
+  m.eye_tet = eye_tet(cv, f.threads);
+  m.clip = decode_clip(options);
+  if (stats) *stats = {};
+  SampleCount total;
+  const ProjectionEstimator<MeshMedium> est{&m, projection_setup(options, tf, 0.0f)};
+  render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats, image_tiles(cam, est, f.seed, f.threads, total));
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->samples = total.samples;
+    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
+  }
+}
+
 void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, const Camera& camera,
                                      const RenderOptions& options, RenderStats* stats) const {
   const CameraView cam = camera.view();
@@ -51,6 +77,7 @@ void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, con
   m.minorant = tf.extinction() ? nullptr : m_majorant.min.data();
   m.eye_tet = eye_tet(cam, options.threads);
   m.optics = f.optics;
+  m.clip = decode_clip(options);
   render_scattering_passes(m, cam, f, img, stats);
 }
 

@@ -414,7 +414,8 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
                                       V16f reach0, V16f reach1, MarchStart* st) {
   const V16f o[3] = {r.ox, r.oy, r.oz}, d[3] = {r.dx, r.dy, r.dz};
   V16f t_in, t_out;
-  const V16i hit = intersect_slabs(g.box, o, d, t_in, t_out);
+  V16i hit = intersect_slabs(g.box, o, d, t_in, t_out);
+  if (setup.clip) hit &= clip_interval(*setup.clip, o, d, t_in, t_out);  // as march_start
   const float dt = setup.dt;
   const V16f u = 1.0f - jitter;
   const V16f span = (t_out - t_in) / dt - u;

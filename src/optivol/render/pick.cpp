@@ -1,6 +1,7 @@
 #include "optivol/render/pick.h"
 
 #include <cmath>
+#include <sstream>
 
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/render_params.h"
@@ -15,6 +16,70 @@ void check_common_options(const RenderOptions& o) {
   for (float c : o.background)
     if (!std::isfinite(c) || c < 0) fail("background", "background colour must be finite and >= 0");
   if (o.threads < 0) fail("threads", "threads must be >= 0");
+}
+
+namespace {
+bool parse_plane(const std::string& text, float v[4]) {
+  std::string t = text;
+  for (char& c : t)
+    if (c == ',') c = ' ';
+  std::istringstream in(t);
+  for (int i = 0; i < 4; ++i)
+    if (!(in >> v[i]) || !std::isfinite(v[i])) return false;
+  std::string rest;
+  return !(in >> rest);
+}
+std::string clip_number_entry(const nlohmann::json& e) {
+  return e.is_number() && std::isfinite(e.get<double>()) ? "" : "entries must be finite numbers";
+}
+std::string clip_plane_entry(const nlohmann::json& e) {
+  float v[4];
+  if (!e.is_string() || !parse_plane(e.get<std::string>(), v))
+    return "entries must be strings \"NX,NY,NZ,D\" of four finite numbers";
+  if (v[0] == 0 && v[1] == 0 && v[2] == 0) return "a clip plane's normal must not be zero";
+  return "";
+}
+}  // namespace
+
+ClipRegion decode_clip(const RenderOptions& o) {
+  ClipRegion c;
+  if (!o.crop.empty()) {
+    if (o.crop.size() != 6) fail("crop", "a crop box is six numbers X0,X1,Y0,Y1,Z0,Z1");
+    for (int a = 0; a < 3; ++a) {
+      const float lo = o.crop[size_t(2 * a)], hi = o.crop[size_t(2 * a + 1)];
+      if (!(lo < hi))
+        fail("crop", std::string("the box is empty along ") + "xyz"[a] + " (" + std::to_string(lo) + " is not below " +
+                         std::to_string(hi) + ")");
+      Vec3 n;
+      n[a] = 1;
+      c.add(n, -lo);  // x_a >= lo
+      n[a] = -1;
+      c.add(n, hi);  // x_a <= hi
+    }
+  }
+  for (const std::string& p : o.clip_planes) {
+    float v[4];
+    const std::string err = clip_plane_entry(p);
+    if (!err.empty()) fail("clip_planes", "'" + p + "': " + err);
+    parse_plane(p, v);
+    c.add(Vec3(v[0], v[1], v[2]), v[3]);
+  }
+  return c;
+}
+
+void check_clip_support(const RenderOptions& o, bool mesh) {
+  if (o.crop.empty() && o.clip_planes.empty()) return;
+  const char* key = o.crop.empty() ? "clip_planes" : "crop";
+  auto refuse = [&](const std::string& what) {
+    fail(key, "a clip region does not yet apply to " + what +
+                  "; the emission, projection and scattering "
+                  "estimators take it");
+  };
+  if (o.refraction != RefractionMode::None) refuse("refraction");
+  if (o.estimator == EstimatorKind::Emission && o.shadows) refuse("shadows of the emission estimator");
+  if (o.shadow_volume) refuse("light volumes");
+  if (!mesh && !o.isovalues.empty()) refuse("exact isosurfaces on grids");
+  if (mesh && o.method == MeshMethod::Projected) refuse("projected tetrahedra");
 }
 
 std::vector<ParamSpec> integration_params() {
@@ -62,6 +127,18 @@ std::vector<ParamSpec> integration_params() {
               P{"ert_threshold", ParamType::Number, "0.001",
                 "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},
               "--ert", &IntegrationOptions::ert_threshold),
+          listed(items(member_param(P{"crop", ParamType::Array, "[]",
+                                      "a crop box X0,X1,Y0,Y1,Z0,Z1 in world units: only the data inside it is "
+                                      "rendered, by every estimator (meshes: cut exactly at its faces)"},
+                                    "--crop", &IntegrationOptions::crop),
+                       6, clip_number_entry),
+                 ListForm::Numbers),
+          listed(items(member_param(P{"clip_planes", ParamType::Array, "[]",
+                                      "clip planes \"NX,NY,NZ,D\" (repeatable, at most 10): only the data where "
+                                      "n . x + D >= 0 is rendered"},
+                                    "--clip-plane", &IntegrationOptions::clip_planes),
+                       10, clip_plane_entry),
+                 ListForm::Repeated),
           member_param(
               P{"empty_space_skipping", ParamType::Bool, "true",
                 "skip space where the TF is zero (grids: macrocells; meshes: tets); exact: the image is unchanged"},

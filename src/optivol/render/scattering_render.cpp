@@ -99,7 +99,9 @@ std::vector<ParamSpec> estimator_params() {
                 "emission: emission-absorption with every local model (survey §2-3); path: unbiased Monte Carlo "
                 "solution of eq. 5-6 (delta tracking, NEE + phase sampling by MIS, Russian roulette); single: "
                 "shadowed single scattering (survey §4.2). In path and single the TF colour is the single-scattering "
-                "albedo and tau the extinction"},
+                "albedo and tau the extinction. mip, minip, average: the maximum, minimum or mean value along the "
+                "ray (grids: at the lattice samples; meshes: exact on the cells' linear segments) shown in the TF's "
+                "colour with opacity 1 - exp(-tau tf_unit_distance) over the background, as VTK's blend modes"},
               "--estimator", &EstimatorOptions::estimator),
           member_param(
               P{"max_depth", ParamType::Integer, "64",

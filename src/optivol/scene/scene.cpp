@@ -167,7 +167,7 @@ Scene load_scene(const SceneInput& in) {
   // Shading, presence, the 2D and lighting TFs and refraction apply to both;
   // meshes have no gradient volume to store.
   for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "jitter"}) only(k, !mesh, "grids");
-  if (o.estimator == EstimatorKind::Emission)
+  if (o.estimator == EstimatorKind::Emission || is_projection(o.estimator))
     for (const char* k :
          {"max_depth", "exposure", "phase", "g1", "g2", "hg_weight", "emission_scale", "light_sampling"})
       only(k, false, "the path and single estimators");

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 
+#include "optivol/core/clip.h"
 #include "optivol/core/lanes.h"
 #include "optivol/core/ray.h"
 #include "optivol/integrate/segment.h"
@@ -26,6 +27,10 @@ namespace optivol {
 struct MarchSetup {
   float dt = 0.01f;        // step in world units
   bool skip_empty = true;  // use the macrocell mask
+  // The clip region in the march's frame (core/clip.h; null: none): the
+  // lattice starts where the ray enters the clipped box and ends where it
+  // leaves, so the cut is exact.
+  const ClipRegion* clip = nullptr;
 };
 
 // 1 / va for the walk's faces (0 for 0: a zero component never reaches a
@@ -263,6 +268,7 @@ OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const 
   MarchStart st;
   RayLattice& lat = st.lat;
   if (!intersect(box, ray, lat.t_in, lat.t_out)) return st;
+  if (setup.clip && !clip_ray(*setup.clip, ray, lat.t_in, lat.t_out)) return st;
   const float t_in = lat.t_in, t_out = lat.t_out, dt = setup.dt;
   lat.dt = dt;
   const float u = lat.u = 1.0f - jitter;

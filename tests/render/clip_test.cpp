@@ -1,0 +1,152 @@
+// Crop boxes and clip planes (core/clip.h, --crop, --clip-plane): the data
+// outside the region is not there, for the emission estimators on grids
+// (packet and scalar kernels, any placement) and meshes (cut exactly), and
+// for the projections; against the closed form of a homogeneous slab.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "optivol/error.h"
+#include "optivol/field/tetrahedralize.h"
+#include "optivol/render/grid_renderer.h"
+#include "optivol/render/mesh_renderer.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+// A homogeneous medium (tau 2, colour 0.5) over the grid: along a chord of
+// length D inside the clip region, Iteration B (exact for constant tau)
+// and the linear mesh scheme give L = c (1 - e^{-tau D}) + e^{-tau D} B.
+double slab(double D, double B) { return 0.5 * (1 - std::exp(-2 * D)) + std::exp(-2 * D) * B; }
+
+RenderOptions slab_options() {
+  RenderOptions o = test::exact_options();
+  o.background = {0.2f, 0.2f, 0.2f};
+  return o;
+}
+
+// One ray along +z through (0.4, 0.6): the crop box z in [0.3, 0.85] leaves
+// a chord of 0.55; a clip plane z <= 0.7 (n = (0, 0, -1), D = 0.7) inside it
+// leaves 0.4; an oblique plane through the ray's path leaves the part with
+// x + z <= 1.2, z in [0, 0.8]; a crop box beside the ray leaves nothing
+// (background, T = 1). Grid (packet and scalar kernels, and the step not
+// dividing the chords) and its tetrahedralization (the cut at z = 0.3 and
+// 0.85 falls inside tets: the segments are cut and their ends
+// interpolated). Bound 1e-5: float rounding of the chord ends.
+TEST(Clip, CropBoxAndPlanesCutTheSlabExactly) {
+  const auto v = test::unit_volume(5, [](float, float, float) { return 0.5f; });
+  const auto mesh = tetrahedralize(*v, GridSplit::Kuhn6);
+  const TransferFunction tf = test::grey_slab_tf();
+  const Camera cam = test::axis_camera(0.4f, 0.6f);
+  struct Case {
+    const char* name;
+    std::vector<float> crop;
+    std::vector<std::string> planes;
+    double chord;
+  };
+  const std::vector<Case> cases = {
+      {"crop", {0, 1, 0, 1, 0.3f, 0.85f}, {}, 0.55},
+      {"crop and plane", {0, 1, 0, 1, 0.3f, 0.85f}, {"0,0,-1,0.7"}, 0.4},
+      {"oblique plane", {}, {"-1,0,-1,1.2"}, 0.8},
+      {"crop beside the ray", {0.5f, 1, 0, 1, 0, 1}, {}, 0.0},
+  };
+  for (const Case& c : cases)
+    for (int kind = 0; kind < 3; ++kind) {
+      RenderOptions o = slab_options();
+      o.crop = c.crop;
+      o.clip_planes = c.planes;
+      o.step = 0.07f;  // no chord is a whole number of steps
+      o.simd = kind != 1;
+      const Image img = kind < 2 ? GridRenderer(v).render(tf, cam, o) : MeshRenderer(mesh).render(tf, cam, o);
+      const char* what = kind == 0 ? "grid packets" : kind == 1 ? "grid scalar" : "mesh";
+      EXPECT_NEAR(img.pixel(0, 0)[0], slab(c.chord, 0.2), 1e-5) << c.name << ", " << what;
+      EXPECT_NEAR(img.pixel(0, 0)[3], 1 - std::exp(-2 * c.chord), 1e-5) << c.name << ", " << what;
+    }
+}
+
+// A rotated grid (test::rotated_z_volume contains the unit cube; its
+// constant-TF image depends only on the chord): the crop box is in world
+// coordinates and cuts the same chord as on an axis-aligned grid, on every
+// pixel of an oblique view (the box inside the grid, so the chord is the
+// box's own, computed here in double).
+TEST(Clip, CropIsInWorldCoordinatesOnRotatedGrids) {
+  const auto v = test::rotated_z_volume(9);
+  const TransferFunction tf({{-10.0f, 0.5f, 0.5f, 0.5f, 2}, {10.0f, 0.5f, 0.5f, 0.5f, 2}}, false);
+  const float box[6] = {0.2f, 0.7f, 0.3f, 0.9f, 0.25f, 0.8f};
+  RenderOptions o = slab_options();
+  o.width = o.height = 16;
+  o.crop.assign(box, box + 6);
+  const Camera cam = test::oblique_camera();
+  const Image img = GridRenderer(v).render(tf, cam, o);
+  const CameraView view = cam.view();
+  int hit = 0;
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      const Ray r = view.ray(x, y, 16, 16);
+      double t0 = 0, t1 = 1e30;
+      const double ro[3] = {r.o.x, r.o.y, r.o.z}, rd[3] = {r.d.x, r.d.y, r.d.z};
+      for (int a = 0; a < 3; ++a) {
+        double ta = (box[2 * a] - ro[a]) / rd[a], tb = (box[2 * a + 1] - ro[a]) / rd[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::fmax(t0, ta);
+        t1 = std::fmin(t1, tb);
+      }
+      const double D = t1 > t0 ? t1 - t0 : 0;
+      hit += D > 0;
+      EXPECT_NEAR(img.pixel(x, y)[0], slab(D, 0.2), 2e-5) << x << "," << y;
+    }
+  EXPECT_GT(hit, 30);
+}
+
+// MIP of the ramp f = 0.2 + 0.6 z along +z with the crop z in [0.25, 0.75]:
+// the maximum is f(0.75) = 0.65, the minimum f(0.25) = 0.35, on the grid and
+// exactly on the mesh (the cut ends interpolated).
+TEST(Clip, ProjectionsSeeOnlyTheClippedRegion) {
+  const auto v = test::unit_volume(9, [](float, float, float z) { return 0.2f + 0.6f * z; });
+  const auto mesh = tetrahedralize(*v, GridSplit::Kuhn6);
+  TransferFunction tf({{0.0f, 0, 0, 0, 0}, {1.0f, 1, 1, 1, 10}}, false);  // colour and tau grow with v
+  for (const char* est : {"mip", "minip"}) {
+    const double want = std::string(est) == "mip" ? 0.65 : 0.35;
+    RenderOptions o = slab_options();
+    o.estimator = est;
+    o.crop = {0, 1, 0, 1, 0.25f, 0.75f};
+    for (int m = 0; m < 2; ++m) {
+      const Image img = m == 0 ? GridRenderer(v).render(tf, test::axis_camera(0.4f, 0.6f), o)
+                               : MeshRenderer(mesh).render(tf, test::axis_camera(0.4f, 0.6f), o);
+      const double a = 1 - std::exp(-10 * want);
+      EXPECT_NEAR(img.pixel(0, 0)[3], a, 1e-5) << est << (m ? " mesh" : " grid");
+      EXPECT_NEAR(img.pixel(0, 0)[0], a * want + (1 - a) * 0.2, 1e-5) << est << (m ? " mesh" : " grid");
+    }
+  }
+}
+
+// Malformed regions, and the parts that do not take a region yet, are errors
+// naming the option.
+TEST(Clip, MalformedRegionsAndUnsupportedModelsAreErrors) {
+  const auto v = test::unit_volume(5, [](float, float, float) { return 0.5f; });
+  auto expect = [&](const std::function<void(RenderOptions&)>& set, const char* key) {
+    RenderOptions o = slab_options();
+    set(o);
+    try {
+      GridRenderer(v).render(test::grey_slab_tf(), test::axis_camera(), o);
+      FAIL() << "expected an error naming " << key;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  expect([](RenderOptions& o) { o.crop = {0, 1, 0, 1, 0}; }, "crop");
+  expect([](RenderOptions& o) { o.crop = {0, 1, 0.5f, 0.5f, 0, 1}; }, "crop");
+  expect([](RenderOptions& o) { o.clip_planes = {"0,0,0,1"}; }, "clip_planes");
+  expect([](RenderOptions& o) { o.clip_planes = {"1,2,x,1"}; }, "clip_planes");
+  expect(
+      [](RenderOptions& o) {
+        o.crop = {0, 1, 0, 1, 0, 0.5f};
+        o.isovalues = {0.5f};
+      },
+      "crop");
+}
+
+}  // namespace
+}  // namespace optivol

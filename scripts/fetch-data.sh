@@ -43,6 +43,9 @@ done
 /usr/bin/python3 "$root/scripts/derive-orientation.py" "$cache" "$cache/mricron"
 # DICOM series written by pydicom, vtk-dicom, DCMTK and GDCM, with references.
 /usr/bin/python3 "$root/scripts/derive-dicom.py" "$cache"
+# ParaView's colour-map presets from npm's @kitware/vtk.js, with the colours
+# VTK's vtkColorTransferFunction gives them.
+/usr/bin/python3 "$root/scripts/derive-presets.py" "$cache"
 # A synthetic checkered sky (lat-long PFM) for the refraction example scene,
 # where the checks seen through the volume show how the paths bend.
 [ -s "$cache/checker-sky.pfm" ] ||

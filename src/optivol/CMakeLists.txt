@@ -4,7 +4,7 @@
 add_library(optivol_core STATIC
   util/error.cpp util/bulk_allocator.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp
   field/volume.cpp field/tet_mesh.cpp field/tetrahedralize.cpp
-  optics/transfer_function.cpp optics/transfer_function_2d.cpp optics/tf_auto.cpp
+  optics/transfer_function.cpp optics/color_space.cpp optics/transfer_function_2d.cpp optics/tf_auto.cpp
   render/camera.cpp render/pick.cpp render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp
   render/film.cpp render/render_options.cpp render/grid_fields.cpp render/scattering_render.cpp render/grid_scattering.cpp render/mesh_scattering.cpp render/projection.cpp
   traverse/bvh.cpp light/lights.cpp optics/brdf_table.cpp light/shading_options.cpp light/environment.cpp light/env_map.cpp light/light_volume.cpp

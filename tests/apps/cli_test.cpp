@@ -185,6 +185,24 @@ TEST(Cli, InfoHelpAndFormats) {
   EXPECT_NE(r.out.find("none.nrrd"), std::string::npos);
 }
 
+// A ParaView preset list (vtk.js's) as the TF: a colour-only preset picked
+// by name, its opacity given, rescaled to the data's range; a projection of
+// the same data through it; a crop box.
+TEST(Cli, ParaViewPresetWithOpacityRescaledProjectedAndCropped) {
+  const std::string maps = optivol::test::data_dir() + "/presets/vtkjs-colormaps.json";
+  const std::string out = tmp("cli_preset.png");
+  std::remove(out.c_str());
+  Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + maps +
+                 " --tf-preset 'Cool to Warm' --tf-opacity 0:0,255:0.3 --tf-rescale --size 32x32 --estimator mip"
+                 " --crop 0,20,0,31,0,44 --quiet -o " +
+                 out);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(std::ifstream(out).good());
+  r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + maps + " --size 8x8 -o " + out);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("choose one by name"), std::string::npos) << r.out;
+}
+
 // info reports the placement: mricron-data's AICHAmc (sform x row -2, 0, 0,
 // offset +90) lies over x in [-90, 90] with its i axis pointing left (LAS),
 // in RAS; in LPS the y bounds change sign (x's are symmetric) while the axis

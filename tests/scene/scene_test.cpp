@@ -65,11 +65,13 @@ TEST(Scene, EveryKeyFillsItsComponentsOptions) {
     ASSERT_NE(p.options_type, nullptr) << p.name;
     EXPECT_NE(render_options_part(o, *p.options_type), nullptr) << p.name << ": not a part of RenderOptions";
   }
-  // Only the files to load (and the TF's unit, which the TF loader takes, and
-  // the world frame and the DICOM series, which the volume loader takes).
+  // Only the files to load (and the TF's unit and ParaView options, which the
+  // TF loader takes, and the world frame and the DICOM series, which the
+  // volume loader takes).
   std::sort(read_by_loader.begin(), read_by_loader.end());
-  EXPECT_EQ(read_by_loader, (std::vector<std::string>{"camera", "lighting_tf", "output", "series", "tf", "tf2d",
-                                                      "tf_unit_distance", "volume", "world"}));
+  EXPECT_EQ(read_by_loader,
+            (std::vector<std::string>{"camera", "lighting_tf", "output", "series", "tf", "tf2d", "tf_opacity",
+                                      "tf_preset", "tf_rescale", "tf_unit_distance", "volume", "world"}));
   write("scene_tf2.json", R"({"points": [[0, 1, 1, 1, 0], [255, 1, 1, 1, 1]]})");
   SceneInput in;
   in.path = write("scene_paths.json", R"({"volume": ")" + test::data_dir() + R"(/heart.vti", "tf": "scene_tf2.json",

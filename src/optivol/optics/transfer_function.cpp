@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "optivol/error.h"
+#include "optivol/optics/color_space.h"
 #include "optivol/util/mapped_file.h"
 #include "optivol/util/params.h"
 
@@ -229,87 +230,224 @@ TransferFunction parse_native(const json& j, const std::string& source) {
   return tf;
 }
 
-// ParaView colormap JSON: [{"RGBPoints": [x, r, g, b, ...], "Points": [x, a,
-// midpoint, sharpness, ...]}]. Colour and opacity are piecewise linear on
-// their own breakpoints; we take the union of breakpoints, so colour stays
-// exact and tau = -ln(1 - a)/u is exact at every breakpoint.
-TransferFunction parse_paraview(const json& j, const std::string& source, float unit_distance) {
+// ParaView colormap JSON (a map, or an array of them picked by "Name"):
+// "RGBPoints" [x, r, g, b, ...] interpolated in its "ColorSpace" (RGB, HSV,
+// Lab/CIELAB, Diverging: optics/color_space.h; absent: RGB), opacity
+// "Points" [x, a, midpoint, sharpness, ...] or, for colour-only presets,
+// the caller's (value, opacity) points. Colour and opacity are piecewise
+// linear on their own breakpoints (the other colour spaces are resampled
+// into kSpaceSteps RGB pieces per interval); we take the union of
+// breakpoints, so colour and tau = -ln(1 - a)/u are exact at each.
+constexpr int kSpaceSteps = 8;
+constexpr double kSpaceTolerance = 2e-4;
+
+TransferFunction parse_paraview(const json& j, const std::string& source, const TfLoadOptions& lo) {
+  const float unit_distance = lo.unit_distance;
   const json& rgb = j["RGBPoints"];
   if (!rgb.is_array() || rgb.empty() || rgb.size() % 4 != 0)
     fail(source, "'RGBPoints' must be a flat array of x, r, g, b quadruples");
-  if (!j.contains("Points"))
-    fail(source, "ParaView colormap has no opacity 'Points'; optivol needs an opacity function");
-  const json& op = j["Points"];
-  if (!op.is_array() || op.empty() || op.size() % 4 != 0)
-    fail(source, "'Points' must be a flat array of x, opacity, midpoint, sharpness quadruples");
+  const std::string name = j.contains("Name") && j["Name"].is_string() ? j["Name"].get<std::string>() : "";
+  const std::string where = name.empty() ? source : source + " (preset '" + name + "')";
+  const bool external = !lo.opacity.empty();
+  if (!j.contains("Points") && !external)
+    fail(where,
+         "is a colour-only preset (no opacity 'Points'): give its opacity as (value, opacity) points "
+         "(scene key tf_opacity, --tf-opacity v:a,v:a)");
+  const ColorSpace space = j.contains("ColorSpace") && j["ColorSpace"].is_string()
+                               ? parse_color_space(j["ColorSpace"].get<std::string>(), where)
+                               : ColorSpace::RGB;
   struct P2 {
     float x, y[3];
   };
   std::vector<P2> col, alpha;
-  for (size_t i = 0; i < rgb.size(); i += 4)
-    col.push_back({number(rgb[i], source, "RGBPoints"),
-                   {number(rgb[i + 1], source, "RGBPoints"), number(rgb[i + 2], source, "RGBPoints"),
-                    number(rgb[i + 3], source, "RGBPoints")}});
-  for (size_t i = 0; i < op.size(); i += 4) {
-    const float mid = number(op[i + 2], source, "Points"), sharp = number(op[i + 3], source, "Points");
-    if (std::fabs(mid - 0.5f) > 1e-6f || std::fabs(sharp) > 1e-6f)
-      fail(source, "opacity point " + std::to_string(i / 4) +
-                       " has midpoint/sharpness other than 0.5/0; only piecewise-linear opacity is supported");
-    const float a = number(op[i + 1], source, "Points");
-    if (a < 0 || a > 1) fail(source, "opacity point " + std::to_string(i / 4) + " is outside [0, 1]");
-    alpha.push_back({number(op[i], source, "Points"), {a, 0, 0}});
+  for (size_t i = 0; i < rgb.size(); i += 4) {
+    const P2 p{number(rgb[i], source, "RGBPoints"),
+               {number(rgb[i + 1], source, "RGBPoints"), number(rgb[i + 2], source, "RGBPoints"),
+                number(rgb[i + 3], source, "RGBPoints")}};
+    // A point at the value of the one before replaces it, as ParaView's
+    // vtkColorTransferFunction::AddRGBPoint does (two presets of vtk.js's
+    // list repeat a value).
+    if (!col.empty() && col.back().x == p.x)
+      col.back() = p;
+    else
+      col.push_back(p);
   }
-  auto interp = [](const std::vector<P2>& f, float x, int ch) {
-    if (x <= f.front().x) return f.front().y[ch];
-    if (x >= f.back().x) return f.back().y[ch];
-    for (size_t k = 1; k < f.size(); ++k) {
-      if (x <= f[k].x) {
-        const float w = (x - f[k - 1].x) / (f[k].x - f[k - 1].x);
-        return f[k - 1].y[ch] + w * (f[k].y[ch] - f[k - 1].y[ch]);
-      }
+  if (external) {
+    for (const auto& p : lo.opacity) {
+      if (!(p[1] >= 0 && p[1] <= 1)) fail("tf_opacity", "opacities must lie in [0, 1]");
+      alpha.push_back({p[0], {p[1], 0, 0}});
     }
-    return f.back().y[ch];
-  };
+  } else {
+    const json& op = j["Points"];
+    if (!op.is_array() || op.empty() || op.size() % 4 != 0)
+      fail(where, "'Points' must be a flat array of x, opacity, midpoint, sharpness quadruples");
+    for (size_t i = 0; i < op.size(); i += 4) {
+      const float mid = number(op[i + 2], source, "Points"), sharp = number(op[i + 3], source, "Points");
+      if (std::fabs(mid - 0.5f) > 1e-6f || std::fabs(sharp) > 1e-6f)
+        fail(where, "opacity point " + std::to_string(i / 4) +
+                        " has midpoint/sharpness other than 0.5/0; only piecewise-linear opacity is supported");
+      const float a = number(op[i + 1], source, "Points");
+      if (a < 0 || a > 1) fail(where, "opacity point " + std::to_string(i / 4) + " is outside [0, 1]");
+      alpha.push_back({number(op[i], source, "Points"), {a, 0, 0}});
+    }
+  }
   for (const auto* f : {&col, &alpha})
     for (size_t k = 1; k < f->size(); ++k)
-      if ((*f)[k].x < (*f)[k - 1].x) fail(source, "ParaView points must be sorted by value");
+      if ((*f)[k].x < (*f)[k - 1].x) fail(where, "ParaView points must be sorted by value");
+  // Rescaled to the data's range (ParaView's "rescale to data range"): the
+  // preset's own points mapped linearly onto [lo, hi]; the caller's opacity
+  // is in the data's values already.
+  if (lo.rescale) {
+    if (!(lo.range_lo < lo.range_hi)) fail(where, "cannot rescale to an empty data range");
+    auto rescale = [&](std::vector<P2>& f) {
+      const float a = f.front().x, b = f.back().x;
+      for (P2& p : f)
+        p.x = b > a ? float(lo.range_lo + (double(p.x) - a) / (double(b) - a) * (lo.range_hi - lo.range_lo))
+                    : lo.range_lo;
+    };
+    rescale(col);
+    if (!external) rescale(alpha);
+  }
+  // The colour in its space, resampled into RGB pieces: each interval cut
+  // into kSpaceSteps pieces, each piece halved while its midpoint's colour
+  // is more than kSpaceTolerance from the chord (at most 2^8 times).
+  if (space != ColorSpace::RGB) {
+    std::vector<P2> fine;
+    for (size_t k = 0; k + 1 < col.size(); ++k) {
+      const P2 &a = col[k], &b = col[k + 1];
+      const Rgb64 ca{a.y[0], a.y[1], a.y[2]}, cb{b.y[0], b.y[1], b.y[2]};
+      auto emit = [&](double s, const Rgb64& c) {
+        fine.push_back({float(a.x + s * (double(b.x) - a.x)), {float(c.r), float(c.g), float(c.b)}});
+      };
+      auto split = [&](auto&& self, double s0, Rgb64 c0, double s1, Rgb64 c1, int depth) -> void {
+        const double sm = 0.5 * (s0 + s1);
+        const Rgb64 cm = interpolate_color(space, ca, cb, sm);
+        const double e = std::max({std::fabs(cm.r - 0.5 * (c0.r + c1.r)), std::fabs(cm.g - 0.5 * (c0.g + c1.g)),
+                                   std::fabs(cm.b - 0.5 * (c0.b + c1.b))});
+        if (depth < 8 && e > kSpaceTolerance) {
+          self(self, s0, c0, sm, cm, depth + 1);
+          self(self, sm, cm, s1, c1, depth + 1);
+        } else {
+          emit(s0, c0);
+        }
+      };
+      if (!(b.x > a.x)) {
+        fine.push_back(a);
+        continue;
+      }
+      Rgb64 c0 = ca;
+      for (int i = 0; i < kSpaceSteps; ++i) {
+        const double s0 = double(i) / kSpaceSteps, s1 = double(i + 1) / kSpaceSteps;
+        const Rgb64 c1 = interpolate_color(space, ca, cb, s1);
+        split(split, s0, c0, s1, c1, 0);
+        c0 = c1;
+      }
+    }
+    fine.push_back(col.back());
+    col = std::move(fine);
+  }
+  // The piecewise-linear functions at sorted x (a walk, not a search).
+  auto sampler = [](const std::vector<P2>& f) {
+    return [&f, k = size_t(1)](float x, float out[3]) mutable {
+      if (x <= f.front().x || f.size() == 1) {
+        for (int ch = 0; ch < 3; ++ch) out[ch] = f.front().y[ch];
+        return;
+      }
+      if (x >= f.back().x) {
+        for (int ch = 0; ch < 3; ++ch) out[ch] = f.back().y[ch];
+        return;
+      }
+      while (k + 1 < f.size() && x > f[k].x) ++k;
+      const float w = (x - f[k - 1].x) / (f[k].x - f[k - 1].x);
+      for (int ch = 0; ch < 3; ++ch) out[ch] = f[k - 1].y[ch] + w * (f[k].y[ch] - f[k - 1].y[ch]);
+    };
+  };
   std::vector<float> xs;
   for (const auto& p : col) xs.push_back(p.x);
   for (const auto& p : alpha) xs.push_back(p.x);
   std::sort(xs.begin(), xs.end());
   xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
   std::vector<TfPoint> points;
+  auto colour_at = sampler(col), alpha_at = sampler(alpha);
   for (float x : xs) {
-    const float a = std::min(interp(alpha, x, 0), 0.999999f);
-    points.push_back(
-        {x, interp(col, x, 0), interp(col, x, 1), interp(col, x, 2), float(-std::log1p(-double(a)) / unit_distance)});
+    float c[3], al[3];
+    colour_at(x, c);
+    alpha_at(x, al);
+    const float a = std::min(al[0], 0.999999f);
+    points.push_back({x, c[0], c[1], c[2], float(-std::log1p(-double(a)) / unit_distance)});
   }
-  return TransferFunction(std::move(points), false, source);
+  return TransferFunction(std::move(points), false, where);
+}
+
+// The map of a ParaView file: the one named `preset`, or the only one.
+const json& pick_preset(const json& j, const std::string& source, const std::string& preset) {
+  if (!j.is_array()) {
+    if (!preset.empty() && !(j.contains("Name") && j["Name"] == preset))
+      fail(source, "holds one colour map, not one named '" + preset + "'");
+    return j;
+  }
+  std::vector<std::string> names;
+  const json* found = nullptr;
+  for (const json& m : j) {
+    if (!m.is_object()) fail(source, "a ParaView colormap file must be an array of objects");
+    const std::string n = m.contains("Name") && m["Name"].is_string() ? m["Name"].get<std::string>() : "";
+    if (m.contains("RGBPoints")) names.push_back(n);
+    // A name may be repeated (vtk.js lists "Blues" as an indexed and as a
+    // continuous map): the first with RGBPoints.
+    if (!preset.empty() && n == preset && (!found || (!found->contains("RGBPoints") && m.contains("RGBPoints"))))
+      found = &m;
+  }
+  if (found) {
+    if (!found->contains("RGBPoints"))
+      fail(source, "preset '" + preset + "' has no RGBPoints (indexed or annotated maps are not transfer functions)");
+    return *found;
+  }
+  if (preset.empty() && j.size() == 1) return j[0];
+  std::string list;
+  for (size_t i = 0; i < names.size() && i < 12; ++i) list += (i ? ", '" : "'") + names[i] + "'";
+  if (names.size() > 12) list += ", ... (" + std::to_string(names.size()) + " in all)";
+  if (preset.empty())
+    fail(source, "holds " + std::to_string(j.size()) +
+                     " colour maps; choose one by name (scene key tf_preset, "
+                     "--tf-preset NAME): " +
+                     list);
+  fail(source, "has no colour map named '" + preset + "'; it holds " + list);
 }
 }  // namespace
 
 TransferFunction parse_transfer_function(const std::string& text, const std::string& source, float unit_distance) {
+  TfLoadOptions o;
+  o.unit_distance = unit_distance;
+  return parse_transfer_function(text, source, o);
+}
+
+TransferFunction parse_transfer_function(const std::string& text, const std::string& source, const TfLoadOptions& o) {
   json j;
   try {
     j = json::parse(text);
   } catch (const json::parse_error& e) {
     fail(source, std::string("invalid JSON: ") + e.what());
   }
-  if (j.is_array()) {
-    if (j.size() != 1 || !j[0].is_object()) fail(source, "a ParaView colormap file must hold exactly one colormap");
-    j = j[0];
-  }
-  if (!j.is_object()) fail(source, "a transfer function must be a JSON object");
+  const float unit_distance = o.unit_distance;
   if (!(unit_distance > 0) || !std::isfinite(unit_distance)) fail(source, "unit distance must be positive");
+  if (j.is_array()) j = pick_preset(j, source, o.preset);
+  if (!j.is_object()) fail(source, "a transfer function must be a JSON object");
   if (!j.contains("RGBPoints") && !j.contains("points"))
     fail(source, "not a transfer function: expected 'points' (optivol) or 'RGBPoints' (ParaView)");
-  TransferFunction tf = j.contains("RGBPoints") ? parse_paraview(j, source, unit_distance) : parse_native(j, source);
+  if (!j.contains("RGBPoints") && (!o.preset.empty() || !o.opacity.empty() || o.rescale))
+    fail(source, "tf_preset, tf_opacity and tf_rescale apply to ParaView colour maps (RGBPoints)");
+  if (j.contains("RGBPoints") && !o.preset.empty()) pick_preset(j, source, o.preset);
+  TransferFunction tf = j.contains("RGBPoints") ? parse_paraview(j, source, o) : parse_native(j, source);
   tf.set_unit_distance(unit_distance);
   return tf;
 }
 
 TransferFunction load_transfer_function(const std::string& path, float unit_distance) {
   return parse_transfer_function(read_text_file(path), path, unit_distance);
+}
+
+TransferFunction load_transfer_function(const std::string& path, const TfLoadOptions& o) {
+  return parse_transfer_function(read_text_file(path), path, o);
 }
 
 const ComponentSpec& tf_params() {

@@ -4,6 +4,7 @@
 // source term tau*c) or the premultiplied C (eq. 3), each linear in the value.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -144,6 +145,20 @@ class TransferFunction {
   std::shared_ptr<const TransferFunction> m_emission, m_extinction;
 };
 
+// How a TF file is read: the unit distance of ParaView's opacities, and for
+// ParaView colour-map files the preset (files with several maps: the one
+// of that "Name"), the opacity of a colour-only preset as (value, opacity)
+// points in the data's values, and whether the preset's points are
+// rescaled onto the data's range [range_lo, range_hi] (ParaView's "rescale
+// to data range").
+struct TfLoadOptions {
+  float unit_distance = 1;
+  std::string preset;
+  std::vector<std::array<float, 2>> opacity;
+  bool rescale = false;
+  float range_lo = 0, range_hi = 1;
+};
+
 // Reads a TF file: optivol's {"points": [[v, r, g, b, tau], ...] (or
 // [v, r, g, b, tau_r, tau_g, tau_b] per point), "color":
 // "particle"|"premultiplied"} or ParaView's colormap JSON (RGBPoints + Points),
@@ -152,5 +167,9 @@ TransferFunction load_transfer_function(const std::string& path, float unit_dist
 // The same from JSON text already read (`source` names it in errors).
 TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source,
                                          float unit_distance = 1.0f);
+// The same with the ParaView options (TfLoadOptions).
+TransferFunction load_transfer_function(const std::string& path, const TfLoadOptions& options);
+TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source,
+                                         const TfLoadOptions& options);
 
 }  // namespace optivol

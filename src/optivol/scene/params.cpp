@@ -74,6 +74,25 @@ std::vector<ComponentSpec> make_components() {
            cli(P{"tf_unit_distance", ParamType::Number, "1",
                  "unit distance u converting ParaView opacity a to tau = -ln(1-a)/u", 1e-12, 1e12},
                "--tf-unit-distance"),
+           cli(P{"tf_preset", ParamType::String, "(the only one)",
+                 "ParaView colour-map files holding several maps (ParaView's and vtk.js's preset lists): the "
+                 "one of this Name"},
+               "--tf-preset"),
+           listed(items(cli(P{"tf_opacity", ParamType::Array, "(the preset's Points)",
+                              "the opacity of a colour-only ParaView preset: [value, opacity] points in the data's "
+                              "values (--tf-opacity v:a,v:a), piecewise linear"},
+                            "--tf-opacity", ParamSpec::ListForm::Pairs),
+                        256,
+                        [](const json& e) -> std::string {
+                          return e.is_array() && e.size() == 2 && e[0].is_number() && e[1].is_number() &&
+                                         e[1].get<double>() >= 0 && e[1].get<double>() <= 1
+                                     ? ""
+                                     : "entries must be [value, opacity] pairs, opacity in [0, 1]";
+                        }),
+                  ParamSpec::ListForm::Pairs),
+           cli(P{"tf_rescale", ParamType::Bool, "false",
+                 "map a ParaView preset's points onto the data's value range (ParaView's rescale to data range)"},
+               "--tf-rescale"),
            cli(P{"camera", ParamType::PathOrObject, "(framing the volume)",
                  "camera: a file or an inline object (see 'optivol help camera')"},
                "--camera"),

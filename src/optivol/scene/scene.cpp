@@ -1,5 +1,6 @@
 #include "optivol/scene/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "optivol/error.h"
@@ -118,13 +119,35 @@ Scene load_scene(const SceneInput& in) {
   }
   if (!merged.contains("tf") && !merged.contains("tf2d"))
     fail(where("tf"), "no transfer function given (key 'tf' or --tf, or 'tf2d' / --tf2d)");
-  const float unit = merged.contains("tf_unit_distance") ? merged["tf_unit_distance"].get<float>() : 1.0f;
+  TfLoadOptions tl;
+  tl.unit_distance = merged.contains("tf_unit_distance") ? merged["tf_unit_distance"].get<float>() : 1.0f;
+  if (merged.contains("tf_preset")) tl.preset = merged["tf_preset"].get<std::string>();
+  if (merged.contains("tf_opacity"))
+    for (const json& p : merged["tf_opacity"]) tl.opacity.push_back({p[0].get<float>(), p[1].get<float>()});
+  tl.rescale = merged.contains("tf_rescale") && merged["tf_rescale"].get<bool>();
+  if (tl.rescale) {
+    // The data's value range: the volume's values, or the mesh field's.
+    if (s.volume) {
+      tl.range_lo = s.volume->value_min(), tl.range_hi = s.volume->value_max();
+    } else {
+      const std::string name = merged.contains("field") ? merged["field"].get<std::string>() : "";
+      const MeshField* f = nullptr;
+      for (const MeshField& m : s.mesh->fields)
+        if (name.empty() || m.name == name) {
+          f = &m;
+          break;
+        }
+      if (!f || f->values.empty()) fail(where("tf_rescale"), "the mesh has no field '" + name + "' to rescale to");
+      const auto [lo, hi] = std::minmax_element(f->values.begin(), f->values.end());
+      tl.range_lo = *lo, tl.range_hi = *hi;
+    }
+  }
   if (merged.contains("tf")) {
     const json& tfj = merged["tf"];
     if (tfj.is_string())
-      s.tf = load_transfer_function(resolve("tf", tfj.get<std::string>()), unit);
+      s.tf = load_transfer_function(resolve("tf", tfj.get<std::string>()), tl);
     else
-      s.tf = parse_transfer_function(tfj.dump(), where("tf") + ": key 'tf'", unit);
+      s.tf = parse_transfer_function(tfj.dump(), where("tf") + ": key 'tf'", tl);
   } else {
     s.tf = TransferFunction({{0, 0, 0, 0, 0}}, false);  // unused: the 2D TF classifies
   }

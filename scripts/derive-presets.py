@@ -1,0 +1,62 @@
+#!/usr/bin/python3
+"""ParaView's colour-map presets as vtk.js ships them (npm @kitware/vtk.js,
+Rendering/Core/ColorTransferFunction/ColorMaps.json.js: the JSON of
+ParaView's preset list inside a JavaScript module), extracted to a ParaView
+colormap JSON file, and the colours VTK's own vtkColorTransferFunction gives
+for each preset (its ColorSpace, HSV without wrapping as ParaView sets it),
+for optivol's preset tests (tests/optics/paraview_presets_test.cpp).
+
+Writes CACHE/presets/vtkjs-colormaps.json and CACHE/presets/vtkjs-reference.json.
+Usage: derive-presets.py CACHE_DIR
+"""
+import io
+import json
+import os
+import re
+import sys
+import tarfile
+import urllib.request
+
+import vtk
+
+VERSION = "37.4.3"
+cache = sys.argv[1]
+out = os.path.join(cache, "presets")
+ref_path = os.path.join(out, "vtkjs-reference.json")
+if os.path.exists(ref_path):
+    sys.exit(0)
+os.makedirs(out, exist_ok=True)
+tgz = os.path.join(cache, "deb", f"kitware-vtk.js-{VERSION}.tgz")
+if not os.path.exists(tgz):
+    url = f"https://registry.npmjs.org/@kitware/vtk.js/-/vtk.js-{VERSION}.tgz"
+    data = urllib.request.urlopen(url, timeout=120).read()
+    with open(tgz + ".part", "wb") as f:
+        f.write(data)
+    os.replace(tgz + ".part", tgz)
+with tarfile.open(tgz) as t:
+    js = t.extractfile("package/Rendering/Core/ColorTransferFunction/ColorMaps.json.js").read().decode()
+# var ColorMaps_default = JSON.parse("...");  -- a JavaScript string literal of JSON.
+literal = re.search(r'JSON\.parse\((".*")\);', js, re.S).group(1)
+maps = json.loads(json.loads(literal))
+with open(os.path.join(out, "vtkjs-colormaps.json.part"), "w") as f:
+    json.dump(maps, f)
+os.replace(os.path.join(out, "vtkjs-colormaps.json.part"), os.path.join(out, "vtkjs-colormaps.json"))
+
+ref = {}
+for m in maps:
+    pts = m.get("RGBPoints")
+    if not pts:
+        continue
+    ctf = vtk.vtkColorTransferFunction()
+    space = m.get("ColorSpace", "RGB")
+    {"RGB": ctf.SetColorSpaceToRGB, "HSV": ctf.SetColorSpaceToHSV, "Lab": ctf.SetColorSpaceToLab,
+     "CIELAB": ctf.SetColorSpaceToLab, "Diverging": ctf.SetColorSpaceToDiverging}[space]()
+    ctf.HSVWrapOff()
+    for i in range(0, len(pts), 4):
+        ctf.AddRGBPoint(pts[i], pts[i + 1], pts[i + 2], pts[i + 3])
+    lo, hi = pts[0], pts[-4]
+    xs = [lo + (hi - lo) * k / 200.0 for k in range(201)]
+    ref[m["Name"]] = {"space": space, "x": xs, "rgb": [list(ctf.GetColor(x)) for x in xs]}
+with open(ref_path + ".part", "w") as f:
+    json.dump(ref, f)
+os.replace(ref_path + ".part", ref_path)

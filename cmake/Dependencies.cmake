@@ -21,7 +21,8 @@ endif()
 # VTK 9 (libvtk9-dev): .vti and legacy .vtk readers.
 set(OPTIVOL_HAVE_VTK OFF)
 if(OPTIVOL_WITH_VTK)
-  find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel IOXML IOLegacy IOExodus)
+  find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel IOXML IOLegacy IOExodus IOParallelXML IOHDF IONetCDF
+    ImagingCore FiltersCore)
   if(VTK_FOUND)
     set(OPTIVOL_HAVE_VTK ON)
   else()

@@ -43,6 +43,8 @@ done
 /usr/bin/python3 "$root/scripts/derive-orientation.py" "$cache" "$cache/mricron"
 # DICOM series written by pydicom, vtk-dicom, DCMTK and GDCM, with references.
 /usr/bin/python3 "$root/scripts/derive-dicom.py" "$cache"
+# .pvti/.pvtu/.vtm/VTKHDF/NetCDF-CF copies of heart and disk_out_ref.
+/usr/bin/python3 "$root/scripts/derive-vtk-formats.py" "$cache"
 # ParaView's colour-map presets from npm's @kitware/vtk.js, with the colours
 # VTK's vtkColorTransferFunction gives them.
 /usr/bin/python3 "$root/scripts/derive-presets.py" "$cache"

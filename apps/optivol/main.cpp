@@ -58,11 +58,13 @@ int cmd_info_mesh(const std::string& path) {
   return 0;
 }
 
-int cmd_info(const std::string& path, const std::string& world_name, const std::string& series) {
+int cmd_info(const std::string& path, const std::string& world_name, const std::string& series,
+             const std::string& field) {
   if (optivol::is_mesh_file(path)) return cmd_info_mesh(path);
   const optivol::WorldFrame world = optivol::parse_world_frame(world_name, "--world");
   optivol::VolumeReadOptions ro;
   ro.series = series;
+  ro.field = field;
   const auto file = optivol::read_volume(path, ro);
   const optivol::AnatomicalFrame declared = file->geometry().frame;
   auto v = file;
@@ -192,8 +194,9 @@ int main(int argc, char** argv) {
   std::string info_world = "ras";
   info->add_option("--world", info_world, "world frame of the reported placement: ras, lps or index")
       ->check(CLI::IsMember({"ras", "lps", "index"}));
-  std::string info_series;
+  std::string info_series, info_field;
   info->add_option("--series", info_series, "DICOM: the SeriesInstanceUID to describe, in a folder of several");
+  info->add_option("--field", info_field, "VTK volume files: the point array (NAME, NAME:N, NAME:magnitude)");
 
   auto* tf_cmd = app.add_subcommand("tf", "transfer-function tools");
   tf_cmd->require_subcommand(1);
@@ -222,7 +225,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (info->parsed()) return cmd_info(info_path, info_world, info_series);
+    if (info->parsed()) return cmd_info(info_path, info_world, info_series, info_field);
     if (tf_auto_cmd->parsed()) return cmd_tf_auto(tf_in, tf_out, tf_plot, tf_opts);
     if (help->parsed()) {
       std::cout << optivol::help_text(help_name);

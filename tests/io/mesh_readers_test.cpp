@@ -110,6 +110,40 @@ TEST(MeshReaders, GmshBadFiles) {
 
 TEST(MeshReaders, DiskOutRefExodus) { check_against_reference("disk_out_ref.ex2", "disk_out_ref_reference.json"); }
 
+// The same mesh partitioned by VTK's writers (scripts/derive-vtk-formats.py):
+// a .pvtu of two pieces and a .vtm of two blocks, each piece keeping its own
+// copy of the shared faces' points. Merged, they must be disk_out_ref again:
+// the same points (the copies merged), cells, boundary (no internal faces
+// left between the pieces), volume and fields.
+TEST(MeshReaders, PartitionedPvtuAndMultiblockMergeIntoTheWholeMesh) {
+  check_against_reference("vtkformats/disk_2pieces.pvtu", "disk_out_ref_reference.json");
+  check_against_reference("vtkformats/disk_blocks.vtm", "disk_out_ref_reference.json");
+}
+
+// VTKHDF unstructured grid (written with h5py by VTK's published layout):
+// counts, boundary and the two fields it holds.
+TEST(MeshReaders, VtkHdfUnstructuredGrid) {
+  ASSERT_TRUE(std::ifstream(data("vtkformats/disk.vtkhdf")).good()) << "run scripts/fetch-data.sh";
+  const auto ref = nlohmann::json::parse(read_text_file(data("disk_out_ref_reference.json")));
+  const auto m = read_mesh(data("vtkformats/disk.vtkhdf"));
+  EXPECT_EQ(m->points.size(), ref["points"].get<size_t>());
+  EXPECT_EQ(m->input_cells(), ref["cells"].get<size_t>());
+  EXPECT_EQ(m->boundary_faces(), ref["boundary_triangles"].get<size_t>());
+  for (const char* name : {"Temp", "V_magnitude"}) {
+    const MeshField* f = nullptr;
+    for (const auto& g : m->fields)
+      if (g.name == name) f = &g;
+    ASSERT_NE(f, nullptr) << name;
+    const auto [lo, hi] = std::minmax_element(f->values.begin(), f->values.end());
+    EXPECT_NEAR(*lo, ref["ranges"][name][0].get<double>(), 1e-6 * (1 + std::fabs(*lo))) << name;
+    EXPECT_NEAR(*hi, ref["ranges"][name][1].get<double>(), 1e-6 * (1 + std::fabs(*hi))) << name;
+  }
+  // The vector's components as fields of their own.
+  size_t comps = 0;
+  for (const auto& g : m->fields) comps += g.name == "V:0" || g.name == "V:1" || g.name == "V:2";
+  EXPECT_EQ(comps, 3u);
+}
+
 TEST(MeshReaders, OpenDxHyper) {
   // dxsamples' hyper.dx, native tetrahedra, against numpy's reading of the same
   // binary arrays and its own count of faces met once.

@@ -85,14 +85,16 @@ std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOpt
   if (std::filesystem::is_directory(path, ec)) {
     const VolumeFormat* dir = nullptr;
     for (const VolumeFormat& f : reg.volume_formats())
-      if (f.read_series) dir = &f;
+      if (f.reads_folders) dir = &f;
     if (!dir) fail(path, "is a directory, and no reader in this build reads folders (DICOM series need GDCM)");
-    v = dir->read_series(path, options.series);
+    v = dir->read_with(path, options);
   } else {
     const VolumeFormat& f = reg.volume_format_for(path);
-    if (!options.series.empty() && !f.read_series)
+    if (!f.read_with && !options.series.empty())
       fail(path, "a series was chosen ('" + options.series + "'), but " + f.name + " files hold one volume");
-    v = f.read_series ? f.read_series(path, options.series) : f.read(path);
+    if (!f.read_with && !options.field.empty())
+      fail(path, "a field was chosen ('" + options.field + "'), but " + f.name + " files hold one scalar");
+    v = f.read_with ? f.read_with(path, options) : f.read(path);
   }
   v->place_in(options.world);
   return v;

@@ -14,22 +14,28 @@
 
 namespace optivol {
 
+// How a volume is read: its world frame (field/volume.h); for formats that
+// hold several series in one folder (DICOM), which one (empty: the only
+// one); for formats with several arrays (VTK's), which array and component:
+// "name", "name:N" (component N), "name:x|y|z", "name:magnitude" (empty:
+// the point scalars, or the first array).
+struct VolumeReadOptions {
+  WorldFrame world = WorldFrame::RAS;
+  std::string series;
+  std::string field;
+};
+
 struct VolumeFormat {
   std::string name;
   std::vector<std::string> extensions;  // lower case, with the dot: ".nii.gz"
   std::string description;
   std::function<std::shared_ptr<Volume>(const std::string& path)> read;
-  // Formats that read a folder of files as one volume, or pick one of several
-  // series (DICOM): `series` empty means the only one, else its identifier.
-  // Null for the others.
-  std::function<std::shared_ptr<Volume>(const std::string& path, const std::string& series)> read_series;
-};
-
-// How a volume is read: its world frame (field/volume.h) and, for formats
-// that hold several series in one folder (DICOM), which one.
-struct VolumeReadOptions {
-  WorldFrame world = WorldFrame::RAS;
-  std::string series;
+  // Formats that take the read options (VolumeReadOptions): DICOM reads a
+  // folder of files as one volume and picks one of several series; VTK's
+  // formats pick an array or a component (`field`). Null for the others,
+  // which refuse a series or a field.
+  std::function<std::shared_ptr<Volume>(const std::string& path, const VolumeReadOptions& o)> read_with;
+  bool reads_folders = false;  // a directory is this format's (DICOM)
 };
 
 // Unstructured meshes, read into tetrahedra (field/tet_mesh.h).

@@ -193,8 +193,16 @@ const MeshRenderer::FieldData& MeshRenderer::field(const std::string& name) cons
   if (name.empty()) {
     f = &m.fields.front();
   } else {
+    // NAME:magnitude is the vector's magnitude field (NAME_magnitude), NAME:x|y|z its components NAME:0|1|2.
+    std::string want = name;
+    const size_t colon = name.rfind(':');
+    if (colon != std::string::npos) {
+      const std::string base = name.substr(0, colon), comp = name.substr(colon + 1);
+      if (comp == "magnitude") want = base + "_magnitude";
+      if (comp == "x" || comp == "y" || comp == "z") want = base + ":" + std::to_string(comp[0] - 'x');
+    }
     for (const MeshField& g : m.fields)
-      if (g.name == name) f = &g;
+      if (g.name == want) f = &g;
     if (!f) {
       std::string known;
       for (const MeshField& g : m.fields) known += (known.empty() ? "" : ", ") + g.name;

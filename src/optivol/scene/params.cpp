@@ -60,8 +60,10 @@ std::vector<ComponentSpec> make_components() {
            cli(P{"series", ParamType::String, "(the only one)",
                  "DICOM: the SeriesInstanceUID to read from a folder that holds several (the error lists them)"},
                "--series"),
-           opt(P{"field", ParamType::String, "(the first)", "meshes: the point or cell field to render"}, "--field",
-               &ImageOptions::field),
+           opt(P{"field", ParamType::String, "(the first)",
+                 "the field to render: meshes a point or cell field, VTK volume files (.vti, .pvti, .vtm, .vtkhdf, "
+                 ".nc) a point array; NAME:0, NAME:x (a component) or NAME:magnitude for vectors"},
+               "--field", &ImageOptions::field),
            cli(P{"tf", ParamType::PathOrObject, "(required unless tf2d)",
                  "transfer function: a file or an inline object (see 'optivol help tf')"},
                "--tf"),

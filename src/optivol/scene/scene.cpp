@@ -94,6 +94,7 @@ Scene load_scene(const SceneInput& in) {
     VolumeReadOptions ro;
     if (merged.contains("world")) ro.world = parse_world_frame(merged["world"].get<std::string>(), where("world"));
     if (merged.contains("series")) ro.series = merged["series"].get<std::string>();
+    if (merged.contains("field")) ro.field = merged["field"].get<std::string>();
     s.volume = read_volume(vpath, ro);
   }
 
@@ -186,7 +187,7 @@ Scene load_scene(const SceneInput& in) {
     if (merged.contains(key) && !ok) fail(where(key), std::string("key '") + key + "' applies to " + kind + " only");
   };
   const bool mesh = s.mesh != nullptr;
-  for (const char* k : {"field", "method"}) only(k, mesh, "meshes");
+  only("method", mesh, "meshes");
   // Shading, presence, the 2D and lighting TFs and refraction apply to both;
   // meshes have no gradient volume to store.
   for (const char* k : {"gradient_storage", "classify", "interpolation", "order", "jitter"}) only(k, !mesh, "grids");

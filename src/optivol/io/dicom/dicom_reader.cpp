@@ -388,7 +388,11 @@ void register_dicom_formats(FormatRegistry& r) {
   f.extensions = {".dcm", ".dicom"};
   f.description = "DICOM through GDCM: a folder's series (or a slice's), multi-frame files, compressed syntaxes";
   f.read = [](const std::string& p) { return read_dicom(p, ""); };
-  f.read_series = read_dicom;
+  f.read_with = [](const std::string& p, const VolumeReadOptions& o) {
+    if (!o.field.empty()) fail(p, "a field was chosen ('" + o.field + "'), but a DICOM series holds one scalar");
+    return read_dicom(p, o.series);
+  };
+  f.reads_folders = true;
   r.add(std::move(f));
 }
 

@@ -9,16 +9,20 @@
 #include <vtkCompositeDataIterator.h>
 #include <vtkDataArray.h>
 #include <vtkExodusIIReader.h>
+#include <vtkHDFReader.h>
 #include <vtkMultiBlockDataSet.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkSmartPointer.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkUnstructuredGridReader.h>
+#include <vtkXMLMultiBlockDataReader.h>
+#include <vtkXMLPUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridReader.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <unordered_map>
 
@@ -47,7 +51,9 @@ struct FieldSet {
           raw == "ObjectId")
         continue;
       const int nc = arr->GetNumberOfComponents();
-      // One-component arrays as they are, vectors as their magnitude.
+      // One-component arrays as they are, vectors as their magnitude
+      // ("name_magnitude", also picked as --field name:magnitude) and as
+      // their components ("name:0", "name:1", ...; also name:x|y|z).
       const std::string name = nc == 1 ? std::string(arr->GetName()) : std::string(arr->GetName()) + "_magnitude";
       auto& vals = slot(name);
       for (vtkIdType i : take) {
@@ -56,6 +62,12 @@ struct FieldSet {
         vals.push_back(float(nc == 1 ? arr->GetComponent(i, 0) : std::sqrt(s)));
       }
       seen.push_back(name);
+      for (int c = 0; nc > 1 && nc <= 9 && c < nc; ++c) {
+        const std::string cn = raw + ":" + std::to_string(c);
+        auto& cv = slot(cn);
+        for (vtkIdType i : take) cv.push_back(float(arr->GetComponent(i, c)));
+        seen.push_back(cn);
+      }
     }
     count += take.size();
     for (auto& [name, vals] : fields) vals.resize(count, NAN);
@@ -71,8 +83,22 @@ struct FieldSet {
 // Appends one unstructured grid. Points are shared with earlier blocks through
 // `global_ids` (Exodus global node ids) when given, so the mesh stays
 // conforming across element blocks.
+// Points of several pieces at bitwise equal coordinates are one point (the
+// copies that the pieces of a partitioned mesh keep of their shared faces).
+struct PointKey {
+  uint32_t b[3];
+  bool operator==(const PointKey& o) const { return b[0] == o.b[0] && b[1] == o.b[1] && b[2] == o.b[2]; }
+};
+struct PointKeyHash {
+  size_t operator()(const PointKey& k) const {
+    return (size_t(k.b[0]) * 0x9E3779B97F4A7C15ull) ^ (size_t(k.b[1]) * 0xC2B2AE3D27D4EB4Full) ^ size_t(k.b[2]);
+  }
+};
+using CoincidentPoints = std::unordered_map<PointKey, int32_t, PointKeyHash>;
+
 void append_grid(vtkUnstructuredGrid* g, TetMesh& m, FieldSet& pf, FieldSet& cf, size_t& skipped,
-                 std::unordered_map<int64_t, int32_t>* global_ids, const std::string& path) {
+                 std::unordered_map<int64_t, int32_t>* global_ids, const std::string& path,
+                 CoincidentPoints* coincident = nullptr) {
   if (!g || !g->GetPoints()) return;
   const vtkIdType np = g->GetNumberOfPoints();
   vtkDataArray* gid = global_ids ? g->GetPointData()->GetArray("GlobalNodeId") : nullptr;
@@ -84,12 +110,20 @@ void append_grid(vtkUnstructuredGrid* g, TetMesh& m, FieldSet& pf, FieldSet& cf,
       auto [it, inserted] = global_ids->try_emplace(key, int32_t(m.points.size()));
       mesh_id[size_t(i)] = it->second;
       if (!inserted) continue;
-    } else {
+    } else if (!coincident) {
       mesh_id[size_t(i)] = int32_t(m.points.size());
     }
     double p[3];
     g->GetPoint(i, p);
-    m.points.push_back(Vec3(float(p[0]), float(p[1]), float(p[2])));
+    const Vec3 q{float(p[0]), float(p[1]), float(p[2])};
+    if (coincident) {
+      PointKey k;
+      std::memcpy(k.b, &q.x, 4), std::memcpy(k.b + 1, &q.y, 4), std::memcpy(k.b + 2, &q.z, 4);
+      auto [it, inserted] = coincident->try_emplace(k, int32_t(m.points.size()));
+      mesh_id[size_t(i)] = it->second;
+      if (!inserted) continue;
+    }
+    m.points.push_back(q);
     new_points.push_back(i);
   }
   pf.append(g->GetPointData(), new_points);
@@ -168,6 +202,91 @@ std::shared_ptr<TetMesh> read_legacy(const std::string& path) {
   return read_single_grid(r, sink, path);
 }
 
+// Unstructured grids merged into one, their coincident points merged (the
+// pieces of a partitioned mesh each keep the points of their common faces:
+// merged, the mesh is conforming and walked without internal boundaries).
+std::shared_ptr<TetMesh> merged_grids(const std::vector<vtkUnstructuredGrid*>& grids, VtkErrorSink& sink,
+                                      const std::string& path) {
+  if (grids.empty()) fail(path, "holds no unstructured grid");
+  sink.check(path);
+  auto m = std::make_shared<TetMesh>(path);
+  FieldSet pf, cf;
+  size_t skipped = 0;
+  CoincidentPoints coincident;
+  for (vtkUnstructuredGrid* g : grids) append_grid(g, *m, pf, cf, skipped, nullptr, path, &coincident);
+  return finish(m, pf, cf, skipped, path);
+}
+
+std::shared_ptr<TetMesh> read_pvtu(const std::string& path) {
+  require_readable(path);
+  VtkErrorSink sink;
+  auto r = vtkSmartPointer<vtkXMLPUnstructuredGridReader>::New();
+  sink.watch(r);
+  if (!r->CanReadFile(path.c_str())) fail(path, "not a VTK parallel XML unstructured grid file");
+  r->SetFileName(path.c_str());
+  r->Update();
+  sink.check(path);
+  return merged_grids({r->GetOutput()}, sink, path);
+}
+
+// The unstructured-grid leaves of a .vtm; false when any leaf is another
+// kind (the file is then an image volume's).
+bool vtm_grids(vtkXMLMultiBlockDataReader* r, std::vector<vtkUnstructuredGrid*>& grids) {
+  auto* mb = vtkMultiBlockDataSet::SafeDownCast(r->GetOutputDataObject(0));
+  if (!mb) return false;
+  auto it = vtkSmartPointer<vtkCompositeDataIterator>::Take(mb->NewIterator());
+  for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem()) {
+    auto* g = vtkUnstructuredGrid::SafeDownCast(it->GetCurrentDataObject());
+    if (!g) return false;
+    grids.push_back(g);
+  }
+  return !grids.empty();
+}
+vtkSmartPointer<vtkXMLMultiBlockDataReader> vtm_reader(const std::string& path, VtkErrorSink* sink) {
+  auto r = vtkSmartPointer<vtkXMLMultiBlockDataReader>::New();
+  if (sink) sink->watch(r);
+  r->SetFileName(path.c_str());
+  r->Update();
+  return r;
+}
+bool vtm_is_mesh(const std::string& path) {
+  std::vector<vtkUnstructuredGrid*> g;
+  VtkErrorSink quiet;
+  return vtm_grids(vtm_reader(path, &quiet), g);
+}
+std::shared_ptr<TetMesh> read_vtm(const std::string& path) {
+  require_readable(path);
+  VtkErrorSink sink;
+  auto r = vtm_reader(path, &sink);
+  sink.check(path);
+  std::vector<vtkUnstructuredGrid*> grids;
+  if (!vtm_grids(r, grids)) fail(path, "is not a multiblock of unstructured grids");
+  return merged_grids(grids, sink, path);
+}
+
+// VTKHDF unstructured grids (image data are volumes: vtk_image_reader.cpp).
+bool vtkhdf_is_mesh(const std::string& path) {
+  auto r = vtkSmartPointer<vtkHDFReader>::New();
+  VtkErrorSink quiet;
+  quiet.watch(r);
+  if (!r->CanReadFile(path.c_str())) return false;
+  r->SetFileName(path.c_str());
+  r->UpdateInformation();
+  return vtkUnstructuredGrid::SafeDownCast(r->GetOutputDataObject(0)) != nullptr;
+}
+std::shared_ptr<TetMesh> read_vtkhdf(const std::string& path) {
+  require_readable(path);
+  VtkErrorSink sink;
+  auto r = vtkSmartPointer<vtkHDFReader>::New();
+  sink.watch(r);
+  r->SetFileName(path.c_str());
+  r->Update();
+  sink.check(path);
+  auto* g = vtkUnstructuredGrid::SafeDownCast(r->GetOutputDataObject(0));
+  if (!g) fail(path, "holds no VTKHDF unstructured grid");
+  return merged_grids({g}, sink, path);
+}
+
 std::shared_ptr<TetMesh> read_exodus(const std::string& path) {
   require_readable(path);
   VtkErrorSink sink;
@@ -204,6 +323,12 @@ void register_vtk_mesh_formats(FormatRegistry& r) {
                    legacy_is_unstructured,
                    read_legacy});
   r.add(MeshFormat{"exodus", {".ex2", ".exo", ".e"}, "Exodus II (through VTK)", nullptr, read_exodus});
+  r.add(MeshFormat{
+      "pvtu", {".pvtu"}, "VTK parallel XML unstructured grid, pieces merged (through VTK)", nullptr, read_pvtu});
+  r.add(MeshFormat{
+      "vtm", {".vtm"}, "VTK XML multiblock of unstructured grids, merged (through VTK)", vtm_is_mesh, read_vtm});
+  r.add(
+      MeshFormat{"vtkhdf", {".vtkhdf", ".hdf"}, "VTKHDF unstructured grid (through VTK)", vtkhdf_is_mesh, read_vtkhdf});
 }
 
 }  // namespace optivol

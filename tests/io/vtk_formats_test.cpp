@@ -1,0 +1,120 @@
+// More of VTK's volume formats (issue 14, part 5), written by VTK's writers,
+// h5py and netCDF4 (scripts/derive-vtk-formats.py): partitioned and
+// multiblock image data, VTKHDF, NetCDF-CF, and --field picking arrays and
+// vector components.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <string>
+
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+#include "optivol/render/mesh_renderer.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+#define REQUIRE_FORMATS() \
+  if (!std::ifstream(data("vtkformats/done")).good()) GTEST_FAIL() << "run scripts/fetch-data.sh"
+
+// heart.vti as a 2-piece .pvti, a 2-block .vtm, VTKHDF and NetCDF-CF: the
+// same lattice (dims, spacing, origin: the NetCDF coordinate axes were
+// written in double, 1e-6) and every sample equal.
+TEST(VtkFormats, PartitionedHdfAndNetcdfImagesReadAsTheWholeVolume) {
+  REQUIRE_FORMATS();
+  const auto base = read_volume(data("heart.vti"));
+  for (const char* f : {"vtkformats/heart_2pieces.pvti", "vtkformats/heart_blocks.vtm", "vtkformats/heart.vtkhdf",
+                        "vtkformats/heart.nc"}) {
+    SCOPED_TRACE(f);
+    const auto v = read_volume(data(f));
+    const GridGeometry &g = v->geometry(), &b = base->geometry();
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(g.dims[size_t(a)], b.dims[size_t(a)]);
+      EXPECT_NEAR(g.spacing[a], b.spacing[a], 1e-6);
+      EXPECT_NEAR(g.origin[a], b.origin[a], 1e-6);
+    }
+    ASSERT_EQ(v->sample_count(), base->sample_count());
+    size_t differ = 0;
+    for (size_t i = 0; i < v->sample_count(); ++i) differ += v->value_at(i) != base->value_at(i);
+    EXPECT_EQ(differ, 0u);
+  }
+}
+
+// A point array of 3 components v = (x, y^2, x + z) and a scalar s = 10 z:
+// --field picks either, a component by index or letter, or the magnitude,
+// each against the closed form at every sample's position (1e-5: float32
+// storage). A vector without a component is an error naming the choices;
+// a field on a format of one scalar is an error.
+TEST(VtkFormats, FieldPicksAnArrayAComponentOrTheMagnitude) {
+  REQUIRE_FORMATS();
+  const std::string f = data("vtkformats/vectors.vti");
+  auto read = [&](const std::string& field) {
+    VolumeReadOptions o;
+    o.field = field;
+    return read_volume(f, o);
+  };
+  struct Case {
+    const char* field;
+    std::function<double(double, double, double)> want;
+  };
+  const std::vector<Case> cases = {
+      {"v:0", [](double x, double, double) { return x; }},
+      {"v:y", [](double, double y, double) { return y * y; }},
+      {"v:2", [](double x, double, double z) { return x + z; }},
+      {"v:magnitude",
+       [](double x, double y, double z) { return std::sqrt(x * x + y * y * y * y + (x + z) * (x + z)); }},
+      {"s", [](double, double, double z) { return 10 * z; }},
+  };
+  for (const Case& c : cases) {
+    const auto v = read(c.field);
+    const GridGeometry& g = v->geometry();
+    const Affine3 a = g.index_to_world();
+    size_t i = 0;
+    for (int64_t k = 0; k < g.dims[2]; ++k)
+      for (int64_t j = 0; j < g.dims[1]; ++j)
+        for (int64_t n = 0; n < g.dims[0]; ++n, ++i) {
+          const Vec3 p = a(Vec3(float(n), float(j), float(k)));
+          ASSERT_NEAR(v->value_at(i), c.want(p.x, p.y, p.z), 1e-5) << c.field << " at " << i;
+        }
+  }
+  try {
+    read("");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("3 components"), std::string::npos) << m;
+    EXPECT_NE(m.find("v:magnitude"), std::string::npos) << m;
+  }
+  EXPECT_THROW(read("w"), Error);
+  EXPECT_THROW(read("v:3"), Error);
+  VolumeReadOptions o;
+  o.field = "x";
+  EXPECT_THROW(read_volume(data("ch2.nii.gz"), o), Error);
+}
+
+// On meshes the components are fields of their own: NAME:x is NAME:0 and
+// NAME:magnitude is NAME_magnitude (the same image, bit for bit).
+TEST(VtkFormats, MeshFieldComponentsByLetterAndMagnitude) {
+  REQUIRE_FORMATS();
+  const MeshRenderer r(read_mesh(data("disk_out_ref.ex2")));
+  const TransferFunction tf({{-25.0f, 0.1f, 0.2f, 0.9f, 0.05f}, {25.0f, 0.9f, 0.3f, 0.1f, 0.2f}}, false);
+  Camera cam;
+  cam.position = Vec3(0, -30, 10);
+  cam.focal_point = Vec3(0, 0, 0);
+  cam.view_up = Vec3(0, 0, 1);
+  RenderOptions o = test::exact_options(16, 16);
+  auto img = [&](const char* field) {
+    RenderOptions p = o;
+    p.field = field;
+    return r.render(tf, cam, p);
+  };
+  EXPECT_EQ(test::max_abs_diff(img("V:x"), img("V:0")), 0.0);
+  EXPECT_EQ(test::max_abs_diff(img("V:magnitude"), img("V_magnitude")), 0.0);
+  EXPECT_GT(test::max_abs_diff(img("V:0"), img("V:2")), 1e-3) << "the components differ";
+}
+
+}  // namespace
+}  // namespace optivol

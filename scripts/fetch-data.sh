@@ -48,6 +48,9 @@ done
 # ParaView's colour-map presets from npm's @kitware/vtk.js, with the colours
 # VTK's vtkColorTransferFunction gives them.
 /usr/bin/python3 "$root/scripts/derive-presets.py" "$cache"
+# 3D Slicer's volume-rendering presets from npm's @cornerstonejs/core as .vp
+# files, with VTK's colours and opacities for them.
+/usr/bin/python3 "$root/scripts/derive-slicer-presets.py" "$cache"
 # A synthetic checkered sky (lat-long PFM) for the refraction example scene,
 # where the checks seen through the volume show how the paths bend.
 [ -s "$cache/checker-sky.pfm" ] ||

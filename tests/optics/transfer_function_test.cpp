@@ -117,6 +117,14 @@ TEST(TransferFunction, ParaViewOpacityBecomesTauPerUnitDistance) {
   EXPECT_NEAR(tf(5).tau, -std::log(0.5) / u, 1e-6);
   EXPECT_NEAR(tf(10).tau, -std::log(0.1) / u, 1e-5);
   EXPECT_NEAR(tf(5).C.x / tf(5).tau, 0.5, 1e-6);  // colour exact at the union breakpoint
+  // Between breakpoints ParaView's opacity is linear, tau = -ln(1 - a)/u is
+  // not: the intervals are subdivided until the opacity of tau's chord is
+  // within 2e-4 of the linear one (a tau chord alone gave 0.293 at x = 2.5
+  // where a = 0.25). Bound 5e-4 (the subdivision's own rounding).
+  for (float x = 0; x <= 10; x += 0.37f) {
+    const double a = x <= 5 ? 0.1 * x : 0.5 + 0.08 * (x - 5);
+    EXPECT_NEAR(1 - std::exp(-tf(x).tau * u), a, 5e-4) << x;
+  }
 }
 
 TEST(TransferFunction, BadFilesNameTheProblem) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "optivol/error.h"
 #include "optivol/optics/color_space.h"
@@ -346,6 +347,27 @@ TransferFunction parse_paraview(const json& j, const std::string& source, const 
     fine.push_back(col.back());
     col = std::move(fine);
   }
+  // Opacity is linear between its points, tau = -ln(1 - a)/u is not: each
+  // interval is halved while the opacity of tau's chord at its midpoint is
+  // more than kSpaceTolerance from the linear opacity (at most 2^10 times),
+  // so the TF's piecewise-linear tau gives ParaView's opacity.
+  {
+    std::vector<P2> fine;
+    auto tau_of = [](double a) { return -std::log1p(-std::min(a, 0.999999)); };
+    auto split = [&](auto&& self, double x0, double a0, double x1, double a1, int depth) -> void {
+      const double am = 0.5 * (a0 + a1), chord = 1 - std::exp(-0.5 * (tau_of(a0) + tau_of(a1)));
+      if (depth < 10 && std::fabs(chord - am) > kSpaceTolerance && x1 > x0) {
+        self(self, x0, a0, 0.5 * (x0 + x1), am, depth + 1);
+        self(self, 0.5 * (x0 + x1), am, x1, a1, depth + 1);
+      } else {
+        fine.push_back({float(x0), {float(a0), 0, 0}});
+      }
+    };
+    for (size_t k = 0; k + 1 < alpha.size(); ++k)
+      split(split, alpha[k].x, alpha[k].y[0], alpha[k + 1].x, alpha[k + 1].y[0], 0);
+    fine.push_back(alpha.back());
+    alpha = std::move(fine);
+  }
   // The piecewise-linear functions at sorted x (a walk, not a search).
   auto sampler = [](const std::vector<P2>& f) {
     return [&f, k = size_t(1)](float x, float out[3]) mutable {
@@ -448,6 +470,75 @@ TransferFunction load_transfer_function(const std::string& path, float unit_dist
 
 TransferFunction load_transfer_function(const std::string& path, const TfLoadOptions& o) {
   return parse_transfer_function(read_text_file(path), path, o);
+}
+
+SlicerPreset parse_slicer_preset(const std::string& text, const std::string& source, float unit_distance) {
+  // vtkMRMLVolumePropertyStorageNode's .vp: interpolation type, shade,
+  // diffuse, ambient, specular, specular power, then the scalar opacity, the
+  // gradient opacity and the colour transfer function, each "N v v v ..."
+  // with N the count of numbers after it.
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (line.find_first_not_of(" \t\r") != std::string::npos) lines.push_back(line);
+  if (lines.size() < 9)
+    fail(source, "a Slicer volume property (.vp) has 9 lines, this one " + std::to_string(lines.size()));
+  auto numbers = [&](size_t l, const char* what) {
+    std::istringstream ls(lines[l]);
+    std::vector<double> v;
+    for (double x; ls >> x;) {
+      if (!std::isfinite(x)) fail(source, std::string(what) + ": not a finite number");
+      v.push_back(x);
+    }
+    if (!ls.eof()) fail(source, std::string(what) + " (line " + std::to_string(l + 1) + ") is not a list of numbers");
+    return v;
+  };
+  auto single = [&](size_t l, const char* what) {
+    const auto v = numbers(l, what);
+    if (v.size() != 1) fail(source, std::string(what) + " (line " + std::to_string(l + 1) + ") must be one number");
+    return v[0];
+  };
+  auto function = [&](size_t l, const char* what, size_t stride) {
+    auto v = numbers(l, what);
+    if (v.empty() || v[0] != double(v.size() - 1) || (v.size() - 1) % stride != 0 || v.size() < 1 + stride)
+      fail(source, std::string(what) + " (line " + std::to_string(l + 1) + ") must be a count and that many values, " +
+                       std::to_string(stride) + " per point");
+    v.erase(v.begin());
+    return v;
+  };
+  SlicerPreset p;
+  p.shade = single(1, "shade") != 0;
+  p.diffuse = float(single(2, "diffuse"));
+  p.ambient = float(single(3, "ambient"));
+  p.specular = float(single(4, "specular"));
+  p.specular_power = float(single(5, "specular power"));
+  const auto opacity = function(6, "scalar opacity", 2);
+  const auto gradient = function(7, "gradient opacity", 2);
+  const auto colour = function(8, "colour transfer", 4);
+  // The gradient opacity multiplies the scalar opacity; a constant one (every
+  // preset Slicer and cornerstone ship) folds into it exactly.
+  for (size_t i = 3; i < gradient.size(); i += 2)
+    if (gradient[i] != gradient[1])
+      fail(source,
+           "its gradient opacity varies with the gradient magnitude; optivol folds only a constant one "
+           "(a separable 2D TF is not yet built)");
+  json pv = json::object();
+  pv["Name"] = source;
+  pv["RGBPoints"] = colour;
+  json pts = json::array();
+  for (size_t i = 0; i < opacity.size(); i += 2)
+    for (double x : {opacity[i], std::min(1.0, std::max(0.0, opacity[i + 1] * gradient[1])), 0.5, 0.0})
+      pts.push_back(x);
+  pv["Points"] = pts;
+  TfLoadOptions o;
+  o.unit_distance = unit_distance;
+  p.tf = parse_paraview(pv, source, o);
+  p.tf.set_unit_distance(unit_distance);
+  return p;
+}
+
+SlicerPreset load_slicer_preset(const std::string& path, float unit_distance) {
+  return parse_slicer_preset(read_text_file(path), path, unit_distance);
 }
 
 const ComponentSpec& tf_params() {

@@ -172,4 +172,17 @@ TransferFunction load_transfer_function(const std::string& path, const TfLoadOpt
 TransferFunction parse_transfer_function(const std::string& json_text, const std::string& source,
                                          const TfLoadOptions& options);
 
+// A 3D Slicer volume-rendering preset (a .vp file, vtkMRMLVolumePropertyNode's
+// storage): its colour and scalar opacity as a TF (opacity per unit_distance
+// to tau, as ParaView's), its gradient opacity folded in where constant (an
+// Error otherwise), and its shading constants (VTK's: shade flag, ambient,
+// diffuse, specular, specular power).
+struct SlicerPreset {
+  TransferFunction tf;
+  bool shade = false;
+  float ambient = 0, diffuse = 1, specular = 0, specular_power = 1;
+};
+SlicerPreset load_slicer_preset(const std::string& path, float unit_distance = 1.0f);
+SlicerPreset parse_slicer_preset(const std::string& text, const std::string& source, float unit_distance = 1.0f);
+
 }  // namespace optivol

@@ -143,7 +143,31 @@ Scene load_scene(const SceneInput& in) {
       tl.range_lo = *lo, tl.range_hi = *hi;
     }
   }
-  if (merged.contains("tf")) {
+  auto ends_with = [](const std::string& a, const std::string& b) {
+    return a.size() >= b.size() && a.compare(a.size() - b.size(), b.size(), b) == 0;
+  };
+  if (merged.contains("tf") && merged["tf"].is_string() && ends_with(merged["tf"].get<std::string>(), ".vp")) {
+    // A 3D Slicer preset: its TF, and its shading as defaults of the shading
+    // keys not given (VTK's ambient, diffuse, specular and power as
+    // Blinn-Phong's glow, kd, ks and shininess; kd + ks scaled down to 1
+    // where the preset's exceed it, as optivol's model conserves energy).
+    const std::string path = resolve("tf", merged["tf"].get<std::string>());
+    if (!tl.preset.empty() || !tl.opacity.empty() || tl.rescale)
+      fail(where("tf"), "tf_preset, tf_opacity and tf_rescale apply to ParaView colour maps, not a Slicer .vp preset");
+    const SlicerPreset sp = load_slicer_preset(path, tl.unit_distance);
+    s.tf = sp.tf;
+    const float sum = sp.diffuse + sp.specular, scale = sum > 1 ? 1 / sum : 1;
+    const std::pair<const char*, json> defaults[] = {{"shading", sp.shade ? "blinn-phong" : "none"},
+                                                     {"kd", sp.diffuse * scale},
+                                                     {"ks", sp.specular * scale},
+                                                     {"shininess", sp.specular_power},
+                                                     {"glow", sp.ambient}};
+    for (const auto& [key, value] : defaults)
+      if (!merged.contains(key) && (sp.shade || std::string(key) == "shading")) {
+        merged[key] = value;
+        origin[key] = path + " (Slicer preset)";
+      }
+  } else if (merged.contains("tf")) {
     const json& tfj = merged["tf"];
     if (tfj.is_string())
       s.tf = load_transfer_function(resolve("tf", tfj.get<std::string>()), tl);

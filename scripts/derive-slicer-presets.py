@@ -1,0 +1,71 @@
+#!/usr/bin/python3
+"""3D Slicer's volume-rendering presets as npm's @cornerstonejs/core ships
+them (dist/esm/constants/viewportPresets.js: Slicer's preset strings inside
+a JavaScript module), written as Slicer .vp files in the order of
+vtkMRMLVolumePropertyStorageNode (interpolation, shade, diffuse, ambient,
+specular, specular power, scalar opacity, gradient opacity, colour), and the
+colours and opacities VTK's vtkColorTransferFunction and vtkPiecewiseFunction
+give them, for optivol's preset tests (tests/optics/slicer_presets_test.cpp).
+
+Writes CACHE/presets/slicer/NAME.vp and CACHE/presets/slicer/reference.json.
+Usage: derive-slicer-presets.py CACHE_DIR
+"""
+import json
+import os
+import re
+import sys
+import tarfile
+import urllib.request
+
+import vtk
+
+VERSION = "5.14.0"
+cache = sys.argv[1]
+out = os.path.join(cache, "presets", "slicer")
+ref_path = os.path.join(out, "reference.json")
+if os.path.exists(ref_path):
+    sys.exit(0)
+os.makedirs(out, exist_ok=True)
+tgz = os.path.join(cache, "deb", f"cornerstonejs-core-{VERSION}.tgz")
+if not os.path.exists(tgz):
+    url = f"https://registry.npmjs.org/@cornerstonejs/core/-/core-{VERSION}.tgz"
+    data = urllib.request.urlopen(url, timeout=120).read()
+    with open(tgz + ".part", "wb") as f:
+        f.write(data)
+    os.replace(tgz + ".part", tgz)
+with tarfile.open(tgz) as t:
+    js = t.extractfile("package/dist/esm/constants/viewportPresets.js").read().decode()
+presets = []
+for body in re.findall(r"\{([^{}]*)\}", js):
+    fields = dict(re.findall(r"(\w+):\s*'([^']*)'", body))
+    if "name" in fields and "colorTransfer" in fields:
+        presets.append(fields)
+ref = {}
+for p in presets:
+    name = p["name"]
+    lines = [p["interpolation"], p["shade"], p["diffuse"], p["ambient"], p["specular"], p["specularPower"],
+             p["scalarOpacity"], p["gradientOpacity"], p["colorTransfer"]]
+    with open(os.path.join(out, name + ".vp"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    col = [float(x) for x in p["colorTransfer"].split()[1:]]
+    op = [float(x) for x in p["scalarOpacity"].split()[1:]]
+    grad = [float(x) for x in p["gradientOpacity"].split()[1:]]
+    ctf = vtk.vtkColorTransferFunction()
+    for i in range(0, len(col), 4):
+        ctf.AddRGBPoint(col[i], col[i + 1], col[i + 2], col[i + 3])
+    pwf = vtk.vtkPiecewiseFunction()
+    for i in range(0, len(op), 2):
+        pwf.AddPoint(op[i], op[i + 1])
+    gof = vtk.vtkPiecewiseFunction()
+    for i in range(0, len(grad), 2):
+        gof.AddPoint(grad[i], grad[i + 1])
+    lo = min(col[0], op[0])
+    hi = max(col[-4], op[-2])
+    xs = [lo + (hi - lo) * k / 400.0 for k in range(401)]
+    ref[name] = {"x": xs, "rgb": [list(ctf.GetColor(x)) for x in xs], "opacity": [pwf.GetValue(x) for x in xs],
+                 "gradient_opacity": gof.GetValue(0.5 * (grad[0] + grad[-2])), "shade": p["shade"] == "1",
+                 "diffuse": float(p["diffuse"]), "ambient": float(p["ambient"]), "specular": float(p["specular"]),
+                 "specular_power": float(p["specularPower"])}
+with open(ref_path + ".part", "w") as f:
+    json.dump(ref, f)
+os.replace(ref_path + ".part", ref_path)

@@ -27,6 +27,9 @@ import subprocess
 import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from datagen import rotation  # noqa: E402
 import pydicom
 from pydicom.dataset import Dataset, FileDataset, FileMetaDataset
 from pydicom.sequence import Sequence
@@ -72,15 +75,6 @@ def pixels(ds, plane, signed):
     ds.HighBit = 15
     ds.PixelRepresentation = 1 if signed else 0
     ds.PixelData = plane.astype("<i2" if signed else "<u2").tobytes()
-
-
-def rotation(axis, degrees):
-    a = np.radians(degrees)
-    c, s = np.cos(a), np.sin(a)
-    R = np.eye(3)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
 
 
 def write_series(folder, name, volume, row, col, spacing, positions, modality, slopes, intercept, signed,

@@ -28,6 +28,9 @@ import tempfile
 
 import nibabel as nib
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from datagen import rotation  # noqa: E402
 from nibabel.orientations import aff2axcodes, axcodes2ornt, io_orientation, ornt_transform
 
 cache, templates = sys.argv[1], sys.argv[2]
@@ -54,15 +57,6 @@ def nifti_entry(name, fname, note):
         "axcodes": "".join(aff2axcodes(hdr.get_best_affine())), "shape": list(img.shape[:3]),
         "sum": float(np.asarray(img.dataobj, dtype=np.float64).sum()),
     })
-
-
-def rotation(axis, degrees):
-    a = np.radians(degrees)
-    c, s = np.cos(a), np.sin(a)
-    R = np.eye(3)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
 
 
 def affine(M, t):

@@ -15,9 +15,11 @@ import os
 import re
 import sys
 import tarfile
-import urllib.request
 
 import vtk
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from datagen import npm_tarball  # noqa: E402
 
 VERSION = "37.4.3"
 cache = sys.argv[1]
@@ -26,13 +28,7 @@ ref_path = os.path.join(out, "vtkjs-reference.json")
 if os.path.exists(ref_path):
     sys.exit(0)
 os.makedirs(out, exist_ok=True)
-tgz = os.path.join(cache, "deb", f"kitware-vtk.js-{VERSION}.tgz")
-if not os.path.exists(tgz):
-    url = f"https://registry.npmjs.org/@kitware/vtk.js/-/vtk.js-{VERSION}.tgz"
-    data = urllib.request.urlopen(url, timeout=120).read()
-    with open(tgz + ".part", "wb") as f:
-        f.write(data)
-    os.replace(tgz + ".part", tgz)
+tgz = npm_tarball(cache, "@kitware/vtk.js", VERSION)
 with tarfile.open(tgz) as t:
     js = t.extractfile("package/Rendering/Core/ColorTransferFunction/ColorMaps.json.js").read().decode()
 # var ColorMaps_default = JSON.parse("...");  -- a JavaScript string literal of JSON.

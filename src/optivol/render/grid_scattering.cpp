@@ -53,9 +53,40 @@ const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, In
   return m_majorant;
 }
 
+// One frame of an estimator over the grid medium (its full affine, the clip
+// region set), trilinear or nearest: make(medium) gives the estimator.
+template <class Make>
+void GridRenderer::medium_frame(const TransferFunction& tf, const GridFrame& f, const RenderOptions& options,
+                                const Camera& camera, Image& img, RenderStats* stats, Make&& make) const {
+  const Volume& v = *m_volume;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (stats) *stats = {};
+  SampleCount total;
+  const CentreCamera cam{camera.view()};
+  with_dtype(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    auto run = [&](auto itag) {
+      constexpr Interpolation I = decltype(itag)::value;
+      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
+      m.clip = decode_clip(options);
+      const auto est = make(m);
+      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                      image_tiles(cam, est, f.seed, f.threads, total));
+    };
+    if (f.interpolation == Interpolation::Trilinear)
+      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
+    else
+      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+  });
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->samples = total.samples;
+    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
+  }
+}
+
 void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const Camera& camera,
                                  const RenderOptions& options, RenderStats* stats) const {
-  const auto t0 = std::chrono::steady_clock::now();
   const Volume& v = *m_volume;
   const GridFrame f = decode_options(options, v);
   const char* what = f.beyond_unshaded_1d(options);
@@ -72,66 +103,26 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
                      "unshaded emission-absorption of the 1D TF, post-classified, trilinear or nearest, front to "
                      "back; not with ") +
              what + " (rotations and flips take every model: render/grid_placement.h)");
-  if (stats) *stats = {};
-  SampleCount total;
-  const CentreCamera cam{camera.view()};
   std::lock_guard<std::mutex> lock(m_maj_mutex);
-  with_dtype(v.dtype(), [&](auto tag) {
-    using T = decltype(tag);
-    auto run = [&](auto itag) {
-      constexpr Interpolation I = decltype(itag)::value;
-      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
-      m.clip = decode_clip(options);
-      if (tf.extinction()) m.optics.extinction = tf.extinction()->view();
-      const MediumEaEstimator<GridMedium<T, I>> est{&m, f.ea.march.dt, f.ea.ert_threshold, f.ea.background};
-      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
-                      image_tiles(cam, est, f.seed, f.threads, total));
-    };
-    if (f.interpolation == Interpolation::Trilinear)
-      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
-    else
-      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+  medium_frame(tf, f, options, camera, img, stats, [&](auto& m) {
+    if (tf.extinction()) m.optics.extinction = tf.extinction()->view();
+    return MediumEaEstimator<std::remove_reference_t<decltype(m)>>{&m, f.ea.march.dt, f.ea.ert_threshold,
+                                                                   f.ea.background};
   });
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = total.samples;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
-  }
 }
 
 void GridRenderer::render_projection(Image& img, const TransferFunction& tf, const Camera& camera,
                                      const RenderOptions& options, RenderStats* stats) const {
-  const auto t0 = std::chrono::steady_clock::now();
   const Volume& v = *m_volume;
   check_projection_options(options, tf);
   const GridFrame f = decode_options(options, v);
   if (f.interpolation != Interpolation::Trilinear && f.interpolation != Interpolation::Nearest)
     fail("interpolation",
          std::string("the projections reconstruct trilinear or nearest, not ") + options.interpolation.name());
-  if (stats) *stats = {};
-  SampleCount total;
-  const CentreCamera cam{camera.view()};
   std::lock_guard<std::mutex> lock(m_maj_mutex);
-  with_dtype(v.dtype(), [&](auto tag) {
-    using T = decltype(tag);
-    auto run = [&](auto itag) {
-      constexpr Interpolation I = decltype(itag)::value;
-      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
-      m.clip = decode_clip(options);
-      const ProjectionEstimator<GridMedium<T, I>> est{&m, projection_setup(options, tf, f.ea.march.dt)};
-      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
-                      image_tiles(cam, est, f.seed, f.threads, total));
-    };
-    if (f.interpolation == Interpolation::Trilinear)
-      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
-    else
-      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+  medium_frame(tf, f, options, camera, img, stats, [&](auto& m) {
+    return ProjectionEstimator<std::remove_reference_t<decltype(m)>>{&m, projection_setup(options, tf, f.ea.march.dt)};
   });
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = total.samples;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
-  }
 }
 
 void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, const Camera& camera,

@@ -1,0 +1,30 @@
+"""Helpers shared by the set-up scripts that derive test data: a package
+tarball from the npm registry (cached under CACHE/deb), and rotations."""
+import os
+import urllib.request
+
+import numpy as np
+
+
+def rotation(axis, degrees):
+    """The 3x3 rotation about x (0), y (1) or z (2) by `degrees`."""
+    a = np.radians(degrees)
+    c, s = np.cos(a), np.sin(a)
+    R = np.eye(3)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def npm_tarball(cache, package, version):
+    """Path of PACKAGE@VERSION's tarball, downloaded once (atomically)."""
+    base = package.split("/")[-1]
+    path = os.path.join(cache, "deb", f"{package.strip('@').replace('/', '-')}-{version}.tgz")
+    if not os.path.exists(path):
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        url = f"https://registry.npmjs.org/{package}/-/{base}-{version}.tgz"
+        data = urllib.request.urlopen(url, timeout=120).read()
+        with open(path + ".part", "wb") as f:
+            f.write(data)
+        os.replace(path + ".part", path)
+    return path

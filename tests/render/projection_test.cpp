@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <string>
 
 #include "optivol/error.h"
 #include "optivol/field/tetrahedralize.h"
+#include "optivol/io/formats.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/render/mesh_renderer.h"
 #include "test_util.h"
@@ -142,6 +144,41 @@ TEST(Projection, NegativeRescaleProjectsTheValues) {
     EXPECT_LE(test::max_abs_diff(want, got), 1e-5) << est;
     EXPECT_GT(test::max_abs_diff(want, Image(16, 16)), 0.05) << est << ": something is visible";
   }
+}
+
+// MIP and MinIP pass the macrocells whose value range cannot change the
+// extreme so far (render/projection.h): the image is bit for bit the one
+// without skipping (--no-skip), on the blob field and on the MRI head, and
+// fewer samples are taken.
+TEST(Projection, SkippingCellsLeavesMipAndMinipExact) {
+  const std::string ch2 = test::data_dir() + "/ch2.nii.gz";
+  ASSERT_TRUE(std::ifstream(ch2).good()) << "run scripts/fetch-data.sh";
+  const auto head = read_volume(ch2);
+  const TransferFunction head_tf({{0.0f, 0, 0, 0, 0}, {255.0f, 1, 1, 1, 0.05f}}, false);
+  Camera cam;
+  cam.position = Vec3(300, 250, 120);
+  cam.focal_point = Vec3(0, -17, 19);
+  cam.view_up = Vec3(0, 0, 1);
+  struct Scene {
+    std::shared_ptr<const Volume> v;
+    TransferFunction tf;
+    Camera cam;
+  };
+  const std::vector<Scene> scenes = {{test::unit_volume(33, test::blobs), test::blob_tf(), test::oblique_camera()},
+                                     {head, head_tf, cam}};
+  for (const Scene& sc : scenes)
+    for (const char* est : {"mip", "minip"}) {
+      RenderOptions o = test::exact_options(40, 40);
+      o.estimator = est;
+      o.jitter = true;
+      RenderStats with, without;
+      const GridRenderer r(sc.v);
+      const Image a = r.render(sc.tf, sc.cam, o, &with);
+      o.empty_space_skipping = false;
+      const Image b = r.render(sc.tf, sc.cam, o, &without);
+      EXPECT_EQ(test::max_abs_diff(a, b), 0.0) << est << " " << sc.v->source();
+      EXPECT_LT(with.samples, without.samples) << est << " " << sc.v->source();
+    }
 }
 
 // Options that have no meaning for a projection are errors naming them.

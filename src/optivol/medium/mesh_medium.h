@@ -84,6 +84,10 @@ struct MeshMedium {
   // bool: the exact segments of the walk through every tet (`mesh` must not
   // be an empty-space view), from the eye's tet (the projections:
   // render/projection.h; the step and jitter are a grid's).
+  template <class Fn, class Skip>
+  OPTIVOL_HD void for_each_value_piece(const Ray& ray, float dt, float jitter, Fn&& fn, Skip&&) const {
+    for_each_value_piece(ray, dt, jitter, fn);  // every segment: a walk has no cheaper way past a tet
+  }
   template <class Fn>
   OPTIVOL_HD void for_each_value_piece(const Ray& ray, float, float, Fn&& fn) const {
     auto piece = [&](float ta, float tb, float fa, float fb, int32_t) { return fn(ta, tb, fa, fb); };

@@ -120,7 +120,10 @@ void GridRenderer::render_projection(Image& img, const TransferFunction& tf, con
     fail("interpolation",
          std::string("the projections reconstruct trilinear or nearest, not ") + options.interpolation.name());
   std::lock_guard<std::mutex> lock(m_maj_mutex);
+  const Macrocells& mc = ranges(f.interpolation);  // the value ranges for MIP's and MinIP's skipping
   medium_frame(tf, f, options, camera, img, stats, [&](auto& m) {
+    if (options.empty_space_skipping && options.estimator != EstimatorKind::Average)
+      m.value_lo = mc.lo().data(), m.value_hi = mc.hi().data();
     return ProjectionEstimator<std::remove_reference_t<decltype(m)>>{&m, projection_setup(options, tf, f.ea.march.dt)};
   });
 }

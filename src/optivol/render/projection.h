@@ -92,11 +92,19 @@ struct ProjectionEstimator {
     const float jitter = setup.jitter ? smp.next() : 0.0f;
     ProjectionAccum acc;
     uint32_t samples = 0;
-    medium->for_each_value_piece(ray, setup.dt, jitter, [&](float t0, float t1, float f0, float f1) {
-      acc.piece(t0, t1, f0, f1);
-      ++samples;
-      return true;
-    });
+    // A maximum (minimum) projection passes regions whose value range cannot
+    // raise (lower) the extreme so far; the average takes every sample.
+    const EstimatorKind kind = setup.kind;
+    medium->for_each_value_piece(
+        ray, setup.dt, jitter,
+        [&](float t0, float t1, float f0, float f1) {
+          acc.piece(t0, t1, f0, f1);
+          ++samples;
+          return true;
+        },
+        [&](float lo, float hi) {
+          return (kind == EstimatorKind::Mip && hi <= acc.hi) || (kind == EstimatorKind::Minip && lo >= acc.lo);
+        });
     if (!acc.any) return {setup.background, 1.0f, samples};
     return project_value(setup, acc.value(setup.kind), samples);
   }

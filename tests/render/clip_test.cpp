@@ -122,6 +122,41 @@ TEST(Clip, ProjectionsSeeOnlyTheClippedRegion) {
   }
 }
 
+// Shadows see only the clipped medium: a homogeneous cube cropped to z <=
+// 0.5, lit from +z and seen from the side, renders like a grid that holds
+// only the lower half (its box z in [0, 0.5], the same lattice points, the
+// same field), grid and mesh alike: the same segments and shadow rays, so
+// float rounding only (1e-5). Without the clip on the shadow rays the cut
+// upper half would darken the image (checked: the uncropped render).
+TEST(Clip, ShadowsSeeOnlyTheClippedMedium) {
+  const auto full = test::unit_volume(9, [](float, float, float) { return 0.5f; });
+  GridGeometry g;
+  g.dims = {9, 9, 5};
+  g.spacing = Vec3(0.125f, 0.125f, 0.125f);
+  const auto half = make_float_volume(g, std::make_shared<std::vector<float>>(size_t(9 * 9 * 5), 0.5f), "half");
+  Camera cam;
+  cam.position = Vec3(-2, 0.45f, 0.3f);
+  cam.focal_point = Vec3(0.5f, 0.5f, 0.25f);
+  cam.view_up = Vec3(0, 0, 1);
+  cam.view_angle = 20;
+  const TransferFunction tf({{0.0f, 0.8f, 0.8f, 0.8f, 3}, {1.0f, 0.8f, 0.8f, 0.8f, 3}}, false);
+  RenderOptions o = test::exact_options(12, 12);
+  o.shading = "lambert";
+  o.lights = {"directional:0,0,-1"};
+  o.shadows = true;
+  o.step = 0.05f;
+  RenderOptions cropped = o;
+  cropped.crop = {-1, 2, -1, 2, -1, 0.5f};
+  const Image want = GridRenderer(half).render(tf, cam, o);
+  EXPECT_LT(test::max_abs_diff(GridRenderer(full).render(tf, cam, cropped), want), 1e-5) << "grid";
+  EXPECT_GT(test::max_abs_diff(GridRenderer(full).render(tf, cam, o), want), 0.01) << "the crop matters";
+  const Image want_mesh = MeshRenderer(tetrahedralize(*half, GridSplit::Kuhn6)).render(tf, cam, o);
+  EXPECT_LT(
+      test::max_abs_diff(MeshRenderer(tetrahedralize(*full, GridSplit::Kuhn6)).render(tf, cam, cropped), want_mesh),
+      1e-5)
+      << "mesh";
+}
+
 // Malformed regions, and the parts that do not take a region yet, are errors
 // naming the option.
 TEST(Clip, MalformedRegionsAndUnsupportedModelsAreErrors) {

@@ -362,14 +362,14 @@ void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const C
   // A rotated or flipped grid: the frame in its own axes
   // (render/grid_placement.h), where it is axis-aligned.
   std::vector<Light> env_lights;
-  // The clip region (world) in the same frame, where the lattice march cuts
-  // each ray to it (MarchSetup::clip).
-  ClipRegion clip = decode_clip(options);
+  // The clip region (world) in the same frame, where the lattice march and
+  // the shadow rays cut each ray to it (MarchSetup::clip, bind_shadows).
+  f.clip = decode_clip(options);
   if (!v.geometry().axis_aligned()) {
     const GridPlacement place(v.geometry());
     job.camera = place.camera(job.camera);
     place.enter(f.shading, env_lights);
-    clip = clip.in_frame(place.local_to_world());
+    f.clip = f.clip.in_frame(place.local_to_world());
   }
   job.width = f.width;
   job.height = f.height;
@@ -378,7 +378,7 @@ void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const C
   job.seed = f.seed;
   job.jitter = f.jitter;
   job.ea = f.ea;
-  job.ea.march.clip = clip.active() ? &clip : nullptr;
+  job.ea.march.clip = f.clip.active() ? &f.clip : nullptr;
   job.lattice.box = v.bounds();
   const GridView<uint8_t> geom = v.view<uint8_t>();
   job.lattice.origin = geom.origin;
@@ -600,6 +600,7 @@ template <Interpolation I>
 void GridRenderer::bind_shadows(GridShadows<I>& sh, const GridView<float>& g, const TransferFunction& tf,
                                 const ShadingSetup& shading, bool use_volumes, const GridFrame& f) const {
   sh.medium = grid_medium<float, I>(g, tf, f.threads, local_to_index());  // the frame's points
+  sh.medium.clip = f.clip;                                                // the cut-away medium casts no shadow
   sh.dt = f.ea.march.dt;
   if (!use_volumes) return;
   if (m_light_volumes.size() + size_t(shading.lights.n) > 16) m_light_volumes.clear();

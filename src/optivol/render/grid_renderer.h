@@ -41,6 +41,10 @@ struct GridFrame {
   bool jitter = true;
   bool simd = true;
   ShadingSetup shading;
+  // The clip region in the frame the lattice marches in (core/clip.h; the
+  // world's mapped through a rigid placement): the march and the shadow
+  // rays' medium cut to it.
+  ClipRegion clip;
   GradientEstimator gradient = GradientEstimator::Central;
   GradientSource::Mode gradient_mode = GradientSource::Mode::Stored;
   GradientEncoding gradient_encoding = GradientEncoding::Auto;  // of the stored volume

@@ -468,6 +468,7 @@ void MeshRenderer::bind_shading(MeshShadingState& state, const MeshFrame& f, con
     sh.half_dt = 0.5f * f.substep;
     if (f.shading.shadows) {
       sh.shadow.mesh = mesh;
+      sh.shadow.clip = decode_clip(options);  // the cut-away medium casts no shadow
       sh.shadow.majorant = majorants(tf, fd, f.threads).data();
       sh.shadow.optics.tf = tf.view();
       sh.shadow_dt = f.substep;

@@ -76,7 +76,6 @@ void check_clip_support(const RenderOptions& o, bool mesh) {
                   "estimators take it");
   };
   if (o.refraction != RefractionMode::None) refuse("refraction");
-  if (o.estimator == EstimatorKind::Emission && o.shadows) refuse("shadows of the emission estimator");
   if (o.shadow_volume) refuse("light volumes");
   if (!mesh && !o.isovalues.empty()) refuse("exact isosurfaces on grids");
   if (mesh && o.method == MeshMethod::Projected) refuse("projected tetrahedra");

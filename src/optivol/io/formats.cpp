@@ -81,21 +81,19 @@ std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world) {
 std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOptions& options) {
   const auto& reg = FormatRegistry::instance();
   std::error_code ec;
-  std::shared_ptr<Volume> v;
+  const VolumeFormat* f = nullptr;
   if (std::filesystem::is_directory(path, ec)) {
-    const VolumeFormat* dir = nullptr;
-    for (const VolumeFormat& f : reg.volume_formats())
-      if (f.reads_folders) dir = &f;
-    if (!dir) fail(path, "is a directory, and no reader in this build reads folders (DICOM series need GDCM)");
-    v = dir->read_with(path, options);
+    for (const VolumeFormat& g : reg.volume_formats())
+      if (g.reads_folders) f = &g;
+    if (!f) fail(path, "is a directory, and no reader in this build reads folders (DICOM series need GDCM)");
   } else {
-    const VolumeFormat& f = reg.volume_format_for(path);
-    if (!f.read_with && !options.series.empty())
-      fail(path, "a series was chosen ('" + options.series + "'), but " + f.name + " files hold one volume");
-    if (!f.read_with && !options.field.empty())
-      fail(path, "a field was chosen ('" + options.field + "'), but " + f.name + " files hold one scalar");
-    v = f.read_with ? f.read_with(path, options) : f.read(path);
+    f = &reg.volume_format_for(path);
   }
+  if (!f->takes_series && !options.series.empty())
+    fail(path, "a series was chosen ('" + options.series + "'), but " + f->name + " files hold one volume");
+  if (!f->takes_field && !options.field.empty())
+    fail(path, "a field was chosen ('" + options.field + "'), but " + f->name + " files hold one scalar");
+  std::shared_ptr<Volume> v = f->read_with ? f->read_with(path, options) : f->read(path);
   v->place_in(options.world);
   return v;
 }

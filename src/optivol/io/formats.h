@@ -32,10 +32,11 @@ struct VolumeFormat {
   std::function<std::shared_ptr<Volume>(const std::string& path)> read;
   // Formats that take the read options (VolumeReadOptions): DICOM reads a
   // folder of files as one volume and picks one of several series; VTK's
-  // formats pick an array or a component (`field`). Null for the others,
-  // which refuse a series or a field.
+  // formats pick an array or a component (`field`). Null for the others.
   std::function<std::shared_ptr<Volume>(const std::string& path, const VolumeReadOptions& o)> read_with;
   bool reads_folders = false;  // a directory is this format's (DICOM)
+  // Which options it takes; read_volume refuses the others, naming them.
+  bool takes_series = false, takes_field = false;
 };
 
 // Unstructured meshes, read into tetrahedra (field/tet_mesh.h).

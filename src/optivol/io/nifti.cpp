@@ -43,10 +43,6 @@ struct HeaderBytes {
   }
 };
 
-bool ends_with(const std::string& s, const std::string& e) {
-  return s.size() >= e.size() && s.compare(s.size() - e.size(), e.size(), e) == 0;
-}
-
 // The header's fields, of either version, widened to the NIfTI-2 types.
 struct NiftiFields {
   int version = 1;
@@ -133,7 +129,7 @@ void best_affine(const NiftiFields& f, const int64_t n[3], double M[9], double t
 }  // namespace
 
 std::shared_ptr<Volume> read_nifti(const std::string& path) {
-  const bool gz = ends_with(path, ".gz") || ends_with(path, ".GZ");
+  const bool gz = path.ends_with(".gz") || path.ends_with(".GZ");
   HeaderBytes h{};
   int version = 0;
   {

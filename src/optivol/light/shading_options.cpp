@@ -197,9 +197,6 @@ std::string light_entry(const nlohmann::json& e) {
   }
   return "";
 }
-std::string number_entry(const nlohmann::json& e) {
-  return e.is_number() && std::isfinite(e.get<double>()) ? "" : "entries must be numbers";
-}
 std::string pair_entry(const nlohmann::json& e) {
   return e.is_array() && e.size() == 2 && e[0].is_number() && e[1].is_number()
              ? ""

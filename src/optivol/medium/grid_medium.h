@@ -126,18 +126,6 @@ struct GridMedium {
       const float k = std::ceil((ta - t0) / dt - u) - 1.0f;
       return int64_t(k > 0.0f ? k : 0.0f);
     };
-    if (!value_hi) {
-      if (!take(t0)) return;
-      for (int64_t k = 0;; ++k) {
-        const float t = t0 + (float(k) + u) * dt;
-        if (!(t < t1)) break;
-        if (!take(t)) return;
-      }
-      take(t1);
-      return;
-    }
-    bool entry = true, stopped = false;
-    float reached = t0;  // where the cells walked so far end
     auto lattice = [&](float ta, float tb) {
       for (int64_t k = first_k(ta);; ++k) {
         const float t = t0 + (float(k) + u) * dt;
@@ -147,6 +135,12 @@ struct GridMedium {
       }
       return true;
     };
+    if (!value_hi) {
+      if (take(t0) && lattice(t0, t1)) take(t1);
+      return;
+    }
+    bool entry = true, stopped = false;
+    float reached = t0;  // where the cells walked so far end
     for_each_majorant(ray, FLT_MAX, Hint{}, [&](const Segment& seg) {
       reached = seg.t1;
       const Vec3 p = o + d * (0.5f * (seg.t0 + seg.t1));

@@ -452,13 +452,12 @@ TransferFunction parse_transfer_function(const std::string& text, const std::str
   }
   const float unit_distance = o.unit_distance;
   if (!(unit_distance > 0) || !std::isfinite(unit_distance)) fail(source, "unit distance must be positive");
-  if (j.is_array()) j = pick_preset(j, source, o.preset);
+  if (j.is_array() || (!o.preset.empty() && j.contains("RGBPoints"))) j = pick_preset(j, source, o.preset);
   if (!j.is_object()) fail(source, "a transfer function must be a JSON object");
   if (!j.contains("RGBPoints") && !j.contains("points"))
     fail(source, "not a transfer function: expected 'points' (optivol) or 'RGBPoints' (ParaView)");
   if (!j.contains("RGBPoints") && (!o.preset.empty() || !o.opacity.empty() || o.rescale))
     fail(source, "tf_preset, tf_opacity and tf_rescale apply to ParaView colour maps (RGBPoints)");
-  if (j.contains("RGBPoints") && !o.preset.empty()) pick_preset(j, source, o.preset);
   TransferFunction tf = j.contains("RGBPoints") ? parse_paraview(j, source, o) : parse_native(j, source);
   tf.set_unit_distance(unit_distance);
   return tf;

@@ -29,9 +29,6 @@ bool parse_plane(const std::string& text, float v[4]) {
   std::string rest;
   return !(in >> rest);
 }
-std::string clip_number_entry(const nlohmann::json& e) {
-  return e.is_number() && std::isfinite(e.get<double>()) ? "" : "entries must be finite numbers";
-}
 std::string clip_plane_entry(const nlohmann::json& e) {
   float v[4];
   if (!e.is_string() || !parse_plane(e.get<std::string>(), v))
@@ -130,7 +127,7 @@ std::vector<ParamSpec> integration_params() {
                                       "a crop box X0,X1,Y0,Y1,Z0,Z1 in world units: only the data inside it is "
                                       "rendered, by every estimator (meshes: cut exactly at its faces)"},
                                     "--crop", &IntegrationOptions::crop),
-                       6, clip_number_entry),
+                       6, number_entry),
                  ListForm::Numbers),
           listed(items(member_param(P{"clip_planes", ParamType::Array, "[]",
                                       "clip planes \"NX,NY,NZ,D\" (repeatable, at most 10): only the data where "

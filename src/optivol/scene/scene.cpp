@@ -143,10 +143,7 @@ Scene load_scene(const SceneInput& in) {
       tl.range_lo = *lo, tl.range_hi = *hi;
     }
   }
-  auto ends_with = [](const std::string& a, const std::string& b) {
-    return a.size() >= b.size() && a.compare(a.size() - b.size(), b.size(), b) == 0;
-  };
-  if (merged.contains("tf") && merged["tf"].is_string() && ends_with(merged["tf"].get<std::string>(), ".vp")) {
+  if (merged.contains("tf") && merged["tf"].is_string() && merged["tf"].get<std::string>().ends_with(".vp")) {
     // A 3D Slicer preset: its TF, and its shading as defaults of the shading
     // keys not given (VTK's ambient, diffuse, specular and power as
     // Blinn-Phong's glow, kd, ks and shininess; kd + ks scaled down to 1

@@ -4,6 +4,7 @@
 // the scene parser and `optivol help`.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -81,6 +82,10 @@ inline ParamSpec items(ParamSpec p, size_t n, std::function<std::string(const nl
   p.max_items = n;
   p.item = std::move(item);
   return p;
+}
+// `items` checker of Array keys whose entries are finite numbers.
+inline std::string number_entry(const nlohmann::json& e) {
+  return e.is_number() && std::isfinite(e.get<double>()) ? "" : "entries must be numbers";
 }
 // The flag's list form (ParamSpec::ListForm) of an Array key.
 inline ParamSpec listed(ParamSpec p, ParamSpec::ListForm list) {

@@ -372,9 +372,7 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
   }
   auto it = by_series.find(uid);
   if (it == by_series.end()) fail(path, "has no series '" + uid + "'; it holds:" + series_list(by_series));
-  std::vector<Slice>& slices = it->second;
-  if (slices.size() == 1 && slices.front().frames > 1) return read_series_files(path, slices);
-  return read_series_files(path, std::move(slices));
+  return read_series_files(path, std::move(it->second));
 }
 
 }  // namespace
@@ -388,11 +386,9 @@ void register_dicom_formats(FormatRegistry& r) {
   f.extensions = {".dcm", ".dicom"};
   f.description = "DICOM through GDCM: a folder's series (or a slice's), multi-frame files, compressed syntaxes";
   f.read = [](const std::string& p) { return read_dicom(p, ""); };
-  f.read_with = [](const std::string& p, const VolumeReadOptions& o) {
-    if (!o.field.empty()) fail(p, "a field was chosen ('" + o.field + "'), but a DICOM series holds one scalar");
-    return read_dicom(p, o.series);
-  };
+  f.read_with = [](const std::string& p, const VolumeReadOptions& o) { return read_dicom(p, o.series); };
   f.reads_folders = true;
+  f.takes_series = true;
   r.add(std::move(f));
 }
 

@@ -38,4 +38,26 @@ inline void require_readable(const std::string& path) {
   if (!std::ifstream(path, std::ios::binary)) fail(path, "cannot open");
 }
 
+// Runs VTK's reader `Reader` on `path`: readable, one the reader takes (`kind`
+// names it in the error), configure(reader) before the update (options,
+// array selections), VTK's first message an Error. `sink` watches the
+// reader and must outlive it.
+template <class Reader, class Configure>
+vtkSmartPointer<Reader> run_reader(const std::string& path, const char* kind, VtkErrorSink& sink,
+                                   Configure&& configure) {
+  require_readable(path);
+  auto r = vtkSmartPointer<Reader>::New();
+  sink.watch(r);
+  if (!r->CanReadFile(path.c_str())) fail(path, std::string("not a ") + kind + " file");
+  r->SetFileName(path.c_str());
+  configure(r.Get());
+  r->Update();
+  sink.check(path);
+  return r;
+}
+template <class Reader>
+vtkSmartPointer<Reader> run_reader(const std::string& path, const char* kind, VtkErrorSink& sink) {
+  return run_reader<Reader>(path, kind, sink, [](Reader*) {});
+}
+
 }  // namespace optivol

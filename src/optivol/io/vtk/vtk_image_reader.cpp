@@ -143,18 +143,12 @@ std::shared_ptr<Volume> to_volume(vtkImageData* img, const std::string& path, co
 // A VTK reader of image data run on `path`, its output as a volume.
 template <class Reader>
 std::shared_ptr<Volume> read_image(const std::string& path, const std::string& field, const char* kind) {
-  require_readable(path);
   VtkErrorSink sink;
-  auto r = vtkSmartPointer<Reader>::New();
-  sink.watch(r);
-  if (!r->CanReadFile(path.c_str())) fail(path, std::string("not a ") + kind + " file");
-  r->SetFileName(path.c_str());
-  r->Update();
-  sink.check(path);
+  auto r = run_reader<Reader>(path, kind, sink);
   return to_volume(vtkImageData::SafeDownCast(r->GetOutputDataObject(0)), path, field);
 }
 
-std::shared_ptr<Volume> read_vti(const std::string& path, const std::string& field = "") {
+std::shared_ptr<Volume> read_vti(const std::string& path, const std::string& field) {
   return read_image<vtkXMLImageDataReader>(path, field, "VTK XML image data");
 }
 std::shared_ptr<Volume> read_pvti(const std::string& path, const std::string& field) {
@@ -163,14 +157,8 @@ std::shared_ptr<Volume> read_pvti(const std::string& path, const std::string& fi
 
 // VTKHDF: image data (unstructured grids are meshes: vtk_mesh_reader.cpp).
 std::shared_ptr<Volume> read_vtkhdf(const std::string& path, const std::string& field) {
-  require_readable(path);
   VtkErrorSink sink;
-  auto r = vtkSmartPointer<vtkHDFReader>::New();
-  sink.watch(r);
-  if (!r->CanReadFile(path.c_str())) fail(path, "not a VTKHDF file");
-  r->SetFileName(path.c_str());
-  r->Update();
-  sink.check(path);
+  auto r = run_reader<vtkHDFReader>(path, "VTKHDF", sink);
   vtkImageData* img = vtkImageData::SafeDownCast(r->GetOutputDataObject(0));
   if (!img) fail(path, "holds no VTKHDF image data (an unstructured grid is read as a mesh)");
   return to_volume(img, path, field);
@@ -179,14 +167,8 @@ std::shared_ptr<Volume> read_vtkhdf(const std::string& path, const std::string& 
 // A multiblock file whose leaves are image blocks of one lattice (the
 // pieces of a partitioned image): merged into the union of their extents.
 std::shared_ptr<Volume> read_vtm(const std::string& path, const std::string& field) {
-  require_readable(path);
   VtkErrorSink sink;
-  auto r = vtkSmartPointer<vtkXMLMultiBlockDataReader>::New();
-  sink.watch(r);
-  if (!r->CanReadFile(path.c_str())) fail(path, "not a VTK XML multiblock file");
-  r->SetFileName(path.c_str());
-  r->Update();
-  sink.check(path);
+  auto r = run_reader<vtkXMLMultiBlockDataReader>(path, "VTK XML multiblock", sink);
   auto* mb = vtkMultiBlockDataSet::SafeDownCast(r->GetOutputDataObject(0));
   if (!mb) fail(path, "VTK read no multiblock data");
   auto append = vtkSmartPointer<vtkImageAppend>::New();
@@ -222,18 +204,13 @@ std::shared_ptr<Volume> read_vtm(const std::string& path, const std::string& fie
 // NetCDF-CF: a variable on uniformly spaced coordinate axes as image data
 // (coordinates in the file's units; spherical coordinates not applied).
 std::shared_ptr<Volume> read_netcdf(const std::string& path, const std::string& field) {
-  require_readable(path);
   VtkErrorSink sink;
-  auto r = vtkSmartPointer<vtkNetCDFCFReader>::New();
-  sink.watch(r);
-  if (!r->CanReadFile(path.c_str())) fail(path, "not a NetCDF file");
-  r->SetFileName(path.c_str());
-  r->SphericalCoordinatesOff();
-  r->SetOutputType(VTK_IMAGE_DATA);
-  r->UpdateInformation();
-  for (int a = 0; a < r->GetNumberOfVariableArrays(); ++a) r->SetVariableArrayStatus(r->GetVariableArrayName(a), 1);
-  r->Update();
-  sink.check(path);
+  auto r = run_reader<vtkNetCDFCFReader>(path, "NetCDF", sink, [](vtkNetCDFCFReader* c) {
+    c->SphericalCoordinatesOff();
+    c->SetOutputType(VTK_IMAGE_DATA);
+    c->UpdateInformation();
+    for (int a = 0; a < c->GetNumberOfVariableArrays(); ++a) c->SetVariableArrayStatus(c->GetVariableArrayName(a), 1);
+  });
   vtkImageData* img = vtkImageData::SafeDownCast(r->GetOutputDataObject(0));
   if (!img) fail(path, "its variables are not on uniformly spaced coordinate axes (image data)");
   return to_volume(img, path, field);
@@ -261,15 +238,11 @@ void register_vtk_formats(FormatRegistry& r) {
     f.extensions = std::move(ext);
     f.description = what;
     f.read = [read](const std::string& p) { return read(p, ""); };
-    f.read_with = [read, name](const std::string& p, const VolumeReadOptions& o) {
-      if (!o.series.empty())
-        fail(p, "a series was chosen ('" + o.series + "'), but " + name + " files hold one volume");
-      return read(p, o.field);
-    };
+    f.read_with = [read](const std::string& p, const VolumeReadOptions& o) { return read(p, o.field); };
+    f.takes_field = true;
     r.add(std::move(f));
   };
-  add("vti", {".vti"}, "VTK XML image data, --field picks an array or a component (through VTK)",
-      [](const std::string& p, const std::string& f) { return read_vti(p, f); });
+  add("vti", {".vti"}, "VTK XML image data, --field picks an array or a component (through VTK)", read_vti);
   add("pvti", {".pvti"}, "VTK parallel XML image data, pieces merged (through VTK)", read_pvti);
   add("vtm", {".vtm"}, "VTK XML multiblock of image pieces of one lattice, merged (through VTK)", read_vtm);
   add("vtkhdf", {".vtkhdf", ".hdf"}, "VTKHDF image data (through VTK)", read_vtkhdf);

@@ -24,6 +24,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <unordered_map>
 
 #include "optivol/error.h"
@@ -205,10 +206,8 @@ std::shared_ptr<TetMesh> read_legacy(const std::string& path) {
 // Unstructured grids merged into one, their coincident points merged (the
 // pieces of a partitioned mesh each keep the points of their common faces:
 // merged, the mesh is conforming and walked without internal boundaries).
-std::shared_ptr<TetMesh> merged_grids(const std::vector<vtkUnstructuredGrid*>& grids, VtkErrorSink& sink,
-                                      const std::string& path) {
+std::shared_ptr<TetMesh> merged_grids(const std::vector<vtkUnstructuredGrid*>& grids, const std::string& path) {
   if (grids.empty()) fail(path, "holds no unstructured grid");
-  sink.check(path);
   auto m = std::make_shared<TetMesh>(path);
   FieldSet pf, cf;
   size_t skipped = 0;
@@ -218,50 +217,40 @@ std::shared_ptr<TetMesh> merged_grids(const std::vector<vtkUnstructuredGrid*>& g
 }
 
 std::shared_ptr<TetMesh> read_pvtu(const std::string& path) {
-  require_readable(path);
   VtkErrorSink sink;
-  auto r = vtkSmartPointer<vtkXMLPUnstructuredGridReader>::New();
-  sink.watch(r);
-  if (!r->CanReadFile(path.c_str())) fail(path, "not a VTK parallel XML unstructured grid file");
-  r->SetFileName(path.c_str());
-  r->Update();
-  sink.check(path);
-  return merged_grids({r->GetOutput()}, sink, path);
+  auto r = run_reader<vtkXMLPUnstructuredGridReader>(path, "VTK parallel XML unstructured grid", sink);
+  return merged_grids({r->GetOutput()}, path);
 }
 
-// The unstructured-grid leaves of a .vtm; false when any leaf is another
-// kind (the file is then an image volume's).
-bool vtm_grids(vtkXMLMultiBlockDataReader* r, std::vector<vtkUnstructuredGrid*>& grids) {
+// A .vtm is a mesh when the files of its leaves are unstructured grids
+// (.vtu): told from the multiblock file's own XML, without reading the
+// blocks (a .vtm of image pieces is a volume: vtk_image_reader.cpp).
+bool vtm_is_mesh(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  bool any = false;
+  for (size_t at = text.find("file=\""); at != std::string::npos; at = text.find("file=\"", at + 6)) {
+    const size_t end = text.find('"', at + 6);
+    if (end == std::string::npos) return false;
+    const std::string leaf = text.substr(at + 6, end - at - 6);
+    if (!leaf.ends_with(".vtu")) return false;
+    any = true;
+  }
+  return any;
+}
+std::shared_ptr<TetMesh> read_vtm(const std::string& path) {
+  VtkErrorSink sink;
+  auto r = run_reader<vtkXMLMultiBlockDataReader>(path, "VTK XML multiblock", sink);
   auto* mb = vtkMultiBlockDataSet::SafeDownCast(r->GetOutputDataObject(0));
-  if (!mb) return false;
+  if (!mb) fail(path, "VTK read no multiblock data");
+  std::vector<vtkUnstructuredGrid*> grids;
   auto it = vtkSmartPointer<vtkCompositeDataIterator>::Take(mb->NewIterator());
   for (it->InitTraversal(); !it->IsDoneWithTraversal(); it->GoToNextItem()) {
     auto* g = vtkUnstructuredGrid::SafeDownCast(it->GetCurrentDataObject());
-    if (!g) return false;
+    if (!g) fail(path, "holds a block that is not an unstructured grid");
     grids.push_back(g);
   }
-  return !grids.empty();
-}
-vtkSmartPointer<vtkXMLMultiBlockDataReader> vtm_reader(const std::string& path, VtkErrorSink* sink) {
-  auto r = vtkSmartPointer<vtkXMLMultiBlockDataReader>::New();
-  if (sink) sink->watch(r);
-  r->SetFileName(path.c_str());
-  r->Update();
-  return r;
-}
-bool vtm_is_mesh(const std::string& path) {
-  std::vector<vtkUnstructuredGrid*> g;
-  VtkErrorSink quiet;
-  return vtm_grids(vtm_reader(path, &quiet), g);
-}
-std::shared_ptr<TetMesh> read_vtm(const std::string& path) {
-  require_readable(path);
-  VtkErrorSink sink;
-  auto r = vtm_reader(path, &sink);
-  sink.check(path);
-  std::vector<vtkUnstructuredGrid*> grids;
-  if (!vtm_grids(r, grids)) fail(path, "is not a multiblock of unstructured grids");
-  return merged_grids(grids, sink, path);
+  return merged_grids(grids, path);
 }
 
 // VTKHDF unstructured grids (image data are volumes: vtk_image_reader.cpp).
@@ -275,16 +264,11 @@ bool vtkhdf_is_mesh(const std::string& path) {
   return vtkUnstructuredGrid::SafeDownCast(r->GetOutputDataObject(0)) != nullptr;
 }
 std::shared_ptr<TetMesh> read_vtkhdf(const std::string& path) {
-  require_readable(path);
   VtkErrorSink sink;
-  auto r = vtkSmartPointer<vtkHDFReader>::New();
-  sink.watch(r);
-  r->SetFileName(path.c_str());
-  r->Update();
-  sink.check(path);
+  auto r = run_reader<vtkHDFReader>(path, "VTKHDF", sink);
   auto* g = vtkUnstructuredGrid::SafeDownCast(r->GetOutputDataObject(0));
   if (!g) fail(path, "holds no VTKHDF unstructured grid");
-  return merged_grids({g}, sink, path);
+  return merged_grids({g}, path);
 }
 
 std::shared_ptr<TetMesh> read_exodus(const std::string& path) {

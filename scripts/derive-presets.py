@@ -14,12 +14,11 @@ import json
 import os
 import re
 import sys
-import tarfile
 
 import vtk
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from datagen import npm_tarball  # noqa: E402
+from datagen import npm_member  # noqa: E402
 
 VERSION = "37.4.3"
 cache = sys.argv[1]
@@ -28,9 +27,7 @@ ref_path = os.path.join(out, "vtkjs-reference.json")
 if os.path.exists(ref_path):
     sys.exit(0)
 os.makedirs(out, exist_ok=True)
-tgz = npm_tarball(cache, "@kitware/vtk.js", VERSION)
-with tarfile.open(tgz) as t:
-    js = t.extractfile("package/Rendering/Core/ColorTransferFunction/ColorMaps.json.js").read().decode()
+js = npm_member(cache, "@kitware/vtk.js", VERSION, "package/Rendering/Core/ColorTransferFunction/ColorMaps.json.js")
 # var ColorMaps_default = JSON.parse("...");  -- a JavaScript string literal of JSON.
 literal = re.search(r'JSON\.parse\((".*")\);', js, re.S).group(1)
 maps = json.loads(json.loads(literal))

@@ -14,12 +14,11 @@ import json
 import os
 import re
 import sys
-import tarfile
 
 import vtk
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from datagen import npm_tarball  # noqa: E402
+from datagen import npm_member  # noqa: E402
 
 VERSION = "5.14.0"
 cache = sys.argv[1]
@@ -28,9 +27,7 @@ ref_path = os.path.join(out, "reference.json")
 if os.path.exists(ref_path):
     sys.exit(0)
 os.makedirs(out, exist_ok=True)
-tgz = npm_tarball(cache, "@cornerstonejs/core", VERSION)
-with tarfile.open(tgz) as t:
-    js = t.extractfile("package/dist/esm/constants/viewportPresets.js").read().decode()
+js = npm_member(cache, "@cornerstonejs/core", VERSION, "package/dist/esm/constants/viewportPresets.js")
 presets = []
 for body in re.findall(r"\{([^{}]*)\}", js):
     fields = dict(re.findall(r"(\w+):\s*'([^']*)'", body))

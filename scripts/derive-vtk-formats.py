@@ -35,6 +35,22 @@ def path(n):
     return os.path.join(out, n)
 
 
+def write(writer, data, name, pieces=None):
+    """Writes `data` (a data object or an algorithm's output port) with a
+    VTK writer to out/name, in `pieces` pieces where given."""
+    w = writer()
+    w.SetFileName(path(name))
+    if isinstance(data, vtk.vtkAlgorithmOutput):
+        w.SetInputConnection(data)
+    else:
+        w.SetInputData(data)
+    if pieces:
+        w.SetNumberOfPieces(pieces)
+        w.SetStartPiece(0)
+        w.SetEndPiece(pieces - 1)
+    w.Write()
+
+
 r = vtk.vtkXMLImageDataReader()
 r.SetFileName(os.path.join(cache, "heart.vti"))
 r.Update()
@@ -44,13 +60,7 @@ sp, org = heart.GetSpacing(), heart.GetOrigin()
 scal = heart.GetPointData().GetScalars()
 arr = ns.vtk_to_numpy(scal).reshape(dims[2], dims[1], dims[0])
 
-w = vtk.vtkXMLPImageDataWriter()
-w.SetFileName(path("heart_2pieces.pvti"))
-w.SetInputData(heart)
-w.SetNumberOfPieces(2)
-w.SetStartPiece(0)
-w.SetEndPiece(1)
-w.Write()
+write(vtk.vtkXMLPImageDataWriter, heart, "heart_2pieces.pvti", pieces=2)
 
 mb = vtk.vtkMultiBlockDataSet()
 half = dims[2] // 2
@@ -62,10 +72,7 @@ for b, (z0, z1) in enumerate(((0, half), (half, dims[2] - 1))):
     img = vtk.vtkImageData()
     img.DeepCopy(voi.GetOutput())
     mb.SetBlock(b, img)
-w = vtk.vtkXMLMultiBlockDataWriter()
-w.SetFileName(path("heart_blocks.vtm"))
-w.SetInputData(mb)
-w.Write()
+write(vtk.vtkXMLMultiBlockDataWriter, mb, "heart_blocks.vtm")
 
 # VTKHDF image data (VTK's file format documentation, "VTKHDF ImageData").
 with h5py.File(path("heart.vtkhdf"), "w") as f:
@@ -105,10 +112,7 @@ vi.GetPointData().AddArray(va)
 sa = ns.numpy_to_vtk((pts[:, 2] * 10).astype(np.float32), deep=1)
 sa.SetName("s")
 vi.GetPointData().AddArray(sa)
-w = vtk.vtkXMLImageDataWriter()
-w.SetFileName(path("vectors.vti"))
-w.SetInputData(vi)
-w.Write()
+write(vtk.vtkXMLImageDataWriter, vi, "vectors.vti")
 
 # disk_out_ref.ex2 as one unstructured grid, then in pieces.
 ex = vtk.vtkExodusIIReader()
@@ -130,13 +134,7 @@ disk = app.GetOutput()
 # points on the faces it shares with the other.
 piece = vtk.vtkExtractUnstructuredGridPiece()
 piece.SetInputData(disk)
-w = vtk.vtkXMLPUnstructuredGridWriter()
-w.SetFileName(path("disk_2pieces.pvtu"))
-w.SetInputConnection(piece.GetOutputPort())
-w.SetNumberOfPieces(2)
-w.SetStartPiece(0)
-w.SetEndPiece(1)
-w.Write()
+write(vtk.vtkXMLPUnstructuredGridWriter, piece.GetOutputPort(), "disk_2pieces.pvtu", pieces=2)
 # Two blocks: the cells split by their first point's z.
 mbd = vtk.vtkMultiBlockDataSet()
 centers = vtk.vtkCellCenters()
@@ -161,10 +159,7 @@ for b, keep in enumerate((cz < zmid, cz >= zmid)):
     ug = vtk.vtkUnstructuredGrid()
     ug.DeepCopy(ext.GetOutput())
     mbd.SetBlock(b, ug)
-w = vtk.vtkXMLMultiBlockDataWriter()
-w.SetFileName(path("disk_blocks.vtm"))
-w.SetInputData(mbd)
-w.Write()
+write(vtk.vtkXMLMultiBlockDataWriter, mbd, "disk_blocks.vtm")
 
 # VTKHDF unstructured grid (VTK's file format documentation, "VTKHDF
 # UnstructuredGrid"): one piece.

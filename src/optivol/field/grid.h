@@ -78,6 +78,16 @@ OPTIVOL_HD constexpr int halo(Interpolation i) {
   return i == Interpolation::BSpline || i == Interpolation::CatmullRom ? 1 : 0;
 }
 
+// The trilinear blend of a cell's 8 samples c_xyz at fractions (fx, fy, fz),
+// x first (every reconstruction of a trilinear field rounds the same).
+OPTIVOL_HD OPTIVOL_INLINE float trilinear_blend(float c000, float c100, float c010, float c110, float c001, float c101,
+                                                float c011, float c111, float fx, float fy, float fz) {
+  const float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
+  const float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
+  const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
+  return c0 + fz * (c1 - c0);
+}
+
 // Plain-data view of a grid of T (trivially copyable; pointers + sizes).
 template <class T>
 struct GridView {
@@ -113,10 +123,7 @@ struct GridView {
     const float c010 = float(p[sy]), c110 = float(p[sy + 1]);
     const float c001 = float(p[sz]), c101 = float(p[sz + 1]);
     const float c011 = float(p[sz + sy]), c111 = float(p[sz + sy + 1]);
-    const float c00 = c000 + fx * (c100 - c000), c10 = c010 + fx * (c110 - c010);
-    const float c01 = c001 + fx * (c101 - c001), c11 = c011 + fx * (c111 - c011);
-    const float c0 = c00 + fy * (c10 - c00), c1 = c01 + fy * (c11 - c01);
-    return c0 + fz * (c1 - c0);
+    return trilinear_blend(c000, c100, c010, c110, c001, c101, c011, c111, fx, fy, fz);
   }
 
   // Nearest-sample reconstruction at voxel coordinates u.

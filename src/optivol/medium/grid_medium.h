@@ -19,6 +19,7 @@
 
 #include "optivol/core/affine.h"
 #include "optivol/field/grid.h"
+#include "optivol/medium/value_pieces.h"
 #include "optivol/optics/optical_properties.h"
 #include "optivol/traverse/grid_march.h"
 #include "optivol/traverse/macrocell.h"
@@ -93,13 +94,9 @@ struct GridMedium {
   }
 
   // The scalar along `ray` (world space, |d| = 1) as linear pieces
-  // fn(t0, t1, f0, f1) -> bool (false stops) between the reconstruction's
-  // values at the box entry, at the lattice t_in + (k + 1 - jitter) dt, and
-  // at the exit (the projections: render/projection.h). With the value
+  // fn(t0, t1, f0, f1) -> bool (medium/value_pieces.h); with the value
   // ranges, the samples of each macrocell for which skip(lo, hi) holds are
-  // not taken (a maximum projection skips cells whose largest value cannot
-  // raise the maximum so far): the piece then joins the samples on either
-  // side, whose extremes are what such a projection reads.
+  // not taken.
   template <class Fn, class Skip>
   OPTIVOL_HD void for_each_value_piece(const Ray& ray, float dt, float jitter, Fn&& fn, Skip&& skip) const {
     const Vec3 o = world_to_index(ray.o), d = world_to_index.linear(ray.d);
@@ -107,67 +104,21 @@ struct GridMedium {
     float t0, t1;
     if (!intersect(box, Ray{o, d}, t0, t1)) return;
     if (clip.active() && !clip_ray(clip, ray, t0, t1)) return;
-    const float u = 1.0f - jitter;
-    bool have = false;
-    float tp = 0, fp = 0;
-    auto take = [&](float t) {
-      const float f = grid.template sample<I>(o + d * t);
-      const bool go = !have || fn(tp, t, fp, f);
-      if (!have) fn(t, t, f, f);  // the first sample, as a piece of its own
-      have = true;
-      tp = t;
-      fp = f;
-      return go;
+    auto sample = [&](float t) { return grid.template sample<I>(o + d * t); };
+    auto cells = [&](auto&& visit) {
+      for_each_majorant(ray, FLT_MAX, Hint{}, [&](const Segment& seg) {
+        const Vec3 p = o + d * (0.5f * (seg.t0 + seg.t1));
+        int32_t c[3];
+        const int32_t m[3] = {mx, my, mz};
+        for (int a = 0; a < 3; ++a) {
+          int32_t ca = int32_t(std::floor(p[a])) >> kMacroShift;
+          c[a] = ca < 0 ? 0 : (ca >= m[a] ? m[a] - 1 : ca);
+        }
+        const size_t mi = size_t(c[0]) + size_t(mx) * (size_t(c[1]) + size_t(my) * size_t(c[2]));
+        return visit(seg.t0, seg.t1, value_lo[mi], value_hi[mi]);
+      });
     };
-    // Samples k with t0 + (k + u) dt in [ta, tb): from one below ceil((ta -
-    // t0) / dt - u), each t compared as computed, so that rounding neither
-    // drops nor repeats a sample at a cell's face.
-    auto first_k = [&](float ta) {
-      const float k = std::ceil((ta - t0) / dt - u) - 1.0f;
-      return int64_t(k > 0.0f ? k : 0.0f);
-    };
-    auto lattice = [&](float ta, float tb) {
-      for (int64_t k = first_k(ta);; ++k) {
-        const float t = t0 + (float(k) + u) * dt;
-        if (!(t < tb) || !(t < t1)) break;
-        if (t < ta) continue;
-        if (!take(t)) return false;
-      }
-      return true;
-    };
-    if (!value_hi) {
-      if (take(t0) && lattice(t0, t1)) take(t1);
-      return;
-    }
-    bool entry = true, stopped = false;
-    float reached = t0;  // where the cells walked so far end
-    for_each_majorant(ray, FLT_MAX, Hint{}, [&](const Segment& seg) {
-      reached = seg.t1;
-      const Vec3 p = o + d * (0.5f * (seg.t0 + seg.t1));
-      int32_t c[3];
-      const int32_t m[3] = {mx, my, mz};
-      for (int a = 0; a < 3; ++a) {
-        int32_t ca = int32_t(std::floor(p[a])) >> kMacroShift;
-        c[a] = ca < 0 ? 0 : (ca >= m[a] ? m[a] - 1 : ca);
-      }
-      const size_t mi = size_t(c[0]) + size_t(mx) * (size_t(c[1]) + size_t(my) * size_t(c[2]));
-      const bool skipped = have && skip(value_lo[mi], value_hi[mi]);
-      if (entry) {
-        entry = false;
-        if (!skipped && !take(t0)) return !(stopped = true);
-      }
-      if (skipped) return true;
-      if (!lattice(seg.t0, seg.t1)) return !(stopped = true);
-      if (!(seg.t1 < t1)) take(t1);
-      return true;
-    });
-    // The cell walk can end a rounding short of the box's exit (a face of
-    // the last cell row on the box's face): the rest of the lattice and the
-    // exit sample, as without the walk.
-    if (!stopped && reached < t1) {
-      if (!have && !take(t0)) return;
-      if (lattice(reached, t1)) take(t1);
-    }
+    value_pieces(t0, t1, dt, jitter, sample, value_hi != nullptr, cells, fn, skip);
   }
   template <class Fn>
   OPTIVOL_HD void for_each_value_piece(const Ray& ray, float dt, float jitter, Fn&& fn) const {

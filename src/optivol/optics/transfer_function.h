@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -57,6 +58,33 @@ struct TransferFunctionView {
     const TfPiece& p = piece[piece_index(v)];
     const float d = v - p.x0;
     return Rgb(p.r0 + d * p.dr, p.g0 + d * p.dg, p.b0 + d * p.db);
+  }
+
+  // tau's least and largest values over [lo, hi], and the largest colour
+  // channel there: each piece is linear, so its extremes over the part of
+  // [lo, hi] it covers are at that part's ends (the pieces from lo's to
+  // hi's, so the cost is the breakpoints inside). Empty space where tau_hi
+  // is 0 and, for a premultiplied colour, color_hi too (TransferFunction::
+  // is_zero's test; a particle colour's source tau c vanishes with tau).
+  OPTIVOL_HD OPTIVOL_INLINE void bounds(float lo, float hi, float& tau_lo, float& tau_hi, float& color_hi) const {
+    const int32_t a = piece_index(lo), b = piece_index(hi);
+    tau_lo = 3.0e38f, tau_hi = 0.0f, color_hi = 0.0f;
+    for (int32_t j = a; j <= b; ++j) {
+      const TfPiece& p = piece[j];
+      const float ends[2] = {j == a ? lo : x[j - 1], j == b ? hi : x[j]};
+      for (float v : ends) {
+        const float d = v - p.x0, t = p.tau0 + d * p.dtau;
+        tau_lo = t < tau_lo ? t : tau_lo;
+        tau_hi = t > tau_hi ? t : tau_hi;
+        const float c[3] = {std::fabs(p.r0 + d * p.dr), std::fabs(p.g0 + d * p.dg), std::fabs(p.b0 + d * p.db)};
+        for (float ci : c) color_hi = ci > color_hi ? ci : color_hi;
+      }
+    }
+  }
+  OPTIVOL_HD OPTIVOL_INLINE bool zero_over(float lo, float hi) const {
+    float tl, th, ch;
+    bounds(lo, hi, tl, th, ch);
+    return th == 0.0f && (!premultiplied || ch == 0.0f);
   }
 
   OPTIVOL_HD OPTIVOL_INLINE Optical operator()(float v) const {

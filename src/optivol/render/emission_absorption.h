@@ -46,21 +46,24 @@ struct ChannelAccum {
   }
 };
 
-template <class Scheme, class Cls>
-OPTIVOL_HD OPTIVOL_INLINE RayRadiance emission_absorption(const Cls& cls, const GridLattice& medium, const Ray& ray,
+// Over a medium's segments for the deterministic schemes: a grid's lattice
+// (GridLattice) or a sparse grid's (medium/vdb_medium.h), whose
+// for_each_segment<FrontToBack>(cls, ray, jitter, march, visit) yields them.
+template <class Scheme, class Cls, class Lattice>
+OPTIVOL_HD OPTIVOL_INLINE RayRadiance emission_absorption(const Cls& cls, const Lattice& medium, const Ray& ray,
                                                           float jitter, const EmissionAbsorptionSetup& s) {
   Accum a;
   RayRadiance out;
   if (s.front_to_back) {
     const float thr = s.ert_threshold;
-    out.samples = medium.for_each_segment<true>(cls, ray, jitter, s.march, [&](const Segment& seg) {
+    out.samples = medium.template for_each_segment<true>(cls, ray, jitter, s.march, [&](const Segment& seg) {
       composite_behind(a, Scheme::integrate(seg));
       return !(a.T < thr);  // early ray termination
     });
     out.L = a.L + s.background * a.T;  // survey eq. 2: + T(D) B
   } else {
     a.L = s.background;  // back to front starts from B; no early termination possible
-    out.samples = medium.for_each_segment<false>(cls, ray, jitter, s.march, [&](const Segment& seg) {
+    out.samples = medium.template for_each_segment<false>(cls, ray, jitter, s.march, [&](const Segment& seg) {
       composite_in_front(a, Scheme::integrate(seg));
       return true;
     });

@@ -261,6 +261,20 @@ struct VoxelMap {
   OPTIVOL_HD OPTIVOL_INLINE Vec3 linear(Vec3 d) const { return d * inv; }
 };
 
+// The lattice's step, offset and interior sample count K over [t_in, t_out].
+OPTIVOL_HD OPTIVOL_INLINE void lattice_samples(RayLattice& lat, float dt, float jitter) {
+  lat.dt = dt;
+  const float u = lat.u = 1.0f - jitter;
+  const float span = (lat.t_out - lat.t_in) / dt - u;  // interior k satisfy k < span
+  lat.K = span > 0.0f ? int64_t(span) + (float(int64_t(span)) < span ? 1 : 0) : 0;
+}
+
+// The margin by which a walk widens its runs (rounding in the walk near a
+// cell's faces can then only add segments, never drop one).
+OPTIVOL_HD OPTIVOL_INLINE float lattice_margin(const RayLattice& lat) {
+  return 1e-4f * (lat.t_out - lat.t_in) + 1e-6f * lat.dt;
+}
+
 template <class ToVoxel>
 OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const Bbox& box, ToVoxel to_voxel,
                                                  const Ray& ray, float jitter, const MarchSetup& setup,
@@ -269,11 +283,8 @@ OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const 
   RayLattice& lat = st.lat;
   if (!intersect(box, ray, lat.t_in, lat.t_out)) return st;
   if (setup.clip && !clip_ray(*setup.clip, ray, lat.t_in, lat.t_out)) return st;
-  const float t_in = lat.t_in, t_out = lat.t_out, dt = setup.dt;
-  lat.dt = dt;
-  const float u = lat.u = 1.0f - jitter;
-  const float span = (t_out - t_in) / dt - u;  // interior k satisfy k < span
-  lat.K = span > 0.0f ? int64_t(span) + (float(int64_t(span)) < span ? 1 : 0) : 0;
+  const float t_in = lat.t_in, t_out = lat.t_out;
+  lattice_samples(lat, setup.dt, jitter);
   lat.u0 = to_voxel(ray.o);
   // The voxel-space velocity per unit t: the map's linear part where it has
   // one (VoxelMap), exact to a rounding of d; (o + d) - o would keep only the
@@ -286,7 +297,7 @@ OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const 
     st.mode = MarchStart::Whole;
     return st;
   }
-  const float margin = st.margin = 1e-4f * (t_out - t_in) + 1e-6f * dt;
+  const float margin = st.margin = lattice_margin(lat);
   // Clip to the occupied box (voxel space), widened by the margin; the sample
   // lattice stays that of the whole grid box, so the image is unchanged.
   float ta, tb;
@@ -303,8 +314,13 @@ OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const 
   return st;
 }
 
-template <bool FrontToBack, class Range>
-OPTIVOL_HD OPTIVOL_INLINE void march_walk(const MacrocellView& mc, const MarchStart& st, Range&& range) {
+// The lattice's ranges from the runs of a walk (march_walk over the grid's
+// macrocells; a sparse medium's tree regions: medium/vdb_medium.h):
+// runs(run) calls run(a, b, more) for each run of non-empty cells over
+// [st.ta, st.tb] in marching order (forward t, a < b), as walk_macrocells
+// does, and stops when run returns false.
+template <bool FrontToBack, class Runs, class Range>
+OPTIVOL_HD OPTIVOL_INLINE void lattice_walk(const MarchStart& st, Runs&& runs, Range&& range) {
   if (st.mode == MarchStart::None) return;
   const RayLattice& lat = st.lat;
   const float t_in = lat.t_in, t_out = lat.t_out, dt = lat.dt, u = lat.u;
@@ -356,13 +372,21 @@ OPTIVOL_HD OPTIVOL_INLINE void march_walk(const MacrocellView& mc, const MarchSt
     const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
     return k < K ? k : K;
   };
-  walk_macrocells<FrontToBack>(
-      mc, lat.u0, lat.du, st.ta, st.tb,
-      [&](float a, float b, bool more) {
-        emit(index_before(a), index_after(b), more);
-        return go;
+  runs([&](float a, float b, bool more) {
+    emit(index_before(a), index_after(b), more);
+    return go;
+  }, kPieces ? float(kPieceSamples) * dt : 3.0e38f);
+}
+
+template <bool FrontToBack, class Range>
+OPTIVOL_HD OPTIVOL_INLINE void march_walk(const MacrocellView& mc, const MarchStart& st, Range&& range) {
+  lattice_walk<FrontToBack>(
+      st,
+      [&](auto&& run, float piece) {
+        walk_macrocells<FrontToBack>(mc, st.lat.u0, st.lat.du, st.ta, st.tb, run, piece,
+                                     st.has_entry ? &st.entry : nullptr);
       },
-      kPieces ? float(kPieceSamples) * dt : 3.0e38f, st.has_entry ? &st.entry : nullptr);
+      range);
 }
 
 template <bool FrontToBack, class ToVoxel, class Range>
@@ -371,16 +395,14 @@ OPTIVOL_HD OPTIVOL_INLINE void march_ranges(const MacrocellView& mc, const Bbox&
   march_walk<FrontToBack>(mc, march_start(mc, box, to_voxel, ray, jitter, setup, reach), range);
 }
 
-// Walks the segments of `ray` inside `box`, one sample at a time.
-// `cls.eval(u, f, optical)` classifies voxel-space point u; `to_voxel` maps
-// world to voxel coordinates (affine). `visit(const Segment&)` returns false
-// to stop (early ray termination). Returns the number of field samples taken.
-template <bool FrontToBack, class Cls, class ToVoxel, class Visit>
-OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellView& mc, const Bbox& box,
-                                              ToVoxel to_voxel, const Ray& ray, float jitter, const MarchSetup& setup,
-                                              Visit&& visit) {
+// The segments of the ranges that ranges(range) hands to range(lattice, ka,
+// kb) (march_ranges, or a sparse medium's walk), one sample at a time:
+// cls.eval(u, f, optical) classifies voxel-space point u; visit(segment)
+// returns false to stop. Returns the number of field samples taken.
+template <bool FrontToBack, class Cls, class Ranges, class Visit>
+OPTIVOL_HD OPTIVOL_INLINE uint64_t lattice_segments(const Cls& cls, Ranges&& ranges, Visit&& visit) {
   uint64_t samples = 0;
-  march_ranges<FrontToBack>(mc, box, to_voxel, ray, jitter, setup, [&](const RayLattice& lat, int64_t ka, int64_t kb) {
+  ranges([&](const RayLattice& lat, int64_t ka, int64_t kb) {
     int64_t k = FrontToBack ? ka : kb;
     const int64_t k_end = FrontToBack ? kb : ka;
     float t = lat.t_of(k), f;
@@ -418,6 +440,18 @@ OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellVie
     return true;
   });
   return samples;
+}
+
+// Walks the segments of `ray` inside `box`, one sample at a time.
+// `cls.eval(u, f, optical)` classifies voxel-space point u; `to_voxel` maps
+// world to voxel coordinates (affine). `visit(const Segment&)` returns false
+// to stop (early ray termination). Returns the number of field samples taken.
+template <bool FrontToBack, class Cls, class ToVoxel, class Visit>
+OPTIVOL_HD OPTIVOL_INLINE uint64_t march_grid(const Cls& cls, const MacrocellView& mc, const Bbox& box,
+                                              ToVoxel to_voxel, const Ray& ray, float jitter, const MarchSetup& setup,
+                                              Visit&& visit) {
+  return lattice_segments<FrontToBack>(
+      cls, [&](auto&& range) { march_ranges<FrontToBack>(mc, box, to_voxel, ray, jitter, setup, range); }, visit);
 }
 
 }  // namespace optivol

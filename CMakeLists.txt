@@ -15,6 +15,7 @@ option(OPTIVOL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(OPTIVOL_WITH_VTK "Build the VTK adapter (.vti, legacy .vtk) when VTK is found" ON)
 option(OPTIVOL_WITH_EXR "Build the OpenEXR adapter when OpenEXR is found" ON)
 option(OPTIVOL_WITH_GDCM "Build the DICOM adapter (GDCM) when GDCM is found" ON)
+option(OPTIVOL_WITH_VDB "Build the sparse-volume adapters (NanoVDB, and OpenVDB for .vdb) when found" ON)
 option(OPTIVOL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 set(OPTIVOL_ARCH "native" CACHE STRING "Target ISA for -march (native uses this machine's AVX2/AVX-512; empty: compiler default)")
 

@@ -41,6 +41,34 @@ if(OPTIVOL_WITH_GDCM)
   endif()
 endif()
 
+# NanoVDB (libnanovdb-dev, headers only): the sparse medium and .nvdb files.
+# OpenVDB (libopenvdb-dev) for .vdb files, through the find module it ships;
+# that module needs Boost.Iostreams' CMake package (libboost-iostreams-dev,
+# which libopenvdb-dev does not pull in), so it is looked for first.
+set(OPTIVOL_HAVE_NANOVDB OFF)
+set(OPTIVOL_HAVE_OPENVDB OFF)
+if(OPTIVOL_WITH_VDB)
+  find_path(NANOVDB_INCLUDE_DIR nanovdb/NanoVDB.h)
+  if(NANOVDB_INCLUDE_DIR)
+    set(OPTIVOL_HAVE_NANOVDB ON)
+    find_path(OPENVDB_MODULE_DIR FindOpenVDB.cmake PATHS ${CMAKE_SYSTEM_PREFIX_PATH}
+      PATH_SUFFIXES lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB lib/cmake/OpenVDB NO_DEFAULT_PATH)
+    find_package(boost_iostreams CONFIG QUIET)
+    if(OPENVDB_MODULE_DIR AND boost_iostreams_FOUND)
+      list(APPEND CMAKE_MODULE_PATH ${OPENVDB_MODULE_DIR})
+      find_package(OpenVDB QUIET)
+      if(OpenVDB_FOUND)
+        set(OPTIVOL_HAVE_OPENVDB ON)
+      endif()
+    endif()
+    if(NOT OPTIVOL_HAVE_OPENVDB)
+      message(STATUS "optivol: OpenVDB (with libboost-iostreams-dev) not found, .vdb reader disabled")
+    endif()
+  else()
+    message(STATUS "optivol: NanoVDB not found, sparse volumes (.nvdb, .vdb) disabled")
+  endif()
+endif()
+
 if(OPTIVOL_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

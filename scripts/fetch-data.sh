@@ -45,6 +45,9 @@ done
 /usr/bin/python3 "$root/scripts/derive-dicom.py" "$cache"
 # .pvti/.pvtu/.vtm/VTKHDF/NetCDF-CF copies of heart and disk_out_ref.
 /usr/bin/python3 "$root/scripts/derive-vtk-formats.py" "$cache"
+# Sparse volumes written by OpenVDB's Python module beside nibabel's dense
+# copies of the same fields.
+/usr/bin/python3 "$root/scripts/derive-vdb.py" "$cache"
 # ParaView's colour-map presets from npm's @kitware/vtk.js, with the colours
 # VTK's vtkColorTransferFunction gives them.
 /usr/bin/python3 "$root/scripts/derive-presets.py" "$cache"

@@ -22,6 +22,13 @@ if(OPTIVOL_HAVE_GDCM)
   # The DICOM reader is an optional adapter: its tests join when it is built.
   target_sources(optivol_unit_tests PRIVATE io/dicom_test.cpp)
 endif()
+if(OPTIVOL_HAVE_OPENVDB)
+  # The sparse medium's tests read OpenVDB files and write NanoVDB files
+  # with NanoVDB's own builder and writer (zlib-compressed).
+  target_sources(optivol_unit_tests PRIVATE render/vdb_test.cpp)
+  set_source_files_properties(render/vdb_test.cpp PROPERTIES COMPILE_DEFINITIONS NANOVDB_USE_ZIP)
+  target_link_libraries(optivol_unit_tests PRIVATE ZLIB::ZLIB)
+endif()
 # Rounds as the mesh renderer's sources do (src/optivol/CMakeLists.txt): the
 # batched and one-by-one forms compared bit for bit.
 set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

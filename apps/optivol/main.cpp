@@ -58,6 +58,33 @@ int cmd_info_mesh(const std::string& path) {
   return 0;
 }
 
+int cmd_info_sparse(const std::string& path, const optivol::VolumeReadOptions& ro) {
+  const auto v = optivol::read_sparse(path, ro);
+  const optivol::SparseInfo& s = v->info();
+  std::printf("file:     %s (%s)\n", path.c_str(), s.format.c_str());
+  std::printf("grids:    %s\n", s.grids.c_str());
+  std::printf("grid:     %s (float)\n", s.grid.c_str());
+  if (s.empty())
+    std::printf("voxels:   none active\n");
+  else
+    std::printf("voxels:   %llu active in [%d, %d] x [%d, %d] x [%d, %d] (index)\n",
+                (unsigned long long)s.active_voxels, s.lo[0], s.hi[0], s.lo[1], s.hi[1], s.lo[2], s.hi[2]);
+  std::printf("tree:     %llu leaves (8^3), %llu lower and %llu upper nodes, %llu root tiles, %llu value tiles\n",
+              (unsigned long long)s.leaves, (unsigned long long)s.lower_nodes, (unsigned long long)s.upper_nodes,
+              (unsigned long long)s.root_tiles, (unsigned long long)s.tiles);
+  const optivol::Affine3& a = s.index_to_world;
+  for (int r = 0; r < 3; ++r)
+    std::printf("%s[%10.6g %10.6g %10.6g %12.6g ]\n", r == 0 ? "affine:   " : "          ", a.m[3 * r] + 0.0f,
+                a.m[3 * r + 1] + 0.0f, a.m[3 * r + 2] + 0.0f, a.t[r] + 0.0f);  // (+ 0: no "-0")
+  const auto b = s.world_bounds();
+  std::printf("bounds:   [%g, %g] x [%g, %g] x [%g, %g] (the active box grown by one voxel)\n", b.lo.x, b.hi.x, b.lo.y,
+              b.hi.y, b.lo.z, b.hi.z);
+  std::printf("range:    %g .. %g (background %g)\n", s.value_min, s.value_max, s.background);
+  std::printf("memory:   %.3f MB sparse, against %.3f MB as a dense float32 grid (%.2f %%)\n", double(s.bytes) / 1e6,
+              double(s.dense_bytes) / 1e6, s.dense_bytes ? 100.0 * double(s.bytes) / double(s.dense_bytes) : 0.0);
+  return 0;
+}
+
 int cmd_info(const std::string& path, const std::string& world_name, const std::string& series,
              const std::string& field) {
   if (optivol::is_mesh_file(path)) return cmd_info_mesh(path);
@@ -65,6 +92,10 @@ int cmd_info(const std::string& path, const std::string& world_name, const std::
   optivol::VolumeReadOptions ro;
   ro.series = series;
   ro.field = field;
+  if (optivol::is_sparse_file(path)) {
+    ro.world = world;
+    return cmd_info_sparse(path, ro);
+  }
   const auto file = optivol::read_volume(path, ro);
   const optivol::AnatomicalFrame declared = file->geometry().frame;
   auto v = file;
@@ -122,6 +153,12 @@ int cmd_formats() {
     std::string ext;
     for (const auto& e : f.extensions) ext += (ext.empty() ? "" : " ") + e;
     std::printf("  %-13s %-16s %s\n", f.name.c_str(), ext.c_str(), f.description.c_str());
+  }
+  std::printf("sparse volume formats:\n");
+  for (const auto& f : r.sparse_formats()) {
+    std::string ext;
+    for (const auto& e : f.extensions) ext += (ext.empty() ? "" : " ") + e;
+    std::printf("  %-11s %-18s %s\n", f.name.c_str(), ext.c_str(), f.description.c_str());
   }
   std::printf("image formats:\n");
   for (const auto& f : r.image_formats()) {
@@ -339,6 +376,20 @@ int main(int argc, char** argv) {
       extra_stats = buf;
       for (int i = 0; i < repeat; ++i) {
         renderer.render_into(img, s.tf, s.camera, s.options, &st);
+        times.push_back(st.seconds);
+      }
+    } else if (s.sparse) {
+      const auto renderer = s.sparse->renderer(s.options.threads);
+      setup = renderer->setup_seconds();
+      const optivol::SparseInfo& si = s.sparse->info();
+      char buf[320];
+      std::snprintf(buf, sizeof buf,
+                    ", \"sparse_bytes\": %llu, \"dense_bytes\": %llu, \"active_voxels\": %llu, \"leaves\": %llu",
+                    (unsigned long long)si.bytes, (unsigned long long)si.dense_bytes,
+                    (unsigned long long)si.active_voxels, (unsigned long long)si.leaves);
+      extra_stats = buf;
+      for (int i = 0; i < repeat; ++i) {
+        renderer->render_into(img, s.tf, s.camera, s.options, &st);
         times.push_back(st.seconds);
       }
     } else {

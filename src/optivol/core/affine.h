@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "optivol/core/ray.h"
 #include "optivol/core/vec.h"
 
 namespace optivol {
@@ -46,5 +47,16 @@ struct Affine3 {
     return r;
   }
 };
+
+// The world box of a box's 8 corners under `a`.
+inline Bbox transformed_bounds(const Affine3& a, const Bbox& b) {
+  Vec3 lo(INFINITY), hi(-INFINITY);
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 p = a(Vec3(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y, c & 4 ? b.hi.z : b.lo.z));
+    lo = vmin(lo, p);
+    hi = vmax(hi, p);
+  }
+  return {lo, hi};
+}
 
 }  // namespace optivol

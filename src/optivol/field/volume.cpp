@@ -10,6 +10,7 @@
 
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
+#include "optivol/field/sparse_volume.h"
 
 namespace optivol {
 
@@ -61,15 +62,14 @@ Affine3 GridGeometry::index_to_world() const {
 }
 
 Bbox GridGeometry::world_bounds() const {
-  const Affine3 a = index_to_world();
-  Vec3 lo(INFINITY), hi(-INFINITY);
-  for (int c = 0; c < 8; ++c) {
-    const Vec3 p = a(
-        Vec3(c & 1 ? float(dims[0] - 1) : 0.0f, c & 2 ? float(dims[1] - 1) : 0.0f, c & 4 ? float(dims[2] - 1) : 0.0f));
-    lo = vmin(lo, p);
-    hi = vmax(hi, p);
-  }
-  return {lo, hi};
+  return transformed_bounds(index_to_world(),
+                            {Vec3(0, 0, 0), Vec3(float(dims[0] - 1), float(dims[1] - 1), float(dims[2] - 1))});
+}
+
+Bbox SparseInfo::world_bounds() const {
+  if (empty()) return {index_to_world.t, index_to_world.t};
+  return transformed_bounds(index_to_world, {Vec3(float(lo[0] - 1), float(lo[1] - 1), float(lo[2] - 1)),
+                                             Vec3(float(hi[0] + 1), float(hi[1] + 1), float(hi[2] + 1))});
 }
 
 void set_index_to_world(GridGeometry& g, const double M[9], const double t[3], const std::string& source) {

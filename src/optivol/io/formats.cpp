@@ -64,6 +64,24 @@ const MeshFormat* FormatRegistry::mesh_format_for(const std::string& path) const
 
 bool is_mesh_file(const std::string& path) { return FormatRegistry::instance().mesh_format_for(path) != nullptr; }
 
+const SparseFormat* FormatRegistry::sparse_format_for(const std::string& path) const {
+  const std::string p = lower(path);
+  for (const SparseFormat& f : m_sparse)
+    for (const std::string& e : f.extensions)
+      if (p.ends_with(e)) return &f;
+  return nullptr;
+}
+
+bool is_sparse_file(const std::string& path) { return FormatRegistry::instance().sparse_format_for(path) != nullptr; }
+
+std::shared_ptr<SparseVolume> read_sparse(const std::string& path, const VolumeReadOptions& options) {
+  const SparseFormat* f = FormatRegistry::instance().sparse_format_for(path);
+  if (!f) fail(path, "not a sparse volume format this build reads (see 'optivol formats')");
+  if (!options.series.empty())
+    fail(path, "a series was chosen ('" + options.series + "'), but " + f->name + " files hold grids (--field NAME)");
+  return f->read(path, options);
+}
+
 std::shared_ptr<TetMesh> read_mesh(const std::string& path) {
   const MeshFormat* f = FormatRegistry::instance().mesh_format_for(path);
   if (!f) fail(path, "not a mesh format this build reads (see 'optivol formats')");

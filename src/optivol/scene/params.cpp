@@ -44,7 +44,8 @@ std::vector<ComponentSpec> make_components() {
        {
            cli(P{"volume", ParamType::String, "(required)",
                  "volume file: a grid (.json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk) or a "
-                 "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx); see 'optivol formats'"},
+                 "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx) or a sparse grid (.vdb, .nvdb); see 'optivol "
+                 "formats'"},
                "--volume"),
            cli(P{"world",
                  ParamType::Choice,
@@ -62,7 +63,8 @@ std::vector<ComponentSpec> make_components() {
                "--series"),
            opt(P{"field", ParamType::String, "(the first)",
                  "the field to render: meshes a point or cell field, VTK volume files (.vti, .pvti, .vtm, .vtkhdf, "
-                 ".nc) a point array; NAME:0, NAME:x (a component) or NAME:magnitude for vectors"},
+                 ".nc) a point array; NAME:0, NAME:x (a component) or NAME:magnitude for vectors; OpenVDB and "
+                 "NanoVDB files a float grid (default: 'density', else the only float grid)"},
                "--field", &ImageOptions::field),
            cli(P{"tf", ParamType::PathOrObject, "(required unless tf2d)",
                  "transfer function: a file or an inline object (see 'optivol help tf')"},

@@ -52,6 +52,7 @@ Camera parse_camera(const json& j, const Camera& base, const std::string& source
 
 Bbox scene_bounds(const Scene& s) {
   if (s.volume) return s.volume->geometry().world_bounds();
+  if (s.sparse) return s.sparse->info().world_bounds();
   Vec3 lo(3e38f), hi(-3e38f);
   for (const Vec3& p : s.mesh->points) lo = vmin(lo, p), hi = vmax(hi, p);
   return {lo, hi};
@@ -88,14 +89,17 @@ Scene load_scene(const SceneInput& in) {
   Scene s;
   if (!merged.contains("volume")) fail(where("volume"), "no volume given (key 'volume' or --volume)");
   const std::string vpath = resolve("volume", merged["volume"].get<std::string>());
-  if (is_mesh_file(vpath))
+  if (is_mesh_file(vpath)) {
     s.mesh = read_mesh(vpath);
-  else {
+  } else {
     VolumeReadOptions ro;
     if (merged.contains("world")) ro.world = parse_world_frame(merged["world"].get<std::string>(), where("world"));
     if (merged.contains("series")) ro.series = merged["series"].get<std::string>();
     if (merged.contains("field")) ro.field = merged["field"].get<std::string>();
-    s.volume = read_volume(vpath, ro);
+    if (is_sparse_file(vpath))
+      s.sparse = read_sparse(vpath, ro);
+    else
+      s.volume = read_volume(vpath, ro);
   }
 
   if (merged.contains("tf2d")) {
@@ -130,6 +134,8 @@ Scene load_scene(const SceneInput& in) {
     // The data's value range: the volume's values, or the mesh field's.
     if (s.volume) {
       tl.range_lo = s.volume->value_min(), tl.range_hi = s.volume->value_max();
+    } else if (s.sparse) {
+      tl.range_lo = s.sparse->info().value_min, tl.range_hi = s.sparse->info().value_max;
     } else {
       const std::string name = merged.contains("field") ? merged["field"].get<std::string>() : "";
       const MeshField* f = nullptr;

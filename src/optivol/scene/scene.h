@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "optivol/field/sparse_volume.h"
 #include "optivol/field/tet_mesh.h"
 #include "optivol/field/volume.h"
 #include "optivol/optics/transfer_function.h"
@@ -17,8 +18,9 @@
 namespace optivol {
 
 struct Scene {
-  std::shared_ptr<Volume> volume;  // a regular grid, or
-  std::shared_ptr<TetMesh> mesh;   // a tetrahedral mesh (exactly one is set)
+  std::shared_ptr<Volume> volume;        // a regular grid, or
+  std::shared_ptr<TetMesh> mesh;         // a tetrahedral mesh, or
+  std::shared_ptr<SparseVolume> sparse;  // a sparse grid (OpenVDB, NanoVDB; exactly one is set)
   TransferFunction tf;
   Camera camera;
   RenderOptions options;

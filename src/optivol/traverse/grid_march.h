@@ -372,10 +372,12 @@ OPTIVOL_HD OPTIVOL_INLINE void lattice_walk(const MarchStart& st, Runs&& runs, R
     const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
     return k < K ? k : K;
   };
-  runs([&](float a, float b, bool more) {
-    emit(index_before(a), index_after(b), more);
-    return go;
-  }, kPieces ? float(kPieceSamples) * dt : 3.0e38f);
+  runs(
+      [&](float a, float b, bool more) {
+        emit(index_before(a), index_after(b), more);
+        return go;
+      },
+      kPieces ? float(kPieceSamples) * dt : 3.0e38f);
 }
 
 template <bool FrontToBack, class Range>

@@ -1,0 +1,210 @@
+// The estimators over a sparse volume (medium/vdb_medium.h): emission-
+// absorption with the grid schemes (the lattice of dense grids, so a sparse
+// grid renders as the same field stored densely does), the projections and
+// the scattering estimators, as on dense grids (render/grid_renderer.cpp,
+// render/grid_scattering.cpp).
+#include <chrono>
+#include <cmath>
+
+#include "optivol/error.h"
+#include "optivol/integrate/exact.h"
+#include "optivol/integrate/riemann.h"
+#include "optivol/integrate/taylor.h"
+#include "optivol/io/vdb/vdb_volume.h"
+#include "optivol/optics/transfer_function.h"
+#include "optivol/render.h"
+#include "optivol/render/camera.h"
+#include "optivol/render/chromatic_ea.h"
+#include "optivol/render/emission_absorption.h"
+#include "optivol/render/passes.h"
+#include "optivol/render/pick.h"
+#include "optivol/render/projection.h"
+#include "optivol/render/scattering_render.h"
+
+namespace optivol {
+
+namespace {
+
+// The emission frame's lattice and set-up (the job of render/chromatic_ea.h).
+struct VdbJob {
+  EmissionAbsorptionSetup ea;
+  VdbLattice lattice;
+};
+
+// Emission-absorption as the tile loop's estimator: the ray-start jitter is
+// the sample stream's first draw, as on dense grids (render/grid_tiles.h),
+// so both lattices are the same.
+template <class Scheme, class Cls>
+struct VdbEaEstimator {
+  const Cls* cls;
+  const VdbJob* job;
+  bool jitter;
+  using Tally = SampleCount;
+  RayRadiance operator()(const Ray& ray, Sampler& smp) const {
+    const float j = jitter ? smp.next() : 0.0f;
+    if constexpr (requires { cls->chromatic; })
+      return cls->template trace_ea<Scheme>(*job, ray, j);
+    else
+      return emission_absorption<Scheme>(*cls, job->lattice, ray, j, job->ea);
+  }
+  static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
+};
+
+template <class Fn>
+void with_interp(Interpolation i, Fn&& fn) {
+  if (i == Interpolation::Trilinear)
+    fn(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
+  else
+    fn(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+}
+
+class VdbRenderer final : public SparseRenderer {
+ public:
+  VdbRenderer(std::shared_ptr<const NanoVdbVolume> v, int threads) : m_v(std::move(v)), m_threads(threads) {}
+  double setup_seconds() const override { return m_v->setup_seconds(); }
+  void render_into(Image& img, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
+                   RenderStats* stats) const override;
+
+ private:
+  // What the sparse medium does not take, as an Error naming the key.
+  void check(const RenderOptions& o) const;
+  float default_step() const;
+  // One frame of an estimator on the tile loop (emission, projections).
+  template <class Est>
+  void frame(const Est& est, const RenderOptions& o, const Camera& camera, Image& img, RenderStats* stats) const;
+  std::shared_ptr<const NanoVdbVolume> m_v;
+  int m_threads;
+};
+
+void VdbRenderer::check(const RenderOptions& o) const {
+  const std::string& src = m_v->info().source;
+  auto refuse = [&](const char* key, const std::string& what) {
+    fail(key, "a sparse grid (" + src + ") renders the emission-absorption of the 1D TF (post-classified, trilinear " +
+                  "or nearest), the projections and the scattering estimators; not " + what);
+  };
+  if (o.shading != ShadingChoice::None) refuse("shading", "local shading (its gradients are not built on trees yet)");
+  if (o.tf2d) refuse("tf2d", "a 2D TF");
+  if (o.presence != PresenceKind::None) refuse("presence", "surface presence");
+  if (o.lighting_tf) refuse("lighting_tf", "a lighting TF");
+  if (!o.isovalues.empty()) refuse("isovalues", "exact isosurfaces");
+  if (o.refraction != RefractionMode::None) refuse("refraction", "refraction");
+  if (o.silhouette > 0) refuse("silhouette", "silhouette enhancement");
+  if (o.classify != Classification::Post) refuse("classify", "pre-classification");
+  if (o.interpolation != Interpolation::Trilinear && o.interpolation != Interpolation::Nearest)
+    refuse("interpolation", std::string("the ") + o.interpolation.name() + " filter");
+  if (o.method != MeshMethod::Raycast) refuse("method", "projected tetrahedra (a mesh method)");
+}
+
+float VdbRenderer::default_step() const {
+  const Affine3& a = m_v->info().index_to_world;
+  float s = 3.0e38f;
+  for (int c = 0; c < 3; ++c) s = std::fmin(s, length(a.column(c)));
+  return 0.5f * s;
+}
+
+template <class Est>
+void VdbRenderer::frame(const Est& est, const RenderOptions& o, const Camera& camera, Image& img,
+                        RenderStats* stats) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (stats) *stats = {};
+  SampleCount total;
+  const CentreCamera cam{camera.view()};
+  const int threads = o.threads ? o.threads : m_threads;
+  render_ea_frame(decode_ea_stop(o), o.width, o.height, threads, img, stats,
+                  image_tiles(cam, est, o.seed, threads, total));
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->samples = total.samples;
+    stats->rays = uint64_t(o.width) * uint64_t(o.height) * uint64_t(img.samples_per_pixel);
+  }
+}
+
+void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
+                              const RenderOptions& options, RenderStats* stats) const {
+  check_common_options(options);
+  check(options);
+  check_clip_support(options, false);
+  const VdbTreeView tree = m_v->tree();
+  const Affine3 w2i = m_v->world_to_index();
+  const ClipRegion clip = decode_clip(options);
+  const float dt = options.step > 0 ? options.step : default_step();
+  const Bbox wb = m_v->info().world_bounds();
+  if (length(wb.hi - wb.lo) / dt > 1e7f)
+    fail("step", "step " + std::to_string(dt) + " is absurdly small for this volume (over 1e7 steps per ray)");
+
+  if (options.estimator == EstimatorKind::Path || options.estimator == EstimatorKind::Single) {
+    ScatteringFrame f;
+    const CameraView cam = camera.view();
+    decode_scattering(options, cam, tf, f);
+    with_interp(options.interpolation, [&](auto itag) {
+      VdbMedium<decltype(itag)::value> m;
+      m.tree = tree;
+      m.world_to_index = w2i;
+      m.optics = f.optics;
+      m.minorants = !tf.extinction();
+      m.clip = clip;
+      render_scattering_passes(m, cam, f, img, stats);
+    });
+    return;
+  }
+  if (is_projection(options.estimator)) {
+    check_projection_options(options, tf);
+    with_interp(options.interpolation, [&](auto itag) {
+      using M = VdbMedium<decltype(itag)::value>;
+      M m;
+      m.tree = tree;
+      m.world_to_index = w2i;
+      m.optics.tf = tf.view();
+      m.clip = clip;
+      m.skip_values = options.empty_space_skipping && options.estimator != EstimatorKind::Average;
+      frame(ProjectionEstimator<M>{&m, projection_setup(options, tf, dt)}, options, camera, img, stats);
+    });
+    return;
+  }
+  // Emission-absorption with the grid schemes.
+  SchemeId scheme = SchemeId::Exact;
+  switch (options.scheme) {
+    case SchemeChoice::Auto:
+    case SchemeChoice::Exact: break;
+    case SchemeChoice::Riemann: scheme = SchemeId::Riemann; break;
+    case SchemeChoice::Taylor: scheme = SchemeId::Taylor; break;
+    default:
+      fail("scheme",
+           std::string("'") + options.scheme.name() + "' is a mesh scheme; grids take riemann, exact or taylor");
+  }
+  VdbJob job;
+  job.ea.march.dt = dt;
+  job.ea.march.skip_empty = options.empty_space_skipping;
+  job.ea.march.clip = clip.active() ? &clip : nullptr;
+  job.ea.front_to_back = options.order == Order::FrontToBack;
+  job.ea.ert_threshold = options.ert_threshold;
+  job.ea.background = Rgb(options.background[0], options.background[1], options.background[2]);
+  job.lattice = VdbLattice{tree, w2i, tf.view()};
+  with_interp(options.interpolation, [&](auto itag) {
+    constexpr Interpolation I = decltype(itag)::value;
+    auto run = [&](const auto& cls) {
+      auto draw = [&](auto s) {
+        frame(VdbEaEstimator<decltype(s), std::remove_cvref_t<decltype(cls)>>{&cls, &job, options.jitter}, options,
+              camera, img, stats);
+      };
+      switch (scheme) {
+        case SchemeId::Riemann: draw(Riemann{}); break;
+        case SchemeId::Exact: draw(Exact{}); break;
+        case SchemeId::Taylor: draw(Taylor{}); break;
+      }
+    };
+    const VdbClassifier<I> post{tree, tf.view()};
+    if (tf.extinction())
+      run(ChromaticClassifier<VdbClassifier<I>>{post, tf.extinction()->view()});
+    else
+      run(post);
+  });
+}
+
+}  // namespace
+
+std::unique_ptr<SparseRenderer> NanoVdbVolume::renderer(int threads) const {
+  return std::make_unique<VdbRenderer>(std::static_pointer_cast<const NanoVdbVolume>(shared_from_this()), threads);
+}
+
+}  // namespace optivol

@@ -1,0 +1,393 @@
+// The sparse grid medium (DESIGN.md §2, Medium; issue 14 part 3): a NanoVDB
+// float tree (OpenVDB files are converted to it on reading: io/vdb/), read in
+// place, never densified. NanoVDB's tree is the empty-space and majorant
+// structure: a ray walks the tree's regions, each the leaf (8^3 voxels) or
+// the value tile (8^3, 128^3 or 4096^3 voxels of one value; space no root
+// tile covers is background) that holds a voxel, with a hierarchical DDA, so
+// that empty space costs a step per tile, not per voxel.
+//
+// A region R = [o, o + D)^3 in continuous index space (the points whose cell
+// floor(p) lies in R) reads, under trilinear (or nearest) reconstruction, the
+// voxels of [o, o + D]^3: its own and the first layer of its seven
+// neighbours on the + sides. Its value range [lo, hi] (its reach) is
+// therefore R's own range joined with those neighbours' voxels on the faces,
+// edges and corner R touches. Own ranges are over every stored value
+// (inactive voxels too, which a leaf stores and the reconstruction reads):
+// per leaf, per internal node (its children and tiles) and per tile (its
+// value). The host builds, once per volume (io/vdb/vdb_volume.cpp), the
+// reach of every leaf and of every upper node's 128^3 tile from the exact
+// face voxels; the rarer regions (a lower node's 8^3 tiles, root tiles and
+// the background) join their neighbours' whole own ranges on the way, a
+// bound a little wider.
+//
+// From [lo, hi] the TF gives tau's bounds over the region
+// (TransferFunctionView::bounds): the majorant and minorant of the
+// scattering estimators, the emptiness of the emission estimator's march
+// (tau = C = 0 over [lo, hi]: skipping it leaves the image unchanged, as on
+// dense grids: traverse/grid_march.h) and the projections' skip test.
+//
+// The domain is the active voxels' index box grown by one voxel (where the
+// reconstruction ramps to the background), as a dense grid's box is its
+// samples'. Rays are mapped into index space once (o' = A^-1 (o - t), d' =
+// A^-1 d, not renormalised, so the ray parameter stays world distance), as
+// on the dense grid medium (medium/grid_medium.h).
+#pragma once
+
+#include <nanovdb/NanoVDB.h>
+
+#include <cfloat>
+#include <cmath>
+#include <cstdint>
+
+#include "optivol/core/affine.h"
+#include "optivol/core/clip.h"
+#include "optivol/core/ray.h"
+#include "optivol/field/grid.h"
+#include "optivol/medium/value_pieces.h"
+#include "optivol/optics/optical_properties.h"
+#include "optivol/optics/transfer_function.h"
+#include "optivol/traverse/grid_march.h"
+
+namespace optivol {
+
+using VdbGrid = nanovdb::NanoGrid<float>;
+using VdbRoot = nanovdb::NanoRoot<float>;
+using VdbUpper = nanovdb::NanoUpper<float>;
+using VdbLower = nanovdb::NanoLower<float>;
+using VdbLeaf = nanovdb::NanoLeaf<float>;
+
+struct ValueRange {
+  float lo, hi;
+  OPTIVOL_HD ValueRange join(ValueRange o) const { return {o.lo < lo ? o.lo : lo, o.hi > hi ? o.hi : hi}; }
+};
+
+// One region of the walk: dim^3 voxels from origin, its own and reach
+// ranges (above), and its leaf (null for a tile).
+struct VdbRegion {
+  int32_t dim = 0;
+  nanovdb::Coord origin;
+  ValueRange own{0, 0}, range{0, 0};
+  const VdbLeaf* leaf = nullptr;
+};
+
+// The tree with the host's ranges (plain data: pointers into the volume's
+// buffers).
+struct VdbTreeView {
+  const VdbGrid* grid = nullptr;
+  const VdbLeaf* leaf0 = nullptr;  // the tree's nodes of each level lie in one array
+  const VdbLower* lower0 = nullptr;
+  const VdbUpper* upper0 = nullptr;
+  const ValueRange* leaf_own = nullptr;    // per leaf: its 512 values
+  const ValueRange* leaf_reach = nullptr;  // per leaf: what its region reads (above)
+  const ValueRange* lower_own = nullptr;   // per lower node: its leaves and tiles
+  const ValueRange* upper_own = nullptr;
+  // Per upper node entry (32^3 each), for its tiles: the reach of the tile's
+  // 128^3 region, from its neighbours' face voxels (host-built).
+  const ValueRange* upper_tile_reach = nullptr;
+  Bbox box;  // the domain in index space
+  float background = 0;
+
+  OPTIVOL_HD const VdbRoot& root() const { return grid->tree().root(); }
+
+  // The own range of the node or tile of dimension >= dim that holds voxel q.
+  OPTIVOL_HD ValueRange own_at(const nanovdb::Coord& q, int32_t dim) const {
+    const auto* tile = root().probeTile(q);
+    if (!tile) return {background, background};
+    if (tile->isValue()) return {tile->value, tile->value};
+    const VdbUpper* up = root().data()->getChild(tile);
+    if (dim >= int32_t(VdbUpper::DIM)) return upper_own[up - upper0];
+    const uint32_t n = VdbUpper::CoordToOffset(q);
+    if (!up->data()->isChild(n)) {
+      const float v = up->data()->getValue(n);
+      return {v, v};
+    }
+    const VdbLower* lo = up->data()->getChild(n);
+    if (dim >= int32_t(VdbLower::DIM)) return lower_own[lo - lower0];
+    const uint32_t m = VdbLower::CoordToOffset(q);
+    if (!lo->data()->isChild(m)) {
+      const float v = lo->data()->getValue(m);
+      return {v, v};
+    }
+    return leaf_own[lo->data()->getChild(m) - leaf0];
+  }
+
+  // A region's reach: its own range and its + neighbours' at its dimension.
+  OPTIVOL_HD ValueRange reach(const nanovdb::Coord& o, int32_t dim, ValueRange own) const {
+    for (int e = 1; e < 8; ++e)
+      own = own.join(
+          own_at(nanovdb::Coord(o[0] + (e & 1 ? dim : 0), o[1] + (e & 2 ? dim : 0), o[2] + (e & 4 ? dim : 0)), dim));
+    return own;
+  }
+
+  // The region that holds voxel q.
+  OPTIVOL_HD VdbRegion region(const nanovdb::Coord& q) const {
+    VdbRegion r;
+    const auto* tile = root().probeTile(q);
+    auto tile_region = [&](int32_t dim, float v) {
+      r.dim = dim;
+      r.origin = q & ~(dim - 1);
+      r.own = {v, v};
+      r.range = reach(r.origin, dim, r.own);
+      return r;
+    };
+    if (!tile) return tile_region(int32_t(VdbUpper::DIM), background);
+    if (tile->isValue()) return tile_region(int32_t(VdbUpper::DIM), tile->value);
+    const VdbUpper* up = root().data()->getChild(tile);
+    const uint32_t n = VdbUpper::CoordToOffset(q);
+    if (!up->data()->isChild(n)) {
+      const float v = up->data()->getValue(n);
+      r.dim = int32_t(VdbLower::DIM);
+      r.origin = q & ~(r.dim - 1);
+      r.own = {v, v};
+      r.range = upper_tile_reach[size_t(up - upper0) * VdbUpper::SIZE + n];
+      return r;
+    }
+    const VdbLower* lo = up->data()->getChild(n);
+    const uint32_t m = VdbLower::CoordToOffset(q);
+    if (!lo->data()->isChild(m)) return tile_region(int32_t(VdbLeaf::DIM), lo->data()->getValue(m));
+    r.leaf = lo->data()->getChild(m);
+    r.dim = int32_t(VdbLeaf::DIM);
+    r.origin = r.leaf->origin();
+    r.own = leaf_own[r.leaf - leaf0];
+    r.range = leaf_reach[r.leaf - leaf0];
+    return r;
+  }
+
+  // Calls fn(ta, tb, region, range) -> bool (false stops) for the regions
+  // met by p(t) = o + d t, t in [t0, t1] (inside the domain), in order,
+  // `range` bounding the reconstruction on [ta, tb]. A hierarchical DDA:
+  // from the region holding the current cell to the one across the face the
+  // ray leaves it by (the next cell is that region's neighbour across the
+  // face, found from the exit point clamped to the face, so rounding can
+  // neither skip a region nor step back); regions the ray only grazes come
+  // as zero-length intervals and are not handed on. A region's interior
+  // cells, [o, o + dim - 1)^3, read its own voxels only: the ray's part in
+  // that box comes with the own range, the parts in the shell of cells
+  // along the + faces with the reach (a 128^3 tile of one value beside a
+  // denser node is then empty but for its last cell layer).
+  template <class Fn>
+  OPTIVOL_HD void walk(Vec3 o, Vec3 d, float t0, float t1, Fn&& fn) const {
+    if (!(t0 < t1)) return;
+    // Cells of the domain: floor(p) in [box.lo, box.hi - 1].
+    int32_t clo[3], chi[3], q[3];
+    const Vec3 p = o + d * t0;
+    int64_t guard = 16;
+    for (int a = 0; a < 3; ++a) {
+      clo[a] = int32_t(box.lo[a]);
+      chi[a] = int32_t(box.hi[a]) - 1;
+      guard += int64_t(chi[a]) - int64_t(clo[a]) + 2;
+      float f = std::floor(p[a]);
+      if (d[a] < 0.0f && f == p[a]) f -= 1.0f;  // on a face, moving down: the cell below
+      const int32_t c = int32_t(f);
+      q[a] = c < clo[a] ? clo[a] : (c > chi[a] ? chi[a] : c);
+    }
+    float t = t0;
+    for (; guard > 0; --guard) {
+      const VdbRegion r = region(nanovdb::Coord(q[0], q[1], q[2]));
+      float te = 3.0e38f;
+      int axis = 0;
+      for (int a = 0; a < 3; ++a) {
+        if (d[a] == 0.0f) continue;
+        const float plane = float(d[a] > 0.0f ? r.origin[a] + r.dim : r.origin[a]);
+        const float ta = (plane - o[a]) / d[a];
+        if (ta < te) te = ta, axis = a;
+      }
+      const float tb = te < t1 ? te : t1;
+      if (tb > t) {
+        float ia, ib;
+        const Vec3 lo(float(r.origin[0]), float(r.origin[1]), float(r.origin[2]));
+        const Bbox inner{lo, lo + Vec3(float(r.dim - 1), float(r.dim - 1), float(r.dim - 1))};
+        if (intersect(inner, Ray{o, d}, ia, ib)) {
+          ia = ia > t ? ia : t;
+          ib = ib < tb ? ib : tb;
+        } else {
+          ia = ib = tb;
+        }
+        if (!(ia < ib)) ia = ib = tb;
+        if (ia > t && !fn(t, ia, r, r.range)) return;
+        if (ib > ia && !fn(ia, ib, r, r.own)) return;
+        if (tb > ib && !fn(ib, tb, r, r.range)) return;
+        t = tb;
+      }
+      if (!(te < t1)) return;
+      for (int a = 0; a < 3; ++a) {
+        if (a == axis) {
+          q[a] = d[a] > 0.0f ? r.origin[a] + r.dim : r.origin[a] - 1;
+          if (q[a] < clo[a] || q[a] > chi[a]) return;
+        } else {
+          const int32_t c = int32_t(std::floor(o[a] + d[a] * te));
+          const int32_t lo = r.origin[a] > clo[a] ? r.origin[a] : clo[a];
+          const int32_t hi = r.origin[a] + r.dim - 1 < chi[a] ? r.origin[a] + r.dim - 1 : chi[a];
+          q[a] = c < lo ? lo : (c > hi ? hi : c);
+        }
+      }
+    }
+  }
+
+  // The reconstruction at index-space point u (trilinear: the 8 voxels of
+  // the cell, blended as on dense grids; nearest: the closest voxel).
+  template <Interpolation I>
+  OPTIVOL_HD OPTIVOL_INLINE float sample(Vec3 u) const {
+    auto acc = grid->getAccessor();
+    if constexpr (I == Interpolation::Nearest) {
+      return acc.getValue(nanovdb::Coord(int32_t(std::floor(u.x + 0.5f)), int32_t(std::floor(u.y + 0.5f)),
+                                         int32_t(std::floor(u.z + 0.5f))));
+    } else {
+      static_assert(I == Interpolation::Trilinear, "the sparse medium reconstructs trilinear or nearest");
+      const float fx0 = std::floor(u.x), fy0 = std::floor(u.y), fz0 = std::floor(u.z);
+      const int32_t i = int32_t(fx0), j = int32_t(fy0), k = int32_t(fz0);
+      auto v = [&](int32_t a, int32_t b, int32_t c) { return acc.getValue(nanovdb::Coord(i + a, j + b, k + c)); };
+      return trilinear_blend(v(0, 0, 0), v(1, 0, 0), v(0, 1, 0), v(1, 1, 0), v(0, 0, 1), v(1, 0, 1), v(0, 1, 1),
+                             v(1, 1, 1), u.x - fx0, u.y - fy0, u.z - fz0);
+    }
+  }
+};
+
+// The emission estimators' segments (the role GridLattice plays on dense
+// grids): the same sample lattice over the domain (t_in + (k + u) dt and the
+// box's ends: traverse/grid_march.h), its ranges cut to the runs of regions
+// that the TF does not leave empty (TransferFunctionView::zero_over on their
+// ranges). render/emission_absorption.h and render/chromatic_ea.h take it as
+// they take GridLattice.
+struct VdbLattice {
+  VdbTreeView tree;
+  Affine3 world_to_index;
+  TransferFunctionView empty_tf;  // the TF whose zeros are empty space
+
+  // run(a, b, more) for each run of non-empty regions over [ta, tb] of the
+  // index-space ray (o, d), in marching order (lattice_walk's walker).
+  template <bool FrontToBack, class Run>
+  OPTIVOL_HD void runs(Vec3 o, Vec3 d, float ta, float tb, Run&& run) const {
+    bool in = false, go = true;
+    float ra = 0, rb = 0;
+    auto region = [&](float a, float b, const VdbRegion&, ValueRange range) {
+      if (!empty_tf.zero_over(range.lo, range.hi)) {
+        if (!in) ra = a;
+        rb = b;
+        in = true;
+        return true;
+      }
+      if (in) {
+        in = false;
+        go = FrontToBack ? run(ra, rb, false) : run(tb - rb, tb - ra, false);
+      }
+      return go;
+    };
+    if (FrontToBack)
+      tree.walk(o, d, ta, tb, region);
+    else
+      tree.walk(o + d * tb, -d, 0.0f, tb - ta, region);  // the reversed ray: parameter tb - t
+    if (in && go) FrontToBack ? run(ra, rb, false) : run(tb - rb, tb - ra, false);
+  }
+
+  template <bool FrontToBack, class Range>
+  OPTIVOL_HD void for_each_range(const Ray& ray, float jitter, const MarchSetup& s, Range&& range) const {
+    MarchStart st;
+    RayLattice& lat = st.lat;
+    const Vec3 o = world_to_index(ray.o), d = world_to_index.linear(ray.d);
+    if (!intersect(tree.box, Ray{o, d}, lat.t_in, lat.t_out)) return;
+    if (s.clip && !clip_ray(*s.clip, ray, lat.t_in, lat.t_out)) return;
+    lattice_samples(lat, s.dt, jitter);
+    lat.u0 = o;
+    lat.du = d;
+    st.mode = s.skip_empty ? MarchStart::Walk : MarchStart::Whole;
+    st.ta = lat.t_in;
+    st.tb = lat.t_out;
+    st.margin = lattice_margin(lat);
+    lattice_walk<FrontToBack>(
+        st, [&](auto&& run, float) { runs<FrontToBack>(o, d, st.ta, st.tb, run); }, range);
+  }
+
+  template <bool FrontToBack, class Cls, class Visit>
+  OPTIVOL_HD uint64_t for_each_segment(const Cls& cls, const Ray& ray, float jitter, const MarchSetup& s,
+                                       Visit&& visit) const {
+    return lattice_segments<FrontToBack>(
+        cls, [&](auto&& range) { for_each_range<FrontToBack>(ray, jitter, s, range); }, visit);
+  }
+};
+
+// Post-classification on the tree (the role PostClassifier plays on dense
+// grids; render/chromatic_ea.h reads `grid` and `tf`).
+template <Interpolation I>
+struct VdbClassifier {
+  static constexpr Interpolation interpolation = I;
+  VdbTreeView grid;
+  TransferFunctionView tf;
+  OPTIVOL_HD OPTIVOL_INLINE void eval(Vec3 u, float& f, Optical& o) const {
+    f = grid.template sample<I>(u);
+    o = tf(f);
+  }
+};
+
+// The medium of the scattering estimators and the projections
+// (render/scattering.h, render/projection.h), as GridMedium on dense grids.
+template <Interpolation I = Interpolation::Trilinear>
+struct VdbMedium {
+  VdbTreeView tree;
+  Affine3 world_to_index;
+  ScatteringTfView optics;
+  bool minorants = true;     // tau's least value bounds sigma_t below (grey TFs; per-channel tau: no)
+  bool skip_values = false;  // the projections skip regions by their value ranges
+  ClipRegion clip;           // world coordinates (core/clip.h): no medium outside it
+
+  struct Segment {
+    float t0, t1, sigma_maj;
+    Vec3 o, d;            // the ray in index space
+    float sigma_min = 0;  // a lower bound of sigma_t on the interval (residual ratio tracking's control)
+  };
+  struct Hint {};  // the tree locates points itself
+
+  OPTIVOL_HD Hint hint(const Segment&, float) const { return {}; }
+  OPTIVOL_HD Hint camera_hint() const { return {}; }
+
+  OPTIVOL_HD OPTIVOL_INLINE OpticalProperties<RgbSpectrum> at(const Segment& s, float t) const {
+    return optics(tree.template sample<I>(s.o + s.d * t));
+  }
+
+  // The ray in index space and its part [t0, t1] in the domain and the clip region.
+  OPTIVOL_HD bool extent(const Ray& ray, Vec3& o, Vec3& d, float& t0, float& t1) const {
+    o = world_to_index(ray.o);
+    d = world_to_index.linear(ray.d);
+    if (!intersect(tree.box, Ray{o, d}, t0, t1)) return false;
+    if (clip.active() && !clip_ray(clip, ray, t0, t1)) return false;
+    return t0 < t1;
+  }
+
+  // fn(segment) -> bool (false stops) for the majorant intervals of [0, tmax]
+  // along `ray` (world space, |d| = 1), in order: one per region.
+  template <class Fn>
+  OPTIVOL_HD void for_each_majorant(const Ray& ray, float tmax, Hint, Fn&& fn) const {
+    Vec3 o, d;
+    float t0, t1;
+    if (!extent(ray, o, d, t0, t1)) return;
+    t1 = t1 < tmax ? t1 : tmax;
+    tree.walk(o, d, t0, t1, [&](float ta, float tb, const VdbRegion&, ValueRange range) {
+      float lo, hi, c;
+      optics.tf.bounds(range.lo, range.hi, lo, hi, c);
+      return fn(Segment{ta, tb, hi, o, d, minorants ? lo : 0.0f});
+    });
+  }
+
+  // The scalar along `ray` as linear pieces (medium/value_pieces.h); with
+  // skip_values, the samples of each region for which skip(lo, hi) holds are
+  // not taken.
+  template <class Fn, class Skip>
+  OPTIVOL_HD void for_each_value_piece(const Ray& ray, float dt, float jitter, Fn&& fn, Skip&& skip) const {
+    Vec3 o, d;
+    float t0, t1;
+    if (!extent(ray, o, d, t0, t1)) return;
+    auto sample = [&](float t) { return tree.template sample<I>(o + d * t); };
+    auto cells = [&](auto&& visit) {
+      tree.walk(o, d, t0, t1, [&](float ta, float tb, const VdbRegion&, ValueRange range) {
+        return visit(ta, tb, range.lo, range.hi);
+      });
+    };
+    value_pieces(t0, t1, dt, jitter, sample, skip_values, cells, fn, skip);
+  }
+  template <class Fn>
+  OPTIVOL_HD void for_each_value_piece(const Ray& ray, float dt, float jitter, Fn&& fn) const {
+    for_each_value_piece(ray, dt, jitter, fn, [](float, float) { return false; });
+  }
+};
+
+}  // namespace optivol

@@ -1,0 +1,293 @@
+// Sparse volumes (issue 14, part 3): OpenVDB files written by OpenVDB's own
+// Python module and NanoVDB files written by NanoVDB's builder and writer
+// render as the same fields stored densely (nibabel's NIfTI copies, or the
+// samples in memory), by every estimator the sparse medium takes; a root
+// tile against its closed form; the tree's skipping leaves the image
+// unchanged; grids chosen by name; memory against the dense grid
+// (scripts/derive-vdb.py writes the files).
+#include <gtest/gtest.h>
+#include <nanovdb/util/GridBuilder.h>
+#include <nanovdb/util/IO.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "optivol/error.h"
+#include "optivol/io/formats.h"
+#include "optivol/render/grid_renderer.h"
+#include "optivol/scene/scene.h"
+#include "test_util.h"
+
+namespace optivol {
+namespace {
+
+std::string data(const std::string& name) { return test::data_dir() + "/vdb/" + name; }
+
+#define REQUIRE_DATA() \
+  if (!std::ifstream(data("done")).good()) GTEST_FAIL() << "missing " << data("done") << ": run scripts/fetch-data.sh"
+
+struct Rendered {
+  Image img;
+  RenderStats st;
+};
+
+// The scene through its renderer: sparse or dense, as load_scene read it.
+Rendered render(const Scene& s) {
+  Rendered r;
+  if (s.sparse)
+    s.sparse->renderer(0)->render_into(r.img, s.tf, s.camera, s.options, &r.st);
+  else
+    GridRenderer(s.volume).render_into(r.img, s.tf, s.camera, s.options, &r.st);
+  return r;
+}
+
+// The head scene (scenes/mri-ch2better.json: its TF and camera) on `volume`.
+Scene head_scene(const std::string& volume, nlohmann::json overrides = nlohmann::json::object()) {
+  SceneInput in;
+  in.path = std::string(OPTIVOL_SOURCE_DIR) + "/scenes/mri-ch2better.json";
+  in.overrides = std::move(overrides);
+  in.overrides["volume"] = volume;
+  if (!in.overrides.contains("size")) in.overrides["size"] = {48, 48};
+  in.overrides["threads"] = 2;
+  return load_scene(in);
+}
+
+// The sparse grid and its dense copy take the same samples: the emission
+// estimators' lattice starts where each ray enters the domain, which is the
+// dense grid's box, and its samples are the same trilinear blends of the
+// same voxels. What differs is the rounding of each sample's index
+// coordinates (the world-to-index map, A^-1 x against (x - origin) /
+// spacing; index coordinates below 400 round at 2^-15 voxel), which moves a
+// sample's value by the field's slope times that; composited over a ray's
+// ~100 samples it stays near 1e-6 (measured 2.2e-6 on the axis-aligned
+// head, 9e-5 rotated, where the dense frame's rotation rounds too). The
+// projections read the same values: 2.4e-6 measured.
+TEST(Vdb, HeadRendersAsItsDenseCopyByEveryEstimator) {
+  REQUIRE_DATA();
+  struct Case {
+    const char* vdb;
+    const char* dense;
+    double emission, projection;
+  } cases[] = {{"ch2better.vdb", "ch2better-crop.nii.gz", 2e-5, 2e-5},
+               {"ch2better-rotated.vdb", "ch2better-rotated.nii.gz", 1e-3, 1e-4}};
+  for (const Case& c : cases) {
+    for (const char* est : {"emission", "mip", "minip", "average"}) {
+      nlohmann::json o = {{"estimator", est}};
+      if (std::string(c.vdb) != "ch2better.vdb") o["camera"] = {{"focal_point", {30, 0, 20}}};
+      const Scene sparse = head_scene(data(c.vdb), o), dense = head_scene(data(c.dense), o);
+      ASSERT_TRUE(sparse.sparse && dense.volume);
+      const Rendered a = render(sparse), b = render(dense);
+      const bool projection = std::string(est) != "emission";
+      if (std::string(est) == "emission" || std::string(est) == "mip") {
+        double lit = 0;
+        for (size_t i = 3; i < a.img.rgba.size(); i += 4) lit += a.img.rgba[i] > 0.05f;
+        EXPECT_GT(lit, 0.1 * 48 * 48) << c.vdb << " " << est << ": the head fills much of the view";
+      }
+      EXPECT_LE(test::max_abs_diff(a.img, b.img), projection ? c.projection : c.emission) << c.vdb << " " << est;
+    }
+  }
+}
+
+// The same under a sheared placement: the projections walk the sparse and
+// the dense grid medium (medium/grid_medium.h) the same way (the pieces of
+// medium/value_pieces.h over the domain): 1.9e-5 measured.
+TEST(Vdb, ShearedPlacementProjectsAsTheDenseGrid) {
+  REQUIRE_DATA();
+  for (const char* est : {"mip", "average"}) {
+    const nlohmann::json o = {{"estimator", est}, {"camera", {{"focal_point", {30, 0, 20}}}}};
+    const Rendered a = render(head_scene(data("ch2better-sheared.vdb"), o));
+    const Rendered b = render(head_scene(data("ch2better-sheared.nii.gz"), o));
+    EXPECT_LE(test::max_abs_diff(a.img, b.img), 1e-4) << est;
+  }
+}
+
+// Tiles of the upper (128^3) and lower (8^3) nodes beside leaves: the
+// emission image, with each of the grid schemes, as the dense field's.
+TEST(Vdb, TilesAndLeavesRenderAsTheirDenseField) {
+  REQUIRE_DATA();
+  const std::shared_ptr<SparseVolume> v = read_sparse(data("tiles.vdb"), {});
+  EXPECT_EQ(v->info().tiles, 2u) << "an upper node's tile and a lower node's";
+  EXPECT_GT(v->info().leaves, 10u);
+  for (const char* scheme : {"exact", "riemann", "taylor"}) {
+    const nlohmann::json o = {{"tf", {{"points", {{0, 0, 0, 0, 0}, {1, 0.2, 0.5, 1, 1.0}, {5, 1, 0.6, 0.2, 3.0}}}}},
+                              {"scheme", scheme},
+                              {"camera", {{"position", {3.5, 2.5, -3}}, {"focal_point", {0.4, 0.1, 0.1}}}}};
+    const Rendered a = render(head_scene(data("tiles.vdb"), o)), b = render(head_scene(data("tiles.nii.gz"), o));
+    double alpha = 0;
+    for (size_t i = 3; i < a.img.rgba.size(); i += 4) alpha = std::fmax(alpha, a.img.rgba[i]);
+    EXPECT_GT(alpha, 0.5) << scheme;
+    EXPECT_LE(test::max_abs_diff(a.img, b.img), 2e-5) << scheme;
+  }
+}
+
+// A root tile of value 1 over 4096^3 voxels of 1e-3: along an axis the
+// reconstruction is 1 inside and ramps to the background over the voxel on
+// either side, so the optical depth of a ray across it is tau (4096 - 1 + 2
+// x 1/2) voxels = 4.096 tau; with tau = 0.5 per unit, T = exp(-2.048). The
+// reconstruction is linear between voxel centres, and without jitter the
+// lattice's samples fall on them (the ray enters a voxel before the first
+// centre, dt = one voxel), so the exact scheme, exact for tau linear on a
+// segment, leaves only rounding: the sample positions' (2^-24 of 4 units,
+// 5e-4 voxel, moving the ramps' depth by 1e-7) and the product of 4097
+// segment transmittances, each rounded at 2^-24 (4097 x 6e-8 = 2.4e-4 of T
+// at worst). The walk crosses the tile as one region.
+TEST(Vdb, RootTileMatchesTheClosedForm) {
+  REQUIRE_DATA();
+  const std::shared_ptr<SparseVolume> v = read_sparse(data("roottile.vdb"), {});
+  EXPECT_EQ(v->info().root_tiles, 1u);
+  EXPECT_EQ(v->info().leaves, 0u);
+  const TransferFunction tf({{0.0f, 1, 1, 1, 0}, {1.0f, 1, 1, 1, 0.5f}}, false);
+  RenderOptions o = test::exact_options();
+  o.step = 1e-3f;
+  Image img;
+  v->renderer(1)->render_into(img, tf, test::x_axis_camera(2.0f, 1.5f), o, nullptr);
+  EXPECT_NEAR(img.pixel(0, 0)[3], 1 - std::exp(-2.048), 2.4e-4 * std::exp(-2.048));
+}
+
+// The tree's skipping (the regions the TF leaves empty) changes no pixel:
+// the segments integrated are those of the whole lattice that meet a
+// non-empty region; fewer samples are taken.
+TEST(Vdb, SkippingLeavesTheImageUnchanged) {
+  REQUIRE_DATA();
+  for (const char* file : {"tiles.vdb", "ch2better.vdb"}) {
+    nlohmann::json o = {{"camera", {{"position", {3.5, 2.5, -3}}, {"focal_point", {0.4, 0.1, 0.1}}}},
+                        {"tf", {{"points", {{0, 0, 0, 0, 0}, {2.5, 0, 0, 0, 0}, {5, 1, 0.6, 0.2, 3.0}}}}}};
+    if (std::string(file) == "ch2better.vdb") o = nlohmann::json::object();
+    const Rendered skip = render(head_scene(data(file), o));
+    o["empty_space_skipping"] = false;
+    const Rendered all = render(head_scene(data(file), o));
+    EXPECT_EQ(test::max_abs_diff(skip.img, all.img), 0.0) << file;
+    EXPECT_LT(double(skip.st.samples), 0.8 * double(all.st.samples)) << file;
+  }
+}
+
+// Scattering: single scattering of a directional light on the tiles, sparse
+// against dense. The two walks draw different random numbers (their
+// majorants differ: the tree's regions against 4^3 macrocells), so the
+// images agree within their standard errors: block means of 8x8 pixels
+// within 4 of the combined standard errors.
+TEST(Vdb, ScatteringAgreesWithTheDenseFieldWithinStandardErrors) {
+  REQUIRE_DATA();
+  const nlohmann::json o = {
+      {"tf", {{"points", {{0, 0.8, 0.8, 0.8, 0}, {2, 0.8, 0.8, 0.8, 2.0}, {5, 0.9, 0.5, 0.3, 6.0}}}}},
+      {"estimator", "single"},
+      {"lights", {"directional:0.3,-1,0.2:3"}},
+      {"samples", 64},
+      {"size", {32, 32}},
+      {"camera", {{"position", {3.5, 2.5, -3}}, {"focal_point", {0.4, 0.1, 0.1}}}}};
+  Scene sa = head_scene(data("tiles.vdb"), o), sb = head_scene(data("tiles.nii.gz"), o);
+  sa.options.error_image = sb.options.error_image = true;
+  const Rendered a = render(sa), b = render(sb);
+  ASSERT_TRUE(a.st.error_image && b.st.error_image);
+  int blocks = 0, off = 0;
+  for (int by = 0; by < 32; by += 8)
+    for (int bx = 0; bx < 32; bx += 8) {
+      double ma = 0, mb = 0, va = 0, vb = 0;
+      for (int y = by; y < by + 8; ++y)
+        for (int x = bx; x < bx + 8; ++x) {
+          ma += a.img.pixel(x, y)[0], mb += b.img.pixel(x, y)[0];
+          va += std::pow(a.st.error_image->pixel(x, y)[0], 2), vb += std::pow(b.st.error_image->pixel(x, y)[0], 2);
+        }
+      ++blocks;
+      off += std::fabs(ma - mb) / 64 > 4 * std::sqrt(va + vb) / 64 + 1e-7;
+      EXPECT_LE(std::fabs(ma - mb) / 64, 5 * std::sqrt(va + vb) / 64 + 1e-7) << bx << "," << by;
+    }
+  EXPECT_LE(off, 1) << "of " << blocks;
+}
+
+// A NanoVDB file written by NanoVDB's own builder and writer (zlib-
+// compressed): the blob field's voxels above zero, read back and rendered as
+// the same samples in a dense grid (the domain is the dense box: the blobs
+// vanish only on its faces).
+TEST(Vdb, NanoVdbFileRendersAsTheDenseSamples) {
+  const int n = 48;
+  // (the faces set to zero, as the blobs are up to rounding, so that the
+  // active voxels' box grown by one is the dense box)
+  const auto dense = test::unit_volume(n, [](float x, float y, float z) {
+    return std::fmin(std::fmin(x, y), z) <= 0 || std::fmax(std::fmax(x, y), z) >= 1 - 1e-6f ? 0.0f
+                                                                                            : test::blobs(x, y, z);
+  });
+  const double h = 1.0 / (n - 1);
+  nanovdb::GridBuilder<float> builder(0.0f);
+  builder([&](const nanovdb::Coord& ijk) { return dense->view<float>().at(ijk[0], ijk[1], ijk[2]); },
+          nanovdb::CoordBBox(nanovdb::Coord(0), nanovdb::Coord(n - 1)));
+  const std::string path = ::testing::TempDir() + "/blobs.nvdb";
+  nanovdb::io::writeGrid(path, builder.getHandle<>(h, nanovdb::Vec3d(0), "density"), nanovdb::io::Codec::ZIP);
+  const std::shared_ptr<SparseVolume> v = read_sparse(path, {});
+  EXPECT_EQ(v->info().format, "NanoVDB");
+  EXPECT_EQ(v->info().lo[0], 1);
+  EXPECT_EQ(v->info().hi[0], n - 2);
+  const TransferFunction tf = test::blob_tf();
+  RenderOptions o = test::exact_options(40, 40);
+  o.jitter = true;
+  o.ert_threshold = 1e-3f;
+  for (const char* est : {"emission", "mip"}) {
+    o.estimator = est;
+    Image a;
+    v->renderer(1)->render_into(a, tf, test::oblique_camera(), o, nullptr);
+    const Image b = GridRenderer(dense).render(tf, test::oblique_camera(), o);
+    EXPECT_LE(test::max_abs_diff(a, b), 2e-5) << est;
+  }
+  std::filesystem::remove(path);
+}
+
+// Memory: the tiles' tree against a dense float grid of its domain.
+TEST(Vdb, ReportsItsMemoryAgainstTheDenseGrid) {
+  REQUIRE_DATA();
+  const SparseInfo s = read_sparse(data("tiles.vdb"), {})->info();
+  EXPECT_EQ(s.dense_bytes, uint64_t(4) * (141 + 3) * (127 + 3) * (127 + 3));
+  EXPECT_LT(s.bytes, s.dense_bytes / 10);
+  EXPECT_GT(s.bytes, uint64_t(24) * 512 * 4) << "at least its leaves' values";
+  const Bbox b = s.world_bounds();
+  EXPECT_NEAR(b.lo.x, -1.0 - 0.02, 1e-6);
+  EXPECT_NEAR(b.hi.y, -1.5 + 0.025 * 128, 1e-6);
+}
+
+// Grids by name; other value types, missing grids and broken files refused
+// naming the file.
+TEST(Vdb, GridsAreChosenByNameAndBadFilesRefused) {
+  REQUIRE_DATA();
+  auto error_of = [](const std::string& path, const std::string& field) {
+    VolumeReadOptions o;
+    o.field = field;
+    try {
+      read_sparse(path, o);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string grids = data("grids.vdb");
+  EXPECT_NE(error_of(grids, "").find("several float grids"), std::string::npos) << error_of(grids, "");
+  EXPECT_NE(error_of(grids, "").find("'velocity' (vec3s)"), std::string::npos);
+  VolumeReadOptions t;
+  t.field = "temperature";
+  const SparseInfo s = read_sparse(grids, t)->info();
+  EXPECT_EQ(s.grid, "temperature");
+  EXPECT_EQ(s.value_max, 300.0f);
+  EXPECT_NE(error_of(grids, "velocity").find("vec3s values"), std::string::npos) << error_of(grids, "velocity");
+  EXPECT_NE(error_of(grids, "nope").find("has no grid 'nope'"), std::string::npos);
+  const std::string cut = error_of(data("truncated.vdb"), "");
+  EXPECT_NE(cut.find("truncated.vdb"), std::string::npos) << cut;
+  EXPECT_NE(cut.find("not a readable OpenVDB file"), std::string::npos) << cut;
+  const std::string junk = ::testing::TempDir() + "/junk.nvdb";
+  std::ofstream(junk) << "not a grid";
+  EXPECT_NE(error_of(junk, "").find("junk.nvdb: not a NanoVDB file"), std::string::npos) << error_of(junk, "");
+  std::filesystem::remove(junk);
+}
+
+// --world index: voxel (i, j, k) at (i, j, k).
+TEST(Vdb, IndexWorldPlacesVoxelsAtTheirIndices) {
+  REQUIRE_DATA();
+  VolumeReadOptions o;
+  o.world = WorldFrame::Index;
+  const Bbox b = read_sparse(data("tiles.vdb"), o)->info().world_bounds();
+  EXPECT_EQ(b.lo.x, -1.0f);
+  EXPECT_EQ(b.hi.x, 142.0f);
+  EXPECT_EQ(b.hi.z, 128.0f);
+}
+
+}  // namespace
+}  // namespace optivol

@@ -1,11 +1,13 @@
 #include "optivol/io/vdb/vdb_volume.h"
 
+// clang-format off
+#include <iostream>  // (first: GridValidator.h uses std::cerr without including it)
 #include <nanovdb/util/GridValidator.h>
+// clang-format on
 
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <iostream>  // (GridValidator.h uses std::cerr without including it)
 
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"

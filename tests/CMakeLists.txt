@@ -44,6 +44,10 @@ if(OPTIVOL_HAVE_EXR)
   target_compile_definitions(optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_EXR=1)
 endif()
 
+if(OPTIVOL_HAVE_OPENVDB)
+  target_compile_definitions(optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_OPENVDB=1)
+endif()
+
 add_custom_target(update-references
   COMMAND ${CMAKE_COMMAND} -E env OPTIVOL_UPDATE_REFERENCES=1 $<TARGET_FILE:optivol_regression_tests>
   DEPENDS optivol_regression_tests

@@ -232,6 +232,41 @@ TEST(Cli, InfoReportsTheAffineAxisCodesAndWorldBounds) {
   EXPECT_FALSE(std::ifstream(out).good()) << "no image on an error";
 }
 
+#ifdef OPTIVOL_TEST_HAVE_OPENVDB
+// Sparse volumes end to end: info reports the tree, its placement and its
+// memory against a dense grid; render writes the image with the sparse
+// statistics; what the sparse medium does not take (shading), a grid of
+// another type and a missing grid are errors naming the key or the file,
+// with no image written.
+TEST(Cli, SparseVolumesInfoRenderAndRefusals) {
+  const std::string tiles = optivol::test::data_dir() + "/vdb/tiles.vdb";
+  Result r = run("info " + tiles);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("(OpenVDB)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 value tiles"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("as a dense float32 grid"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bounds:   [-1.02, 1.84]"), std::string::npos) << r.out;
+  const std::string out = tmp("cli_vdb.png");
+  std::remove(out.c_str());
+  const std::string tf = " --tf '{\"points\": [[0, 0, 0, 0, 0], [5, 1, 0.5, 0.2, 3]]}'";
+  r = run("render --volume " + tiles + tf + " --size 24x24 --stats --quiet -o " + out);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("\"sparse_bytes\""), std::string::npos) << r.out;
+  EXPECT_TRUE(std::ifstream(out).good());
+  std::remove(out.c_str());
+  for (const auto& [args, says] : std::vector<std::pair<std::string, std::string>>{
+           {"--volume " + tiles + tf + " --shading blinn-phong", "shading"},
+           {"--volume " + optivol::test::data_dir() + "/vdb/grids.vdb --field velocity" + tf, "vec3s values"},
+           {"--volume " + optivol::test::data_dir() + "/vdb/grids.vdb" + tf, "choose one with --field"},
+           {"--volume " + optivol::test::data_dir() + "/vdb/truncated.vdb" + tf, "truncated.vdb"}}) {
+    r = run("render " + args + " --size 8x8 -o " + out);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_NE(r.out.find(says), std::string::npos) << r.out;
+    EXPECT_FALSE(std::ifstream(out).good()) << "no image on an error: " << args;
+  }
+}
+#endif
+
 }  // namespace
 
 namespace {

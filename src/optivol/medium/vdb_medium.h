@@ -224,11 +224,16 @@ struct VdbTreeView {
     }
   }
 
+  using Accessor = nanovdb::DefaultReadAccessor<float>;
+  OPTIVOL_HD Accessor accessor() const { return grid->getAccessor(); }
+
   // The reconstruction at index-space point u (trilinear: the 8 voxels of
-  // the cell, blended as on dense grids; nearest: the closest voxel).
+  // the cell, blended as on dense grids; nearest: the closest voxel),
+  // through an accessor, which caches the path to the last node it met (one
+  // per ray: consecutive samples mostly share a leaf). A cell inside a leaf
+  // (7^3 of its 8^3 cells) reads the leaf's values directly.
   template <Interpolation I>
-  OPTIVOL_HD OPTIVOL_INLINE float sample(Vec3 u) const {
-    auto acc = grid->getAccessor();
+  OPTIVOL_HD OPTIVOL_INLINE float sample(Vec3 u, const Accessor& acc) const {
     if constexpr (I == Interpolation::Nearest) {
       return acc.getValue(nanovdb::Coord(int32_t(std::floor(u.x + 0.5f)), int32_t(std::floor(u.y + 0.5f)),
                                          int32_t(std::floor(u.z + 0.5f))));
@@ -236,10 +241,37 @@ struct VdbTreeView {
       static_assert(I == Interpolation::Trilinear, "the sparse medium reconstructs trilinear or nearest");
       const float fx0 = std::floor(u.x), fy0 = std::floor(u.y), fz0 = std::floor(u.z);
       const int32_t i = int32_t(fx0), j = int32_t(fy0), k = int32_t(fz0);
+      const float fx = u.x - fx0, fy = u.y - fy0, fz = u.z - fz0;
+      const uint32_t li = uint32_t(i) & 7u, lj = uint32_t(j) & 7u, lk = uint32_t(k) & 7u;
+      if ((li < 7u) & (lj < 7u) & (lk < 7u)) {
+        if (const VdbLeaf* leaf = acc.probeLeaf(nanovdb::Coord(i, j, k))) {
+          const uint32_t n = (li << 6) | (lj << 3) | lk;
+          auto v = [&](uint32_t off) { return leaf->getValue(n + off); };
+          return trilinear_blend(v(0), v(64), v(8), v(72), v(1), v(65), v(9), v(73), fx, fy, fz);
+        }
+      }
       auto v = [&](int32_t a, int32_t b, int32_t c) { return acc.getValue(nanovdb::Coord(i + a, j + b, k + c)); };
       return trilinear_blend(v(0, 0, 0), v(1, 0, 0), v(0, 1, 0), v(1, 1, 0), v(0, 0, 1), v(1, 0, 1), v(0, 1, 1),
-                             v(1, 1, 1), u.x - fx0, u.y - fy0, u.z - fz0);
+                             v(1, 1, 1), fx, fy, fz);
     }
+  }
+  template <Interpolation I>
+  OPTIVOL_HD OPTIVOL_INLINE float sample(Vec3 u) const {
+    return sample<I>(u, accessor());
+  }
+};
+
+// A tree with its own accessor: the `grid` of the classifiers below, copied
+// per ray (render/chromatic_ea.h reads grid.sample<I>(u)).
+struct VdbSampler {
+  VdbTreeView tree;
+  mutable VdbTreeView::Accessor acc;
+  explicit VdbSampler(const VdbTreeView& t) : tree(t), acc(t.accessor()) {}
+  VdbSampler(const VdbSampler& o) : tree(o.tree), acc(o.tree.accessor()) {}  // a fresh cache
+  VdbSampler& operator=(const VdbSampler&) = delete;
+  template <Interpolation I>
+  OPTIVOL_HD OPTIVOL_INLINE float sample(Vec3 u) const {
+    return tree.template sample<I>(u, acc);
   }
 };
 
@@ -307,11 +339,12 @@ struct VdbLattice {
 };
 
 // Post-classification on the tree (the role PostClassifier plays on dense
-// grids; render/chromatic_ea.h reads `grid` and `tf`).
+// grids; render/chromatic_ea.h reads `grid` and `tf`); copy it per ray (its
+// sampler's accessor is the ray's).
 template <Interpolation I>
 struct VdbClassifier {
   static constexpr Interpolation interpolation = I;
-  VdbTreeView grid;
+  VdbSampler grid;
   TransferFunctionView tf;
   OPTIVOL_HD OPTIVOL_INLINE void eval(Vec3 u, float& f, Optical& o) const {
     f = grid.template sample<I>(u);
@@ -376,7 +409,8 @@ struct VdbMedium {
     Vec3 o, d;
     float t0, t1;
     if (!extent(ray, o, d, t0, t1)) return;
-    auto sample = [&](float t) { return tree.template sample<I>(o + d * t); };
+    const auto acc = tree.accessor();
+    auto sample = [&](float t) { return tree.template sample<I>(o + d * t, acc); };
     auto cells = [&](auto&& visit) {
       tree.walk(o, d, t0, t1, [&](float ta, float tb, const VdbRegion&, ValueRange range) {
         return visit(ta, tb, range.lo, range.hi);

@@ -42,10 +42,11 @@ struct VdbEaEstimator {
   using Tally = SampleCount;
   RayRadiance operator()(const Ray& ray, Sampler& smp) const {
     const float j = jitter ? smp.next() : 0.0f;
-    if constexpr (requires { cls->chromatic; })
-      return cls->template trace_ea<Scheme>(*job, ray, j);
+    const Cls ray_cls = *cls;  // the ray's own accessor cache
+    if constexpr (requires { ray_cls.chromatic; })
+      return ray_cls.template trace_ea<Scheme>(*job, ray, j);
     else
-      return emission_absorption<Scheme>(*cls, job->lattice, ray, j, job->ea);
+      return emission_absorption<Scheme>(ray_cls, job->lattice, ray, j, job->ea);
   }
   static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
 };
@@ -193,7 +194,7 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
         case SchemeId::Taylor: draw(Taylor{}); break;
       }
     };
-    const VdbClassifier<I> post{tree, tf.view()};
+    const VdbClassifier<I> post{VdbSampler(tree), tf.view()};
     if (tf.extinction())
       run(ChromaticClassifier<VdbClassifier<I>>{post, tf.extinction()->view()});
     else

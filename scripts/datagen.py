@@ -1,10 +1,22 @@
-"""Helpers shared by the set-up scripts that derive test data: a package
-tarball from the npm registry (cached under CACHE/deb), and rotations."""
+"""Helpers shared by the set-up scripts that derive test data: the output
+folder, a package tarball from the npm registry (cached under CACHE/deb),
+and rotations."""
 import os
+import sys
 import tarfile
 import urllib.request
 
 import numpy as np
+
+
+def output_dir(cache, name):
+    """CACHE/name, created; exits the script when its `done` marker is there
+    (the data were derived already). Returns path(n) -> CACHE/name/n."""
+    out = os.path.join(cache, name)
+    if os.path.exists(os.path.join(out, "done")):
+        sys.exit(0)
+    os.makedirs(out, exist_ok=True)
+    return lambda n: os.path.join(out, n)
 
 
 def rotation(axis, degrees):

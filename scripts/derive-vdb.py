@@ -30,16 +30,11 @@ import nibabel as nib
 import numpy as np
 import pyopenvdb as vdb
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from datagen import output_dir, rotation  # noqa: E402
+
 cache = sys.argv[1]
-out = os.path.join(cache, "vdb")
-done = os.path.join(out, "done")
-if os.path.exists(done):
-    sys.exit(0)
-os.makedirs(out, exist_ok=True)
-
-
-def path(n):
-    return os.path.join(out, n)
+path = output_dir(cache, "vdb")
 
 
 def write_pair(name, dense, lo, affine, grid, dense_name=None):
@@ -80,17 +75,8 @@ def head_grid():
 write_pair("ch2better", crop, lo, im.affine, head_grid(), "ch2better-crop.nii.gz")
 
 
-def rotation(axis, deg):
-    a = np.radians(deg)
-    c, s = np.cos(a), np.sin(a)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    r = np.eye(4)
-    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
-    return r
-
-
-scale = np.diag([0.6, 0.45, 0.5, 1.0])
-rot = rotation(2, 30) @ rotation(0, -20) @ scale
+rot = np.eye(4)
+rot[:3, :3] = rotation(2, 30) @ rotation(0, -20) @ np.diag([0.6, 0.45, 0.5])
 rot[:3, 3] = [10, -20, 5]
 write_pair("ch2better-rotated", crop, lo, rot, head_grid())
 shear = np.array([[0.5, 0.15, 0.0, -70], [0.0, 0.5, 0.1, -100], [0.0, 0.0, 0.5, -60], [0, 0, 0, 1]])
@@ -133,4 +119,4 @@ vdb.write(path("grids.vdb"), grids=[smoke, temp, vel])
 data = open(path("ch2better.vdb"), "rb").read()
 open(path("truncated.vdb"), "wb").write(data[: len(data) // 2])
 
-open(done, "w").write("ok\n")
+open(path("done"), "w").write("ok\n")

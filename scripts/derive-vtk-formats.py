@@ -23,16 +23,11 @@ import numpy as np
 import vtk
 from vtk.util import numpy_support as ns
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from datagen import output_dir  # noqa: E402
+
 cache = sys.argv[1]
-out = os.path.join(cache, "vtkformats")
-done = os.path.join(out, "done")
-if os.path.exists(done):
-    sys.exit(0)
-os.makedirs(out, exist_ok=True)
-
-
-def path(n):
-    return os.path.join(out, n)
+path = output_dir(cache, "vtkformats")
 
 
 def write(writer, data, name, pieces=None):
@@ -184,4 +179,4 @@ with h5py.File(path("disk.vtkhdf"), "w") as f:
         if name in ("Temp", "V"):
             pd.create_dataset(name, data=ns.vtk_to_numpy(disk.GetPointData().GetArray(a)))
 
-open(done, "w").close()
+open(path("done"), "w").close()

@@ -235,7 +235,7 @@ TEST(Cli, InfoReportsTheAffineAxisCodesAndWorldBounds) {
 #ifdef OPTIVOL_TEST_HAVE_OPENVDB
 // Sparse volumes end to end: info reports the tree, its placement and its
 // memory against a dense grid; render writes the image with the sparse
-// statistics; what the sparse medium does not take (shading), a grid of
+// statistics; what the sparse medium does not take (vicinity shading), a grid of
 // another type and a missing grid are errors naming the key or the file,
 // with no image written.
 TEST(Cli, SparseVolumesInfoRenderAndRefusals) {
@@ -255,7 +255,7 @@ TEST(Cli, SparseVolumesInfoRenderAndRefusals) {
   EXPECT_TRUE(std::ifstream(out).good());
   std::remove(out.c_str());
   for (const auto& [args, says] : std::vector<std::pair<std::string, std::string>>{
-           {"--volume " + tiles + tf + " --shading blinn-phong", "shading"},
+           {"--volume " + tiles + tf + " --shading vicinity", "vicinity shading"},
            {"--volume " + optivol::test::data_dir() + "/vdb/grids.vdb --field velocity" + tf, "vec3s values"},
            {"--volume " + optivol::test::data_dir() + "/vdb/grids.vdb" + tf, "choose one with --field"},
            {"--volume " + optivol::test::data_dir() + "/vdb/truncated.vdb" + tf, "truncated.vdb"}}) {

@@ -16,6 +16,9 @@
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
+#include "optivol/io/vdb/vdb_shading.h"
+#include "optivol/io/vdb/vdb_volume.h"
+#include "optivol/light/shading_options.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/scene/scene.h"
 #include "test_util.h"
@@ -161,6 +164,89 @@ TEST(Vdb, SkippingLeavesTheImageUnchanged) {
     EXPECT_EQ(test::max_abs_diff(skip.img, all.img), 0.0) << file;
     EXPECT_LT(double(skip.st.samples), 0.8 * double(all.st.samples)) << file;
   }
+}
+
+// Local shading: the normal is the central-difference gradient of the
+// reconstruction, which is the dense grids' on-the-fly central gradient
+// (vdb_shading.h) except at the domain's outer cells, where the dense
+// differences are one-sided and the tree reads its background: those cells
+// are the ramp to the zero border, so few samples there are lit at all
+// (axis-aligned: measured 1.6e-4 at most, 3e-8 on average). Rotated, the
+// samples' positions round differently in the dense grid's frame and in
+// index space, and the gradient, a difference of nearby samples, magnifies
+// that: an RMS of 1.4e-5 and a largest pixel difference of 1e-3 measured.
+TEST(Vdb, ShadedHeadRendersAsItsDenseCopy) {
+  REQUIRE_DATA();
+  for (const char* model : {"blinn-phong", "cook-torrance"}) {
+    for (bool rotated : {false, true}) {
+      nlohmann::json o = {{"shading", model}, {"gradient_storage", "on-the-fly"}};
+      if (std::string(model) == "cook-torrance") o["lights"] = {"directional:1,0,-1:2"};
+      if (rotated) o["camera"] = {{"focal_point", {30, 0, 20}}};
+      const Rendered a = render(head_scene(data(rotated ? "ch2better-rotated.vdb" : "ch2better.vdb"), o));
+      const Rendered b = render(head_scene(data(rotated ? "ch2better-rotated.nii.gz" : "ch2better-crop.nii.gz"), o));
+      double sq = 0;
+      for (size_t i = 0; i < a.img.rgba.size(); ++i) sq += std::pow(double(a.img.rgba[i]) - b.img.rgba[i], 2);
+      const double rms = std::sqrt(sq / double(a.img.rgba.size()));
+      EXPECT_LE(test::max_abs_diff(a.img, b.img), rotated ? 5e-3 : 1e-3) << model << (rotated ? " rotated" : "");
+      EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << model << (rotated ? " rotated" : "");
+    }
+  }
+}
+
+// --shadows march the sparse medium toward the light (midpoint substeps of
+// its majorant intervals, integrate/tracking.h), the dense grid its
+// macrocells': two midpoint sums of the same depth over different
+// partitions, each off by O(dt^2), so their difference falls at second
+// order with the step (measured RMS 2.4e-4 at 0.25 mm, 7.1e-5 at 0.125:
+// a ratio of 0.30; first order would give 0.5).
+TEST(Vdb, ShadowsConvergeToTheDenseShadowsAtSecondOrder) {
+  REQUIRE_DATA();
+  double rms[2];
+  for (int i = 0; i < 2; ++i) {
+    const nlohmann::json o = {{"shading", "blinn-phong"},
+                              {"shadows", true},
+                              {"gradient_storage", "on-the-fly"},
+                              {"step", i == 0 ? 0.25 : 0.125}};
+    const Rendered a = render(head_scene(data("ch2better.vdb"), o));
+    const Rendered b = render(head_scene(data("ch2better-crop.nii.gz"), o));
+    double sq = 0;
+    for (size_t k = 0; k < a.img.rgba.size(); ++k) sq += std::pow(double(a.img.rgba[k]) - b.img.rgba[k], 2);
+    rms[i] = std::sqrt(sq / double(a.img.rgba.size()));
+  }
+  EXPECT_LT(rms[1], 0.4 * rms[0]) << rms[0] << " " << rms[1];
+  EXPECT_LT(rms[1], 2e-4);
+}
+
+// The normal of a sheared placement is the world gradient: A^T g_world is
+// the index-space gradient (the central differences along the index axes),
+// at interior points of the sheared head (ch2better-sheared.vdb), to float
+// rounding of the 3x3 products (1e-5 of the gradient's size).
+TEST(Vdb, ShearedGradientIsTheWorldGradient) {
+  REQUIRE_DATA();
+  const auto sv = read_sparse(data("ch2better-sheared.vdb"), {});
+  const auto* v = dynamic_cast<const NanoVdbVolume*>(sv.get());
+  ASSERT_TRUE(v);
+  const TransferFunction tf({{0.0f, 1, 1, 1, 0}, {130.0f, 1, 1, 1, 1}}, false);
+  ShadingSetup shading;
+  shading.model = ShadingModel::BlinnPhong;
+  const VdbClassifier<Interpolation::Trilinear> post{VdbSampler(v->tree()), tf.view()};
+  const auto cls = shaded_classifier(post, shading, v->info().index_to_world, v->world_to_index());
+  const Affine3& A = v->info().index_to_world;
+  int checked = 0;
+  for (int n = 0; n < 200; ++n) {
+    const Vec3 u(40.5f + 1.37f * float(n), 60.25f + 1.11f * float(n), 50.75f + 0.97f * float(n));
+    const Vec3 g = decltype(cls)::Probe{cls, u}.gradient();
+    Vec3 gi;
+    for (int a = 0; a < 3; ++a) {
+      Vec3 e;
+      e[a] = 1;
+      gi[a] = 0.5f * (cls.value(u + e) - cls.value(u - e));
+    }
+    if (!(length(gi) > 1)) continue;
+    ++checked;
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(dot(A.column(a), g), gi[a], 1e-5 * length(gi)) << n;
+  }
+  EXPECT_GT(checked, 50);
 }
 
 // Scattering: single scattering of a directional light on the tiles, sparse

@@ -10,7 +10,9 @@
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
+#include "optivol/io/vdb/vdb_shading.h"
 #include "optivol/io/vdb/vdb_volume.h"
+#include "optivol/light/shading_options.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render.h"
 #include "optivol/render/camera.h"
@@ -42,7 +44,13 @@ struct VdbEaEstimator {
   using Tally = SampleCount;
   RayRadiance operator()(const Ray& ray, Sampler& smp) const {
     const float j = jitter ? smp.next() : 0.0f;
-    const Cls ray_cls = *cls;  // the ray's own accessor cache
+    // The ray's own copy: its accessor cache (and a shaded classifier's eye).
+    const Cls ray_cls = [&] {
+      if constexpr (requires { cls->bind(ray); })
+        return cls->bind(ray);
+      else
+        return *cls;
+    }();
     if constexpr (requires { ray_cls.chromatic; })
       return ray_cls.template trace_ea<Scheme>(*job, ray, j);
     else
@@ -75,21 +83,27 @@ class VdbRenderer final : public SparseRenderer {
   void frame(const Est& est, const RenderOptions& o, const Camera& camera, Image& img, RenderStats* stats) const;
   std::shared_ptr<const NanoVdbVolume> m_v;
   int m_threads;
+  ShadingCache m_tables;  // tabulated BRDFs and the environment of the last frames
 };
 
 void VdbRenderer::check(const RenderOptions& o) const {
   const std::string& src = m_v->info().source;
   auto refuse = [&](const char* key, const std::string& what) {
     fail(key, "a sparse grid (" + src + ") renders the emission-absorption of the 1D TF (post-classified, trilinear " +
-                  "or nearest), the projections and the scattering estimators; not " + what);
+                  "or nearest, with the local models on central-difference gradients), the projections and the " +
+                  "scattering estimators; not " + what);
   };
-  if (o.shading != ShadingChoice::None) refuse("shading", "local shading (its gradients are not built on trees yet)");
+  if (o.shading == ShadingChoice::Vicinity) refuse("shading", "vicinity shading (a table over the whole volume)");
+  if (o.shadow_volume) refuse("shadow_volume", "light volumes (dense per light)");
+  if (o.gradient != GradientChoice::Auto && o.gradient != GradientChoice::Central)
+    refuse("gradient", std::string("the ") + o.gradient.name() + " gradient (central differences only)");
+  if (o.gradient_storage != GradientStorage::Auto && o.gradient_storage != GradientStorage::OnTheFly)
+    refuse("gradient_storage", "stored gradients (computed on the fly)");
   if (o.tf2d) refuse("tf2d", "a 2D TF");
   if (o.presence != PresenceKind::None) refuse("presence", "surface presence");
   if (o.lighting_tf) refuse("lighting_tf", "a lighting TF");
   if (!o.isovalues.empty()) refuse("isovalues", "exact isosurfaces");
   if (o.refraction != RefractionMode::None) refuse("refraction", "refraction");
-  if (o.silhouette > 0) refuse("silhouette", "silhouette enhancement");
   if (o.classify != Classification::Post) refuse("classify", "pre-classification");
   if (o.interpolation != Interpolation::Trilinear && o.interpolation != Interpolation::Nearest)
     refuse("interpolation", std::string("the ") + o.interpolation.name() + " filter");
@@ -181,6 +195,15 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
   job.ea.ert_threshold = options.ert_threshold;
   job.ea.background = Rgb(options.background[0], options.background[1], options.background[2]);
   job.lattice = VdbLattice{tree, w2i, tf.view()};
+  ShadingSetup shading;
+  std::shared_ptr<const BrdfTable> tables[2];
+  std::shared_ptr<const Environment> env;
+  if (options.shading != ShadingChoice::None) {
+    if (tf.extinction())
+      fail("tf", "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) with local shading: not on sparse grids");
+    shading = decode_shading(options);
+    m_tables.bind(shading, options, tables, env);
+  }
   with_interp(options.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     auto run = [&](const auto& cls) {
@@ -195,7 +218,19 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
       }
     };
     const VdbClassifier<I> post{VdbSampler(tree), tf.view()};
-    if (tf.extinction())
+    if (shading.model != ShadingModel::None) {
+      VdbMedium<I> shadow;
+      shadow.tree = tree;
+      shadow.world_to_index = w2i;
+      shadow.optics.tf = tf.view();
+      shadow.clip = clip;  // the cut-away medium casts no shadow
+      VdbShadedClassifier<I> cls = shaded_classifier(post, shading, m_v->info().index_to_world, w2i);
+      if (shading.shadows) {
+        cls.shadow = &shadow;
+        cls.shadow_dt = dt;
+      }
+      run(cls);
+    } else if (tf.extinction())
       run(ChromaticClassifier<VdbClassifier<I>>{post, tf.extinction()->view()});
     else
       run(post);

@@ -7,7 +7,10 @@ specular, specular power, scalar opacity, gradient opacity, colour), and the
 colours and opacities VTK's vtkColorTransferFunction and vtkPiecewiseFunction
 give them, for optivol's preset tests (tests/optics/slicer_presets_test.cpp).
 
-Writes CACHE/presets/slicer/NAME.vp and CACHE/presets/slicer/reference.json.
+Writes CACHE/presets/slicer/NAME.vp and CACHE/presets/slicer/reference.json;
+and CT-Bone with a gradient opacity that varies (varying/CT-Bone-ramp.vp),
+with VTK's scalar opacity, gradient opacity and colour at a grid of values
+and gradient magnitudes (varying/reference.json), for the separable 2D TF.
 Usage: derive-slicer-presets.py CACHE_DIR
 """
 import json
@@ -24,7 +27,8 @@ VERSION = "5.14.0"
 cache = sys.argv[1]
 out = os.path.join(cache, "presets", "slicer")
 ref_path = os.path.join(out, "reference.json")
-if os.path.exists(ref_path):
+varying_ref = os.path.join(out, "varying", "reference.json")
+if os.path.exists(ref_path) and os.path.exists(varying_ref):
     sys.exit(0)
 os.makedirs(out, exist_ok=True)
 js = npm_member(cache, "@cornerstonejs/core", VERSION, "package/dist/esm/constants/viewportPresets.js")
@@ -62,3 +66,38 @@ for p in presets:
 with open(ref_path + ".part", "w") as f:
     json.dump(ref, f)
 os.replace(ref_path + ".part", ref_path)
+
+# CT-Bone with a gradient opacity that rises with the gradient magnitude, as
+# Slicer's editor makes one (and a step in it), and VTK's functions at a grid.
+bone = next(p for p in presets if p["name"] == "CT-Bone")
+ramp = "10 0 0 40 0.3 120 0.8 120 0.9 400 1"
+os.makedirs(os.path.join(out, "varying"), exist_ok=True)
+lines = [bone["interpolation"], bone["shade"], bone["diffuse"], bone["ambient"], bone["specular"],
+         bone["specularPower"], bone["scalarOpacity"], ramp, bone["colorTransfer"]]
+with open(os.path.join(out, "varying", "CT-Bone-ramp.vp"), "w") as f:
+    f.write("\n".join(lines) + "\n")
+
+
+def pwf_of(text, stride):
+    v = [float(x) for x in text.split()[1:]]
+    if stride == 2:
+        f = vtk.vtkPiecewiseFunction()
+        for i in range(0, len(v), 2):
+            f.AddPoint(v[i], v[i + 1])
+    else:
+        f = vtk.vtkColorTransferFunction()
+        for i in range(0, len(v), 4):
+            f.AddRGBPoint(v[i], v[i + 1], v[i + 2], v[i + 3])
+    return f, v
+
+
+sop, sv = pwf_of(bone["scalarOpacity"], 2)
+gop, gv = pwf_of(ramp, 2)
+ctf, cv = pwf_of(bone["colorTransfer"], 4)
+lo, hi = min(sv[0], cv[0]) - 50, max(sv[-2], cv[-4]) + 50
+xs = [lo + (hi - lo) * k / 300.0 for k in range(301)]
+gs = [450.0 * k / 90.0 for k in range(91)]
+with open(varying_ref + ".part", "w") as f:
+    json.dump({"x": xs, "g": gs, "opacity": [sop.GetValue(x) for x in xs], "rgb": [list(ctf.GetColor(x)) for x in xs],
+               "gradient_opacity": [gop.GetValue(g) for g in gs]}, f)
+os.replace(varying_ref + ".part", varying_ref)

@@ -7,6 +7,7 @@
 
 #include "optivol/error.h"
 #include "optivol/optics/color_space.h"
+#include "optivol/optics/transfer_function_2d.h"
 #include "optivol/util/mapped_file.h"
 #include "optivol/util/params.h"
 
@@ -471,6 +472,88 @@ TransferFunction load_transfer_function(const std::string& path, const TfLoadOpt
   return parse_transfer_function(read_text_file(path), path, o);
 }
 
+namespace {
+// A piecewise-linear function through points (x[i], y[i][c]) (x
+// non-decreasing), clamped outside, at x from the left (right = false) or
+// the right. A point at the x of the one before replaces it, as VTK's
+// vtkPiecewiseFunction::AddPoint and vtkColorTransferFunction::AddRGBPoint
+// do (so a Slicer function has no steps).
+struct Polyline {
+  std::vector<double> x;
+  std::vector<std::vector<double>> y;
+  void add(double xi, std::vector<double> yi) {
+    if (!x.empty() && x.back() == xi) {
+      y.back() = std::move(yi);
+      return;
+    }
+    x.push_back(xi);
+    y.push_back(std::move(yi));
+  }
+  std::vector<double> at(double t, bool right) const {
+    const size_t n = x.size();
+    if (t < x[0] || (t == x[0] && !right)) return y[0];
+    if (t > x[n - 1] || (t == x[n - 1] && right)) return y[n - 1];
+    // The segment [x[i], x[i+1]] holding t (from the side asked).
+    size_t i = 0;
+    while (i + 1 < n && (right ? x[i + 1] <= t : x[i + 1] < t)) ++i;
+    if (i + 1 >= n) return y[n - 1];
+    const double w = x[i + 1] > x[i] ? (t - x[i]) / (x[i + 1] - x[i]) : 1.0;
+    std::vector<double> r(y[i].size());
+    for (size_t c = 0; c < r.size(); ++c) r[c] = y[i][c] + w * (y[i + 1][c] - y[i][c]);
+    return r;
+  }
+};
+
+// The TF points of the functions `fns` sampled at the union of their
+// breakpoints (both sides of any step): exact, as each is linear between
+// them. make(x, values of fns concatenated) gives a point.
+template <class Make>
+std::vector<TfPoint> merged_points(const std::vector<const Polyline*>& fns, Make&& make) {
+  std::vector<double> xs;
+  for (const Polyline* f : fns) xs.insert(xs.end(), f->x.begin(), f->x.end());
+  std::sort(xs.begin(), xs.end());
+  xs.erase(std::unique(xs.begin(), xs.end()), xs.end());
+  std::vector<TfPoint> pts;
+  for (double t : xs)
+    for (bool right : {false, true}) {
+      std::vector<double> v;
+      for (const Polyline* f : fns) {
+        const auto y = f->at(t, right);
+        v.insert(v.end(), y.begin(), y.end());
+      }
+      const TfPoint p = make(t, v);
+      if (right && pts.back() == p) continue;  // no step here
+      pts.push_back(p);
+    }
+  return pts;
+}
+}  // namespace
+
+std::shared_ptr<const TransferFunction2D> separable_slicer_tf(const std::vector<double>& opacity,
+                                                              const std::vector<double>& gradient,
+                                                              const std::vector<double>& colour, float unit_distance,
+                                                              const std::string& source) {
+  for (const auto* f : {&opacity, &gradient})
+    for (size_t i = 2; i < f->size(); i += 2)
+      if ((*f)[i] < (*f)[i - 2]) fail(source, "the points of its functions must be sorted by value");
+  for (size_t i = 4; i < colour.size(); i += 4)
+    if (colour[i] < colour[i - 4]) fail(source, "the points of its functions must be sorted by value");
+  Polyline a, b, c;
+  for (size_t i = 0; i < opacity.size(); i += 2) a.add(opacity[i], {opacity[i + 1]});
+  for (size_t i = 0; i < gradient.size(); i += 2) b.add(gradient[i], {gradient[i + 1]});
+  for (size_t i = 0; i < colour.size(); i += 4) c.add(colour[i], {colour[i + 1], colour[i + 2], colour[i + 3]});
+  auto clamp01 = [](double x) { return float(std::min(1.0, std::max(0.0, x))); };
+  const std::vector<TfPoint> vp = merged_points({&c, &a}, [&](double t, const std::vector<double>& v) {
+    return TfPoint{float(t), clamp01(v[0]), clamp01(v[1]), clamp01(v[2]), clamp01(v[3])};
+  });
+  const std::vector<TfPoint> gp = merged_points({&b}, [&](double t, const std::vector<double>& v) {
+    return TfPoint{float(t), 0, 0, 0, clamp01(v[0])};
+  });
+  return std::make_shared<const TransferFunction2D>(
+      std::make_shared<const TransferFunction>(vp, false, source + " (scalar opacity and colour)"),
+      std::make_shared<const TransferFunction>(gp, false, source + " (gradient opacity)"), unit_distance, source);
+}
+
 SlicerPreset parse_slicer_preset(const std::string& text, const std::string& source, float unit_distance) {
   // vtkMRMLVolumePropertyStorageNode's .vp: interpolation type, shade,
   // diffuse, ambient, specular, specular power, then the scalar opacity, the
@@ -515,19 +598,19 @@ SlicerPreset parse_slicer_preset(const std::string& text, const std::string& sou
   const auto gradient = function(7, "gradient opacity", 2);
   const auto colour = function(8, "colour transfer", 4);
   // The gradient opacity multiplies the scalar opacity; a constant one (every
-  // preset Slicer and cornerstone ship) folds into it exactly.
-  for (size_t i = 3; i < gradient.size(); i += 2)
-    if (gradient[i] != gradient[1])
-      fail(source,
-           "its gradient opacity varies with the gradient magnitude; optivol folds only a constant one "
-           "(a separable 2D TF is not yet built)");
+  // preset Slicer and cornerstone ship) folds into it exactly, one that
+  // varies makes the TF the separable 2D TF a(v) b(|grad f|) (optics/
+  // transfer_function_2d.h).
+  bool varies = false;
+  for (size_t i = 3; i < gradient.size(); i += 2) varies = varies || gradient[i] != gradient[1];
+  const double fold = varies ? 1.0 : gradient[1];
+  if (varies) p.tf2d = separable_slicer_tf(opacity, gradient, colour, unit_distance, source);
   json pv = json::object();
   pv["Name"] = source;
   pv["RGBPoints"] = colour;
   json pts = json::array();
   for (size_t i = 0; i < opacity.size(); i += 2)
-    for (double x : {opacity[i], std::min(1.0, std::max(0.0, opacity[i + 1] * gradient[1])), 0.5, 0.0})
-      pts.push_back(x);
+    for (double x : {opacity[i], std::min(1.0, std::max(0.0, opacity[i + 1] * fold)), 0.5, 0.0}) pts.push_back(x);
   pv["Points"] = pts;
   TfLoadOptions o;
   o.unit_distance = unit_distance;

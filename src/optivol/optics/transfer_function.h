@@ -202,15 +202,25 @@ TransferFunction parse_transfer_function(const std::string& json_text, const std
 
 // A 3D Slicer volume-rendering preset (a .vp file, vtkMRMLVolumePropertyNode's
 // storage): its colour and scalar opacity as a TF (opacity per unit_distance
-// to tau, as ParaView's), its gradient opacity folded in where constant (an
-// Error otherwise), and its shading constants (VTK's: shade flag, ambient,
+// to tau, as ParaView's), its gradient opacity folded in where constant, or
+// with it, where it varies, the separable 2D TF a(v) b(|grad f|) (tf2d,
+// which replaces tf), and its shading constants (VTK's: shade flag, ambient,
 // diffuse, specular, specular power).
+class TransferFunction2D;
 struct SlicerPreset {
   TransferFunction tf;
+  std::shared_ptr<const TransferFunction2D> tf2d;  // null: the gradient opacity is constant
   bool shade = false;
   float ambient = 0, diffuse = 1, specular = 0, specular_power = 1;
 };
 SlicerPreset load_slicer_preset(const std::string& path, float unit_distance = 1.0f);
+// The separable 2D TF of a scalar opacity ("v a" pairs), a gradient opacity
+// ("g b" pairs) and a colour function ("v r g b"), VTK's piecewise-linear
+// functions, opacities per unit_distance.
+std::shared_ptr<const TransferFunction2D> separable_slicer_tf(const std::vector<double>& opacity,
+                                                              const std::vector<double>& gradient,
+                                                              const std::vector<double>& colour, float unit_distance,
+                                                              const std::string& source);
 SlicerPreset parse_slicer_preset(const std::string& text, const std::string& source, float unit_distance = 1.0f);
 
 }  // namespace optivol

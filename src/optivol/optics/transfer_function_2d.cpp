@@ -62,7 +62,53 @@ TransferFunction2D::TransferFunction2D(std::vector<Tf2dPrimitive> prims, const s
   }
 }
 
+TransferFunction2D::TransferFunction2D(std::shared_ptr<const TransferFunction> value,
+                                       std::shared_ptr<const TransferFunction> gradient, float unit,
+                                       const std::string& source)
+    : m_value(std::move(value)), m_gradient(std::move(gradient)), m_unit(unit) {
+  if (!(unit > 0) || !std::isfinite(unit)) fail(source, "the unit distance must be finite and > 0");
+  for (const auto* f : {m_value.get(), m_gradient.get()})
+    for (const TfPoint& p : f->points())
+      if (!(p.tau >= 0 && p.tau <= 1))
+        fail(source, "opacities must lie in [0, 1] (" + std::to_string(p.tau) + " at " + std::to_string(p.value) + ")");
+}
+
+TransferFunction2DView TransferFunction2D::view() const {
+  TransferFunction2DView v{m_prims.data(), int32_t(m_prims.size())};
+  if (m_value) {
+    v.separable = true;
+    v.sep.value = m_value->view();
+    v.sep.gradient = m_gradient->view();
+    v.sep.inv_unit = 1.0f / m_unit;
+  }
+  return v;
+}
+
+std::string TransferFunction2D::content_key() const {
+  std::string k;
+  auto put = [&](float x) { k.append(reinterpret_cast<const char*>(&x), sizeof x); };
+  for (const Tf2dPrimitive& p : m_prims)
+    for (float x : {float(p.shape), p.a[0], p.a[1], p.b[0], p.b[1], p.c[0], p.c[1], p.color.x, p.color.y, p.color.z,
+                    p.tau, p.v_lo, p.v_hi})
+      put(x);
+  if (m_value) {
+    put(m_unit);
+    for (const auto* f : {m_value.get(), m_gradient.get()}) {
+      put(-1.0f);  // (a separator)
+      for (const TfPoint& p : f->points())
+        for (float x : {p.value, p.r, p.g, p.b, p.tau}) put(x);
+    }
+  }
+  return k;
+}
+
 bool TransferFunction2D::is_zero(float lo, float hi) const {
+  if (m_value) {
+    // alpha = a(v) b(g) >= 0 vanishes for every g where a does.
+    float tl, th, ch;
+    m_value->view().bounds(lo, hi, tl, th, ch);
+    return th == 0.0f;
+  }
   for (const Tf2dPrimitive& p : m_prims)
     if (p.tau > 0 && p.v_hi >= lo && p.v_lo <= hi) return false;
   return true;

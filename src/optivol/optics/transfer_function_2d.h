@@ -15,11 +15,13 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "optivol/core/vec.h"
 #include "optivol/optics/optical.h"
+#include "optivol/optics/transfer_function.h"
 
 namespace optivol {
 
@@ -55,10 +57,38 @@ struct Tf2dPrimitive {
   }
 };
 
+// A separable 2D TF, VTK's and 3D Slicer's scalar opacity times gradient
+// opacity: the opacity per unit distance u is alpha(v, g) = a(v) b(g), the
+// colour c(v), so tau = -ln(1 - alpha) / u (alpha below 1) and C = tau c.
+// a and c are one piecewise-linear function of v (a in its tau channel, c
+// in its colour: their breakpoints merged, so both are exact), b one of g
+// (in its tau channel); both clamped outside their points, as VTK's.
+struct Tf2dSeparable {
+  TransferFunctionView value;     // c(v) in the colour, a(v) in tau
+  TransferFunctionView gradient;  // b(g) in tau
+  float inv_unit = 1;             // 1 / u
+
+  OPTIVOL_HD OPTIVOL_INLINE float channel(const TransferFunctionView& f, float x) const {
+    const TfPiece& p = f.piece[f.piece_index(x)];
+    return p.tau0 + (x - p.x0) * p.dtau;
+  }
+  OPTIVOL_HD OPTIVOL_INLINE Optical operator()(float v, float g) const {
+    float alpha = channel(value, v) * channel(gradient, g);
+    alpha = alpha < 0.0f ? 0.0f : (alpha > 0.999999f ? 0.999999f : alpha);
+    Optical o;
+    o.tau = -std::log1p(-alpha) * inv_unit;
+    o.C = value.color(v) * o.tau;
+    return o;
+  }
+};
+
 struct TransferFunction2DView {
   const Tf2dPrimitive* prim = nullptr;
   int32_t n = 0;
+  bool separable = false;  // sep replaces the primitives
+  Tf2dSeparable sep;
   OPTIVOL_HD OPTIVOL_INLINE Optical operator()(float v, float g) const {
+    if (separable) return sep(v, g);
     Optical o;
     for (int32_t i = 0; i < n; ++i) {
       const float w = prim[i].weight(v, g);
@@ -77,14 +107,24 @@ class TransferFunction2D {
   // Checks every primitive (finite, tau >= 0, colour >= 0, positive widths,
   // ordered rectangle bounds, a non-degenerate triangle); throws naming `source`.
   TransferFunction2D(std::vector<Tf2dPrimitive> prims, const std::string& source);
-  TransferFunction2DView view() const { return {m_prims.data(), int32_t(m_prims.size())}; }
+  // The separable kind (Tf2dSeparable): `value`'s points carry c(v) and the
+  // opacity a(v) per unit distance `unit` in tau's place, `gradient`'s the
+  // factor b(g) in tau's place; opacities in [0, 1]. Throws naming `source`.
+  TransferFunction2D(std::shared_ptr<const TransferFunction> value, std::shared_ptr<const TransferFunction> gradient,
+                     float unit, const std::string& source);
+  TransferFunction2DView view() const;
   const std::vector<Tf2dPrimitive>& primitives() const { return m_prims; }
+  bool separable() const { return m_value != nullptr; }
   // True when tau = C = 0 for every v in [lo, hi] and every g.
   bool is_zero(float lo, float hi) const;
   Optical operator()(float v, float g) const { return view()(v, g); }
+  // Every number the TF depends on, as bytes (the caches' keys).
+  std::string content_key() const;
 
  private:
   std::vector<Tf2dPrimitive> m_prims;
+  std::shared_ptr<const TransferFunction> m_value, m_gradient;
+  float m_unit = 1;
 };
 
 // Reads {"primitives": [{"shape": "rectangle", "value": [v0, v1], "gradient":

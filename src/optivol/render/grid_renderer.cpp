@@ -271,11 +271,7 @@ std::shared_ptr<const EmptyMask> GridRenderer::tf_mask(const TransferFunction& t
 
 std::shared_ptr<const EmptyMask> GridRenderer::tf2d_mask(const TransferFunction2D& tf, Interpolation interp,
                                                          FrameCounters& c) const {
-  std::string k = mask_key("tf2d", interp);
-  for (const Tf2dPrimitive& p : tf.primitives())
-    for (float x : {float(p.shape), p.a[0], p.a[1], p.b[0], p.b[1], p.c[0], p.c[1], p.color.x, p.color.y, p.color.z,
-                    p.tau, p.v_lo, p.v_hi})
-      put(k, x);
+  const std::string k = mask_key("tf2d", interp) + tf.content_key();
   return cached_mask(
       k, ranges(interp), [&](float lo, float hi) { return tf.is_zero(lo, hi); }, c);
 }

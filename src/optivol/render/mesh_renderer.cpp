@@ -396,7 +396,7 @@ TetMeshView MeshRenderer::walked_region(const MeshFrame& f, const TransferFuncti
                                         const FieldData& fd, const TetMeshView& mesh) const {
   // A 2D TF replaces the 1D TF (its zero set decides); presence, lighting
   // TFs, silhouettes and shading only scale the 1D TF's tau and C.
-  const std::vector<Tf2dPrimitive> prims = f.tf2d ? options.tf2d->primitives() : std::vector<Tf2dPrimitive>{};
+  const std::string prims = f.tf2d ? options.tf2d->content_key() : std::string();
   if (f.skip_empty &&
       (m_empty.empty.empty() || m_empty.points != tf.points() || m_empty.premultiplied != tf.premultiplied() ||
        m_empty.field != fd.name || m_empty.iso != f.iso || m_empty.tf2d != prims)) {

@@ -177,7 +177,7 @@ class MeshRenderer {
     bool premultiplied = false;
     std::string field;
     std::vector<float> iso;
-    std::vector<Tf2dPrimitive> tf2d;
+    std::string tf2d;  // the 2D TF's content_key()
     std::vector<uint8_t> empty;
     size_t empty_count = 0;
     BoundaryBvh bvh;  // boundary of the non-empty tets

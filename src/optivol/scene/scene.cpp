@@ -159,6 +159,12 @@ Scene load_scene(const SceneInput& in) {
       fail(where("tf"), "tf_preset, tf_opacity and tf_rescale apply to ParaView colour maps, not a Slicer .vp preset");
     const SlicerPreset sp = load_slicer_preset(path, tl.unit_distance);
     s.tf = sp.tf;
+    if (sp.tf2d) {
+      // A gradient opacity that varies: the separable 2D TF replaces the TF.
+      if (s.options.tf2d)
+        fail(where("tf2d"), "tf2d and a Slicer preset with a varying gradient opacity both give a 2D TF");
+      s.options.tf2d = sp.tf2d;
+    }
     const float sum = sp.diffuse + sp.specular, scale = sum > 1 ? 1 / sum : 1;
     const std::pair<const char*, json> defaults[] = {{"shading", sp.shade ? "blinn-phong" : "none"},
                                                      {"kd", sp.diffuse * scale},

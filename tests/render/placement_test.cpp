@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "optivol/error.h"
+#include "optivol/optics/transfer_function_2d.h"
 #include "optivol/render/grid_placement.h"
 #include "optivol/render/grid_renderer.h"
 #include "test_util.h"
@@ -231,14 +232,19 @@ TEST(PlacedGrid, GeneralRotationShadesAsTheWorld) {
   EXPECT_GT(test::max_abs_diff(GridRenderer(flat).render(tf, cam, off), want), 0.05);
 }
 
-// A sheared direction matrix has no rigid frame: unshaded emission goes
-// through the grid medium (render/medium_ea.h), which reads the full affine.
-// A shear of x along y keeps z = o_z + h k, so the field f = z is exact on
-// it, and the slab closed form of SingleScatter.RotatedGridMatchesAxisAligned
-// holds: L = a (1 - e^{-sigma 0.41}), within the same 2e-4 (the midpoint
-// substeps' error at tau's four kinks). What the medium does not take
-// (shading here) is refused by name.
-TEST(PlacedGrid, ShearedGridsRenderThroughTheMedium) {
+// A sheared direction matrix has no rigid frame: emission goes through the
+// lattice in index space (IndexLattice, render/lattice_ea.h). A shear of x
+// along y keeps z = o_z + h k, so the field f = z is exact on it, and the
+// slab closed form of SingleScatter.RotatedGridMatchesAxisAligned holds:
+// L = a (1 - e^{-sigma 0.41}), within 2e-4 (the exact scheme's error at
+// tau's four kinks, dt = 0.002), with each grid scheme. Shaded (Lambert,
+// Blinn-Phong; a directional and a point light), the normal is the world
+// gradient of f = z, (0, 0, 1), as on the axis-aligned grid of the same
+// field: the two images agree within 2e-4 (the same kinks; central
+// differences are exact for a linear field, and A^-T maps them exactly up
+// to rounding). What the lattice does not take (a 2D TF here) is refused by
+// name.
+TEST(PlacedGrid, ShearedGridsRenderOnTheirIndexLattice) {
   const float sigma = 2.0f, a = 0.6f;
   const TransferFunction tf({{0.29f, a, a, a, 0}, {0.3f, a, a, a, sigma}, {0.7f, a, a, a, sigma}, {0.71f, a, a, a, 0}},
                             false);
@@ -256,20 +262,46 @@ TEST(PlacedGrid, ShearedGridsRenderThroughTheMedium) {
       for (int i = 0; i < n; ++i)
         (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] = geo.origin.z + h * float(k);
   const auto v = make_float_volume(geo, samples, "sheared");
+  GridGeometry flat_geo = geo;
+  flat_geo.direction = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  flat_geo.dims = {31, n, n};  // wide enough in x to cover the window at every depth
+  flat_geo.origin = Vec3(-0.8f, -0.25f, -0.25f);
+  auto flat_samples = std::make_shared<std::vector<float>>(size_t(31) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < 31; ++i)
+        (*flat_samples)[size_t(i) + size_t(31) * (size_t(j) + size_t(n) * size_t(k))] = geo.origin.z + h * float(k);
+  const auto flat = make_float_volume(flat_geo, flat_samples, "flat");
   Camera cam = test::top_camera();
   cam.parallel_scale = 0.25f;  // the window [0.25, 0.75]^2, inside the box at every depth of the slab
   RenderOptions o;
   o.width = o.height = 16;
   o.step = 0.002f;
   o.threads = 2;
-  const Image img = GridRenderer(v).render(tf, cam, o);
   const double L = a * (1 - std::exp(-double(sigma) * 0.41));
-  for (int y = 0; y < 16; ++y)
-    for (int x = 0; x < 16; ++x) ASSERT_NEAR(img.pixel(x, y)[0], L, 2e-4) << x << "," << y;
-  o.shading = "lambert";
+  for (const char* scheme : {"exact", "riemann", "taylor"}) {
+    o.scheme = scheme;
+    const Image img = GridRenderer(v).render(tf, cam, o);
+    const double bound = std::string(scheme) == "exact" ? 2e-4 : 2e-3;  // riemann, taylor: first order in dt
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 16; ++x) ASSERT_NEAR(img.pixel(x, y)[0], L, bound) << scheme << " " << x << "," << y;
+  }
+  o.scheme = "exact";
+  for (const char* model : {"lambert", "blinn-phong"}) {
+    o.shading = model;
+    o.gradient_storage = "on-the-fly";
+    o.lights = {"directional:0.3,0.2,-1:1", "point:0.5,0.5,1.5:0.5"};
+    const Image sheared = GridRenderer(v).render(tf, cam, o), want = GridRenderer(flat).render(tf, cam, o);
+    EXPECT_GT(sheared.pixel(8, 8)[0], 1.2 * L * 0.15) << model << ": lit beyond the glow";
+    EXPECT_LE(test::max_abs_diff(sheared, want), 2e-4) << model;
+  }
+  o.shading = "none";
+  o.tf2d = std::make_shared<TransferFunction2D>(
+      std::vector<Tf2dPrimitive>{Tf2dPrimitive{Tf2dShape::Rectangle, {0, 0}, {1, 10}, {0, 0}, Rgb(1, 1, 1), 1}},
+      "test");
   try {
     GridRenderer(v).render(tf, cam, o);
-    ADD_FAILURE() << "shading a sheared grid must be refused";
+    ADD_FAILURE() << "a 2D TF on a sheared grid must be refused";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("sheared"), std::string::npos) << e.what();
   }

@@ -533,7 +533,7 @@ TEST(SingleScatter, RotatedGridMatchesAxisAligned) {
   // Emission-absorption on the rotated grid renders in the grid's own frame
   // (render/grid_placement.h); sheared grids go through the grid medium and
   // are checked against the same closed form in
-  // PlacedGrid.ShearedGridsRenderThroughTheMedium. With the constant colour
+  // PlacedGrid.ShearedGridsRenderOnTheirIndexLattice. With the constant colour
   // a, L = a (1 - T) with the optical depth sigma (0.4 + 2 x 0.01 / 2) = 0.82
   // (the TF's two 0.01 ramps are linear in tau). Steps of 0.002 that treat
   // tau as linear between samples err on the depth by at most slope-change x

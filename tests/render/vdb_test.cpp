@@ -16,8 +16,8 @@
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
-#include "optivol/io/vdb/vdb_shading.h"
 #include "optivol/io/vdb/vdb_volume.h"
+#include "optivol/light/affine_shade.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/scene/scene.h"
@@ -65,8 +65,9 @@ Scene head_scene(const std::string& volume, nlohmann::json overrides = nlohmann:
 // spacing; index coordinates below 400 round at 2^-15 voxel), which moves a
 // sample's value by the field's slope times that; composited over a ray's
 // ~100 samples it stays near 1e-6 (measured 2.2e-6 on the axis-aligned
-// head, 9e-5 rotated, where the dense frame's rotation rounds too). The
-// projections read the same values: 2.4e-6 measured.
+// head, 9e-5 rotated, where the dense frame's rotation rounds too, 8.8e-6
+// sheared, where both lattices are in index space). The projections read
+// the same values: 2.4e-6 measured.
 TEST(Vdb, HeadRendersAsItsDenseCopyByEveryEstimator) {
   REQUIRE_DATA();
   struct Case {
@@ -74,7 +75,8 @@ TEST(Vdb, HeadRendersAsItsDenseCopyByEveryEstimator) {
     const char* dense;
     double emission, projection;
   } cases[] = {{"ch2better.vdb", "ch2better-crop.nii.gz", 2e-5, 2e-5},
-               {"ch2better-rotated.vdb", "ch2better-rotated.nii.gz", 1e-3, 1e-4}};
+               {"ch2better-rotated.vdb", "ch2better-rotated.nii.gz", 1e-3, 1e-4},
+               {"ch2better-sheared.vdb", "ch2better-sheared.nii.gz", 1e-4, 1e-4}};
   for (const Case& c : cases) {
     for (const char* est : {"emission", "mip", "minip", "average"}) {
       nlohmann::json o = {{"estimator", est}};
@@ -168,27 +170,31 @@ TEST(Vdb, SkippingLeavesTheImageUnchanged) {
 
 // Local shading: the normal is the central-difference gradient of the
 // reconstruction, which is the dense grids' on-the-fly central gradient
-// (vdb_shading.h) except at the domain's outer cells, where the dense
+// (light/affine_shade.h) except at the domain's outer cells, where the dense
 // differences are one-sided and the tree reads its background: those cells
 // are the ramp to the zero border, so few samples there are lit at all
 // (axis-aligned: measured 1.6e-4 at most, 3e-8 on average). Rotated, the
 // samples' positions round differently in the dense grid's frame and in
 // index space, and the gradient, a difference of nearby samples, magnifies
 // that: an RMS of 1.4e-5 and a largest pixel difference of 1e-3 measured.
+// Sheared, both shade on their index lattices with the same A^-T normals
+// (light/affine_shade.h): 1.8e-5 at most, 4.9e-7 RMS measured.
 TEST(Vdb, ShadedHeadRendersAsItsDenseCopy) {
   REQUIRE_DATA();
   for (const char* model : {"blinn-phong", "cook-torrance"}) {
-    for (bool rotated : {false, true}) {
+    for (const char* place : {"", "-rotated", "-sheared"}) {
+      const bool rotated = std::string(place) == "-rotated";
       nlohmann::json o = {{"shading", model}, {"gradient_storage", "on-the-fly"}};
       if (std::string(model) == "cook-torrance") o["lights"] = {"directional:1,0,-1:2"};
-      if (rotated) o["camera"] = {{"focal_point", {30, 0, 20}}};
-      const Rendered a = render(head_scene(data(rotated ? "ch2better-rotated.vdb" : "ch2better.vdb"), o));
-      const Rendered b = render(head_scene(data(rotated ? "ch2better-rotated.nii.gz" : "ch2better-crop.nii.gz"), o));
+      if (*place) o["camera"] = {{"focal_point", {30, 0, 20}}};
+      const std::string dense = *place ? std::string("ch2better") + place + ".nii.gz" : "ch2better-crop.nii.gz";
+      const Rendered a = render(head_scene(data(std::string("ch2better") + place + ".vdb"), o));
+      const Rendered b = render(head_scene(data(dense), o));
       double sq = 0;
       for (size_t i = 0; i < a.img.rgba.size(); ++i) sq += std::pow(double(a.img.rgba[i]) - b.img.rgba[i], 2);
       const double rms = std::sqrt(sq / double(a.img.rgba.size()));
-      EXPECT_LE(test::max_abs_diff(a.img, b.img), rotated ? 5e-3 : 1e-3) << model << (rotated ? " rotated" : "");
-      EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << model << (rotated ? " rotated" : "");
+      EXPECT_LE(test::max_abs_diff(a.img, b.img), rotated ? 5e-3 : 1e-3) << model << place;
+      EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << model << place;
     }
   }
 }
@@ -230,7 +236,7 @@ TEST(Vdb, ShearedGradientIsTheWorldGradient) {
   ShadingSetup shading;
   shading.model = ShadingModel::BlinnPhong;
   const VdbClassifier<Interpolation::Trilinear> post{VdbSampler(v->tree()), tf.view()};
-  const auto cls = shaded_classifier(post, shading, v->info().index_to_world, v->world_to_index());
+  const auto cls = affine_shaded<VdbMedium<>>(post, shading, v->info().index_to_world, v->world_to_index());
   const Affine3& A = v->info().index_to_world;
   int checked = 0;
   for (int n = 0; n < 200; ++n) {

@@ -65,6 +65,24 @@ struct GridLattice {
   }
 };
 
+// The same lattice where the grid's placement is any affine (a sheared
+// grid, whose frame is not rigid): each ray mapped into index space once
+// (o' = A^-1 (o - t), d' = A^-1 d, not renormalised, so t stays world
+// distance), where the grid is axis-aligned with unit spacing, so the
+// lattice, the empty mask and the clip region (given in index coordinates:
+// ClipRegion::in_frame(A)) apply as in GridLattice.
+struct IndexLattice {
+  MacrocellView empty;
+  Bbox box;  // [0, n - 1] per axis
+  Affine3 world_to_index;
+  template <bool FrontToBack, class Cls, class Visit>
+  OPTIVOL_HD OPTIVOL_INLINE uint64_t for_each_segment(const Cls& cls, const Ray& ray, float jitter, const MarchSetup& s,
+                                                      Visit&& visit) const {
+    const Ray r{world_to_index(ray.o), world_to_index.linear(ray.d)};
+    return march_grid<FrontToBack>(cls, empty, box, VoxelMap{Vec3(0, 0, 0), Vec3(1, 1, 1)}, r, jitter, s, visit);
+  }
+};
+
 template <class T, Interpolation I = Interpolation::Trilinear>
 struct GridMedium {
   GridView<T> grid;                 // samples; its origin and spacing are not used (the affine places it)

@@ -14,8 +14,8 @@
 // and the environment, whose lookups turn local directions back by D
 // (LatLongView::turn). What the renderer returns (radiance, T, depth along
 // the ray) is frame-independent. A non-orthonormal D (shear, a direction
-// matrix that is not a rotation) has no such frame: those grids go through
-// the grid medium, which reads the full affine (render/medium_ea.h).
+// matrix that is not a rotation) has no such frame: those grids render on
+// their lattice in index space (IndexLattice, render/lattice_ea.h).
 #pragma once
 
 #include <array>

@@ -9,12 +9,14 @@
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
+#include "optivol/light/affine_shade.h"
 #include "optivol/light/light_volume.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/render/channel_split.h"
 #include "optivol/render/grid_instances.h"
 #include "optivol/render/grid_placement.h"
 #include "optivol/render/grid_tiles.h"
+#include "optivol/render/lattice_ea.h"
 #include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
 
@@ -313,6 +315,101 @@ void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   RenderOptions o = options;
   for (float& x : o.isovalues) x = float((double(x) - v.intercept()) / v.slope());
   render_stored(img, tf.on_stored_axis(v.slope(), v.intercept()), camera, o, stats);
+}
+
+// A sheared grid (direction matrix not orthonormal: no rigid frame,
+// render/grid_placement.h): the lattice in index space (IndexLattice), so
+// every scheme, per-channel tau and the surface models (on the central-
+// difference gradient mapped by A^-T: light/affine_shade.h) render it as
+// they render axis-aligned grids; the clip region in index coordinates.
+void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const Camera& camera,
+                                 const RenderOptions& options, RenderStats* stats) const {
+  const Volume& v = *m_volume;
+  const GridFrame f = decode_options(options, v);
+  const char* what = f.classify != Classification::Post          ? "classify pre (a grey tau per voxel)"
+                     : f.tf2d                                    ? "a 2D TF"
+                     : f.presence.kind != PresenceKind::None     ? "surface presence"
+                     : !f.isovalues.empty()                      ? "isosurfaces"
+                     : f.refraction != RefractionMode::None      ? "refraction"
+                     : options.lighting_tf                       ? "a lighting TF"
+                     : halo(f.interpolation) > 0                 ? "the cubic filters"
+                     : f.shading.model == ShadingModel::Vicinity ? "vicinity shading"
+                     : options.shadow_volume                     ? "light volumes"
+                     : f.gradient != GradientEstimator::Central  ? "gradient estimators other than central"
+                                                                 : nullptr;
+  if (what)
+    fail(v.source(), std::string("a sheared grid (direction matrix not orthonormal) renders emission-absorption of "
+                                 "the 1D TF (post-classified, trilinear or nearest, every scheme, the surface "
+                                 "models on central-difference gradients), the projections and the scattering "
+                                 "estimators; not ") +
+                         what + " (rotations and flips take every model: render/grid_placement.h)");
+  const bool shaded = f.shading.model != ShadingModel::None;
+  if (tf.extinction() && shaded) {
+    // Per-channel tau under a surface model: each channel's grey TF.
+    render_channels(img, tf, options, stats,
+                    [&](Image& im, const TransferFunction& t, const RenderOptions& o, RenderStats* st) {
+                      render_stored(im, t, camera, o, st);
+                    });
+    return;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  if (stats) *stats = {};
+  FrameCounters c;
+  const Affine3 a = index_to_world(), w2i = world_to_index();
+  const ClipRegion world_clip = decode_clip(options), clip = world_clip.in_frame(a);
+  LatticeJob<IndexLattice> job;
+  job.ea = f.ea;
+  job.ea.march.clip = clip.active() ? &clip : nullptr;
+  const auto mask = tf_mask(tf, f.interpolation, c);
+  const auto& d = v.geometry().dims;
+  job.lattice = {mask->view(), {Vec3(0, 0, 0), Vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1))}, w2i};
+  ShadingSetup shading = f.shading;
+  std::shared_ptr<const BrdfTable> tables[2];
+  std::shared_ptr<const Environment> env;
+  if (shaded) m_tables.bind(shading, options, tables, env);
+  SampleCount total;
+  const CentreCamera cam{camera.view()};
+  auto draw = [&](const auto& cls) {
+    using Cls = std::remove_cvref_t<decltype(cls)>;
+    with_scheme(f.scheme, [&](auto scheme) {
+      const LatticeEaEstimator<decltype(scheme), Cls, LatticeJob<IndexLattice>> est{&cls, &job, f.jitter};
+      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                      image_tiles(cam, est, f.seed, f.threads, total));
+    });
+  };
+  std::unique_lock<std::mutex> maj_lock(m_maj_mutex, std::defer_lock);
+  if (shaded && shading.shadows) maj_lock.lock();  // the shadow medium's majorants
+  with_interpolation(f.interpolation, [&](auto itag) {
+    constexpr Interpolation I = decltype(itag)::value;
+    if (shaded) {
+      const GridView<float> g = float_view();
+      auto cls = affine_shaded<GridMedium<float, I>>(PostClassifier<float, I>{g, tf.view()}, shading, a, w2i);
+      GridMedium<float, I> shadow;
+      if (shading.shadows) {
+        shadow = grid_medium<float, I>(g, tf, f.threads);
+        shadow.clip = world_clip;  // the cut-away medium casts no shadow
+        cls.shadow = &shadow;
+        cls.shadow_dt = f.ea.march.dt;
+      }
+      draw(cls);
+      return;
+    }
+    with_dtype(v.dtype(), [&](auto tag) {
+      using T = decltype(tag);
+      const PostClassifier<T, I> post{v.view<T>(), tf.view()};
+      if (tf.extinction())
+        draw(ChromaticClassifier<PostClassifier<T, I>>{post, tf.extinction()->view()});
+      else
+        draw(post);
+    });
+  });
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->samples = total.samples;
+    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
+    stats->empty_space_builds = c.masks_built;
+    stats->empty_space_seconds = c.mask_seconds;
+  }
 }
 
 void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const Camera& camera,

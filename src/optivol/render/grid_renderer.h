@@ -154,8 +154,8 @@ class GridRenderer {
   mutable std::mutex m_physical_mutex;
   mutable std::unique_ptr<GridRenderer> m_physical;
   // Emission-absorption of a sheared grid (direction matrix not orthonormal:
-  // no rigid frame, render/grid_placement.h) through the grid medium, which
-  // reads the full affine (render/medium_ea.h; render/grid_scattering.cpp).
+  // no rigid frame, render/grid_placement.h) on its lattice in index space
+  // (IndexLattice, render/lattice_ea.h).
   void render_placed(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                      RenderStats* stats) const;
   // One frame of an estimator over the grid medium (render/grid_scattering.cpp).

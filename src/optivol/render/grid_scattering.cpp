@@ -8,7 +8,6 @@
 #include "optivol/error.h"
 #include "optivol/medium/grid_medium.h"
 #include "optivol/render/grid_renderer.h"
-#include "optivol/render/medium_ea.h"
 #include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
 #include "optivol/render/projection.h"
@@ -83,32 +82,6 @@ void GridRenderer::medium_frame(const TransferFunction& tf, const GridFrame& f, 
     stats->samples = total.samples;
     stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
   }
-}
-
-void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const Camera& camera,
-                                 const RenderOptions& options, RenderStats* stats) const {
-  const Volume& v = *m_volume;
-  const GridFrame f = decode_options(options, v);
-  const char* what = f.beyond_unshaded_1d(options);
-  if (!what)
-    what = halo(f.interpolation) > 0 ? "the cubic filters"
-           : !f.ea.front_to_back     ? "order back-to-front"
-           : tf.premultiplied()      ? "a premultiplied TF (its colour is not c)"
-           : options.scheme != SchemeChoice::Auto && options.scheme != SchemeChoice::Exact
-               ? "schemes other than exact (midpoint substeps)"
-               : nullptr;
-  if (what)
-    fail(v.source(),
-         std::string("a sheared grid (direction matrix not orthonormal) is rendered through the grid medium: "
-                     "unshaded emission-absorption of the 1D TF, post-classified, trilinear or nearest, front to "
-                     "back; not with ") +
-             what + " (rotations and flips take every model: render/grid_placement.h)");
-  std::lock_guard<std::mutex> lock(m_maj_mutex);
-  medium_frame(tf, f, options, camera, img, stats, [&](auto& m) {
-    if (tf.extinction()) m.optics.extinction = tf.extinction()->view();
-    return MediumEaEstimator<std::remove_reference_t<decltype(m)>>{&m, f.ea.march.dt, f.ea.ert_threshold,
-                                                                   f.ea.background};
-  });
 }
 
 void GridRenderer::render_projection(Image& img, const TransferFunction& tf, const Camera& camera,

@@ -10,14 +10,15 @@
 #include "optivol/integrate/exact.h"
 #include "optivol/integrate/riemann.h"
 #include "optivol/integrate/taylor.h"
-#include "optivol/io/vdb/vdb_shading.h"
 #include "optivol/io/vdb/vdb_volume.h"
+#include "optivol/light/affine_shade.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/chromatic_ea.h"
 #include "optivol/render/emission_absorption.h"
+#include "optivol/render/lattice_ea.h"
 #include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
 #include "optivol/render/projection.h"
@@ -27,37 +28,7 @@ namespace optivol {
 
 namespace {
 
-// The emission frame's lattice and set-up (the job of render/chromatic_ea.h).
-struct VdbJob {
-  EmissionAbsorptionSetup ea;
-  VdbLattice lattice;
-};
-
-// Emission-absorption as the tile loop's estimator: the ray-start jitter is
-// the sample stream's first draw, as on dense grids (render/grid_tiles.h),
-// so both lattices are the same.
-template <class Scheme, class Cls>
-struct VdbEaEstimator {
-  const Cls* cls;
-  const VdbJob* job;
-  bool jitter;
-  using Tally = SampleCount;
-  RayRadiance operator()(const Ray& ray, Sampler& smp) const {
-    const float j = jitter ? smp.next() : 0.0f;
-    // The ray's own copy: its accessor cache (and a shaded classifier's eye).
-    const Cls ray_cls = [&] {
-      if constexpr (requires { cls->bind(ray); })
-        return cls->bind(ray);
-      else
-        return *cls;
-    }();
-    if constexpr (requires { ray_cls.chromatic; })
-      return ray_cls.template trace_ea<Scheme>(*job, ray, j);
-    else
-      return emission_absorption<Scheme>(ray_cls, job->lattice, ray, j, job->ea);
-  }
-  static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
-};
+using VdbJob = LatticeJob<VdbLattice>;
 
 template <class Fn>
 void with_interp(Interpolation i, Fn&& fn) {
@@ -208,8 +179,8 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
     constexpr Interpolation I = decltype(itag)::value;
     auto run = [&](const auto& cls) {
       auto draw = [&](auto s) {
-        frame(VdbEaEstimator<decltype(s), std::remove_cvref_t<decltype(cls)>>{&cls, &job, options.jitter}, options,
-              camera, img, stats);
+        frame(LatticeEaEstimator<decltype(s), std::remove_cvref_t<decltype(cls)>, VdbJob>{&cls, &job, options.jitter},
+              options, camera, img, stats);
       };
       switch (scheme) {
         case SchemeId::Riemann: draw(Riemann{}); break;
@@ -224,7 +195,7 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
       shadow.world_to_index = w2i;
       shadow.optics.tf = tf.view();
       shadow.clip = clip;  // the cut-away medium casts no shadow
-      VdbShadedClassifier<I> cls = shaded_classifier(post, shading, m_v->info().index_to_world, w2i);
+      auto cls = affine_shaded<VdbMedium<I>>(post, shading, m_v->info().index_to_world, w2i);
       if (shading.shadows) {
         cls.shadow = &shadow;
         cls.shadow_dt = dt;

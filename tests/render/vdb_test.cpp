@@ -255,6 +255,27 @@ TEST(Vdb, ShearedGradientIsTheWorldGradient) {
   EXPECT_GT(checked, 50);
 }
 
+// Back to front (no early termination) the runs come from the reversed
+// walk: the same segments, composited the other way, as the dense grid's
+// (float rounding: 2e-5).
+TEST(Vdb, BackToFrontAsTheDenseGrid) {
+  REQUIRE_DATA();
+  const nlohmann::json o = {{"order", "back-to-front"}, {"ert_threshold", 0}};
+  for (const char* f : {"tiles", "ch2better"}) {
+    nlohmann::json oo = o;
+    if (std::string(f) == "tiles") {
+      oo["tf"] = {{"points", {{0, 0, 0, 0, 0}, {2.5, 0, 0, 0, 0}, {5, 1, 0.6, 0.2, 3.0}}}};
+      oo["camera"] = {{"position", {3.5, 2.5, -3}}, {"focal_point", {0.4, 0.1, 0.1}}};
+    }
+    const std::string dense = std::string(f) == "tiles" ? "tiles.nii.gz" : "ch2better-crop.nii.gz";
+    const Rendered a = render(head_scene(data(std::string(f) + ".vdb"), oo)), b = render(head_scene(data(dense), oo));
+    EXPECT_LE(test::max_abs_diff(a.img, b.img), 2e-5) << f;
+    oo["order"] = "front-to-back";
+    EXPECT_LE(test::max_abs_diff(a.img, render(head_scene(data(std::string(f) + ".vdb"), oo)).img), 1e-4)
+        << f << ": either order, the same integral";
+  }
+}
+
 // Scattering: single scattering of a directional light on the tiles, sparse
 // against dense. The two walks draw different random numbers (their
 // majorants differ: the tree's regions against 4^3 macrocells), so the

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <string>
 
 #include "optivol/error.h"
@@ -178,9 +179,60 @@ TEST(Clip, MalformedRegionsAndUnsupportedModelsAreErrors) {
   expect(
       [](RenderOptions& o) {
         o.crop = {0, 1, 0, 1, 0, 0.5f};
-        o.isovalues = {0.5f};
+        o.shadow_volume = true;
+        o.shading = "lambert";
+        o.shadows = true;
       },
       "crop");
+}
+
+// Exact isosurfaces on grids, clipped: the field f = z has the surface
+// z = 0.5 (opaque, iso opacity 1); seen from above (+z), a crop box x in
+// [0, 0.45] leaves it only at pixels whose ray has x < 0.45, a clip plane
+// x + y <= 1 only where x + y < 1, and a crop box z in [0.6, 1] none (the
+// surface lies below it): alpha 1 and the TF's colour there, the
+// background with alpha 0 elsewhere. Pixels within 1.5 pixel widths of a
+// cut are not checked (the ray through a pixel's centre decides it).
+TEST(Clip, GridIsosurfacesAreCutExactly) {
+  const auto flat = test::unit_volume(9, [](float, float, float z) { return z; });
+  const TransferFunction tf({{0.0f, 0.2f, 0.6f, 0.9f, 1}, {1.0f, 0.2f, 0.6f, 0.9f, 1}}, false);
+  struct Case {
+    std::vector<float> crop;
+    std::vector<std::string> planes;
+    std::function<double(double, double)> inside;  // > 0 inside, < 0 outside
+  };
+  const std::vector<Case> cases = {
+      {{0, 0.45f, -1, 2, -1, 2}, {}, [](double x, double) { return 0.45 - x; }},
+      {{}, {"-1,-1,0,1"}, [](double x, double y) { return 1 - x - y; }},
+      {{-1, 2, -1, 2, 0.6f, 1}, {}, [](double, double) { return -1.0; }},
+  };
+  const int n = 20;
+  for (const Case& c : cases) {
+    RenderOptions o = test::exact_options(n, n);
+    o.isovalues = {0.5f};
+    o.iso_opacity = 1;
+    o.crop = c.crop;
+    o.clip_planes = c.planes;
+    const Image img = GridRenderer(flat).render(tf, test::top_camera(), o);
+    int hit = 0, miss = 0;
+    for (int py = 0; py < n; ++py)
+      for (int px = 0; px < n; ++px) {
+        // The top camera's window is [0, 1]^2 (x right, y up).
+        const double x = (px + 0.5) / n, y = 1 - (py + 0.5) / n;
+        const double side = c.inside(x, y);
+        if (std::fabs(side) < 1.5 / n) continue;
+        const float* p = img.pixel(px, py);
+        if (side > 0) {
+          ++hit;
+          EXPECT_NEAR(p[3], 1, 1e-6) << px << "," << py;
+          EXPECT_NEAR(p[2], 0.9, 1e-5) << px << "," << py;
+        } else {
+          ++miss;
+          EXPECT_NEAR(p[3], 0, 1e-6) << px << "," << py;
+        }
+      }
+    EXPECT_GT(hit + miss, n * n / 2);
+  }
 }
 
 }  // namespace

@@ -232,7 +232,10 @@ struct IsoSurfaceTracer {
     RayRadiance out;
     Accum acc;
     float t_in, t_out;
-    if (intersect(job.lattice.box, ray, t_in, t_out) && t_in < t_out) {
+    // The clip region (in the frame, as the lattice's: MarchSetup::clip)
+    // narrows the ray: the surfaces are cut exactly where it ends.
+    const ClipRegion* clip = job.ea.march.clip;
+    if (intersect(job.lattice.box, ray, t_in, t_out) && (!clip || clip_ray(*clip, ray, t_in, t_out)) && t_in < t_out) {
       if (t_in < 0) t_in = 0;
       const Vec3 u0 = (ray.o - grid.origin) * grid.inv_spacing, du = ray.d * grid.inv_spacing;
       iso_crossings(grid, mc, iso, niso, u0, du, t_in, t_out, [&](double t, int32_t q, const int*) {

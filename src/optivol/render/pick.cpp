@@ -74,7 +74,6 @@ void check_clip_support(const RenderOptions& o, bool mesh) {
   };
   if (o.refraction != RefractionMode::None) refuse("refraction");
   if (o.shadow_volume) refuse("light volumes");
-  if (!mesh && !o.isovalues.empty()) refuse("exact isosurfaces on grids");
   if (mesh && o.method == MeshMethod::Projected) refuse("projected tetrahedra");
 }
 

@@ -151,6 +151,14 @@ TEST(Clip, ShadowsSeeOnlyTheClippedMedium) {
   const Image want = GridRenderer(half).render(tf, cam, o);
   EXPECT_LT(test::max_abs_diff(GridRenderer(full).render(tf, cam, cropped), want), 1e-5) << "grid";
   EXPECT_GT(test::max_abs_diff(GridRenderer(full).render(tf, cam, o), want), 0.01) << "the crop matters";
+  // The light volumes (--shadow-volume) too: the cut z = 0.5 falls on grid
+  // points, where a light volume's steps are wholly inside or outside the
+  // region (light/light_volume.h), so the image is the half grid's.
+  o.shadow_volume = cropped.shadow_volume = true;
+  const Image want_lv = GridRenderer(half).render(tf, cam, o);
+  EXPECT_LT(test::max_abs_diff(GridRenderer(full).render(tf, cam, cropped), want_lv), 1e-5) << "light volume";
+  EXPECT_GT(test::max_abs_diff(GridRenderer(full).render(tf, cam, o), want_lv), 0.01) << "light volume";
+  o.shadow_volume = cropped.shadow_volume = false;
   const Image want_mesh = MeshRenderer(tetrahedralize(*half, GridSplit::Kuhn6)).render(tf, cam, o);
   EXPECT_LT(
       test::max_abs_diff(MeshRenderer(tetrahedralize(*full, GridSplit::Kuhn6)).render(tf, cam, cropped), want_mesh),
@@ -179,9 +187,8 @@ TEST(Clip, MalformedRegionsAndUnsupportedModelsAreErrors) {
   expect(
       [](RenderOptions& o) {
         o.crop = {0, 1, 0, 1, 0, 0.5f};
-        o.shadow_volume = true;
-        o.shading = "lambert";
-        o.shadows = true;
+        o.refraction = "continuous";
+        o.refraction_index = {{0, 1}, {1, 1.2f}};
       },
       "crop");
 }

@@ -6,7 +6,8 @@
 
 namespace optivol {
 
-std::vector<float> light_volume(const GridView<float>& g, const TransferFunctionView& tf, Vec3 to_light, int threads) {
+std::vector<float> light_volume(const GridView<float>& g, const TransferFunctionView& tf, Vec3 to_light, int threads,
+                                const ClipRegion* clip) {
   const int32_t n[3] = {g.nx, g.ny, g.nz};
   const size_t stride[3] = {1, size_t(g.nx), size_t(g.nx) * size_t(g.ny)};
   std::vector<float> T(size_t(g.nx) * size_t(g.ny) * size_t(g.nz), 1.0f);
@@ -48,11 +49,18 @@ std::vector<float> light_volume(const GridView<float>& g, const TransferFunction
         p[b] = ib;
         const float tau_p = tf(value(p)).tau;
         const float qb = float(ib) + d[b], qc = float(row) + d[c];
+        // The length of the step [0, len] toward the light inside the clip region.
+        auto inside = [&](float len) {
+          if (!clip) return len;
+          float t0 = 0, t1 = len;
+          const Vec3 P = g.origin + Vec3(float(p[0]), float(p[1]), float(p[2])) * g.spacing;
+          return clip_ray(*clip, Ray{P, to_light}, t0, t1) ? t1 - t0 : 0.0f;
+        };
         float Tp;
         if (qb >= 0.0f && qb <= float(n[b] - 1) && qc >= 0.0f && qc <= float(n[c] - 1)) {
           const int32_t kq = k + step;
           const float tau_q = tf(bilinear(g.data, kq, qb, qc)).tau;
-          Tp = bilinear(T.data(), kq, qb, qc) * std::exp(-0.5f * (tau_p + tau_q) * s);
+          Tp = bilinear(T.data(), kq, qb, qc) * std::exp(-0.5f * (tau_p + tau_q) * inside(s));
         } else {
           // The step leaves through a side face: only its part inside the grid
           // holds medium (first order: tau(p) over that part).
@@ -61,7 +69,7 @@ std::vector<float> light_volume(const GridView<float>& g, const TransferFunction
           if (d[b] < 0.0f) f = std::fmin(f, float(ib) / -d[b]);
           if (d[c] > 0.0f) f = std::fmin(f, (float(n[c] - 1) - float(row)) / d[c]);
           if (d[c] < 0.0f) f = std::fmin(f, float(row) / -d[c]);
-          Tp = std::exp(-tau_p * f * s);
+          Tp = std::exp(-tau_p * inside(f * s));
         }
         T[size_t(p[0]) * stride[0] + size_t(p[1]) * stride[1] + size_t(p[2]) * stride[2]] = Tp;
       }

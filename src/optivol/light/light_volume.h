@@ -12,6 +12,7 @@
 
 #include <vector>
 
+#include "optivol/core/clip.h"
 #include "optivol/core/vec.h"
 #include "optivol/field/grid.h"
 #include "optivol/optics/transfer_function.h"
@@ -20,7 +21,11 @@ namespace optivol {
 
 // T toward the light at each grid point of g (x fastest), for the unit world
 // direction `to_light` (opposite to the light's travel) and the TF's grey tau.
-// g must be axis-aligned (origin and spacing place it).
-std::vector<float> light_volume(const GridView<float>& g, const TransferFunctionView& tf, Vec3 to_light, int threads);
+// g must be axis-aligned (origin and spacing place it). With a clip region
+// (in g's coordinates; null: none) only each step's part inside it holds
+// medium: exact where the cut falls on grid points (a step wholly inside or
+// outside), first order in the step that crosses it.
+std::vector<float> light_volume(const GridView<float>& g, const TransferFunctionView& tf, Vec3 to_light, int threads,
+                                const ClipRegion* clip = nullptr);
 
 }  // namespace optivol

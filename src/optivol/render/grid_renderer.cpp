@@ -686,6 +686,15 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
   });
 }
 
+namespace {
+// A clip region's planes as numbers (a light volume's cache key).
+std::vector<float> clip_key(const ClipRegion& c) {
+  std::vector<float> k;
+  for (int32_t i = 0; i < c.n; ++i) k.insert(k.end(), {c.normal[i].x, c.normal[i].y, c.normal[i].z, c.d[i]});
+  return k;
+}
+}  // namespace
+
 // --shadows: the grid medium for the transmittance march, and with
 // --shadow-volume each directional light's light volume (cached per TF and
 // direction). Caller holds m_maj_mutex.
@@ -701,10 +710,12 @@ void GridRenderer::bind_shadows(GridShadows<I>& sh, const GridView<float>& g, co
     const Light& li = shading.lights.light[i];
     if (li.kind != LightKind::Directional) continue;
     const LightVolumeEntry* e = nullptr;
+    const std::vector<float> clip = clip_key(f.clip);
     for (const LightVolumeEntry& c : m_light_volumes)
-      if (c.points == tf.points() && c.dir == li.v) e = &c;
+      if (c.points == tf.points() && c.dir == li.v && c.clip == clip) e = &c;
     if (!e) {
-      m_light_volumes.push_back({tf.points(), li.v, light_volume(g, tf.view(), -li.v, f.threads)});
+      m_light_volumes.push_back(
+          {tf.points(), li.v, light_volume(g, tf.view(), -li.v, f.threads, f.clip.active() ? &f.clip : nullptr), clip});
       e = &m_light_volumes.back();
     }
     sh.volume_dir[sh.nvolumes] = li.v;

@@ -209,6 +209,7 @@ class GridRenderer {
     std::vector<TfPoint> points;
     Vec3 dir;
     std::vector<float> T;
+    std::vector<float> clip;  // the clip region's planes (in the frame) it was built for
   };
   mutable std::vector<LightVolumeEntry> m_light_volumes;
   std::shared_ptr<const Volume> m_volume;

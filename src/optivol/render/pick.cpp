@@ -73,7 +73,6 @@ void check_clip_support(const RenderOptions& o, bool mesh) {
                   "estimators take it");
   };
   if (o.refraction != RefractionMode::None) refuse("refraction");
-  if (o.shadow_volume) refuse("light volumes");
   if (mesh && o.method == MeshMethod::Projected) refuse("projected tetrahedra");
 }
 

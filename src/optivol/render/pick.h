@@ -19,7 +19,7 @@ void check_common_options(const RenderOptions& o);
 // refuse it (check_clip_support).
 ClipRegion decode_clip(const RenderOptions& o);
 // With a clip region: an Error naming the first option given that ignores
-// it (refraction, light volumes, projected tetrahedra).
+// it (refraction, projected tetrahedra).
 void check_clip_support(const RenderOptions& o, bool mesh);
 
 }  // namespace optivol

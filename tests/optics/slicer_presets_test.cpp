@@ -100,8 +100,9 @@ TEST(SlicerPresets, VaryingGradientOpacityIsTheSeparable2dTfVtkDefines) {
         const double want =
             std::fmin(ref["opacity"][i].get<double>() * ref["gradient_opacity"][j].get<double>(), 0.999999);
         ASSERT_NEAR(1 - std::exp(-double(o.tau) * u), want, 1e-5) << "at " << x << ", " << g;
-        if (o.tau > 1e-3f)
+        if (o.tau > 1e-3f) {
           for (int c = 0; c < 3; ++c) ASSERT_NEAR(o.C[c] / o.tau, ref["rgb"][i][c].get<double>(), 1e-5) << x;
+        }
       }
     EXPECT_TRUE(p.tf2d->is_zero(-3024, -20)) << "zero scalar opacity below -16";
     EXPECT_FALSE(p.tf2d->is_zero(-3024, 0));

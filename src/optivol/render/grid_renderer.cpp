@@ -13,6 +13,7 @@
 #include "optivol/light/light_volume.h"
 #include "optivol/light/shading_options.h"
 #include "optivol/render/channel_split.h"
+#include "optivol/render/grid_dispatch.h"
 #include "optivol/render/grid_instances.h"
 #include "optivol/render/grid_placement.h"
 #include "optivol/render/grid_tiles.h"
@@ -103,30 +104,15 @@ void decode_isosurfaces_and_refraction(const RenderOptions& o, GridFrame& f) {
 
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   GridFrame f;
-  switch (o.scheme) {
-    case SchemeChoice::Auto:
-    case SchemeChoice::Exact: f.scheme = SchemeId::Exact; break;
-    case SchemeChoice::Riemann: f.scheme = SchemeId::Riemann; break;
-    case SchemeChoice::Taylor: f.scheme = SchemeId::Taylor; break;
-    default:
-      fail("scheme", std::string("'") + o.scheme.name() + "' is a mesh scheme; grids take riemann, exact or taylor");
-  }
+  f.scheme = grid_scheme(o.scheme);
   f.interpolation = o.interpolation;
   f.classify = o.classify;
-  f.ea.front_to_back = o.order == Order::FrontToBack;
   check_common_options(o);
   f.stop = decode_ea_stop(o);
   const Vec3 sp = v.geometry().spacing;
   const float min_spacing = std::fmin(sp.x, std::fmin(sp.y, sp.z));
-  float step = o.step > 0 ? o.step : 0.5f * min_spacing;
   const Bbox b = v.bounds();
-  const float diag = length(b.hi - b.lo);
-  if (diag / step > 1e7f)
-    fail("step", "step " + std::to_string(step) + " is absurdly small for this volume (over 1e7 steps per ray)");
-  f.ea.march.dt = step;
-  f.ea.march.skip_empty = o.empty_space_skipping;
-  f.ea.ert_threshold = o.ert_threshold;
-  f.ea.background = Rgb(o.background[0], o.background[1], o.background[2]);
+  f.ea = decode_ea_setup(o, min_spacing, length(b.hi - b.lo));
   f.width = o.width;
   f.height = o.height;
   f.samples = f.stop.stop.max_samples;
@@ -162,27 +148,6 @@ GridFrame decode_options(const RenderOptions& o, const Volume& v) {
 }
 
 namespace {
-
-template <class Fn>
-void with_scheme(SchemeId s, Fn&& fn) {
-  switch (s) {
-    case SchemeId::Riemann: fn(Riemann{}); break;
-    case SchemeId::Exact: fn(Exact{}); break;
-    case SchemeId::Taylor: fn(Taylor{}); break;
-  }
-}
-
-template <Interpolation I>
-using InterpolationTag = std::integral_constant<Interpolation, I>;
-
-// Trilinear and nearest (every dtype).
-template <class Fn>
-void with_interpolation(Interpolation i, Fn&& fn) {
-  if (i == Interpolation::Trilinear)
-    fn(InterpolationTag<Interpolation::Trilinear>{});
-  else
-    fn(InterpolationTag<Interpolation::Nearest>{});
-}
 
 // All four (float32 samples only, to bound the instantiations).
 template <class Fn>
@@ -403,10 +368,8 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
         draw(post);
     });
   });
+  frame_stats(stats, t0, total.samples, img);
   if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = total.samples;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
     stats->empty_space_builds = c.masks_built;
     stats->empty_space_seconds = c.mask_seconds;
   }
@@ -502,10 +465,8 @@ void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const C
     draw_post(f, job, tf, options, draw, c);
   else
     draw_pre(f, job, tf, draw);
+  frame_stats(stats, t0, c.samples, img);
   if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = c.samples;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
     stats->gradient_bytes = c.gradient_bytes;
     stats->gradient_seconds = c.gradient_seconds;
     stats->empty_space_builds = c.masks_built;

@@ -7,6 +7,7 @@
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 #include "optivol/medium/grid_medium.h"
+#include "optivol/render/grid_dispatch.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
@@ -72,16 +73,9 @@ void GridRenderer::medium_frame(const TransferFunction& tf, const GridFrame& f, 
       render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
                       image_tiles(cam, est, f.seed, f.threads, total));
     };
-    if (f.interpolation == Interpolation::Trilinear)
-      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
-    else
-      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+    with_interpolation(f.interpolation, run);
   });
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = total.samples;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
-  }
+  frame_stats(stats, t0, total.samples, img);
 }
 
 void GridRenderer::render_projection(Image& img, const TransferFunction& tf, const Camera& camera,
@@ -123,10 +117,7 @@ void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, con
       m.clip = decode_clip(options);
       render_scattering_passes(m, cam, f, out, stats);
     };
-    if (interp == Interpolation::Trilinear)
-      run(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
-    else
-      run(std::integral_constant<Interpolation, Interpolation::Nearest>{});
+    with_interpolation(interp, run);
   });
 }
 

@@ -52,11 +52,7 @@ void MeshRenderer::render_projection(Image& img, const TransferFunction& tf, con
   SampleCount total;
   const ProjectionEstimator<MeshMedium> est{&m, projection_setup(options, tf, 0.0f)};
   render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats, image_tiles(cam, est, f.seed, f.threads, total));
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = total.samples;
-    stats->rays = uint64_t(f.width) * uint64_t(f.height) * uint64_t(img.samples_per_pixel);
-  }
+  frame_stats(stats, t0, total.samples, img);
 }
 
 void MeshRenderer::render_scattering(Image& img, const TransferFunction& tf, const Camera& camera,

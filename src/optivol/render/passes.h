@@ -95,6 +95,17 @@ auto image_tiles(const Camera& camera, const Estimator& estimator, uint64_t seed
   };
 }
 
+// A frame's timing and counts into `stats` (null: none): the seconds since
+// t0, the field samples, and the rays (the image's pixels times their
+// samples).
+inline void frame_stats(RenderStats* stats, std::chrono::steady_clock::time_point t0, uint64_t samples,
+                        const Image& img) {
+  if (!stats) return;
+  stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats->samples = samples;
+  stats->rays = uint64_t(img.width) * uint64_t(img.height) * uint64_t(img.samples_per_pixel);
+}
+
 template <class Tiles>
 uint64_t render_ea_frame(const EaStop& rules, int w, int h, int threads, Image& img, RenderStats* stats,
                          Tiles&& tiles) {

@@ -7,9 +7,6 @@
 #include <cmath>
 
 #include "optivol/error.h"
-#include "optivol/integrate/exact.h"
-#include "optivol/integrate/riemann.h"
-#include "optivol/integrate/taylor.h"
 #include "optivol/io/vdb/vdb_volume.h"
 #include "optivol/light/affine_shade.h"
 #include "optivol/light/shading_options.h"
@@ -18,6 +15,7 @@
 #include "optivol/render/camera.h"
 #include "optivol/render/chromatic_ea.h"
 #include "optivol/render/emission_absorption.h"
+#include "optivol/render/grid_dispatch.h"
 #include "optivol/render/lattice_ea.h"
 #include "optivol/render/passes.h"
 #include "optivol/render/pick.h"
@@ -30,14 +28,6 @@ namespace {
 
 using VdbJob = LatticeJob<VdbLattice>;
 
-template <class Fn>
-void with_interp(Interpolation i, Fn&& fn) {
-  if (i == Interpolation::Trilinear)
-    fn(std::integral_constant<Interpolation, Interpolation::Trilinear>{});
-  else
-    fn(std::integral_constant<Interpolation, Interpolation::Nearest>{});
-}
-
 class VdbRenderer final : public SparseRenderer {
  public:
   VdbRenderer(std::shared_ptr<const NanoVdbVolume> v, int threads) : m_v(std::move(v)), m_threads(threads) {}
@@ -48,7 +38,11 @@ class VdbRenderer final : public SparseRenderer {
  private:
   // What the sparse medium does not take, as an Error naming the key.
   void check(const RenderOptions& o) const;
-  float default_step() const;
+  float min_spacing() const;  // the smallest voxel edge, world units
+  // The medium over the tree for the TF's grey tau, clipped (the scattering
+  // estimators, the projections, shadows).
+  template <Interpolation I>
+  VdbMedium<I> medium(const TransferFunction& tf, const ClipRegion& clip) const;
   // One frame of an estimator on the tile loop (emission, projections).
   template <class Est>
   void frame(const Est& est, const RenderOptions& o, const Camera& camera, Image& img, RenderStats* stats) const;
@@ -81,11 +75,21 @@ void VdbRenderer::check(const RenderOptions& o) const {
   if (o.method != MeshMethod::Raycast) refuse("method", "projected tetrahedra (a mesh method)");
 }
 
-float VdbRenderer::default_step() const {
+float VdbRenderer::min_spacing() const {
   const Affine3& a = m_v->info().index_to_world;
   float s = 3.0e38f;
   for (int c = 0; c < 3; ++c) s = std::fmin(s, length(a.column(c)));
-  return 0.5f * s;
+  return s;
+}
+
+template <Interpolation I>
+VdbMedium<I> VdbRenderer::medium(const TransferFunction& tf, const ClipRegion& clip) const {
+  VdbMedium<I> m;
+  m.tree = m_v->tree();
+  m.world_to_index = m_v->world_to_index();
+  m.optics.tf = tf.view();
+  m.clip = clip;
+  return m;
 }
 
 template <class Est>
@@ -98,11 +102,7 @@ void VdbRenderer::frame(const Est& est, const RenderOptions& o, const Camera& ca
   const int threads = o.threads ? o.threads : m_threads;
   render_ea_frame(decode_ea_stop(o), o.width, o.height, threads, img, stats,
                   image_tiles(cam, est, o.seed, threads, total));
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->samples = total.samples;
-    stats->rays = uint64_t(o.width) * uint64_t(o.height) * uint64_t(img.samples_per_pixel);
-  }
+  frame_stats(stats, t0, total.samples, img);
 }
 
 void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
@@ -113,59 +113,36 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
   const VdbTreeView tree = m_v->tree();
   const Affine3 w2i = m_v->world_to_index();
   const ClipRegion clip = decode_clip(options);
-  const float dt = options.step > 0 ? options.step : default_step();
   const Bbox wb = m_v->info().world_bounds();
-  if (length(wb.hi - wb.lo) / dt > 1e7f)
-    fail("step", "step " + std::to_string(dt) + " is absurdly small for this volume (over 1e7 steps per ray)");
+  // (decoded before the estimators branch: the step's check holds for all)
+  VdbJob job{decode_ea_setup(options, min_spacing(), length(wb.hi - wb.lo)), {tree, w2i, tf.view()}};
+  const float dt = job.ea.march.dt;
 
   if (options.estimator == EstimatorKind::Path || options.estimator == EstimatorKind::Single) {
     ScatteringFrame f;
     const CameraView cam = camera.view();
     decode_scattering(options, cam, tf, f);
-    with_interp(options.interpolation, [&](auto itag) {
-      VdbMedium<decltype(itag)::value> m;
-      m.tree = tree;
-      m.world_to_index = w2i;
+    with_interpolation(options.interpolation, [&](auto itag) {
+      auto m = medium<decltype(itag)::value>(tf, clip);
       m.optics = f.optics;
       m.minorants = !tf.extinction();
-      m.clip = clip;
       render_scattering_passes(m, cam, f, img, stats);
     });
     return;
   }
   if (is_projection(options.estimator)) {
     check_projection_options(options, tf);
-    with_interp(options.interpolation, [&](auto itag) {
+    with_interpolation(options.interpolation, [&](auto itag) {
       using M = VdbMedium<decltype(itag)::value>;
-      M m;
-      m.tree = tree;
-      m.world_to_index = w2i;
-      m.optics.tf = tf.view();
-      m.clip = clip;
+      M m = medium<decltype(itag)::value>(tf, clip);
       m.skip_values = options.empty_space_skipping && options.estimator != EstimatorKind::Average;
       frame(ProjectionEstimator<M>{&m, projection_setup(options, tf, dt)}, options, camera, img, stats);
     });
     return;
   }
   // Emission-absorption with the grid schemes.
-  SchemeId scheme = SchemeId::Exact;
-  switch (options.scheme) {
-    case SchemeChoice::Auto:
-    case SchemeChoice::Exact: break;
-    case SchemeChoice::Riemann: scheme = SchemeId::Riemann; break;
-    case SchemeChoice::Taylor: scheme = SchemeId::Taylor; break;
-    default:
-      fail("scheme",
-           std::string("'") + options.scheme.name() + "' is a mesh scheme; grids take riemann, exact or taylor");
-  }
-  VdbJob job;
-  job.ea.march.dt = dt;
-  job.ea.march.skip_empty = options.empty_space_skipping;
+  const SchemeId scheme = grid_scheme(options.scheme);
   job.ea.march.clip = clip.active() ? &clip : nullptr;
-  job.ea.front_to_back = options.order == Order::FrontToBack;
-  job.ea.ert_threshold = options.ert_threshold;
-  job.ea.background = Rgb(options.background[0], options.background[1], options.background[2]);
-  job.lattice = VdbLattice{tree, w2i, tf.view()};
   ShadingSetup shading;
   std::shared_ptr<const BrdfTable> tables[2];
   std::shared_ptr<const Environment> env;
@@ -175,26 +152,17 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
     shading = decode_shading(options);
     m_tables.bind(shading, options, tables, env);
   }
-  with_interp(options.interpolation, [&](auto itag) {
+  with_interpolation(options.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     auto run = [&](const auto& cls) {
-      auto draw = [&](auto s) {
+      with_scheme(scheme, [&](auto s) {
         frame(LatticeEaEstimator<decltype(s), std::remove_cvref_t<decltype(cls)>, VdbJob>{&cls, &job, options.jitter},
               options, camera, img, stats);
-      };
-      switch (scheme) {
-        case SchemeId::Riemann: draw(Riemann{}); break;
-        case SchemeId::Exact: draw(Exact{}); break;
-        case SchemeId::Taylor: draw(Taylor{}); break;
-      }
+      });
     };
     const VdbClassifier<I> post{VdbSampler(tree), tf.view()};
     if (shading.model != ShadingModel::None) {
-      VdbMedium<I> shadow;
-      shadow.tree = tree;
-      shadow.world_to_index = w2i;
-      shadow.optics.tf = tf.view();
-      shadow.clip = clip;  // the cut-away medium casts no shadow
+      const VdbMedium<I> shadow = medium<I>(tf, clip);  // the cut-away medium casts no shadow
       auto cls = affine_shaded<VdbMedium<I>>(post, shading, m_v->info().index_to_world, w2i);
       if (shading.shadows) {
         cls.shadow = &shadow;

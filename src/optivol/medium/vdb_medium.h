@@ -38,6 +38,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "optivol/core/affine.h"
 #include "optivol/core/clip.h"
@@ -89,26 +90,40 @@ struct VdbTreeView {
 
   OPTIVOL_HD const VdbRoot& root() const { return grid->tree().root(); }
 
+  // The node or tile of dimension >= dim that holds voxel q: value(v) for a
+  // tile (or the background), node(n) for the upper, lower or leaf node n.
+  template <class Value, class Node>
+  OPTIVOL_HD auto descend(const nanovdb::Coord& q, int32_t dim, Value&& value, Node&& node) const {
+    const auto* tile = root().probeTile(q);
+    if (!tile) return value(background);
+    if (tile->isValue()) return value(tile->value);
+    const VdbUpper* up = root().data()->getChild(tile);
+    if (dim >= int32_t(VdbUpper::DIM)) return node(up);
+    const uint32_t n = VdbUpper::CoordToOffset(q);
+    if (!up->data()->isChild(n)) return value(up->data()->getValue(n));
+    const VdbLower* lo = up->data()->getChild(n);
+    if (dim >= int32_t(VdbLower::DIM)) return node(lo);
+    const uint32_t m = VdbLower::CoordToOffset(q);
+    if (!lo->data()->isChild(m)) return value(lo->data()->getValue(m));
+    return node(lo->data()->getChild(m));
+  }
+
   // The own range of the node or tile of dimension >= dim that holds voxel q.
   OPTIVOL_HD ValueRange own_at(const nanovdb::Coord& q, int32_t dim) const {
-    const auto* tile = root().probeTile(q);
-    if (!tile) return {background, background};
-    if (tile->isValue()) return {tile->value, tile->value};
-    const VdbUpper* up = root().data()->getChild(tile);
-    if (dim >= int32_t(VdbUpper::DIM)) return upper_own[up - upper0];
-    const uint32_t n = VdbUpper::CoordToOffset(q);
-    if (!up->data()->isChild(n)) {
-      const float v = up->data()->getValue(n);
-      return {v, v};
-    }
-    const VdbLower* lo = up->data()->getChild(n);
-    if (dim >= int32_t(VdbLower::DIM)) return lower_own[lo - lower0];
-    const uint32_t m = VdbLower::CoordToOffset(q);
-    if (!lo->data()->isChild(m)) {
-      const float v = lo->data()->getValue(m);
-      return {v, v};
-    }
-    return leaf_own[lo->data()->getChild(m) - leaf0];
+    return descend(
+        q, dim,
+        [](float v) {
+          return ValueRange{v, v};
+        },
+        [&](const auto* n) {
+          using N = std::remove_cvref_t<decltype(*n)>;
+          if constexpr (std::is_same_v<N, VdbUpper>)
+            return upper_own[n - upper0];
+          else if constexpr (std::is_same_v<N, VdbLower>)
+            return lower_own[n - lower0];
+          else
+            return leaf_own[n - leaf0];
+        });
   }
 
   // A region's reach: its own range and its + neighbours' at its dimension.

@@ -60,24 +60,12 @@ ValueRange face_of(const Node& node, int e) {
 // The range of the voxels of the region of dimension `dim` at origin q (or
 // the larger tile holding it) that touch the region below it on e's axes.
 ValueRange face_at(const VdbTreeView& t, const nanovdb::Coord& q, int32_t dim, int e) {
-  const auto* tile = t.root().probeTile(q);
-  if (!tile) return {t.background, t.background};
-  if (tile->isValue()) return {tile->value, tile->value};
-  const VdbUpper* up = t.root().data()->getChild(tile);
-  if (dim >= int32_t(VdbUpper::DIM)) return face_of(*up, e);
-  const uint32_t n = VdbUpper::CoordToOffset(q);
-  if (!up->data()->isChild(n)) {
-    const float v = up->data()->getValue(n);
-    return {v, v};
-  }
-  const VdbLower* lo = up->data()->getChild(n);
-  if (dim >= int32_t(VdbLower::DIM)) return face_of(*lo, e);
-  const uint32_t m = VdbLower::CoordToOffset(q);
-  if (!lo->data()->isChild(m)) {
-    const float v = lo->data()->getValue(m);
-    return {v, v};
-  }
-  return face_of(*lo->data()->getChild(m), e);
+  return t.descend(
+      q, dim,
+      [](float v) {
+        return ValueRange{v, v};
+      },
+      [&](const auto* n) { return face_of(*n, e); });
 }
 
 // A region's reach from its neighbours' touching voxels (medium/vdb_medium.h).

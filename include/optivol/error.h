@@ -16,4 +16,18 @@ class Error : public std::runtime_error {
 // "FILE: message" (or just message when file is empty).
 [[noreturn]] void fail(const std::string& file, const std::string& message);
 
+// fn() through a library that reports by exception (OpenEXR, OpenVDB,
+// NanoVDB): its std::exception becomes an Error naming `file`, `what`
+// before the library's message; optivol's own Errors pass as they are.
+template <class Fn>
+auto library_call(const std::string& file, const std::string& what, Fn&& fn) -> decltype(fn()) {
+  try {
+    return fn();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    fail(file, what + e.what());
+  }
+}
+
 }  // namespace optivol

@@ -14,7 +14,7 @@ namespace optivol {
 
 namespace {
 void write_exr(const Image& img, const std::string& path) {
-  try {
+  library_call(path, "OpenEXR: ", [&] {
     Imf::Header header(img.width, img.height);
     for (const char* c : {"R", "G", "B", "A"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
     if (img.samples_per_pixel > 0) header.insert("optivol:samplesPerPixel", Imf::IntAttribute(img.samples_per_pixel));
@@ -28,13 +28,11 @@ void write_exr(const Image& img, const std::string& path) {
       fb.insert(names[c], Imf::Slice(Imf::FLOAT, const_cast<char*>(base + c * sizeof(float)), xs, ys));
     file.setFrameBuffer(fb);
     file.writePixels(img.height);
-  } catch (const std::exception& e) {
-    fail(path, std::string("OpenEXR: ") + e.what());
-  }
+  });
 }
 // Reads R, G, B as float (missing channels are 0; alpha = 1), rows from the top.
 Image read_exr(const std::string& path) {
-  try {
+  return library_call(path, "OpenEXR: ", [&] {
     Imf::InputFile file(path.c_str());
     const Imath::Box2i dw = file.header().dataWindow();
     const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
@@ -50,11 +48,7 @@ Image read_exr(const std::string& path) {
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);
     return img;
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    fail(path, std::string("OpenEXR: ") + e.what());
-  }
+  });
 }
 }  // namespace
 

@@ -23,18 +23,14 @@ std::shared_ptr<SparseVolume> read_nvdb(const std::string& path, const VolumeRea
     in.read(reinterpret_cast<char*>(&magic), sizeof magic);
     if (!in || magic != NANOVDB_MAGIC_NUMBER) fail(path, "not a NanoVDB file (no NanoVDB magic number at its start)");
   }
-  try {
+  return library_call(path, "not a readable NanoVDB file: ", [&] {
     const std::vector<nanovdb::io::GridMetaData> metas = nanovdb::io::readGridMetaData(path);
     std::vector<std::pair<std::string, std::string>> grids;
     for (const auto& m : metas) grids.emplace_back(m.gridName, nanovdb::toStr(m.gridType));
     const size_t i = choose_grid(path, grids, o.field, info.grids);
     info.grid = grids[i].first;
     return make_nanovdb_volume(nanovdb::io::readGrid<nanovdb::HostBuffer>(path, uint64_t(i)), std::move(info), o);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    fail(path, std::string("not a readable NanoVDB file: ") + e.what());
-  }
+  });
 }
 }  // namespace
 

@@ -21,7 +21,7 @@ std::shared_ptr<SparseVolume> read_vdb(const std::string& path, const VolumeRead
   SparseInfo info;
   info.source = path;
   info.format = "OpenVDB";
-  try {
+  return library_call(path, "not a readable OpenVDB file: ", [&] {
     openvdb::io::File file(path);
     file.open(false);  // read the grids whole (no delayed loading from a file that may change)
     std::vector<std::pair<std::string, std::string>> grids;
@@ -39,11 +39,7 @@ std::shared_ptr<SparseVolume> read_vdb(const std::string& path, const VolumeRead
       fail(path, "grid '" + info.grid + "' has a " + grid->transform().mapType() +
                      " transform; the sparse medium places voxels by an affine (linear) map");
     return make_nanovdb_volume(nanovdb::openToNanoVDB(*grid), std::move(info), o);
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    fail(path, std::string("not a readable OpenVDB file: ") + e.what());
-  }
+  });
 }
 }  // namespace
 

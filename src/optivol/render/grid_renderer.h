@@ -158,10 +158,6 @@ class GridRenderer {
   // (IndexLattice, render/lattice_ea.h).
   void render_placed(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                      RenderStats* stats) const;
-  // One frame of an estimator over the grid medium (render/grid_scattering.cpp).
-  template <class Make>
-  void medium_frame(const TransferFunction& tf, const GridFrame& f, const RenderOptions& options, const Camera& camera,
-                    Image& img, RenderStats* stats, Make&& make) const;
   // The projections, MIP, MinIP and average (render/projection.h), through
   // the grid medium, which reads the full affine (render/grid_scattering.cpp).
   void render_projection(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,

@@ -53,31 +53,6 @@ const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, In
   return m_majorant;
 }
 
-// One frame of an estimator over the grid medium (its full affine, the clip
-// region set), trilinear or nearest: make(medium) gives the estimator.
-template <class Make>
-void GridRenderer::medium_frame(const TransferFunction& tf, const GridFrame& f, const RenderOptions& options,
-                                const Camera& camera, Image& img, RenderStats* stats, Make&& make) const {
-  const Volume& v = *m_volume;
-  const auto t0 = std::chrono::steady_clock::now();
-  if (stats) *stats = {};
-  SampleCount total;
-  const CentreCamera cam{camera.view()};
-  with_dtype(v.dtype(), [&](auto tag) {
-    using T = decltype(tag);
-    auto run = [&](auto itag) {
-      constexpr Interpolation I = decltype(itag)::value;
-      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
-      m.clip = decode_clip(options);
-      const auto est = make(m);
-      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
-                      image_tiles(cam, est, f.seed, f.threads, total));
-    };
-    with_interpolation(f.interpolation, run);
-  });
-  frame_stats(stats, t0, total.samples, img);
-}
-
 void GridRenderer::render_projection(Image& img, const TransferFunction& tf, const Camera& camera,
                                      const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
@@ -88,11 +63,25 @@ void GridRenderer::render_projection(Image& img, const TransferFunction& tf, con
          std::string("the projections reconstruct trilinear or nearest, not ") + options.interpolation.name());
   std::lock_guard<std::mutex> lock(m_maj_mutex);
   const Macrocells& mc = ranges(f.interpolation);  // the value ranges for MIP's and MinIP's skipping
-  medium_frame(tf, f, options, camera, img, stats, [&](auto& m) {
-    if (options.empty_space_skipping && options.estimator != EstimatorKind::Average)
-      m.value_lo = mc.lo().data(), m.value_hi = mc.hi().data();
-    return ProjectionEstimator<std::remove_reference_t<decltype(m)>>{&m, projection_setup(options, tf, f.ea.march.dt)};
+  const auto t0 = std::chrono::steady_clock::now();
+  if (stats) *stats = {};
+  SampleCount total;
+  const CentreCamera cam{camera.view()};
+  // Through the grid medium (its full affine, the clip region set).
+  with_dtype(v.dtype(), [&](auto tag) {
+    using T = decltype(tag);
+    with_interpolation(f.interpolation, [&](auto itag) {
+      constexpr Interpolation I = decltype(itag)::value;
+      GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
+      m.clip = decode_clip(options);
+      if (options.empty_space_skipping && options.estimator != EstimatorKind::Average)
+        m.value_lo = mc.lo().data(), m.value_hi = mc.hi().data();
+      const ProjectionEstimator<GridMedium<T, I>> est{&m, projection_setup(options, tf, f.ea.march.dt)};
+      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
+                      image_tiles(cam, est, f.seed, f.threads, total));
+    });
   });
+  frame_stats(stats, t0, total.samples, img);
 }
 
 void GridRenderer::render_scattering(Image& out, const TransferFunction& tf, const Camera& camera,

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "optivol/core/clip.h"
 #include "optivol/integrate/exact.h"
 #include "optivol/render/grid_refraction.h"
 #include "optivol/render/grid_renderer.h"
@@ -267,6 +268,72 @@ TEST(Refraction, GlassSlabConservesEnergyAndShiftsTheRay) {
     const Vec3 off = direct->x - ray.o;
     const float shift = length(off - d * dot(off, d));
     EXPECT_NEAR(shift, 0.55f * std::sin(th - tt) / std::cos(tt), 1e-4f);
+  }
+}
+
+// A clip region keeps the medium inside it, its faces no interfaces (as
+// the box's), on the glass slab above (x in [0.225, 0.775], n 1.5, 35
+// degrees from the normal):
+//  - kept x <= 0.5: the path splits at the first face (R into the mirror
+//    direction, 1 - R refracted, sin(tt) = sin(th) / 1.5) and the refracted
+//    path leaves at the cut x = 0.5 unbent;
+//  - kept x >= 0.5: the path starts in the glass at the cut (no split
+//    there), meets the back face from n = 1.5, and splits with the
+//    reflectance from 1.5 into 1: the refracted path leaves through x = 1
+//    with 1.5 sin(th) = sin(tt'), the reflected one at the cut;
+//  - kept x <= 0.2: no interface is left: one straight path, weight 1.
+// Float rounding of unit vectors and weights (1e-5).
+TEST(Refraction, AClipRegionCutsTheMediumWithoutAnInterface) {
+  Scene s([](float x, float, float) { return 1.0f - std::fabs(2.0f * x - 1.0f); }, clear_tf());
+  s.iso = {0.45f};
+  s.regions = {1.0f, 1.5f};
+  const float th = 35.0f * float(kPi) / 180.0f;
+  const Vec3 d(std::cos(th), std::sin(th), 0.0f);
+  const Ray ray{Vec3(0.25f, 0.2f, 0.5f) - d * 2.0f, d};
+  auto tr = s.tracer(RefractionMode::Snell, 0.05f);
+  auto exits_with = [&](Vec3 n, float dd) {
+    ClipRegion c;
+    c.add(n, dd);
+    tr.clip = &c;
+    std::vector<Exit> exits;
+    tr.trace_with(kUnit, ray, [&](Vec3 x, Vec3 e, float w) {
+      exits.push_back({x, e, w});
+      return Rgb();
+    });
+    return exits;
+  };
+  {
+    const auto ex = exits_with(Vec3(-1, 0, 0), 0.5f);
+    ASSERT_EQ(ex.size(), 2u);
+    const float R = fresnel_dielectric(std::cos(th), 1.0f, 1.5f), st = std::sin(th) / 1.5f;
+    const Exit& refl = ex[0].d.x < 0 ? ex[0] : ex[1];
+    const Exit& refr = ex[0].d.x < 0 ? ex[1] : ex[0];
+    EXPECT_NEAR(refl.w, R, 1e-6f);
+    EXPECT_NEAR(length(refl.d - Vec3(-d.x, d.y, d.z)), 0.0f, 1e-5f);
+    EXPECT_NEAR(refr.w, 1 - R, 1e-6f);
+    EXPECT_NEAR(length(refr.d - Vec3(std::sqrt(1 - st * st), st, 0)), 0.0f, 1e-5f);
+    EXPECT_NEAR(refr.x.x, 0.5f, 1e-5f) << "leaves at the cut";
+  }
+  {
+    const auto ex = exits_with(Vec3(1, 0, 0), -0.5f);
+    ASSERT_EQ(ex.size(), 2u);
+    const float R = fresnel_dielectric(std::cos(th), 1.5f, 1.0f), st = 1.5f * std::sin(th);
+    ASSERT_LT(st, 1.0f);
+    const Exit& refl = ex[0].d.x < 0 ? ex[0] : ex[1];
+    const Exit& refr = ex[0].d.x < 0 ? ex[1] : ex[0];
+    EXPECT_NEAR(refl.w, R, 1e-6f);
+    EXPECT_NEAR(length(refl.d - Vec3(-d.x, d.y, d.z)), 0.0f, 1e-5f);
+    EXPECT_NEAR(refl.x.x, 0.5f, 1e-5f) << "the reflected path leaves at the cut";
+    EXPECT_NEAR(refr.w, 1 - R, 1e-6f);
+    EXPECT_NEAR(length(refr.d - Vec3(std::sqrt(1 - st * st), st, 0)), 0.0f, 1e-5f);
+    EXPECT_NEAR(refr.x.x, 1.0f, 1e-5f);
+  }
+  {
+    const auto ex = exits_with(Vec3(-1, 0, 0), 0.2f);
+    ASSERT_EQ(ex.size(), 1u);
+    EXPECT_FLOAT_EQ(ex[0].w, 1.0f);
+    EXPECT_NEAR(length(ex[0].d - d), 0.0f, 1e-6f);
+    EXPECT_NEAR(ex[0].x.x, 0.2f, 1e-5f);
   }
 }
 

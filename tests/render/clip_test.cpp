@@ -1,7 +1,8 @@
 // Crop boxes and clip planes (core/clip.h, --crop, --clip-plane): the data
 // outside the region is not there, for the emission estimators on grids
 // (packet and scalar kernels, any placement) and meshes (cut exactly), and
-// for the projections; against the closed form of a homogeneous slab.
+// for the projections, projected tetrahedra and refraction; against the
+// closed form of a homogeneous slab and against the ray caster.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -35,7 +36,8 @@ RenderOptions slab_options() {
 // (background, T = 1). Grid (packet and scalar kernels, and the step not
 // dividing the chords) and its tetrahedralization (the cut at z = 0.3 and
 // 0.85 falls inside tets: the segments are cut and their ends
-// interpolated). Bound 1e-5: float rounding of the chord ends.
+// interpolated), ray cast and projected (each fragment cut to its pixel's
+// interval of the region). Bound 1e-5: float rounding of the chord ends.
 TEST(Clip, CropBoxAndPlanesCutTheSlabExactly) {
   const auto v = test::unit_volume(5, [](float, float, float) { return 0.5f; });
   const auto mesh = tetrahedralize(*v, GridSplit::Kuhn6);
@@ -54,14 +56,15 @@ TEST(Clip, CropBoxAndPlanesCutTheSlabExactly) {
       {"crop beside the ray", {0.5f, 1, 0, 1, 0, 1}, {}, 0.0},
   };
   for (const Case& c : cases)
-    for (int kind = 0; kind < 3; ++kind) {
+    for (int kind = 0; kind < 4; ++kind) {
       RenderOptions o = slab_options();
       o.crop = c.crop;
       o.clip_planes = c.planes;
       o.step = 0.07f;  // no chord is a whole number of steps
       o.simd = kind != 1;
+      if (kind == 3) o.method = "projected";
       const Image img = kind < 2 ? GridRenderer(v).render(tf, cam, o) : MeshRenderer(mesh).render(tf, cam, o);
-      const char* what = kind == 0 ? "grid packets" : kind == 1 ? "grid scalar" : "mesh";
+      const char* what = kind == 0 ? "grid packets" : kind == 1 ? "grid scalar" : kind == 2 ? "mesh" : "projected";
       EXPECT_NEAR(img.pixel(0, 0)[0], slab(c.chord, 0.2), 1e-5) << c.name << ", " << what;
       EXPECT_NEAR(img.pixel(0, 0)[3], 1 - std::exp(-2 * c.chord), 1e-5) << c.name << ", " << what;
     }
@@ -166,9 +169,8 @@ TEST(Clip, ShadowsSeeOnlyTheClippedMedium) {
       << "mesh";
 }
 
-// Malformed regions, and the parts that do not take a region yet, are errors
-// naming the option.
-TEST(Clip, MalformedRegionsAndUnsupportedModelsAreErrors) {
+// Malformed regions are errors naming the option.
+TEST(Clip, MalformedRegionsAreErrors) {
   const auto v = test::unit_volume(5, [](float, float, float) { return 0.5f; });
   auto expect = [&](const std::function<void(RenderOptions&)>& set, const char* key) {
     RenderOptions o = slab_options();
@@ -184,13 +186,82 @@ TEST(Clip, MalformedRegionsAndUnsupportedModelsAreErrors) {
   expect([](RenderOptions& o) { o.crop = {0, 1, 0.5f, 0.5f, 0, 1}; }, "crop");
   expect([](RenderOptions& o) { o.clip_planes = {"0,0,0,1"}; }, "clip_planes");
   expect([](RenderOptions& o) { o.clip_planes = {"1,2,x,1"}; }, "clip_planes");
-  expect(
-      [](RenderOptions& o) {
-        o.crop = {0, 1, 0, 1, 0, 0.5f};
-        o.refraction = "continuous";
-        o.refraction_index = {{0, 1}, {1, 1.2f}};
-      },
-      "crop");
+}
+
+// Projected tetrahedra, clipped, on an oblique perspective view of the
+// blobs' mesh with a crop box and an oblique plane that cut through tets:
+// each fragment cut to its pixel's interval of the region is the ray
+// caster's cut segment, so the two methods agree as they do unclipped
+// (ProjectedTetrahedra.EqualsTheRayCasterOnConvexAndNonConvexMeshes: float
+// rounding of the interpolated depths, 1e-4); and the clip matters.
+TEST(Clip, ProjectedTetrahedraAreCutAsTheRayCaster) {
+  const auto mesh = tetrahedralize(*test::unit_volume(7, test::blobs), GridSplit::Kuhn6);
+  const MeshRenderer r(mesh);
+  const TransferFunction tf({{0.0f, 0.2f, 0.4f, 0.9f, 0.5f}, {0.6f, 0.9f, 0.5f, 0.1f, 6.0f}, {1.2f, 1, 1, 1, 9}},
+                            false);
+  Camera cam;
+  cam.position = Vec3(1.8f, -1.2f, 1.5f);
+  cam.focal_point = Vec3(0.5f, 0.5f, 0.5f);
+  cam.view_up = Vec3(0, 0, 1);
+  RenderOptions o = test::exact_options(32, 32);
+  o.scheme = "linear";
+  o.crop = {0.1f, 0.83f, 0.05f, 0.9f, 0.2f, 0.77f};
+  o.clip_planes = {"-1,-0.5,-0.8,1.3"};
+  RenderOptions p = o;
+  p.method = "projected";
+  const Image want = r.render(tf, cam, o);
+  EXPECT_LT(test::max_abs_diff(r.render(tf, cam, p), want), 1e-4);
+  RenderOptions whole = p;
+  whole.crop.clear();
+  whole.clip_planes.clear();
+  EXPECT_GT(test::max_abs_diff(r.render(tf, cam, whole), want), 0.05);
+}
+
+// Refraction, clipped, through the renderers: with one index everywhere
+// nothing bends (Refraction.StraightRayInAUniformIndex), so both models on
+// the grid and on its tetrahedralization must give the clipped straight-ray
+// image (float rounding, 1e-5). On the mesh with the blobs' TF: the linear
+// scheme is exact on the pieces the chords and the interface cut. On the
+// grid the refracting paths sample where the lattice march does not, so
+// the TF there is the homogeneous slab's, whose image depends on the
+// clipped chord only. The bending itself with a clip region is held by
+// Refraction.AClipRegionCutsTheMediumWithoutAnInterface and
+// MeshRefraction.AClipRegionCutsTheMediumWithoutAnInterface.
+TEST(Clip, RefractionSeesOnlyTheClippedMedium) {
+  const auto v = test::unit_volume(9, test::blobs);
+  const auto mesh = tetrahedralize(*v, GridSplit::Kuhn6);
+  const TransferFunction blob_tf({{0.0f, 0.2f, 0.4f, 0.9f, 0.5f}, {0.6f, 0.9f, 0.5f, 0.1f, 6.0f}, {1.2f, 1, 1, 1, 9}},
+                                 false);
+  const TransferFunction slab_tf = test::grey_slab_tf();
+  Camera cam;
+  cam.position = Vec3(1.8f, -1.2f, 1.5f);
+  cam.focal_point = Vec3(0.5f, 0.5f, 0.5f);
+  cam.view_up = Vec3(0, 0, 1);
+  RenderOptions o = test::exact_options(16, 16);
+  o.crop = {0.1f, 0.83f, 0.05f, 0.9f, 0.2f, 0.77f};
+  o.clip_planes = {"-1,-0.5,-0.8,1.3"};
+  for (int m = 0; m < 2; ++m) {
+    RenderOptions base = o;
+    if (m == 1) base.scheme = "linear";
+    const TransferFunction& tf = m == 0 ? slab_tf : blob_tf;
+    auto draw = [&](const RenderOptions& ro) {
+      return m == 0 ? GridRenderer(v).render(tf, cam, ro) : MeshRenderer(mesh).render(tf, cam, ro);
+    };
+    const Image want = draw(base);
+    RenderOptions c = base;
+    c.refraction = "continuous";
+    c.refraction_index = {{0.0f, 1.3f}};
+    EXPECT_LE(test::max_abs_diff(draw(c), want), 1e-5) << (m ? "mesh" : "grid") << " continuous";
+    RenderOptions s = base;
+    s.refraction = "snell";
+    s.isovalues = {0.4f};
+    s.refraction_indices = {1.3f, 1.3f};
+    EXPECT_LE(test::max_abs_diff(draw(s), want), 1e-5) << (m ? "mesh" : "grid") << " snell";
+    RenderOptions whole = base;
+    whole.crop.clear();
+    whole.clip_planes.clear();
+    EXPECT_GT(test::max_abs_diff(draw(whole), want), 0.05) << "the clip matters";
+  }
 }
 
 // Exact isosurfaces on grids, clipped: the field f = z has the surface

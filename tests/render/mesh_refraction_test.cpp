@@ -106,6 +106,53 @@ TEST(MeshRefraction, SnellAndFresnelAtAPlanarInterface) {
   EXPECT_NEAR(tir[0].d.z, std::sin(th2), 1e-5);
 }
 
+TEST(MeshRefraction, AClipRegionCutsTheMediumWithoutAnInterface) {
+  // The glass slab x in [0.225, 0.775] (the isosurface 0.45 of f = 1 -
+  // |2x - 1|, linear in every tet: the kink x = 0.5 is a lattice plane), n
+  // 1.5, met at 35 degrees, the medium cut by a clip plane whose face is no
+  // interface (render/mesh_refraction.h). Kept x <= 0.5: the split at the
+  // front face only (R mirrored, 1 - R refracted and leaving unbent at the
+  // cut); kept x >= 0.5: the path starts in the glass, the split at the back
+  // face from 1.5 into 1 (sin t = 1.5 sin 35); kept x <= 0.2: one straight
+  // path. Float rounding of unit vectors (1e-5).
+  const MeshRenderer r(mesh_of(4, [](float x, float, float) { return 1.0f - std::fabs(2.0f * x - 1.0f); }));
+  auto tr = tracer(r, kClear);
+  tr.mode = RefractionMode::Snell;
+  const float iso[1] = {0.45f}, n[2] = {1.0f, 1.5f};
+  tr.iso = iso;
+  tr.niso = 1;
+  tr.region_n = n;
+  const double th = 35 * M_PI / 180;
+  const Vec3 d(float(std::cos(th)), float(std::sin(th)), 0);
+  const Ray ray{Vec3(0.25f, 0.2f, 0.5f) - d * 2.0f, d};
+  struct Case {
+    Vec3 n;
+    float d;
+    double eta_i, eta_t;  // at the one interface left (0: none)
+  };
+  for (const Case& c :
+       {Case{Vec3(-1, 0, 0), 0.5f, 1.0, 1.5}, Case{Vec3(1, 0, 0), -0.5f, 1.5, 1.0}, Case{Vec3(-1, 0, 0), 0.2f, 0, 0}}) {
+    tr.clip = {};
+    tr.clip.add(c.n, c.d);
+    const auto out = trace(tr, ray);
+    if (c.eta_i == 0) {
+      ASSERT_EQ(out.size(), 1u);
+      EXPECT_NEAR(out[0].w, 1, 1e-6);
+      EXPECT_NEAR(length(out[0].d - d), 0, 1e-6);
+      continue;
+    }
+    ASSERT_EQ(out.size(), 2u) << c.d;
+    const double R = fresnel(std::cos(th), c.eta_i, c.eta_t), st = std::sin(th) * c.eta_i / c.eta_t;
+    const Leaving& refl = out[0].d.x < 0 ? out[0] : out[1];
+    const Leaving& refr = out[0].d.x < 0 ? out[1] : out[0];
+    EXPECT_NEAR(refl.w, R, 1e-5) << c.d;
+    EXPECT_NEAR(length(refl.d - Vec3(-d.x, d.y, d.z)), 0, 1e-5) << c.d;
+    EXPECT_NEAR(refr.w, 1 - R, 1e-5) << c.d;
+    EXPECT_NEAR(refr.d.x, std::sqrt(1 - st * st), 1e-5) << c.d;
+    EXPECT_NEAR(refr.d.y, st, 1e-5) << c.d;
+  }
+}
+
 TEST(MeshRefraction, TheRayEquationGivesTheParabolaWhereNSquaredIsLinear) {
   // f = 1 + x and n(f) = sqrt(f) (4096 points: interpolation error 1e-9), so
   // n^2 = 1 + x and, in sigma (ds = n dsigma), x'' = grad(n^2/2) = x/2: the

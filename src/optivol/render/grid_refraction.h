@@ -17,7 +17,10 @@
 //    whole weight, which keeps the energy and approximates the later splits.
 // A path leaving the volume sees the environment map's radiance in its
 // direction, or the background B. The box faces are not interfaces: the
-// index outside is taken to be the one at the face. The pixel's T is the
+// index outside is taken to be the one at the face. A clip region (--crop,
+// --clip-plane) narrows the medium to the box's part inside it, its faces
+// not interfaces either (as the box's): a convex region, so a path that
+// leaves it never comes back. The pixel's T is the
 // weight of the paths that left the volume, so with a constant B the pixel is
 // E + T B as without refraction; with n constant both models reduce to the
 // straight-ray integral.
@@ -26,6 +29,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "optivol/core/clip.h"
 #include "optivol/field/gradient.h"
 #include "optivol/field/grid.h"
 #include "optivol/light/environment.h"
@@ -65,6 +69,13 @@ struct RefractionTracer {
   // The sky: radiance of the paths that leave (off: the background).
   LatLongView sky;
   float sky_intensity = 1;
+  const ClipRegion* clip = nullptr;  // the grid's frame (null: none)
+
+  // Where the ray meets the medium: the box, cut to the clip region.
+  OPTIVOL_HD OPTIVOL_INLINE bool meets(const Bbox& box, const Ray& r, float& a, float& b) const {
+    if (!intersect(box, r, a, b)) return false;
+    return !clip || clip_ray(*clip, r, a, b);
+  }
 
   OPTIVOL_HD OPTIVOL_INLINE Vec3 to_voxel(Vec3 x) const { return (x - grid.origin) * grid.inv_spacing; }
   OPTIVOL_HD OPTIVOL_INLINE float scalar(Vec3 x) const { return grid.trilinear(to_voxel(x)); }
@@ -80,7 +91,7 @@ struct RefractionTracer {
   template <class Leave>
   OPTIVOL_HD inline RayRadiance trace_with(const Bbox& box, const Ray& ray, Leave&& leave) const {
     float t_in, t_out;
-    if (!intersect(box, ray, t_in, t_out) || !(t_in < t_out)) {
+    if (!meets(box, ray, t_in, t_out) || !(t_in < t_out)) {
       RayRadiance out;
       out.L = leave(ray.o, ray.d, 1.0f);  // misses the volume
       return out;
@@ -119,7 +130,7 @@ struct RefractionTracer {
       // take v there by linear interpolation along the step (second order,
       // as the step; v1 itself belongs to the uncut end).
       float a, b;
-      if (!intersect(box, Ray{x, dir}, a, b) || b < ds) {
+      if (!meets(box, Ray{x, dir}, a, b) || b < ds) {
         const float cut = b > 0.0f ? b : 0.0f;
         v1 = v + (v1 - v) * (cut / ds);
         ds = cut;
@@ -169,7 +180,7 @@ struct RefractionTracer {
     while (sp > 0) {
       const Branch b = stack[--sp];
       float a, e;
-      if (!intersect(box, Ray{b.o, b.d}, a, e) || !(e > a)) {
+      if (!meets(box, Ray{b.o, b.d}, a, e) || !(e > a)) {
         L += leave(b.o, b.d, b.w) * b.w;
         T_out += b.w;
         continue;

@@ -378,7 +378,6 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
 void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const Camera& camera,
                                  const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
-  check_clip_support(options, false);
   if (is_projection(options.estimator)) {
     render_projection(img, tf, camera, options, stats);
     return;
@@ -516,6 +515,7 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
     tr.region_n = f.region_n.data();
     tr.mc = job.lattice.empty;
     tr.depth = f.refraction_depth;
+    tr.clip = job.ea.march.clip;
     if (f.shading.env.on()) {
       tr.sky = f.shading.env.radiance;
       tr.sky_intensity = f.shading.env.intensity;

@@ -17,13 +17,17 @@
 // direction, or the background; the pixel's T is the weight of the paths
 // that left. The mesh boundary is not an interface. A bent (continuous) path
 // whose chord ends outside the mesh leaves there: gaps of a non-convex mesh
-// are crossed by straight (snell) pieces only.
+// are crossed by straight (snell) pieces only. A clip region (--crop,
+// --clip-plane) keeps the medium inside it, the segments cut exactly (f
+// linear along each), its faces no interfaces (as the mesh boundary): a
+// path that leaves the convex region has left the medium.
 #pragma once
 
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
 
+#include "optivol/core/clip.h"
 #include "optivol/light/environment.h"
 #include "optivol/light/refraction.h"
 #include "optivol/render/emission_absorption.h"
@@ -47,6 +51,7 @@ struct MeshRefractionTracer {
   const float* region_n = nullptr;
   int32_t depth = 6;
   float eps = 1e-6f;  // a new piece starts past the interface it leaves
+  ClipRegion clip;    // world (none: n = 0)
 
   // Where a straight piece ended.
   struct PieceEnd {
@@ -66,15 +71,26 @@ struct MeshRefractionTracer {
   PieceEnd piece(Vec3 o, Vec3 d, int32_t tet, float t_max, int32_t& region, float t_min, Accum& acc) const {
     PieceEnd end;
     OpticalCache oc;
+    // The clip region's interval [c0, c1]: the piece ends inside the medium
+    // at t_max, or leaves it at c1 before.
+    float c0 = 0.0f, c1 = FLT_MAX;
+    if (clip.active() && !clip_ray(clip, Ray{o, d}, c0, c1)) return end;
+    const float lim = t_max < c1 ? t_max : c1;
+    const bool stays = t_max <= c1;
     walk_mesh(from(tet), Ray{o, d}, [&](float ta, float tb, float fa, float fb, int32_t t) {
-      if (ta >= t_max) {
-        end.inside = true;
+      if (tb <= c0) return true;  // before the region: no medium
+      if (ta < c0) {
+        fa = fa + (fb - fa) * ((c0 - ta) / (tb - ta));
+        ta = c0;
+      }
+      if (ta >= lim) {
+        end.inside = stays;
         return false;
       }
-      const bool cut = tb >= t_max;
+      const bool cut = tb >= lim;
       if (cut) {
-        fb = tb > ta ? fa + (fb - fa) * ((t_max - ta) / (tb - ta)) : fb;
-        tb = t_max;
+        fb = tb > ta ? fa + (fb - fa) * ((lim - ta) / (tb - ta)) : fb;
+        tb = lim;
       }
       if (mode == RefractionMode::Snell) {
         if (region < 0) {
@@ -97,7 +113,7 @@ struct MeshRefractionTracer {
         }
       }
       mesh_segment<S>(optics, tb - ta, fa, fb, acc, oc);
-      end = {cut, false, false, tb, t, region};
+      end = {cut && stays, false, false, tb, t, region};
       if (cut) return false;
       end.dropped = acc.T < ert_threshold;
       return !end.dropped;
@@ -115,17 +131,22 @@ struct MeshRefractionTracer {
   template <class Leave>
   RayRadiance continuous(const Ray& ray, int32_t start_tet, Leave& leave) const {
     RayRadiance out;
-    // The entry: the first segment along the straight ray.
+    // The entry: the first segment along the straight ray (inside the clip
+    // region: its front cut to the region's entry c0).
     bool entered = false;
     float t_in = 0, f_in = 0;
     int32_t tet = -1;
-    walk_mesh(from(start_tet), ray, [&](float ta, float, float fa, float, int32_t t) {
-      entered = true;
-      t_in = ta;
-      f_in = fa;
-      tet = t;
-      return false;
-    });
+    float c0 = 0.0f, c1 = FLT_MAX;
+    if (!clip.active() || clip_ray(clip, ray, c0, c1))
+      walk_mesh(from(start_tet), ray, [&](float ta, float tb, float fa, float fb, int32_t t) {
+        if (tb <= c0) return true;
+        if (ta >= c1) return false;
+        entered = true;
+        t_in = ta < c0 ? c0 : ta;
+        f_in = ta < c0 ? fa + (fb - fa) * ((c0 - ta) / (tb - ta)) : fa;
+        tet = t;
+        return false;
+      });
     if (!entered) {
       out.L = leave(ray.d, 1.0f);
       return out;

@@ -336,6 +336,7 @@ MeshFrame MeshRenderer::decode(const RenderOptions& o) const {
   f.skip_empty = o.empty_space_skipping;
   f.simd = o.simd;
   f.projected = o.method == MeshMethod::Projected;
+  f.clip = decode_clip(o);
   if (f.projected && (f.stop.progressive || f.stop.stop.max_samples > 1))
     fail("samples",
          "projected tetrahedra rasterise each tet once per frame: one sample per pixel, no time limit, target error "
@@ -468,7 +469,7 @@ void MeshRenderer::bind_shading(MeshShadingState& state, const MeshFrame& f, con
     sh.half_dt = 0.5f * f.substep;
     if (f.shading.shadows) {
       sh.shadow.mesh = mesh;
-      sh.shadow.clip = decode_clip(options);  // the cut-away medium casts no shadow
+      sh.shadow.clip = f.clip;  // the cut-away medium casts no shadow
       sh.shadow.majorant = majorants(tf, fd, f.threads).data();
       sh.shadow.optics.tf = tf.view();
       sh.shadow_dt = f.substep;
@@ -487,7 +488,6 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
     return;
   }
   const MeshFrame f = decode(options);
-  check_clip_support(options, true);
   if (tf.extinction() && split_channels(f)) {
     render_channels(img, tf, options, stats,
                     [&](Image& im, const TransferFunction& t, const RenderOptions& o, RenderStats* st) {
@@ -525,7 +525,7 @@ void MeshRenderer::render_into(Image& img, const TransferFunction& tf, const Cam
   // and scattering optics are the scattering estimators').
   MeshMedium medium;
   medium.mesh = walk;
-  medium.clip = decode_clip(options);
+  medium.clip = f.clip;
 
   if (stats) *stats = {};
   MeshTally total;
@@ -580,6 +580,7 @@ void MeshRenderer::render_refracted(Image& img, const MeshFrame& f, const Camera
     tr.region_n = rs.region_n.data();
     tr.depth = rs.depth;
     tr.eps = 1e-4f * m_l_mean;
+    tr.clip = f.clip;
     auto leave = [&](Vec3 d, float) { return env.radiance.rgb ? env.radiance(d) * env.intensity : f.background; };
     const MeshPathEstimator<decltype(tr), decltype(leave)> est{&tr, eye, leave};
     SampleCount n;

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "optivol/core/clip.h"
 #include "optivol/field/tet_mesh.h"
 #include "optivol/integrate/mesh_schemes.h"
 #include "optivol/integrate/preintegration.h"
@@ -41,6 +42,7 @@ struct MeshFrame {
   bool skip_empty = true;
   bool simd = true;        // the linear scheme's pieces integrated in lanes (MeshLinearBatchEstimator)
   bool projected = false;  // method projected (else raycast)
+  ClipRegion clip;         // --crop, --clip-plane (world): segments and fragments cut exactly
   // Local illumination (survey §3): the source term C becomes C L(n), the
   // normal from each tet's gradient or from least-squares vertex gradients.
   ShadingSetup shading;

@@ -64,18 +64,6 @@ ClipRegion decode_clip(const RenderOptions& o) {
   return c;
 }
 
-void check_clip_support(const RenderOptions& o, bool mesh) {
-  if (o.crop.empty() && o.clip_planes.empty()) return;
-  const char* key = o.crop.empty() ? "clip_planes" : "crop";
-  auto refuse = [&](const std::string& what) {
-    fail(key, "a clip region does not yet apply to " + what +
-                  "; the emission, projection and scattering "
-                  "estimators take it");
-  };
-  if (o.refraction != RefractionMode::None) refuse("refraction");
-  if (mesh && o.method == MeshMethod::Projected) refuse("projected tetrahedra");
-}
-
 std::vector<ParamSpec> integration_params() {
   using P = ParamSpec;
   using ListForm = ParamSpec::ListForm;

@@ -24,6 +24,7 @@
 //    or back face), giving the same segment (length, f_front, f_back) the ray
 //    caster finds, integrated by the same scheme and composited back to front.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -204,8 +205,17 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
   std::vector<std::vector<StTriangle>> bins(size_t(tx) * size_t(ty));
   const Vec3 F = cam.forward;
   size_t triangles = 0;
+  const ClipRegion& clip = f.clip;
   for (const int32_t t : order) {
     const TetRecord& r = m_tets[size_t(t)];
+    // A tet wholly outside one of the clip region's planes gives no fragment.
+    bool cut_away = false;
+    for (int32_t c = 0; c < clip.n && !cut_away; ++c) {
+      cut_away = true;
+      for (int k = 0; k < 4 && cut_away; ++k)
+        cut_away = dot(clip.normal[c], m_positions[size_t(r.v[k])]) + clip.d[c] < 0.0f;
+    }
+    if (cut_away) continue;
     const ScreenVertex* s[4];
     Vec3 P[4];
     float fv[4];
@@ -342,6 +352,16 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
         for (int y = by0; y < by1; ++y)
           for (int x = bx0; x < bx1; ++x)
             per_z[size_t(y - by0) * kPtTile + size_t(x - bx0)] = 1.0 / double(dot(cam.ray(x, y, W, H).d, F));
+      // The clip region's interval of each pixel's ray (none: c1 < every t).
+      std::vector<std::array<float, 2>> cut;
+      if (clip.active()) {
+        cut.assign(size_t(kPtTile) * kPtTile, {0.0f, 3.0e38f});
+        for (int y = by0; y < by1; ++y)
+          for (int x = bx0; x < bx1; ++x) {
+            auto& c = cut[size_t(y - by0) * kPtTile + size_t(x - bx0)];
+            if (!clip_ray(clip, cam.ray(x, y, W, H), c[0], c[1])) c = {3.0e38f, -3.0e38f};
+          }
+      }
       for (Accum& a : acc) a.L = f.background;
       uint64_t frags = 0;
       for (const auto& tri : bins[b]) {
@@ -382,14 +402,29 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
               fb = (l0 * A.fb / A.zb + l1 * B.fb / B.zb + l2 * C.fb / C.zb) * zb;
             }
             const size_t pix = size_t(y - by0) * kPtTile + size_t(x - bx0);
-            const float D = float(std::max(0.0, (zb - zf) * per_z[pix]));
+            float D = float(std::max(0.0, (zb - zf) * per_z[pix]));
+            // The ray caster's segment: ray parameters from the depths
+            // (perspective: along the normalized ray; orthographic: the
+            // view depth from the image plane).
+            float ta = float(zf * per_z[pix]);
+            if (!cut.empty()) {
+              // Cut to the clip region, the end values interpolated (f is
+              // linear along the ray in a tet): the ray caster's cut.
+              const float c0 = cut[pix][0], c1 = cut[pix][1], tb = ta + D;
+              if (!(ta < c1) || !(tb > c0)) continue;
+              if (ta < c0 || tb > c1) {
+                const float a = std::fmax(ta, c0), b = std::fmin(tb, c1);
+                const double wa = D > 0 ? (a - ta) / D : 0, wb = D > 0 ? (b - ta) / D : 0;
+                const double fa = ff + (fb - ff) * wa, fbb = ff + (fb - ff) * wb;
+                ff = fa;
+                fb = fbb;
+                ta = a;
+                D = std::fmax(0.0f, b - a);
+              }
+            }
             Accum seg;
             OpticalCache oc;
             if (lit) {
-              // The ray caster's segment: ray parameters from the depths
-              // (perspective: along the normalized ray; orthographic: the
-              // view depth from the image plane).
-              const float ta = float(zf * per_z[pix]);
               shading.segment<S>(optics, cam.ray(x, y, W, H), tri.tet, ta, ta + D, float(ff), float(fb), seg, oc);
             } else {
               mesh_segment_iso<S>(optics, D, float(ff), float(fb), seg, oc);

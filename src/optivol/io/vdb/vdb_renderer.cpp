@@ -109,7 +109,6 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
                               const RenderOptions& options, RenderStats* stats) const {
   check_common_options(options);
   check(options);
-  check_clip_support(options, false);
   const VdbTreeView tree = m_v->tree();
   const Affine3 w2i = m_v->world_to_index();
   const ClipRegion clip = decode_clip(options);

@@ -85,18 +85,21 @@ int cmd_info_sparse(const std::string& path, const optivol::VolumeReadOptions& r
   return 0;
 }
 
-int cmd_info(const std::string& path, const std::string& world_name, const std::string& series,
+int cmd_info(const std::vector<std::string>& paths, const std::string& world_name, const std::string& series,
              const std::string& field) {
-  if (optivol::is_mesh_file(path)) return cmd_info_mesh(path);
+  // Several files: the images of one DICOM series.
+  const std::string path =
+      paths.size() == 1 ? paths.front() : paths.front() + " (and " + std::to_string(paths.size() - 1) + " more)";
+  if (paths.size() == 1 && optivol::is_mesh_file(path)) return cmd_info_mesh(path);
   const optivol::WorldFrame world = optivol::parse_world_frame(world_name, "--world");
   optivol::VolumeReadOptions ro;
   ro.series = series;
   ro.field = field;
-  if (optivol::is_sparse_file(path)) {
+  if (paths.size() == 1 && optivol::is_sparse_file(path)) {
     ro.world = world;
     return cmd_info_sparse(path, ro);
   }
-  const auto file = optivol::read_volume(path, ro);
+  const auto file = optivol::read_volume(paths, ro);
   const optivol::AnatomicalFrame declared = file->geometry().frame;
   auto v = file;
   v->place_in(world);
@@ -215,6 +218,8 @@ int main(int argc, char** argv) {
       render->add_flag(p.flag, flag_set[p.name], doc);
     else if (p.type == optivol::ParamType::Array && p.list == optivol::ParamSpec::ListForm::Repeated)
       render->add_option(p.flag, flag_list[p.name], doc + " (repeat the flag for several)");
+    else if (p.type == optivol::ParamType::Paths)
+      render->add_option(p.flag, flag_list[p.name], doc)->expected(1, CLI::detail::expected_max_vector_size);
     else
       render->add_option(p.flag, flag_text[p.name], doc);
   }
@@ -226,8 +231,8 @@ int main(int argc, char** argv) {
   render->add_flag("--quiet", quiet, "no progress bar");
 
   auto* info = app.add_subcommand("info", "describe a volume file");
-  std::string info_path;
-  info->add_option("file", info_path, "volume file (or a DICOM folder)")->required();
+  std::vector<std::string> info_path;
+  info->add_option("file", info_path, "volume file, a DICOM folder, or the DICOM files of one series")->required();
   std::string info_world = "ras";
   info->add_option("--world", info_world, "world frame of the reported placement: ras, lps or index")
       ->check(CLI::IsMember({"ras", "lps", "index"}));
@@ -292,6 +297,14 @@ int main(int argc, char** argv) {
       }
       if (p.type == T::Array && p.list == optivol::ParamSpec::ListForm::Repeated) {
         if (!flag_list[p.name].empty()) set(p.name.c_str(), flag.c_str(), flag_list[p.name]);
+        continue;
+      }
+      if (p.type == T::Paths) {
+        const auto& l = flag_list[p.name];
+        if (l.size() == 1)
+          set(p.name.c_str(), flag.c_str(), l.front());
+        else if (!l.empty())
+          set(p.name.c_str(), flag.c_str(), l);
         continue;
       }
       const std::string& t = flag_text[p.name];

@@ -11,8 +11,10 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 
 #include "test_util.h"
 
@@ -231,6 +233,47 @@ TEST(Cli, InfoReportsTheAffineAxisCodesAndWorldBounds) {
   EXPECT_NE(r.out.find("world"), std::string::npos) << r.out;
   EXPECT_FALSE(std::ifstream(out).good()) << "no image on an error";
 }
+
+#ifdef OPTIVOL_TEST_HAVE_GDCM
+// A DICOM series given as its files (a shell glob) renders as its folder:
+// the same image from --volume DIR, --volume DIR/*.dcm (the shell's list)
+// and a scene whose "volume" is the array of the files (relative to the
+// scene); info describes the list; a scene file among the volume's files
+// is an error saying where the scene file goes, with no image written.
+TEST(Cli, DicomSeriesFromAListOfFiles) {
+  const std::string dir = optivol::test::data_dir() + "/dicom/ct";
+  const std::string tf = " --tf '{\"points\": [[-1024, 0, 0, 0, 0], [200, 1, 0.8, 0.6, 0.05]]}'";
+  const std::string a = tmp("cli_dcm_dir.pfm"), b = tmp("cli_dcm_list.pfm"), c = tmp("cli_dcm_scene.pfm");
+  for (const auto& f : {a, b, c}) std::remove(f.c_str());
+  Result r = run("render --volume " + dir + tf + " --size 16x16 --quiet -o " + a);
+  ASSERT_EQ(r.code, 0) << r.out;
+  r = run("render --volume " + dir + "/*.dcm" + tf + " --size 16x16 --quiet -o " + b);
+  ASSERT_EQ(r.code, 0) << r.out;
+  nlohmann::json files = nlohmann::json::array();
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    files.push_back(std::filesystem::relative(e.path(), ::testing::TempDir()).string());
+  const std::string scene = tmp("cli_dcm_scene.json");
+  write(scene, nlohmann::json{{"volume", files}}.dump());
+  r = run("render " + scene + tf + " --size 16x16 --quiet -o " + c);
+  ASSERT_EQ(r.code, 0) << r.out;
+  auto bytes = [](const std::string& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  EXPECT_FALSE(bytes(a).empty());
+  EXPECT_EQ(bytes(a), bytes(b)) << "the folder and its files";
+  EXPECT_EQ(bytes(a), bytes(c)) << "the folder and the scene's array";
+  r = run("info " + dir + "/*.dcm");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("(and 11 more)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("24 x 20 x 12"), std::string::npos) << r.out;
+  std::remove(a.c_str());
+  r = run("render --volume " + dir + "/*.dcm " + scene + tf + " --size 8x8 -o " + a);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("a scene file goes before --volume"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(a).good()) << "no image on an error";
+}
+#endif
 
 #ifdef OPTIVOL_TEST_HAVE_OPENVDB
 // Sparse volumes end to end: info reports the tree, its placement and its

@@ -3,10 +3,13 @@
 // tilted-gantry CT and its copies re-encoded by DCMTK (JPEG-LS, RLE, JPEG
 // lossless) and GDCM (JPEG 2000), an Enhanced CT multi-frame file, mixed
 // series in one folder, varying rescales, a missing slice, and vtk-dicom's
-// niftitodicom of ch2.nii.gz, which must read back as the NIfTI volume.
+// niftitodicom of ch2.nii.gz, which must read back as the NIfTI volume; a
+// list of files as its folder.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -167,6 +170,75 @@ TEST(Dicom, MixedFolderListsItsSeriesAndReadsTheChosenOne) {
   const auto v = read_volume(slice);
   EXPECT_EQ(v->geometry().dims[2], 12);
   EXPECT_EQ(sum(*v), ref["ct"]["sum"].get<double>());
+}
+
+// A list of files (--volume DIR/*.dcm, the scene's array) reads as the
+// folder does: the CT's twelve files given in reverse and in a shuffled
+// order make the same volume, sample for sample and in placement (the
+// slices sorted by position, not by name or order given); the mixed
+// folder's files list both series and read the chosen one; a file that is
+// not a DICOM image, one given twice, or a folder inside the list are
+// errors naming that file.
+TEST(Dicom, AListOfFilesReadsAsItsFolder) {
+  const auto ref = reference();
+  REQUIRE_REFERENCE(ref);
+  auto files_of = [](const std::string& dir) {
+    std::vector<std::string> f;
+    for (const auto& e : std::filesystem::directory_iterator(data(dir))) f.push_back(e.path().string());
+    std::sort(f.begin(), f.end());
+    return f;
+  };
+  VolumeReadOptions o;
+  const auto folder = read_volume(data("dicom/ct"), o);
+  std::vector<std::string> files = files_of("dicom/ct");
+  ASSERT_EQ(files.size(), 12u);
+  std::vector<std::string> reversed(files.rbegin(), files.rend()), shuffled = files;
+  for (size_t i = 0; i + 1 < shuffled.size(); i += 2) std::swap(shuffled[i], shuffled[(i * 7 + 5) % 12]);
+  for (const auto* list : {&files, &reversed, &shuffled}) {
+    const auto v = read_volume(*list, o);
+    ASSERT_EQ(v->sample_count(), folder->sample_count());
+    const Affine3 a = v->geometry().index_to_world(), b = folder->geometry().index_to_world();
+    for (int k = 0; k < 9; ++k) EXPECT_EQ(a.m[k], b.m[k]);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(a.t[k], b.t[k]);
+    size_t differ = 0;
+    for (size_t i = 0; i < v->sample_count(); ++i) differ += v->stored_at(i) != folder->stored_at(i);
+    EXPECT_EQ(differ, 0u);
+  }
+  auto error_of = [&](const std::vector<std::string>& list, const std::string& series = "") {
+    VolumeReadOptions so;
+    so.series = series;
+    try {
+      read_volume(list, so);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::vector<std::string> mixed = files_of("dicom/mixed");
+  const std::string m = error_of(mixed);
+  EXPECT_NE(m.find("2 series"), std::string::npos) << m;
+  EXPECT_NE(m.find(ref["mr"]["series"].get<std::string>()), std::string::npos) << m;
+  VolumeReadOptions mr;
+  mr.series = ref["mr"]["series"].get<std::string>();
+  EXPECT_EQ(read_volume(mixed, mr)->geometry().dims[2], 5);
+  std::vector<std::string> bad = files;
+  bad.push_back(data("ch2.nii.gz"));
+  std::string e = error_of(bad);
+  EXPECT_NE(e.find("ch2.nii.gz"), std::string::npos) << e;
+  EXPECT_NE(e.find("nifti"), std::string::npos) << e;
+  bad = files;
+  bad.push_back(data("dicom/reference.json"));  // a raw sidecar's extension, not a sidecar
+  e = error_of(bad);
+  EXPECT_NE(e.find("reference.json"), std::string::npos) << e;
+  bad = files;
+  bad.push_back(files[3]);
+  e = error_of(bad);
+  EXPECT_NE(e.find("listed twice"), std::string::npos) << e;
+  EXPECT_NE(e.find(files[3]), std::string::npos) << e;
+  bad = files;
+  bad.push_back(data("dicom/mixed"));
+  e = error_of(bad);
+  EXPECT_NE(e.find("is a folder"), std::string::npos) << e;
 }
 
 // A series with a slice missing (positions 0, 2, 4, 8 mm): refused, naming

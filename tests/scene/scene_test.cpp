@@ -164,7 +164,13 @@ TEST(Scene, ErrorsNameTheKeyAndWhereItCameFrom) {
   in.path = write("scene_bad2.json", R"({"volume": "x.nrrd", "camera": {"fov": 30}})");
   EXPECT_NE(error_of(in).find("unknown key 'fov'"), std::string::npos) << error_of(in);
   in.path = write("scene_bad3.json", R"({"volume": 3})");
-  EXPECT_NE(error_of(in).find("key 'volume': must be a string"), std::string::npos) << error_of(in);
+  EXPECT_NE(error_of(in).find("key 'volume': must be a file path or a non-empty array"), std::string::npos)
+      << error_of(in);
+  in.path = write("scene_bad3b.json", R"({"volume": ["a.dcm", 2]})");
+  EXPECT_NE(error_of(in).find("key 'volume': must be a file path or a non-empty array"), std::string::npos)
+      << error_of(in);
+  in.path = write("scene_bad3c.json", R"({"volume": []})");
+  EXPECT_NE(error_of(in).find("key 'volume'"), std::string::npos) << error_of(in);
   SceneInput flags;
   flags.overrides["samples"] = 0;
   flags.override_origin["samples"] = "--samples";

@@ -116,6 +116,39 @@ std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOpt
   return v;
 }
 
+std::shared_ptr<Volume> read_volume(const std::vector<std::string>& paths, const VolumeReadOptions& options) {
+  if (paths.empty()) fail("volume", "no volume file given");
+  if (paths.size() == 1) return read_volume(paths.front(), options);
+  const VolumeFormat* f = nullptr;
+  for (const VolumeFormat& g : FormatRegistry::instance().volume_formats())
+    if (g.read_files) f = &g;
+  if (!f)
+    fail(paths.front(), "is one of a list of volume files; no reader in this build reads lists (DICOM needs GDCM)");
+  // Every file of the list is the lists' format's (a scene file or another
+  // volume among them is an error naming it).
+  std::error_code ec;
+  for (const std::string& p : paths)
+    if (!std::filesystem::is_directory(p, ec) && is_mesh_file(p))
+      fail(p, "is a mesh; a list of volume files names the " + f->name + " images of one volume");
+  for (const std::string& p : paths) {
+    if (std::filesystem::is_directory(p, ec)) continue;
+    const VolumeFormat* own = nullptr;
+    try {
+      own = &FormatRegistry::instance().volume_format_for(p);
+    } catch (const Error&) {
+      continue;  // no extension known: the list's reader decides (DICOM files often have none)
+    }
+    if (own != f)
+      fail(p, "is a " + own->name + " file; a list of volume files names the " + f->name +
+                  " images of one volume (a scene file goes before --volume)");
+  }
+  if (!f->takes_field && !options.field.empty())
+    fail(paths.front(), "a field was chosen ('" + options.field + "'), but " + f->name + " files hold one scalar");
+  std::shared_ptr<Volume> v = f->read_files(paths, options);
+  v->place_in(options.world);
+  return v;
+}
+
 void register_core_formats(FormatRegistry& r) {
   r.add(VolumeFormat{"raw",
                      {".json"},

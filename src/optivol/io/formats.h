@@ -36,6 +36,9 @@ struct VolumeFormat {
   // formats pick an array or a component (`field`). Null for the others.
   std::function<std::shared_ptr<Volume>(const std::string& path, const VolumeReadOptions& o)> read_with;
   bool reads_folders = false;  // a directory is this format's (DICOM)
+  // A list of files as one volume (DICOM: the images of a series); null
+  // where a format reads one file.
+  std::function<std::shared_ptr<Volume>(const std::vector<std::string>& files, const VolumeReadOptions& o)> read_files;
   // Which options it takes; read_volume refuses the others, naming them.
   bool takes_series = false, takes_field = false;
 };
@@ -100,6 +103,9 @@ std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world = 
 // The same with a series choice; a directory goes to the format that reads
 // folders (DICOM, where built).
 std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOptions& options);
+// Several files as one volume, by the format that reads lists (DICOM: the
+// images of one series, in any order); one path is read_volume(path).
+std::shared_ptr<Volume> read_volume(const std::vector<std::string>& paths, const VolumeReadOptions& options);
 // Reads any registered mesh format (finalized: adjacency built); throws naming
 // the path when no mesh format takes it.
 std::shared_ptr<TetMesh> read_mesh(const std::string& path);

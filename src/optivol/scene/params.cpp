@@ -42,10 +42,11 @@ std::vector<ComponentSpec> make_components() {
        "Scene file keys (optivol render SCENE.json); command-line flags override them. Relative paths are "
        "relative to the scene file.",
        {
-           cli(P{"volume", ParamType::String, "(required)",
+           cli(P{"volume", ParamType::Paths, "(required)",
                  "volume file: a grid (.json raw sidecar, .nrrd/.nhdr, .nii/.nii.gz, .mha/.mhd, .vti, .vtk) or a "
                  "mesh (.vtu, .vtk UNSTRUCTURED_GRID, .ex2/.exo, .dx) or a sparse grid (.vdb, .nvdb); see 'optivol "
-                 "formats'"},
+                 "formats'; a DICOM folder, or a list of DICOM files (one series, any order: --volume DIR/*.dcm; "
+                 "in a scene, an array)"},
                "--volume"),
            cli(P{"world",
                  ParamType::Choice,

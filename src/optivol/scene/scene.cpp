@@ -88,19 +88,24 @@ Scene load_scene(const SceneInput& in) {
 
   Scene s;
   if (!merged.contains("volume")) fail(where("volume"), "no volume given (key 'volume' or --volume)");
-  const std::string vpath = resolve("volume", merged["volume"].get<std::string>());
-  if (is_mesh_file(vpath)) {
+  std::vector<std::string> vpaths;
+  if (merged["volume"].is_string())
+    vpaths.push_back(resolve("volume", merged["volume"].get<std::string>()));
+  else
+    for (const json& p : merged["volume"]) vpaths.push_back(resolve("volume", p.get<std::string>()));
+  const std::string& vpath = vpaths.front();
+  VolumeReadOptions ro;
+  if (merged.contains("world")) ro.world = parse_world_frame(merged["world"].get<std::string>(), where("world"));
+  if (merged.contains("series")) ro.series = merged["series"].get<std::string>();
+  if (merged.contains("field")) ro.field = merged["field"].get<std::string>();
+  if (vpaths.size() > 1)
+    s.volume = read_volume(vpaths, ro);  // the images of one DICOM series
+  else if (is_mesh_file(vpath))
     s.mesh = read_mesh(vpath);
-  } else {
-    VolumeReadOptions ro;
-    if (merged.contains("world")) ro.world = parse_world_frame(merged["world"].get<std::string>(), where("world"));
-    if (merged.contains("series")) ro.series = merged["series"].get<std::string>();
-    if (merged.contains("field")) ro.field = merged["field"].get<std::string>();
-    if (is_sparse_file(vpath))
-      s.sparse = read_sparse(vpath, ro);
-    else
-      s.volume = read_volume(vpath, ro);
-  }
+  else if (is_sparse_file(vpath))
+    s.sparse = read_sparse(vpath, ro);
+  else
+    s.volume = read_volume(vpath, ro);
 
   if (merged.contains("tf2d")) {
     const json& t2 = merged["tf2d"];

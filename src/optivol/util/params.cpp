@@ -1,5 +1,6 @@
 #include "optivol/util/params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -19,6 +20,7 @@ std::string type_name(ParamType t) {
     case ParamType::Dims: return "[nx, ny, nz]";
     case ParamType::Array: return "array";
     case ParamType::PathOrObject: return "path | object";
+    case ParamType::Paths: return "path | [paths]";
   }
   return "?";
 }
@@ -96,6 +98,12 @@ void validate_params(const nlohmann::json& obj, const ComponentSpec& spec,
       case ParamType::PathOrObject:
         if (!v.is_string() && !v.is_object()) bad("must be a file path or an object");
         break;
+      case ParamType::Paths: {
+        const bool ok = v.is_string() || (v.is_array() && !v.empty() &&
+                                          std::all_of(v.begin(), v.end(), [](const auto& e) { return e.is_string(); }));
+        if (!ok) bad("must be a file path or a non-empty array of file paths");
+        break;
+      }
     }
   }
 }

@@ -15,7 +15,9 @@
 
 namespace optivol {
 
-enum class ParamType { Number, Integer, Bool, String, Choice, Vec3, Size, Dims, Array, PathOrObject };
+// Paths: one path, or a non-empty array of them (on the command line, the
+// flag takes one or more values: a shell glob).
+enum class ParamType { Number, Integer, Bool, String, Choice, Vec3, Size, Dims, Array, PathOrObject, Paths };
 
 struct ParamSpec {
   std::string name;

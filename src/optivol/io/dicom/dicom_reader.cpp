@@ -11,6 +11,9 @@
 // without decoding it. DCMTK needs a codec registration per syntax and
 // vtk-dicom carries VTK's image pipeline.
 //
+// A list of files (`--volume a.dcm b.dcm ...`, the scene's "volume": [...])
+// is read as the folder's series would be, every file a DICOM image.
+//
 // Geometry, as the standard defines it (PS3.3 C.7.6.2): ImageOrientationPatient
 // gives the row and column directions, PixelSpacing the spacing between rows
 // (along the column direction) and columns, ImagePositionPatient each
@@ -375,6 +378,40 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
   return read_series_files(path, std::move(it->second));
 }
 
+// A list of files (a shell glob, or the scene's array): their images
+// grouped by SeriesInstanceUID as a folder's are, each file that is not a
+// DICOM image an error naming it (a folder may hold other files; a list
+// names what it means).
+std::shared_ptr<Volume> read_dicom_files(const std::vector<std::string>& files, const std::string& series) {
+  const std::string source = files.front() + " (and " + std::to_string(files.size() - 1) + " more files)";
+  std::map<std::string, std::vector<Slice>> by_series;
+  std::error_code ec;
+  for (const std::string& f : files) {
+    if (std::filesystem::is_directory(f, ec))
+      fail(f, "is a folder: a list of volume files names the DICOM images of one series (or give the folder alone)");
+    if (!std::filesystem::exists(f, ec)) fail(f, "cannot open: no such file");
+    Slice s;
+    if (!read_header(f, s)) fail(f, "not a DICOM image that GDCM can read (a list of files is one DICOM series)");
+    by_series[s.series].push_back(std::move(s));
+  }
+  std::string uid = series;
+  if (uid.empty()) {
+    if (by_series.size() > 1)
+      fail(source, "hold " + std::to_string(by_series.size()) +
+                       " series; choose one with --series UID (scene key 'series'):" + series_list(by_series));
+    uid = by_series.begin()->first;
+  }
+  auto it = by_series.find(uid);
+  if (it == by_series.end()) fail(source, "have no series '" + uid + "'; they hold:" + series_list(by_series));
+  std::vector<Slice>& slices = it->second;
+  if (slices.size() == 1 && slices.front().frames > 1) return read_series_files(slices.front().file, slices);
+  // The same file twice would read as a repeated position: say what it is.
+  std::sort(slices.begin(), slices.end(), [](const Slice& a, const Slice& b) { return a.file < b.file; });
+  for (size_t i = 1; i < slices.size(); ++i)
+    if (slices[i].file == slices[i - 1].file) fail(slices[i].file, "is listed twice");
+  return read_series_files(source, std::move(slices));
+}
+
 }  // namespace
 
 void register_dicom_formats(FormatRegistry& r) {
@@ -387,6 +424,9 @@ void register_dicom_formats(FormatRegistry& r) {
   f.description = "DICOM through GDCM: a folder's series (or a slice's), multi-frame files, compressed syntaxes";
   f.read = [](const std::string& p) { return read_dicom(p, ""); };
   f.read_with = [](const std::string& p, const VolumeReadOptions& o) { return read_dicom(p, o.series); };
+  f.read_files = [](const std::vector<std::string>& files, const VolumeReadOptions& o) {
+    return read_dicom_files(files, o.series);
+  };
   f.reads_folders = true;
   f.takes_series = true;
   r.add(std::move(f));

@@ -1,63 +1,57 @@
-include(GoogleTest) set(OPTIVOL_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/data/cache" CACHE PATH
-                                              "Real volumes fetched by scripts/fetch-data.sh")
+include(GoogleTest)
+set(OPTIVOL_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/data/cache" CACHE PATH "Real volumes fetched by scripts/fetch-data.sh")
 
-    function(optivol_test name label) add_executable(${name} ${ARGN}) target_link_libraries(${
-        name} PRIVATE optivol_core GTest::gtest_main)
-        target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}) target_compile_definitions(
-            ${name} PRIVATE OPTIVOL_TEST_DATA_DIR = "${OPTIVOL_TEST_DATA_DIR}" OPTIVOL_SOURCE_DIR =
-                "${PROJECT_SOURCE_DIR}" OPTIVOL_CLI = "$<TARGET_FILE:optivol>") gtest_discover_tests(${
-            name} PROPERTIES LABELS ${label} WORKING_DIRECTORY ${
-            CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60) endfunction()
+function(optivol_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE optivol_core GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE OPTIVOL_TEST_DATA_DIR="${OPTIVOL_TEST_DATA_DIR}"
+    OPTIVOL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OPTIVOL_CLI="$<TARGET_FILE:optivol>")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    DISCOVERY_TIMEOUT 60)
+endfunction()
 
-            optivol_test(optivol_unit_tests unit math / exp_test.cpp field / grid_test.cpp field /
-                         tet_mesh_test.cpp traverse / grid_march_test.cpp integrate / schemes_test.cpp integrate /
-                         linear_test.cpp render / mesh_renderer_test.cpp light / shading_test.cpp light /
-                         reconstruction_test.cpp light / presence_test.cpp light / brdf_table_test.cpp light /
-                         npr_test.cpp light / environment_test.cpp light / refraction_test.cpp light /
-                         shade_lanes_test.cpp render / grid_iso_test.cpp render / mesh_shading_test.cpp render /
-                         mesh_surface_test.cpp render / mesh_refraction_test.cpp optics / tf_auto_test.cpp optics /
-                         transfer_function_test.cpp optics / paraview_presets_test.cpp optics /
-                         slicer_presets_test.cpp render / grid_renderer_test.cpp io / readers_test.cpp io /
-                         mesh_readers_test.cpp io / orientation_test.cpp io / vtk_formats_test.cpp scene /
-                         scene_test.cpp render / scattering_test.cpp render / slab_reference_test.cpp render /
-                         ea_film_test.cpp render / chromatic_ea_test.cpp render / placement_test.cpp render /
-                         coverage_test.cpp render / projection_test.cpp render / clip_test.cpp integrate /
-                         tracking_test.cpp util / bulk_allocator_test.cpp render / mesh_batch_test.cpp traverse /
-                         tet_walk_test.cpp) if (OPTIVOL_HAVE_GDCM)
-#The DICOM reader is an optional adapter : its tests join when it is built.
-                target_sources(optivol_unit_tests PRIVATE io / dicom_test.cpp) endif() if (OPTIVOL_HAVE_OPENVDB)
-#The sparse medium's tests read OpenVDB files and write NanoVDB files
-#with NanoVDB's own builder and writer (zlib-compressed).
-                    target_sources(optivol_unit_tests PRIVATE render / vdb_test.cpp) set_source_files_properties(
-                        render / vdb_test.cpp PROPERTIES COMPILE_DEFINITIONS NANOVDB_USE_ZIP)
-                        target_link_libraries(optivol_unit_tests PRIVATE ZLIB::ZLIB) endif()
-#Rounds as the mesh renderer's sources do (src/optivol/CMakeLists.txt): the
-#batched and one - by - one forms compared bit for bit.
-                            set_source_files_properties(render / mesh_batch_test.cpp traverse /
-                                                                tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -
-                                                            ffp - contract = off)
-                                optivol_test(optivol_regression_tests image render / regression_test.cpp)
-#Slow statistical cases(label "slow") : the release build runs them once; the
-#sanitizer build runs the "unit" label only.
-                                    optivol_test(optivol_slow_tests slow render /
-                                                 slab_test.cpp) optivol_test(optivol_cli_tests cli apps / cli_test.cpp)
-                                        add_dependencies(optivol_cli_tests optivol) if (OPTIVOL_HAVE_EXR)
-#The EXR header is read back with OpenEXR itself.
-                                            target_link_libraries(optivol_cli_tests PRIVATE OpenEXR::OpenEXR)
-                                                target_compile_definitions(
-                                                    optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_EXR = 1) endif()
+optivol_test(optivol_unit_tests unit
+  math/exp_test.cpp field/grid_test.cpp field/tet_mesh_test.cpp traverse/grid_march_test.cpp integrate/schemes_test.cpp
+  integrate/linear_test.cpp render/mesh_renderer_test.cpp light/shading_test.cpp light/reconstruction_test.cpp light/presence_test.cpp light/brdf_table_test.cpp light/npr_test.cpp light/environment_test.cpp light/refraction_test.cpp light/shade_lanes_test.cpp render/grid_iso_test.cpp render/mesh_shading_test.cpp render/mesh_surface_test.cpp render/mesh_refraction_test.cpp optics/tf_auto_test.cpp
+  optics/transfer_function_test.cpp optics/paraview_presets_test.cpp optics/slicer_presets_test.cpp render/grid_renderer_test.cpp io/readers_test.cpp io/mesh_readers_test.cpp io/orientation_test.cpp io/vtk_formats_test.cpp
+  scene/scene_test.cpp render/scattering_test.cpp render/slab_reference_test.cpp
+  render/ea_film_test.cpp render/chromatic_ea_test.cpp render/placement_test.cpp render/coverage_test.cpp render/projection_test.cpp render/clip_test.cpp integrate/tracking_test.cpp
+  util/bulk_allocator_test.cpp render/mesh_batch_test.cpp traverse/tet_walk_test.cpp)
+if(OPTIVOL_HAVE_GDCM)
+  # The DICOM reader is an optional adapter: its tests join when it is built.
+  target_sources(optivol_unit_tests PRIVATE io/dicom_test.cpp)
+endif()
+if(OPTIVOL_HAVE_OPENVDB)
+  # The sparse medium's tests read OpenVDB files and write NanoVDB files
+  # with NanoVDB's own builder and writer (zlib-compressed).
+  target_sources(optivol_unit_tests PRIVATE render/vdb_test.cpp)
+  set_source_files_properties(render/vdb_test.cpp PROPERTIES COMPILE_DEFINITIONS NANOVDB_USE_ZIP)
+  target_link_libraries(optivol_unit_tests PRIVATE ZLIB::ZLIB)
+endif()
+# Rounds as the mesh renderer's sources do (src/optivol/CMakeLists.txt): the
+# batched and one-by-one forms compared bit for bit.
+set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+optivol_test(optivol_regression_tests image render/regression_test.cpp)
+# Slow statistical cases (label "slow"): the release build runs them once; the
+# sanitizer build runs the "unit" label only.
+optivol_test(optivol_slow_tests slow render/slab_test.cpp)
+optivol_test(optivol_cli_tests cli apps/cli_test.cpp)
+add_dependencies(optivol_cli_tests optivol)
+if(OPTIVOL_HAVE_EXR)
+  # The EXR header is read back with OpenEXR itself.
+  target_link_libraries(optivol_cli_tests PRIVATE OpenEXR::OpenEXR)
+  target_compile_definitions(optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_EXR=1)
+endif()
 
-                                                    if (OPTIVOL_HAVE_OPENVDB) target_compile_definitions(
-                                                        optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_OPENVDB = 1)
-                                                        endif() if (OPTIVOL_HAVE_GDCM) target_compile_definitions(
-                                                            optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_GDCM = 1)
-                                                            endif()
+if(OPTIVOL_HAVE_OPENVDB)
+  target_compile_definitions(optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_OPENVDB=1)
+endif()
+if(OPTIVOL_HAVE_GDCM)
+  target_compile_definitions(optivol_cli_tests PRIVATE OPTIVOL_TEST_HAVE_GDCM=1)
+endif()
 
-                                                                add_custom_target(
-                                                                    update - references COMMAND ${CMAKE_COMMAND} -
-                                                                        E env OPTIVOL_UPDATE_REFERENCES = 1 $ <
-                                                                                                          TARGET_FILE
-                                                                    : optivol_regression_tests >
-                                                                          DEPENDS optivol_regression_tests COMMENT
-                                                                          "Regenerating the image regression "
-                                                                          "references under tests/render/references")
+add_custom_target(update-references
+  COMMAND ${CMAKE_COMMAND} -E env OPTIVOL_UPDATE_REFERENCES=1 $<TARGET_FILE:optivol_regression_tests>
+  DEPENDS optivol_regression_tests
+  COMMENT "Regenerating the image regression references under tests/render/references")

@@ -155,6 +155,7 @@ struct Scene {
     });
     tr.mc = mc.view();
     tr.depth = 6;
+    tr.frame = VoxelFrame::of(tr.grid, nullptr);
     return tr;
   }
 };
@@ -183,7 +184,7 @@ TEST(Refraction, SnellAtAPlanarInterface) {
     const Vec3 d(std::cos(th), std::sin(th) * 0.8f, std::sin(th) * 0.6f);
     const Ray ray{Vec3(0.5f, 0.5f, 0.5f) - d * 2.0f, d};  // through the centre of the plane
     std::vector<Exit> exits;
-    const RayRadiance r = tr.trace_with(kUnit, ray, [&](Vec3 x, Vec3 e, float w) {
+    const RayRadiance r = tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb(e.x > 0 ? 1.0f : 0.0f, e.x < 0 ? 1.0f : 0.0f, 0.0f);  // +x side red, -x side green
     });
@@ -216,7 +217,7 @@ TEST(Refraction, TotalInternalReflection) {
     const Vec3 d(-std::cos(th), std::sin(th), 0.0f);  // from x = 1 toward the plane
     const Ray ray{Vec3(0.5f, 0.3f, 0.5f) - d * 2.0f, d};
     std::vector<Exit> exits;
-    tr.trace_with(kUnit, ray, [&](Vec3 x, Vec3 e, float w) {
+    tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb();
     });
@@ -250,7 +251,7 @@ TEST(Refraction, GlassSlabConservesEnergyAndShiftsTheRay) {
     auto tr = s.tracer(RefractionMode::Snell, 0.05f);
     tr.depth = depth;
     std::vector<Exit> exits;
-    tr.trace_with(kUnit, ray, [&](Vec3 x, Vec3 e, float w) {
+    tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb();
     });
@@ -294,9 +295,9 @@ TEST(Refraction, AClipRegionCutsTheMediumWithoutAnInterface) {
   auto exits_with = [&](Vec3 n, float dd) {
     ClipRegion c;
     c.add(n, dd);
-    tr.clip = &c;
+    tr.frame = VoxelFrame::of(tr.grid, &c);
     std::vector<Exit> exits;
-    tr.trace_with(kUnit, ray, [&](Vec3 x, Vec3 e, float w) {
+    tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb();
     });
@@ -347,7 +348,7 @@ TEST(Refraction, StraightRayInAUniformIndex) {
   const Vec3 d = normalize(Vec3(1.0f, 0.4f, 0.25f));
   const Ray ray{Vec3(0.0f, 0.3f, 0.2f) - d, d};
   std::vector<Exit> exits;
-  const RayRadiance r = tr.trace_with(kUnit, ray, [&](Vec3 x, Vec3 e, float w) {
+  const RayRadiance r = tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
     exits.push_back({x, e, w});
     return Rgb();
   });
@@ -388,7 +389,7 @@ TEST(Refraction, CatenaryInALinearIndexConvergesSecondOrder) {
       const Vec3 d(float(std::cos(phi)), float(std::sin(phi)), 0.0f);
       const Ray ray{Vec3(0.0f, c.y0, 0.5f) - d * 0.5f, d};
       std::vector<Exit> exits;
-      tr.trace_with(kUnit, ray, [&](Vec3 x, Vec3 e, float w) {
+      tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
         exits.push_back({x, e, w});
         return Rgb();
       });

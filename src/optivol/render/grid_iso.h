@@ -18,6 +18,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "optivol/core/affine.h"
+#include "optivol/core/clip.h"
 #include "optivol/field/grid.h"
 #include "optivol/light/shade.h"
 #include "optivol/optics/transfer_function.h"
@@ -215,8 +217,62 @@ OPTIVOL_HD inline void iso_crossings(const GridView<float>& g, const MacrocellVi
 
 // The isosurface tracer: a classifier-like object that render_grid_tiles
 // hands whole rays (trace_grid_ray calls trace).
+// Where a tracer's rays meet a grid's samples: the map of the rays' frame
+// to voxel coordinates ((x - origin) / spacing on axis-aligned and rotated
+// grids, in their frame; A^-1 on sheared ones, in world), so the ray u0 + t
+// du in voxels keeps the ray's parameter t (world units); the voxel box
+// [0, n - 1]^3; the clip region in voxel coordinates (none: n = 0); and the
+// map of the gradient source's gradients to the rays' frame (the identity
+// where the source divides by the spacing; A^-T where it differentiates in
+// index units: a gradient is a covector).
+struct VoxelFrame {
+  Vec3 origin;     // the world (frame) position of voxel (0, 0, 0)
+  Affine3 linear;  // x - origin to voxels (t unused)
+  Bbox box;
+  ClipRegion clip;
+  Affine3 normal_map;
+  float min_edge = 1;  // the smallest voxel edge (world units)
+  float diagonal = 1;  // the box's diagonal (world units)
+
+  // The grid's own frame: origin and spacing; `frame_clip` in that frame.
+  static VoxelFrame of(const GridView<float>& g, const ClipRegion* frame_clip) {
+    VoxelFrame v;
+    v.origin = g.origin;
+    v.linear = Affine3::scale_translate(g.inv_spacing, Vec3());
+    v.box = {Vec3(0, 0, 0), Vec3(float(g.nx - 1), float(g.ny - 1), float(g.nz - 1))};
+    if (frame_clip) v.clip = frame_clip->in_frame(Affine3::scale_translate(g.spacing, g.origin));
+    v.min_edge = std::fmin(g.spacing.x, std::fmin(g.spacing.y, g.spacing.z));
+    v.diagonal = length((v.box.hi - v.box.lo) * g.spacing);
+    return v;
+  }
+  // A grid placed by `a` (index to world), read through an index-unit view;
+  // `world_clip` in world coordinates.
+  static VoxelFrame placed(const Affine3& a, const Affine3& inv, const int64_t dims[3], const ClipRegion& world_clip) {
+    VoxelFrame v;
+    v.origin = a.t;
+    v.linear = inv;
+    v.box = {Vec3(0, 0, 0), Vec3(float(dims[0] - 1), float(dims[1] - 1), float(dims[2] - 1))};
+    v.clip = world_clip.in_frame(a);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) v.normal_map.m[3 * r + c] = inv.m[3 * c + r];
+    v.min_edge = std::fmin(length(a.column(0)), std::fmin(length(a.column(1)), length(a.column(2))));
+    v.diagonal = length(a.linear(v.box.hi - v.box.lo));
+    return v;
+  }
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 voxel(Vec3 x) const { return linear.linear(x - origin); }
+  OPTIVOL_HD OPTIVOL_INLINE Vec3 normal(Vec3 g) const { return normal_map.linear(g); }
+  // The ray in voxels and where it meets the box inside the clip region.
+  OPTIVOL_HD OPTIVOL_INLINE bool meets(const Ray& r, Vec3& u0, Vec3& du, float& a, float& b) const {
+    u0 = voxel(r.o);
+    du = linear.linear(r.d);
+    const Ray ur{u0, du};
+    return intersect(box, ur, a, b) && (!clip.active() || clip_ray(clip, ur, a, b)) && a < b;
+  }
+};
+
 struct IsoSurfaceTracer {
   GridView<float> grid;
+  VoxelFrame frame;
   TransferFunctionView tf;
   MacrocellView mc;
   const float* iso = nullptr;
@@ -227,24 +283,23 @@ struct IsoSurfaceTracer {
   GradientSource grad;
   float ert_threshold = 0;
 
+  // job: the frame's background (job.ea.background).
   template <class Job>
   OPTIVOL_HD inline RayRadiance trace(const Job& job, const Ray& ray) const {
     RayRadiance out;
     Accum acc;
     float t_in, t_out;
-    // The clip region (in the frame, as the lattice's: MarchSetup::clip)
-    // narrows the ray: the surfaces are cut exactly where it ends.
-    const ClipRegion* clip = job.ea.march.clip;
-    if (intersect(job.lattice.box, ray, t_in, t_out) && (!clip || clip_ray(*clip, ray, t_in, t_out)) && t_in < t_out) {
-      if (t_in < 0) t_in = 0;
-      const Vec3 u0 = (ray.o - grid.origin) * grid.inv_spacing, du = ray.d * grid.inv_spacing;
+    Vec3 u0, du;
+    // The clip region narrows the ray: the surfaces are cut exactly where
+    // it ends.
+    if (frame.meets(ray, u0, du, t_in, t_out)) {
       iso_crossings(grid, mc, iso, niso, u0, du, t_in, t_out, [&](double t, int32_t q, const int*) {
         ++out.samples;
         Rgb c = tf.color(iso[q]);
         if (shaded) {
           const Vec3 p = ray.o + ray.d * float(t);
           const Vec3 u = u0 + du * float(t);
-          const Vec3 gr = shading.use_phase ? Vec3() : grad.at(u);
+          const Vec3 gr = shading.use_phase ? Vec3() : frame.normal(grad.at(u));
           if (shading.model == ShadingModel::Gooch)
             c = gooch(shading, gr, p, -ray.d, Optical{1.0f, c});
           else

@@ -29,7 +29,6 @@
 #include <cmath>
 #include <cstdint>
 
-#include "optivol/core/clip.h"
 #include "optivol/field/gradient.h"
 #include "optivol/field/grid.h"
 #include "optivol/light/environment.h"
@@ -69,44 +68,41 @@ struct RefractionTracer {
   // The sky: radiance of the paths that leave (off: the background).
   LatLongView sky;
   float sky_intensity = 1;
-  const ClipRegion* clip = nullptr;  // the grid's frame (null: none)
+  // The rays' frame in voxels, the box and the clip region
+  // (render/grid_iso.h): where the medium is.
+  VoxelFrame frame;
 
-  // Where the ray meets the medium: the box, cut to the clip region.
-  OPTIVOL_HD OPTIVOL_INLINE bool meets(const Bbox& box, const Ray& r, float& a, float& b) const {
-    if (!intersect(box, r, a, b)) return false;
-    return !clip || clip_ray(*clip, r, a, b);
-  }
-
-  OPTIVOL_HD OPTIVOL_INLINE Vec3 to_voxel(Vec3 x) const { return (x - grid.origin) * grid.inv_spacing; }
-  OPTIVOL_HD OPTIVOL_INLINE float scalar(Vec3 x) const { return grid.trilinear(to_voxel(x)); }
+  OPTIVOL_HD OPTIVOL_INLINE float scalar(Vec3 x) const { return grid.trilinear(frame.voxel(x)); }
 
   template <class Job>
   OPTIVOL_HD inline RayRadiance trace(const Job& job, const Ray& ray) const {
     const Rgb B = job.ea.background;
-    return trace_with(job.lattice.box, ray, [&](Vec3, Vec3 d, float) { return sky.rgb ? sky(d) * sky_intensity : B; });
+    return trace_with(ray, [&](Vec3, Vec3 d, float) { return sky.rgb ? sky(d) * sky_intensity : B; });
   }
 
-  // The path integral of `ray` through `box`; leave(x, d, w) is the radiance
-  // of a path leaving at x in direction d with weight w (tests record them).
+  // The path integral of `ray` through the medium; leave(x, d, w) is the
+  // radiance of a path leaving at x in direction d with weight w (tests
+  // record them).
   template <class Leave>
-  OPTIVOL_HD inline RayRadiance trace_with(const Bbox& box, const Ray& ray, Leave&& leave) const {
+  OPTIVOL_HD inline RayRadiance trace_with(const Ray& ray, Leave&& leave) const {
     float t_in, t_out;
-    if (!meets(box, ray, t_in, t_out) || !(t_in < t_out)) {
+    Vec3 u0, du;
+    if (!frame.meets(ray, u0, du, t_in, t_out)) {
       RayRadiance out;
       out.L = leave(ray.o, ray.d, 1.0f);  // misses the volume
       return out;
     }
-    return mode == RefractionMode::Snell ? trace_snell(box, ray, t_in, leave) : trace_continuous(box, ray, t_in, leave);
+    return mode == RefractionMode::Snell ? trace_snell(ray, t_in, leave) : trace_continuous(ray, t_in, leave);
   }
 
   template <class Leave>
-  OPTIVOL_HD inline RayRadiance trace_continuous(const Bbox& box, const Ray& ray, float t_in, Leave& leave) const {
+  OPTIVOL_HD inline RayRadiance trace_continuous(const Ray& ray, float t_in, Leave& leave) const {
     RayRadiance out;
     auto field = [&](Vec3 x, float& n, Vec3& gn) {
-      const Vec3 u = to_voxel(x);
+      const Vec3 u = frame.voxel(x);
       float dn;
       n = index.eval(grid.trilinear(u), dn);
-      gn = dn != 0.0f ? grad.at(u) * dn : Vec3();
+      gn = dn != 0.0f ? frame.normal(grad.at(u)) * dn : Vec3();
     };
     Vec3 x = ray.o + ray.d * t_in;
     float f0 = scalar(x);
@@ -115,8 +111,7 @@ struct RefractionTracer {
     Accum acc;
     // A guard against paths trapped in a waveguide: many times the straight
     // path's steps.
-    const Vec3 ext = box.hi - box.lo;
-    const float max_steps = 16.0f * (length(ext) / dt) + 64.0f;
+    const float max_steps = 16.0f * (frame.diagonal / dt) + 64.0f;
     bool left = false;
     for (float k = 0; k < max_steps; k += 1.0f) {
       const float n = length(v);
@@ -130,7 +125,8 @@ struct RefractionTracer {
       // take v there by linear interpolation along the step (second order,
       // as the step; v1 itself belongs to the uncut end).
       float a, b;
-      if (!meets(box, Ray{x, dir}, a, b) || b < ds) {
+      Vec3 us, dus;
+      if (!frame.meets(Ray{x, dir}, us, dus, a, b) || b < ds) {
         const float cut = b > 0.0f ? b : 0.0f;
         v1 = v + (v1 - v) * (cut / ds);
         ds = cut;
@@ -157,7 +153,7 @@ struct RefractionTracer {
   }
 
   template <class Leave>
-  OPTIVOL_HD inline RayRadiance trace_snell(const Bbox& box, const Ray& ray, float t_in, Leave& leave) const {
+  OPTIVOL_HD inline RayRadiance trace_snell(const Ray& ray, float t_in, Leave& leave) const {
     RayRadiance out;
     struct Branch {
       Vec3 o, d;
@@ -171,16 +167,14 @@ struct RefractionTracer {
     int32_t r0 = 0;
     while (r0 < niso && f0 >= iso[r0]) ++r0;
     stack[sp++] = {x0, ray.d, 1.0f, r0, 0, 0};
-    const float min_sp = grid.spacing.x < grid.spacing.y
-                             ? (grid.spacing.x < grid.spacing.z ? grid.spacing.x : grid.spacing.z)
-                             : (grid.spacing.y < grid.spacing.z ? grid.spacing.y : grid.spacing.z);
-    const float eps = 1e-3f * min_sp;  // a new piece starts past the interface it leaves
+    const float eps = 1e-3f * frame.min_edge;  // a new piece starts past the interface it leaves
     float T_out = 0;
     Rgb L;
     while (sp > 0) {
       const Branch b = stack[--sp];
       float a, e;
-      if (!meets(box, Ray{b.o, b.d}, a, e) || !(e > a)) {
+      Vec3 u0, du;
+      if (!frame.meets(Ray{b.o, b.d}, u0, du, a, e)) {
         L += leave(b.o, b.d, b.w) * b.w;
         T_out += b.w;
         continue;
@@ -188,7 +182,6 @@ struct RefractionTracer {
       // The first interface along the piece.
       double t_hit = -1;
       int32_t q_hit = -1;
-      const Vec3 u0 = to_voxel(b.o), du = b.d * grid.inv_spacing;
       const float start = b.events > 0 ? (a > eps ? a : eps) : a;
       if (start < e)
         iso_crossings(grid, mc, iso, niso, u0, du, start, e, [&](double t, int32_t q, const int*) {
@@ -242,8 +235,8 @@ struct RefractionTracer {
       const Vec3 x = b.o + b.d * float(t_hit);
       const int32_t r_to = b.region <= q_hit ? q_hit + 1 : q_hit;
       if (b.events >= 4 * kMaxRefractionDepth) continue;  // a trapped path (total reflection) sends nothing out
-      interface_split(b.d, grad.at(to_voxel(x)), region_n[b.region], region_n[r_to], w, b.depth < depth,
-                      [&](Vec3 dir, float wt, bool crossed, bool split) {
+      interface_split(b.d, frame.normal(grad.at(frame.voxel(x))), region_n[b.region], region_n[r_to], w,
+                      b.depth < depth, [&](Vec3 dir, float wt, bool crossed, bool split) {
                         stack[sp++] = {x, dir, wt, crossed ? r_to : b.region, b.depth + (split ? 1 : 0), b.events + 1};
                       });
     }

@@ -515,7 +515,7 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
     tr.region_n = f.region_n.data();
     tr.mc = job.lattice.empty;
     tr.depth = f.refraction_depth;
-    tr.clip = job.ea.march.clip;
+    tr.frame = VoxelFrame::of(g, job.ea.march.clip);
     if (f.shading.env.on()) {
       tr.sky = f.shading.env.radiance;
       tr.sky_intensity = f.shading.env.intensity;
@@ -535,6 +535,7 @@ void GridRenderer::draw_isosurfaces(const GridFrame& f, GridJob& job, const Tran
   const bool shaded = f.shading.model != ShadingModel::None;
   IsoSurfaceTracer tr;
   tr.grid = float_view();
+  tr.frame = VoxelFrame::of(tr.grid, job.ea.march.clip);
   tr.tf = tf.view();
   tr.mc = job.lattice.empty;
   tr.iso = f.isovalues.data();

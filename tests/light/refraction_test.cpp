@@ -338,6 +338,91 @@ TEST(Refraction, AClipRegionCutsTheMediumWithoutAnInterface) {
   }
 }
 
+// Snell's law and Fresnel's weights on a sheared grid (VoxelFrame::placed:
+// rays mapped to voxels by A^-1, the interface normal the index-space
+// gradient mapped by A^-T). The field f = g . x is affine in world and so in
+// index coordinates (the trilinear interpolant is f, every estimator
+// exact); the interface f = q is the plane with normal g / |g|. A ray at 35
+// degrees to it splits into the mirror direction (weight R) and Snell's
+// direction from n = 1 into 1.5 (weight 1 - R), computed here in double
+// from the plane's normal: float rounding of unit vectors (1e-5).
+TEST(Refraction, ShearedGridRefractsAtTheWorldsPlane) {
+  const int n = 17;
+  GridGeometry geo;
+  geo.dims = {n, n, n};
+  geo.spacing = Vec3(0.05f, 0.05f, 0.05f);
+  geo.direction = {1, 0.3f, 0.2f, 0, 1, 0.25f, 0, 0, 1};
+  geo.origin = Vec3(0.1f, 0.05f, 0.1f);
+  const Affine3 a = geo.index_to_world(), inv = a.inverse();
+  const Vec3 g(0.3f, 0.4f, 0.85f);
+  std::vector<float> samples(size_t(n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        samples[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] =
+            dot(g, a(Vec3(float(i), float(j), float(k))));
+  GridView<float> view;
+  view.data = samples.data();
+  view.nx = view.ny = view.nz = n;
+  const Vec3 centre = a(Vec3(8, 8, 8));
+  const float q = dot(g, centre);
+  std::vector<float> iso = {q}, regions = {1.0f, 1.5f};
+  Macrocells mc(
+      n, n, n, [&](size_t i) { return samples[i]; },
+      [](size_t m, auto&& fn) {
+        for (size_t i = 0; i < m; ++i) fn(i);
+      });
+  mc.classify([&](float lo, float hi) { return !(q >= lo && q <= hi); });
+  const TransferFunction tf = clear_tf();
+  RefractionTracer<Exact> tr;
+  tr.mode = RefractionMode::Snell;
+  tr.grid = view;
+  tr.frame = VoxelFrame::placed(a, inv, geo.dims.data(), ClipRegion{});
+  tr.tf = tf.view();
+  tr.grad.grid = view;
+  tr.grad.mode = GradientSource::Mode::OnTheFly;
+  tr.dt = 0.01f;
+  tr.iso = iso.data();
+  tr.niso = 1;
+  tr.region_n = regions.data();
+  tr.mc = mc.view();
+  // A direction at 35 degrees to the normal, in the plane of the normal and x.
+  const double gl = std::sqrt(double(dot(g, g)));
+  const double N[3] = {g.x / gl, g.y / gl, g.z / gl};
+  double t[3] = {1 - N[0] * N[0], -N[0] * N[1], -N[0] * N[2]};
+  const double tl = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+  const double th = 35 * kPi / 180;
+  double d[3], refl[3], refr[3];
+  const double st = std::sin(th) / 1.5, ct = std::sqrt(1 - st * st);
+  for (int c = 0; c < 3; ++c) {
+    t[c] /= tl;
+    d[c] = std::cos(th) * N[c] + std::sin(th) * t[c];  // along +N: from f < q into f > q
+    refl[c] = -std::cos(th) * N[c] + std::sin(th) * t[c];
+    refr[c] = ct * N[c] + st * t[c];
+  }
+  const Vec3 dir{float(d[0]), float(d[1]), float(d[2])};
+  std::vector<Exit> exits;
+  tr.trace_with(Ray{centre - dir * 2.0f, dir}, [&](Vec3 x, Vec3 e, float w) {
+    exits.push_back({x, e, w});
+    return Rgb();
+  });
+  ASSERT_EQ(exits.size(), 2u);
+  const float R = fresnel_dielectric(float(std::cos(th)), 1.0f, 1.5f);
+  const Exit& back = dot(exits[0].d, g) < 0 ? exits[0] : exits[1];
+  const Exit& on = dot(exits[0].d, g) < 0 ? exits[1] : exits[0];
+  EXPECT_NEAR(back.w, R, 1e-6f);
+  EXPECT_NEAR(on.w, 1 - R, 1e-6f);
+  EXPECT_NEAR(length(back.d - Vec3(float(refl[0]), float(refl[1]), float(refl[2]))), 0.0f, 1e-5f);
+  EXPECT_NEAR(length(on.d - Vec3(float(refr[0]), float(refr[1]), float(refr[2]))), 0.0f, 1e-5f);
+  // Both leave through a face of the sheared box (index coordinates on it).
+  for (const Exit* e : {&back, &on}) {
+    const Vec3 u = inv(e->x);
+    float m = 1e30f;
+    for (int ax = 0; ax < 3; ++ax) m = std::fmin(m, std::fmin(std::fabs(u[ax]), std::fabs(float(n - 1) - u[ax])));
+    EXPECT_LT(m, 1e-3f) << u.x << " " << u.y << " " << u.z;
+  }
+}
+
 // A uniform index bends nothing: the path is the straight ray, and with a
 // constant tau the transmittance is exp(-tau L) over the chord L.
 TEST(Refraction, StraightRayInAUniformIndex) {

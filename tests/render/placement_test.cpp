@@ -307,5 +307,194 @@ TEST(PlacedGrid, ShearedGridsRenderOnTheirIndexLattice) {
   }
 }
 
+// A grid sheared in every index axis (i along x; j along (0.3, 1, 0); k
+// along (0.2, 0.25, 1)) holding the world-affine field f(x) = g . x, and an
+// axis-aligned grid over its world bounds (widened by two voxels) holding the
+// same field. f is affine in the index coordinates too, so both trilinear
+// interpolants are f itself, the isosurface f = q is the world plane g . x =
+// q, and every gradient estimator is exact on either grid.
+struct ShearedAndFlat {
+  static constexpr int n = 17;
+  static constexpr float h = 0.05f;
+  Vec3 g = Vec3(0.3f, 0.4f, 0.85f);
+  std::shared_ptr<Volume> sheared, flat;
+  Affine3 to_index;
+  Vec3 centre;
+  ShearedAndFlat() {
+    GridGeometry geo;
+    geo.dims = {n, n, n};
+    geo.spacing = Vec3(h, h, h);
+    geo.direction = {1, 0.3f, 0.2f, 0, 1, 0.25f, 0, 0, 1};
+    geo.origin = Vec3(0.1f, 0.05f, 0.1f);
+    const Affine3 a = geo.index_to_world();
+    to_index = a.inverse();
+    centre = a(Vec3(0.5f * (n - 1), 0.5f * (n - 1), 0.5f * (n - 1)));
+    auto f = [this](Vec3 x) { return dot(g, x); };
+    auto samples = std::make_shared<std::vector<float>>(size_t(n) * n * n);
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          (*samples)[size_t(i) + size_t(n) * (size_t(j) + size_t(n) * size_t(k))] =
+              f(a(Vec3(float(i), float(j), float(k))));
+    sheared = make_float_volume(geo, samples, "sheared");
+    const Bbox wb = geo.world_bounds();
+    GridGeometry fg;
+    fg.spacing = geo.spacing;
+    fg.origin = wb.lo - Vec3(2 * h, 2 * h, 2 * h);
+    for (int ax = 0; ax < 3; ++ax) fg.dims[size_t(ax)] = int64_t(std::ceil((wb.hi[ax] - wb.lo[ax]) / h)) + 5;
+    auto fs = std::make_shared<std::vector<float>>(size_t(fg.dims[0] * fg.dims[1] * fg.dims[2]));
+    for (int64_t k = 0; k < fg.dims[2]; ++k)
+      for (int64_t j = 0; j < fg.dims[1]; ++j)
+        for (int64_t i = 0; i < fg.dims[0]; ++i)
+          (*fs)[size_t(i + fg.dims[0] * (j + fg.dims[1] * k))] = f(fg.origin + Vec3(float(i), float(j), float(k)) * h);
+    flat = make_float_volume(fg, fs, "flat");
+  }
+  // Where the ray meets the plane f = q, in the sheared grid's index
+  // coordinates; false when it runs parallel to it.
+  bool plane_hit(const Ray& r, float q, Vec3& u) const {
+    const double gd = dot(g, r.d);
+    if (std::fabs(gd) < 1e-6) return false;
+    const double t = (q - dot(g, r.o)) / gd;
+    u = to_index(r.o + r.d * float(t));
+    return t > 0;
+  }
+  // The least distance of u inside the index box (negative: outside).
+  static float inside(Vec3 u) {
+    float m = 1e30f;
+    for (int ax = 0; ax < 3; ++ax) m = std::fmin(m, std::fmin(u[ax], float(n - 1) - u[ax]));
+    return m;
+  }
+  Camera camera() const {
+    Camera c;
+    c.position = centre + Vec3(0.5f, -0.6f, 1.8f);
+    c.focal_point = centre;
+    c.view_up = Vec3(0, 1, 0);
+    c.view_angle = 30;
+    return c;
+  }
+};
+
+// Exact isosurfaces on a sheared grid: the rays traced in index space (A^-1),
+// the normals the index-space gradients mapped by A^-T (VoxelFrame::placed).
+// Every pixel whose ray meets the plane more than a voxel inside the
+// sheared grid shows it as the axis-aligned grid does (shaded Blinn-Phong
+// under a directional and a point light, central and Sobel gradients: the
+// same normal g/|g| and hit point, so float rounding only, 1e-4); where it
+// meets the plane more than a voxel outside, the sheared grid shows the
+// background (alpha 0); with a clip plane the surface ends at the cut.
+TEST(PlacedGrid, ShearedGridsTraceExactIsosurfaces) {
+  const ShearedAndFlat s;
+  const float q = dot(s.g, s.centre);
+  const TransferFunction tf({{0.0f, 0.9f, 0.6f, 0.3f, 1}, {2.0f, 0.9f, 0.6f, 0.3f, 1}}, false);
+  RenderOptions o = test::exact_options(40, 40);
+  o.isovalues = {q};
+  o.iso_opacity = 0.7f;
+  o.shading = "blinn-phong";
+  o.lights = {"directional:-0.3,0.2,-1:1", "point:1.2,0.2,1.6:0.6"};
+  o.gradient_storage = "on-the-fly";
+  const Camera cam = s.camera();
+  const CameraView view = cam.view();
+  for (const char* estimator : {"central", "sobel"}) {
+    o.gradient = estimator;
+    const Image got = GridRenderer(s.sheared).render(tf, cam, o), want = GridRenderer(s.flat).render(tf, cam, o);
+    int in = 0, out = 0;
+    for (int y = 0; y < 40; ++y)
+      for (int x = 0; x < 40; ++x) {
+        Vec3 u;
+        if (!s.plane_hit(view.ray(x, y, 40, 40), q, u)) continue;
+        const float m = ShearedAndFlat::inside(u);
+        if (m > 1) {
+          ++in;
+          for (int c = 0; c < 4; ++c)
+            EXPECT_NEAR(got.pixel(x, y)[c], want.pixel(x, y)[c], 1e-4) << estimator << " " << x << "," << y;
+          EXPECT_NEAR(got.pixel(x, y)[3], 0.7, 1e-6);
+        } else if (m < -1) {
+          ++out;
+          EXPECT_NEAR(got.pixel(x, y)[3], 0, 1e-6) << estimator << " " << x << "," << y;
+        }
+      }
+    EXPECT_GT(in, 200) << estimator;
+    EXPECT_GT(out, 50) << estimator;
+  }
+  // Clipped (a plane keeping x >= the centre's x, world): the surface ends
+  // at the cut (the clip region mapped to index coordinates).
+  o.gradient = "central";
+  RenderOptions cut = o;
+  cut.clip_planes = {"1,0,0," + std::to_string(-s.centre.x)};
+  const Image clipped = GridRenderer(s.sheared).render(tf, cam, cut);
+  int kept = 0, gone = 0;
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) {
+      Vec3 u;
+      if (!s.plane_hit(view.ray(x, y, 40, 40), q, u) || ShearedAndFlat::inside(u) < 1) continue;
+      const float side = s.sheared->geometry().index_to_world()(u).x - s.centre.x;
+      if (std::fabs(side) < 0.1f) continue;
+      ++(side > 0 ? kept : gone);
+      EXPECT_NEAR(clipped.pixel(x, y)[3], side > 0 ? 0.7 : 0.0, 1e-6) << x << "," << y;
+    }
+  EXPECT_GT(kept, 50);
+  EXPECT_GT(gone, 50);
+  // And the gradient matters: the lights see the plane's normal.
+  RenderOptions unlit = o;
+  unlit.shading = "none";
+  EXPECT_GT(
+      test::max_abs_diff(GridRenderer(s.sheared).render(tf, cam, o), GridRenderer(s.sheared).render(tf, cam, unlit)),
+      0.05);
+}
+
+// Refraction on a sheared grid (snell: the plane f = q between n = 1 on the
+// camera's side and 1.4 beyond; a TF that absorbs and glows only in the
+// slab |f - q| < 0.05 about it): where a pixel's ray meets the plane three
+// voxels inside the sheared grid at less than 60 degrees from its normal,
+// the reflected and the refracted path (bent toward the normal) cross the
+// slab within two voxels of the hit, inside both grids, and the image is
+// the axis-aligned grid's (the same interface normal, Fresnel weights and
+// slab chords; the pieces start at different box entries, so their samples
+// differ: the exact scheme's error at the TF's kinks, 2e-4). The continuous
+// model with an index graded from 1 to 1.3 across the slab is compared the
+// same way: its leapfrog steps start at the box entries too, and n' jumps
+// at the slab's faces, so the two paths differ at first order in the step
+// (measured 1.1e-3, 4.0e-4, 2.6e-4 at steps 0.004, 0.002, 0.001; below
+// 2e-4 at the 0.0005 used). Snell's law and Fresnel's weights on the
+// sheared grid itself: Refraction.ShearedGridRefractsAtTheWorldsPlane.
+TEST(PlacedGrid, ShearedGridsRefract) {
+  const ShearedAndFlat s;
+  const float q = dot(s.g, s.centre);
+  const TransferFunction tf({{q - 0.06f, 0.2f, 0.5f, 0.9f, 0},
+                             {q - 0.05f, 0.2f, 0.5f, 0.9f, 3},
+                             {q + 0.05f, 0.9f, 0.5f, 0.2f, 3},
+                             {q + 0.06f, 0.9f, 0.5f, 0.2f, 0}},
+                            false);
+  RenderOptions o = test::exact_options(32, 32);
+  o.background = {0.3f, 0.3f, 0.3f};
+  o.step = 0.0005f;
+  const Camera cam = s.camera();
+  const CameraView view = cam.view();
+  RenderOptions snell = o;
+  snell.refraction = "snell";
+  snell.isovalues = {q};
+  snell.refraction_indices = {1.4f, 1.0f};  // below q, above (the camera's side)
+  RenderOptions graded = o;
+  graded.refraction = "continuous";
+  graded.refraction_index = {{q - 0.05f, 1.3f}, {q + 0.05f, 1.0f}};
+  const Vec3 normal = normalize(s.g);
+  for (const RenderOptions* r : {&snell, &graded}) {
+    const Image got = GridRenderer(s.sheared).render(tf, cam, *r), want = GridRenderer(s.flat).render(tf, cam, *r);
+    int in = 0;
+    for (int y = 0; y < 32; ++y)
+      for (int x = 0; x < 32; ++x) {
+        Vec3 u;
+        const Ray ray = view.ray(x, y, 32, 32);
+        if (!s.plane_hit(ray, q, u) || ShearedAndFlat::inside(u) < 3 || std::fabs(dot(ray.d, normal)) < 0.5f) continue;
+        ++in;
+        for (int c = 0; c < 4; ++c)
+          EXPECT_NEAR(got.pixel(x, y)[c], want.pixel(x, y)[c], 2e-4) << r->refraction.name() << " " << x << "," << y;
+      }
+    EXPECT_GT(in, 100);
+    // The bending is seen: not the straight-ray image.
+    EXPECT_GT(test::max_abs_diff(got, GridRenderer(s.sheared).render(tf, cam, o)), 0.01) << r->refraction.name();
+  }
+}
+
 }  // namespace
 }  // namespace optivol

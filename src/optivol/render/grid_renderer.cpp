@@ -291,23 +291,29 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
                                  const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
   const GridFrame f = decode_options(options, v);
+  // (Isosurfaces and refraction take any gradient estimator: they
+  // differentiate the index-unit samples, render_placed_traced.)
+  const bool traced = !f.isovalues.empty() || f.refraction != RefractionMode::None;
   const char* what = f.classify != Classification::Post          ? "classify pre (a grey tau per voxel)"
                      : f.tf2d                                    ? "a 2D TF"
                      : f.presence.kind != PresenceKind::None     ? "surface presence"
-                     : !f.isovalues.empty()                      ? "isosurfaces"
-                     : f.refraction != RefractionMode::None      ? "refraction"
                      : options.lighting_tf                       ? "a lighting TF"
                      : halo(f.interpolation) > 0                 ? "the cubic filters"
                      : f.shading.model == ShadingModel::Vicinity ? "vicinity shading"
                      : options.shadow_volume                     ? "light volumes"
-                     : f.gradient != GradientEstimator::Central  ? "gradient estimators other than central"
-                                                                 : nullptr;
+                     : !traced && f.gradient != GradientEstimator::Central
+                         ? "gradient estimators other than central (but with isosurfaces and refraction)"
+                         : nullptr;
   if (what)
     fail(v.source(), std::string("a sheared grid (direction matrix not orthonormal) renders emission-absorption of "
                                  "the 1D TF (post-classified, trilinear or nearest, every scheme, the surface "
-                                 "models on central-difference gradients), the projections and the scattering "
-                                 "estimators; not ") +
+                                 "models on central-difference gradients), exact isosurfaces, refraction, the "
+                                 "projections and the scattering estimators; not ") +
                          what + " (rotations and flips take every model: render/grid_placement.h)");
+  if (traced) {
+    render_placed_traced(img, f, tf, camera, options, stats);
+    return;
+  }
   const bool shaded = f.shading.model != ShadingModel::None;
   if (tf.extinction() && shaded) {
     // Per-channel tau under a surface model: each channel's grey TF.
@@ -368,6 +374,85 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
         draw(post);
     });
   });
+  frame_stats(stats, t0, total.samples, img);
+  if (stats) {
+    stats->empty_space_builds = c.masks_built;
+    stats->empty_space_seconds = c.mask_seconds;
+  }
+}
+
+void GridRenderer::render_placed_traced(Image& img, const GridFrame& f, const TransferFunction& tf,
+                                        const Camera& camera, const RenderOptions& options, RenderStats* stats) const {
+  if (tf.extinction())
+    fail("tf",
+         "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) with exact isosurfaces or refraction: not on "
+         "sheared grids");
+  const auto t0 = std::chrono::steady_clock::now();
+  if (stats) *stats = {};
+  FrameCounters c;
+  const Affine3 a = index_to_world(), w2i = world_to_index();
+  // The samples in index units (origin 0, spacing 1): the tracers' voxels,
+  // whose gradient source differentiates per index axis.
+  GridView<float> g = float_view();
+  g.origin = Vec3(0, 0, 0);
+  g.spacing = g.inv_spacing = Vec3(1, 1, 1);
+  const VoxelFrame frame = VoxelFrame::placed(a, w2i, m_volume->geometry().dims.data(), decode_clip(options));
+  GradientSource grad;
+  grad.mode = GradientSource::Mode::OnTheFly;
+  grad.grid = g;
+  grad.estimator = f.gradient;
+  ShadingSetup shading = f.shading;
+  std::shared_ptr<const BrdfTable> tables[2];
+  std::shared_ptr<const Environment> env;
+  m_tables.bind(shading, options, tables, env);
+  LatticeJob<IndexLattice> job;  // (the tracers read the background)
+  job.ea = f.ea;
+  const auto iso = iso_mask(f.isovalues, c);
+  SampleCount total;
+  const CentreCamera cam{camera.view()};
+  auto draw = [&](const auto& tr) {
+    const TracerEstimator<std::remove_cvref_t<decltype(tr)>, LatticeJob<IndexLattice>> est{&tr, &job};
+    render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats, image_tiles(cam, est, f.seed, f.threads, total));
+  };
+  if (f.refraction != RefractionMode::None) {
+    const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
+    with_scheme(f.scheme, [&](auto scheme) {
+      RefractionTracer<decltype(scheme)> tr;
+      if (f.ea.march.skip_empty) tr.mc_tf = mc_tf->view();
+      tr.mode = f.refraction;
+      tr.grid = g;
+      tr.frame = frame;
+      tr.tf = tf.view();
+      tr.grad = grad;
+      tr.dt = f.ea.march.dt;
+      tr.ert_threshold = f.ea.ert_threshold;
+      tr.index = {f.index_value.data(), f.index_n.data(), int32_t(f.index_value.size())};
+      tr.iso = f.isovalues.data();
+      tr.niso = int32_t(f.isovalues.size());
+      tr.region_n = f.region_n.data();
+      tr.mc = iso->view();
+      tr.depth = f.refraction_depth;
+      if (shading.env.on()) {
+        tr.sky = shading.env.radiance;
+        tr.sky_intensity = shading.env.intensity;
+      }
+      draw(tr);
+    });
+  } else {
+    IsoSurfaceTracer tr;
+    tr.grid = g;
+    tr.frame = frame;
+    tr.tf = tf.view();
+    tr.mc = iso->view();
+    tr.iso = f.isovalues.data();
+    tr.niso = int32_t(f.isovalues.size());
+    tr.opacity = f.iso_opacity;
+    tr.shaded = shading.model != ShadingModel::None;
+    tr.shading = shading;
+    tr.grad = grad;
+    tr.ert_threshold = f.ea.front_to_back ? f.ea.ert_threshold : 0.0f;
+    draw(tr);
+  }
   frame_stats(stats, t0, total.samples, img);
   if (stats) {
     stats->empty_space_builds = c.masks_built;

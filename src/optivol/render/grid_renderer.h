@@ -158,6 +158,11 @@ class GridRenderer {
   // (IndexLattice, render/lattice_ea.h).
   void render_placed(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,
                      RenderStats* stats) const;
+  // Its exact isosurfaces and refraction: the tracers of the axis-aligned
+  // grids on the index-unit samples, rays mapped by A^-1 and gradients by
+  // A^-T (VoxelFrame::placed, render/grid_iso.h).
+  void render_placed_traced(Image& out, const GridFrame& f, const TransferFunction& tf, const Camera& camera,
+                            const RenderOptions& options, RenderStats* stats) const;
   // The projections, MIP, MinIP and average (render/projection.h), through
   // the grid medium, which reads the full affine (render/grid_scattering.cpp).
   void render_projection(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,

@@ -42,4 +42,16 @@ struct LatticeEaEstimator {
   static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
 };
 
+// A tracer's whole path per ray as the tile loop's estimator (exact
+// isosurfaces and refraction on sheared grids: render/grid_iso.h,
+// render/grid_refraction.h); the job gives the background.
+template <class Tracer, class Job>
+struct TracerEstimator {
+  const Tracer* tracer;
+  const Job* job;
+  using Tally = SampleCount;
+  RayRadiance operator()(const Ray& ray, Sampler&) const { return tracer->trace(*job, ray); }
+  static void tally(SampleCount& t, const RayRadiance& r) { t.samples += r.samples; }
+};
+
 }  // namespace optivol

@@ -109,7 +109,8 @@ TEST(Vdb, ShearedPlacementProjectsAsTheDenseGrid) {
 }
 
 // Tiles of the upper (128^3) and lower (8^3) nodes beside leaves: the
-// emission image, with each of the grid schemes, as the dense field's.
+// emission image, with each of the grid schemes, and the isosurfaces as
+// the dense field's.
 TEST(Vdb, TilesAndLeavesRenderAsTheirDenseField) {
   REQUIRE_DATA();
   const std::shared_ptr<SparseVolume> v = read_sparse(data("tiles.vdb"), {});
@@ -125,6 +126,19 @@ TEST(Vdb, TilesAndLeavesRenderAsTheirDenseField) {
     EXPECT_GT(alpha, 0.5) << scheme;
     EXPECT_LE(test::max_abs_diff(a.img, b.img), 2e-5) << scheme;
   }
+  // Exact isosurfaces where the tiles meet the leaves (the crossings in a
+  // tile's shell of cells, found through its reach), unshaded: the colour
+  // at the isovalue wherever a surface is met, so the images agree but
+  // for rounding of the crossing (1e-5).
+  const nlohmann::json o = {{"tf", {{"points", {{0, 0, 0, 0, 0}, {1, 0.2, 0.5, 1, 1.0}, {5, 1, 0.6, 0.2, 3.0}}}}},
+                            {"isovalues", {0.5, 2.5}},
+                            {"iso_opacity", 0.5},
+                            {"camera", {{"position", {3.5, 2.5, -3}}, {"focal_point", {0.4, 0.1, 0.1}}}}};
+  const Rendered a = render(head_scene(data("tiles.vdb"), o)), b = render(head_scene(data("tiles.nii.gz"), o));
+  double alpha = 0;
+  for (size_t i = 3; i < a.img.rgba.size(); i += 4) alpha = std::fmax(alpha, a.img.rgba[i]);
+  EXPECT_GT(alpha, 0.7) << "both surfaces seen";
+  EXPECT_LE(test::max_abs_diff(a.img, b.img), 1e-5) << "isosurfaces";
 }
 
 // A root tile of value 1 over 4096^3 voxels of 1e-3: along an axis the
@@ -197,6 +211,60 @@ TEST(Vdb, ShadedHeadRendersAsItsDenseCopy) {
       EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << model << place;
     }
   }
+}
+
+// Exact isosurfaces of the sparse grid (render/vdb_iso.h) are those of its
+// dense copy (render/grid_iso.h): the same cubic per cell from the same
+// eight voxels, its root bisected in double; the ray's index coordinates
+// round differently (the world-to-index map against (x - origin) /
+// spacing), which moves a crossing by ~2^-15 voxel. Unshaded the colour is
+// the TF's at the isovalue either way; shaded (Blinn-Phong, central
+// differences of the reconstruction against the dense grid's on-the-fly
+// central gradient, the same blend of the same voxels' differences) the
+// normals differ by that shift times the field's curvature. Axis-aligned,
+// rotated and sheared, two isovalues, opacity 0.6 (the second surface
+// seen through the first): over the pixels within 0.01 an RMS of 1e-5
+// (measured 2e-7 axis-aligned and sheared, where both rays are in index
+// space) or, rotated, where the dense frame's rotation rounds too, 5e-4
+// (measured 1.2e-5 unshaded, 1.6e-4 shaded); at most 0.5 % of the pixels
+// beyond, where a ray grazes a surface (measured: 2 of 2304, rotated and
+// shaded, 0.043 at a specular highlight's edge). And the surfaces are
+// there: a tenth of the view at least is covered.
+TEST(Vdb, IsosurfacesAreTheDenseCopysSurfaces) {
+  REQUIRE_DATA();
+  struct Case {
+    const char* vdb;
+    const char* dense;
+  } cases[] = {{"ch2better.vdb", "ch2better-crop.nii.gz"},
+               {"ch2better-rotated.vdb", "ch2better-rotated.nii.gz"},
+               {"ch2better-sheared.vdb", "ch2better-sheared.nii.gz"}};
+  for (const Case& c : cases)
+    for (const char* shading : {"none", "blinn-phong"}) {
+      nlohmann::json o = {{"isovalues", {60, 110}}, {"iso_opacity", 0.6}, {"shading", shading}};
+      o["gradient_storage"] = "on-the-fly";
+      if (std::string(c.vdb) != "ch2better.vdb") o["camera"] = {{"focal_point", {30, 0, 20}}};
+      const Rendered a = render(head_scene(data(c.vdb), o)), b = render(head_scene(data(c.dense), o));
+      double sq = 0;
+      size_t off = 0, covered = 0;
+      const size_t n = a.img.rgba.size() / 4;
+      for (size_t i = 0; i < n; ++i) {
+        double m = 0, s2 = 0;
+        for (int ch = 0; ch < 4; ++ch) {
+          const double d = double(a.img.rgba[4 * i + ch]) - b.img.rgba[4 * i + ch];
+          s2 += d * d;
+          m = std::fmax(m, std::fabs(d));
+        }
+        if (m > 0.01)
+          ++off;
+        else
+          sq += s2;
+        covered += a.img.rgba[4 * i + 3] > 0.5f;
+      }
+      const bool rotated = std::string(c.vdb) == "ch2better-rotated.vdb";
+      EXPECT_LE(std::sqrt(sq / double(4 * (n - off))), rotated ? 5e-4 : 1e-5) << c.vdb << " " << shading;
+      EXPECT_LE(off, n / 200) << c.vdb << " " << shading;
+      EXPECT_GT(covered, n / 10) << c.vdb << " " << shading;
+    }
 }
 
 // --shadows march the sparse medium toward the light (midpoint substeps of

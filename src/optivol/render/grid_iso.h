@@ -36,7 +36,8 @@ struct Cubic {
 
 // The trilinear interpolant of cell (i, j, k) along p(s) = a + s d (local
 // cell coordinates), minus `iso`.
-OPTIVOL_HD inline Cubic cell_cubic(const GridView<float>& g, int i, int j, int k, const double a[3], const double d[3],
+template <class Corners>
+OPTIVOL_HD inline Cubic cell_cubic(const Corners& g, int i, int j, int k, const double a[3], const double d[3],
                                    double iso) {
   Cubic r;
   for (int n = 0; n < 8; ++n) {
@@ -113,24 +114,28 @@ OPTIVOL_HD inline bool first_root(const Cubic& f, double lo, double hi, double& 
 // Visits the crossings of the isovalues along the voxel-space ray
 // u(t) = u0 + t du for t in [t_in, t_out], in ray order: visit(t, k, cell)
 // with the crossing's world t, the isovalue's index and the cell; returns
-// false to stop. `mc` marks macrocells whose range holds no isovalue.
-template <class Visit>
-OPTIVOL_HD inline void iso_crossings(const GridView<float>& g, const MacrocellView& mc, const float* iso, int32_t niso,
-                                     Vec3 u0, Vec3 du, float t_in, float t_out, Visit&& visit) {
+// false to stop. The lattice's samples: g.at(i, j, k) (any reader: a dense
+// grid's view, a sparse tree's accessor), its cells (i, j, k) with
+// cell_lo <= (i, j, k) <= cell_hi; runs(u0, du, t_in, t_out, fn) hands
+// fn(ra, rb) -> bool the intervals whose value range may hold an isovalue
+// (a dense grid's macrocells, a sparse tree's regions), in order.
+template <class Corners, class Runs, class Visit>
+OPTIVOL_HD inline void iso_crossings_in(const Corners& g, const int cell_lo[3], const int cell_hi[3], Runs&& runs,
+                                        const float* iso, int32_t niso, Vec3 u0, Vec3 du, float t_in, float t_out,
+                                        Visit&& visit) {
   double t_last = -1e300;  // crossings at or before it were visited (a root on a shared face)
   bool go = true;
   const float margin = 1e-4f * (t_out - t_in) + 1e-6f;
-  walk_macrocells<true>(mc, u0, du, t_in, t_out, [&](float ra, float rb) {
+  runs(u0, du, t_in, t_out, [&](float ra, float rb) {
     ra = ra - margin > t_in ? ra - margin : t_in;
     rb = rb + margin < t_out ? rb + margin : t_out;
     // Cell DDA over [ra, rb], starting in the cell that holds u(ra).
     const Vec3 us = u0 + du * ra;
     int c[3], step[3];
     double tmax[3], tdelta[3];
-    const int n[3] = {g.nx, g.ny, g.nz};
     for (int ax = 0; ax < 3; ++ax) {
       int ci = int(std::floor(us[ax]));
-      ci = ci < 0 ? 0 : (ci > n[ax] - 2 ? n[ax] - 2 : ci);
+      ci = ci < cell_lo[ax] ? cell_lo[ax] : (ci > cell_hi[ax] ? cell_hi[ax] : ci);
       c[ax] = ci;
       const double v = du[ax];
       if (v > 0) {
@@ -208,11 +213,22 @@ OPTIVOL_HD inline void iso_crossings(const GridView<float>& g, const MacrocellVi
       }
       if (te >= rb) break;
       c[ax] += step[ax];
-      if (c[ax] < 0 || c[ax] > n[ax] - 2) break;
+      if (c[ax] < cell_lo[ax] || c[ax] > cell_hi[ax]) break;
       tmax[ax] += tdelta[ax];
     }
     return go;
   });
+}
+
+// On a dense grid: its samples, cells [0, n - 2], and the runs of the
+// macrocells `mc` does not mark (those whose range holds no isovalue).
+template <class Visit>
+OPTIVOL_HD inline void iso_crossings(const GridView<float>& g, const MacrocellView& mc, const float* iso, int32_t niso,
+                                     Vec3 u0, Vec3 du, float t_in, float t_out, Visit&& visit) {
+  const int lo[3] = {0, 0, 0}, hi[3] = {g.nx - 2, g.ny - 2, g.nz - 2};
+  iso_crossings_in(
+      g, lo, hi, [&](Vec3 o, Vec3 d, float a, float b, auto&& fn) { walk_macrocells<true>(mc, o, d, a, b, fn); }, iso,
+      niso, u0, du, t_in, t_out, visit);
 }
 
 // The isosurface tracer: a classifier-like object that render_grid_tiles

@@ -72,20 +72,7 @@ void decode_gradient(const RenderOptions& o, GridFrame& f) {
 void decode_isosurfaces_and_refraction(const RenderOptions& o, GridFrame& f) {
   f.isovalues = o.isovalues;
   f.iso_opacity = o.iso_opacity;
-  if (!f.isovalues.empty()) {
-    if (f.isovalues.size() > 8) fail("isovalues", "at most 8 isovalues");
-    for (float v : f.isovalues)
-      if (!std::isfinite(v)) fail("isovalues", "isovalues must be finite");
-    if (!(o.iso_opacity >= 0 && o.iso_opacity <= 1)) fail("iso_opacity", "must be in [0, 1]");
-    if (f.tf2d || f.presence.kind != PresenceKind::None)
-      fail("isovalues", "exact isosurfaces take their colour from the 1D TF: not with tf2d or presence");
-    if (f.shading.model == ShadingModel::Vicinity || f.shading.silhouette > 0)
-      fail("isovalues", "exact isosurfaces are shaded with surface models, phase functions or gooch");
-    if (f.interpolation != Interpolation::Trilinear || f.classify != Classification::Post)
-      fail("isovalues",
-           "exact isosurfaces are those of the trilinear interpolant: they need interpolation trilinear and "
-           "post-classification");
-  }
+  check_isosurfaces(o);
   const RefractionSetup refr = decode_refraction(o);
   f.refraction = refr.mode;
   f.refraction_depth = refr.depth;

@@ -64,6 +64,22 @@ ClipRegion decode_clip(const RenderOptions& o) {
   return c;
 }
 
+void check_isosurfaces(const RenderOptions& o) {
+  if (o.isovalues.empty()) return;
+  if (o.isovalues.size() > 8) fail("isovalues", "at most 8 isovalues");
+  for (float v : o.isovalues)
+    if (!std::isfinite(v)) fail("isovalues", "isovalues must be finite");
+  if (!(o.iso_opacity >= 0 && o.iso_opacity <= 1)) fail("iso_opacity", "must be in [0, 1]");
+  if (o.tf2d || o.presence != PresenceKind::None)
+    fail("isovalues", "exact isosurfaces take their colour from the 1D TF: not with tf2d or presence");
+  if (o.shading == ShadingChoice::Vicinity || o.silhouette > 0)
+    fail("isovalues", "exact isosurfaces are shaded with surface models, phase functions or gooch");
+  if (o.interpolation != Interpolation::Trilinear || o.classify != Classification::Post)
+    fail("isovalues",
+         "exact isosurfaces are those of the trilinear interpolant: they need interpolation trilinear and "
+         "post-classification");
+}
+
 std::vector<ParamSpec> integration_params() {
   using P = ParamSpec;
   using ListForm = ParamSpec::ListForm;

@@ -17,5 +17,10 @@ void check_common_options(const RenderOptions& o);
 // when neither is given); throws naming the option on a malformed box or
 // plane. Every estimator on grids, meshes and sparse grids honours it.
 ClipRegion decode_clip(const RenderOptions& o);
+// Exact isosurfaces (o.isovalues not empty): at most 8 finite values, the
+// opacity in [0, 1], the trilinear interpolant post-classified, colour from
+// the 1D TF (not with a 2D TF or presence), shaded by the surface models
+// (not vicinity shading or silhouettes); throws naming the option.
+void check_isosurfaces(const RenderOptions& o);
 
 }  // namespace optivol

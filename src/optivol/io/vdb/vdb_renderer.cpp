@@ -21,6 +21,7 @@
 #include "optivol/render/pick.h"
 #include "optivol/render/projection.h"
 #include "optivol/render/scattering_render.h"
+#include "optivol/render/vdb_iso.h"
 
 namespace optivol {
 
@@ -55,8 +56,8 @@ void VdbRenderer::check(const RenderOptions& o) const {
   const std::string& src = m_v->info().source;
   auto refuse = [&](const char* key, const std::string& what) {
     fail(key, "a sparse grid (" + src + ") renders the emission-absorption of the 1D TF (post-classified, trilinear " +
-                  "or nearest, with the local models on central-difference gradients), the projections and the " +
-                  "scattering estimators; not " + what);
+                  "or nearest, with the local models on central-difference gradients), exact isosurfaces, the " +
+                  "projections and the scattering estimators; not " + what);
   };
   if (o.shading == ShadingChoice::Vicinity) refuse("shading", "vicinity shading (a table over the whole volume)");
   if (o.shadow_volume) refuse("shadow_volume", "light volumes (dense per light)");
@@ -67,7 +68,6 @@ void VdbRenderer::check(const RenderOptions& o) const {
   if (o.tf2d) refuse("tf2d", "a 2D TF");
   if (o.presence != PresenceKind::None) refuse("presence", "surface presence");
   if (o.lighting_tf) refuse("lighting_tf", "a lighting TF");
-  if (!o.isovalues.empty()) refuse("isovalues", "exact isosurfaces");
   if (o.refraction != RefractionMode::None) refuse("refraction", "refraction");
   if (o.classify != Classification::Post) refuse("classify", "pre-classification");
   if (o.interpolation != Interpolation::Trilinear && o.interpolation != Interpolation::Nearest)
@@ -137,6 +137,32 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
       m.skip_values = options.empty_space_skipping && options.estimator != EstimatorKind::Average;
       frame(ProjectionEstimator<M>{&m, projection_setup(options, tf, dt)}, options, camera, img, stats);
     });
+    return;
+  }
+  if (!options.isovalues.empty()) {
+    // Exact isosurfaces (render/vdb_iso.h).
+    check_isosurfaces(options);
+    if (tf.extinction())
+      fail("tf", "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) with exact isosurfaces: not on sparse grids");
+    VdbIsoTracer tr;
+    tr.tree = tree;
+    tr.world_to_index = w2i;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) tr.normal_map.m[3 * r + c] = w2i.m[3 * c + r];
+    tr.clip = clip;
+    tr.tf = tf.view();
+    tr.iso = options.isovalues.data();
+    tr.niso = int32_t(options.isovalues.size());
+    tr.opacity = options.iso_opacity;
+    std::shared_ptr<const BrdfTable> tables[2];
+    std::shared_ptr<const Environment> env;
+    if (options.shading != ShadingChoice::None) {
+      tr.shading = decode_shading(options);
+      m_tables.bind(tr.shading, options, tables, env);
+      tr.shaded = tr.shading.model != ShadingModel::None;
+    }
+    tr.ert_threshold = job.ea.front_to_back ? job.ea.ert_threshold : 0.0f;
+    frame(TracerEstimator<VdbIsoTracer, VdbJob>{&tr, &job}, options, camera, img, stats);
     return;
   }
   // Emission-absorption with the grid schemes.

@@ -242,8 +242,8 @@ TEST(PlacedGrid, GeneralRotationShadesAsTheWorld) {
 // gradient of f = z, (0, 0, 1), as on the axis-aligned grid of the same
 // field: the two images agree within 2e-4 (the same kinks; central
 // differences are exact for a linear field, and A^-T maps them exactly up
-// to rounding). What the lattice does not take (a 2D TF here) is refused by
-// name.
+// to rounding). What the lattice does not take (contour presence here) is
+// refused by name.
 TEST(PlacedGrid, ShearedGridsRenderOnTheirIndexLattice) {
   const float sigma = 2.0f, a = 0.6f;
   const TransferFunction tf({{0.29f, a, a, a, 0}, {0.3f, a, a, a, sigma}, {0.7f, a, a, a, sigma}, {0.71f, a, a, a, 0}},
@@ -295,13 +295,11 @@ TEST(PlacedGrid, ShearedGridsRenderOnTheirIndexLattice) {
     EXPECT_GT(sheared.pixel(8, 8)[0], 1.2 * L * 0.15) << model << ": lit beyond the glow";
     EXPECT_LE(test::max_abs_diff(sheared, want), 2e-4) << model;
   }
-  o.shading = "none";
-  o.tf2d = std::make_shared<TransferFunction2D>(
-      std::vector<Tf2dPrimitive>{Tf2dPrimitive{Tf2dShape::Rectangle, {0, 0}, {1, 10}, {0, 0}, Rgb(1, 1, 1), 1}},
-      "test");
+  o.shading = "lambert";
+  o.presence = "contour";
   try {
     GridRenderer(v).render(tf, cam, o);
-    ADD_FAILURE() << "a 2D TF on a sheared grid must be refused";
+    ADD_FAILURE() << "contour presence on a sheared grid must be refused";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("sheared"), std::string::npos) << e.what();
   }
@@ -440,6 +438,94 @@ TEST(PlacedGrid, ShearedGridsTraceExactIsosurfaces) {
   EXPECT_GT(
       test::max_abs_diff(GridRenderer(s.sheared).render(tf, cam, o), GridRenderer(s.sheared).render(tf, cam, unlit)),
       0.05);
+}
+
+// The sampled surface terms on a sheared grid (light/shade.h SurfaceTerms
+// through light/affine_shade.h): a 2D TF, iso and boundary presence and a
+// lighting TF read the world gradient A^-T g (|g| = 0.986 on this field)
+// as the axis-aligned grid's. Each TF here is non-zero only in the slab
+// |f - q| < 0.1, and pixels whose ray crosses the slab a voxel inside the
+// sheared grid are compared: the same integrand along the same ray, on
+// lattices started at different entries (the exact scheme's error,
+// second order in the step where the terms are smooth; the gaussian's cut
+// at 3 sigma and presence's shell edges are first order: 1e-3 with step
+// 0.0005). A gradient mapped wrongly would miss the 2D TF's gaussian in
+// |g| (sigma 0.05) and the lighting TF's band: checked against the image
+// without them.
+TEST(PlacedGrid, ShearedGridsTakeTwoDimensionalTfsPresenceAndLightingTfs) {
+  const ShearedAndFlat s;
+  const float q = dot(s.g, s.centre);
+  auto num = [](float x) { return std::to_string(x); };
+  const TransferFunction tf({{q - 0.11f, 0.8f, 0.6f, 0.4f, 0},
+                             {q - 0.1f, 0.8f, 0.6f, 0.4f, 6},
+                             {q + 0.1f, 0.8f, 0.6f, 0.4f, 6},
+                             {q + 0.11f, 0.8f, 0.6f, 0.4f, 0}},
+                            false);
+  RenderOptions base = test::exact_options(32, 32);
+  base.background = {0.1f, 0.1f, 0.1f};
+  base.step = 0.0005f;
+  base.lights = {"directional:-0.3,0.2,-1:1"};
+  std::vector<std::pair<std::string, RenderOptions>> cases;
+  {
+    RenderOptions o = base;
+    o.tf2d = std::make_shared<TransferFunction2D>(
+        parse_transfer_function_2d(R"({"primitives": [{"shape": "gaussian", "center": [)" + num(q) +
+                                       R"(, 0.986], "sigma": [0.04, 0.05], "color": [0.2, 0.7, 0.9], "tau": 8}]})",
+                                   "test"));
+    cases.push_back({"tf2d", o});
+  }
+  {
+    RenderOptions o = base;
+    o.shading = "lambert";
+    o.presence = "iso";
+    o.presence_value = q;
+    o.presence_width = 0.06f;
+    cases.push_back({"iso presence", o});
+    o.presence = "boundary";
+    o.presence_width = 0;
+    o.presence_gradient = 2;  // presence |g| / 2 = 0.49
+    cases.push_back({"boundary presence", o});
+  }
+  {
+    RenderOptions o = base;
+    o.shading = "blinn-phong";
+    o.lighting_tf = std::make_shared<TransferFunction2D>(parse_lighting_transfer_function(
+        R"({"distance": 0.05, "primitives": [{"shape": "rectangle", "value": [)" + num(q - 0.2f) + ", " +
+            num(q + 0.2f) + R"(], "gradient": [0.9, 1.1], "diffuse": 0.2, "specular": 0}]})",
+        "test", o.lighting_tf_distance));
+    cases.push_back({"lighting tf", o});
+  }
+  const Camera cam = s.camera();
+  const CameraView view = cam.view();
+  for (const auto& [name, o] : cases) {
+    const Image got = GridRenderer(s.sheared).render(tf, cam, o), want = GridRenderer(s.flat).render(tf, cam, o);
+    int in = 0;
+    for (int y = 0; y < 32; ++y)
+      for (int x = 0; x < 32; ++x) {
+        const Ray ray = view.ray(x, y, 32, 32);
+        Vec3 ua, ub;
+        if (!s.plane_hit(ray, q - 0.11f, ua) || !s.plane_hit(ray, q + 0.11f, ub) || ShearedAndFlat::inside(ua) < 1 ||
+            ShearedAndFlat::inside(ub) < 1)
+          continue;
+        ++in;
+        for (int c = 0; c < 4; ++c)
+          EXPECT_NEAR(got.pixel(x, y)[c], want.pixel(x, y)[c], 1e-3) << name << " " << x << "," << y;
+      }
+    EXPECT_GT(in, 100) << name;
+    RenderOptions plain = base;
+    if (name != "tf2d") plain.shading = o.shading;
+    EXPECT_GT(test::max_abs_diff(got, GridRenderer(s.sheared).render(tf, cam, plain)), 0.02) << name << " matters";
+  }
+  // Boundary presence's default reference is the largest |A^-T g| over the
+  // grid: here |g| everywhere, so the presence is 1 and the image the
+  // plain Lambert one (a reference above |g|, as the index-space gradient's
+  // length over the spacing would be, dims it).
+  RenderOptions lit = base, boundary = base;
+  lit.shading = boundary.shading = "lambert";
+  boundary.presence = "boundary";
+  EXPECT_LT(test::max_abs_diff(GridRenderer(s.sheared).render(tf, cam, boundary),
+                               GridRenderer(s.sheared).render(tf, cam, lit)),
+            1e-5);
 }
 
 // Refraction on a sheared grid (snell: the plane f = q between n = 1 on the

@@ -282,9 +282,7 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
   // differentiate the index-unit samples, render_placed_traced.)
   const bool traced = !f.isovalues.empty() || f.refraction != RefractionMode::None;
   const char* what = f.classify != Classification::Post          ? "classify pre (a grey tau per voxel)"
-                     : f.tf2d                                    ? "a 2D TF"
-                     : f.presence.kind != PresenceKind::None     ? "surface presence"
-                     : options.lighting_tf                       ? "a lighting TF"
+                     : f.presence.kind == PresenceKind::Contour  ? "contour presence (a table over the volume)"
                      : halo(f.interpolation) > 0                 ? "the cubic filters"
                      : f.shading.model == ShadingModel::Vicinity ? "vicinity shading"
                      : options.shadow_volume                     ? "light volumes"
@@ -293,16 +291,24 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
                          : nullptr;
   if (what)
     fail(v.source(), std::string("a sheared grid (direction matrix not orthonormal) renders emission-absorption of "
-                                 "the 1D TF (post-classified, trilinear or nearest, every scheme, the surface "
-                                 "models on central-difference gradients), exact isosurfaces, refraction, the "
-                                 "projections and the scattering estimators; not ") +
+                                 "the 1D and 2D TFs (post-classified, trilinear or nearest, every scheme, the "
+                                 "surface models, iso and boundary presence and lighting TFs on central-difference "
+                                 "gradients), exact isosurfaces, refraction, the projections and the scattering "
+                                 "estimators; not ") +
                          what + " (rotations and flips take every model: render/grid_placement.h)");
   if (traced) {
     render_placed_traced(img, f, tf, camera, options, stats);
     return;
   }
   const bool shaded = f.shading.model != ShadingModel::None;
-  if (tf.extinction() && shaded) {
+  // The sample's terms (light/shade.h SurfaceTerms) read the gradient.
+  const bool surface =
+      shaded || f.tf2d || f.presence.kind != PresenceKind::None || options.lighting_tf || f.shading.silhouette > 0;
+  if (tf.extinction() && f.tf2d)
+    fail("tf",
+         "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]): a 2D TF replaces the 1D TF and its per-channel "
+         "tau");
+  if (tf.extinction() && surface) {
     // Per-channel tau under a surface model: each channel's grey TF.
     render_channels(img, tf, options, stats,
                     [&](Image& im, const TransferFunction& t, const RenderOptions& o, RenderStats* st) {
@@ -318,13 +324,15 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
   LatticeJob<IndexLattice> job;
   job.ea = f.ea;
   job.ea.march.clip = clip.active() ? &clip : nullptr;
-  const auto mask = tf_mask(tf, f.interpolation, c);
+  const auto mask = f.tf2d ? tf2d_mask(*options.tf2d, f.interpolation, c) : tf_mask(tf, f.interpolation, c);
   const auto& d = v.geometry().dims;
   job.lattice = {mask->view(), {Vec3(0, 0, 0), Vec3(float(d[0] - 1), float(d[1] - 1), float(d[2] - 1))}, w2i};
   ShadingSetup shading = f.shading;
   std::shared_ptr<const BrdfTable> tables[2];
   std::shared_ptr<const Environment> env;
   if (shaded) m_tables.bind(shading, options, tables, env);
+  Presence presence = f.presence;
+  if (presence.kind == PresenceKind::Boundary && !(presence.g_ref > 0)) presence.g_ref = placed_max_gradient();
   SampleCount total;
   const CentreCamera cam{camera.view()};
   auto draw = [&](const auto& cls) {
@@ -339,9 +347,19 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
   if (shaded && shading.shadows) maj_lock.lock();  // the shadow medium's majorants
   with_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
-    if (shaded) {
+    if (surface) {
       const GridView<float> g = float_view();
       auto cls = affine_shaded<GridMedium<float, I>>(PostClassifier<float, I>{g, tf.view()}, shading, a, w2i);
+      cls.terms.presence = presence;
+      cls.terms.use_tf2d = f.tf2d;
+      if (f.tf2d) cls.terms.tf2d = options.tf2d->view();
+      if (options.lighting_tf) {
+        cls.terms.use_ltf = true;
+        cls.terms.ltf = options.lighting_tf->view();
+        const Vec3 sp = v.geometry().spacing;
+        cls.terms.ltf_distance =
+            options.lighting_tf_distance > 0 ? options.lighting_tf_distance : std::fmin(sp.x, std::fmin(sp.y, sp.z));
+      }
       GridMedium<float, I> shadow;
       if (shading.shadows) {
         shadow = grid_medium<float, I>(g, tf, f.threads);
@@ -366,6 +384,35 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
     stats->empty_space_builds = c.masks_built;
     stats->empty_space_seconds = c.mask_seconds;
   }
+}
+
+float GridRenderer::placed_max_gradient() const {
+  std::lock_guard<std::mutex> lock(m_placed_grad_mutex);
+  if (!(m_placed_grad_max > 0)) {
+    // Once per volume: the largest |A^-T g| over the grid points, g the
+    // central differences per index axis (one-sided at the faces), as the
+    // shading's gradient is taken.
+    GridView<float> g = float_view();
+    g.origin = Vec3(0, 0, 0);
+    g.spacing = g.inv_spacing = Vec3(1, 1, 1);
+    const Affine3 inv = world_to_index();
+    Affine3 nt;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) nt.m[3 * r + c] = inv.m[3 * c + r];
+    const size_t rows = size_t(g.ny) * size_t(g.nz);
+    std::vector<float> row_max(rows, 0.0f);
+    parallel_for(rows, 0, [&](size_t r) {
+      const int j = int(r % size_t(g.ny)), k = int(r / size_t(g.ny));
+      float m = 0;
+      for (int i = 0; i < g.nx; ++i)
+        m = std::fmax(m, length(nt.linear(grid_gradient(g, i, j, k, GradientEstimator::Central))));
+      row_max[r] = m;
+    });
+    float m = 0;
+    for (float x : row_max) m = std::fmax(m, x);
+    m_placed_grad_max = m > 0 ? m : 1.0f;
+  }
+  return m_placed_grad_max;
 }
 
 void GridRenderer::render_placed_traced(Image& img, const GridFrame& f, const TransferFunction& tf,

@@ -163,6 +163,11 @@ class GridRenderer {
   // A^-T (VoxelFrame::placed, render/grid_iso.h).
   void render_placed_traced(Image& out, const GridFrame& f, const TransferFunction& tf, const Camera& camera,
                             const RenderOptions& options, RenderStats* stats) const;
+  // Its largest world gradient magnitude (boundary presence's default
+  // reference), found once.
+  float placed_max_gradient() const;
+  mutable std::mutex m_placed_grad_mutex;
+  mutable float m_placed_grad_max = 0;
   // The projections, MIP, MinIP and average (render/projection.h), through
   // the grid medium, which reads the full affine (render/grid_scattering.cpp).
   void render_projection(Image& out, const TransferFunction& tf, const Camera& camera, const RenderOptions& options,

@@ -267,6 +267,66 @@ TEST(Vdb, IsosurfacesAreTheDenseCopysSurfaces) {
     }
 }
 
+// The sampled terms on the tree (light/shade.h SurfaceTerms through
+// light/affine_shade.h, as on sheared dense grids): a 2D TF (gaussians in
+// value and gradient magnitude, its zeros over a region's value range the
+// empty space: TransferFunction2DView::zero_over), iso presence under
+// Lambert, and a lighting TF under Blinn-Phong, against the dense copy
+// with the on-the-fly central gradient (the same blend of the same voxels'
+// differences): the bounds of Vdb.ShadedHeadRendersAsItsDenseCopy (max
+// 1e-3 and RMS 1e-5, rotated 5e-3 and 1e-4, where the dense frame's
+// rotation rounds too); and each term changes the image.
+TEST(Vdb, SampledSurfaceTermsRenderAsTheDenseCopy) {
+  REQUIRE_DATA();
+  const nlohmann::json tf2d = {
+      {"primitives",
+       {{{"shape", "gaussian"}, {"center", {90, 20}}, {"sigma", {25, 12}}, {"color", {1, 0.8, 0.6}}, {"tau", 0.08}},
+        {{"shape", "gaussian"}, {"center", {40, 4}}, {"sigma", {10, 4}}, {"color", {0.3, 0.5, 1}}, {"tau", 0.02}}}}};
+  const nlohmann::json ltf = {
+      {"distance", 2},
+      {"primitives",
+       {{{"shape", "rectangle"}, {"value", {60, 255}}, {"gradient", {8, 1000}}, {"diffuse", 0.3}, {"specular", 0}}}}};
+  const std::vector<std::pair<std::string, nlohmann::json>> cases = {
+      {"tf2d", {{"tf2d", tf2d}}},
+      {"iso presence", {{"shading", "lambert"}, {"presence", "iso"}, {"presence_value", 80}}},
+      {"lighting tf", {{"shading", "blinn-phong"}, {"lighting_tf", ltf}}}};
+  for (const auto& [name, extra] : cases)
+    for (const char* place : {"", "-rotated", "-sheared"}) {
+      const bool rotated = std::string(place) == "-rotated";
+      if (rotated && name != "tf2d") continue;  // (the rotated frame's rounding: once is enough)
+      nlohmann::json o = extra;
+      o["gradient_storage"] = "on-the-fly";
+      if (*place) o["camera"] = {{"focal_point", {30, 0, 20}}};
+      const std::string dense = *place ? std::string("ch2better") + place + ".nii.gz" : "ch2better-crop.nii.gz";
+      const Rendered a = render(head_scene(data(std::string("ch2better") + place + ".vdb"), o));
+      const Rendered b = render(head_scene(data(dense), o));
+      double sq = 0;
+      for (size_t i = 0; i < a.img.rgba.size(); ++i) sq += std::pow(double(a.img.rgba[i]) - b.img.rgba[i], 2);
+      const double rms = std::sqrt(sq / double(a.img.rgba.size()));
+      EXPECT_LE(test::max_abs_diff(a.img, b.img), rotated ? 5e-3 : 1e-3) << name << place;
+      EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << name << place;
+      if (*place) continue;
+      nlohmann::json plain = o;
+      plain.erase("tf2d");
+      plain.erase("presence");
+      plain.erase("presence_value");
+      plain.erase("lighting_tf");
+      EXPECT_GT(test::max_abs_diff(a.img, render(head_scene(data("ch2better.vdb"), plain)).img), 0.02) << name;
+    }
+  // Boundary presence needs its reference on a tree (no volume-wide
+  // maximum is taken), contour presence a table: both refused by name.
+  for (const auto& [key, o] : std::vector<std::pair<std::string, nlohmann::json>>{
+           {"presence_gradient", {{"shading", "lambert"}, {"presence", "boundary"}}},
+           {"presence", {{"shading", "lambert"}, {"presence", "contour"}, {"presence_value", 80}}}}) {
+    try {
+      render(head_scene(data("ch2better.vdb"), o));
+      ADD_FAILURE() << key;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+}
+
 // --shadows march the sparse medium toward the light (midpoint substeps of
 // its majorant intervals, integrate/tracking.h), the dense grid its
 // macrocells': two midpoint sums of the same depth over different

@@ -47,6 +47,7 @@
 #include "optivol/medium/value_pieces.h"
 #include "optivol/optics/optical_properties.h"
 #include "optivol/optics/transfer_function.h"
+#include "optivol/optics/transfer_function_2d.h"
 #include "optivol/traverse/grid_march.h"
 
 namespace optivol {
@@ -300,6 +301,13 @@ struct VdbLattice {
   VdbTreeView tree;
   Affine3 world_to_index;
   TransferFunctionView empty_tf;  // the TF whose zeros are empty space
+  // A 2D TF replacing the 1D TF (use_tf2d): its zeros over a value range
+  // for every gradient are empty space.
+  bool use_tf2d = false;
+  TransferFunction2DView empty_tf2d;
+  OPTIVOL_HD bool empty(ValueRange r) const {
+    return use_tf2d ? empty_tf2d.zero_over(r.lo, r.hi) : empty_tf.zero_over(r.lo, r.hi);
+  }
 
   // run(a, b, more) for each run of non-empty regions over [ta, tb] of the
   // index-space ray (o, d), in marching order (lattice_walk's walker).
@@ -308,7 +316,7 @@ struct VdbLattice {
     bool in = false, go = true;
     float ra = 0, rb = 0;
     auto region = [&](float a, float b, const VdbRegion&, ValueRange range) {
-      if (!empty_tf.zero_over(range.lo, range.hi)) {
+      if (!empty(range)) {
         if (!in) ra = a;
         rb = b;
         in = true;

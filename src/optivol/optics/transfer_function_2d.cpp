@@ -102,17 +102,8 @@ std::string TransferFunction2D::content_key() const {
   return k;
 }
 
-bool TransferFunction2D::is_zero(float lo, float hi) const {
-  if (m_value) {
-    // alpha = a(v) b(g) >= 0 vanishes for every g where a does.
-    float tl, th, ch;
-    m_value->view().bounds(lo, hi, tl, th, ch);
-    return th == 0.0f;
-  }
-  for (const Tf2dPrimitive& p : m_prims)
-    if (p.tau > 0 && p.v_hi >= lo && p.v_lo <= hi) return false;
-  return true;
-}
+// (alpha = a(v) b(g) >= 0 vanishes for every g where a does.)
+bool TransferFunction2D::is_zero(float lo, float hi) const { return view().zero_over(lo, hi); }
 
 namespace {
 TransferFunction2D parse_2d(const std::string& text, const std::string& source, bool lighting, float* distance) {

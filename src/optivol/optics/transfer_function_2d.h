@@ -87,6 +87,19 @@ struct TransferFunction2DView {
   int32_t n = 0;
   bool separable = false;  // sep replaces the primitives
   Tf2dSeparable sep;
+  // True when tau = 0 for every value in [lo, hi] and every gradient (as
+  // TransferFunction2D::is_zero): the separable kind where a(v) vanishes,
+  // else where no primitive with tau > 0 reaches the range.
+  OPTIVOL_HD bool zero_over(float lo, float hi) const {
+    if (separable) {
+      float tl, th, ch;
+      sep.value.bounds(lo, hi, tl, th, ch);
+      return th == 0.0f;
+    }
+    for (int32_t i = 0; i < n; ++i)
+      if (prim[i].tau > 0 && prim[i].v_hi >= lo && prim[i].v_lo <= hi) return false;
+    return true;
+  }
   OPTIVOL_HD OPTIVOL_INLINE Optical operator()(float v, float g) const {
     if (separable) return sep(v, g);
     Optical o;

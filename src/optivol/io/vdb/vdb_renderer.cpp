@@ -56,7 +56,8 @@ void VdbRenderer::check(const RenderOptions& o) const {
   const std::string& src = m_v->info().source;
   auto refuse = [&](const char* key, const std::string& what) {
     fail(key, "a sparse grid (" + src + ") renders the emission-absorption of the 1D TF (post-classified, trilinear " +
-                  "or nearest, with the local models on central-difference gradients), exact isosurfaces, the " +
+                  "or nearest, 1D or 2D, with the local models, iso and boundary presence and lighting TFs on " +
+                  "central-difference gradients), exact isosurfaces, the " +
                   "projections and the scattering estimators; not " + what);
   };
   if (o.shading == ShadingChoice::Vicinity) refuse("shading", "vicinity shading (a table over the whole volume)");
@@ -65,9 +66,11 @@ void VdbRenderer::check(const RenderOptions& o) const {
     refuse("gradient", std::string("the ") + o.gradient.name() + " gradient (central differences only)");
   if (o.gradient_storage != GradientStorage::Auto && o.gradient_storage != GradientStorage::OnTheFly)
     refuse("gradient_storage", "stored gradients (computed on the fly)");
-  if (o.tf2d) refuse("tf2d", "a 2D TF");
-  if (o.presence != PresenceKind::None) refuse("presence", "surface presence");
-  if (o.lighting_tf) refuse("lighting_tf", "a lighting TF");
+  if (o.presence == PresenceKind::Contour) refuse("presence", "contour presence (a table over the volume)");
+  if (o.presence == PresenceKind::Boundary && !(o.presence_gradient > 0))
+    refuse("presence_gradient",
+           "boundary presence against the tree's largest gradient (give presence_gradient, the reference "
+           "magnitude)");
   if (o.refraction != RefractionMode::None) refuse("refraction", "refraction");
   if (o.classify != Classification::Post) refuse("classify", "pre-classification");
   if (o.interpolation != Interpolation::Trilinear && o.interpolation != Interpolation::Nearest)
@@ -168,14 +171,23 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
   // Emission-absorption with the grid schemes.
   const SchemeId scheme = grid_scheme(options.scheme);
   job.ea.march.clip = clip.active() ? &clip : nullptr;
-  ShadingSetup shading;
+  // The sample's terms (light/shade.h SurfaceTerms) on the gradient: the
+  // local models, a 2D TF, presence, a lighting TF, silhouettes.
+  ShadingSetup shading = decode_shading(options);
+  const bool surface = shading.model != ShadingModel::None || options.tf2d || options.presence != PresenceKind::None ||
+                       options.lighting_tf || shading.silhouette > 0;
   std::shared_ptr<const BrdfTable> tables[2];
   std::shared_ptr<const Environment> env;
-  if (options.shading != ShadingChoice::None) {
+  if (surface) {
     if (tf.extinction())
-      fail("tf", "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) with local shading: not on sparse grids");
-    shading = decode_shading(options);
+      fail("tf",
+           "per-channel tau ([value, r, g, b, tau_r, tau_g, tau_b]) with local shading or a 2D TF: not on sparse "
+           "grids");
     m_tables.bind(shading, options, tables, env);
+  }
+  if (options.tf2d) {
+    job.lattice.use_tf2d = true;
+    job.lattice.empty_tf2d = options.tf2d->view();
   }
   with_interpolation(options.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
@@ -186,9 +198,17 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
       });
     };
     const VdbClassifier<I> post{VdbSampler(tree), tf.view()};
-    if (shading.model != ShadingModel::None) {
+    if (surface) {
       const VdbMedium<I> shadow = medium<I>(tf, clip);  // the cut-away medium casts no shadow
       auto cls = affine_shaded<VdbMedium<I>>(post, shading, m_v->info().index_to_world, w2i);
+      cls.terms.presence = decode_presence(options, min_spacing());
+      cls.terms.use_tf2d = options.tf2d != nullptr;
+      if (options.tf2d) cls.terms.tf2d = options.tf2d->view();
+      if (options.lighting_tf) {
+        cls.terms.use_ltf = true;
+        cls.terms.ltf = options.lighting_tf->view();
+        cls.terms.ltf_distance = options.lighting_tf_distance > 0 ? options.lighting_tf_distance : min_spacing();
+      }
       if (shading.shadows) {
         cls.shadow = &shadow;
         cls.shadow_dt = dt;

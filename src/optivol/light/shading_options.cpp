@@ -5,6 +5,7 @@
 
 #include "optivol/error.h"
 #include "optivol/light/shading_params.h"
+#include "optivol/optics/transfer_function_2d.h"
 
 namespace optivol {
 
@@ -135,6 +136,17 @@ ShadingSetup decode_shading(const RenderOptions& o) {
   }
   if (o.shadow_volume && !o.shadows) fail("shadow_volume", "is a way of computing shadows: give shadows (--shadows)");
   return s;
+}
+
+void bind_sampled_terms(SurfaceTerms& t, const RenderOptions& o, const Presence& presence, float min_spacing) {
+  t.presence = presence;
+  t.use_tf2d = o.tf2d != nullptr;
+  if (o.tf2d) t.tf2d = o.tf2d->view();
+  if (o.lighting_tf) {
+    t.use_ltf = true;
+    t.ltf = o.lighting_tf->view();
+    t.ltf_distance = o.lighting_tf_distance > 0 ? o.lighting_tf_distance : min_spacing;
+  }
 }
 
 std::shared_ptr<const BrdfTable> ShadingCache::get(const std::string& source, bool transmission, const BrdfParams& p,

@@ -32,6 +32,10 @@ struct RefractionSetup {
 RefractionSetup decode_refraction(const RenderOptions& o);
 // The lighting TF's pairing with the shading model and isosurfaces.
 void check_lighting_tf(const RenderOptions& o, const ShadingSetup& s);
+// The sampled terms of a grid's samples (light/shade.h SurfaceTerms) from
+// the options: presence (resolved by the caller), the 2D TF and the
+// lighting TF, whose distance defaults to `min_spacing` (world units).
+void bind_sampled_terms(SurfaceTerms& t, const RenderOptions& o, const Presence& presence, float min_spacing);
 
 class ShadingCache {
  public:

@@ -286,6 +286,25 @@ struct VoxelFrame {
   }
 };
 
+// One crossing composited front to back into acc: the TF's colour c at the
+// isovalue, shaded at p (world) on the gradient that grad() gives (asked
+// only when a surface model needs it) and seen along view, with the
+// surfaces' opacity. Returns whether the ray goes on (early termination).
+template <class Grad>
+OPTIVOL_HD OPTIVOL_INLINE bool composite_iso_hit(Accum& acc, Rgb c, float opacity, bool shaded,
+                                                 const ShadingSetup& shading, Vec3 p, Vec3 view, Grad&& grad,
+                                                 float ert_threshold) {
+  if (shaded) {
+    const Vec3 g = shading.use_phase ? Vec3() : grad();
+    if (shading.model == ShadingModel::Gooch)
+      c = gooch(shading, g, p, view, Optical{1.0f, c});
+    else
+      c = c * reflected(shading, g, p, view);
+  }
+  composite_behind(acc, {c * opacity, 1.0f - opacity});
+  return acc.T >= ert_threshold && acc.T > 0.0f;
+}
+
 struct IsoSurfaceTracer {
   GridView<float> grid;
   VoxelFrame frame;
@@ -311,18 +330,10 @@ struct IsoSurfaceTracer {
     if (frame.meets(ray, u0, du, t_in, t_out)) {
       iso_crossings(grid, mc, iso, niso, u0, du, t_in, t_out, [&](double t, int32_t q, const int*) {
         ++out.samples;
-        Rgb c = tf.color(iso[q]);
-        if (shaded) {
-          const Vec3 p = ray.o + ray.d * float(t);
-          const Vec3 u = u0 + du * float(t);
-          const Vec3 gr = shading.use_phase ? Vec3() : frame.normal(grad.at(u));
-          if (shading.model == ShadingModel::Gooch)
-            c = gooch(shading, gr, p, -ray.d, Optical{1.0f, c});
-          else
-            c = c * reflected(shading, gr, p, -ray.d);
-        }
-        composite_behind(acc, {c * opacity, 1.0f - opacity});
-        return acc.T >= ert_threshold && acc.T > 0.0f;
+        const float th = float(t);
+        return composite_iso_hit(
+            acc, tf.color(iso[q]), opacity, shaded, shading, ray.o + ray.d * th, -ray.d,
+            [&] { return frame.normal(grad.at(u0 + du * th)); }, ert_threshold);
       });
     }
     out.L = acc.L + job.ea.background * acc.T;

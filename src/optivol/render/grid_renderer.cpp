@@ -350,16 +350,8 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
     if (surface) {
       const GridView<float> g = float_view();
       auto cls = affine_shaded<GridMedium<float, I>>(PostClassifier<float, I>{g, tf.view()}, shading, a, w2i);
-      cls.terms.presence = presence;
-      cls.terms.use_tf2d = f.tf2d;
-      if (f.tf2d) cls.terms.tf2d = options.tf2d->view();
-      if (options.lighting_tf) {
-        cls.terms.use_ltf = true;
-        cls.terms.ltf = options.lighting_tf->view();
-        const Vec3 sp = v.geometry().spacing;
-        cls.terms.ltf_distance =
-            options.lighting_tf_distance > 0 ? options.lighting_tf_distance : std::fmin(sp.x, std::fmin(sp.y, sp.z));
-      }
+      const Vec3 sp = v.geometry().spacing;
+      bind_sampled_terms(cls.terms, options, presence, std::fmin(sp.x, std::fmin(sp.y, sp.z)));
       GridMedium<float, I> shadow;
       if (shading.shadows) {
         shadow = grid_medium<float, I>(g, tf, f.threads);
@@ -746,22 +738,14 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
     }
     ShadedClassifier<PostClassifier<float, I>> s{post, grad, {shading}, geom.origin, geom.spacing};
     s.terms.lit = shaded;
-    s.terms.presence = presence;
-    s.terms.use_tf2d = f.tf2d;
-    if (f.tf2d) s.terms.tf2d = options.tf2d->view();
+    const Vec3 sp = v.geometry().spacing;
+    bind_sampled_terms(s.terms, options, presence, std::fmin(sp.x, std::fmin(sp.y, sp.z)));
     if (shading.model == ShadingModel::Vicinity) s.vicinity = vicinity(options.vicinity_radius);
     s.half_dt = 0.5f * f.ea.march.dt;
     GridShadows<I> sh;
     if (shading.shadows) {
       bind_shadows(sh, g, tf, shading, options.shadow_volume, f);
       s.shadows = &sh;
-    }
-    if (options.lighting_tf) {
-      s.terms.use_ltf = true;
-      s.terms.ltf = options.lighting_tf->view();
-      const Vec3 sp = v.geometry().spacing;
-      s.terms.ltf_distance =
-          options.lighting_tf_distance > 0 ? options.lighting_tf_distance : std::fmin(sp.x, std::fmin(sp.y, sp.z));
     }
     run(s);
   });

@@ -84,25 +84,16 @@ struct VdbIsoTracer {
       };
       iso_crossings_in(corners, lo, hi, runs, iso, niso, u0, du, t0, t1, [&](double t, int32_t q, const int*) {
         ++out.samples;
-        Rgb c = tf.color(iso[q]);
-        if (shaded) {
-          const Vec3 p = ray.o + ray.d * float(t);
-          const Vec3 u = u0 + du * float(t);
-          Vec3 g;
-          if (!shading.use_phase) {
-            auto s = [&](Vec3 x) { return tree.sample<Interpolation::Trilinear>(x, a); };
-            g = normal_map.linear(Vec3(s(u + Vec3(1, 0, 0)) - s(u - Vec3(1, 0, 0)),
-                                       s(u + Vec3(0, 1, 0)) - s(u - Vec3(0, 1, 0)),
-                                       s(u + Vec3(0, 0, 1)) - s(u - Vec3(0, 0, 1))) *
-                                  0.5f);
-          }
-          if (shading.model == ShadingModel::Gooch)
-            c = gooch(shading, g, p, -ray.d, Optical{1.0f, c});
-          else
-            c = c * reflected(shading, g, p, -ray.d);
-        }
-        composite_behind(acc, {c * opacity, 1.0f - opacity});
-        return acc.T >= ert_threshold && acc.T > 0.0f;
+        const Vec3 u = u0 + du * float(t);
+        auto gradient = [&] {
+          auto s = [&](Vec3 x) { return tree.sample<Interpolation::Trilinear>(x, a); };
+          return normal_map.linear(Vec3(s(u + Vec3(1, 0, 0)) - s(u - Vec3(1, 0, 0)),
+                                        s(u + Vec3(0, 1, 0)) - s(u - Vec3(0, 1, 0)),
+                                        s(u + Vec3(0, 0, 1)) - s(u - Vec3(0, 0, 1))) *
+                                   0.5f);
+        };
+        return composite_iso_hit(acc, tf.color(iso[q]), opacity, shaded, shading, ray.o + ray.d * float(t), -ray.d,
+                                 gradient, ert_threshold);
       });
     }
     out.L = acc.L + job.ea.background * acc.T;

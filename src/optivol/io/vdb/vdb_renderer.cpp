@@ -201,14 +201,7 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
     if (surface) {
       const VdbMedium<I> shadow = medium<I>(tf, clip);  // the cut-away medium casts no shadow
       auto cls = affine_shaded<VdbMedium<I>>(post, shading, m_v->info().index_to_world, w2i);
-      cls.terms.presence = decode_presence(options, min_spacing());
-      cls.terms.use_tf2d = options.tf2d != nullptr;
-      if (options.tf2d) cls.terms.tf2d = options.tf2d->view();
-      if (options.lighting_tf) {
-        cls.terms.use_ltf = true;
-        cls.terms.ltf = options.lighting_tf->view();
-        cls.terms.ltf_distance = options.lighting_tf_distance > 0 ? options.lighting_tf_distance : min_spacing();
-      }
+      bind_sampled_terms(cls.terms, options, decode_presence(options, min_spacing()), min_spacing());
       if (shading.shadows) {
         cls.shadow = &shadow;
         cls.shadow_dt = dt;

@@ -57,6 +57,25 @@ Scene head_scene(const std::string& volume, nlohmann::json overrides = nlohmann:
   return load_scene(in);
 }
 
+// The head with options o rendered from its sparse grid and its dense copy
+// (placement "", "-rotated" or "-sheared"; the dense copy of the
+// axis-aligned tree is its domain's crop), held to the shaded models'
+// bounds: max 1e-3 and RMS 1e-5, rotated 5e-3 and 1e-4 (the dense frame's
+// rotation rounds too). Returns the sparse image.
+Image expect_as_dense_copy(const std::string& place, nlohmann::json o, const std::string& what) {
+  const bool rotated = place == "-rotated";
+  if (!place.empty()) o["camera"] = {{"focal_point", {30, 0, 20}}};
+  const std::string dense = !place.empty() ? "ch2better" + place + ".nii.gz" : "ch2better-crop.nii.gz";
+  const Rendered a = render(head_scene(data("ch2better" + place + ".vdb"), o));
+  const Rendered b = render(head_scene(data(dense), o));
+  double sq = 0;
+  for (size_t i = 0; i < a.img.rgba.size(); ++i) sq += std::pow(double(a.img.rgba[i]) - b.img.rgba[i], 2);
+  const double rms = std::sqrt(sq / double(a.img.rgba.size()));
+  EXPECT_LE(test::max_abs_diff(a.img, b.img), rotated ? 5e-3 : 1e-3) << what << place;
+  EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << what << place;
+  return a.img;
+}
+
 // The sparse grid and its dense copy take the same samples: the emission
 // estimators' lattice starts where each ray enters the domain, which is the
 // dense grid's box, and its samples are the same trilinear blends of the
@@ -197,18 +216,9 @@ TEST(Vdb, ShadedHeadRendersAsItsDenseCopy) {
   REQUIRE_DATA();
   for (const char* model : {"blinn-phong", "cook-torrance"}) {
     for (const char* place : {"", "-rotated", "-sheared"}) {
-      const bool rotated = std::string(place) == "-rotated";
       nlohmann::json o = {{"shading", model}, {"gradient_storage", "on-the-fly"}};
       if (std::string(model) == "cook-torrance") o["lights"] = {"directional:1,0,-1:2"};
-      if (*place) o["camera"] = {{"focal_point", {30, 0, 20}}};
-      const std::string dense = *place ? std::string("ch2better") + place + ".nii.gz" : "ch2better-crop.nii.gz";
-      const Rendered a = render(head_scene(data(std::string("ch2better") + place + ".vdb"), o));
-      const Rendered b = render(head_scene(data(dense), o));
-      double sq = 0;
-      for (size_t i = 0; i < a.img.rgba.size(); ++i) sq += std::pow(double(a.img.rgba[i]) - b.img.rgba[i], 2);
-      const double rms = std::sqrt(sq / double(a.img.rgba.size()));
-      EXPECT_LE(test::max_abs_diff(a.img, b.img), rotated ? 5e-3 : 1e-3) << model << place;
-      EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << model << place;
+      expect_as_dense_copy(place, o, model);
     }
   }
 }
@@ -296,22 +306,14 @@ TEST(Vdb, SampledSurfaceTermsRenderAsTheDenseCopy) {
       if (rotated && name != "tf2d") continue;  // (the rotated frame's rounding: once is enough)
       nlohmann::json o = extra;
       o["gradient_storage"] = "on-the-fly";
-      if (*place) o["camera"] = {{"focal_point", {30, 0, 20}}};
-      const std::string dense = *place ? std::string("ch2better") + place + ".nii.gz" : "ch2better-crop.nii.gz";
-      const Rendered a = render(head_scene(data(std::string("ch2better") + place + ".vdb"), o));
-      const Rendered b = render(head_scene(data(dense), o));
-      double sq = 0;
-      for (size_t i = 0; i < a.img.rgba.size(); ++i) sq += std::pow(double(a.img.rgba[i]) - b.img.rgba[i], 2);
-      const double rms = std::sqrt(sq / double(a.img.rgba.size()));
-      EXPECT_LE(test::max_abs_diff(a.img, b.img), rotated ? 5e-3 : 1e-3) << name << place;
-      EXPECT_LE(rms, rotated ? 1e-4 : 1e-5) << name << place;
+      const Image a = expect_as_dense_copy(place, o, name);
       if (*place) continue;
       nlohmann::json plain = o;
       plain.erase("tf2d");
       plain.erase("presence");
       plain.erase("presence_value");
       plain.erase("lighting_tf");
-      EXPECT_GT(test::max_abs_diff(a.img, render(head_scene(data("ch2better.vdb"), plain)).img), 0.02) << name;
+      EXPECT_GT(test::max_abs_diff(a, render(head_scene(data("ch2better.vdb"), plain)).img), 0.02) << name;
     }
   // Boundary presence needs its reference on a tree (no volume-wide
   // maximum is taken), contour presence a table: both refused by name.

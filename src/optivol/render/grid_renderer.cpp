@@ -245,6 +245,40 @@ std::shared_ptr<const EmptyMask> GridRenderer::iso_mask(const std::vector<float>
       c);
 }
 
+namespace {
+// The refraction tracer of a frame (render/grid_refraction.h) over the
+// samples g met through `frame`: its gradient source (grad n, or the
+// interfaces' normals), the macrocells holding an interface and those the
+// TF leaves empty (skipped by the straight pieces), the sky of the bound
+// environment.
+template <class Scheme>
+RefractionTracer<Scheme> refraction_tracer(const GridFrame& f, const ShadingSetup& shading, const TransferFunction& tf,
+                                           const GridView<float>& g, const VoxelFrame& frame,
+                                           const GradientSource& grad, MacrocellView interfaces,
+                                           MacrocellView tf_empty) {
+  RefractionTracer<Scheme> tr;
+  if (f.ea.march.skip_empty) tr.mc_tf = tf_empty;
+  tr.mode = f.refraction;
+  tr.grid = g;
+  tr.frame = frame;
+  tr.tf = tf.view();
+  tr.grad = grad;
+  tr.dt = f.ea.march.dt;
+  tr.ert_threshold = f.ea.ert_threshold;
+  tr.index = {f.index_value.data(), f.index_n.data(), int32_t(f.index_value.size())};
+  tr.iso = f.isovalues.data();
+  tr.niso = int32_t(f.isovalues.size());
+  tr.region_n = f.region_n.data();
+  tr.mc = interfaces;
+  tr.depth = f.refraction_depth;
+  if (shading.env.on()) {
+    tr.sky = shading.env.radiance;
+    tr.sky_intensity = shading.env.intensity;
+  }
+  return tr;
+}
+}  // namespace
+
 void GridRenderer::render_into(Image& img, const TransferFunction& tf, const Camera& camera,
                                const RenderOptions& options, RenderStats* stats) const {
   const Volume& v = *m_volume;
@@ -443,26 +477,7 @@ void GridRenderer::render_placed_traced(Image& img, const GridFrame& f, const Tr
   if (f.refraction != RefractionMode::None) {
     const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
     with_scheme(f.scheme, [&](auto scheme) {
-      RefractionTracer<decltype(scheme)> tr;
-      if (f.ea.march.skip_empty) tr.mc_tf = mc_tf->view();
-      tr.mode = f.refraction;
-      tr.grid = g;
-      tr.frame = frame;
-      tr.tf = tf.view();
-      tr.grad = grad;
-      tr.dt = f.ea.march.dt;
-      tr.ert_threshold = f.ea.ert_threshold;
-      tr.index = {f.index_value.data(), f.index_n.data(), int32_t(f.index_value.size())};
-      tr.iso = f.isovalues.data();
-      tr.niso = int32_t(f.isovalues.size());
-      tr.region_n = f.region_n.data();
-      tr.mc = iso->view();
-      tr.depth = f.refraction_depth;
-      if (shading.env.on()) {
-        tr.sky = shading.env.radiance;
-        tr.sky_intensity = shading.env.intensity;
-      }
-      draw(tr);
+      draw(refraction_tracer<decltype(scheme)>(f, shading, tf, g, frame, grad, iso->view(), mc_tf->view()));
     });
   } else {
     IsoSurfaceTracer tr;
@@ -611,27 +626,11 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
                                    : project_box(job.camera, job.lattice.box, f.width, f.height)};
   const GridView<float> g = float_view();
   const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
+  const GradientSource grad = gradient_source(f, g, true, c);  // grad n, or the interfaces' normals
+  const VoxelFrame frame = VoxelFrame::of(g, job.ea.march.clip);
   with_scheme(f.scheme, [&](auto scheme) {
-    RefractionTracer<decltype(scheme)> tr;
-    if (f.ea.march.skip_empty) tr.mc_tf = mc_tf->view();
-    tr.mode = f.refraction;
-    tr.grid = g;
-    tr.tf = tf.view();
-    tr.grad = gradient_source(f, g, true, c);  // grad n, or the interfaces' normals
-    tr.dt = f.ea.march.dt;
-    tr.ert_threshold = f.ea.ert_threshold;
-    tr.index = {f.index_value.data(), f.index_n.data(), int32_t(f.index_value.size())};
-    tr.iso = f.isovalues.data();
-    tr.niso = int32_t(f.isovalues.size());
-    tr.region_n = f.region_n.data();
-    tr.mc = job.lattice.empty;
-    tr.depth = f.refraction_depth;
-    tr.frame = VoxelFrame::of(g, job.ea.march.clip);
-    if (f.shading.env.on()) {
-      tr.sky = f.shading.env.radiance;
-      tr.sky_intensity = f.shading.env.intensity;
-    }
-    draw(scheme, tr);
+    draw(scheme,
+         refraction_tracer<decltype(scheme)>(f, f.shading, tf, g, frame, grad, job.lattice.empty, mc_tf->view()));
   });
 }
 

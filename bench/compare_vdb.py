@@ -65,11 +65,16 @@ blob_cam = {"position": [0.5, 0.5, 3.2], "focal_point": [0.5, 0.5, 0.5], "view_u
 head = json.load(open(os.path.join(root, "scenes/mri-ch2better.json")))
 head_tf = os.path.join(root, "scenes", head["tf"])
 scenes = [
-    ("blobs", blob_vdb, blob_nii, json.dumps(blob_tf), json.dumps(blob_cam)),
+    ("blobs", blob_vdb, blob_nii, json.dumps(blob_tf), json.dumps(blob_cam), "0.3,0.6"),
     ("ch2better", os.path.join(root, "data/cache/vdb/ch2better.vdb"),
-     os.path.join(root, "data/cache/vdb/ch2better-crop.nii.gz"), head_tf, json.dumps(head["camera"])),
+     os.path.join(root, "data/cache/vdb/ch2better-crop.nii.gz"), head_tf, json.dumps(head["camera"]), "60,110"),
 ]
-estimators = [("emission", []), ("mip", []), ("path", ["--samples", "4", "--light", "directional:0,-1,-1:2"])]
+# (label, estimator, flags); "iso": two exact isosurfaces, opacity 0.6,
+# Blinn-Phong on the on-the-fly central gradient (the sparse medium's).
+estimators = [("emission", "emission", []), ("mip", "mip", []),
+              ("path", "path", ["--samples", "4", "--light", "directional:0,-1,-1:2"]),
+              ("iso", "emission", ["--iso-opacity", "0.6", "--shading", "blinn-phong", "--gradient-storage",
+                                   "on-the-fly"])]
 
 
 def run(volume, tf, cam, est, extra):
@@ -83,8 +88,10 @@ def run(volume, tf, cam, est, extra):
     return stats, rss_kb / 1024.0
 
 
-for name, sparse, dense, tf, cam in scenes:
-    for est, extra in estimators:
+for name, sparse, dense, tf, cam, iso in scenes:
+    for label, est, extra in estimators:
+        if label == "iso":
+            extra = extra + ["--iso", iso]
         ts, td = [], []
         for _ in range(args.rounds):
             s, rs = run(sparse, tf, cam, est, extra)
@@ -92,6 +99,6 @@ for name, sparse, dense, tf, cam in scenes:
             ts.append(s["seconds"])
             td.append(d["seconds"])
         a, b = statistics.median(ts), statistics.median(td)
-        print(f"{name:9s} {est:8s} sparse {a:.4f} s ({s['samples']} samples, {rs:.0f} MB peak)  dense {b:.4f} s "
+        print(f"{name:9s} {label:8s} sparse {a:.4f} s ({s['samples']} samples, {rs:.0f} MB peak)  dense {b:.4f} s "
               f"({d['samples']} samples, {rd:.0f} MB peak)  sparse/dense {a / b:.2f}  "
               f"tree {s['sparse_bytes'] / 1e6:.1f} MB against {s['dense_bytes'] / 1e6:.1f} MB dense")

@@ -1,6 +1,7 @@
 // optivol command-line tool: render, info, tf auto, help, formats.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -16,6 +17,7 @@
 #include "optivol/scene/params.h"
 #include "optivol/scene/scene.h"
 #include "optivol/util/atomic_file.h"
+#include "optivol/util/interrupt.h"
 
 namespace {
 
@@ -275,6 +277,10 @@ int main(int argc, char** argv) {
     }
     if (app.got_subcommand("formats")) return cmd_formats();
 
+    // Ctrl-C or SIGTERM: the render stops at whole tiles (util/interrupt.h),
+    // and below the image of a progressive render's last complete pass is
+    // written, or nothing.
+    optivol::install_interrupt_handlers();
     optivol::SceneInput in;
     in.path = scene_path;
     auto set = [&](const char* key, const char* flag, nlohmann::json v) {
@@ -387,7 +393,7 @@ int main(int argc, char** argv) {
                     s.mesh->tets.size(), s.mesh->finalize_seconds(), renderer.bytes(),
                     double(renderer.bytes()) / double(s.mesh->tets.size()));
       extra_stats = buf;
-      for (int i = 0; i < repeat; ++i) {
+      for (int i = 0; i < repeat && !optivol::interrupted(); ++i) {
         renderer.render_into(img, s.tf, s.camera, s.options, &st);
         times.push_back(st.seconds);
       }
@@ -401,7 +407,7 @@ int main(int argc, char** argv) {
                     (unsigned long long)si.bytes, (unsigned long long)si.dense_bytes,
                     (unsigned long long)si.active_voxels, (unsigned long long)si.leaves);
       extra_stats = buf;
-      for (int i = 0; i < repeat; ++i) {
+      for (int i = 0; i < repeat && !optivol::interrupted(); ++i) {
         renderer->render_into(img, s.tf, s.camera, s.options, &st);
         times.push_back(st.seconds);
       }
@@ -410,7 +416,7 @@ int main(int argc, char** argv) {
       setup = renderer.setup_seconds();
       double gradient_seconds = 0, empty_seconds = 0;
       unsigned empty_builds = 0;
-      for (int i = 0; i < repeat; ++i) {
+      for (int i = 0; i < repeat && !optivol::interrupted(); ++i) {
         renderer.render_into(img, s.tf, s.camera, s.options, &st);
         times.push_back(st.seconds);
         gradient_seconds += st.gradient_seconds;
@@ -433,6 +439,18 @@ int main(int argc, char** argv) {
                       (unsigned long long)st.gradient_bytes, gradient_seconds);
         extra_stats += buf;
       }
+    }
+    if (const int sig = optivol::interrupt_signal()) {
+      const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+      if (img.samples_per_pixel > 0 && img.std_error >= 0) {
+        // A progressive render (the film's passes): its last complete pass.
+        optivol::write_image(img, s.output);
+        std::fprintf(stderr, "optivol: interrupted (%s): wrote %s from %d complete passes\n", name, s.output.c_str(),
+                     img.samples_per_pixel);
+      } else {
+        std::fprintf(stderr, "optivol: interrupted (%s) before the frame was whole: nothing written\n", name);
+      }
+      return 128 + sig;
     }
     optivol::write_image(img, s.output);
     if (st.error_image) optivol::write_image(*st.error_image, error_out);
@@ -462,6 +480,11 @@ int main(int argc, char** argv) {
     return 0;
   } catch (const optivol::Error& e) {
     std::fprintf(stderr, "optivol: error: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "optivol: error: out of memory: the volume, the image or a table derived from them (a float copy, "
+                 "gradients, pre-classification) did not fit; nothing was written\n");
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "optivol: error: %s\n", e.what());

@@ -17,6 +17,10 @@ namespace optivol {
 
 // Bytes from which an allocation takes huge pages.
 constexpr size_t kBulkHugeBytes = size_t(2) << 20;
+// This machine's physical memory in bytes (64 GiB when the system does not
+// say): the bound against which volumes, payloads and images are refused
+// before they are allocated.
+size_t physical_memory_bytes();
 // Allocates and frees `bytes` (>= kBulkHugeBytes) 2 MiB-aligned, advised for huge pages.
 void* bulk_allocate(size_t bytes);
 void bulk_free(void* p, size_t bytes) noexcept;

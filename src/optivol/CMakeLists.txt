@@ -2,7 +2,7 @@
 # include paths and flags whose objects join the core, plus a CMake-generated
 # registration list, so no #ifdef is needed anywhere.
 add_library(optivol_core STATIC
-  util/error.cpp util/bulk_allocator.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp
+  util/error.cpp util/bulk_allocator.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp util/interrupt.cpp
   field/volume.cpp field/tet_mesh.cpp field/tetrahedralize.cpp
   optics/transfer_function.cpp optics/color_space.cpp optics/transfer_function_2d.cpp optics/tf_auto.cpp
   render/camera.cpp render/pick.cpp render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp

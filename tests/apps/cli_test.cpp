@@ -122,6 +122,56 @@ TEST(Cli, ExrHeaderGivesSamplesPerPixel) {
 }
 #endif
 
+// Ctrl-C and SIGTERM (util/interrupt.h): a path-traced render (the film's
+// passes, with a 600 s time limit it cannot reach) signalled 1.5 s after it
+// started (heart.vti loads in milliseconds) writes the image of its last
+// complete pass, the count in the PNG's tEXt chunk (stored uncompressed:
+// found in the file's bytes), says so, and exits 128 + the signal; an
+// emission-absorption frame of 65536 samples per pixel (far longer than
+// that) cut short writes nothing.
+TEST(Cli, InterruptedRendersKeepTheLastWholePassOrNothing) {
+  const std::string vol = optivol::test::data_dir() + "/heart.vti --tf " + kTf;
+  struct Case {
+    std::string flags;
+    int signal;
+    bool image;
+  };
+  for (const Case& c :
+       {Case{"--estimator path --light directional:0,0,-1:1 --samples 1000000 --time-limit 600", 2, true},
+        Case{"--estimator path --light directional:0,0,-1:1 --samples 1000000 --time-limit 600", 15, true},
+        Case{"--samples 65536", 2, false}}) {
+    const std::string out = tmp("cli_interrupted.png"), log = tmp("cli_interrupted.log");
+    std::remove(out.c_str());
+    const std::string cmd = std::string(OPTIVOL_CLI) + " render --volume " + vol + " --size 48x48 " + c.flags + " -o " +
+                            out + " 2> " + log + " & pid=$!; sleep 1.5; kill -" + std::to_string(c.signal) +
+                            " $pid; wait $pid; echo rc=$?";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::array<char, 256> buf{};
+    std::string o;
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.append(buf.data(), n);
+    pclose(p);
+    std::ifstream lf(log);
+    const std::string err((std::istreambuf_iterator<char>(lf)), {});
+    EXPECT_NE(o.find("rc=" + std::to_string(128 + c.signal)), std::string::npos) << o << err;
+    EXPECT_NE(err.find(c.signal == 2 ? "interrupted (SIGINT)" : "interrupted (SIGTERM)"), std::string::npos) << err;
+    std::ifstream img(out, std::ios::binary);
+    EXPECT_EQ(img.good(), c.image) << c.flags << ": " << err;
+    if (!c.image) {
+      EXPECT_NE(err.find("nothing written"), std::string::npos) << err;
+      continue;
+    }
+    // The tEXt chunk "optivol:samplesPerPixel" holds a count of at least 1.
+    const std::string png((std::istreambuf_iterator<char>(img)), {});
+    const size_t k = png.find(std::string("tEXtoptivol:samplesPerPixel") + '\0');
+    ASSERT_NE(k, std::string::npos);
+    const int spp = std::atoi(png.c_str() + k + 28);
+    EXPECT_GE(spp, 1);
+    EXPECT_NE(err.find("from " + std::to_string(spp) + " complete passes"), std::string::npos) << err;
+  }
+}
+
 TEST(Cli, UnknownSceneKeyIsAnErrorNamingKeyAndFile) {
   const std::string scene = tmp("bad_scene.json"), out = tmp("cli_bad.png");
   std::remove(out.c_str());
@@ -146,6 +196,20 @@ TEST(Cli, WrongTypesAndRangesNameTheKey) {
   r = run(base + " --scheme simpson");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("simpson"), std::string::npos) << r.out;
+  // Image sizes are refused before anything is allocated (issue 15): over
+  // 2^28 pixels (65536x65536 once died with a bare std::bad_alloc), zero,
+  // negative; each a clear line naming the key, exit 1.
+  for (const auto& [size, says] :
+       std::vector<std::pair<std::string, std::string>>{{"65536x65536", "over the maximum of 268435456"},
+                                                        {"20000x20000", "over the maximum of 268435456"},
+                                                        {"0x64", "out of range [1, 65536]"},
+                                                        {"-5x64", "size"},
+                                                        {"70000x10", "out of range [1, 65536]"}}) {
+    r = run(base + " --size " + size);
+    EXPECT_EQ(r.code, 1) << size << ": " << r.out;
+    EXPECT_NE(r.out.find(says), std::string::npos) << size << ": " << r.out;
+    EXPECT_EQ(r.out.find("bad_alloc"), std::string::npos) << r.out;
+  }
   EXPECT_FALSE(std::ifstream(out).good());
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <vector>
@@ -178,6 +179,42 @@ TEST_F(BadInput, LargePayloadsReadInChunks) {
   ASSERT_EQ(v->sample_count(), size_t(6) << 20);
   EXPECT_EQ(v->value_at(12345), float(uint8_t(bytes[12345])));
   EXPECT_EQ(v->value_at((size_t(6) << 20) - 1), 7.0f);
+}
+
+// A payload is the volume's own memory once loaded (io/payload.cpp): the
+// data file truncated to 1000 bytes, and then rewritten with other bytes,
+// while the volume is alive changes none of its samples and faults nothing
+// (a memory-mapped payload would raise SIGBUS on the pages cut off). For a
+// small raw payload (once mapped: under 2 MiB), an attached NRRD and a gzip
+// NRRD.
+TEST_F(BadInput, TruncatingTheDataFileAfterLoadingChangesNothing) {
+  std::string bytes(size_t(300) * 300 * 10, '\0');
+  uint32_t x = 7;
+  for (char& c : bytes) c = char((x = x * 1664525u + 1013904223u) >> 24);
+  const std::string raw = write("cut.raw", bytes);
+  std::vector<std::pair<std::string, std::string>> files = {
+      {raw, write("cut.json", R"({"file":"cut.raw","dims":[300,300,10],"dtype":"uint8"})")},
+      {dir + "/cut.nrrd", write("cut.nrrd",
+                                "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 300 300 10\n"
+                                "encoding: raw\n\n" +
+                                    bytes)}};
+  REQUIRE_DATA("heart_gzip.nrrd");
+  const std::string gz = write("cut_gz.nrrd", read_text_file(data("heart_gzip.nrrd")));
+  files.push_back({gz, gz});
+  for (const auto& [data_file, header] : files) {
+    const auto v = read_volume(header);
+    double before = 0;
+    for (size_t i = 0; i < v->sample_count(); ++i) before += v->value_at(i);
+    std::filesystem::resize_file(data_file, 1000);
+    double after = 0;
+    for (size_t i = 0; i < v->sample_count(); ++i) after += v->value_at(i);
+    EXPECT_EQ(after, before) << header;
+    write(data_file.substr(data_file.find_last_of('/') + 1), std::string(size_t(1) << 20, '\1'));
+    double rewritten = 0;
+    for (size_t i = 0; i < v->sample_count(); ++i) rewritten += v->value_at(i);
+    EXPECT_EQ(rewritten, before) << header;
+    EXPECT_GT(before, 0) << header;
+  }
 }
 
 TEST_F(BadInput, AbsurdDimensions) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
 
 #include "optivol/core/rng.h"
 #include "optivol/core/sampler.h"
@@ -12,6 +13,8 @@
 #include "optivol/field/tetrahedralize.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/render/mesh_renderer.h"
+#include "optivol/render/passes.h"
+#include "optivol/util/interrupt.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -221,6 +224,48 @@ TEST(MeshEa, SameImageOnAnyThreadCount) {
   proj.error_image = false;
   proj.samples = 4;
   EXPECT_THROW(r.render(blob_tf(), oblique_camera(), proj), Error);
+}
+
+// Interruption (util/interrupt.h; the CLI end to end:
+// Cli.InterruptedRendersKeepTheLastWholePassOrNothing). The passes stop at
+// the last whole one: a pass during which the signal comes leaves the film
+// as it was, so after a signal in pass 3 the film holds exactly passes 0-2
+// (three samples of 1 per pixel, mean 1, r.spp 3). A frame begun after the
+// signal renders no tile: a non-progressive one comes back with 0 samples
+// per pixel (nothing to keep), a progressive one (the path tracer) with 0
+// passes; with the flag cleared the same renderers give whole images.
+TEST(Interrupt, PassesKeepTheLastWholePassAndCutFramesAreMarked) {
+  Film film(4, 3);
+  StopRules rules;
+  rules.max_samples = 10;
+  const PassResult r = run_passes(film, rules, [&](uint32_t s) {
+    if (s == 3) set_interrupt(SIGINT);
+    if (interrupted()) return;  // a cut pass adds nothing (StagedPass)
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 4; ++x) film.add(x, y, Film::Value(1.0f));
+  });
+  set_interrupt(0);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.spp, 3u);
+  EXPECT_EQ(film.count(2, 1), 3u);
+  EXPECT_EQ(film.mean(2, 1)[0], 1.0f);
+
+  const auto v = test::unit_volume(9, test::blobs);
+  const GridRenderer grid(v);
+  RenderOptions ea = test::exact_options(16, 16);
+  RenderOptions path = ea;
+  path.estimator = "path";
+  path.samples = 4;
+  path.lights = {"directional:0,0,-1:1"};
+  for (const RenderOptions* o : {&ea, &path}) {
+    set_interrupt(SIGTERM);
+    Image img;
+    grid.render_into(img, test::blob_tf(), test::oblique_camera(), *o, nullptr);
+    set_interrupt(0);
+    EXPECT_EQ(img.samples_per_pixel, 0) << o->estimator.name();
+    grid.render_into(img, test::blob_tf(), test::oblique_camera(), *o, nullptr);
+    EXPECT_EQ(img.samples_per_pixel, o == &ea ? 1 : 4) << o->estimator.name();
+  }
 }
 
 }  // namespace

@@ -1,7 +1,5 @@
 #include "optivol/field/volume.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -9,6 +7,7 @@
 #include <vector>
 
 #include "optivol/backend/cpu/parallel.h"
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/field/sparse_volume.h"
 
@@ -41,16 +40,6 @@ DType parse_dtype(const std::string& s, const std::string& where) {
   if (s == "float32" || s == "f32" || s == "float") return DType::F32;
   fail(where, "unsupported sample type '" + s + "' (expected uint8, int16, uint16, float32 or float64)");
 }
-
-namespace {
-// Grids above this many bytes are refused before any allocation: the machine
-// could not hold them (and a header claiming them is almost surely lying).
-size_t memory_limit_bytes() {
-  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-  if (pages <= 0 || page <= 0) return size_t(1) << 36;
-  return size_t(pages) * size_t(page);
-}
-}  // namespace
 
 Affine3 GridGeometry::index_to_world() const {
   Affine3 a;
@@ -182,7 +171,8 @@ size_t validate_geometry(const GridGeometry& g, DType t, const std::string& sour
                        std::to_string(g.dims[2]) + " overflow the sample count");
   }
   size_t bytes = 0;
-  if (__builtin_mul_overflow(n, dtype_size(t), &bytes) || bytes > memory_limit_bytes())
+  if (__builtin_mul_overflow(n, dtype_size(t), &bytes) ||
+      bytes > physical_memory_bytes())  // the machine could not hold it (a header that lies)
     fail(source, "dims " + std::to_string(g.dims[0]) + "x" + std::to_string(g.dims[1]) + "x" +
                      std::to_string(g.dims[2]) + " need more memory than this machine has");
   for (int a = 0; a < 3; ++a) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "optivol/error.h"
@@ -59,6 +60,16 @@ void write_png(const Image& img, const std::string& path) {
   png_set_IHDR(png, info, png_uint_32(img.width), png_uint_32(img.height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+  // The samples per pixel behind the image (a film's passes), as the EXR
+  // header's optivol:samplesPerPixel: a tEXt chunk.
+  std::string spp = std::to_string(img.samples_per_pixel);
+  char key[] = "optivol:samplesPerPixel";
+  png_text text = {};
+  text.compression = PNG_TEXT_COMPRESSION_NONE;
+  text.key = key;
+  text.text = spp.data();
+  text.text_length = spp.size();
+  if (img.samples_per_pixel > 0) png_set_text(png, info, &text, 1);
   png_write_info(png, info);
   for (int y = 0; y < img.height; ++y) png_write_row(png, &rows[size_t(y) * img.width * 3]);
   png_write_end(png, nullptr);

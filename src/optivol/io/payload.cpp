@@ -1,23 +1,16 @@
 #include "optivol/io/payload.h"
 
-#include <unistd.h>
 #include <zlib.h>
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <vector>
 
 #include "optivol/error.h"
 #include "optivol/util/mapped_file.h"
 
 namespace optivol {
-
-namespace {
-size_t physical_memory() {
-  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
-  return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : 0;
-}
-}  // namespace
 
 StoredType parse_stored_type(const std::string& s, const std::string& where) {
   if (s == "uint8" || s == "uchar" || s == "unsigned char" || s == "uint8_t") return StoredType::U8;
@@ -156,40 +149,53 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
   size_t bytes = 0;
   if (__builtin_mul_overflow(count, ssize, &bytes)) fail(source, "dims overflow the payload size");
 
-  auto file = std::make_shared<MappedFile>(spec.data_file);
   const std::string data_name = spec.data_file == source ? source : source + " (data file " + spec.data_file + ")";
+  std::error_code ec;
+  if (std::filesystem::is_directory(spec.data_file, ec)) fail(data_name, "is a directory, not a data file");
+  const uint64_t file_size = std::filesystem::file_size(spec.data_file, ec);
+  if (ec) fail(data_name, "cannot open: " + ec.message());
   const bool swap = spec.big_endian != host_big_endian();
 
+  // The payload is read into memory the volume owns (pread, in parallel;
+  // huge pages when large), never referenced in a map of the file while the
+  // renderer runs: a file truncated or replaced after loading cannot take
+  // samples away (no SIGBUS; reading costs the resident size a map would).
+  // Only payloads beyond half the machine's memory stay mapped, as they
+  // could not be held otherwise (docs/reliability.md says so).
   const uint8_t* raw = nullptr;
+  std::shared_ptr<MappedFile> file;
   std::shared_ptr<std::vector<uint8_t, BulkAllocator<uint8_t>>> decoded;
   if (spec.gzip) {
-    if (spec.offset > file->size())
+    if (spec.offset > file_size)
       fail(data_name, "payload offset " + std::to_string(spec.offset) + " is beyond the end of the file (" +
-                          std::to_string(file->size()) + " bytes)");
+                          std::to_string(file_size) + " bytes)");
+    std::vector<uint8_t> packed(size_t(file_size - spec.offset));
+    read_file_range(spec.data_file, spec.offset, packed.size(), packed.data(), data_name);
     decoded = std::make_shared<std::vector<uint8_t, BulkAllocator<uint8_t>>>(bytes);  // every byte inflated
-    Inflater inf(file->data() + spec.offset, file->size() - spec.offset, data_name);
+    Inflater inf(packed.data(), packed.size(), data_name);
     inf.skip(spec.skip_decoded);
     inf.read(decoded->data(), bytes);
     raw = decoded->data();
   } else {
-    uint64_t off = spec.data_at_end ? (file->size() >= bytes ? file->size() - bytes : 0) : spec.offset;
-    if (off > file->size() || bytes > file->size() - off)
+    uint64_t off = spec.data_at_end ? (file_size >= bytes ? file_size - bytes : 0) : spec.offset;
+    if (off > file_size || bytes > file_size - off)
       fail(data_name, "the header promises " + std::to_string(bytes) + " bytes of samples at offset " +
-                          std::to_string(off) + ", but the file holds only " + std::to_string(file->size()) +
+                          std::to_string(off) + ", but the file holds only " + std::to_string(file_size) +
                           " bytes (truncated file or a header that lies)");
-    raw = file->data() + off;
-    if (bytes >= kBulkHugeBytes && bytes <= physical_memory() / 2) {
-      // Large payloads are read into huge pages rather than referenced in the
-      // map (read_file_range); the map is only the header's. Payloads beyond
-      // half the machine's memory stay mapped (the page cache holds them).
+    if (bytes <= physical_memory_bytes() / 2) {
       decoded = std::make_shared<std::vector<uint8_t, BulkAllocator<uint8_t>>>(bytes);  // every byte read
       read_file_range(spec.data_file, off, bytes, decoded->data(), data_name);
       raw = decoded->data();
+    } else {
+      file = std::make_shared<MappedFile>(spec.data_file);
+      if (file->size() < off + bytes) fail(data_name, "the file shrank while it was opened");
+      raw = file->data() + off;
     }
   }
 
-  // Memory-map when the samples sit at an offset aligned for their type (an
-  // attached header of arbitrary length may leave them unaligned: copy then).
+  // A mapped payload (beyond half the machine's memory) is used in place
+  // when the samples sit at an offset aligned for their type (an attached
+  // header of arbitrary length may leave them unaligned: copy then).
   const bool aligned = reinterpret_cast<uintptr_t>(raw) % ssize == 0;
   auto rescaled = [&](std::shared_ptr<Volume> v) {
     if (!identity) v->set_rescale(spec.slope, spec.intercept);

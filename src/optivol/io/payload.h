@@ -1,7 +1,10 @@
 // Decoding of the sample payload shared by the header-plus-data readers
 // (raw + JSON sidecar, NRRD, NIfTI-1, MetaImage): raw or zlib/gzip encoding,
-// either byte order, any stored sample type. Raw payloads in the host's byte
-// order and a kernel sample type are memory-mapped, not copied.
+// either byte order, any stored sample type. Payloads are read into memory
+// the volume owns (samples in the host's byte order and a kernel sample
+// type kept as read, not converted), so that a data file truncated or
+// replaced while optivol runs cannot fault the renderer; only payloads
+// beyond half the machine's memory are memory-mapped.
 #pragma once
 
 #include <cstdint>

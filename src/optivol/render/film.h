@@ -117,6 +117,28 @@ using EaFilm = BasicFilm<4>;
 extern template class BasicFilm<3>;
 extern template class BasicFilm<4>;
 
+// One pass's samples (one per pixel) held apart from a film until the pass
+// is whole: an interrupted pass (util/interrupt.h) is dropped, and the film
+// keeps its last complete pass. commit() adds each pixel's sample as the
+// tile loop would have (the same arithmetic per pixel: images unchanged).
+template <class FilmT>
+class StagedPass {
+ public:
+  using Value = typename FilmT::Value;
+  explicit StagedPass(const FilmT& film) : m_w(film.width()), m_h(film.height()), m_v(size_t(m_w) * size_t(m_h)) {}
+  int width() const { return m_w; }
+  int height() const { return m_h; }
+  void add(int x, int y, const Value& v) { m_v[size_t(y) * size_t(m_w) + size_t(x)] = v; }
+  void commit(FilmT& film) const {
+    for (int y = 0; y < m_h; ++y)
+      for (int x = 0; x < m_w; ++x) film.add(x, y, m_v[size_t(y) * size_t(m_w) + size_t(x)]);
+  }
+
+ private:
+  int m_w, m_h;
+  std::vector<Value> m_v;
+};
+
 // Emission-absorption's samples of a pass, averaged into the image: begin()
 // clears a pixel, add() adds a sample's share of L and takes its share of T
 // from alpha. With one sample per pixel the pixel is exactly (L, 1 - T).

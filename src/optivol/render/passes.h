@@ -16,6 +16,7 @@
 #include "optivol/image.h"
 #include "optivol/render.h"
 #include "optivol/render/film.h"
+#include "optivol/util/interrupt.h"
 #include "optivol/util/progress.h"
 
 namespace optivol {
@@ -30,10 +31,13 @@ struct StopRules {
 struct PassResult {
   uint32_t spp = 0;
   double seconds = 0;
-  double error = 0;  // the film's RMS standard error at the end
+  double error = 0;          // the film's RMS standard error at the end
+  bool interrupted = false;  // a signal (util/interrupt.h) ended it: spp whole passes kept
 };
 
-// pass(s) renders sample index s of every pixel into `film`.
+// pass(s) renders sample index s of every pixel into `film`; when
+// interrupted (util/interrupt.h) it must leave the film as it was, and the
+// passes stop with the last whole one.
 template <class FilmT, class PassFn>
 PassResult run_passes(FilmT& film, const StopRules& stop, PassFn&& pass) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -43,7 +47,11 @@ PassResult run_passes(FilmT& film, const StopRules& stop, PassFn&& pass) {
   const bool by_time = stop.time_limit > 0;
   Progress progress(by_time ? size_t(stop.time_limit * 1000) : size_t(stop.max_samples), stop.progress);
   for (;;) {
-    pass(r.spp);
+    if (!interrupted()) pass(r.spp);
+    if (interrupted()) {
+      r.interrupted = true;
+      break;
+    }
     ++r.spp;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (stop.target_error > 0 || stop.progress) r.error = film.rms_error();
@@ -117,13 +125,15 @@ uint64_t render_ea_frame(const EaStop& rules, int w, int h, int threads, Image& 
     Progress progress(tile_count(w, h), rules.stop.progress);
     img.samples_per_pixel = rules.stop.max_samples;
     if (stats) stats->samples_per_pixel = rules.stop.max_samples;
-    return tiles(0u, uint32_t(rules.stop.max_samples), img, &progress);
+    const uint64_t n = tiles(0u, uint32_t(rules.stop.max_samples), img, &progress);
+    if (interrupted()) img.samples_per_pixel = 0;  // not a whole frame: nothing to keep
+    return n;
   }
   EaFilm film(w, h);
   uint64_t samples = 0;
   const PassResult r = run_passes(film, rules.stop, [&](uint32_t s) {
     samples += tiles(s, 1u, img, nullptr);
-    film.add_image(img, threads);
+    if (!interrupted()) film.add_image(img, threads);  // (a cut pass is dropped)
   });
   film.develop(img, 1.0f);
   img.samples_per_pixel = int(r.spp);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render/render_params.h"
 
@@ -11,6 +12,18 @@ namespace optivol {
 void check_common_options(const RenderOptions& o) {
   if (o.width < 1 || o.height < 1 || o.width > 65536 || o.height > 65536)
     fail("size", "image size must be between 1x1 and 65536x65536");
+  // The image and the film (mean and variance per pixel, and a pass's
+  // buffer) take up to 64 bytes a pixel: refused before allocating when over
+  // 2^28 pixels or half this machine's memory.
+  const uint64_t pixels = uint64_t(o.width) * uint64_t(o.height);
+  if (pixels > (uint64_t(1) << 28))
+    fail("size", std::to_string(o.width) + "x" + std::to_string(o.height) + " is " + std::to_string(pixels) +
+                     " pixels, over the maximum of 268435456 (16384x16384)");
+  if (pixels * 64 > physical_memory_bytes() / 2)
+    fail("size", std::to_string(o.width) + "x" + std::to_string(o.height) + " needs about " +
+                     std::to_string((pixels * 64) >> 20) +
+                     " MiB for the image and its film, over half this machine's " +
+                     std::to_string(physical_memory_bytes() >> 20) + " MiB");
   if (!(o.ert_threshold >= 0 && o.ert_threshold < 1)) fail("ert_threshold", "must be in [0, 1)");
   if (!std::isfinite(o.step) || o.step < 0) fail("step", "step must be finite and >= 0");
   for (float c : o.background)

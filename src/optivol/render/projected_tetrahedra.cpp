@@ -31,6 +31,7 @@
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
 #include "optivol/render/mesh_renderer.h"
+#include "optivol/util/interrupt.h"
 #include "optivol/util/progress.h"
 
 namespace optivol {
@@ -342,6 +343,7 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
   with_mesh_scheme(f.scheme, [&](auto tag) {
     constexpr MeshScheme S = decltype(tag)::value;
     parallel_for(bins.size(), f.threads, [&](size_t b) {
+      if (interrupted()) return;  // util/interrupt.h: no new tile
       const int bx0 = int(b % size_t(tx)) * kPtTile, by0 = int(b / size_t(tx)) * kPtTile;
       const int bx1 = std::min(bx0 + kPtTile, W), by1 = std::min(by0 + kPtTile, H);
       std::vector<Accum> acc(size_t(kPtTile) * kPtTile);
@@ -443,6 +445,7 @@ void MeshRenderer::render_projected(Image& img, const MeshFrame& f, const Camera
       progress.add(1);
     });
   });
+  if (interrupted()) img.samples_per_pixel = 0;  // not a whole frame
   uint64_t frags = 0;
   for (uint64_t n : tile_frags) frags += n;
   mesh_detail::frame_stats(stats, t0, frags, W, H);

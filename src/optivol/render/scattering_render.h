@@ -59,9 +59,13 @@ void render_scattering_passes(const Medium& medium, const CameraView& cam, const
   const typename Medium::Hint eye = medium.camera_hint();
   const BoxCamera camera{cam};
   uint64_t bad = 0;
+  StagedPass<Film> pass(film);  // a pass reaches the film only whole (util/interrupt.h)
   auto run = [&](const auto& estimator) {
     return run_passes(film, f.stop, [&](uint32_t s) {
-      bad += render_tiles(camera, estimator, film, s, s + 1, f.seed, f.threads).non_finite;
+      const auto t = render_tiles(camera, estimator, pass, s, s + 1, f.seed, f.threads);
+      if (t.cut || interrupted()) return;
+      bad += t.non_finite;
+      pass.commit(film);
     });
   };
   const PassResult r = f.single ? run(ScatteringPixel<SingleScatterEstimator<Medium>>{{&medium, f.su}, eye})

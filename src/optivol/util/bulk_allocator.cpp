@@ -6,6 +6,7 @@
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#include <unistd.h>
 #endif
 
 namespace optivol {
@@ -29,5 +30,11 @@ void* bulk_allocate(size_t bytes) {
 }
 
 void bulk_free(void* p, size_t) noexcept { std::free(p); }
+
+size_t physical_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || page <= 0) return size_t(1) << 36;
+  return size_t(pages) * size_t(page);
+}
 
 }  // namespace optivol

@@ -30,6 +30,7 @@
 // non-finite sample is counted and added as zero.
 #pragma once
 
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <type_traits>
@@ -38,6 +39,7 @@
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/core/ray.h"
 #include "optivol/core/sampler.h"
+#include "optivol/util/interrupt.h"
 #include "optivol/util/progress.h"
 
 namespace optivol {
@@ -94,6 +96,7 @@ template <class Tally>
 struct TileTotals {
   Tally tally{};
   uint64_t non_finite = 0;
+  bool cut = false;  // interrupted: some tiles were not rendered
 };
 
 template <class Camera, class Estimator, class FilmT>
@@ -104,7 +107,13 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
   const TileGrid grid = tile_grid(w, h);
   const int side = grid.side, tx = grid.tx;
   std::vector<TileTotals<Tally>> per_tile(grid.count());
+  std::atomic<bool> cut{false};
   parallel_for(per_tile.size(), threads, [&](size_t tile) {
+    // Interrupted (util/interrupt.h): no new tile; the frame is cut.
+    if (interrupted()) {
+      cut.store(true, std::memory_order_relaxed);
+      return;
+    }
     const int x0 = int(tile % size_t(tx)) * side, y0 = int(tile / size_t(tx)) * side;
     const int x1 = x0 + side < w ? x0 + side : w, y1 = y0 + side < h ? y0 + side : h;
     TileTotals<Tally> t;
@@ -134,6 +143,10 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
         for (int x = x0; x < x1; ++x)
           if constexpr (requires { film.begin(x, y); }) film.begin(x, y);
       for (uint32_t s = s0; s < s1; ++s) {
+        if (interrupted()) {
+          cut.store(true, std::memory_order_relaxed);
+          break;
+        }
         int bx[kLanes], by[kLanes], n = 0;
         V out[kLanes];
         auto flush = [&] {
@@ -153,8 +166,14 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
         if (n) flush();
       }
     } else {
-      for (int y = y0; y < y1; ++y)
+      bool stop = false;
+      for (int y = y0; y < y1 && !stop; ++y)
         for (int x = x0; x < x1; ++x) {
+          if (interrupted()) {  // (a relaxed load per pixel: each pixel's rays cost far more)
+            cut.store(true, std::memory_order_relaxed);
+            stop = true;
+            break;
+          }
           if constexpr (requires { film.begin(x, y); }) film.begin(x, y);
           const bool active = camera.active(x, y);
           const uint64_t pixel = uint64_t(y) * uint64_t(w) + uint64_t(x);
@@ -180,6 +199,7 @@ auto render_tiles(const Camera& camera, const Estimator& estimator, FilmT& film,
     total.tally += t.tally;
     total.non_finite += t.non_finite;
   }
+  total.cut = cut.load();
   return total;
 }
 

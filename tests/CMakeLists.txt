@@ -16,7 +16,7 @@ optivol_test(optivol_unit_tests unit
   integrate/linear_test.cpp render/mesh_renderer_test.cpp light/shading_test.cpp light/reconstruction_test.cpp light/presence_test.cpp light/brdf_table_test.cpp light/npr_test.cpp light/environment_test.cpp light/refraction_test.cpp light/shade_lanes_test.cpp render/grid_iso_test.cpp render/mesh_shading_test.cpp render/mesh_surface_test.cpp render/mesh_refraction_test.cpp optics/tf_auto_test.cpp
   optics/transfer_function_test.cpp optics/paraview_presets_test.cpp optics/slicer_presets_test.cpp render/grid_renderer_test.cpp io/readers_test.cpp io/mesh_readers_test.cpp io/orientation_test.cpp io/vtk_formats_test.cpp
   scene/scene_test.cpp render/scattering_test.cpp render/slab_reference_test.cpp
-  render/ea_film_test.cpp render/chromatic_ea_test.cpp render/placement_test.cpp render/coverage_test.cpp render/projection_test.cpp render/clip_test.cpp integrate/tracking_test.cpp
+  render/ea_film_test.cpp render/chromatic_ea_test.cpp render/placement_test.cpp render/coverage_test.cpp render/projection_test.cpp render/clip_test.cpp render/determinism_test.cpp integrate/tracking_test.cpp
   util/bulk_allocator_test.cpp render/mesh_batch_test.cpp traverse/tet_walk_test.cpp)
 if(OPTIVOL_HAVE_GDCM)
   # The DICOM reader is an optional adapter: its tests join when it is built.

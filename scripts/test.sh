@@ -12,7 +12,10 @@ bash scripts/check-format.sh
 cmake --preset release >/dev/null
 cmake --build --preset release -j "$jobs"
 ctest --preset release -j "$jobs"
-# The unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer.
+# The unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer,
+# and the sanitized CLI on the catalogue of bad inputs (tests/data/bad,
+# docs/reliability.md).
 cmake --preset asan >/dev/null
-cmake --build --preset asan -j "$jobs" --target optivol_unit_tests
+cmake --build --preset asan -j "$jobs" --target optivol_unit_tests optivol optivol_cli_tests
 ctest --preset asan -j "$jobs"
+ctest --test-dir build/asan --output-on-failure -R '^Cli\.BadInputCatalogue$'

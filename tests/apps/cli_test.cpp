@@ -9,6 +9,7 @@
 #endif
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -170,6 +171,38 @@ TEST(Cli, InterruptedRendersKeepTheLastWholePassOrNothing) {
     EXPECT_GE(spp, 1);
     EXPECT_NE(err.find("from " + std::to_string(spp) + " complete passes"), std::string::npos) << err;
   }
+}
+
+// The catalogue of bad inputs (issue 15, part 3; tests/data/bad/make.py
+// wrote the files and catalogue.json, docs/reliability.md tables them):
+// for each, optivol exits 1 with one line that names the file (or the flag)
+// and contains the entry's phrase for what is wrong, writes no output file,
+// and reports no sanitizer error. At least 40 entries.
+TEST(Cli, BadInputCatalogue) {
+  const std::string dir = std::string(OPTIVOL_SOURCE_DIR) + "/tests/data/bad";
+  std::ifstream in(dir + "/catalogue.json");
+  ASSERT_TRUE(in.good()) << dir;
+  const nlohmann::json cat = nlohmann::json::parse(std::string((std::istreambuf_iterator<char>(in)), {}));
+  EXPECT_GE(cat.size(), 40u);
+  const std::string out = tmp("cli_bad_catalogue.png");
+  for (const auto& e : cat) {
+    std::string args = e["args"].get<std::string>();
+    for (size_t p; (p = args.find("{dir}")) != std::string::npos;) args.replace(p, 5, dir);
+    const bool own_output = args.find(" -o ") != std::string::npos;
+    if (!own_output) args += " -o " + out;
+    std::remove(out.c_str());
+    const Result r = run(args);
+    const std::string name = e["name"];
+    EXPECT_EQ(r.code, 1) << name << ": " << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << name << ": one line: " << r.out;
+    EXPECT_EQ(r.out.rfind("optivol: error: ", 0), 0u) << name << ": " << r.out;
+    EXPECT_NE(r.out.find(e["names"].get<std::string>()), std::string::npos) << name << ": names it: " << r.out;
+    EXPECT_NE(r.out.find(e["says"].get<std::string>()), std::string::npos) << name << ": says what: " << r.out;
+    EXPECT_EQ(r.out.find("Sanitizer"), std::string::npos) << name << ": " << r.out;
+    EXPECT_EQ(r.out.find("runtime error"), std::string::npos) << name << ": " << r.out;
+    if (!own_output) EXPECT_FALSE(std::ifstream(out).good()) << name << ": no output";
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/no_such_folder")) << "no folder made for the output";
 }
 
 TEST(Cli, UnknownSceneKeyIsAnErrorNamingKeyAndFile) {

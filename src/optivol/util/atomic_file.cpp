@@ -5,12 +5,20 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 
 #include "optivol/error.h"
 
 namespace optivol {
 
 void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write) {
+  // The folder first: its absence is the user's error, named as such (not
+  // as the temporary file's).
+  std::error_code ec;
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  if (!folder.empty() && !std::filesystem::is_directory(folder, ec))
+    fail(path, "cannot write: the folder '" + folder.string() + "' does not exist");
+  if (std::filesystem::is_directory(path, ec)) fail(path, "cannot write: it is a folder");
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
   try {
     write(tmp);

@@ -200,7 +200,9 @@ TEST(Cli, BadInputCatalogue) {
     EXPECT_NE(r.out.find(e["says"].get<std::string>()), std::string::npos) << name << ": says what: " << r.out;
     EXPECT_EQ(r.out.find("Sanitizer"), std::string::npos) << name << ": " << r.out;
     EXPECT_EQ(r.out.find("runtime error"), std::string::npos) << name << ": " << r.out;
-    if (!own_output) EXPECT_FALSE(std::ifstream(out).good()) << name << ": no output";
+    if (!own_output) {
+      EXPECT_FALSE(std::ifstream(out).good()) << name << ": no output";
+    }
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/no_such_folder")) << "no folder made for the output";
 }

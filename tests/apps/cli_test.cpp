@@ -167,7 +167,13 @@ TEST(Cli, InterruptedRendersKeepTheLastWholePassOrNothing) {
     const std::string png((std::istreambuf_iterator<char>(img)), {});
     const size_t k = png.find(std::string("tEXtoptivol:samplesPerPixel") + '\0');
     ASSERT_NE(k, std::string::npos);
-    const int spp = std::atoi(png.c_str() + k + 28);
+    ASSERT_GE(k, 4u);
+    // The chunk's length (big-endian, before its type) bounds the text: the
+    // CRC after it may hold digits.
+    const auto byte = [&](size_t i) { return uint32_t(uint8_t(png[i])); };
+    const uint32_t len = byte(k - 4) << 24 | byte(k - 3) << 16 | byte(k - 2) << 8 | byte(k - 1);
+    ASSERT_GT(len, 24u);
+    const int spp = std::stoi(png.substr(k + 28, len - 24));
     EXPECT_GE(spp, 1);
     EXPECT_NE(err.find("from " + std::to_string(spp) + " complete passes"), std::string::npos) << err;
   }

@@ -148,6 +148,34 @@ std::vector<Case> cases() {
 // refraction's bent paths (measured: at most 1.2e-5, the environment-lit and
 // refracted cases; 6e-6 the rest). A renderer that ignored the placement would render the
 // field mirrored or turned: differences of order 0.1 (checked below).
+// A^-T (Affine3::linear_transpose of the inverse) maps an index-space
+// gradient to the world gradient: f(x) = g . A^-1 (x - t) is linear in world
+// with gradient A^-T g, checked by central differences (exact for a linear
+// f up to float rounding: relative 1e-4 over steps of 1e-2 on a map whose
+// entries are O(1)).
+TEST(PlacedGrid, InverseTransposeMapsIndexGradientsToTheWorld) {
+  Affine3 a;
+  const float m[9] = {0.8f, 0.3f, -0.2f, 0.1f, 1.3f, 0.4f, -0.5f, 0.2f, 0.9f};
+  for (int k = 0; k < 9; ++k) a.m[k] = m[k];
+  a.t = Vec3(0.3f, -1.0f, 2.0f);
+  bool ok = false;
+  const Affine3 inv = a.inverse(&ok);
+  ASSERT_TRUE(ok);
+  const Affine3 nt = inv.linear_transpose();
+  EXPECT_EQ(nt.t.x, 0.0f);
+  const Vec3 g(0.7f, -1.1f, 0.4f);
+  const auto f = [&](Vec3 x) { return double(dot(g, inv(x))); };
+  const Vec3 x0(0.2f, 0.5f, -0.3f), world = nt.linear(g);
+  const float h = 1e-2f;
+  for (int axis = 0; axis < 3; ++axis) {
+    Vec3 e(0, 0, 0);
+    (axis == 0 ? e.x : axis == 1 ? e.y : e.z) = h;
+    const double fd = (f(x0 + e) - f(x0 - e)) / (2.0 * h);
+    const double want = axis == 0 ? world.x : axis == 1 ? world.y : world.z;
+    EXPECT_NEAR(fd, want, 1e-4 * (1 + std::fabs(want))) << "axis " << axis;
+  }
+}
+
 TEST(PlacedGrid, RotatedAndFlippedGridsRenderTheWorldsImage) {
   const std::array<int, 9> identity{1, 0, 0, 0, 1, 0, 0, 0, 1};
   const std::vector<std::array<int, 9>> turns = {

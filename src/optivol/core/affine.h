@@ -21,6 +21,15 @@ struct Affine3 {
   // The column of M for index axis a (the world step of one index along a).
   OPTIVOL_HD constexpr Vec3 column(int a) const { return {m[a], m[3 + a], m[6 + a]}; }
 
+  // The linear part's transpose, t zero: called on a placement's inverse it
+  // is A^-T, the map of index-space gradients (normals) to world.
+  OPTIVOL_HD constexpr Affine3 linear_transpose() const {
+    Affine3 r;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r.m[3 * i + j] = m[3 * j + i];
+    return r;
+  }
+
   static constexpr Affine3 scale_translate(Vec3 s, Vec3 o) {
     Affine3 a;
     a.m[0] = s.x;

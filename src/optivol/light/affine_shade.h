@@ -75,10 +75,7 @@ struct AffineShadedClassifier {
 template <class ShadowMedium, class Base>
 AffineShadedClassifier<Base, ShadowMedium> affine_shaded(const Base& base, const ShadingSetup& shading,
                                                          const Affine3& a, const Affine3& inv) {
-  Affine3 nt;  // A^-T
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) nt.m[3 * r + c] = inv.m[3 * c + r];
-  AffineShadedClassifier<Base, ShadowMedium> cls{base, SurfaceTerms{shading}, a, nt, inv};
+  AffineShadedClassifier<Base, ShadowMedium> cls{base, SurfaceTerms{shading}, a, inv.linear_transpose(), inv};
   cls.terms.lit = shading.model != ShadingModel::None;
   return cls;
 }

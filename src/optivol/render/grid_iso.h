@@ -269,8 +269,7 @@ struct VoxelFrame {
     v.linear = inv;
     v.box = {Vec3(0, 0, 0), Vec3(float(dims[0] - 1), float(dims[1] - 1), float(dims[2] - 1))};
     v.clip = world_clip.in_frame(a);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) v.normal_map.m[3 * r + c] = inv.m[3 * c + r];
+    v.normal_map = inv.linear_transpose();
     v.min_edge = std::fmin(length(a.column(0)), std::fmin(length(a.column(1)), length(a.column(2))));
     v.diagonal = length(a.linear(v.box.hi - v.box.lo));
     return v;

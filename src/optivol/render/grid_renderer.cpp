@@ -422,9 +422,7 @@ float GridRenderer::placed_max_gradient() const {
     g.origin = Vec3(0, 0, 0);
     g.spacing = g.inv_spacing = Vec3(1, 1, 1);
     const Affine3 inv = world_to_index();
-    Affine3 nt;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) nt.m[3 * r + c] = inv.m[3 * c + r];
+    const Affine3 nt = inv.linear_transpose();
     const size_t rows = size_t(g.ny) * size_t(g.nz);
     std::vector<float> row_max(rows, 0.0f);
     parallel_for(rows, 0, [&](size_t r) {

@@ -150,8 +150,7 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
     VdbIsoTracer tr;
     tr.tree = tree;
     tr.world_to_index = w2i;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) tr.normal_map.m[3 * r + c] = w2i.m[3 * c + r];
+    tr.normal_map = w2i.linear_transpose();
     tr.clip = clip;
     tr.tf = tf.view();
     tr.iso = options.isovalues.data();

@@ -45,6 +45,8 @@ done
 /usr/bin/python3 "$root/scripts/derive-dicom.py" "$cache"
 # .pvti/.pvtu/.vtm/VTKHDF/NetCDF-CF copies of heart and disk_out_ref.
 /usr/bin/python3 "$root/scripts/derive-vtk-formats.py" "$cache"
+# Files VTK reads but optivol cannot render (no arrays, NaN, no volume cells).
+/usr/bin/python3 "$root/scripts/derive-vtk-bad.py" "$cache"
 # Sparse volumes written by OpenVDB's Python module beside nibabel's dense
 # copies of the same fields.
 /usr/bin/python3 "$root/scripts/derive-vdb.py" "$cache"

@@ -5,7 +5,7 @@ set -euo pipefail
 PKGS=(cmake ninja-build g++ pkg-config
       libtbb-dev zlib1g-dev libpng-dev nlohmann-json3-dev libcli11-dev
       libopenexr-dev libvtk9-dev libgdcm-dev libnanovdb-dev libopenvdb-dev libboost-iostreams-dev
-      libgtest-dev libbenchmark-dev clang-format
+      libgtest-dev libbenchmark-dev clang-format clang libclang-rt-14-dev
       python3 python3-vtk9 python3-numpy python3-meshio python3-nibabel teem-apps python3-pydicom python3-h5py python3-netcdf4 dcmtk libgdcm-tools vtk-dicom-tools python3-openvdb xvfb)
 missing=()
 for p in "${PKGS[@]}"; do

@@ -17,7 +17,9 @@ optivol_test(optivol_unit_tests unit
   optics/transfer_function_test.cpp optics/paraview_presets_test.cpp optics/slicer_presets_test.cpp render/grid_renderer_test.cpp io/readers_test.cpp io/mesh_readers_test.cpp io/orientation_test.cpp io/vtk_formats_test.cpp
   scene/scene_test.cpp render/scattering_test.cpp render/slab_reference_test.cpp
   render/ea_film_test.cpp render/chromatic_ea_test.cpp render/placement_test.cpp render/coverage_test.cpp render/projection_test.cpp render/clip_test.cpp render/determinism_test.cpp integrate/tracking_test.cpp
-  util/bulk_allocator_test.cpp render/mesh_batch_test.cpp traverse/tet_walk_test.cpp)
+  util/bulk_allocator_test.cpp render/mesh_batch_test.cpp traverse/tet_walk_test.cpp io/fuzz_inputs_test.cpp)
+# The fuzz targets' code runs on their findings and corpora (io/fuzz_inputs_test.cpp).
+target_include_directories(optivol_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 if(OPTIVOL_HAVE_GDCM)
   # The DICOM reader is an optional adapter: its tests join when it is built.
   target_sources(optivol_unit_tests PRIVATE io/dicom_test.cpp)
@@ -32,6 +34,18 @@ endif()
 # Rounds as the mesh renderer's sources do (src/optivol/CMakeLists.txt): the
 # batched and one-by-one forms compared bit for bit.
 set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The renderer's threaded paths under ThreadSanitizer (the tsan preset):
+# tiles, the caches built on first use (gradients, masks, float copies,
+# pre-classification, light volumes), progress, the pre-integration tables,
+# the mesh set-up and projected tetrahedra's sort, the film's passes.
+if(OPTIVOL_TSAN)
+  optivol_test(optivol_tsan_tests tsan
+    render/determinism_test.cpp render/grid_renderer_test.cpp render/mesh_renderer_test.cpp render/ea_film_test.cpp
+    render/scattering_test.cpp render/clip_test.cpp render/projection_test.cpp render/coverage_test.cpp
+    render/chromatic_ea_test.cpp render/mesh_batch_test.cpp render/placement_test.cpp light/shading_test.cpp
+    light/presence_test.cpp light/environment_test.cpp integrate/schemes_test.cpp)
+  set_source_files_properties(render/mesh_batch_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+endif()
 optivol_test(optivol_regression_tests image render/regression_test.cpp)
 # Slow statistical cases (label "slow"): the release build runs them once; the
 # sanitizer build runs the "unit" label only.

@@ -23,14 +23,6 @@ namespace {
 
 using optivol::fail;
 
-std::vector<float> parse_floats(const std::string& s, char sep, size_t n, const std::string& flag) {
-  std::vector<float> out;
-  for (double v : optivol::parse_number_list(s, sep, "command line (" + flag + ")")) out.push_back(float(v));
-  if (out.size() != n)
-    fail("command line (" + flag + ")", "expected " + std::to_string(n) + " values, got '" + s + "'");
-  return out;
-}
-
 int cmd_info_mesh(const std::string& path) {
   const auto m = optivol::read_mesh(path);
   std::printf("file:           %s\n", path.c_str());
@@ -262,6 +254,14 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("formats", "list the file formats this build reads and writes");
 
+  // The memory limit, for the subcommands that read volumes.
+  std::string memory_limit;
+  for (CLI::App* c : {render, info, tf_auto_cmd})
+    c->add_option("--memory-limit", memory_limit,
+                  "the bytes that volumes and the tables derived from them (float copies, gradients, "
+                  "pre-classification) may hold together: 8G, 512M, 75% (default 75% of this machine's memory); "
+                  "what would pass it is refused before it is allocated");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -269,6 +269,8 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (!memory_limit.empty())
+      optivol::set_memory_limit(optivol::parse_memory_size(memory_limit, "command line (--memory-limit)"));
     if (info->parsed()) return cmd_info(info_path, info_world, info_series, info_field);
     if (tf_auto_cmd->parsed()) return cmd_tf_auto(tf_in, tf_out, tf_plot, tf_opts);
     if (help->parsed()) {
@@ -286,10 +288,6 @@ int main(int argc, char** argv) {
     auto set = [&](const char* key, const char* flag, nlohmann::json v) {
       in.overrides[key] = std::move(v);
       in.override_origin[key] = flag;
-    };
-    auto number = [&](const std::string& s, const std::string& flag) { return parse_floats(s, ',', 1, flag)[0]; };
-    auto integer = [&](const std::string& s, const std::string& flag) {
-      return optivol::parse_integer(s, "command line (" + flag + ")");
     };
     // Each given flag becomes its key's JSON value, typed by the declaration;
     // the scene loader then validates it like a scene file's.
@@ -315,56 +313,7 @@ int main(int argc, char** argv) {
       }
       const std::string& t = flag_text[p.name];
       if (t.empty()) continue;
-      nlohmann::json v;
-      switch (p.type) {
-        case T::Number: v = number(t, flag); break;
-        case T::Integer: v = integer(t, flag); break;
-        case T::Vec3: {
-          const auto f = parse_floats(t, ',', 3, flag);
-          v = {f[0], f[1], f[2]};
-          break;
-        }
-        case T::Size:
-        case T::Dims: {
-          const auto x = t.find('x');
-          if (x == std::string::npos) fail("command line (" + flag + ")", "expected WxH, got '" + t + "'");
-          v = {integer(t.substr(0, x), flag), integer(t.substr(x + 1), flag)};
-          break;
-        }
-        case T::Array: {
-          v = nlohmann::json::array();
-          if (p.list == optivol::ParamSpec::ListForm::Pairs) {
-            // VALUE:N pairs, comma-separated.
-            size_t start = 0;
-            while (start <= t.size()) {
-              const size_t end = std::min(t.find(',', start), t.size());
-              const auto q = parse_floats(t.substr(start, end - start), ':', 2, flag);
-              v.push_back({q[0], q[1]});
-              start = end + 1;
-            }
-          } else {
-            const size_t n = size_t(std::count(t.begin(), t.end(), ',')) + 1;
-            for (float x : parse_floats(t, ',', n, flag)) v.push_back(x);
-          }
-          break;
-        }
-        case T::PathOrObject: {
-          // An inline object ('{...}', as the help says) or a path.
-          const size_t first = t.find_first_not_of(" \t\n");
-          if (first != std::string::npos && t[first] == '{') {
-            try {
-              v = nlohmann::json::parse(t);
-            } catch (const nlohmann::json::parse_error& e) {
-              fail("command line (" + flag + ")", std::string("not valid JSON: ") + e.what());
-            }
-          } else {
-            v = t;
-          }
-          break;
-        }
-        default: v = t;
-      }
-      set(p.name.c_str(), flag.c_str(), v);
+      set(p.name.c_str(), flag.c_str(), optivol::flag_value(p, t, flag));
     }
 
     optivol::Scene s = optivol::load_scene(in);

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <memory>
 #include <new>
+#include <string>
 
 namespace optivol {
 
@@ -21,7 +22,44 @@ constexpr size_t kBulkHugeBytes = size_t(2) << 20;
 // say): the bound against which volumes, payloads and images are refused
 // before they are allocated.
 size_t physical_memory_bytes();
-// Allocates and frees `bytes` (>= kBulkHugeBytes) 2 MiB-aligned, advised for huge pages.
+
+// The memory limit (`--memory-limit`, docs/reliability.md): the bytes that
+// optivol's large arrays may hold together, every allocation of this
+// allocator of kBulkHugeBytes or more counted (payloads, float copies,
+// gradient volumes, pre-classification, vicinity and macrocell volumes), and
+// what check_memory is told of (meshes). An allocation that would pass it is
+// refused before any byte is taken, by an Error naming the file and what it
+// was for (MemoryScope), the bytes asked, those held and the limit. Default:
+// 3/4 of physical_memory_bytes().
+size_t memory_limit();
+void set_memory_limit(size_t bytes);  // 0: the default again
+// Bytes the counted arrays hold now.
+size_t memory_in_use();
+// Throws (naming `source`, `what`) when `bytes` more would pass the limit;
+// for data that is not in BulkAllocator arrays, checked before allocating.
+void check_memory(const std::string& source, const std::string& what, size_t bytes);
+// Names the file and the purpose of the large arrays allocated on this
+// thread while it lives (innermost scope wins) in the limit's error.
+class MemoryScope {
+ public:
+  MemoryScope(std::string source, std::string what);
+  ~MemoryScope();
+  MemoryScope(const MemoryScope&) = delete;
+  MemoryScope& operator=(const MemoryScope&) = delete;
+
+ private:
+  std::string m_source, m_what;
+  const MemoryScope* m_outer;
+  friend void* bulk_allocate(size_t);
+};
+// "1.5 GiB", "12.0 MiB", "800 bytes".
+std::string format_bytes(size_t bytes);
+// Parses a size for --memory-limit: "8G", "512M", "64K", "1000000" bytes,
+// or "75%" of the machine's memory; throws naming `where`.
+size_t parse_memory_size(const std::string& text, const std::string& where);
+
+// Allocates and frees `bytes` (>= kBulkHugeBytes) 2 MiB-aligned, advised for
+// huge pages, counted against memory_limit().
 void* bulk_allocate(size_t bytes);
 void bulk_free(void* p, size_t bytes) noexcept;
 

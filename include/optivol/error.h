@@ -13,8 +13,11 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
-// "FILE: message" (or just message when file is empty).
+// "FILE: message" (or just message when file is empty), on one line: control
+// bytes in either (a newline, a NUL in a name taken from JSON) are escaped.
 [[noreturn]] void fail(const std::string& file, const std::string& message);
+// `s` with its control bytes escaped ("\n", "\x00"), as fail writes them.
+std::string one_line(const std::string& s);
 
 // fn() through a library that reports by exception (OpenEXR, OpenVDB,
 // NanoVDB): its std::exception becomes an Error naming `file`, `what`

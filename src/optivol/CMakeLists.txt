@@ -1,17 +1,43 @@
 # optivol_core: the library. Adapters are object libraries with their own
 # include paths and flags whose objects join the core, plus a CMake-generated
 # registration list, so no #ifdef is needed anywhere.
-add_library(optivol_core STATIC
+# The parallel layer: TBB, or plain threads for ThreadSanitizer (the tsan
+# preset; backend/cpu/parallel_threads.cpp says why).
+if(OPTIVOL_PARALLEL STREQUAL "threads")
+  set(OPTIVOL_PARALLEL_SOURCE backend/cpu/parallel_threads.cpp)
+elseif(OPTIVOL_PARALLEL STREQUAL "tbb")
+  set(OPTIVOL_PARALLEL_SOURCE backend/cpu/parallel.cpp)
+else()
+  message(FATAL_ERROR "OPTIVOL_PARALLEL must be tbb or threads, not '${OPTIVOL_PARALLEL}'")
+endif()
+
+# The readers and parsers and what they need: all that the fuzz targets
+# (fuzz/) link, so that the fuzz build compiles no renderer.
+set(OPTIVOL_PARSE_SOURCES
   util/error.cpp util/bulk_allocator.cpp util/mapped_file.cpp util/atomic_file.cpp util/progress.cpp util/interrupt.cpp
   field/volume.cpp field/tet_mesh.cpp field/tetrahedralize.cpp
-  optics/transfer_function.cpp optics/color_space.cpp optics/transfer_function_2d.cpp optics/tf_auto.cpp
-  render/camera.cpp render/pick.cpp render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp
-  render/film.cpp render/render_options.cpp render/grid_fields.cpp render/scattering_render.cpp render/grid_scattering.cpp render/mesh_scattering.cpp render/projection.cpp
-  traverse/bvh.cpp light/lights.cpp optics/brdf_table.cpp light/shading_options.cpp light/environment.cpp light/env_map.cpp light/light_volume.cpp
-  backend/cpu/parallel.cpp
-  util/params.cpp scene/params.cpp scene/scene.cpp
+  optics/transfer_function.cpp optics/color_space.cpp optics/transfer_function_2d.cpp
+  render/camera.cpp render/render_options.cpp render/render_params.cpp
+  light/lights.cpp light/shading_options.cpp light/env_map.cpp light/environment.cpp optics/brdf_table.cpp
+  ${OPTIVOL_PARALLEL_SOURCE} util/params.cpp scene/params.cpp scene/scene.cpp
   io/formats.cpp io/header_text.cpp io/payload.cpp io/raw_sidecar.cpp io/nrrd.cpp io/nifti.cpp io/metaimage.cpp io/opendx.cpp io/gmsh.cpp
   io/image_io.cpp)
+if(OPTIVOL_FUZZ)
+  add_library(optivol_core STATIC ${OPTIVOL_PARSE_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp)
+  target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json
+    PRIVATE ZLIB::ZLIB PNG::PNG)
+  set(OPTIVOL_ADAPTER_DECLS "")
+  set(OPTIVOL_ADAPTER_CALLS "")
+  configure_file(io/adapters.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp @ONLY)
+  return()
+endif()
+
+add_library(optivol_core STATIC ${OPTIVOL_PARSE_SOURCES}
+  optics/tf_auto.cpp
+  render/pick.cpp render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp
+  render/film.cpp render/grid_fields.cpp render/scattering_render.cpp render/grid_scattering.cpp render/mesh_scattering.cpp render/projection.cpp
+  traverse/bvh.cpp light/light_volume.cpp)
 # The mesh walk's edge products must round identically wherever they are
 # computed (traverse/tet_walk.h): no fused multiply-adds chosen per call site.
 set_source_files_properties(render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp render/mesh_scattering.cpp PROPERTIES COMPILE_OPTIONS

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -53,6 +54,90 @@ TEST(Cli, RendersWithStatsAndWritesTheImage) {
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"samples_per_second\""), std::string::npos) << r.out;
   EXPECT_TRUE(std::ifstream(out).good());
+}
+
+// --memory-limit (docs/reliability.md): the MRI head (181 x 217 x 181
+// uint8, 6.8 MiB) loads under 20 MiB, but its gradient volume (8 bytes a
+// sample, 54 MiB, 56 MiB in whole 2 MiB pages) and its pre-classified volume (16 bytes a sample) pass it:
+// each is refused before it is allocated, the message naming the file, what
+// the memory was for and both sizes, and nothing written; under 4 MiB the
+// samples themselves are refused from the header; a bad size names the flag.
+TEST(Cli, MemoryLimitRefusesVolumesAndDerivedTablesNamingTheFile) {
+  const std::string vol = optivol::test::data_dir() + "/ch2.nii.gz", out = tmp("cli_memory.png");
+  struct Case {
+    std::string flags, says;
+  };
+  for (const Case& c : {Case{"--memory-limit 20M --shading blinn-phong",
+                             "ch2.nii.gz: needs 56.0 MiB more for its gradient volume, which passes the memory limit "
+                             "of 20.0 MiB"},
+                        Case{"--memory-limit 20M --classify pre", "more for its pre-classified volume"},
+                        Case{"--memory-limit 4M",
+                             "ch2.nii.gz: dims 181x217x181 need 6.8 MiB of samples, more than the memory limit of "
+                             "4.0 MiB"},
+                        Case{"--memory-limit 12X", "command line (--memory-limit): expected a positive size"}}) {
+    std::remove(out.c_str());
+    const Result r = run("render --volume " + vol + " --tf " + kTf + " --size 16x16 --quiet " + c.flags + " -o " + out);
+    EXPECT_EQ(r.code, 1) << c.flags << ": " << r.out;
+    EXPECT_NE(r.out.find(c.says), std::string::npos) << c.flags << ": " << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+    EXPECT_FALSE(std::ifstream(out).good()) << c.flags;
+  }
+  // The same render fits in 80 MiB.
+  const Result ok = run("render --volume " + vol + " --tf " + kTf +
+                        " --size 16x16 --quiet --memory-limit 80M --shading blinn-phong -o " + out);
+  EXPECT_EQ(ok.code, 0) << ok.out;
+  EXPECT_TRUE(std::ifstream(out).good());
+}
+
+// Output is written atomically (util/atomic_file.h: a temporary file in the
+// same folder, synced, then renamed): a render killed with SIGKILL at any
+// moment, its image half written included, leaves the file that was there
+// before or the whole new image (the render is deterministic: byte for byte
+// the image of an uninterrupted run), never a part. The kills are spread
+// over the run until one lands while the image is being written (its
+// temporary file is then left behind, which is what a SIGKILL allows).
+TEST(Cli, KilledWhileWritingLeavesTheOldFileOrTheWholeNewOne) {
+  const std::string out = tmp("cli_kill.png"), full = tmp("cli_kill_full.png");
+  const std::string args = "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                           " --size 2400x2400 --scheme riemann --quiet -o ";
+  auto slurp = [](const std::string& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(run(args + full).code, 0);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string whole = slurp(full), old = "the image of an earlier render";
+  ASSERT_GT(whole.size(), 1000u);
+  bool mid_write = false;
+  int killed = 0;
+  for (int k = 0; k < 24 && !mid_write; ++k) {
+    std::ofstream(out, std::ios::binary) << old;
+    const double at = seconds * (0.35 + 0.03 * k);
+    const std::string cmd = std::string(OPTIVOL_CLI) + " " + args + out + " & pid=$!; sleep " + std::to_string(at) +
+                            "; kill -9 $pid; wait $pid; echo rc=$? pid=$pid";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::array<char, 256> buf{};
+    std::string o;
+    size_t n;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.append(buf.data(), n);
+    pclose(p);
+    const std::string now = slurp(out);
+    EXPECT_TRUE(now == old || now == whole) << "after a kill at " << at << " s: " << now.size() << " bytes";
+    if (o.find("rc=137") == std::string::npos) continue;  // it had finished
+    ++killed;
+    const std::string pid =
+        o.substr(o.find("pid=") + 4, o.find_first_not_of("0123456789", o.find("pid=") + 4) - o.find("pid=") - 4);
+    const std::string part = out + ".tmp-" + pid;
+    if (std::ifstream(part).good()) {
+      mid_write = true;
+      EXPECT_EQ(now, old) << "killed while writing: the old file stays";
+      std::remove(part.c_str());
+    }
+  }
+  EXPECT_GT(killed, 0);
+  EXPECT_TRUE(mid_write) << "no kill landed while the image was written (" << seconds << " s runs)";
 }
 
 // --camera and --tf take an inline object as well as a path (the help says

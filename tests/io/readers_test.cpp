@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/mapped_file.h"
@@ -222,10 +223,66 @@ TEST_F(BadInput, AbsurdDimensions) {
   expect_error(
       write("overflow.json", R"({"file":"tiny.raw","dims":[2147483647,2147483647,2147483647],"dtype":"float32"})"),
       "overflow");
-  expect_error(write("huge.json", R"({"file":"tiny.raw","dims":[100000,100000,1000],"dtype":"uint8"})"), "more memory");
+  expect_error(write("huge.json", R"({"file":"tiny.raw","dims":[100000,100000,1000],"dtype":"uint8"})"),
+               "memory limit");
   expect_error(write("flat.json", R"({"file":"tiny.raw","dims":[8,1,1],"dtype":"uint8"})"), "at least 2 samples");
   expect_error(write("neg.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 -2 2\nencoding: raw\n\n12345678"),
                "at least 2");
+}
+
+// A volume whose samples alone pass the memory limit (--memory-limit) is
+// refused from its header, before the data file is read: the message names
+// the file, the bytes it needs and the limit. Under the limit it loads, and
+// its samples count against it while the volume lives (memory_in_use).
+TEST_F(BadInput, VolumesOverTheMemoryLimitAreRefusedBeforeReading) {
+  const std::string bytes(size_t(4) << 20, '\3');  // 128 x 128 x 256 uint8: 4 MiB
+  write("big.raw", bytes);
+  const std::string side = write("big.json", R"({"file":"big.raw","dims":[128,128,256],"dtype":"uint8"})");
+  set_memory_limit(size_t(3) << 20);
+  expect_error(side, "need 4.0 MiB of samples, more than the memory limit of 3.0 MiB");
+  // A gzip payload: refused before inflating, its claimed size known first.
+  const std::string gz =
+      write("big_gz.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 128 128 256\nencoding: gzip\n\nnot gzip");
+  expect_error(gz, "more than the memory limit of 3.0 MiB");
+  set_memory_limit(size_t(64) << 20);
+  EXPECT_EQ(memory_in_use(), 0u);
+  {
+    const auto v = read_volume(side);
+    EXPECT_EQ(v->value_at(12345), 3.0f);
+    EXPECT_EQ(memory_in_use(), size_t(4) << 20);  // the samples, in whole 2 MiB pages
+  }
+  EXPECT_EQ(memory_in_use(), 0u);
+  set_memory_limit(0);
+}
+
+// The virtual file layer (util/mapped_file.h) that the fuzz targets feed:
+// a detached NRRD header and its data file registered as bytes read as the
+// same files on disk do, sample for sample; once cleared, the paths are
+// the disk's again (missing there).
+TEST_F(BadInput, MemoryFilesReadAsTheSameFilesOnDisk) {
+  std::string payload(2 * 3 * 4 * 2, '\0');
+  for (size_t i = 0; i < payload.size() / 2; ++i) {
+    const uint16_t x = uint16_t(1000 + 37 * i);
+    std::memcpy(&payload[2 * i], &x, 2);
+  }
+  const std::string header =
+      "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 2 3 4\nspacings: 1 2 3\nendian: little\nencoding: raw\n"
+      "data file: m.raw\n\n";
+  write("m.raw", payload);
+  const auto disk = read_volume(write("m.nhdr", header));
+  const std::string vdir = "/optivol-virtual-test/";
+  set_memory_file(vdir + "m.nhdr", header);
+  set_memory_file(vdir + "m.raw", payload);
+  EXPECT_TRUE(file_status(vdir + "m.raw").exists);
+  EXPECT_EQ(file_status(vdir + "m.raw").size, payload.size());
+  const auto mem = read_volume(vdir + "m.nhdr");
+  ASSERT_EQ(mem->sample_count(), disk->sample_count());
+  for (size_t i = 0; i < mem->sample_count(); ++i) EXPECT_EQ(mem->value_at(i), disk->value_at(i)) << i;
+  EXPECT_EQ(mem->value_at(5), float(1000 + 37 * 5));
+  EXPECT_EQ(mem->geometry().world_bounds().hi.z, disk->geometry().world_bounds().hi.z);
+  clear_memory_files();
+  EXPECT_FALSE(file_status(vdir + "m.raw").exists);
+  expect_error(vdir + "m.nhdr", "cannot open");
 }
 
 TEST_F(BadInput, NanSamples) {

@@ -4,9 +4,11 @@
 // vector components.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
@@ -114,6 +116,69 @@ TEST(VtkFormats, MeshFieldComponentsByLetterAndMagnitude) {
   EXPECT_EQ(test::max_abs_diff(img("V:x"), img("V:0")), 0.0);
   EXPECT_EQ(test::max_abs_diff(img("V:magnitude"), img("V_magnitude")), 0.0);
   EXPECT_GT(test::max_abs_diff(img("V:0"), img("V:2")), 1e-3) << "the components differ";
+}
+
+// What optivol does with what VTK returns (docs/reliability.md): files that
+// VTK's own writers produced and its readers read without complaint
+// (scripts/derive-vtk-bad.py), but that hold no renderable volume, are
+// refused with an error naming the file and the problem; a 6-component
+// point array is kept as its magnitude (sqrt of the row's sum of squares:
+// sqrt(55) for the row 0..5) and its six components.
+TEST(VtkFormats, WhatVtkReturnsIsCheckedBeforeUse) {
+  if (!std::ifstream(data("vtkbad/done")).good()) GTEST_FAIL() << "run scripts/fetch-data.sh";
+  struct Case {
+    const char* file;
+    const char* says;
+  };
+  const Case cases[] = {
+      {"no_scalars.vti", "no point scalars in the image data"},
+      {"flat.vti", "dimension 2 is 1; a volume needs at least 2 samples"},
+      {"vectors_only.vti", "point array 'v' has 3 components: choose one"},
+      {"nan_scalars.vti", "NaN sample at (1,1,1)"},
+      {"empty.vtu", "no volume cells"},
+      {"surface_only.vtu", "no volume cells (tetrahedra, hexahedra, wedges, pyramids) in the mesh (2 other cells"},
+      {"no_fields.vtu", "the mesh has no point or cell field to render"},
+      {"nan_point.vtu", "a point is not finite"},
+      {"nan_field.vtu", "field 'f' holds a NaN or infinite value"},
+  };
+  for (const Case& c : cases) {
+    const std::string f = data(std::string("vtkbad/") + c.file);
+    try {
+      if (!is_mesh_file(f)) {
+        read_volume(f);
+      } else {
+        // A mesh with no field is refused when it is rendered (the field to
+        // render is chosen then).
+        const MeshRenderer r(read_mesh(f));
+        const TransferFunction tf({{0.0f, 0.0f, 0.0f, 0.0f, 0.0f}, {3.0f, 1.0f, 1.0f, 1.0f, 1.0f}}, false);
+        Camera cam;
+        cam.position = Vec3(0.3f, -3, 0.3f);
+        cam.focal_point = Vec3(0.3f, 0.3f, 0.3f);
+        cam.view_up = Vec3(0, 0, 1);
+        r.render(tf, cam, test::exact_options(8, 8));
+      }
+      ADD_FAILURE() << c.file << " was read";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(f + ": ", 0), 0u) << m;
+      EXPECT_NE(m.find(c.says), std::string::npos) << m;
+    }
+  }
+  const auto m = read_mesh(data("vtkbad/six_components.vtu"));
+  const MeshField* mag = nullptr;
+  int components = 0;
+  for (const MeshField& fd : m->fields) {
+    if (fd.name == "t_magnitude") mag = &fd;
+    if (fd.name.rfind("t:", 0) == 0) ++components;
+  }
+  ASSERT_NE(mag, nullptr);
+  EXPECT_EQ(components, 6);
+  // Rows 6i..6i+5 (points renumbered at finalize, so compared as a set).
+  std::vector<float> got = mag->values;
+  std::sort(got.begin(), got.end());
+  const double want[4] = {55, 451, 1279, 2539};
+  ASSERT_EQ(got.size(), 4u);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(got[size_t(i)], std::sqrt(want[i]), 1e-4) << i;
 }
 
 }  // namespace

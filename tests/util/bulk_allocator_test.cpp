@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "optivol/error.h"
+
 namespace optivol {
 namespace {
 
@@ -56,6 +58,64 @@ TEST(BulkAllocator, LargeArraysAreHugePageAlignedAndAdvised) {
   const std::string flags = vm_flags_at(big.data());
   ASSERT_FALSE(flags.empty()) << "no smaps entry for the array";
   EXPECT_NE(flags.find(" hg"), std::string::npos) << flags;
+}
+
+// The memory limit (--memory-limit): a large array that would pass it is
+// refused before any byte is taken, by an Error that names the scope's file
+// and purpose, the bytes asked (whole 2 MiB pages), those held and the
+// limit; arrays under it are counted while they live and released after.
+TEST(MemoryLimit, RefusesAnArrayBeforeAllocatingAndNamesItsScope) {
+  set_memory_limit(size_t(64) << 20);
+  ASSERT_EQ(memory_in_use(), 0u);
+  {
+    std::vector<float, BulkAllocator<float>> held(size_t(8) << 20);  // 32 MiB
+    EXPECT_EQ(memory_in_use(), size_t(32) << 20);
+    const MemoryScope scope("head.nii", "its gradient volume");
+    try {
+      std::vector<uint32_t, BulkAllocator<uint32_t>> grad(size_t(10) << 20);  // 40 MiB
+      ADD_FAILURE() << "40 MiB over 32 MiB held passed a 64 MiB limit";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind("head.nii: needs 40.0 MiB more for its gradient volume", 0), 0u) << m;
+      EXPECT_NE(m.find("memory limit of 64.0 MiB (32.0 MiB held already"), std::string::npos) << m;
+    }
+    EXPECT_EQ(memory_in_use(), size_t(32) << 20);  // nothing taken by the refused array
+    // 31 MiB more rounds to 32 MiB of whole pages: exactly the limit, allowed.
+    std::vector<uint8_t, BulkAllocator<uint8_t>> fits(size_t(31) << 20);
+    EXPECT_EQ(memory_in_use(), size_t(64) << 20);
+    // Small arrays (under 2 MiB) are not counted, nor refused.
+    std::vector<uint8_t, BulkAllocator<uint8_t>> small(size_t(1) << 20);
+    EXPECT_EQ(memory_in_use(), size_t(64) << 20);
+    EXPECT_THROW(check_memory("mesh.msh", "its tetrahedra", 1), Error);
+  }
+  EXPECT_EQ(memory_in_use(), 0u);
+  // Without a scope the message still says what was asked.
+  try {
+    std::vector<float, BulkAllocator<float>> a(size_t(20) << 20);
+    ADD_FAILURE() << "80 MiB passed a 64 MiB limit";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("memory: needs 80.0 MiB more", 0), 0u) << e.what();
+  }
+  set_memory_limit(0);
+  EXPECT_EQ(memory_limit(), physical_memory_bytes() / 4 * 3);
+}
+
+// --memory-limit's sizes: binary units, bytes, or a share of the machine.
+TEST(MemoryLimit, ParsesSizesAndRefusesOthers) {
+  EXPECT_EQ(parse_memory_size("8G", "f"), size_t(8) << 30);
+  EXPECT_EQ(parse_memory_size("512M", "f"), size_t(512) << 20);
+  EXPECT_EQ(parse_memory_size("1.5GiB", "f"), size_t(3) << 29);
+  EXPECT_EQ(parse_memory_size("64K", "f"), size_t(64) << 10);
+  EXPECT_EQ(parse_memory_size("1000000", "f"), size_t(1000000));
+  EXPECT_NEAR(double(parse_memory_size("50%", "f")), double(physical_memory_bytes()) / 2, 1.0);
+  for (const char* bad : {"", "abc", "-1G", "0", "5X", "G", "nan", "inf"}) {
+    try {
+      parse_memory_size(bad, "command line (--memory-limit)");
+      ADD_FAILURE() << "'" << bad << "' was taken";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("command line (--memory-limit): ", 0), 0u) << e.what();
+    }
+  }
 }
 
 }  // namespace

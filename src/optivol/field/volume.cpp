@@ -171,10 +171,14 @@ size_t validate_geometry(const GridGeometry& g, DType t, const std::string& sour
                        std::to_string(g.dims[2]) + " overflow the sample count");
   }
   size_t bytes = 0;
-  if (__builtin_mul_overflow(n, dtype_size(t), &bytes) ||
-      bytes > physical_memory_bytes())  // the machine could not hold it (a header that lies)
-    fail(source, "dims " + std::to_string(g.dims[0]) + "x" + std::to_string(g.dims[1]) + "x" +
-                     std::to_string(g.dims[2]) + " need more memory than this machine has");
+  const std::string dims =
+      std::to_string(g.dims[0]) + "x" + std::to_string(g.dims[1]) + "x" + std::to_string(g.dims[2]);
+  if (__builtin_mul_overflow(n, dtype_size(t), &bytes)) fail(source, "dims " + dims + " overflow the payload size");
+  // Refused before any byte is read when the samples alone pass the memory
+  // limit (a header that lies, or a volume too large for this machine).
+  if (bytes > memory_limit())
+    fail(source, "dims " + dims + " need " + format_bytes(bytes) + " of samples, more than the memory limit of " +
+                     format_bytes(memory_limit()) + " (--memory-limit raises it)");
   for (int a = 0; a < 3; ++a) {
     if (!std::isfinite(g.spacing[a]) || !(g.spacing[a] > 0))
       fail(source, "spacing along axis " + std::to_string(a) + " must be finite and positive");

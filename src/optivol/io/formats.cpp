@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cctype>
-#include <filesystem>
 
 #include "optivol/error.h"
+#include "optivol/util/mapped_file.h"
 
 namespace optivol {
 
@@ -98,9 +98,8 @@ std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world) {
 
 std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOptions& options) {
   const auto& reg = FormatRegistry::instance();
-  std::error_code ec;
   const VolumeFormat* f = nullptr;
-  if (std::filesystem::is_directory(path, ec)) {
+  if (file_status(path).directory) {
     for (const VolumeFormat& g : reg.volume_formats())
       if (g.reads_folders) f = &g;
     if (!f) fail(path, "is a directory, and no reader in this build reads folders (DICOM series need GDCM)");
@@ -126,12 +125,11 @@ std::shared_ptr<Volume> read_volume(const std::vector<std::string>& paths, const
     fail(paths.front(), "is one of a list of volume files; no reader in this build reads lists (DICOM needs GDCM)");
   // Every file of the list is the lists' format's (a scene file or another
   // volume among them is an error naming it).
-  std::error_code ec;
   for (const std::string& p : paths)
-    if (!std::filesystem::is_directory(p, ec) && is_mesh_file(p))
+    if (!file_status(p).directory && is_mesh_file(p))
       fail(p, "is a mesh; a list of volume files names the " + f->name + " images of one volume");
   for (const std::string& p : paths) {
-    if (std::filesystem::is_directory(p, ec)) continue;
+    if (file_status(p).directory) continue;
     const VolumeFormat* own = nullptr;
     try {
       own = &FormatRegistry::instance().volume_format_for(p);

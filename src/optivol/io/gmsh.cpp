@@ -156,11 +156,22 @@ class Reader {
     m.points.push_back(Vec3(float(x), float(y), float(z)));
   }
 
+  // A node takes at least 8 bytes of text ("1 0 0 0\n") or 24 of binary
+  // coordinates: a count the rest of the file cannot hold is refused before
+  // anything is allocated for it.
+  void fits(int64_t nodes) const {
+    const size_t each = m_binary ? 24 : 8, left = m_n - m_pos;
+    if (uint64_t(nodes) > left / each)
+      bad("the header claims " + std::to_string(nodes) + " nodes, more than the " + std::to_string(left) +
+          " bytes left in the file can hold (truncated file or a header that lies)");
+  }
+
   void read_nodes(TetMesh& m) {
     if (!m_v4) {
       // Version 2: the count is a text line even in binary files.
       const int64_t n = integer(line());
       if (n < 0 || n > (int64_t(1) << 31)) bad("absurd node count " + std::to_string(n));
+      fits(n);
       m.points.reserve(size_t(n));
       for (int64_t i = 0; i < n; ++i) {
         if (m_binary) {
@@ -179,6 +190,7 @@ class Reader {
       count();
       count();
       if (total < 0 || total > (int64_t(1) << 31) || blocks < 0 || blocks > total + 1) bad("absurd node count");
+      fits(total);
       m.points.reserve(size_t(total));
       for (int64_t b = 0; b < blocks; ++b) {
         int32_t parametric;

@@ -88,8 +88,13 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
           if (t[i] == "type") a.is_float = t[i + 1] == "float";
           if (t[i] == "type" && t[i + 1] != "float" && t[i + 1] != "int")
             fail(path, "object " + current + ": array type '" + t[i + 1] + "' is not supported (float, int)");
-          if (t[i] == "rank") a.rank = int(parse_integer(t[i + 1], where));
-          if (t[i] == "shape") a.shape = int(parse_integer(t[i + 1], where));
+          auto small = [&](const std::string& s) {
+            const long long v = parse_integer(s, where);
+            if (v < 0 || v > 16) fail(path, "object " + current + ": rank or shape " + s + " is out of range (0-16)");
+            return int(v);
+          };
+          if (t[i] == "rank") a.rank = small(t[i + 1]);
+          if (t[i] == "shape") a.shape = small(t[i + 1]);
           if (t[i] == "items") a.items = parse_integer(t[i + 1], where);
           if (t[i] == "data") {
             if (t[i + 1] == "follows")
@@ -102,8 +107,9 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
         if (a.items < 0 || a.shape < 1 || a.shape > 16) fail(path, "object " + current + ": bad items or shape");
         if (a.inline_data) {
           // The values follow as text, items x shape numbers across lines.
-          const size_t count = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape);
-          if (count > n) fail(path, "object " + current + ": more inline values than the file has bytes");
+          size_t count = 0;
+          if (__builtin_mul_overflow(size_t(a.items), size_t(a.rank == 0 ? 1 : a.shape), &count) || count > n)
+            fail(path, "object " + current + ": more inline values than the file has bytes");
           a.values.reserve(count);
           const std::string where = path + ": object " + current + " data";
           while (a.values.size() < count) {
@@ -137,17 +143,22 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
   // Every array must lie inside the file, used or not: a short file is truncated.
   for (const auto& [id, a] : arrays) {
     if (a.inline_data) continue;
-    const size_t bytes = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape) * 4;
-    if (a.offset < 0 || data_start + size_t(a.offset) > n || bytes > n - data_start - size_t(a.offset))
+    size_t bytes = 0;
+    const bool overflow = __builtin_mul_overflow(size_t(a.items), size_t(a.rank == 0 ? 1 : a.shape) * 4, &bytes);
+    if (overflow || a.offset < 0 || uint64_t(a.offset) > n - data_start || bytes > n - data_start - size_t(a.offset))
       fail(path, "object " + id + ": " + std::to_string(bytes) + " bytes at offset " + std::to_string(a.offset) +
                      " run past the end of the file (truncated file or a header that lies)");
   }
 
-  // Reads array `id` as floats (ints converted), checking it lies in the file.
-  auto values = [&](const std::string& id) {
+  // The array a field's component names (an error when it names none).
+  auto array = [&](const std::string& id) -> const DxArray& {
     const auto it = arrays.find(id);
     if (it == arrays.end()) fail(path, "a field references object " + id + ", which is not an array");
-    const DxArray& a = it->second;
+    return it->second;
+  };
+  // Reads array `id` as floats (ints converted), checking it lies in the file.
+  auto values = [&](const std::string& id) {
+    const DxArray& a = array(id);
     if (a.inline_data) return a.values;
     const size_t count = size_t(a.items) * size_t(a.rank == 0 ? 1 : a.shape);  // in the file: checked above
     std::vector<float> out(count);
@@ -183,8 +194,8 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
   }
   if (mesh_field.empty()) fail(path, "no field with tetrahedral connections");
   const auto& mc = fields[mesh_field].components;
-  const DxArray& pa = arrays[mc.at("positions")];
-  const DxArray& ca = arrays[mc.at("connections")];
+  const DxArray& pa = array(mc.at("positions"));
+  const DxArray& ca = array(mc.at("connections"));
   if (pa.shape != 3 || ca.shape != 4 || ca.is_float)
     fail(path, "positions must be 3-vectors and connections int 4-tuples");
   auto m = std::make_shared<TetMesh>(path);
@@ -192,16 +203,23 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
   for (int64_t i = 0; i < pa.items; ++i)
     m->points.push_back(Vec3(pos_v[size_t(3 * i)], pos_v[size_t(3 * i + 1)], pos_v[size_t(3 * i + 2)]));
   const std::vector<float> con = values(mc.at("connections"));
+  // Vertex indices: whole numbers an int32 holds (inline text may give any
+  // number; finalize checks that they name a vertex).
+  auto index = [&](float x) {
+    if (!(x >= -2147483648.0f && x < 2147483648.0f) || x != std::floor(x))
+      fail(path, "a connection's vertex index " + std::to_string(x) + " is not an integer index");
+    return int32_t(x);
+  };
   for (int64_t i = 0; i < ca.items; ++i)
-    m->add_tetrahedron({int32_t(con[size_t(4 * i)]), int32_t(con[size_t(4 * i + 1)]), int32_t(con[size_t(4 * i + 2)]),
-                        int32_t(con[size_t(4 * i + 3)])});
+    m->add_tetrahedron({index(con[size_t(4 * i)]), index(con[size_t(4 * i + 1)]), index(con[size_t(4 * i + 2)]),
+                        index(con[size_t(4 * i + 3)])});
   // Data of every field defined on the same positions (the same values, even
   // if stored in another object): scalars as they are, vectors as magnitudes.
   for (const auto& name : field_order) {
     const auto& c = fields[name].components;
     if (!c.count("data") || !c.count("positions")) continue;
     if (c.at("positions") != mc.at("positions") && values(c.at("positions")) != pos_v) continue;
-    const DxArray& da = arrays[c.at("data")];
+    const DxArray& da = array(c.at("data"));
     const std::vector<float> d = values(c.at("data"));
     const int k = da.rank == 0 ? 1 : da.shape;
     std::vector<float> f(size_t(da.items));

@@ -150,10 +150,11 @@ std::shared_ptr<Volume> load_payload(const PayloadSpec& spec, const std::string&
   if (__builtin_mul_overflow(count, ssize, &bytes)) fail(source, "dims overflow the payload size");
 
   const std::string data_name = spec.data_file == source ? source : source + " (data file " + spec.data_file + ")";
-  std::error_code ec;
-  if (std::filesystem::is_directory(spec.data_file, ec)) fail(data_name, "is a directory, not a data file");
-  const uint64_t file_size = std::filesystem::file_size(spec.data_file, ec);
-  if (ec) fail(data_name, "cannot open: " + ec.message());
+  const MemoryScope scope(source, "its samples");
+  const FileStatus status = file_status(spec.data_file);
+  if (status.directory) fail(data_name, "is a directory, not a data file");
+  if (!status.exists) fail(data_name, "cannot open: " + status.problem);
+  const uint64_t file_size = status.size;
   const bool swap = spec.big_endian != host_big_endian();
 
   // The payload is read into memory the volume owns (pread, in parallel;

@@ -12,12 +12,7 @@ namespace optivol {
 
 std::shared_ptr<Volume> read_raw_sidecar(const std::string& path) {
   using nlohmann::json;
-  json j;
-  try {
-    j = json::parse(read_text_file(path));
-  } catch (const json::parse_error& e) {
-    fail(path, std::string("invalid JSON: ") + e.what());
-  }
+  const json j = parse_json(read_text_file(path), path);
   if (!j.is_object()) fail(path, "a raw sidecar must be a JSON object");
   // Keys, types and choices against the declared parameters ('optivol help raw').
   validate_params(j, raw_params(), [&](const std::string&) { return path; });

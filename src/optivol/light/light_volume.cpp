@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "optivol/backend/cpu/parallel.h"
+#include "optivol/bulk_allocator.h"
 
 namespace optivol {
 
@@ -10,7 +11,9 @@ std::vector<float> light_volume(const GridView<float>& g, const TransferFunction
                                 const ClipRegion* clip) {
   const int32_t n[3] = {g.nx, g.ny, g.nz};
   const size_t stride[3] = {1, size_t(g.nx), size_t(g.nx) * size_t(g.ny)};
-  std::vector<float> T(size_t(g.nx) * size_t(g.ny) * size_t(g.nz), 1.0f);
+  const size_t count = size_t(g.nx) * size_t(g.ny) * size_t(g.nz);
+  check_memory("volume", "a light volume (--light-volume)", count * sizeof(float));
+  std::vector<float> T(count, 1.0f);
   // The direction to the light in index units per world unit; the slice axis a
   // is its largest component, so one slice step moves at most one cell along
   // the other two axes.

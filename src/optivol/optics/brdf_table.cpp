@@ -1,11 +1,11 @@
 #include "optivol/optics/brdf_table.h"
 
 #include <cstring>
-#include <fstream>
 
 #include "optivol/error.h"
 #include "optivol/optics/brdf.h"
 #include "optivol/optics/phase.h"
+#include "optivol/util/mapped_file.h"
 
 namespace optivol {
 
@@ -64,21 +64,19 @@ constexpr size_t kMerlCount = size_t(kThetaH) * kThetaD * kPhiD;
 }  // namespace
 
 MerlBrdf::MerlBrdf(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open the MERL BRDF");
+  const MappedFile file(path);
   int32_t dims[3] = {0, 0, 0};
-  in.read(reinterpret_cast<char*>(dims), sizeof dims);
-  if (!in) fail(path, "truncated MERL BRDF: no header");
+  if (file.size() < sizeof dims) fail(path, "truncated MERL BRDF: no header");
+  std::memcpy(dims, file.data(), sizeof dims);
   if (dims[0] != kThetaH || dims[1] != kThetaD || dims[2] != kPhiD)
     fail(path, "not a MERL isotropic BRDF: dimensions " + std::to_string(dims[0]) + " x " + std::to_string(dims[1]) +
                    " x " + std::to_string(dims[2]) + ", expected 90 x 90 x 180");
   m_data.resize(3 * kMerlCount);
-  in.read(reinterpret_cast<char*>(m_data.data()), std::streamsize(m_data.size() * sizeof(double)));
-  if (size_t(in.gcount()) != m_data.size() * sizeof(double))
-    fail(path, "truncated MERL BRDF: " + std::to_string(in.gcount()) + " of " +
-                   std::to_string(m_data.size() * sizeof(double)) + " data bytes");
-  in.peek();
-  if (!in.eof()) fail(path, "MERL BRDF has trailing bytes after its 3 x 90 x 90 x 180 doubles");
+  const size_t want = m_data.size() * sizeof(double), have = file.size() - sizeof dims;
+  if (have < want)
+    fail(path, "truncated MERL BRDF: " + std::to_string(have) + " of " + std::to_string(want) + " data bytes");
+  if (have > want) fail(path, "MERL BRDF has trailing bytes after its 3 x 90 x 90 x 180 doubles");
+  std::memcpy(m_data.data(), file.data() + sizeof dims, want);
   for (double& x : m_data)
     if (!std::isfinite(x)) fail(path, "MERL BRDF has non-finite entries");
 }

@@ -445,12 +445,7 @@ TransferFunction parse_transfer_function(const std::string& text, const std::str
 }
 
 TransferFunction parse_transfer_function(const std::string& text, const std::string& source, const TfLoadOptions& o) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    fail(source, std::string("invalid JSON: ") + e.what());
-  }
+  json j = parse_json(text, source);
   const float unit_distance = o.unit_distance;
   if (!(unit_distance > 0) || !std::isfinite(unit_distance)) fail(source, "unit distance must be positive");
   if (j.is_array() || (!o.preset.empty() && j.contains("RGBPoints"))) j = pick_preset(j, source, o.preset);

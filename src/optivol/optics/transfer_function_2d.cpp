@@ -5,6 +5,7 @@
 
 #include "optivol/error.h"
 #include "optivol/util/mapped_file.h"
+#include "optivol/util/params.h"
 
 namespace optivol {
 
@@ -107,12 +108,7 @@ bool TransferFunction2D::is_zero(float lo, float hi) const { return view().zero_
 
 namespace {
 TransferFunction2D parse_2d(const std::string& text, const std::string& source, bool lighting, float* distance) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    fail(source, std::string("not valid JSON: ") + e.what());
-  }
+  const json j = parse_json(text, source);
   if (!j.is_object() || !j.contains("primitives") || !j["primitives"].is_array())
     fail(source, "a 2D transfer function is an object with an array 'primitives'");
   for (auto it = j.begin(); it != j.end(); ++it)

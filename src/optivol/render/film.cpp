@@ -46,35 +46,4 @@ EaStop decode_ea_stop(const FilmOptions& o) {
 template class BasicFilm<3>;
 template class BasicFilm<4>;
 
-std::vector<ParamSpec> film_params() {
-  using P = ParamSpec;
-  using ListForm = ParamSpec::ListForm;
-  (void)ListForm::Numbers;
-  return in_group(
-      {
-          member_param(
-              P{"samples", ParamType::Integer, "1",
-                "samples per pixel: emission on grids: jittered ray starts through pixel centres, averaged; emission "
-                "on meshes (raycast): over 1, points jittered in the pixel (a box filter); path, single: the film's "
-                "sample count; with time_limit or target_error a cap, when above 1",
-                1, 16777216},
-              "--samples", &FilmOptions::samples),
-          member_param(P{"seed", ParamType::Integer, "0", "seed of the per-pixel jitter", 0, 9.2e18}, "--seed",
-                       &FilmOptions::seed),
-          member_param(P{"time_limit", ParamType::Number, "0",
-                         "stop after the film's pass that crosses this many seconds (0: none); the sample count then "
-                         "depends on the machine",
-                         0, 1e9},
-                       "--time-limit", &FilmOptions::time_limit),
-          member_param(P{"target_error", ParamType::Number, "0",
-                         "stop once the RMS over pixels of the standard error of the mean (channel-averaged) "
-                         "is at most this, checked after each pass from 8 samples per pixel (0: none)",
-                         0, 1e30},
-                       "--target-error", &FilmOptions::target_error),
-          member_param(P{"exposure", ParamType::Number, "1", "path, single: scale of the developed image", 0, 1e30},
-                       "--exposure", &FilmOptions::exposure),
-      },
-      "estimator and film (survey §4)");
-}
-
 }  // namespace optivol

@@ -43,6 +43,7 @@ void gradient_row(const GridView<T>& g, int j, int k, GradientEstimator e, Vec3 
 // The samples as float32, in parallel over z-slices: as stored, or the data's
 // values (the volume's rescale applied).
 std::shared_ptr<std::vector<float, BulkAllocator<float>>> float_samples(const Volume& v, bool values) {
+  const MemoryScope scope(v.source(), values ? "its values as float32" : "a float32 copy of its samples");
   auto out = std::make_shared<std::vector<float, BulkAllocator<float>>>(v.sample_count());
   float* o = out->data();
   const auto& d = v.geometry().dims;
@@ -62,6 +63,7 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
   const auto t0 = std::chrono::steady_clock::now();
   const Volume& v = *m_volume;
   const auto& d = v.geometry().dims;
+  const MemoryScope scope(v.source(), "its empty-space structure (macrocell ranges)");
   with_dtype(v.dtype(), [&](auto tag) {
     using T = decltype(tag);
     const T* p = v.view<T>().data;
@@ -82,6 +84,7 @@ const Macrocells& GridRenderer::ranges(Interpolation interp) const {
   if (!r) {
     const Volume& v = *m_volume;
     const auto& d = v.geometry().dims;
+    const MemoryScope scope(v.source(), "its empty-space structure for the cubic filter");
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
       const T* p = v.view<T>().data;
@@ -97,6 +100,7 @@ GridView<float> GridRenderer::vicinity(int radius) const {
   std::lock_guard<std::mutex> lock(m_vicinity_mutex);
   const Volume& v = *m_volume;
   if (!m_vicinity || m_vicinity_radius != radius) {
+    const MemoryScope scope(v.source(), "its vicinity volume");
     auto out = std::make_shared<std::vector<float, BulkAllocator<float>>>(v.sample_count());
     const auto& d = v.geometry().dims;
     with_dtype(v.dtype(), [&](auto tag) {
@@ -186,6 +190,7 @@ GradientView GridRenderer::gradients(GradientEstimator e, double* seconds, Gradi
     // which costs less than writing and reading back 12 bytes per sample.
     const size_t rows = size_t(d[1]) * size_t(d[2]), nx = size_t(d[0]);
     std::vector<float> row_mag(rows, 0.0f), row_comp(rows, 0.0f);
+    const MemoryScope scope(v.source(), "its gradient volume");
     auto codes = std::make_shared<std::vector<uint32_t, BulkAllocator<uint32_t>>>(v.sample_count() * (compact ? 1 : 2));
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);

@@ -793,10 +793,12 @@ void GridRenderer::draw_pre(const GridFrame& f, GridJob& job, const TransferFunc
   const Volume& v = *m_volume;
   std::lock_guard<std::mutex> lock(m_pre_mutex);
   if (!m_pre || m_pre->points != tf.points() || m_pre->premultiplied != tf.premultiplied()) {
+    m_pre.reset();  // the old table's memory goes before the new one's
+    const MemoryScope scope(v.source(), "its pre-classified volume (--classify pre)");
     auto pre = std::make_unique<PreClassified>();
     pre->points = tf.points();
     pre->premultiplied = tf.premultiplied();
-    pre->voxels.resize(v.sample_count());
+    pre->voxels.resize(v.sample_count());  // every voxel written below
     const auto& d = v.geometry().dims;
     const size_t slice = size_t(d[0]) * size_t(d[1]);
     OpticalVoxel* out = pre->voxels.data();

@@ -246,7 +246,7 @@ class GridRenderer {
   struct PreClassified {
     std::vector<TfPoint> points;
     bool premultiplied = false;
-    std::vector<OpticalVoxel> voxels;
+    std::vector<OpticalVoxel, BulkAllocator<OpticalVoxel>> voxels;
     Macrocells macrocells;
   };
   mutable std::mutex m_pre_mutex;

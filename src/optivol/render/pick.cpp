@@ -31,26 +31,6 @@ void check_common_options(const RenderOptions& o) {
   if (o.threads < 0) fail("threads", "threads must be >= 0");
 }
 
-namespace {
-bool parse_plane(const std::string& text, float v[4]) {
-  std::string t = text;
-  for (char& c : t)
-    if (c == ',') c = ' ';
-  std::istringstream in(t);
-  for (int i = 0; i < 4; ++i)
-    if (!(in >> v[i]) || !std::isfinite(v[i])) return false;
-  std::string rest;
-  return !(in >> rest);
-}
-std::string clip_plane_entry(const nlohmann::json& e) {
-  float v[4];
-  if (!e.is_string() || !parse_plane(e.get<std::string>(), v))
-    return "entries must be strings \"NX,NY,NZ,D\" of four finite numbers";
-  if (v[0] == 0 && v[1] == 0 && v[2] == 0) return "a clip plane's normal must not be zero";
-  return "";
-}
-}  // namespace
-
 ClipRegion decode_clip(const RenderOptions& o) {
   ClipRegion c;
   if (!o.crop.empty()) {
@@ -91,83 +71,6 @@ void check_isosurfaces(const RenderOptions& o) {
     fail("isovalues",
          "exact isosurfaces are those of the trilinear interpolant: they need interpolation trilinear and "
          "post-classification");
-}
-
-std::vector<ParamSpec> integration_params() {
-  using P = ParamSpec;
-  using ListForm = ParamSpec::ListForm;
-  (void)ListForm::Numbers;
-  return in_group(
-      {
-          member_param(
-              P{"scheme", ParamType::Choice,
-                "exact (grids), linear (meshes; gauss with tf2d, presence, lighting_tf or vicinity)",
-                "segment integration scheme (survey §2.2-2.5; 'optivol help NAME'); grids: riemann, exact, taylor; "
-                "meshes: constant, linear, preintegrated, gauss, riemann, exact (sub-stepped by step)"},
-              "--scheme", &IntegrationOptions::scheme),
-          member_param(
-              P{"step", ParamType::Number, "half the smallest spacing (grids), a quarter of the mean edge (meshes)",
-                "ray-marching step in world units; on meshes the sub-step of riemann and exact (0: default)", 0, 1e30},
-              "--step", &IntegrationOptions::step),
-          member_param(
-              P{"gauss_points", ParamType::Integer, "4", "scheme gauss: Gauss-Legendre nodes per segment", 1, 16},
-              "--gauss-points", &IntegrationOptions::gauss_points),
-          member_param(P{"preint_size", ParamType::Integer, "128",
-                         "scheme preintegrated: scalar samples per table axis", 2, 1024},
-                       "--preint-size", &IntegrationOptions::preint_size),
-          member_param(
-              P{"preint_lengths", ParamType::Integer, "64", "scheme preintegrated: segment-length samples", 2, 1024},
-              "--preint-lengths", &IntegrationOptions::preint_lengths),
-          member_param(
-              P{"method", ParamType::Choice, "raycast",
-                "meshes: raycast (cell traversal) or projected (projected tetrahedra, visibility-sorted, back to "
-                "front)"},
-              "--method", &IntegrationOptions::method),
-          member_param(
-              P{"classify", ParamType::Choice, "post",
-                "post: interpolate the scalar, then apply the TF; pre: TF at grid points, interpolate tau and C"},
-              "--classify", &IntegrationOptions::classify),
-          member_param(P{"interpolation", ParamType::Choice, "trilinear",
-                         "reconstruction of the grid: trilinear, nearest, or the tricubic bspline (approximating) and "
-                         "catmull-rom (interpolating) filters (post-classification)"},
-                       "--interpolation", &IntegrationOptions::interpolation),
-          member_param(P{"order", ParamType::Choice, "front-to-back",
-                         "compositing order (early ray termination needs front-to-back)"},
-                       "--order", &IntegrationOptions::order),
-          member_param(
-              P{"ert_threshold", ParamType::Number, "0.001",
-                "early ray termination when the remaining transmittance T drops below this (0: off)", 0, 0.999999},
-              "--ert", &IntegrationOptions::ert_threshold),
-          listed(items(member_param(P{"crop", ParamType::Array, "[]",
-                                      "a crop box X0,X1,Y0,Y1,Z0,Z1 in world units: only the data inside it is "
-                                      "rendered, by every estimator (meshes: cut exactly at its faces)"},
-                                    "--crop", &IntegrationOptions::crop),
-                       6, number_entry),
-                 ListForm::Numbers),
-          listed(items(member_param(P{"clip_planes", ParamType::Array, "[]",
-                                      "clip planes \"NX,NY,NZ,D\" (repeatable, at most 10): only the data where "
-                                      "n . x + D >= 0 is rendered"},
-                                    "--clip-plane", &IntegrationOptions::clip_planes),
-                       10, clip_plane_entry),
-                 ListForm::Repeated),
-          member_param(
-              P{"empty_space_skipping", ParamType::Bool, "true",
-                "skip space where the TF is zero (grids: macrocells; meshes: tets); exact: the image is unchanged"},
-              "--no-skip", &IntegrationOptions::empty_space_skipping),
-          member_param(P{"jitter", ParamType::Bool, "true",
-                         "jitter each ray's first sample from (pixel, sample, seed) against wood-grain artefacts"},
-                       "--no-jitter", &IntegrationOptions::jitter),
-          member_param(
-              P{"simd", ParamType::Bool, "true",
-                "CPU SIMD packet kernel where it applies (grids: post-classification, trilinear, front to back, the "
-                "image equal to the scalar kernel's within float rounding; meshes: the linear scheme's pieces "
-                "integrated 16 at a time, the image the same bit for bit)"},
-              "--no-simd", &IntegrationOptions::simd),
-          member_param(P{"threads", ParamType::Integer, "0",
-                         "worker threads (0: all cores); the image does not depend on it", 0, 4096},
-                       "--threads", &IntegrationOptions::threads),
-      },
-      "integration: schemes, sampling, traversal (survey §2)");
 }
 
 }  // namespace optivol

@@ -88,45 +88,4 @@ void decode_scattering(const RenderOptions& o, const CameraView& cam, const Tran
   f.error_image = o.error_image;
 }
 
-std::vector<ParamSpec> estimator_params() {
-  using P = ParamSpec;
-  using ListForm = ParamSpec::ListForm;
-  (void)ListForm::Numbers;
-  return in_group(
-      {
-          member_param(
-              P{"estimator", ParamType::Choice, "emission",
-                "emission: emission-absorption with every local model (survey §2-3); path: unbiased Monte Carlo "
-                "solution of eq. 5-6 (delta tracking, NEE + phase sampling by MIS, Russian roulette); single: "
-                "shadowed single scattering (survey §4.2). In path and single the TF colour is the single-scattering "
-                "albedo and tau the extinction. mip, minip, average: the maximum, minimum or mean value along the "
-                "ray (grids: at the lattice samples; meshes: exact on the cells' linear segments) shown in the TF's "
-                "colour with opacity 1 - exp(-tau tf_unit_distance) over the background, as VTK's blend modes"},
-              "--estimator", &EstimatorOptions::estimator),
-          member_param(
-              P{"max_depth", ParamType::Integer, "64",
-                "path: the most scattering events per path (64: Russian roulette ends nearly every path of an "
-                "albedo below 1 sooner; albedo-1 media need long paths, and 64 bounds the cost of a stuck one)",
-                0, 100000},
-              "--max-depth", &EstimatorOptions::max_depth),
-          member_param(P{"phase", ParamType::Choice, "isotropic",
-                         "path, single: the phase function (g: hg, schlick; double-hg: g1, g2, hg_weight)"},
-                       "--phase", &EstimatorOptions::phase),
-          member_param(P{"g1", ParamType::Number, "0", "double-hg: the first lobe's g", -0.999, 0.999}, "--g1",
-                       &EstimatorOptions::g1),
-          member_param(P{"g2", ParamType::Number, "0", "double-hg: the second lobe's g", -0.999, 0.999}, "--g2",
-                       &EstimatorOptions::g2),
-          member_param(P{"hg_weight", ParamType::Number, "0.5", "double-hg: the first lobe's weight", 0, 1},
-                       "--hg-weight", &EstimatorOptions::hg_weight),
-          member_param(P{"emission_scale", ParamType::Number, "1", "path, single: scale of the TF's emission", 0, 1e30},
-                       "--emission-scale", &EstimatorOptions::emission_scale),
-          member_param(
-              P{"light_sampling", ParamType::Choice, "mis",
-                "path: mis (NEE and phase sampling, balance heuristic), nee (NEE only), phase (phase sampling only: "
-                "delta lights then add nothing)"},
-              "--light-sampling", &EstimatorOptions::light_sampling),
-      },
-      "estimator and film (survey §4)");
-}
-
 }  // namespace optivol

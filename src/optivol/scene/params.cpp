@@ -1,11 +1,13 @@
 #include "optivol/scene/params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
+#include "optivol/io/header_text.h"
 #include "optivol/light/shading_params.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render.h"
@@ -182,6 +184,64 @@ std::string help_text(const std::string& name) {
   const ComponentSpec* c = find_component(name);
   if (!c) fail("", "unknown component '" + name + "' (try 'optivol help')");
   return format_help(*c);
+}
+
+nlohmann::json flag_value(const ParamSpec& p, const std::string& t, const std::string& flag) {
+  using T = ParamType;
+  const std::string where = "command line (" + flag + ")";
+  auto floats = [&](const std::string& s, char sep, size_t n) {
+    std::vector<float> out;
+    for (double v : parse_number_list(s, sep, where)) out.push_back(float(v));
+    if (out.size() != n) fail(where, "expected " + std::to_string(n) + " values, got '" + s + "'");
+    return out;
+  };
+  auto integer = [&](const std::string& s) { return parse_integer(s, where); };
+  nlohmann::json v;
+  switch (p.type) {
+    case T::Number: v = floats(t, ',', 1)[0]; break;
+    case T::Integer: v = integer(t); break;
+    case T::Vec3: {
+      const auto f = floats(t, ',', 3);
+      v = {f[0], f[1], f[2]};
+      break;
+    }
+    case T::Size:
+    case T::Dims: {
+      const auto x = t.find('x');
+      if (x == std::string::npos) fail(where, "expected WxH, got '" + t + "'");
+      v = {integer(t.substr(0, x)), integer(t.substr(x + 1))};
+      break;
+    }
+    case T::Array: {
+      v = nlohmann::json::array();
+      if (p.list == ParamSpec::ListForm::Pairs) {
+        // VALUE:N pairs, comma-separated.
+        size_t start = 0;
+        while (start <= t.size()) {
+          const size_t end = std::min(t.find(',', start), t.size());
+          const auto q = floats(t.substr(start, end - start), ':', 2);
+          v.push_back({q[0], q[1]});
+          start = end + 1;
+        }
+      } else {
+        const size_t n = size_t(std::count(t.begin(), t.end(), ',')) + 1;
+        for (float x : floats(t, ',', n)) v.push_back(x);
+      }
+      break;
+    }
+    case T::PathOrObject: {
+      // An inline object ('{...}', as the help says) or a path.
+      const size_t first = t.find_first_not_of(" \t\n");
+      if (first != std::string::npos && t[first] == '{') {
+        v = parse_json(t, where);
+      } else {
+        v = t;
+      }
+      break;
+    }
+    default: v = t;
+  }
+  return v;
 }
 
 }  // namespace optivol

@@ -27,13 +27,7 @@ Camera frame_box(const Bbox& box, float view_angle) {
 }
 
 namespace {
-json parse_json_file(const std::string& path) {
-  try {
-    return json::parse(read_text_file(path));
-  } catch (const json::parse_error& e) {
-    fail(path, std::string("invalid JSON: ") + e.what());
-  }
-}
+json parse_json_file(const std::string& path) { return parse_json(read_text_file(path), path); }
 
 Vec3 vec3(const json& a) { return Vec3(a[0].get<float>(), a[1].get<float>(), a[2].get<float>()); }
 }  // namespace
@@ -83,6 +77,7 @@ Scene load_scene(const SceneInput& in) {
                     [&](const std::string&) { return where("camera") + ": key 'camera'"; });
   // Paths in the scene file are relative to it; paths from flags to the working directory.
   auto resolve = [&](const std::string& key, const std::string& p) {
+    if (p.empty()) fail(where(key), "key '" + key + "': an empty path");
     return where(key) == in.path ? sibling_path(in.path, p) : p;
   };
 

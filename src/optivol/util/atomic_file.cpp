@@ -1,5 +1,6 @@
 #include "optivol/util/atomic_file.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -22,6 +23,15 @@ void write_atomically(const std::string& path, const std::function<void(const st
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
   try {
     write(tmp);
+    // On disk before the rename, so that a crash of the machine (not only
+    // of optivol) cannot leave the new name on an empty file.
+    const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0 || ::fsync(fd) != 0) {
+      const int e = errno;
+      if (fd >= 0) ::close(fd);
+      fail(path, std::string("cannot write: ") + std::strerror(e));
+    }
+    ::close(fd);
   } catch (...) {
     std::remove(tmp.c_str());
     throw;
@@ -30,6 +40,12 @@ void write_atomically(const std::string& path, const std::function<void(const st
     const int e = errno;
     std::remove(tmp.c_str());
     fail(path, std::string("cannot write: ") + std::strerror(e));
+  }
+  // The rename itself, on disk: the folder synced (best effort).
+  const int dir = ::open(folder.empty() ? "." : folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir >= 0) {
+    (void)::fsync(dir);
+    ::close(dir);
   }
 }
 

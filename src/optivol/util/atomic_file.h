@@ -1,5 +1,6 @@
 // Atomic file output: write to a temporary name in the same folder, then
-// rename, so that a failure leaves no partial file behind.
+// sync it and rename it, so that a failure, a kill or a crash leaves the old
+// file or the whole new one, never a part (Cli.KilledWhileWritingLeavesTheOldFileOrTheWholeNewOne).
 #pragma once
 
 #include <functional>

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace optivol {
@@ -26,7 +27,26 @@ class MappedFile {
   const uint8_t* m_data = nullptr;
   size_t m_size = 0;
   std::string m_path;
+  std::shared_ptr<const std::string> m_memory;  // a memory file's bytes (below), not mapped
 };
+
+// A small virtual file layer. Bytes registered under a path are what
+// MappedFile, read_file_range, read_text_file and file_status give for that
+// path; the disk is not asked. The fuzz targets (fuzz/, docs/reliability.md)
+// feed a reader this way, a header and its data file as two such files.
+// Nothing else registers any; with none registered every call goes to the
+// disk at the cost of one relaxed atomic load.
+void set_memory_file(const std::string& path, std::string bytes);
+void clear_memory_files();
+
+// What a path is: a memory file first, else the file system's answer.
+struct FileStatus {
+  bool exists = false;
+  bool directory = false;
+  uint64_t size = 0;    // of a regular file
+  std::string problem;  // why it cannot be read, when !exists ("No such file or directory")
+};
+FileStatus file_status(const std::string& path);
 
 // Bytes [offset, offset + n) of file `path` into out, read by pread in
 // parallel chunks; throws naming `source` when the file holds fewer bytes.
@@ -37,6 +57,7 @@ class MappedFile {
 void read_file_range(const std::string& path, uint64_t offset, size_t n, void* out, const std::string& source);
 
 // Whole file into memory (for small headers and compressed payloads).
+// Throws naming the file when it is missing or a directory.
 std::string read_text_file(const std::string& path);
 
 }  // namespace optivol

@@ -128,4 +128,12 @@ std::string format_help(const ComponentSpec& c) {
   return s.str();
 }
 
+nlohmann::json parse_json(const std::string& text, const std::string& source) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    fail(source, std::string("invalid JSON: ") + e.what());
+  }
+}
+
 }  // namespace optivol

@@ -60,6 +60,11 @@ struct ComponentSpec {
 
 std::string type_name(ParamType t);
 
+// JSON text parsed, or an Error naming `source` ("invalid JSON: ..."); every
+// one of nlohmann's exceptions (a syntax error, a number that overflows a
+// double) becomes that Error.
+nlohmann::json parse_json(const std::string& text, const std::string& source);
+
 // A key that fills Options::*member by type (the component's own options).
 template <class Options, class T>
 ParamSpec member_param(ParamSpec p, const char* flag, T Options::*member) {

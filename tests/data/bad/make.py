@@ -45,7 +45,7 @@ sidecar("raw_negative_dims.json", {"file": "raw_ok.raw", "dims": [4, -4, 4], "dt
 sidecar("raw_overflow_dims.json", {"file": "raw_ok.raw", "dims": [2147483647, 2147483647, 2147483647],
                                    "dtype": "float32"}, "dims whose product overflows", "overflow")
 sidecar("raw_huge_dims.json", {"file": "raw_ok.raw", "dims": [100000, 100000, 1000], "dtype": "uint8"},
-        "10^13 samples: more than the machine holds", "more memory")
+        "10^13 samples: more than the machine holds", "memory limit")
 sidecar("raw_flat_dims.json", {"file": "raw_ok.raw", "dims": [64, 1, 1], "dtype": "uint8"},
         "one sample along y", "at least 2 samples")
 sidecar("raw_zero_spacing.json", {"file": "raw_ok.raw", "dims": [4, 4, 4], "dtype": "uint8", "spacing": [1, 0, 1]},

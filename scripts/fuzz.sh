@@ -6,12 +6,13 @@
 #       merge what found new coverage into the minimised corpus fuzz/corpus/TARGET
 #       and print executions, coverage and findings per target.
 #   scripts/fuzz.sh --ci [SECONDS]           what CI runs: every target over its
-#       committed corpus, then SECONDS (default 3) of fuzzing each; the corpus is
-#       left as it is.
+#       committed corpus and its past findings (tests/data/fuzz/TARGET), then
+#       SECONDS (default 3) of fuzzing each; the corpus is left as it is.
 #
 # Findings (crash-*, leak-*, oom-*, timeout-* files) are written to
-# build/fuzz/findings/TARGET; each becomes a regression test (the input in
-# tests/data/fuzz, run by BadInput.FuzzFindings).
+# build/fuzz/findings/TARGET; each becomes a regression input in
+# tests/data/fuzz/TARGET once fixed, replayed by FuzzInputs.* in the unit
+# tests and by --ci here.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ci=0
@@ -70,16 +71,13 @@ for t in "${targets[@]}"; do
   esac
   log=$work/$t.log
   if [[ $ci == 1 ]]; then
-    # Every committed input once, then a few seconds of mutation in a scratch
-    # copy (nothing is added to the corpus).
-    "$bin/fuzz_$t" "${common[@]}" -runs=0 "$corpus" >"$log" 2>&1 || {
-      tail -40 "$log"
-      status=1
-      continue
-    }
+    # Every committed input once (libFuzzer's start), then a few seconds of
+    # mutation in a scratch folder (nothing is added to the corpus).
     rm -rf "$work/$t.ci" && mkdir -p "$work/$t.ci"
+    past=()
+    [[ -d tests/data/fuzz/$t ]] && past=("tests/data/fuzz/$t")
     "$bin/fuzz_$t" "${common[@]}" "${dict[@]}" -max_total_time="$seconds" -artifact_prefix="$findings/$t/" \
-      "$work/$t.ci" "$corpus" >"$log" 2>&1 || {
+      "$work/$t.ci" "$corpus" "${past[@]}" >"$log" 2>&1 || {
       tail -40 "$log"
       status=1
     }

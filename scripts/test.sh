@@ -19,3 +19,10 @@ cmake --preset asan >/dev/null
 cmake --build --preset asan -j "$jobs" --target optivol_unit_tests optivol optivol_cli_tests
 ctest --preset asan -j "$jobs"
 ctest --test-dir build/asan --output-on-failure -R '^Cli\.BadInputCatalogue$'
+# Every fuzz target over its committed corpus and its findings, then a few
+# seconds of fuzzing each (scripts/fuzz.sh; docs/reliability.md).
+bash scripts/fuzz.sh --ci 3
+# The renderer's threaded paths under ThreadSanitizer (plain threads, not TBB).
+cmake --preset tsan >/dev/null
+cmake --build --preset tsan -j "$jobs"
+ctest --preset tsan -j "$jobs"

@@ -285,6 +285,28 @@ TEST_F(BadInput, MemoryFilesReadAsTheSameFilesOnDisk) {
   expect_error(vdir + "m.nhdr", "cannot open");
 }
 
+// Text files (scenes, TFs, headers) are read whole up to the memory limit
+// (1 GiB at most): a larger one, such as a device named as a scene, is an
+// error naming it, and so is a folder.
+TEST_F(BadInput, TextFilesOverTheLimitAndFoldersAreRefused) {
+  const std::string big = write("big_scene.json", std::string(size_t(3) << 20, ' '));
+  set_memory_limit(size_t(2) << 20);
+  try {
+    read_text_file(big);
+    ADD_FAILURE() << "a 3 MiB text file read under a 2 MiB limit";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), big + ": is larger than 2.0 MiB: not a file optivol reads whole");
+  }
+  set_memory_limit(0);
+  EXPECT_EQ(read_text_file(big).size(), size_t(3) << 20);
+  try {
+    read_text_file(dir);
+    ADD_FAILURE() << "a folder read as a text file";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot read: it is a directory, not a file"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(BadInput, NanSamples) {
   float v[8] = {0, 1, 2, 3, 4, NAN, 6, 7};
   write("nan.raw", std::string(reinterpret_cast<const char*>(v), sizeof v));

@@ -121,8 +121,8 @@ class Reader {
   // A tag or count of version 4.1: size_t in binary files, text otherwise.
   int64_t count() { return m_binary ? int64_t(bin<uint64_t>()) : token_int(); }
   void expect_end(const char* section) {
-    const std::string l = line();
-    if (l.empty() && m_pos < m_n) return expect_end(section);
+    std::string l = line();
+    while (l.empty() && m_pos < m_n) l = line();  // blank lines before it (a loop: any number of them)
     if (l != std::string("$End") + section)
       bad(std::string("expected $End") + section + ", got '" + l.substr(0, 40) + "'");
   }

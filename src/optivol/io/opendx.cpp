@@ -196,8 +196,8 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
   const auto& mc = fields[mesh_field].components;
   const DxArray& pa = array(mc.at("positions"));
   const DxArray& ca = array(mc.at("connections"));
-  if (pa.shape != 3 || ca.shape != 4 || ca.is_float)
-    fail(path, "positions must be 3-vectors and connections int 4-tuples");
+  if (pa.shape != 3 || ca.shape != 4 || pa.rank != 1 || ca.rank != 1 || ca.is_float)
+    fail(path, "positions must be 3-vectors and connections int 4-tuples (rank 1)");
   auto m = std::make_shared<TetMesh>(path);
   const std::vector<float> pos_v = values(mc.at("positions"));
   for (int64_t i = 0; i < pa.items; ++i)

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <latch>
 #include <mutex>
 #include <thread>
 
@@ -23,7 +24,12 @@ void parallel_for(size_t n, int threads, const std::function<void(size_t)>& fn) 
   std::atomic<size_t> next{0};
   std::exception_ptr error;
   std::mutex error_mutex;
+  // Every thread waits for the others before taking an item, so that short
+  // loops too are shared out (one thread doing all the items would hide a
+  // race from TSan).
+  std::latch started{std::ptrdiff_t(t)};
   auto work = [&] {
+    started.arrive_and_wait();
     for (size_t i; (i = next.fetch_add(1)) < n;) {
       try {
         fn(i);

@@ -27,8 +27,8 @@ struct Result {
   std::string out;  // stdout and stderr together
 };
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(OPTIVOL_CLI) + " " + args + " 2>&1";
+// A shell command's stdout and exit status.
+Result shell(const std::string& cmd) {
   Result r{-1, ""};
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -38,6 +38,14 @@ Result run(const std::string& args) {
   const int st = pclose(p);
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+Result run(const std::string& args) { return shell(std::string(OPTIVOL_CLI) + " " + args + " 2>&1"); }
+
+// A file's bytes ("" when it cannot be read).
+std::string slurp(const std::string& f) {
+  std::ifstream in(f, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
 std::string tmp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
@@ -100,10 +108,6 @@ TEST(Cli, KilledWhileWritingLeavesTheOldFileOrTheWholeNewOne) {
   const std::string out = tmp("cli_kill.png"), full = tmp("cli_kill_full.png");
   const std::string args = "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
                            " --size 2400x2400 --scheme riemann --quiet -o ";
-  auto slurp = [](const std::string& f) {
-    std::ifstream in(f, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(in)), {});
-  };
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run(args + full).code, 0);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -116,13 +120,7 @@ TEST(Cli, KilledWhileWritingLeavesTheOldFileOrTheWholeNewOne) {
     const double at = seconds * (0.35 + 0.03 * k);
     const std::string cmd = std::string(OPTIVOL_CLI) + " " + args + out + " & pid=$!; sleep " + std::to_string(at) +
                             "; kill -9 $pid; wait $pid; echo rc=$? pid=$pid";
-    FILE* p = popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::array<char, 256> buf{};
-    std::string o;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.append(buf.data(), n);
-    pclose(p);
+    const std::string o = shell(cmd).out;
     const std::string now = slurp(out);
     EXPECT_TRUE(now == old || now == whole) << "after a kill at " << at << " s: " << now.size() << " bytes";
     if (o.find("rc=137") == std::string::npos) continue;  // it had finished
@@ -231,15 +229,8 @@ TEST(Cli, InterruptedRendersKeepTheLastWholePassOrNothing) {
     const std::string cmd = std::string(OPTIVOL_CLI) + " render --volume " + vol + " --size 48x48 " + c.flags + " -o " +
                             out + " 2> " + log + " & pid=$!; sleep 1.5; kill -" + std::to_string(c.signal) +
                             " $pid; wait $pid; echo rc=$?";
-    FILE* p = popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::array<char, 256> buf{};
-    std::string o;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) o.append(buf.data(), n);
-    pclose(p);
-    std::ifstream lf(log);
-    const std::string err((std::istreambuf_iterator<char>(lf)), {});
+    const std::string o = shell(cmd).out;
+    const std::string err = slurp(log);
     EXPECT_NE(o.find("rc=" + std::to_string(128 + c.signal)), std::string::npos) << o << err;
     EXPECT_NE(err.find(c.signal == 2 ? "interrupted (SIGINT)" : "interrupted (SIGTERM)"), std::string::npos) << err;
     std::ifstream img(out, std::ios::binary);

@@ -53,12 +53,12 @@ inline void init_limits() {
 
 // Runs `f` on bad or good input. An optivol::Error is the answer bad input
 // must get; its message must be one line that names one of `names` (the
-// file, or the source the target gave). Anything else (another exception, a
-// crash, a sanitizer report, a leak, a hang, large arrays left held) is a
-// finding: another exception escapes to std::terminate, which libFuzzer
-// reports.
+// file, or the source the target gave) or starts with `starts_with`.
+// Anything else (another exception, a crash, a sanitizer report, a leak, a
+// hang, large arrays left held) is a finding: another exception escapes to
+// std::terminate, which libFuzzer reports.
 template <class F>
-int run(const std::vector<std::string>& names, F&& f) {
+int run(const std::vector<std::string>& names, F&& f, const char* starts_with = nullptr) {
   init_limits();
   try {
     f();
@@ -66,6 +66,7 @@ int run(const std::vector<std::string>& names, F&& f) {
     const std::string what = e.what();
     bool named = false;
     for (const std::string& n : names) named = named || (!n.empty() && what.find(n) != std::string::npos);
+    named = named || (starts_with && what.rfind(starts_with, 0) == 0);
     if (!named || what.find('\n') != std::string::npos) {
       std::fprintf(stderr, "optivol fuzz: the error does not name '%s' on one line: %s\n", names.front().c_str(),
                    what.c_str());

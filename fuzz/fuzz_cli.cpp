@@ -25,18 +25,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // A path's errors name the file (after a prefix such as "merl:").
   std::string named = one_line(text);
   if (!p.path_prefix.empty() && text.rfind(p.path_prefix, 0) == 0) named = one_line(text.substr(p.path_prefix.size()));
-  return fuzz::run({"command line", fuzz::kDir, named}, [&] {
-    fuzz::put_scene_files();
-    set_memory_file(fuzz::path("scene.json"), R"({"volume": "v.nrrd", "tf": "tf.json"})");
-    SceneInput in;
-    in.path = fuzz::path("scene.json");
-    if (p.type == ParamType::Paths)
-      in.overrides[p.name] = text;  // one value (a list is the DICOM reader's, not built here)
-    else if (p.type == ParamType::Array && p.list == ParamSpec::ListForm::Repeated)
-      in.overrides[p.name] = nlohmann::json::array({text});
-    else
-      in.overrides[p.name] = flag_value(p, text, flag);
-    in.override_origin[p.name] = flag;
-    (void)load_scene(in);
-  });
+  return fuzz::run(
+      {"command line", fuzz::kDir, named},
+      [&] {
+        fuzz::put_scene_files();
+        set_memory_file(fuzz::path("scene.json"), R"({"volume": "v.nrrd", "tf": "tf.json"})");
+        SceneInput in;
+        in.path = fuzz::path("scene.json");
+        if (p.type == ParamType::Paths)
+          in.overrides[p.name] = text;  // one value (a list is the DICOM reader's, not built here)
+        else if (p.type == ParamType::Array && p.list == ParamSpec::ListForm::Repeated)
+          in.overrides[p.name] = nlohmann::json::array({text});
+        else
+          in.overrides[p.name] = flag_value(p, text, flag);
+        in.override_origin[p.name] = flag;
+        (void)load_scene(in);
+      },
+      "/");
 }

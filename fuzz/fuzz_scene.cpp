@@ -7,11 +7,16 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace optivol;
-  return fuzz::run({fuzz::kDir}, [&] {
-    fuzz::put_scene_files();
-    set_memory_file(fuzz::path("scene.json"), std::string(reinterpret_cast<const char*>(data), size));
-    SceneInput in;
-    in.path = fuzz::path("scene.json");
-    (void)load_scene(in);
-  });
+  // An absolute path in the scene is named as it is (a message that starts
+  // with "/").
+  return fuzz::run(
+      {fuzz::kDir},
+      [&] {
+        fuzz::put_scene_files();
+        set_memory_file(fuzz::path("scene.json"), std::string(reinterpret_cast<const char*>(data), size));
+        SceneInput in;
+        in.path = fuzz::path("scene.json");
+        (void)load_scene(in);
+      },
+      "/");
 }

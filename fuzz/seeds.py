@@ -138,6 +138,14 @@ def main():
     s.add("metaimage", b"ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\n"
           b"ElementSpacing = 1 1 1\nElementDataFile = LOCAL\n" + bytes(range(8)))
 
+    # DICOM: the files of each small series in data/cache/dicom (up to four
+    # slices each, as fuzz_dicom.cpp reads them), and single files.
+    for d in sorted(glob.glob(os.path.join(CACHE, "dicom", "*"))):
+        slices = sorted(f for f in glob.glob(os.path.join(d, "*.dcm")) if os.path.getsize(f) <= WHOLE)
+        if slices:
+            s.add("dicom", NEXT.join(read(f) for f in slices[:4]))
+            s.add("dicom", read(slices[0]))
+
     # Meshes.
     for f in files("data/cache/*.msh", "tests/data/bad/*.msh"):
         s.add("gmsh", read(f))

@@ -10,7 +10,9 @@ jobs=$(nproc)
 # Formatting is checked like any other test.
 bash scripts/check-format.sh
 cmake --preset release >/dev/null
-cmake --build --preset release -j "$jobs"
+# What the tests run (bench/ is built on its own: cmake --build --preset release).
+cmake --build --preset release -j "$jobs" --target optivol optivol_unit_tests optivol_regression_tests \
+  optivol_slow_tests optivol_cli_tests
 ctest --preset release -j "$jobs"
 # The unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer,
 # and the sanitized CLI on the catalogue of bad inputs (tests/data/bad,

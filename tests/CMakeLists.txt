@@ -23,6 +23,7 @@ target_include_directories(optivol_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/fuzz
 if(OPTIVOL_HAVE_GDCM)
   # The DICOM reader is an optional adapter: its tests join when it is built.
   target_sources(optivol_unit_tests PRIVATE io/dicom_test.cpp)
+  set_source_files_properties(io/fuzz_inputs_test.cpp PROPERTIES COMPILE_DEFINITIONS OPTIVOL_TEST_HAVE_GDCM=1)
 endif()
 if(OPTIVOL_HAVE_OPENVDB)
   # The sparse medium's tests read OpenVDB files and write NanoVDB files

@@ -22,13 +22,32 @@ set(OPTIVOL_PARSE_SOURCES
   ${OPTIVOL_PARALLEL_SOURCE} util/params.cpp scene/params.cpp scene/scene.cpp
   io/formats.cpp io/header_text.cpp io/payload.cpp io/raw_sidecar.cpp io/nrrd.cpp io/nifti.cpp io/metaimage.cpp io/opendx.cpp io/gmsh.cpp
   io/image_io.cpp)
+set(OPTIVOL_ADAPTER_DECLS "")
+set(OPTIVOL_ADAPTER_CALLS "")
+macro(optivol_adapter name)
+  string(APPEND OPTIVOL_ADAPTER_DECLS "void register_${name}_formats(FormatRegistry& r);\n")
+  string(APPEND OPTIVOL_ADAPTER_CALLS "  register_${name}_formats(r);\n")
+endmacro()
+# The DICOM adapter (GDCM), in the full library and in the fuzz build (its
+# series assembly is optivol's; GDCM parses the files).
+macro(optivol_dicom_adapter)
+  add_library(optivol_dicom OBJECT io/dicom/dicom_reader.cpp)
+  target_include_directories(optivol_dicom PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src
+    ${GDCM_INCLUDE_DIRS})
+  target_link_libraries(optivol_dicom PRIVATE optivol_flags gdcmMSFF)
+  target_sources(optivol_core PRIVATE $<TARGET_OBJECTS:optivol_dicom>)
+  target_link_libraries(optivol_core PRIVATE gdcmMSFF)
+  optivol_adapter(dicom)
+endmacro()
+
 if(OPTIVOL_FUZZ)
   add_library(optivol_core STATIC ${OPTIVOL_PARSE_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp)
   target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json
     PRIVATE ZLIB::ZLIB PNG::PNG)
-  set(OPTIVOL_ADAPTER_DECLS "")
-  set(OPTIVOL_ADAPTER_CALLS "")
+  if(OPTIVOL_HAVE_GDCM)
+    optivol_dicom_adapter()
+  endif()
   configure_file(io/adapters.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/adapters.cpp @ONLY)
   return()
 endif()
@@ -46,12 +65,6 @@ target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${P
 target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE ZLIB::ZLIB PNG::PNG)
 
-set(OPTIVOL_ADAPTER_DECLS "")
-set(OPTIVOL_ADAPTER_CALLS "")
-macro(optivol_adapter name)
-  string(APPEND OPTIVOL_ADAPTER_DECLS "void register_${name}_formats(FormatRegistry& r);\n")
-  string(APPEND OPTIVOL_ADAPTER_CALLS "  register_${name}_formats(r);\n")
-endmacro()
 
 if(OPTIVOL_HAVE_EXR)
   add_library(optivol_exr OBJECT io/exr/exr_writer.cpp)
@@ -73,13 +86,7 @@ if(OPTIVOL_HAVE_VTK)
 endif()
 
 if(OPTIVOL_HAVE_GDCM)
-  add_library(optivol_dicom OBJECT io/dicom/dicom_reader.cpp)
-  target_include_directories(optivol_dicom PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src
-    ${GDCM_INCLUDE_DIRS})
-  target_link_libraries(optivol_dicom PRIVATE optivol_flags gdcmMSFF)
-  target_sources(optivol_core PRIVATE $<TARGET_OBJECTS:optivol_dicom>)
-  target_link_libraries(optivol_core PRIVATE gdcmMSFF)
-  optivol_adapter(dicom)
+  optivol_dicom_adapter()
 endif()
 
 if(OPTIVOL_HAVE_NANOVDB)

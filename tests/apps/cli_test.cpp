@@ -138,6 +138,19 @@ TEST(Cli, KilledWhileWritingLeavesTheOldFileOrTheWholeNewOne) {
   EXPECT_TRUE(mid_write) << "no kill landed while the image was written (" << seconds << " s runs)";
 }
 
+#if OPTIVOL_TEST_HAVE_GDCM
+// GDCM (Debian's 3.0.21) asserts in its own parser on some malformed files
+// (found by the dicom fuzz target; tests/data/gdcm/assert_in_file_meta.dcm
+// is one): the abort cannot be caught, but optivol ends it with an error
+// naming the file and GDCM, exit 1, instead of a bare SIGABRT (134).
+TEST(Cli, ALibraryAbortIsReportedNamingTheFile) {
+  const std::string f = std::string(OPTIVOL_SOURCE_DIR) + "/tests/data/gdcm/assert_in_file_meta.dcm";
+  const Result r = run("info " + f);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("optivol: error: " + f + ": GDCM aborted while reading it"), std::string::npos) << r.out;
+}
+#endif
+
 // --camera and --tf take an inline object as well as a path (the help says
 // so): the same image as from the files; a malformed object is an error
 // naming the flag, with no image written.

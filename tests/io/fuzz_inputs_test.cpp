@@ -58,6 +58,11 @@
 #define LLVMFuzzerTestOneInput fuzz_cli_one_input
 #include "fuzz_cli.cpp"
 #undef LLVMFuzzerTestOneInput
+#if OPTIVOL_TEST_HAVE_GDCM
+#define LLVMFuzzerTestOneInput fuzz_dicom_one_input
+#include "fuzz_dicom.cpp"
+#undef LLVMFuzzerTestOneInput
+#endif
 
 namespace {
 
@@ -81,6 +86,9 @@ const Target kTargets[] = {
     {"camera", fuzz_camera_one_input},
     {"scene", fuzz_scene_one_input},
     {"cli", fuzz_cli_one_input},
+#if OPTIVOL_TEST_HAVE_GDCM
+    {"dicom", fuzz_dicom_one_input},
+#endif
 };
 
 void PrintTo(const Target& t, std::ostream* os) { *os << t.name; }

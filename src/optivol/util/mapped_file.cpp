@@ -29,18 +29,19 @@ std::map<std::string, std::shared_ptr<const std::string>>& memory_files() {
   static std::map<std::string, std::shared_ptr<const std::string>> files;
   return files;
 }
-std::shared_ptr<const std::string> memory_file(const std::string& path) {
-  if (!g_any_memory_file.load(std::memory_order_relaxed)) return nullptr;
-  const std::lock_guard<std::mutex> lock(g_memory_mutex);
-  const auto it = memory_files().find(path);
-  return it == memory_files().end() ? nullptr : it->second;
-}
 // A name with a NUL byte (a JSON string may hold one) would open the file
 // named by its part before the NUL: refused.
 void check_name(const std::string& path) {
   if (path.find('\0') != std::string::npos) fail(path, "a file name must not hold a NUL byte");
 }
 }  // namespace
+
+std::shared_ptr<const std::string> memory_file(const std::string& path) {
+  if (!g_any_memory_file.load(std::memory_order_relaxed)) return nullptr;
+  const std::lock_guard<std::mutex> lock(g_memory_mutex);
+  const auto it = memory_files().find(path);
+  return it == memory_files().end() ? nullptr : it->second;
+}
 
 void set_memory_file(const std::string& path, std::string bytes) {
   const std::lock_guard<std::mutex> lock(g_memory_mutex);

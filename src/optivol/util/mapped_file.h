@@ -38,6 +38,9 @@ class MappedFile {
 // disk at the cost of one relaxed atomic load.
 void set_memory_file(const std::string& path, std::string bytes);
 void clear_memory_files();
+// The bytes registered under `path`, or null (for readers of a library that
+// takes a stream: GDCM's, io/dicom).
+std::shared_ptr<const std::string> memory_file(const std::string& path);
 
 // What a path is: a memory file first, else the file system's answer.
 struct FileStatus {

@@ -37,11 +37,14 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <sstream>
 #include <vector>
 
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
+#include "optivol/util/interrupt.h"
+#include "optivol/util/mapped_file.h"
 
 namespace optivol {
 
@@ -106,9 +109,25 @@ bool functional(const gdcm::DataSet& ds, const Tag& group, double* out, unsigned
   return numbers<G, E>(ds, out, n);
 }
 
+// GDCM reads `file` itself, or the bytes the virtual file layer holds for it
+// (util/mapped_file.h: the fuzz target's series), through a stream.
+struct Source {
+  std::shared_ptr<const std::string> bytes;
+  std::istringstream stream;
+  Source(gdcm::Reader& r, const std::string& file) : bytes(memory_file(file)) {
+    if (!bytes) {
+      r.SetFileName(file.c_str());
+      return;
+    }
+    stream.str(*bytes);
+    r.SetStream(stream);
+  }
+};
+
 bool read_header(const std::string& file, Slice& s) {
   gdcm::Reader r;
-  r.SetFileName(file.c_str());
+  const Source src(r, file);
+  const AbortGuard guard(file, "GDCM");
   if (!r.ReadUpToTag(kPixelData)) return false;
   const gdcm::DataSet& ds = r.GetFile().GetDataSet();
   if (!ds.FindDataElement(Tag(0x0028, 0x0010))) return false;  // no image (DICOMDIR, reports)
@@ -117,9 +136,12 @@ bool read_header(const std::string& file, Slice& s) {
   s.description = text(ds, kSeriesDescription);
   s.modality = text(ds, kModality);
   double v[6];
-  if (numbers<0x0028, 0x0010>(ds, v, 1)) s.rows = int(v[0]);
-  if (numbers<0x0028, 0x0011>(ds, v, 1)) s.cols = int(v[0]);
-  if (numbers<0x0028, 0x0008>(ds, v, 1)) s.frames = int(v[0]);
+  // Counts as ints only when they are whole numbers an int holds (a header
+  // may say anything; -1 is refused with the geometry).
+  auto count = [](double x) { return x >= 0 && x < 2147483648.0 && x == std::floor(x) ? int(x) : -1; };
+  if (numbers<0x0028, 0x0010>(ds, v, 1)) s.rows = count(v[0]);
+  if (numbers<0x0028, 0x0011>(ds, v, 1)) s.cols = count(v[0]);
+  if (numbers<0x0028, 0x0008>(ds, v, 1)) s.frames = count(v[0]);
   if (s.frames > 1) {
     // Enhanced multi-frame: orientation, spacing and rescale in the functional
     // groups, each frame's position in its own group.
@@ -162,7 +184,8 @@ struct Pixels {
 };
 Pixels decode(const std::string& file, const std::string& source) {
   gdcm::ImageReader r;
-  r.SetFileName(file.c_str());
+  const Source src(r, file);
+  const AbortGuard guard(file, "GDCM");
   if (!r.Read()) fail(source, "GDCM cannot read the image in " + file);
   const gdcm::Image& img = r.GetImage();
   Pixels p;
@@ -291,6 +314,7 @@ std::shared_ptr<Volume> read_series_files(const std::string& source, std::vector
   if (same_rescale && st == gdcm::PixelFormat::INT16) dtype = DType::I16;
   if (same_rescale && st == gdcm::PixelFormat::UINT16) dtype = DType::U16;
   using Buffer = std::vector<uint8_t, BulkAllocator<uint8_t>>;
+  const MemoryScope scope(source, "its samples");
   auto buf = std::make_shared<Buffer>(count * dtype_size(dtype));
   if (dtype != DType::F32) {
     for (size_t z = 0; z < nz; ++z) std::memcpy(buf->data() + z * n_slice * bpp, at(z, 0), n_slice * bpp);
@@ -385,11 +409,11 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
 std::shared_ptr<Volume> read_dicom_files(const std::vector<std::string>& files, const std::string& series) {
   const std::string source = files.front() + " (and " + std::to_string(files.size() - 1) + " more files)";
   std::map<std::string, std::vector<Slice>> by_series;
-  std::error_code ec;
   for (const std::string& f : files) {
-    if (std::filesystem::is_directory(f, ec))
+    const FileStatus st = file_status(f);
+    if (st.directory)
       fail(f, "is a folder: a list of volume files names the DICOM images of one series (or give the folder alone)");
-    if (!std::filesystem::exists(f, ec)) fail(f, "cannot open: no such file");
+    if (!st.exists) fail(f, "cannot open: no such file");
     Slice s;
     if (!read_header(f, s)) fail(f, "not a DICOM image that GDCM can read (a list of files is one DICOM series)");
     by_series[s.series].push_back(std::move(s));

@@ -1,0 +1,28 @@
+// DICOM series assembly (io/dicom/dicom_reader.cpp) over GDCM's parsing:
+// the input is up to four files (s0.dcm ... s3.dcm, joined by kNextFile),
+// read as a list of files is (grouped by series, sorted along the normal,
+// spacing and rescale checked, the samples decoded). GDCM reads the bytes
+// through a stream (the virtual file layer); only optivol's code is
+// instrumented for coverage.
+#include "fuzz.h"
+#include "optivol/io/formats.h"
+#include "volume_check.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace optivol;
+  static const VolumeFormat* dicom = [] {
+    for (const VolumeFormat& f : FormatRegistry::instance().volume_formats())
+      if (f.read_files) return &f;
+    return static_cast<const VolumeFormat*>(nullptr);
+  }();
+  if (!dicom) return 0;
+  return fuzz::run({fuzz::kDir}, [&] {
+    const auto p = fuzz::parts(data, size, 4);
+    std::vector<std::string> files;
+    for (size_t i = 0; i < p.size(); ++i) {
+      files.push_back(fuzz::path(("s" + std::to_string(i) + ".dcm").c_str()));
+      set_memory_file(files.back(), p[i]);
+    }
+    fuzz::touch(dicom->read_files(files, VolumeReadOptions{}));
+  });
+}

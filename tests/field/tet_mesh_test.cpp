@@ -5,6 +5,7 @@
 
 #include <random>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 
 namespace optivol {
@@ -161,6 +162,39 @@ TEST(TetMesh, BadMeshesAreReported) {
   z.finalize();
   EXPECT_EQ(z.quality().degenerate, 1u);
   EXPECT_EQ(z.quality().negative, 1u);
+}
+
+// The face adjacency's working set (4 faces of 20 bytes and 4 neighbour
+// indices a tet: 96 bytes) is checked against the memory limit before it is
+// allocated: 6000 Kuhn tets (576,000 bytes) pass 1 MiB and are refused
+// under 512 KiB, naming the mesh, the count and the limit.
+TEST(TetMesh, AdjacencyOverTheMemoryLimitIsRefusedBeforeItIsBuilt) {
+  const Lattice l{10};
+  auto mesh = [&] {
+    TetMesh m("lattice.msh");
+    l.fill(m);
+    for (int k = 0; k < l.n; ++k)
+      for (int j = 0; j < l.n; ++j)
+        for (int i = 0; i < l.n; ++i) m.add_hexahedron(l.hex(i, j, k));
+    return m;
+  };
+  TetMesh small = mesh();
+  ASSERT_EQ(small.tets.size(), 6000u);
+  set_memory_limit(size_t(512) << 10);
+  try {
+    small.finalize();
+    ADD_FAILURE() << "576,000 bytes of adjacency passed a 512 KiB limit";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("lattice.msh: needs 576000 bytes more for the face adjacency of its 6000 tetrahedra", 0), 0u)
+        << m;
+    EXPECT_NE(m.find("memory limit of 524288 bytes"), std::string::npos) << m;
+  }
+  set_memory_limit(size_t(1) << 20);
+  TetMesh fits = mesh();
+  fits.finalize();
+  EXPECT_EQ(fits.neighbors().size(), 6000u);
+  set_memory_limit(0);
 }
 
 }  // namespace

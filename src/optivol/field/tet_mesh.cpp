@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 
 namespace optivol {
@@ -111,6 +112,10 @@ void TetMesh::finalize() {
     int32_t tet;
     int8_t local;  // the face opposite vertex `local`
   };
+  // Its working set (four faces and four neighbours a tet) is checked
+  // against the memory limit before it is allocated.
+  check_memory(m_source, "the face adjacency of its " + std::to_string(tets.size()) + " tetrahedra",
+               tets.size() * (4 * sizeof(Face) + sizeof(m_neighbors[0])));
   std::vector<Face> faces;
   faces.reserve(tets.size() * 4);
   for (size_t t = 0; t < tets.size(); ++t)

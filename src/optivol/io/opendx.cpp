@@ -104,7 +104,7 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
           }
         }
         a.msb = std::find(t.begin(), t.end(), "msb") != t.end();
-        if (a.items < 0 || a.shape < 1 || a.shape > 16) fail(path, "object " + current + ": bad items or shape");
+        if (a.items < 0 || a.shape < 1) fail(path, "object " + current + ": bad items or shape");
         if (a.inline_data) {
           // The values follow as text, items x shape numbers across lines.
           size_t count = 0;

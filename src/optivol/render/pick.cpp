@@ -1,7 +1,6 @@
 #include "optivol/render/pick.h"
 
 #include <cmath>
-#include <sstream>
 
 #include "optivol/bulk_allocator.h"
 #include "optivol/optics/transfer_function.h"

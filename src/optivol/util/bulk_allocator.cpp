@@ -23,6 +23,9 @@ std::atomic<size_t> g_in_use{0};
 std::atomic<size_t> g_limit{0};  // 0: not set, the default
 thread_local const MemoryScope* t_scope = nullptr;
 
+// Whether `n` more bytes, `held` already, would pass `limit` (no overflow).
+bool passes(size_t n, size_t held, size_t limit) { return n > limit || held > limit - n; }
+
 [[noreturn]] void refuse(const std::string& source, const std::string& what, size_t bytes, size_t held, size_t limit) {
   fail(source.empty() ? std::string("memory") : source,
        "needs " + format_bytes(bytes) + " more" + (what.empty() ? std::string() : " for " + what) +
@@ -40,7 +43,7 @@ size_t memory_in_use() { return g_in_use.load(std::memory_order_relaxed); }
 
 void check_memory(const std::string& source, const std::string& what, size_t bytes) {
   const size_t held = memory_in_use(), limit = memory_limit();
-  if (bytes > limit || held > limit - bytes) refuse(source, what, bytes, held, limit);
+  if (passes(bytes, held, limit)) refuse(source, what, bytes, held, limit);
 }
 
 MemoryScope::MemoryScope(std::string source, std::string what)
@@ -94,7 +97,7 @@ void* bulk_allocate(size_t bytes) {
   const size_t limit = memory_limit();
   size_t held = g_in_use.load(std::memory_order_relaxed);
   do {
-    if (n > limit || held > limit - n)
+    if (passes(n, held, limit))
       refuse(t_scope ? t_scope->m_source : std::string(), t_scope ? t_scope->m_what : std::string(), n, held, limit);
   } while (!g_in_use.compare_exchange_weak(held, held + n, std::memory_order_relaxed));
   void* p = std::aligned_alloc(kBulkHugeBytes, n);

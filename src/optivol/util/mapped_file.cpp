@@ -13,7 +13,6 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <sstream>
 #include <utility>
 
 #include "optivol/backend/cpu/parallel.h"
@@ -31,8 +30,10 @@ std::map<std::string, std::shared_ptr<const std::string>>& memory_files() {
 }
 // A name with a NUL byte (a JSON string may hold one) would open the file
 // named by its part before the NUL: refused.
+constexpr const char* kNulInName = "a file name must not hold a NUL byte";
+bool has_nul(const std::string& path) { return path.find('\0') != std::string::npos; }
 void check_name(const std::string& path) {
-  if (path.find('\0') != std::string::npos) fail(path, "a file name must not hold a NUL byte");
+  if (has_nul(path)) fail(path, kNulInName);
 }
 }  // namespace
 
@@ -62,8 +63,8 @@ FileStatus file_status(const std::string& path) {
     s.size = m->size();
     return s;
   }
-  if (path.find('\0') != std::string::npos) {
-    s.problem = "a file name must not hold a NUL byte";
+  if (has_nul(path)) {
+    s.problem = kNulInName;
     return s;
   }
   std::error_code ec;
@@ -163,8 +164,7 @@ void read_file_range(const std::string& path, uint64_t offset, size_t n, void* o
 std::string read_text_file(const std::string& path) {
   if (const auto m = memory_file(path)) return *m;
   check_name(path);
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail(path, "cannot read: it is a directory, not a file");
+  if (file_status(path).directory) fail(path, "cannot read: it is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, std::string("cannot open: ") + std::strerror(errno));
   // Headers, scenes and compressed payloads: at most the memory limit, or

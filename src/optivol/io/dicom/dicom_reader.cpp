@@ -360,8 +360,8 @@ std::string series_list(const std::map<std::string, std::vector<Slice>>& by_seri
 // A folder (or the folder of one single-frame file): its image files grouped
 // by SeriesInstanceUID; one series is read, the only one or the chosen one.
 std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& series) {
-  std::error_code ec;
-  const bool is_dir = std::filesystem::is_directory(path, ec);
+  const FileStatus status = file_status(path);
+  const bool is_dir = status.directory;
   std::vector<std::string> files;
   Slice given;
   if (is_dir) {
@@ -370,7 +370,7 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
     files = d.GetFilenames();
     std::sort(files.begin(), files.end());
   } else {
-    if (!std::filesystem::exists(path, ec)) fail(path, "cannot open: no such file");
+    if (!status.exists) fail(path, "cannot open: no such file");
     if (!read_header(path, given)) fail(path, "not a DICOM image that GDCM can read");
     if (given.frames > 1 && series.empty()) return read_series_files(path, {given});
     // One slice of a series: the series it belongs to, from its folder.

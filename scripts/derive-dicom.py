@@ -11,6 +11,10 @@ tests (tests/io/dicom_test.cpp):
   ct_jpegls/, ct_rle/, ct_jpeg_lossless/: the CT re-encoded by DCMTK
                  (dcmcjpls, dcmcrle, dcmcjpeg) in lossless syntaxes;
   ct_j2k/        the same by GDCM's gdcmconv (JPEG 2000 lossless);
+  ct_implicit/, ct_big_endian/, ct_deflated/: the CT rewritten by DCMTK's
+                 dcmconv in implicit VR little endian, explicit VR big endian
+                 and deflated explicit VR little endian (the byte orders and
+                 the zlib stream optivol's framing check walks);
   enhanced_ct.dcm an Enhanced CT multi-frame file with the CT's geometry in
                  its functional groups, frames in reverse order (pydicom);
   rescale_varies/ a series whose slices have different RescaleSlope;
@@ -142,7 +146,9 @@ for f in sorted(os.listdir(mixed)):
     if f.startswith("ct_"):
         shutil.copy(os.path.join(mixed, f), ct_only)
 for name, cmd in (("ct_jpegls", ["dcmcjpls", "--encode-lossless"]), ("ct_rle", ["dcmcrle"]),
-                  ("ct_jpeg_lossless", ["dcmcjpeg", "--encode-lossless-sv1"]), ("ct_j2k", ["gdcmconv", "--j2k"])):
+                  ("ct_jpeg_lossless", ["dcmcjpeg", "--encode-lossless-sv1"]), ("ct_j2k", ["gdcmconv", "--j2k"]),
+                  ("ct_implicit", ["dcmconv", "+ti"]), ("ct_big_endian", ["dcmconv", "+tb"]),
+                  ("ct_deflated", ["dcmconv", "+td"])):
     d = os.path.join(out, name)
     os.makedirs(d)
     for f in sorted(os.listdir(ct_only)):

@@ -70,29 +70,23 @@ for t in "${targets[@]}"; do
     *) [[ -f fuzz/dict/$t.dict ]] && dict=(-dict="fuzz/dict/$t.dict") ;;
   esac
   log=$work/$t.log
-  # GDCM (Debian's 3.0.21, assertions on) aborts on an assert in its own
-  # parser for some malformed files, which no handler can catch
-  # (docs/reliability.md): the dicom target runs in fork mode past those
-  # crashes, and CI replays its corpus without mutating it.
-  mode=()
-  if [[ $t == dicom ]]; then
-    mode=(-fork=1 -ignore_crashes=1)
-    [[ $ci == 1 ]] && mode=(-runs=0)
-  fi
+  # (The dicom target ran in fork mode past GDCM's aborts until optivol's
+  # framing check refused their files before GDCM reads them,
+  # io/dicom/dicom_framing.h; it now runs like the others.)
   if [[ $ci == 1 ]]; then
     # Every committed input once (libFuzzer's start), then a few seconds of
     # mutation in a scratch folder (nothing is added to the corpus).
     rm -rf "$work/$t.ci" && mkdir -p "$work/$t.ci"
     past=()
     [[ -d tests/data/fuzz/$t ]] && past=("tests/data/fuzz/$t")
-    "$bin/fuzz_$t" "${common[@]}" "${dict[@]}" "${mode[@]}" -max_total_time="$seconds" \
+    "$bin/fuzz_$t" "${common[@]}" "${dict[@]}" -max_total_time="$seconds" \
       -artifact_prefix="$findings/$t/" "$work/$t.ci" "$corpus" "${past[@]}" >"$log" 2>&1 || {
       tail -40 "$log"
       status=1
     }
   else
     rm -rf "$work/$t" && mkdir -p "$work/$t"
-    "$bin/fuzz_$t" "${common[@]}" "${dict[@]}" "${mode[@]}" -max_total_time="$seconds" \
+    "$bin/fuzz_$t" "${common[@]}" "${dict[@]}" -max_total_time="$seconds" \
       -artifact_prefix="$findings/$t/" "$work/$t" "$corpus" "build/fuzz/seeds/$t" >"$log" 2>&1 || status=1
     # The minimised corpus: the old one and every input that found more.
     mkdir -p "$work/$t.merged"

@@ -141,13 +141,16 @@ TEST(Cli, KilledWhileWritingLeavesTheOldFileOrTheWholeNewOne) {
 #if OPTIVOL_TEST_HAVE_GDCM
 // GDCM (Debian's 3.0.21) asserts in its own parser on some malformed files
 // (found by the dicom fuzz target; tests/data/gdcm/assert_in_file_meta.dcm
-// is one): the abort cannot be caught, but optivol ends it with an error
-// naming the file and GDCM, exit 1, instead of a bare SIGABRT (134).
-TEST(Cli, ALibraryAbortIsReportedNamingTheFile) {
+// is one: its file meta information claims 1.1 GB in an 1 KiB file). The
+// framing check refuses it before GDCM reads it: exit 1 and one line naming
+// the file, the element and both sizes, no assertion text (the guard that
+// would report an abort past the check: Dicom.AnAbortInsideGdcmIsReportedNamingTheFile).
+TEST(Cli, AFileGdcmAbortsOnIsRefusedBeforeGdcmReadsIt) {
   const std::string f = std::string(OPTIVOL_SOURCE_DIR) + "/tests/data/gdcm/assert_in_file_meta.dcm";
   const Result r = run("info " + f);
   EXPECT_EQ(r.code, 1) << r.out;
-  EXPECT_NE(r.out.find("optivol: error: " + f + ": GDCM aborted while reading it"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out, "optivol: error: " + f +
+                       ": a malformed DICOM file: (0002,4500) at byte 132 claims 1162167621 bytes; 883 are left\n");
 }
 #endif
 

@@ -6,16 +6,22 @@
 // niftitodicom of ch2.nii.gz, which must read back as the NIfTI volume; a
 // list of files as its folder.
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
+#include "optivol/io/dicom/dicom_framing.h"
 #include "optivol/io/formats.h"
+#include "optivol/util/interrupt.h"
 #include "optivol/util/mapped_file.h"
 #include "test_util.h"
 
@@ -93,7 +99,7 @@ TEST(Dicom, SeriesMatchTheWritersGeometryAndValues) {
     }
     ++checked;
   }
-  EXPECT_EQ(checked, 8);  // ct, mr, four encodings, the multi-frame file, varying rescales
+  EXPECT_EQ(checked, 11);  // ct, mr, seven encodings, the multi-frame file, varying rescales
   // In the default RAS world the same series has x and y negated.
   const Affine3 lps = base->geometry().index_to_world(),
                 ras = read("dicom/ct", "", WorldFrame::RAS)->geometry().index_to_world();
@@ -257,6 +263,206 @@ TEST(Dicom, NonUniformSliceSpacingIsAnError) {
   }
   // A folder without DICOM images.
   EXPECT_THROW(read_volume(data("orientation")), Error);
+}
+
+// The framing check (io/dicom/dicom_framing.h) before GDCM: it passes every
+// file that pydicom, DCMTK (implicit VR, explicit big endian, deflated,
+// JPEG-LS, RLE, JPEG lossless), GDCM (JPEG 2000) and vtk-dicom wrote, so it
+// refuses no valid file GDCM reads; all of them are read back in
+// SeriesMatchTheWritersGeometryAndValues.
+TEST(DicomFraming, PassesEveryFileThatOtherSoftwareWrote) {
+  REQUIRE_REFERENCE(reference());
+  size_t n = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(data("dicom"))) {
+    if (!e.is_regular_file() || e.path().extension() == ".json") continue;
+    EXPECT_EQ(dicom_framing_problem(e.path().string()), "") << e.path();
+    ++n;
+  }
+  EXPECT_EQ(n, 181u + 17u + 12u * 8 + 1 + 4 + 4);  // ch2_mr, mixed, the CT and 7 encodings, enhanced, 2 small
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+std::string first_file(const std::string& dir) {
+  std::vector<std::string> f;
+  for (const auto& e : std::filesystem::directory_iterator(data(dir))) f.push_back(e.path().string());
+  std::sort(f.begin(), f.end());
+  return f.front();
+}
+// Offset of the last occurrence of `pattern` in `bytes` (a tag and VR as the
+// standard encodes them), failing the test when there is none.
+size_t find_last(const std::string& bytes, const std::string& pattern) {
+  const size_t at = bytes.rfind(pattern);
+  EXPECT_NE(at, std::string::npos);
+  return at == std::string::npos ? 0 : at;
+}
+void put32(std::string& b, size_t at, uint32_t v, bool big = false) {
+  for (int i = 0; i < 4; ++i) b[at + size_t(i)] = char(big ? v >> (24 - 8 * i) : v >> (8 * i));
+}
+// What the check says of `bytes` as a file, and what reading it says: the
+// framing's message, naming the file, so GDCM never saw it.
+std::string problem_of(const std::string& bytes) {
+  const std::string f = "framing_test.dcm";
+  set_memory_file(f, bytes);
+  std::string p = dicom_framing_problem(f);
+  try {
+    read_volume(std::vector<std::string>{f, f}, VolumeReadOptions{});
+    ADD_FAILURE() << "read without an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(f + ": a malformed DICOM file: " + p), std::string::npos) << m;
+  }
+  clear_memory_files();
+  return p;
+}
+std::string tag_pattern(const char* tag_vr_hex) {  // "e07f1000" -> bytes
+  std::string out;
+  for (const char* c = tag_vr_hex; c[0] && c[1]; c += 2) out += char(std::stoi(std::string(c, 2), nullptr, 16));
+  return out;
+}
+
+// Lengths past the end, in each byte order: the pixel data's length set to
+// 0xFFFFFFF0 (what GDCM would allocate, 4 GiB from a 1 KiB file in the fuzz
+// campaign) is refused naming the element, its offset and the true bytes
+// left, in explicit little endian, implicit VR and explicit big endian (a
+// walk reading the wrong byte order would name another tag or length).
+TEST(DicomFraming, LengthsPastTheEndAreRefusedInEveryByteOrder) {
+  REQUIRE_REFERENCE(reference());
+  struct Case {
+    const char* dir;
+    std::string pattern;  // the pixel data's tag (and VR)
+    size_t length_at;     // the 32-bit length's offset from the tag
+    bool big;
+  } cases[] = {{"dicom/ct", tag_pattern("e07f10004f570000"), 8, false},
+               {"dicom/ct_implicit", tag_pattern("e07f1000"), 4, false},
+               {"dicom/ct_big_endian", tag_pattern("7fe000104f570000"), 8, true}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.dir);
+    std::string b = file_bytes(first_file(c.dir));
+    const size_t at = find_last(b, c.pattern);
+    const size_t header = c.length_at + 4, left = b.size() - at - header;
+    EXPECT_EQ(left, 24u * 20u * 2u);  // the CT's 24 x 20 int16 slice, nothing after it
+    put32(b, at + c.length_at, 0xfffffff0u, c.big);
+    EXPECT_EQ(problem_of(b), "(7FE0,0010) at byte " + std::to_string(at) + " claims 4294967280 bytes; " +
+                                 std::to_string(left) + " are left");
+  }
+  // A value cut short (GDCM asserts on the stream's end), and a header cut.
+  const std::string ct = file_bytes(first_file("dicom/ct"));
+  const size_t px = find_last(ct, tag_pattern("e07f10004f570000"));
+  EXPECT_EQ(problem_of(ct.substr(0, px + 12 + 100)),
+            "(7FE0,0010) at byte " + std::to_string(px) + " claims 960 bytes; 100 are left");
+  EXPECT_EQ(problem_of(ct.substr(0, px + 6)), "ends inside a data element's header at byte " + std::to_string(px));
+}
+
+// The file meta information GDCM asserts on: an undefined length or a
+// sequence in group 0002 (gdcmFileMetaInformation.cxx's "Should not
+// happen"), refused before it.
+TEST(DicomFraming, AFileMetaInformationGdcmAssertsOnIsRefused) {
+  REQUIRE_REFERENCE(reference());
+  std::string b = file_bytes(first_file("dicom/ct"));
+  const size_t version = find_last(b.substr(0, 256), tag_pattern("020001004f420000"));  // (0002,0001) OB
+  put32(b, version + 8, 0xffffffffu);
+  EXPECT_EQ(problem_of(b), "(0002,0001) at byte " + std::to_string(version) +
+                               " in the file meta information has an undefined length (it must hold a value)");
+  b[version + 4] = 'S';
+  b[version + 5] = 'Q';
+  put32(b, version + 8, 2);
+  EXPECT_EQ(problem_of(b), "(0002,0001) at byte " + std::to_string(version) +
+                               " in the file meta information has VR SQ (it must hold a value)");
+}
+
+// Nested sequences (undefined lengths, items, delimiters) before the pixel
+// data: 32 levels pass, deeper is refused (GDCM recurses once per level), and
+// a sequence left open at the end is refused.
+TEST(DicomFraming, NestingIsFollowedAndBounded) {
+  REQUIRE_REFERENCE(reference());
+  const std::string ct = file_bytes(first_file("dicom/ct"));
+  const size_t px = find_last(ct, tag_pattern("e07f10004f570000"));
+  auto nested = [&](int depth, bool closed) {
+    std::string open, close;
+    for (int i = 0; i < depth; ++i) {
+      open += tag_pattern(
+          "08001511"
+          "5351"
+          "0000"
+          "ffffffff");  // (0008,1115) SQ, undefined length
+      open += tag_pattern(
+          "feff00e0"
+          "ffffffff");  // item, undefined length
+      close += tag_pattern(
+          "feff0de0"
+          "00000000"
+          "feffdde0"
+          "00000000");
+    }
+    return ct.substr(0, px) + open + (closed ? close + ct.substr(px) : "");
+  };
+  const std::string f = "nested.dcm";
+  set_memory_file(f, nested(32, true));
+  EXPECT_EQ(dicom_framing_problem(f), "");
+  clear_memory_files();
+  const std::string deep = problem_of(nested(33, true));
+  EXPECT_EQ(deep.rfind("nests sequences more than 32 deep", 0), 0u) << deep;
+  EXPECT_EQ(problem_of(nested(3, false)),
+            "ends inside a sequence or encapsulated pixel data (no delimiter before the end)");
+}
+
+// A deflated data set (PS3.5 A.5) is inflated and walked: DCMTK's passes (and
+// reads back, above); one that inflates past the memory limit (a deflate
+// bomb: 24 MiB of zeros in about 100 KiB) and a corrupt stream are refused.
+TEST(DicomFraming, DeflatedDataSetsAreInflatedWithinTheMemoryLimit) {
+  REQUIRE_REFERENCE(reference());
+  const std::string d = file_bytes(first_file("dicom/ct_deflated"));
+  // The meta information ends where its group length (0002,0000), a UL at
+  // byte 132 whose value is at 140, says.
+  ASSERT_EQ(d.substr(132, 6), tag_pattern("02000000554c"));
+  const size_t meta_end =
+      144 + (uint8_t(d[140]) | uint8_t(d[141]) << 8 | uint8_t(d[142]) << 16 | uint32_t(uint8_t(d[143])) << 24);
+  ASSERT_LT(meta_end, d.size());
+  std::string zeros(size_t(24) << 20, '\0'), bomb(compressBound(uLong(zeros.size())), '\0');
+  z_stream z{};
+  ASSERT_EQ(deflateInit2(&z, 1, Z_DEFLATED, -MAX_WBITS, 9, Z_DEFAULT_STRATEGY), Z_OK);
+  z.next_in = reinterpret_cast<Bytef*>(zeros.data());
+  z.avail_in = uInt(zeros.size());
+  z.next_out = reinterpret_cast<Bytef*>(bomb.data());
+  z.avail_out = uInt(bomb.size());
+  ASSERT_EQ(deflate(&z, Z_FINISH), Z_STREAM_END);
+  bomb.resize(z.total_out);
+  deflateEnd(&z);
+  EXPECT_LT(bomb.size(), size_t(128) << 10);
+  set_memory_limit(size_t(16) << 20);
+  EXPECT_EQ(problem_of(d.substr(0, meta_end) + bomb),
+            "its deflate-encoded data set inflates past the memory limit (16.0 MiB)");
+  set_memory_limit(0);
+  std::string corrupt = d;
+  corrupt[meta_end] = char(0xff);  // BFINAL = 1, BTYPE = 11: a reserved block type
+  const std::string c = problem_of(corrupt);
+  EXPECT_EQ(c.rfind("its deflate-encoded data set is corrupt (zlib: invalid block type)", 0), 0u) << c;
+}
+
+// The last resort past the framing check: should GDCM still abort inside a
+// guard, the process ends with exit 1 and an error naming the file and the
+// library, not a bare SIGABRT (exit 134). (A death test: the abort happens
+// in a child.)
+TEST(Dicom, AnAbortInsideGdcmIsReportedNamingTheFile) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        install_abort_handler();
+        const AbortGuard guard("slice.dcm", "GDCM");
+        std::abort();
+      },
+      ::testing::ExitedWithCode(1), "optivol: error: slice.dcm: GDCM aborted while reading it");
+  // Outside a guard an abort stays an abort.
+  EXPECT_EXIT(
+      {
+        install_abort_handler();
+        { const AbortGuard guard("slice.dcm", "GDCM"); }
+        std::abort();
+      },
+      ::testing::KilledBySignal(SIGABRT), "");
 }
 
 }  // namespace

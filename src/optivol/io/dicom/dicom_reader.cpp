@@ -42,6 +42,7 @@
 
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
+#include "optivol/io/dicom/dicom_framing.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/interrupt.h"
 #include "optivol/util/mapped_file.h"
@@ -124,7 +125,15 @@ struct Source {
   }
 };
 
-bool read_header(const std::string& file, Slice& s) {
+// False when `file` is no DICOM image GDCM can read; `malformed` then says
+// why when optivol's framing check refused it before GDCM saw it
+// (dicom_framing.h: lengths past the file's end, a lying file meta
+// information, on which GDCM would allocate gigabytes or abort).
+bool read_header(const std::string& file, Slice& s, std::string* malformed = nullptr) {
+  if (std::string why = dicom_framing_problem(file); !why.empty()) {
+    if (malformed) *malformed = std::move(why);
+    return false;
+  }
   gdcm::Reader r;
   const Source src(r, file);
   const AbortGuard guard(file, "GDCM");
@@ -371,7 +380,9 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
     std::sort(files.begin(), files.end());
   } else {
     if (!status.exists) fail(path, "cannot open: no such file");
-    if (!read_header(path, given)) fail(path, "not a DICOM image that GDCM can read");
+    std::string why;
+    if (!read_header(path, given, &why))
+      fail(path, why.empty() ? "not a DICOM image that GDCM can read" : "a malformed DICOM file: " + why);
     if (given.frames > 1 && series.empty()) return read_series_files(path, {given});
     // One slice of a series: the series it belongs to, from its folder.
     const std::string parent = std::filesystem::path(path).parent_path().string();
@@ -381,11 +392,16 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
     std::sort(files.begin(), files.end());
   }
   std::map<std::string, std::vector<Slice>> by_series;
+  std::string skipped;  // the first malformed file, named when nothing is read
   for (const std::string& f : files) {
     Slice s;
-    if (read_header(f, s)) by_series[s.series].push_back(std::move(s));
+    std::string why;
+    if (read_header(f, s, &why))
+      by_series[s.series].push_back(std::move(s));
+    else if (skipped.empty() && !why.empty())
+      skipped = " (" + f + " is a malformed DICOM file: " + why + ")";
   }
-  if (by_series.empty()) fail(path, "holds no DICOM image that GDCM can read");
+  if (by_series.empty()) fail(path, "holds no DICOM image that GDCM can read" + skipped);
   std::string uid = series;
   if (uid.empty()) {
     if (!is_dir) {
@@ -415,7 +431,10 @@ std::shared_ptr<Volume> read_dicom_files(const std::vector<std::string>& files, 
       fail(f, "is a folder: a list of volume files names the DICOM images of one series (or give the folder alone)");
     if (!st.exists) fail(f, "cannot open: no such file");
     Slice s;
-    if (!read_header(f, s)) fail(f, "not a DICOM image that GDCM can read (a list of files is one DICOM series)");
+    std::string why;
+    if (!read_header(f, s, &why))
+      fail(f, why.empty() ? "not a DICOM image that GDCM can read (a list of files is one DICOM series)"
+                          : "a malformed DICOM file: " + why);
     by_series[s.series].push_back(std::move(s));
   }
   std::string uid = series;

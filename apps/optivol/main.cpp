@@ -268,9 +268,6 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
 
-  // A library that asserts on a malformed file (GDCM) ends with an error
-  // naming the file, not a bare abort (util/interrupt.h).
-  optivol::install_abort_handler();
   try {
     if (!memory_limit.empty())
       optivol::set_memory_limit(optivol::parse_memory_size(memory_limit, "command line (--memory-limit)"));

@@ -31,7 +31,7 @@ endmacro()
 # The DICOM adapter (GDCM), in the full library and in the fuzz build (its
 # series assembly is optivol's; GDCM parses the files).
 macro(optivol_dicom_adapter)
-  add_library(optivol_dicom OBJECT io/dicom/dicom_reader.cpp io/dicom/dicom_framing.cpp)
+  add_library(optivol_dicom OBJECT io/dicom/dicom_reader.cpp io/dicom/dicom_framing.cpp io/dicom/worker_process.cpp)
   target_include_directories(optivol_dicom PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src
     ${GDCM_INCLUDE_DIRS})
   target_link_libraries(optivol_dicom PRIVATE optivol_flags gdcmMSFF ZLIB::ZLIB)

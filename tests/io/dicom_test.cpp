@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -20,8 +21,8 @@
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/dicom/dicom_framing.h"
+#include "optivol/io/dicom/worker_process.h"
 #include "optivol/io/formats.h"
-#include "optivol/util/interrupt.h"
 #include "optivol/util/mapped_file.h"
 #include "test_util.h"
 
@@ -371,6 +372,15 @@ TEST(DicomFraming, AFileMetaInformationGdcmAssertsOnIsRefused) {
   put32(b, version + 8, 2);
   EXPECT_EQ(problem_of(b), "(0002,0001) at byte " + std::to_string(version) +
                                " in the file meta information has VR SQ (it must hold a value)");
+  // A file that ends right after its meta information (GDCM reads one tag
+  // past it and asserts on the end): its group length (0002,0000), a UL at
+  // byte 132, says where the meta information ends.
+  const std::string ct = file_bytes(first_file("dicom/ct"));
+  ASSERT_EQ(ct.substr(132, 6), tag_pattern("02000000554c"));
+  const size_t meta_end =
+      144 + (uint8_t(ct[140]) | uint8_t(ct[141]) << 8 | uint8_t(ct[142]) << 16 | uint32_t(uint8_t(ct[143])) << 24);
+  EXPECT_EQ(problem_of(ct.substr(0, meta_end)), "ends at byte " + std::to_string(meta_end) +
+                                                    ", inside or right after the file meta information: no data set");
 }
 
 // Nested sequences (undefined lengths, items, delimiters) before the pixel
@@ -442,27 +452,65 @@ TEST(DicomFraming, DeflatedDataSetsAreInflatedWithinTheMemoryLimit) {
   EXPECT_EQ(c.rfind("its deflate-encoded data set is corrupt (zlib: invalid block type)", 0), 0u) << c;
 }
 
-// The last resort past the framing check: should GDCM still abort inside a
-// guard, the process ends with exit 1 and an error naming the file and the
-// library, not a bare SIGABRT (exit 134). (A death test: the abort happens
-// in a child.)
+// GDCM's worker process (io/dicom/worker_process.h): an abort or a crash
+// in it ends the worker, not the caller, who learns how and the worker's
+// last stderr line; the next request forks a new worker; records come back
+// whole and in order (1 MiB ones too, past a socket's buffer).
+TEST(WorkerProcess, AnAbortOrACrashEndsTheWorkerAndTheNextRequestStartsANewOne) {
+  WorkerProcess w([](WorkerProcess& self, char type, const std::string& request) {
+    if (type == 'A') {
+      std::fprintf(stderr, "first line\nlib.cxx:12: f: Assertion `x' failed.\n");
+      std::abort();
+    }
+    if (type == 'S') std::raise(SIGSEGV);
+    if (type == 'T') throw Error("thrown: " + request);
+    self.put('R', request);
+    self.put('B', std::string(size_t(1) << 20, 'b'));
+  });
+  auto answer = [&](char type, const std::string& req) {
+    w.request(type, req);
+    std::vector<std::string> got;
+    char t = 0;
+    std::string bytes;
+    while (w.next(t, bytes))
+      got.push_back(std::string(1, t) + (bytes.size() > 100 ? std::to_string(bytes.size()) : bytes));
+    return got;
+  };
+  EXPECT_EQ(answer('X', "hello"), (std::vector<std::string>{"Rhello", "B1048576"}));
+  EXPECT_FALSE(w.failed());
+  EXPECT_EQ(answer('A', ""), std::vector<std::string>{});
+  EXPECT_TRUE(w.failed());
+  EXPECT_EQ(w.failure(), "aborted (SIGABRT)");
+  EXPECT_EQ(w.last_stderr_line(), "lib.cxx:12: f: Assertion `x' failed.");
+  EXPECT_EQ(answer('X', "again"), (std::vector<std::string>{"Ragain", "B1048576"}));
+  EXPECT_FALSE(w.failed());
+  EXPECT_EQ(answer('S', ""), std::vector<std::string>{});
+  EXPECT_EQ(w.failure(), "crashed (SIGSEGV)");
+  EXPECT_EQ(answer('T', "x"), std::vector<std::string>{"Ethrown: x"});  // an exception: the worker lives on
+  EXPECT_FALSE(w.failed());
+  EXPECT_EQ(answer('X', "last"), (std::vector<std::string>{"Rlast", "B1048576"}));
+}
+
+// A series whose last slice makes GDCM assert while decoding it (found by
+// the dicom fuzz target; its framing is sound, so only GDCM's process
+// meets it): one error naming that file, the assertion and SIGABRT, and the
+// next read (the CT) works in a new process.
 TEST(Dicom, AnAbortInsideGdcmIsReportedNamingTheFile) {
-  GTEST_FLAG_SET(death_test_style, "threadsafe");
-  EXPECT_EXIT(
-      {
-        install_abort_handler();
-        const AbortGuard guard("slice.dcm", "GDCM");
-        std::abort();
-      },
-      ::testing::ExitedWithCode(1), "optivol: error: slice.dcm: GDCM aborted while reading it");
-  // Outside a guard an abort stays an abort.
-  EXPECT_EXIT(
-      {
-        install_abort_handler();
-        { const AbortGuard guard("slice.dcm", "GDCM"); }
-        std::abort();
-      },
-      ::testing::KilledBySignal(SIGABRT), "");
+  REQUIRE_REFERENCE(reference());
+  const std::string dir = std::string(OPTIVOL_SOURCE_DIR) + "/tests/data/gdcm/pixmap_assert/";
+  std::vector<std::string> files;
+  for (const char* f : {"s0.dcm", "s1.dcm", "s2.dcm", "s3.dcm"}) files.push_back(dir + f);
+  try {
+    read_volume(files, VolumeReadOptions{});
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind(dir + "s3.dcm: GDCM aborted (SIGABRT) while decoding it (", 0), 0u) << m;
+    EXPECT_NE(m.find("gdcmPixmapReader.cxx"), std::string::npos) << m;
+    EXPECT_NE(m.find("Assertion"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  EXPECT_EQ(sum(*read("dicom/ct")), reference()["ct"]["sum"].get<double>());
 }
 
 }  // namespace

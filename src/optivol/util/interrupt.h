@@ -19,18 +19,4 @@ inline bool interrupted() { return interrupt_signal() != 0; }
 // Sets or clears the flag as a signal would (tests; 0 clears).
 void set_interrupt(int signal);
 
-// A library that aborts on bad input (GDCM asserts in its own parser,
-// docs/reliability.md): while a guard lives, SIGABRT ends the process with
-// "optivol: error: FILE: LIBRARY aborted while reading it ..." on stderr
-// and exit 1, instead of a bare abort. The CLI installs the handler; one
-// guard at a time (the readers that use it are serial).
-void install_abort_handler();
-class AbortGuard {
- public:
-  AbortGuard(const std::string& file, const char* library);
-  ~AbortGuard();
-  AbortGuard(const AbortGuard&) = delete;
-  AbortGuard& operator=(const AbortGuard&) = delete;
-};
-
 }  // namespace optivol

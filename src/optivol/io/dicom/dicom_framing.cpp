@@ -173,8 +173,12 @@ class Walk {
   // and the transfer syntax UID is kept.
   bool meta(uint64_t& at) {
     for (;;) {
-      uint8_t g[2];
-      if (!m_bytes.read(at, 2, g) || u16(g, false) != 0x0002) return true;
+      // GDCM reads the next tag before it knows the group has ended, and
+      // asserts when the file ends there: a data set must follow.
+      uint8_t g[4];
+      if (!m_bytes.read(at, 4, g))
+        return problem("ends at byte " + pos(at) + ", inside or right after the file meta information: no data set");
+      if (u16(g, false) != 0x0002) return true;
       Element e;
       if (!header(at, Syntax{}, e)) return false;
       if (e.length == kUndefined || vr_is(e.vr, "SQ"))
@@ -237,6 +241,11 @@ class Walk {
         at += e.header;
         continue;
       }
+      if ((e.is(0xfffe, 0xe00d) || e.is(0xfffe, 0xe0dd)) && e.length != 0)
+        // PS3.5 7.5: a delimiter's length is 0; GDCM reads one of
+        // fragments as that many bytes (512 MiB in a fuzz finding).
+        return problem(e.name() + " at byte " + pos(at) + " is a delimiter of length " + std::to_string(e.length) +
+                       " (it must be 0)");
       if (e.is(0xfffe, 0xe00d)) {  // item delimiter
         if (stack.size() > 1 && level.kind == Kind::DataSet && level.end == kNoEnd) stack.pop_back();
         at += e.header;
@@ -378,7 +387,8 @@ std::string dicom_framing_problem(const std::string& path) {
     if (!walk.meta(at)) return walk.what();
   } else {
     // No preamble (PS3.10 files have one; older ones start with an element).
-    if (!bytes->read(0, 8, b)) return "";  // too short to be DICOM: GDCM says so
+    // Too short for one element (GDCM asserts on the stream's end).
+    if (!bytes->read(0, 8, b)) return "holds " + std::to_string(bytes->size()) + " bytes, too few for one data element";
     const uint16_t group = u16(b, false);
     if (group == 0x0002) {
       if (!walk.meta(at)) return walk.what();

@@ -37,14 +37,15 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/dicom/dicom_framing.h"
+#include "optivol/io/dicom/worker_process.h"
 #include "optivol/io/formats.h"
-#include "optivol/util/interrupt.h"
 #include "optivol/util/mapped_file.h"
 
 namespace optivol {
@@ -125,18 +126,11 @@ struct Source {
   }
 };
 
-// False when `file` is no DICOM image GDCM can read; `malformed` then says
-// why when optivol's framing check refused it before GDCM saw it
-// (dicom_framing.h: lengths past the file's end, a lying file meta
-// information, on which GDCM would allocate gigabytes or abort).
-bool read_header(const std::string& file, Slice& s, std::string* malformed = nullptr) {
-  if (std::string why = dicom_framing_problem(file); !why.empty()) {
-    if (malformed) *malformed = std::move(why);
-    return false;
-  }
+// GDCM's reading of one header (in the child process, below); false when
+// `file` is no image GDCM can read.
+bool gdcm_header(const std::string& file, Slice& s) {
   gdcm::Reader r;
   const Source src(r, file);
-  const AbortGuard guard(file, "GDCM");
   if (!r.ReadUpToTag(kPixelData)) return false;
   const gdcm::DataSet& ds = r.GetFile().GetDataSet();
   if (!ds.FindDataElement(Tag(0x0028, 0x0010))) return false;  // no image (DICOMDIR, reports)
@@ -179,6 +173,36 @@ bool read_header(const std::string& file, Slice& s, std::string* malformed = nul
   return true;
 }
 
+std::string pack(const Slice& s) {
+  Pack p;
+  p.add(s.file).add(s.series).add(s.description).add(s.modality);
+  p.add(s.rows).add(s.cols).add(s.frames).add(s.has_geometry);
+  p.add(s.ipp).add(s.iop).add(s.spacing).add(s.slope).add(s.intercept);
+  p.add(uint64_t(s.frame_ipp.size()));
+  for (const auto& f : s.frame_ipp) p.add(f);
+  return p.bytes();
+}
+Slice unpack_slice(const std::string& bytes) {
+  Slice s;
+  Unpack u(bytes);
+  u.get(s.file).get(s.series).get(s.description).get(s.modality);
+  u.get(s.rows).get(s.cols).get(s.frames).get(s.has_geometry);
+  u.get(s.ipp).get(s.iop).get(s.spacing).get(s.slope).get(s.intercept);
+  uint64_t n = 0;
+  u.get(n);
+  s.frame_ipp.resize(size_t(std::min<uint64_t>(n, bytes.size() / 24)));
+  for (auto& f : s.frame_ipp) u.get(f);
+  return s;
+}
+
+// What reading a file's header gave: an image's slice, or why not ("" when
+// it is simply not a DICOM image GDCM can read).
+struct Header {
+  bool image = false;
+  Slice slice;
+  std::string why;
+};
+
 struct Normal {
   double x, y, z;
 };
@@ -189,12 +213,12 @@ Normal cross(const double a[3], const double b[3]) {
 // Decoded samples of one file (all its frames), as GDCM gives them.
 struct Pixels {
   gdcm::PixelFormat format;
-  std::vector<char> bytes;
+  std::string bytes;
 };
+// GDCM's decoding of one file (in the child process, below).
 Pixels decode(const std::string& file, const std::string& source) {
   gdcm::ImageReader r;
   const Source src(r, file);
-  const AbortGuard guard(file, "GDCM");
   if (!r.Read()) fail(source, "GDCM cannot read the image in " + file);
   const gdcm::Image& img = r.GetImage();
   Pixels p;
@@ -207,6 +231,155 @@ Pixels decode(const std::string& file, const std::string& source) {
     fail(source, "GDCM cannot decode the pixel data of " + file + " (transfer syntax " +
                      std::string(gdcm::TransferSyntax::GetTSString(img.GetTransferSyntax())) + ")");
   return p;
+}
+
+// GDCM's process (worker_process.h): one for the program, forked at the
+// first DICOM read and again after GDCM has ended one. A request names
+// files (with their bytes when they are the virtual file layer's, which the
+// worker does not share once forked): 'H' reads their headers (a record 'H'
+// with the slice, or 'X', each), 'D' decodes them (a record 'F' with the
+// pixel format and 'P' with the samples each, or 'E' with the error).
+std::string request_for(const std::vector<std::string>& files, const std::string& source = "") {
+  Pack p;
+  p.add(uint64_t(files.size())).add(source);
+  for (const std::string& f : files) {
+    const auto bytes = memory_file(f);
+    p.add(f).add(uint8_t(bytes != nullptr));
+    if (bytes) p.add(*bytes);
+  }
+  return p.bytes();
+}
+
+void serve_gdcm(WorkerProcess& w, char type, const std::string& request) {
+  Unpack u(request);
+  uint64_t n = 0;
+  std::string source;
+  u.get(n).get(source);
+  for (uint64_t i = 0; i < n; ++i) {
+    std::string file, bytes;
+    uint8_t in_memory = 0;
+    u.get(file).get(in_memory);
+    clear_memory_files();
+    if (in_memory) {
+      u.get(bytes);
+      set_memory_file(file, std::move(bytes));
+    }
+    if (type == 'H') {
+      Slice s;
+      bool image = false;
+      try {
+        image = gdcm_header(file, s);
+      } catch (const std::exception&) {
+        image = false;  // GDCM threw: not an image it can read
+      }
+      w.put(image ? 'H' : 'X', image ? pack(s) : std::string());
+      continue;
+    }
+    Pixels p;
+    try {
+      p = decode(file, source);
+    } catch (const Error& e) {
+      w.put('E', e.what());
+      break;
+    } catch (const std::exception& e) {
+      try {
+        fail(file, std::string("GDCM cannot decode it: ") + e.what());
+      } catch (const Error& f) {
+        w.put('E', f.what());
+      }
+      break;
+    }
+    const gdcm::PixelFormat& pf = p.format;
+    Pack head;
+    head.add(uint16_t(pf.GetSamplesPerPixel())).add(uint16_t(pf.GetBitsAllocated()));
+    head.add(uint16_t(pf.GetBitsStored())).add(uint16_t(pf.GetHighBit())).add(uint16_t(pf.GetPixelRepresentation()));
+    w.put('F', head.bytes());
+    w.put('P', p.bytes);
+  }
+  clear_memory_files();
+}
+
+std::mutex g_gdcm_mutex;  // one request at a time
+WorkerProcess& gdcm_worker() {
+  static WorkerProcess w(serve_gdcm);
+  return w;
+}
+
+// How the worker ended, for an error naming the file it was reading.
+std::string worker_death(const WorkerProcess& w, const char* doing) {
+  const std::string line = w.last_stderr_line();
+  return "GDCM " + w.failure() + " while " + doing + " it" + (line.empty() ? "" : " (" + line + ")");
+}
+
+// The headers of `files`: optivol's framing check first (dicom_framing.h:
+// lengths past the end, a lying file meta information), then GDCM's parse
+// in its process; should GDCM abort or crash on one, that file's header
+// says so and a new process goes on with the files after it.
+std::vector<Header> read_headers(const std::vector<std::string>& files) {
+  std::vector<Header> out(files.size());
+  std::vector<size_t> todo;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::string why = dicom_framing_problem(files[i]);
+    if (why.empty())
+      todo.push_back(i);
+    else
+      out[i].why = "a malformed DICOM file: " + why;
+  }
+  const std::lock_guard<std::mutex> lock(g_gdcm_mutex);
+  WorkerProcess& w = gdcm_worker();
+  size_t next = 0;
+  while (next < todo.size()) {
+    std::vector<std::string> batch;
+    for (size_t k = next; k < todo.size(); ++k) batch.push_back(files[todo[k]]);
+    w.request('H', request_for(batch));
+    char type = 0;
+    std::string bytes;
+    while (w.next(type, bytes)) {
+      if (next == todo.size()) continue;  // (more records than files: ignored)
+      Header& h = out[todo[next++]];
+      if (type == 'H') {
+        h.image = true;
+        h.slice = unpack_slice(bytes);
+      }
+    }
+    if (w.failed() && next < todo.size()) out[todo[next++]].why = worker_death(w, "reading");
+  }
+  return out;
+}
+
+// The samples of `files`, decoded by GDCM in its process: GDCM's errors come
+// back as optivol's; should GDCM abort or crash, the error names the file it
+// was decoding.
+std::vector<Pixels> decode_all(const std::vector<std::string>& files, const std::string& source) {
+  const std::lock_guard<std::mutex> lock(g_gdcm_mutex);
+  WorkerProcess& w = gdcm_worker();
+  w.request('D', request_for(files, source));
+  std::vector<Pixels> out;
+  out.reserve(files.size());
+  std::string error;
+  char type = 0;
+  std::string bytes;
+  Pixels p;
+  while (w.next(type, bytes)) {
+    if (type == 'E') {
+      error = bytes;
+    } else if (type == 'F') {
+      uint16_t v[5] = {1, 8, 8, 7, 0};
+      Unpack u(bytes);
+      for (uint16_t& x : v) u.get(x);
+      p.format = gdcm::PixelFormat(v[0], v[1], v[2], v[3], v[4]);
+    } else if (type == 'P') {
+      p.bytes = std::move(bytes);
+      out.push_back(std::move(p));
+      p = Pixels{};
+    }
+  }
+  if (!error.empty()) throw Error(error);  // GDCM's refusal, as decode() worded it
+  if (w.failed()) fail(files[std::min(out.size(), files.size() - 1)], worker_death(w, "decoding"));
+  if (out.size() != files.size())
+    fail(source,
+         "GDCM's process gave " + std::to_string(out.size()) + " of " + std::to_string(files.size()) + " images");
+  return out;
 }
 
 template <class T>
@@ -299,13 +472,13 @@ std::shared_ptr<Volume> read_series_files(const std::string& source, std::vector
   // float32 values (slope * stored + intercept per slice).
   bool same_rescale = true;
   for (const Slice& s : slices) same_rescale &= s.slope == s0.slope && s.intercept == s0.intercept;
-  std::vector<Pixels> decoded;
+  std::vector<std::string> to_decode;
   if (multi) {
-    decoded.push_back(decode(s0.file, source));
+    to_decode.push_back(s0.file);
   } else {
-    decoded.reserve(nz);
-    for (size_t i = 0; i < nz; ++i) decoded.push_back(decode(slices[order[i]].file, source));
+    for (size_t i = 0; i < nz; ++i) to_decode.push_back(slices[order[i]].file);
   }
+  const std::vector<Pixels> decoded = decode_all(to_decode, source);
   const gdcm::PixelFormat pf = decoded.front().format;
   const auto st = pf.GetScalarType();
   for (const Pixels& p : decoded)
@@ -380,9 +553,9 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
     std::sort(files.begin(), files.end());
   } else {
     if (!status.exists) fail(path, "cannot open: no such file");
-    std::string why;
-    if (!read_header(path, given, &why))
-      fail(path, why.empty() ? "not a DICOM image that GDCM can read" : "a malformed DICOM file: " + why);
+    Header h = std::move(read_headers({path}).front());
+    if (!h.image) fail(path, h.why.empty() ? "not a DICOM image that GDCM can read" : h.why);
+    given = std::move(h.slice);
     if (given.frames > 1 && series.empty()) return read_series_files(path, {given});
     // One slice of a series: the series it belongs to, from its folder.
     const std::string parent = std::filesystem::path(path).parent_path().string();
@@ -392,14 +565,13 @@ std::shared_ptr<Volume> read_dicom(const std::string& path, const std::string& s
     std::sort(files.begin(), files.end());
   }
   std::map<std::string, std::vector<Slice>> by_series;
-  std::string skipped;  // the first malformed file, named when nothing is read
-  for (const std::string& f : files) {
-    Slice s;
-    std::string why;
-    if (read_header(f, s, &why))
-      by_series[s.series].push_back(std::move(s));
-    else if (skipped.empty() && !why.empty())
-      skipped = " (" + f + " is a malformed DICOM file: " + why + ")";
+  std::string skipped;  // the first file refused for cause, named when nothing is read
+  std::vector<Header> headers = read_headers(files);
+  for (size_t i = 0; i < files.size(); ++i) {
+    if (headers[i].image)
+      by_series[headers[i].slice.series].push_back(std::move(headers[i].slice));
+    else if (skipped.empty() && !headers[i].why.empty())
+      skipped = " (" + files[i] + ": " + headers[i].why + ")";
   }
   if (by_series.empty()) fail(path, "holds no DICOM image that GDCM can read" + skipped);
   std::string uid = series;
@@ -430,12 +602,14 @@ std::shared_ptr<Volume> read_dicom_files(const std::vector<std::string>& files, 
     if (st.directory)
       fail(f, "is a folder: a list of volume files names the DICOM images of one series (or give the folder alone)");
     if (!st.exists) fail(f, "cannot open: no such file");
-    Slice s;
-    std::string why;
-    if (!read_header(f, s, &why))
-      fail(f, why.empty() ? "not a DICOM image that GDCM can read (a list of files is one DICOM series)"
-                          : "a malformed DICOM file: " + why);
-    by_series[s.series].push_back(std::move(s));
+  }
+  std::vector<Header> headers = read_headers(files);
+  for (size_t i = 0; i < files.size(); ++i) {
+    Header& h = headers[i];
+    if (!h.image)
+      fail(files[i],
+           h.why.empty() ? "not a DICOM image that GDCM can read (a list of files is one DICOM series)" : h.why);
+    by_series[h.slice.series].push_back(std::move(h.slice));
   }
   std::string uid = series;
   if (uid.empty()) {

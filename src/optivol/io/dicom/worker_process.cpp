@@ -1,0 +1,255 @@
+// WorkerProcess (worker_process.h): fork, a socket pair for the records, a
+// pipe for the worker's stderr, poll on both.
+#include "optivol/io/dicom/worker_process.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+
+#include "optivol/bulk_allocator.h"
+#include "optivol/error.h"
+
+namespace optivol {
+
+namespace {
+
+// Blocking I/O on the worker's side (nothing else to watch there).
+bool write_all(int fd, const char* p, size_t n) {
+  while (n) {
+    const ssize_t w = ::send(fd, p, n, MSG_NOSIGNAL);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= size_t(w);
+  }
+  return true;
+}
+bool read_all(int fd, char* p, size_t n) {
+  while (n) {
+    const ssize_t r = ::read(fd, p, n);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    p += r;
+    n -= size_t(r);
+  }
+  return true;
+}
+bool send_record(int fd, char type, const std::string& bytes) {
+  char head[9];
+  head[0] = type;
+  const uint64_t n = bytes.size();
+  std::memcpy(head + 1, &n, 8);
+  return write_all(fd, head, sizeof head) && write_all(fd, bytes.data(), bytes.size());
+}
+
+void close_fd(int& fd) {
+  if (fd >= 0) ::close(fd);
+  fd = -1;
+}
+
+// The last non-empty line of s, without the "program: " prefix that glibc's
+// assert puts first (program_invocation_short_name, a GNU extension), at
+// most 400 characters.
+std::string last_line(const std::string& s) {
+  size_t end = s.size();
+  while (end && (s[end - 1] == '\n' || s[end - 1] == '\r' || s[end - 1] == ' ')) --end;
+  size_t begin = end ? s.rfind('\n', end - 1) : std::string::npos;
+  begin = begin == std::string::npos ? 0 : begin + 1;
+  std::string line = s.substr(begin, end - begin);
+  const std::string program = std::string(program_invocation_short_name) + ": ";  // what assert() puts first
+  if (line.rfind(program, 0) == 0) line.erase(0, program.size());
+  if (line.size() > 400) line = line.substr(0, 400) + "...";
+  return line;
+}
+
+// The worker's address space may grow by the memory limit, no more.
+void limit_address_space() {
+  long pages = 0;
+  if (FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld", &pages) != 1) pages = 0;
+    std::fclose(f);
+  }
+  if (pages <= 0) return;
+  const rlim_t now = rlim_t(pages) * rlim_t(::sysconf(_SC_PAGESIZE));
+  rlimit r{};
+  if (::getrlimit(RLIMIT_AS, &r) != 0) return;
+  const rlim_t want = now + rlim_t(memory_limit());
+  if (r.rlim_max != RLIM_INFINITY && want > r.rlim_max) return;
+  r.rlim_cur = want;
+  ::setrlimit(RLIMIT_AS, &r);
+}
+
+}  // namespace
+
+WorkerProcess::~WorkerProcess() {
+  if (m_pid > 0) {
+    close_fd(m_socket);  // the worker reads the end and exits
+    int status = 0;
+    while (::waitpid(m_pid, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  close_fd(m_socket);
+  close_fd(m_err);
+}
+
+void WorkerProcess::start() {
+  int sv[2], err[2];
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
+    throw Error(std::string("cannot create a socket for the DICOM reader's process: ") + std::strerror(errno));
+  if (::pipe2(err, O_CLOEXEC) != 0) {
+    ::close(sv[0]);
+    ::close(sv[1]);
+    throw Error(std::string("cannot create a pipe for the DICOM reader's process: ") + std::strerror(errno));
+  }
+  const pid_t parent = ::getpid();
+  m_pid = ::fork();
+  if (m_pid < 0) {
+    for (int fd : {sv[0], sv[1], err[0], err[1]}) ::close(fd);
+    throw Error(std::string("cannot start the DICOM reader's process: ") + std::strerror(errno));
+  }
+  if (m_pid == 0) {
+    ::close(sv[0]);
+    ::close(err[0]);
+    ::dup2(err[1], 2);
+    ::close(err[1]);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);  // nothing of the library's on stdout
+    if (null >= 0) {
+      ::dup2(null, 1);
+      ::close(null);
+    }
+    m_socket = sv[1];
+    m_err = -1;
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(0);
+    // A library's abort or crash ends the worker as the signal would (no
+    // handler of the parent's, the sanitizers' or libFuzzer's runs in it);
+    // Ctrl-C is the parent's to act on.
+    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGPIPE}) ::signal(sig, SIG_DFL);
+    for (int sig : {SIGINT, SIGTERM}) ::signal(sig, SIG_IGN);
+    limit_address_space();
+    serve();
+  }
+  ::close(sv[1]);
+  ::close(err[1]);
+  m_socket = sv[0];
+  m_err = err[0];
+}
+
+void WorkerProcess::serve() {
+  for (;;) {
+    char head[9];
+    uint64_t n = 0;
+    if (!read_all(m_socket, head, sizeof head)) ::_exit(0);
+    std::memcpy(&n, head + 1, 8);
+    std::string request(size_t(n), '\0');
+    if (n && !read_all(m_socket, request.data(), size_t(n))) ::_exit(0);
+    try {
+      m_handler(*this, head[0], request);
+    } catch (const std::exception& e) {
+      put('E', e.what());
+    } catch (...) {
+      put('E', "an unknown exception");
+    }
+    put('Z', "");
+  }
+}
+
+void WorkerProcess::put(char type, const std::string& bytes) {
+  if (!send_record(m_socket, type, bytes)) ::_exit(3);  // the parent is gone
+}
+
+void WorkerProcess::request(char type, const std::string& bytes) {
+  m_stderr.clear();
+  m_failure.clear();
+  m_last_line.clear();
+  if (m_pid < 0) start();
+  if (send_record(m_socket, type, bytes)) return;
+  // The worker had died since the last request: a new one.
+  reap();
+  m_failure.clear();
+  m_last_line.clear();
+  start();
+  if (!send_record(m_socket, type, bytes)) reap();  // next() then reports it
+}
+
+void WorkerProcess::drain_stderr() {
+  char buf[4096];
+  const ssize_t r = ::read(m_err, buf, sizeof buf);
+  if (r > 0) {
+    m_stderr.append(buf, size_t(r));
+    if (m_stderr.size() > 65536) m_stderr.erase(0, m_stderr.size() - 16384);  // keep the last lines
+  } else if (r == 0 || (errno != EINTR && errno != EAGAIN)) {
+    close_fd(m_err);
+  }
+}
+
+bool WorkerProcess::read_exact(void* out, size_t n) {
+  auto* p = static_cast<char*>(out);
+  while (n) {
+    pollfd fds[2] = {{m_socket, POLLIN, 0}, {m_err, POLLIN, 0}};
+    const int k = ::poll(fds, m_err >= 0 ? 2 : 1, -1);
+    if (k < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    if (m_err >= 0 && (fds[1].revents & (POLLIN | POLLHUP | POLLERR))) drain_stderr();
+    if (!(fds[0].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+    const ssize_t r = ::read(m_socket, p, n);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    p += r;
+    n -= size_t(r);
+  }
+  return true;
+}
+
+void WorkerProcess::reap() {
+  if (m_pid < 0) return;
+  close_fd(m_socket);
+  while (m_err >= 0) drain_stderr();  // to its end: the worker has exited or is exiting
+  int status = 0;
+  while (::waitpid(m_pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  m_pid = -1;
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    m_failure = "exited";
+  } else if (WIFSIGNALED(status)) {
+    const int sig = WTERMSIG(status);
+    m_failure = sig == SIGABRT   ? "aborted (SIGABRT)"
+                : sig == SIGSEGV ? "crashed (SIGSEGV)"
+                : sig == SIGKILL ? "was killed (SIGKILL)"
+                                 : "ended by signal " + std::to_string(sig);
+  } else {
+    m_failure = "exited with status " + std::to_string(WEXITSTATUS(status));
+  }
+  m_last_line = last_line(m_stderr);
+}
+
+bool WorkerProcess::next(char& type, std::string& bytes) {
+  if (m_pid < 0) return false;  // died before the request was sent
+  char head[9];
+  uint64_t n = 0;
+  if (!read_exact(head, sizeof head)) {
+    reap();
+    return false;
+  }
+  type = head[0];
+  std::memcpy(&n, head + 1, 8);
+  bytes.resize(size_t(n));
+  if (n && !read_exact(bytes.data(), size_t(n))) {
+    reap();
+    return false;
+  }
+  return type != 'Z';
+}
+
+}  // namespace optivol

@@ -69,8 +69,10 @@ int run(const std::vector<std::string>& names, F&& f, const char* starts_with = 
     named = named || (starts_with && what.rfind(starts_with, 0) == 0);
     // A sanitizer's report in GDCM's worker process (io/dicom/
     // worker_process.h, where optivol's header extraction runs too) comes
-    // back as the worker's last stderr line in the error: a finding.
-    if (what.find("Sanitizer") != std::string::npos || what.find("==ABORTING") != std::string::npos) {
+    // back as its SUMMARY line in the error: a finding, unless it is the
+    // worker running out of its address space (an allocation GDCM made from
+    // a claimed size, which ASan's operator new reports rather than throws).
+    if (what.find("Sanitizer") != std::string::npos && what.find("Sanitizer: out-of-memory") == std::string::npos) {
       std::fprintf(stderr, "optivol fuzz: a sanitizer report in a worker process: %s\n", what.c_str());
       std::abort();
     }

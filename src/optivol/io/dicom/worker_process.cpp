@@ -18,6 +18,10 @@
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 
+// A sanitizer's death callback (libFuzzer's writes a crash file for its
+// current input): null outside sanitized builds.
+extern "C" void __sanitizer_set_death_callback(void (*)(void)) __attribute__((weak));
+
 namespace optivol {
 
 namespace {
@@ -65,6 +69,15 @@ std::string last_line(const std::string& s) {
   size_t begin = end ? s.rfind('\n', end - 1) : std::string::npos;
   begin = begin == std::string::npos ? 0 : begin + 1;
   std::string line = s.substr(begin, end - begin);
+  // A sanitizer's report (sanitized builds) ends "==PID==ABORTING": its
+  // SUMMARY line says what it was.
+  if (line.size() > 2 && line.rfind("==", 0) == 0 && line.find("==ABORTING") != std::string::npos) {
+    const size_t summary = s.rfind("\nSUMMARY: ", begin);
+    if (summary != std::string::npos) {
+      const size_t eol = s.find('\n', summary + 1);
+      line = s.substr(summary + 1, (eol == std::string::npos ? s.size() : eol) - summary - 1);
+    }
+  }
   const std::string program = std::string(program_invocation_short_name) + ": ";  // what assert() puts first
   if (line.rfind(program, 0) == 0) line.erase(0, program.size());
   if (line.size() > 400) line = line.substr(0, 400) + "...";
@@ -135,6 +148,10 @@ void WorkerProcess::start() {
     // Ctrl-C is the parent's to act on.
     for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGPIPE}) ::signal(sig, SIG_DFL);
     for (int sig : {SIGINT, SIGTERM}) ::signal(sig, SIG_IGN);
+    // Under a fuzzer, a sanitizer report in the worker ends it with the
+    // report on its stderr only; the parent's error then carries its last
+    // line, which the fuzz harness counts as a finding (fuzz/fuzz.h).
+    if (__sanitizer_set_death_callback) __sanitizer_set_death_callback(nullptr);
     limit_address_space();
     serve();
   }

@@ -38,6 +38,26 @@ size_t memory_in_use();
 // Throws (naming `source`, `what`) when `bytes` more would pass the limit;
 // for data that is not in BulkAllocator arrays, checked before allocating.
 void check_memory(const std::string& source, const std::string& what, size_t bytes);
+// Data outside BulkAllocator arrays (a mesh's points, tetrahedra, fields and
+// adjacency; a mesh renderer's records and BVH) counted in memory_in_use()
+// while the charge lives: made with a check against the limit (refused as
+// check_memory refuses), released when destroyed. set() recounts without a
+// check (what was built, once its size is known); a copy counts again.
+class MemoryCharge {
+ public:
+  MemoryCharge() = default;
+  MemoryCharge(const std::string& source, const std::string& what, size_t bytes);
+  ~MemoryCharge();
+  MemoryCharge(const MemoryCharge& o);
+  MemoryCharge& operator=(const MemoryCharge& o);
+  MemoryCharge(MemoryCharge&& o) noexcept : m_bytes(o.m_bytes) { o.m_bytes = 0; }
+  MemoryCharge& operator=(MemoryCharge&& o) noexcept;
+  void set(size_t bytes);
+  size_t bytes() const { return m_bytes; }
+
+ private:
+  size_t m_bytes = 0;
+};
 // Names the file and the purpose of the large arrays allocated on this
 // thread while it lives (innermost scope wins) in the limit's error.
 class MemoryScope {

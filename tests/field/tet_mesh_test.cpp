@@ -7,6 +7,7 @@
 
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
+#include "optivol/render/mesh_renderer.h"
 
 namespace optivol {
 namespace {
@@ -194,6 +195,63 @@ TEST(TetMesh, AdjacencyOverTheMemoryLimitIsRefusedBeforeItIsBuilt) {
   TetMesh fits = mesh();
   fits.finalize();
   EXPECT_EQ(fits.neighbors().size(), 6000u);
+  set_memory_limit(0);
+}
+
+// A finalized mesh's arrays and a renderer's records count against the
+// memory limit while they live (MemoryCharge): memory_in_use() grows by
+// exactly their bytes (points 12, tets 16, source cells 4, neighbours 16 a
+// tet; the renderer's bytes()) and falls back when they go; a renderer whose
+// set-up (68 bytes a tet, 36 a point) would pass the limit is refused before
+// it is built, naming the mesh.
+TEST(TetMesh, MeshesAndTheirRenderersCountAgainstTheMemoryLimit) {
+  const Lattice l{10};
+  auto mesh = [&] {
+    auto m = std::make_shared<TetMesh>("lattice.msh");
+    l.fill(*m);
+    for (int k = 0; k < l.n; ++k)
+      for (int j = 0; j < l.n; ++j)
+        for (int i = 0; i < l.n; ++i) m->add_hexahedron(l.hex(i, j, k));
+    m->fields.push_back({"f", false, std::vector<float>(m->points.size(), 1.0f)});
+    return m;
+  };
+  const size_t before = memory_in_use();
+  size_t mesh_bytes = 0;
+  {
+    auto m = mesh();
+    EXPECT_EQ(memory_in_use(), before);  // not counted until finalized
+    m->finalize();
+    mesh_bytes = m->points.size() * 12 + m->tets.size() * 16 + m->source_cell().size() * 4 +
+                 m->neighbors().size() * 16 + m->points.size() * 4;
+    EXPECT_EQ(m->points.size(), 1331u);
+    EXPECT_EQ(memory_in_use() - before, mesh_bytes);
+    EXPECT_GT(mesh_bytes, 6000u * 32);
+    {
+      const MeshRenderer r(m, 1);
+      EXPECT_GT(r.bytes(), 6000u * 32);  // a 32-byte record a tet at least
+      EXPECT_EQ(memory_in_use() - before, mesh_bytes + r.bytes());
+    }
+    EXPECT_EQ(memory_in_use() - before, mesh_bytes);
+  }
+  EXPECT_EQ(memory_in_use(), before);
+  // A limit that the mesh fits but the renderer's set-up does not.
+  auto m = mesh();
+  m->finalize();
+  const size_t setup = 6000 * 68 + 1331 * 36;
+  set_memory_limit(memory_in_use() + setup - 1);
+  try {
+    const MeshRenderer r(m, 1);
+    ADD_FAILURE() << "the renderer's set-up passed the limit";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(
+        msg.rfind(
+            "lattice.msh: needs " + format_bytes(setup) + " more for the renderer's records of its 6000 tetrahedra", 0),
+        0u)
+        << msg;
+  }
+  set_memory_limit(memory_in_use() + setup);
+  EXPECT_NO_THROW(MeshRenderer(m, 1));
   set_memory_limit(0);
 }
 

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/mapped_file.h"
@@ -197,6 +198,34 @@ TEST(MeshReaders, FormatSniffingAndBadFiles) {
     ADD_FAILURE() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("truncated.vtu"), std::string::npos) << e.what();
+  }
+}
+
+// The mesh readers check what they are about to copy against the memory
+// limit before they allocate it: Gmsh's node count (12 bytes a node), VTK's
+// points and cells (20 bytes a point, 80 a cell); OpenDX's binary arrays
+// (bounded by its file's bytes) when the mesh is finalized. Under a 64 KiB
+// limit each real mesh is refused naming its file and what it needed, and
+// read without it.
+TEST(MeshReaders, CopiesOverTheMemoryLimitAreRefusedBeforeTheyAreMade) {
+  for (const char* f : {"fire_ug_v41.msh", "fire_ug_v22_binary.msh", "fire_ug.vtu", "hyper.dx"}) {
+    SCOPED_TRACE(f);
+    set_memory_limit(size_t(64) << 10);
+    try {
+      read_mesh(data(f));
+      ADD_FAILURE() << "read under 64 KiB";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(data(f) + ": needs ", 0), 0u) << m;
+      EXPECT_NE(m.find("memory limit of 65536 bytes"), std::string::npos) << m;
+      const std::string what = std::string(f).find(".msh") != std::string::npos ? "for its 12323 nodes"
+                               : std::string(f).find(".vtu") != std::string::npos
+                                   ? "for its 12323 points and 10462 cells"
+                                   : "for its 8000 points, 34295 tetrahedra and 2 fields";
+      EXPECT_NE(m.find(what), std::string::npos) << m;
+    }
+    set_memory_limit(0);
+    EXPECT_GT(read_mesh(data(f))->tets.size(), 1000u);
   }
 }
 

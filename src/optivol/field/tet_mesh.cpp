@@ -105,6 +105,18 @@ void TetMesh::finalize() {
       if (!std::isfinite(v)) fail(m_source, "field '" + f.name + "' holds a NaN or infinite value");
   }
 
+  // The mesh's arrays count against the memory limit from here on (a reader
+  // has checked what it was about to read against it, and its file's bytes
+  // bound them); then the adjacency, and what is kept of it.
+  size_t field_bytes = 0;
+  for (const MeshField& f : fields) field_bytes += f.values.size() * sizeof(float);
+  const size_t data_bytes = points.size() * sizeof(Vec3) + tets.size() * sizeof(tets[0]) + field_bytes +
+                            m_source_cell.size() * sizeof(int32_t);
+  m_charge = MemoryCharge();
+  m_charge = MemoryCharge(m_source,
+                          "its " + std::to_string(points.size()) + " points, " + std::to_string(tets.size()) +
+                              " tetrahedra and " + std::to_string(fields.size()) + " fields",
+                          data_bytes);
   // Face adjacency by sorting the 4n faces on their sorted point triples:
   // O(n log n), deterministic. Faces met once are boundary, twice interior.
   struct Face {
@@ -144,6 +156,8 @@ void TetMesh::finalize() {
     }
     i = j;
   }
+
+  m_charge.set(data_bytes + m_neighbors.size() * sizeof(m_neighbors[0]));
 
   m_quality = {};
   for (const auto& t : tets) {

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/core/vec.h"
 
 namespace optivol {
@@ -81,6 +82,7 @@ class TetMesh {
   size_t m_skipped = 0;
   double m_finalize_seconds = 0;
   MeshQuality m_quality;
+  MemoryCharge m_charge;  // points, tets, fields and adjacency, counted once finalized
 };
 
 }  // namespace optivol

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <unordered_map>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/io/header_text.h"
@@ -172,6 +173,7 @@ class Reader {
       const int64_t n = integer(line());
       if (n < 0 || n > (int64_t(1) << 31)) bad("absurd node count " + std::to_string(n));
       fits(n);
+      check_memory(m_path, "its " + std::to_string(n) + " nodes", size_t(n) * sizeof(Vec3));
       m.points.reserve(size_t(n));
       for (int64_t i = 0; i < n; ++i) {
         if (m_binary) {
@@ -191,6 +193,7 @@ class Reader {
       count();
       if (total < 0 || total > (int64_t(1) << 31) || blocks < 0 || blocks > total + 1) bad("absurd node count");
       fits(total);
+      check_memory(m_path, "its " + std::to_string(total) + " nodes", size_t(total) * sizeof(Vec3));
       m.points.reserve(size_t(total));
       for (int64_t b = 0; b < blocks; ++b) {
         int32_t parametric;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <map>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/io/header_text.h"
@@ -110,6 +111,7 @@ std::shared_ptr<TetMesh> read_opendx(const std::string& path) {
           size_t count = 0;
           if (__builtin_mul_overflow(size_t(a.items), size_t(a.rank == 0 ? 1 : a.shape), &count) || count > n)
             fail(path, "object " + current + ": more inline values than the file has bytes");
+          check_memory(path, "object " + current + "'s " + std::to_string(count) + " values", count * sizeof(float));
           a.values.reserve(count);
           const std::string where = path + ": object " + current + " data";
           while (a.values.size() < count) {

@@ -59,6 +59,11 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
   if (m.tets.size() > size_t(INT32_MAX) || m.points.size() > size_t(INT32_MAX))
     fail(m.source(), "the mesh is too large for 32-bit tet and point indices");
   const size_t nt = m.tets.size(), np = m.points.size();
+  // The set-up's working set (the Morton orders and maps, the records, edge
+  // statistics: 68 bytes a tet and 36 a point) against the memory limit
+  // before it is built; then what the renderer keeps, counted while it lives.
+  m_charge = MemoryCharge(m.source(), "the renderer's records of its " + std::to_string(nt) + " tetrahedra",
+                          nt * 68 + np * 36);
   Vec3 lo(FLT_MAX), hi(-FLT_MAX);
   for (const Vec3& p : m.points) lo = vmin(lo, p), hi = vmax(hi, p);
   m_bounds = {lo, hi};
@@ -124,6 +129,7 @@ MeshRenderer::MeshRenderer(std::shared_ptr<const TetMesh> mesh, int threads) : m
   }
   m_l_mean = float(mean / double(nt));
   m_bvh = build_boundary_bvh(region_boundary(nullptr), m_positions);
+  m_charge.set(bytes());
   m_setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/core/clip.h"
 #include "optivol/field/tet_mesh.h"
 #include "optivol/integrate/mesh_schemes.h"
@@ -157,6 +158,7 @@ class MeshRenderer {
   std::vector<uint32_t> m_point_order;  // renderer point -> mesh point
   std::vector<uint32_t> m_tet_order;    // renderer tet -> mesh tet
   BoundaryBvh m_bvh;
+  MemoryCharge m_charge;  // the records, points and BVH against the memory limit
   Bbox m_bounds;
   float m_l_max = 0, m_l_mean = 0;
   double m_setup_seconds = 0;

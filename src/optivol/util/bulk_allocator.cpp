@@ -46,6 +46,36 @@ void check_memory(const std::string& source, const std::string& what, size_t byt
   if (passes(bytes, held, limit)) refuse(source, what, bytes, held, limit);
 }
 
+MemoryCharge::MemoryCharge(const std::string& source, const std::string& what, size_t bytes) {
+  const size_t limit = memory_limit();
+  size_t held = g_in_use.load(std::memory_order_relaxed);
+  do {
+    if (passes(bytes, held, limit)) refuse(source, what, bytes, held, limit);
+  } while (!g_in_use.compare_exchange_weak(held, held + bytes, std::memory_order_relaxed));
+  m_bytes = bytes;
+}
+MemoryCharge::~MemoryCharge() { set(0); }
+MemoryCharge::MemoryCharge(const MemoryCharge& o) { set(o.m_bytes); }
+MemoryCharge& MemoryCharge::operator=(const MemoryCharge& o) {
+  if (this != &o) set(o.m_bytes);
+  return *this;
+}
+MemoryCharge& MemoryCharge::operator=(MemoryCharge&& o) noexcept {
+  if (this != &o) {
+    set(0);
+    m_bytes = o.m_bytes;
+    o.m_bytes = 0;
+  }
+  return *this;
+}
+void MemoryCharge::set(size_t bytes) {
+  if (bytes >= m_bytes)
+    g_in_use.fetch_add(bytes - m_bytes, std::memory_order_relaxed);
+  else
+    g_in_use.fetch_sub(m_bytes - bytes, std::memory_order_relaxed);
+  m_bytes = bytes;
+}
+
 MemoryScope::MemoryScope(std::string source, std::string what)
     : m_source(std::move(source)), m_what(std::move(what)), m_outer(t_scope) {
   t_scope = this;

@@ -27,6 +27,7 @@
 #include <iterator>
 #include <unordered_map>
 
+#include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/io/vtk/vtk_errors.h"
@@ -102,6 +103,10 @@ void append_grid(vtkUnstructuredGrid* g, TetMesh& m, FieldSet& pf, FieldSet& cf,
                  CoincidentPoints* coincident = nullptr) {
   if (!g || !g->GetPoints()) return;
   const vtkIdType np = g->GetNumberOfPoints();
+  // What VTK read is held by VTK; optivol's copy (points, ids, about 5 tets
+  // a cell at most) is checked against the memory limit before it is made.
+  check_memory(path, "its " + std::to_string(np) + " points and " + std::to_string(g->GetNumberOfCells()) + " cells",
+               size_t(np) * (sizeof(Vec3) + 2 * sizeof(int32_t)) + size_t(g->GetNumberOfCells()) * 5 * 16);
   vtkDataArray* gid = global_ids ? g->GetPointData()->GetArray("GlobalNodeId") : nullptr;
   std::vector<int32_t> mesh_id(static_cast<size_t>(np));
   std::vector<vtkIdType> new_points;

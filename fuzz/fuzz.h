@@ -67,15 +67,6 @@ int run(const std::vector<std::string>& names, F&& f, const char* starts_with = 
     bool named = false;
     for (const std::string& n : names) named = named || (!n.empty() && what.find(n) != std::string::npos);
     named = named || (starts_with && what.rfind(starts_with, 0) == 0);
-    // A sanitizer's report in GDCM's worker process (io/dicom/
-    // worker_process.h, where optivol's header extraction runs too) comes
-    // back as its SUMMARY line in the error: a finding, unless it is the
-    // worker running out of its address space (an allocation GDCM made from
-    // a claimed size, which ASan's operator new reports rather than throws).
-    if (what.find("Sanitizer") != std::string::npos && what.find("Sanitizer: out-of-memory") == std::string::npos) {
-      std::fprintf(stderr, "optivol fuzz: a sanitizer report in a worker process: %s\n", what.c_str());
-      std::abort();
-    }
     if (!named || what.find('\n') != std::string::npos) {
       std::fprintf(stderr, "optivol fuzz: the error does not name '%s' on one line: %s\n", names.front().c_str(),
                    what.c_str());

@@ -5,6 +5,7 @@
 // through a stream (the virtual file layer); only optivol's code is
 // instrumented for coverage.
 #include "fuzz.h"
+#include "optivol/io/dicom/worker_process.h"
 #include "optivol/io/formats.h"
 #include "volume_check.h"
 
@@ -16,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return static_cast<const VolumeFormat*>(nullptr);
   }();
   if (!dicom) return 0;
-  return fuzz::run({fuzz::kDir}, [&] {
+  const int result = fuzz::run({fuzz::kDir}, [&] {
     const auto p = fuzz::parts(data, size, 4);
     std::vector<std::string> files;
     for (size_t i = 0; i < p.size(); ++i) {
@@ -25,4 +26,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     fuzz::touch(dicom->read_files(files, VolumeReadOptions{}));
   });
+  // A sanitizer's report in GDCM's worker process, where optivol's header
+  // extraction runs too (io/dicom/worker_process.h), is a finding here.
+  static size_t reports = 0;
+  if (WorkerProcess::sanitizer_reports() != reports) {
+    std::fprintf(stderr, "optivol fuzz: a sanitizer report in GDCM's worker process: %s\n",
+                 WorkerProcess::last_sanitizer_report().c_str());
+    std::abort();
+  }
+  return result;
 }

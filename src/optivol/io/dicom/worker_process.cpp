@@ -10,10 +10,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <mutex>
 
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
@@ -83,6 +85,10 @@ std::string last_line(const std::string& s) {
   if (line.size() > 400) line = line.substr(0, 400) + "...";
   return line;
 }
+
+std::atomic<size_t> g_sanitizer_reports{0};
+std::mutex g_report_mutex;
+std::string g_last_report;
 
 // The worker's address space may grow by the memory limit, no more.
 void limit_address_space() {
@@ -249,6 +255,18 @@ void WorkerProcess::reap() {
     m_failure = "exited with status " + std::to_string(WEXITSTATUS(status));
   }
   m_last_line = last_line(m_stderr);
+  if (m_last_line.rfind("SUMMARY: ", 0) == 0 && m_last_line.find("Sanitizer: ") != std::string::npos &&
+      m_last_line.find("Sanitizer: out-of-memory") == std::string::npos) {
+    const std::lock_guard<std::mutex> lock(g_report_mutex);
+    g_last_report = m_last_line;
+    ++g_sanitizer_reports;
+  }
+}
+
+size_t WorkerProcess::sanitizer_reports() { return g_sanitizer_reports.load(); }
+std::string WorkerProcess::last_sanitizer_report() {
+  const std::lock_guard<std::mutex> lock(g_report_mutex);
+  return g_last_report;
 }
 
 bool WorkerProcess::next(char& type, std::string& bytes) {

@@ -49,6 +49,12 @@ class WorkerProcess {
   // program's name.
   const std::string& last_stderr_line() const { return m_last_line; }
 
+  // Workers of this program that ended with a sanitizer's report (sanitized
+  // builds; out-of-memory reports aside): the fuzz target counts them as
+  // findings (fuzz/fuzz_dicom.cpp). Always 0 in a release build.
+  static size_t sanitizer_reports();
+  static std::string last_sanitizer_report();  // its SUMMARY line
+
   // In the worker: sends one record of the answer.
   void put(char type, const std::string& bytes);
 

@@ -52,6 +52,12 @@ fi
 # 256 MiB themselves, fuzz/fuzz.h), 10 s per input, inputs up to 16 KiB
 # (the seeds are cut to that), leaks reported.
 common=(-rss_limit_mb=2048 -timeout=10 -max_len=16384 -print_final_stats=1)
+# No symbolizer on the fly: GDCM's worker process (io/dicom/worker_process.h)
+# ends with an ASan out-of-memory report whenever GDCM passes the worker's
+# address-space limit, and symbolizing each cost a tenth of a second (the
+# dicom target ran at 75 executions a second). A finding is symbolized when
+# it is replayed (`build/fuzz/fuzz/fuzz_TARGET FILE`).
+export ASAN_OPTIONS=${ASAN_OPTIONS:-symbolize=0}
 status=0
 printf '%-14s %12s %8s %8s %s\n' target executions cov ft findings
 for t in "${targets[@]}"; do

@@ -185,11 +185,15 @@ class Walk {
         return problem(e.name() + " at byte " + pos(at) + " in the file meta information has " +
                        (e.length == kUndefined ? "an undefined length" : "VR SQ") + " (it must hold a value)");
       if (!fits(at, e)) return false;
-      if (e.is(0x0002, 0x0010) && e.length <= 64) {
+      if (e.is(0x0002, 0x0010) && e.length <= 64 && !m_have_transfer_syntax) {
+        // As GDCM reads it: the first one (its data set keeps the first of
+        // a tag), up to a NUL (it compares the value as a C string).
         std::string ts(e.length, '\0');
         for (uint32_t i = 0; i < e.length; ++i) m_bytes.read(at + e.header + i, 1, reinterpret_cast<uint8_t*>(&ts[i]));
-        while (!ts.empty() && (ts.back() == '\0' || ts.back() == ' ')) ts.pop_back();
+        ts = ts.c_str();
+        while (!ts.empty() && ts.back() == ' ') ts.pop_back();
         m_transfer_syntax = ts;
+        m_have_transfer_syntax = true;
       }
       at += e.header + e.length;
     }
@@ -313,6 +317,7 @@ class Walk {
   std::string m_where;
   std::string m_problem;
   std::string m_transfer_syntax;
+  bool m_have_transfer_syntax = false;
 };
 
 // Raw deflate (RFC 1951, PS3.5 A.5) of bytes [at, end) into a string of at

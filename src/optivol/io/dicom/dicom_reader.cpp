@@ -93,6 +93,7 @@ const Tag kPixelData(0x7fe0, 0x0010), kSeriesUid(0x0020, 0x000e), kSeriesDescrip
 struct Slice {
   std::string file, series, description, modality;
   int rows = 0, cols = 0, frames = 1;
+  int samples = 1, bits = 0;  // SamplesPerPixel, BitsAllocated (0: not given)
   bool has_geometry = false;
   double ipp[3] = {0, 0, 0}, iop[6] = {1, 0, 0, 0, 1, 0}, spacing[2] = {1, 1};
   double slope = 1, intercept = 0;
@@ -145,6 +146,8 @@ bool gdcm_header(const std::string& file, Slice& s) {
   if (numbers<0x0028, 0x0010>(ds, v, 1)) s.rows = count(v[0]);
   if (numbers<0x0028, 0x0011>(ds, v, 1)) s.cols = count(v[0]);
   if (numbers<0x0028, 0x0008>(ds, v, 1)) s.frames = count(v[0]);
+  if (numbers<0x0028, 0x0002>(ds, v, 1)) s.samples = count(v[0]);
+  if (numbers<0x0028, 0x0100>(ds, v, 1)) s.bits = count(v[0]);
   if (s.frames > 1) {
     // Enhanced multi-frame: orientation, spacing and rescale in the functional
     // groups, each frame's position in its own group.
@@ -176,7 +179,7 @@ bool gdcm_header(const std::string& file, Slice& s) {
 std::string pack(const Slice& s) {
   Pack p;
   p.add(s.file).add(s.series).add(s.description).add(s.modality);
-  p.add(s.rows).add(s.cols).add(s.frames).add(s.has_geometry);
+  p.add(s.rows).add(s.cols).add(s.frames).add(s.samples).add(s.bits).add(s.has_geometry);
   p.add(s.ipp).add(s.iop).add(s.spacing).add(s.slope).add(s.intercept);
   p.add(uint64_t(s.frame_ipp.size()));
   for (const auto& f : s.frame_ipp) p.add(f);
@@ -186,7 +189,7 @@ Slice unpack_slice(const std::string& bytes) {
   Slice s;
   Unpack u(bytes);
   u.get(s.file).get(s.series).get(s.description).get(s.modality);
-  u.get(s.rows).get(s.cols).get(s.frames).get(s.has_geometry);
+  u.get(s.rows).get(s.cols).get(s.frames).get(s.samples).get(s.bits).get(s.has_geometry);
   u.get(s.ipp).get(s.iop).get(s.spacing).get(s.slope).get(s.intercept);
   uint64_t n = 0;
   u.get(n);
@@ -392,6 +395,15 @@ float sample_as_float(const char* p) {
 std::shared_ptr<Volume> read_series_files(const std::string& source, std::vector<Slice> slices) {
   const Slice& s0 = slices.front();
   if (s0.rows < 1 || s0.cols < 1) fail(source, s0.file + " has no rows or columns");
+  // What GDCM would decode, refused from the header before it allocates a
+  // buffer for it: colour, and sample sizes optivol does not read.
+  for (const Slice& s : slices) {
+    if (s.samples != 1)
+      fail(s.file,
+           "has " + std::to_string(s.samples) + " samples per pixel; optivol reads grey-scale (MONOCHROME) images");
+    if (s.bits != 8 && s.bits != 16 && s.bits != 32 && s.bits != 64)
+      fail(s.file, "has BitsAllocated " + std::to_string(s.bits) + "; optivol reads 8, 16, 32 or 64 bits a sample");
+  }
   const bool multi = slices.size() == 1 && s0.frames > 1;
   if (!multi)
     for (const Slice& s : slices)

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <tuple>
 
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
@@ -450,6 +451,39 @@ TEST(DicomFraming, DeflatedDataSetsAreInflatedWithinTheMemoryLimit) {
   corrupt[meta_end] = char(0xff);  // BFINAL = 1, BTYPE = 11: a reserved block type
   const std::string c = problem_of(corrupt);
   EXPECT_EQ(c.rfind("its deflate-encoded data set is corrupt (zlib: invalid block type)", 0), 0u) << c;
+}
+
+// Sample layouts optivol does not read are refused from the header, before
+// GDCM decodes (and allocates for) them: BitsAllocated 12 (patched into two
+// slices of the CT; its US value follows the tag, VR and 16-bit length) and
+// SamplesPerPixel 3, each naming the file.
+TEST(Dicom, SampleLayoutsOptivolDoesNotReadAreRefusedFromTheHeader) {
+  REQUIRE_REFERENCE(reference());
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(data("dicom/ct"))) names.push_back(e.path().string());
+  std::sort(names.begin(), names.end());
+  for (const auto& [tag, value, what] :
+       {std::tuple{"28000001555302001000", uint16_t(12),
+                   std::string("has BitsAllocated 12; optivol reads 8, 16, 32 or 64 bits a sample")},
+        std::tuple{"28000200555302000100", uint16_t(3), std::string("has 3 samples per pixel")}}) {
+    std::vector<std::string> files;
+    for (size_t i = 0; i < 2; ++i) {
+      std::string b = file_bytes(names[i]);
+      const std::string pattern = tag_pattern(tag);
+      const size_t at = find_last(b, pattern);
+      b[at + 8] = char(value & 0xff);
+      b[at + 9] = char(value >> 8);
+      files.push_back("layout_" + std::to_string(i) + ".dcm");
+      set_memory_file(files.back(), b);
+    }
+    try {
+      read_volume(files, VolumeReadOptions{});
+      ADD_FAILURE() << "read";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("layout_0.dcm: " + what, 0), 0u) << e.what();
+    }
+    clear_memory_files();
+  }
 }
 
 // GDCM's worker process (io/dicom/worker_process.h): an abort or a crash

@@ -112,7 +112,7 @@ void TetMesh::finalize() {
   for (const MeshField& f : fields) field_bytes += f.values.size() * sizeof(float);
   const size_t data_bytes = points.size() * sizeof(Vec3) + tets.size() * sizeof(tets[0]) + field_bytes +
                             m_source_cell.size() * sizeof(int32_t);
-  m_charge = MemoryCharge();
+  m_charge.set(0);  // a mesh finalized again: its old count goes before the new check
   m_charge = MemoryCharge(m_source,
                           "its " + std::to_string(points.size()) + " points, " + std::to_string(tets.size()) +
                               " tetrahedra and " + std::to_string(fields.size()) + " fields",

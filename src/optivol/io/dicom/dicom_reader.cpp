@@ -127,7 +127,7 @@ struct Source {
   }
 };
 
-// GDCM's reading of one header (in the child process, below); false when
+// GDCM's reading of one header (in its worker process, below); false when
 // `file` is no image GDCM can read.
 bool gdcm_header(const std::string& file, Slice& s) {
   gdcm::Reader r;
@@ -218,7 +218,7 @@ struct Pixels {
   gdcm::PixelFormat format;
   std::string bytes;
 };
-// GDCM's decoding of one file (in the child process, below).
+// GDCM's decoding of one file (in its worker process, below).
 Pixels decode(const std::string& file, const std::string& source) {
   gdcm::ImageReader r;
   const Source src(r, file);

@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdint>
 
+#include "optivol/backend/cpu/simd.h"
 #include "optivol/core/half.h"
+#include "optivol/integrate/segment.h"
 
 namespace optivol {
 namespace {
@@ -99,6 +101,53 @@ TEST(Half, RoundTripsEveryHalfAndRoundsToNearestEven) {
     ASSERT_EQ(float_to_half(-f), std::bit_cast<uint16_t>(_Float16(-f))) << f;
   }
 #endif
+}
+
+TEST(Exp, AttenuationAgainstDoubleScalarAndInLanes) {
+  // attenuation(tau, ds): T = exp(-x) and (1 - T)/tau with x = tau ds, by the
+  // series of (1 - T)/x below x = 1/2 (truncation < 1.4e-8) and exp_neg
+  // above (3e-7, and 1 - T >= 0.39 loses under two bits more). So both
+  // within 5e-7 relative of double precision, across the switch; (1 - T)/tau
+  // exactly ds at tau = 0. Lanes mix both forms in one packet (the branch-free
+  // select) and must give the scalar results bit for bit.
+  const float ds = 0.37f;
+  double worst_T = 0, worst_w = 0;
+  alignas(64) float taus[16];
+  int filled = 0, mixed = 0;
+  for (double x = 1e-9; x < 60; x *= 1.0003) {
+    const float tau = float(x / ds);
+    const Attenuation<float> a = attenuation(tau, ds);
+    // x as attenuation rounds it (its rounding moves T by x ulps, up to 4e-6
+    // relative at x = 60, which is not the function's error).
+    const double xd = double(tau * ds);
+    const double T = std::exp(-xd), w = -std::expm1(-xd) / double(tau);
+    worst_T = std::fmax(worst_T, std::fabs(a.T - T) / T);
+    worst_w = std::fmax(worst_w, std::fabs(a.one_minus_T_over_tau - w) / w);
+    taus[filled++] = tau;
+    if (filled == 16) {
+      // The 16 neighbours, and the same interleaved with values either side
+      // of the switch, so packets hold both forms.
+      for (int pass = 0; pass < 2; ++pass) {
+        V16f t;
+        for (int l = 0; l < 16; ++l) t[l] = pass == 0 || l % 2 ? taus[l] : 0.6f / ds;
+        const Attenuation<V16f> v = attenuation(t, Lanes<V16f>::splat(ds));
+        bool small = false, big = false;
+        for (int l = 0; l < 16; ++l) {
+          const Attenuation<float> s = attenuation(t[l], ds);
+          EXPECT_EQ(v.T[l], s.T) << t[l];
+          EXPECT_EQ(v.one_minus_T_over_tau[l], s.one_minus_T_over_tau) << t[l];
+          (t[l] * ds < 0.5f ? small : big) = true;
+        }
+        mixed += small && big;
+      }
+      filled = 0;
+    }
+  }
+  EXPECT_LT(worst_T, 5e-7);
+  EXPECT_LT(worst_w, 5e-7);
+  EXPECT_GT(mixed, 100);  // the select path was exercised
+  EXPECT_EQ(attenuation(0.0f, ds).one_minus_T_over_tau, ds);
+  EXPECT_EQ(attenuation(0.0f, ds).T, 1.0f);
 }
 
 }  // namespace

@@ -25,6 +25,7 @@ struct Lanes<float> {
   OPTIVOL_HD static OPTIVOL_INLINE float splat(float v) { return v; }
   OPTIVOL_HD static OPTIVOL_INLINE I splat_i(int32_t v) { return v; }
   OPTIVOL_HD static OPTIVOL_INLINE float select(M m, float a, float b) { return m ? a : b; }
+  OPTIVOL_HD static OPTIVOL_INLINE bool all(M m) { return m; }  // every lane set
   OPTIVOL_HD static OPTIVOL_INLINE I select_i(M m, I a, I b) { return m ? a : b; }
   OPTIVOL_HD static OPTIVOL_INLINE I trunc(float x) { return int32_t(x); }  // toward zero; |x| < 2^31
   OPTIVOL_HD static OPTIVOL_INLINE float to_float(I i) { return float(i); }

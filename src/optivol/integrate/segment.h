@@ -39,17 +39,22 @@ template <class F>
 OPTIVOL_HD OPTIVOL_INLINE Attenuation<F> attenuation(F tau, F ds) {
   using L = Lanes<F>;
   const F x = tau * ds;
-  // g = 1 - F and F, each from the form that is accurate for this x; both
-  // forms are computed and selected, so SIMD lanes need no branch.
-  const typename L::M small = x < L::splat(0.25f);
-  const F gs = one_minus_exp_series(x);
+  // Below x = 1/2, (1 - F)/x = r(x) by its series (math/exp.h), so
+  // (1 - F)/tau = ds r(x) (no division, exactly ds at tau = 0) and
+  // F = 1 - x r(x) >= 0.6 (the subtraction loses under an ulp). Above,
+  // F = exp(-x) and (1 - F)/tau = ds (1 - F)/x, where 1 - F >= 0.39 loses
+  // under two bits. Where every lane is below 1/2 (a thin step: nearly every
+  // packet), the exponential is not computed; otherwise both forms are, and
+  // selected, so SIMD lanes need no branch.
+  const typename L::M small = x < L::splat(0.5f);
+  const F r = one_minus_exp_over_x_series(x);
+  Attenuation<F> a{L::splat(1.0f) - x * r, ds * r};
+  if (L::all(small)) return a;
   const F Fe = exp_neg(x);
-  const F T = L::select(small, L::splat(1.0f) - gs, Fe);
-  const F g = L::select(small, gs, L::splat(1.0f) - Fe);
-  // (1 - F)/tau = ds * g / x; as x -> 0, g / x -> 1. The guard keeps x = 0
-  // lanes from dividing by zero.
-  const typename L::M tiny = x < L::splat(1e-30f);
-  return {T, L::select(tiny, ds, ds * (g / L::select(tiny, L::splat(1.0f), x)))};
+  const F xs = L::select(small, L::splat(1.0f), x);  // no division by 0 where small
+  a.T = L::select(small, a.T, Fe);
+  a.one_minus_T_over_tau = L::select(small, a.one_minus_T_over_tau, ds * ((L::splat(1.0f) - Fe) / xs));
+  return a;
 }
 
 // The three colour channels of a segment's end, as lanes.

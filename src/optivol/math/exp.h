@@ -51,6 +51,23 @@ OPTIVOL_HD OPTIVOL_INLINE F one_minus_exp_series(F x) {
   return -x * p;
 }
 
+// (1 - exp(-x))/x by its series sum_{k=1..8} (-1)^(k+1) x^(k-1) / k!, for
+// x < 1/2 (exactly 1 at x = 0, with no division): the first omitted term
+// relative to the sum (> 0.78) is x^8/9!/0.78 < 1.4e-8, a quarter of a float
+// ulp there.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE F one_minus_exp_over_x_series(F x) {
+  using L = Lanes<F>;
+  F p = L::splat(-1.0f / 40320.0f);
+  p = p * x + L::splat(1.0f / 5040.0f);
+  p = p * x - L::splat(1.0f / 720.0f);
+  p = p * x + L::splat(1.0f / 120.0f);
+  p = p * x - L::splat(1.0f / 24.0f);
+  p = p * x + L::splat(1.0f / 6.0f);
+  p = p * x - L::splat(0.5f);
+  return p * x + L::splat(1.0f);
+}
+
 // 1 - exp(-x) for x >= 0 without cancellation: the series below 1/4, and
 // 1 - exp(-x) above, where exp(-x) < 0.78 and the subtraction loses under two bits.
 template <class F>

@@ -26,6 +26,16 @@ struct Lanes<V16f> {
   static OPTIVOL_INLINE I splat_i(int32_t v) { return I{} + v; }
   static OPTIVOL_INLINE V16f select(M m, V16f a, V16f b) { return m ? a : b; }
   static OPTIVOL_INLINE I select_i(M m, I a, I b) { return m ? a : b; }
+  // Every lane of m set (m's lanes are all-ones or zero).
+  static OPTIVOL_INLINE bool all(M m) {
+#if defined(__AVX512F__)
+    return _mm512_cmpeq_epi32_mask(reinterpret_cast<__m512i>(m), _mm512_set1_epi32(-1)) == __mmask16(0xffff);
+#else
+    bool r = true;
+    for (int l = 0; l < 16; ++l) r &= m[l] != 0;
+    return r;
+#endif
+  }
   static OPTIVOL_INLINE I trunc(V16f x) { return __builtin_convertvector(x, I); }
   static OPTIVOL_INLINE V16f to_float(I i) { return __builtin_convertvector(i, V16f); }
   static OPTIVOL_INLINE V16f from_bits(I i) { return reinterpret_cast<V16f>(i); }  // same size: the bits

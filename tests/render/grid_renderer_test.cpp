@@ -13,6 +13,7 @@
 
 #include "optivol/backend/cpu/simd.h"
 #include "optivol/error.h"
+#include "optivol/render/packet_grid.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -204,9 +205,10 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   TransferFunction steppy({{20, 0, 0, 0, 0}, {60, 1, 0, 0, 6}, {60, 0, 1, 0, 2}, {61, 0, 0, 1, 12}, {200, 1, 1, 1, 20}},
                           false);
   TransferFunction premul({{0.1f, 0, 0, 0, 0}, {0.5f, 0.5f, 2, 1, 0}, {1, 1, 1, 1, 10}}, true);
-  // For float32 (the packet kernel's own type): 14 narrow pieces and a step,
-  // so that a packet's lanes span from one piece (broadcast) through a few
-  // (chosen by comparisons) to more than 5 (gathered from the table).
+  // For float32 (the packet kernel's own type): 14 narrow pieces and a step
+  // (each lane's piece picked from registers), and 25 pieces, so that a
+  // packet's lanes span from one piece (broadcast) through a few (chosen by
+  // comparisons) to more than 5 (gathered from the table).
   std::vector<TfPoint> narrow;
   for (int i = 0; i < 12; ++i) {
     const float x = 0.1f + 0.06f * float(i);
@@ -214,6 +216,14 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
     if (i == 5) narrow.push_back({x, 1, 1, 1, 18});  // a step at x
   }
   TransferFunction narrow_tf(narrow, false);
+  // More than 16 pieces: the lanes' pieces found by comparisons or gathered
+  // from the table instead of picked from registers (classify_lanes).
+  std::vector<TfPoint> many;
+  for (int i = 0; i < 24; ++i)
+    many.push_back({0.1f + 0.035f * float(i), float(i % 4) * 0.3f, float(i % 2), 0.5f, float((i * 5) % 13)});
+  TransferFunction many_tf(many, false);
+  ASSERT_EQ(narrow_tf.view().piece_lanes != nullptr, true);
+  ASSERT_EQ(many_tf.view().piece_lanes, nullptr);
   // 16-bit samples, converted in registers: int16 with negative values (the
   // sign extension) and uint16 above 32767 (no sign extension), each with the
   // steppy TF on its value axis.
@@ -240,7 +250,8 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
   const TransferFunction bt = blob_tf();
   for (const Case& c : {Case{f32.get(), &bt, "exact", 1e-3f}, Case{f32.get(), &bt, "riemann", 0.0f},
                         Case{f32.get(), &premul, "taylor", 1e-2f}, Case{f32.get(), &narrow_tf, "exact", 0.0f},
-                        Case{f32.get(), &narrow_tf, "riemann", 1e-3f}, Case{&u8, &steppy, "exact", 1e-3f},
+                        Case{f32.get(), &narrow_tf, "riemann", 1e-3f}, Case{f32.get(), &many_tf, "exact", 0.0f},
+                        Case{f32.get(), &many_tf, "exact", 1e-3f}, Case{&u8, &steppy, "exact", 1e-3f},
                         Case{&u8, &steppy, "taylor", 0.0f}, Case{&i16, &steppy_i16, "exact", 1e-3f},
                         Case{&i16, &steppy_i16, "riemann", 0.0f}, Case{&u16, &steppy_u16, "taylor", 1e-3f},
                         Case{&u16, &steppy_u16, "exact", 0.0f}}) {
@@ -257,6 +268,56 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
     EXPECT_LE(max_abs_diff(scalar, packet), 1e-5) << c.scheme << " " << c.v->source();
     if (c.ert == 0) {
       EXPECT_EQ(s1.samples, s2.samples) << "same lattice, same samples";
+    }
+  }
+}
+
+TEST(Simd, ClassifyLanesEqualsTheTransferFunction) {
+  // classify_lanes takes a TF of at most 16 pieces from registers (each lane's
+  // piece counted from the breakpoints) and larger ones by comparisons or
+  // gathers; both must pick piece_index's piece for every value, NaN, values
+  // below, at and above each breakpoint and both sides of a step included,
+  // and so equal the scalar evaluation: the same piece and the same
+  // operations give the same bits (the register path against the other one
+  // on the same TF, and each against TransferFunctionView::operator()).
+  using PL = Lanes<V16f>;
+  std::vector<TfPoint> pts = {
+      {-2, 0.1f, 0.2f, 0.3f, 0},   {0, 1, 0, 0, 4},     {0, 0, 1, 0, 2},          {0.5f, 0, 0, 1, 8},
+      {0.5f, 0.5f, 0.5f, 0.5f, 1}, {0.75f, 1, 1, 1, 3}, {3, 0.2f, 0.4f, 0.6f, 10}};
+  // (Infinities are left out: data are finite, and inf times a constant
+  // piece's zero slope is NaN or not as the compiler contracts the product.)
+  std::vector<float> values = {NAN, -1e30f, 1e30f, -3e38f, 3e38f, -2.5f, 7};
+  for (const TfPoint& q : pts)
+    for (float v : {q.value, std::nextafter(q.value, -INFINITY), std::nextafter(q.value, INFINITY)})
+      values.push_back(v);
+  for (int i = 0; i < 400; ++i) values.push_back(-3 + 7 * float((i * 37) % 400) / 400);
+  while (values.size() % 16) values.push_back(0.25f);
+  for (bool premultiplied : {false, true}) {
+    const TransferFunction tf(pts, premultiplied);
+    const TransferFunctionView reg = tf.view();
+    ASSERT_NE(reg.piece_lanes, nullptr);
+    TransferFunctionView other = reg;
+    other.piece_lanes = nullptr;
+    for (size_t i = 0; i < values.size(); i += 16) {
+      V16f v;
+      for (int l = 0; l < 16; ++l) v[l] = values[i + size_t(l)];
+      V16f tau_r, tau_o;
+      Rgb3<V16f> C_r, C_o;
+      classify_lanes(reg, v, tau_r, C_r);
+      classify_lanes(other, v, tau_o, C_o);
+      for (int l = 0; l < PL::width; ++l) {
+        const Optical s = reg(v[l]);
+        const float got[2][4] = {{tau_r[l], C_r.r[l], C_r.g[l], C_r.b[l]}, {tau_o[l], C_o.r[l], C_o.g[l], C_o.b[l]}};
+        const float want[4] = {s.tau, s.C.x, s.C.y, s.C.z};
+        for (const auto& g : got)
+          for (int c = 0; c < 4; ++c) {
+            if (std::isnan(want[c])) {
+              EXPECT_TRUE(std::isnan(g[c])) << v[l];
+            } else {
+              EXPECT_EQ(g[c], want[c]) << "value " << v[l] << " channel " << c;
+            }
+          }
+      }
     }
   }
 }

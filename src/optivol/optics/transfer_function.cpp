@@ -86,6 +86,16 @@ TransferFunction::TransferFunction(std::vector<TfPoint> points, bool premultipli
     const bool nz = p.tau != 0 || (m_premultiplied && (p.r != 0 || p.g != 0 || p.b != 0));
     m_nonzero_before[i + 1] = m_nonzero_before[i] + (nz ? 1 : 0);
   }
+  if (m_pieces.size() <= size_t(TransferFunctionView::kLanePieces)) {
+    constexpr int32_t L = TransferFunctionView::kLanePieces, fields = sizeof(TfPiece) / sizeof(float);
+    static_assert(fields == 9);
+    m_piece_lanes.resize(size_t(fields * L));
+    for (int32_t k = 0; k < L; ++k) {
+      const TfPiece& q = m_pieces[std::min(size_t(k), n)];
+      const float f[fields] = {q.x0, q.tau0, q.dtau, q.r0, q.dr, q.g0, q.dg, q.b0, q.db};
+      for (int32_t i = 0; i < fields; ++i) m_piece_lanes[size_t(i * L + k)] = f[i];
+    }
+  }
   m_x0 = m_x[0];
   const float range = m_x[n - 1] - m_x[0];
   m_x.push_back(INFINITY);  // sentinel x[n] for the branch-free scan
@@ -114,6 +124,7 @@ TransferFunctionView TransferFunction::view() const {
   v.x = m_x.data();
   v.piece = m_pieces.data();
   v.bin = m_bins.data();
+  v.piece_lanes = m_piece_lanes.empty() ? nullptr : m_piece_lanes.data();
   v.n = int32_t(m_x.size()) - 1;  // without the sentinel
   v.scan = m_scan;
   v.nbins = int32_t(m_bins.size());

@@ -31,6 +31,12 @@ struct TransferFunctionView {
   const float* x = nullptr;        // n breakpoints, non-decreasing
   const TfPiece* piece = nullptr;  // n + 1 pieces; piece k covers [x[k-1], x[k])
   const int32_t* bin = nullptr;    // nbins entries
+  // With at most kLanePieces pieces, their nine coefficients (TfPiece's
+  // fields in order) as nine rows of kLanePieces floats, lane k piece k
+  // (lanes past piece n repeat it): the packet kernel's classification picks
+  // each lane's piece from registers (render/packet_grid.h). Else nullptr.
+  static constexpr int32_t kLanePieces = 16;
+  const float* piece_lanes = nullptr;
   int32_t n = 0;
   int32_t nbins = 0;
   int32_t scan = 1;  // most breakpoints any bin holds: the fixed scan length
@@ -165,6 +171,7 @@ class TransferFunction {
   bool m_premultiplied = false;
   std::vector<float> m_x;
   std::vector<TfPiece> m_pieces;
+  std::vector<float> m_piece_lanes;  // TransferFunctionView::piece_lanes (empty: too many pieces)
   std::vector<int32_t> m_bins;
   std::vector<int32_t> m_nonzero_before;  // prefix count of non-zero breakpoints (is_zero)
   float m_x0 = 0, m_inv_w = 0;

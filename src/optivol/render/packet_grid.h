@@ -315,6 +315,33 @@ struct PacketShading {
 
 // TransferFunctionView::operator() on 16 lanes.
 OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f& tau, Rgb3<V16f>& C) {
+  static_assert(TransferFunctionView::kLanePieces == PL::width);
+  if (tf.piece_lanes) {
+    // At most 16 pieces: each lane's piece is the number of breakpoints at
+    // or below its value (piece_index's count; 0 below the first and for
+    // NaN, whose comparisons are false), and its coefficients are picked
+    // from the nine rows by that index, a permute in registers: no reduction
+    // over the lanes, no scalar lookup, no branch on how many pieces the
+    // packet spans.
+    V16i k = PL::splat_i(0);
+    for (int32_t j = 0; j < tf.n; ++j) k -= v >= tf.x[j];  // true is -1
+    auto row = [&](int i) {
+      V16f r;
+      __builtin_memcpy(&r, tf.piece_lanes + i * PL::width, sizeof(r));
+      return __builtin_shuffle(r, k);
+    };
+    const V16f d = v - row(0);
+    tau = row(1) + d * row(2);
+    C.r = row(3) + d * row(4);
+    C.g = row(5) + d * row(6);
+    C.b = row(7) + d * row(8);
+    if (!tf.premultiplied) {
+      C.r *= tau;
+      C.g *= tau;
+      C.b *= tau;
+    }
+    return;
+  }
   const V16i below = !(v >= tf.x0);  // also NaN
   // Neighbouring samples of a smooth field span few pieces: piece_index is
   // monotone, so every lane's piece lies between those of the smallest and
@@ -350,10 +377,13 @@ OPTIVOL_INLINE void classify_lanes(const TransferFunctionView& tf, V16f v, V16f&
     C.g = g0 + d * dg;
     C.b = b0 + d * db;
   } else {
+    // The bin clamped in float before the conversion: a value far above the
+    // TF (or +inf, or NaN) would convert to INT_MIN and gather far outside
+    // the table (NaN and lanes below take piece 0 after the scan).
     V16f fb = (v - tf.x0) * tf.inv_w;
     fb = fb < 0.0f ? PL::splat(0.0f) : fb;
-    V16i b = PL::trunc(fb);
-    b = b > tf.nbins - 1 ? PL::splat_i(tf.nbins - 1) : b;
+    fb = fb < float(tf.nbins - 1) ? fb : PL::splat(float(tf.nbins - 1));  // also NaN
+    const V16i b = PL::trunc(fb);
     V16i k = PL::gather_i(tf.bin, b);
     for (int32_t s = 0; s < tf.scan; ++s) k -= PL::gather(tf.x, k) <= v;  // true is -1
     k = below ? PL::splat_i(0) : k;

@@ -6,10 +6,13 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <functional>
 #include <utility>
+#include <vector>
 
 #include "optivol/backend/cpu/simd.h"
 #include "optivol/error.h"
@@ -322,6 +325,133 @@ TEST(Simd, ClassifyLanesEqualsTheTransferFunction) {
   }
 }
 
+// central_gradient_lanes (the packet kernel's on-the-fly central
+// differences, read from the samples as stored) against GradientSource::at
+// on the samples' float copy, at points spread over the whole grid and
+// beyond its faces (cells clamped as GridView::cell clamps them), on grids
+// down to 2 samples per axis (every corner on a face), for every sample type
+// (int16 below zero, uint16 above 32767). The differences of integer
+// samples are exact in both; what remains is the trilinear blend's roundings
+// (~3 levels of a float ulp of the largest gradient), so 1e-5 of the largest
+// gradient component bounds it. The samples lie between two pages without
+// access: a read before the first or past the last sample would fault.
+template <class T>
+void central_lanes_case(int nx, int ny, int nz, int32_t lo, int32_t hi) {
+  using PL = Lanes<V16f>;
+  const long page = sysconf(_SC_PAGESIZE);
+  const size_t n = size_t(nx) * size_t(ny) * size_t(nz), bytes = n * sizeof(T);
+  const size_t span = (bytes + size_t(page) - 1) / size_t(page) * size_t(page);
+  for (bool at_end : {true, false}) {
+    void* base = mmap(nullptr, span + 2 * size_t(page), PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    ASSERT_NE(base, MAP_FAILED);
+    uint8_t* first = static_cast<uint8_t*>(base) + page;
+    ASSERT_EQ(mprotect(base, size_t(page), PROT_NONE), 0);
+    ASSERT_EQ(mprotect(first + span, size_t(page), PROT_NONE), 0);
+    T* data = reinterpret_cast<T*>(at_end ? first + span - bytes : first);
+    std::vector<float> copy(n);
+    uint32_t h = 12345;
+    for (size_t i = 0; i < n; ++i) {
+      h = h * 1664525u + 1013904223u;
+      data[i] = T(lo + int32_t((h >> 8) % uint32_t(hi - lo + 1)));
+      copy[i] = float(data[i]);
+    }
+    GridView<T> g;
+    g.data = data;
+    g.nx = nx, g.ny = ny, g.nz = nz;
+    g.spacing = Vec3(0.5f, 1.25f, 2.0f);
+    g.inv_spacing = Vec3(1 / 0.5f, 1 / 1.25f, 1 / 2.0f);
+    GradientSource src;
+    src.mode = GradientSource::Mode::OnTheFly;
+    src.estimator = GradientEstimator::Central;
+    src.grid.data = copy.data();
+    src.grid.nx = nx, src.grid.ny = ny, src.grid.nz = nz;
+    src.grid.spacing = g.spacing;
+    src.grid.inv_spacing = g.inv_spacing;
+    const float gmax = float(hi - lo) * 2.0f;  // the largest difference times the largest inverse spacing
+    int checked = 0;
+    for (int p = 0; p < 64; ++p) {
+      V16f ux, uy, uz;
+      for (int l = 0; l < 16; ++l) {
+        h = h * 1664525u + 1013904223u;
+        const float r[3] = {float((h >> 4) & 1023) / 1023, float((h >> 14) & 1023) / 1023,
+                            float((h >> 22) & 1023) / 1023};
+        // From half a sample before the first face to half past the last;
+        // every fourth point exactly on a grid point.
+        ux[l] = -0.5f + r[0] * float(nx), uy[l] = -0.5f + r[1] * float(ny), uz[l] = -0.5f + r[2] * float(nz);
+        if (l % 4 == 0) ux[l] = std::round(ux[l]), uy[l] = std::round(uy[l]), uz[l] = std::round(uz[l]);
+      }
+      const CellLanes cells = cell_lanes(nx, ny, nz, ux, uy, uz);
+      V16i m = PL::splat_i(-1);
+      m[5] = 0;  // a lane off gives 0
+      V16f gx, gy, gz;
+      central_gradient_lanes(g, cells, m, g.inv_spacing, gx, gy, gz);
+      for (int l = 0; l < 16; ++l) {
+        const Vec3 want = l == 5 ? Vec3() : src.at(Vec3(ux[l], uy[l], uz[l]));
+        EXPECT_NEAR(gx[l], want.x, 1e-5f * gmax)
+            << nx << "x" << ny << "x" << nz << " at " << ux[l] << "," << uy[l] << "," << uz[l];
+        EXPECT_NEAR(gy[l], want.y, 1e-5f * gmax);
+        EXPECT_NEAR(gz[l], want.z, 1e-5f * gmax);
+        ++checked;
+      }
+    }
+    EXPECT_EQ(checked, 64 * 16);
+    munmap(base, span + 2 * size_t(page));
+  }
+}
+
+TEST(Simd, CentralGradientLanesEqualOnTheFlyGradients) {
+  for (auto d : {std::array<int, 3>{2, 2, 2}, {3, 2, 4}, {2, 5, 3}, {7, 6, 5}, {16, 3, 9}}) {
+    central_lanes_case<uint8_t>(d[0], d[1], d[2], 0, 255);
+    central_lanes_case<int16_t>(d[0], d[1], d[2], -20000, 20000);
+    central_lanes_case<uint16_t>(d[0], d[1], d[2], 30000, 65535);
+    central_lanes_case<float>(d[0], d[1], d[2], -1000, 1000);
+  }
+}
+
+TEST(GridRenderer, AutoShadesLargeIntegerVolumesWithCentralDifferencesInLanes) {
+  // Above the halves' limit (16 Mi samples) auto shades an integer volume
+  // with central differences computed in lanes from the samples
+  // (central_gradient_lanes) instead of building 4-byte codes: no gradient
+  // memory, and the image is the scalar kernel's on-the-fly one (1e-5, as
+  // Simd.PacketKernelMatchesTheScalarKernel). A float volume of that size
+  // would keep the codes; below the limit the halves stay (the shaded
+  // references).
+  const int64_t nx = 256, ny = 256, nz = 257;
+  ASSERT_GT(size_t(nx * ny * nz), kHalfGradientMaxSamples);
+  auto bytes = std::make_shared<std::vector<uint8_t>>(size_t(nx * ny * nz));
+  for (int64_t k = 0; k < nz; ++k)
+    for (int64_t j = 0; j < ny; ++j)
+      for (int64_t i = 0; i < nx; ++i) {
+        const double x = double(i) / double(nx - 1) - 0.5, y = double(j) / double(ny - 1) - 0.45,
+                     z = double(k) / double(nz - 1) - 0.55;
+        const double r = std::sqrt(x * x + y * y + z * z);
+        (*bytes)[size_t((k * ny + j) * nx + i)] = uint8_t(std::clamp(255.0 * (1 - 2.5 * r), 0.0, 255.0));
+      }
+  GridGeometry g;
+  g.dims = {nx, ny, nz};
+  g.spacing = Vec3(1.0f / 255, 1.0f / 255, 1.0f / 256);
+  const Volume v(DType::U8, g, bytes->data(), bytes, "sphere u8");
+  const TransferFunction tf({{40, 0, 0, 0, 0}, {90, 1, 0.7f, 0.4f, 20}, {255, 1, 1, 1, 40}}, false);
+  RenderOptions o = blob_options(24);
+  o.shading = "blinn-phong";
+  o.lights = {"headlight"};
+  RenderStats auto_stats, fly_stats;
+  const Image lanes = render(v, tf, test::oblique_camera(), o, &auto_stats);
+  EXPECT_EQ(auto_stats.gradient_bytes, 0u) << "no gradient volume";
+  o.simd = false;
+  o.gradient_storage = GradientStorage::OnTheFly;
+  const Image scalar = render(v, tf, test::oblique_camera(), o, &fly_stats);
+  EXPECT_LE(max_abs_diff(lanes, scalar), 1e-5);
+  float peak = 0;
+  for (float c : lanes.rgba) peak = std::max(peak, c);
+  EXPECT_GT(peak, 0.3f) << "the sphere is in the image";
+  o.simd = true;
+  o.gradient_storage = GradientStorage::Compact;
+  RenderStats compact_stats;
+  render(v, tf, test::oblique_camera(), o, &compact_stats);
+  EXPECT_EQ(compact_stats.gradient_bytes, 4u * size_t(nx * ny * nz)) << "asked for, the codes are built";
+}
+
 // The packet kernel's integer loads are wider than a sample (a 32-bit word
 // per x-pair), and 8-bit volumes are clamped so that none reads past the
 // samples' last byte. Checked by placing each volume's samples so that they
@@ -350,10 +480,11 @@ TEST(Simd, IntegerLoadsStopAtTheSamplesEnd) {
     const Volume v(t, g, data, keep, "guarded");
     // Every value visible (no empty space), so rays sample the corner cell.
     const TransferFunction tf({{0, 0.2f, 0.5f, 1, 1}, {255, 1, 0.8f, 0.2f, 30}}, false);
-    for (const char* shading : {"none", "blinn-phong", "compact"}) {
+    for (const char* shading : {"none", "blinn-phong", "compact", "on-the-fly"}) {
       RenderOptions o = blob_options(33);
       o.shading = std::string(shading) == "none" ? "none" : "blinn-phong";
       if (std::string(shading) == "compact") o.gradient_storage = GradientStorage::Compact;
+      if (std::string(shading) == "on-the-fly") o.gradient_storage = GradientStorage::OnTheFly;
       o.lights = {"headlight"};
       o.ert_threshold = 0;
       o.simd = false;

@@ -246,7 +246,8 @@ std::vector<ParamSpec> shading_params() {
                 "samples and 4 bytes (a quantized normal and magnitude) above; half, compact: the one or the other "
                 "whatever the size; on-the-fly: the estimator at the cell's 8 grid points per sample (no memory); "
                 "auto: "
-                "precomputed, bspline on the fly"},
+                "precomputed, but central differences on the fly in SIMD lanes (no memory) for integer volumes above "
+                "16 Mi samples shaded on the packet kernel, and bspline on the fly"},
               "--gradient-storage", &ShadingOptions::gradient_storage),
           member_param(P{"kd", ParamType::Number, "0.8", "diffuse reflectance (kd + ks <= 1)", 0, 1}, "--kd",
                        &ShadingOptions::kd),

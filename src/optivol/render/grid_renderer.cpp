@@ -695,14 +695,27 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
   // gradients (one word per grid point, indexed like the samples), and
   // nothing else that reads the gradient. It reads the samples as they are
   // stored, so it needs no float copy.
-  const bool packet_shading = f.simd && m_packets_ok && shaded && shading_has_lanes(shading) && !f.tf2d &&
-                              f.presence.kind == PresenceKind::None && !options.lighting_tf &&
-                              f.interpolation == Interpolation::Trilinear &&
-                              f.gradient_mode == GradientSource::Mode::Stored && f.needs_gradient;
+  // Or central differences on the fly, computed in lanes from the samples
+  // as stored (central_gradient_lanes): asked for, or chosen by auto for
+  // integer volumes above the halves' limit, whose 4-byte codes would be
+  // 4x the samples' bytes and read from memory at every lit sample
+  // (ch2better: 141 MB against 35 MB); the differences read the
+  // neighbourhood of the samples the frame reads anyway.
+  const bool lane_model = f.simd && m_packets_ok && shaded && shading_has_lanes(shading) && !f.tf2d &&
+                          f.presence.kind == PresenceKind::None && !options.lighting_tf &&
+                          f.interpolation == Interpolation::Trilinear && f.needs_gradient;
+  GridFrame fly = f;
+  if (lane_model && f.gradient == GradientEstimator::Central && f.gradient_mode == GradientSource::Mode::Stored &&
+      options.gradient_storage == GradientStorage::Auto && v.dtype() != DType::F32 &&
+      v.sample_count() > kHalfGradientMaxSamples)
+    fly.gradient_mode = GradientSource::Mode::OnTheFly;
+  const bool packet_shading =
+      lane_model && (fly.gradient_mode == GradientSource::Mode::Stored ||
+                     (fly.gradient_mode == GradientSource::Mode::OnTheFly && f.gradient == GradientEstimator::Central));
   if (packet_shading) {
     GridView<float> geometry = v.view<float>();
-    geometry.data = nullptr;  // the stored gradients' geometry; no float samples read
-    const GradientSource grad = gradient_source(f, geometry, true, c);
+    geometry.data = nullptr;  // the gradients' geometry; no float samples read
+    const GradientSource grad = gradient_source(fly, geometry, true, c);
     job.packets = true;
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);

@@ -74,7 +74,8 @@ OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job
     });
   } else {
     // Shaded samples on the packet kernel (light/shade_lanes.h).
-    const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing)};
+    const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing),
+                           cls.grad.mode == GradientSource::Mode::OnTheFly, cls.grad.grid.inv_spacing};
     job.lattice.walk<true>(st, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
       return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
                                              out.samples, sh, &carry, more);

@@ -30,6 +30,7 @@ using PL = Lanes<V16f>;
 // GridView::cell): b is the index of each cell's first corner.
 struct CellLanes {
   V16i b;
+  V16i i, j, k;  // the first corner's indices
   V16f fx, fy, fz;
 };
 OPTIVOL_INLINE CellLanes cell_lanes(int32_t nx, int32_t ny, int32_t nz, V16f ux, V16f uy, V16f uz) {
@@ -40,12 +41,11 @@ OPTIVOL_INLINE CellLanes cell_lanes(int32_t nx, int32_t ny, int32_t nz, V16f ux,
     i = ii;
     f = u - PL::to_float(ii);
   };
-  V16i i, j, k;
   CellLanes c;
-  cell(ux, nx, i, c.fx);
-  cell(uy, ny, j, c.fy);
-  cell(uz, nz, k, c.fz);
-  c.b = i + j * nx + k * (nx * ny);
+  cell(ux, nx, c.i, c.fx);
+  cell(uy, ny, c.j, c.fy);
+  cell(uz, nz, c.k, c.fz);
+  c.b = c.i + c.j * nx + c.k * (nx * ny);
   return c;
 }
 
@@ -305,12 +305,145 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
 #endif
 }
 
+// Central differences (field/gradient.h: one-sided at the faces) at the 8
+// grid points of the cells c, from the samples as stored, times the inverse
+// spacing, interpolated trilinearly: GradientSource::at's on-the-fly
+// gradient, in its order of operations, for the lanes set in m (others 0),
+// with no gradient volume and no float copy (issue 13). Each lane reads the
+// cell's four x-rows from x - 1 to x + 2, and x-pairs of the rows beyond in
+// y and z; the samples differ by exact float subtractions. Reads that a face
+// leaves unused (x - 1 at x = 0, row y - 1 at y = 0, ...) are moved to a
+// sample in the volume, so no load leaves the samples.
+template <class T>
+OPTIVOL_INLINE void central_gradient_lanes(const GridView<T>& g, const CellLanes& c, V16i m, Vec3 inv_spacing, V16f& gx,
+                                           V16f& gy, V16f& gz) {
+#if !defined(__AVX512F__)
+  // Lane by lane, GradientSource::at's own formulas.
+  for (int l = 0; l < PL::width; ++l) {
+    Vec3 q[8];
+    for (int n = 0; n < 8; ++n)
+      q[n] =
+          grid_gradient(g, c.i[l] + (n & 1), c.j[l] + ((n >> 1) & 1), c.k[l] + (n >> 2), GradientEstimator::Central) *
+          inv_spacing;
+    auto lerp3 = [](Vec3 a, Vec3 b, float w) { return a + (b - a) * w; };
+    const Vec3 c0 = lerp3(lerp3(q[0], q[1], c.fx[l]), lerp3(q[2], q[3], c.fx[l]), c.fy[l]);
+    const Vec3 c1 = lerp3(lerp3(q[4], q[5], c.fx[l]), lerp3(q[6], q[7], c.fx[l]), c.fy[l]);
+    const Vec3 r = m[l] ? lerp3(c0, c1, c.fz[l]) : Vec3();
+    gx[l] = r.x, gy[l] = r.y, gz[l] = r.z;
+  }
+#else
+  using V16u = uint32_t __attribute__((vector_size(64)));
+  const T* p = g.data;
+  const int32_t sy = g.nx, sz = g.nx * g.ny, total = g.nx * g.ny * g.nz;
+  auto gather = [&](V16i at) {
+    return reinterpret_cast<V16u>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff),
+                                                              reinterpret_cast<__m512i>(at), p, int(sizeof(T))));
+  };
+  auto clamp = [](V16i at, int32_t lo, int32_t hi) {
+    at = at < lo ? PL::splat_i(lo) : at;
+    return at > hi ? PL::splat_i(hi) : at;
+  };
+  // Samples e + d for d = -1..2 (four) or 0..1 (two) of element indices e.
+  struct Row {
+    V16f f[4];  // f[d + 1]
+  };
+  auto row = [&](V16i e, bool wide) {
+    Row r{};
+    if constexpr (sizeof(T) == 1) {
+      // One 32-bit word from e - 1 (wide) or e, moved into the samples and
+      // shifted back into place.
+      const V16i at = wide ? e - 1 : e;
+      const V16i a = clamp(at, 0, total - 4);
+      const V16i zero = PL::splat_i(0);
+      const V16u up = reinterpret_cast<V16u>(at < a ? (a - at) * 8 : zero);
+      const V16u down = reinterpret_cast<V16u>(at > a ? (at - a) * 8 : zero);
+      const V16u w = (gather(a) << up) >> down;
+      for (int d = 0; d < (wide ? 4 : 2); ++d)
+        r.f[wide ? d : d + 1] = PL::to_float(reinterpret_cast<V16i>((w >> uint32_t(8 * d)) & 0xffu));
+    } else if constexpr (sizeof(T) == 2) {
+      // x-pairs as 32-bit words: (e, e + 1) always lies in the row; e - 1
+      // and e + 2 from the pairs before and after, moved into the samples
+      // where the face leaves them unused.
+      auto split = [](V16u w, V16f& lo, V16f& hi) {
+        if constexpr (std::is_signed_v<T>) {
+          const V16i s = reinterpret_cast<V16i>(w);
+          lo = PL::to_float((s << 16) >> 16);
+          hi = PL::to_float(s >> 16);
+        } else {
+          lo = PL::to_float(reinterpret_cast<V16i>(w & 0xffffu));
+          hi = PL::to_float(reinterpret_cast<V16i>(w >> 16));
+        }
+      };
+      split(gather(e), r.f[1], r.f[2]);
+      if (wide) {
+        V16f unused;
+        split(gather(clamp(e - 1, 0, total - 2)), r.f[0], unused);
+        split(gather(clamp(e + 1, 0, total - 2)), unused, r.f[3]);
+      }
+    } else {
+      for (int d = wide ? -1 : 0; d <= (wide ? 2 : 1); ++d)
+        r.f[d + 1] = PL::gather(reinterpret_cast<const float*>(p), clamp(e + d, 0, total - 1));
+    }
+    return r;
+  };
+  // The rows beyond the cell in y and z, moved inside at the faces.
+  const V16i ym = c.j > 0 ? PL::splat_i(-sy) : PL::splat_i(0);
+  const V16i yp = c.j + 2 <= g.ny - 1 ? PL::splat_i(2 * sy) : PL::splat_i(sy);
+  const V16i zm = c.k > 0 ? PL::splat_i(-sz) : PL::splat_i(0);
+  const V16i zp = c.k + 2 <= g.nz - 1 ? PL::splat_i(2 * sz) : PL::splat_i(sz);
+  Row C[2][2];  // C[dy][dz]: x - 1 .. x + 2
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dz = 0; dz < 2; ++dz) C[dy][dz] = row(c.b + (dy * sy + dz * sz), true);
+  Row Ym[2], Yp[2], Zm[2], Zp[2];  // [dz] for y, [dy] for z: x .. x + 1
+  for (int q = 0; q < 2; ++q) {
+    Ym[q] = row(c.b + ym + q * sz, false);
+    Yp[q] = row(c.b + yp + q * sz, false);
+    Zm[q] = row(c.b + zm + q * sy, false);
+    Zp[q] = row(c.b + zp + q * sy, false);
+  }
+  // central_1d at index n of an axis of size N from f(-1), f(0), f(1).
+  auto d1 = [](V16i n, int32_t N, V16f fm, V16f f0, V16f f1) {
+    const V16f one_sided = n == 0 ? f1 - f0 : f0 - fm;
+    return (n == 0) | (n == N - 1) ? one_sided : 0.5f * (f1 - fm);
+  };
+  const V16i i1 = c.i + 1, j1 = c.j + 1, k1 = c.k + 1;
+  // Corner n = (a, b, e): x + a, y + b, z + e, as GradientSource::at numbers them.
+  struct G3 {
+    V16f x, y, z;
+  };
+  G3 q[8];
+  for (int n = 0; n < 8; ++n) {
+    const int a = n & 1, b = (n >> 1) & 1, e = n >> 2;
+    const Row& r = C[b][e];
+    const V16f f0 = r.f[a + 1];
+    q[n].x = d1(a ? i1 : c.i, g.nx, r.f[a], f0, r.f[a + 2]) * inv_spacing.x;
+    const V16f ym1 = b ? C[0][e].f[a + 1] : Ym[e].f[a + 1], yp1 = b ? Yp[e].f[a + 1] : C[1][e].f[a + 1];
+    q[n].y = d1(b ? j1 : c.j, g.ny, ym1, f0, yp1) * inv_spacing.y;
+    const V16f zm1 = e ? C[b][0].f[a + 1] : Zm[b].f[a + 1], zp1 = e ? Zp[b].f[a + 1] : C[b][1].f[a + 1];
+    q[n].z = d1(e ? k1 : c.k, g.nz, zm1, f0, zp1) * inv_spacing.z;
+  }
+  auto lerp = [](const G3& u, const G3& v, V16f w) {
+    return G3{u.x + (v.x - u.x) * w, u.y + (v.y - u.y) * w, u.z + (v.z - u.z) * w};
+  };
+  const G3 c0 = lerp(lerp(q[0], q[1], c.fx), lerp(q[2], q[3], c.fx), c.fy);
+  const G3 c1 = lerp(lerp(q[4], q[5], c.fx), lerp(q[6], q[7], c.fx), c.fy);
+  const G3 r = lerp(c0, c1, c.fz);
+  const V16f zero = PL::splat(0.0f);
+  gx = m ? r.x : zero;
+  gy = m ? r.y : zero;
+  gz = m ? r.z : zero;
+#endif
+}
+
 // The packet kernel's shading: none, or the lane source term of
-// light/shade_lanes.h with the precomputed gradient volume.
+// light/shade_lanes.h with the precomputed gradient volume, or (fly) with
+// central differences of the samples in lanes.
 struct NoPacketShading {};
 struct PacketShading {
-  GradientView grad;  // the precomputed gradient volume
+  GradientView grad;  // the precomputed gradient volume (unless fly)
   RayShading ray;
+  bool fly = false;  // central_gradient_lanes instead of grad
+  Vec3 inv_spacing;  // (fly) index to world units
 };
 
 // TransferFunctionView::operator() on 16 lanes.
@@ -577,7 +710,10 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
       for (int l = 0; l < PL::width; ++l) any |= lit[l] != 0;
       if (any) {
         V16f gx, gy, gz;
-        gradient_lanes(shading.grad, cells, lit, gx, gy, gz);
+        if (shading.fly)
+          central_gradient_lanes(g, cells, lit, shading.inv_spacing, gx, gy, gz);
+        else
+          gradient_lanes(shading.grad, cells, lit, gx, gy, gz);
         shade_lanes(shading.ray, gx, gy, gz, ux, uy, uz, C);
       }
     }

@@ -305,6 +305,94 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
 #endif
 }
 
+// Samples of a row (sample_row), and a cell's four rows (central_rows).
+struct SampleRow {
+  V16f f[4];  // f[d + 1]
+};
+struct CentralRows {
+  SampleRow C[2][2];  // C[dy][dz]
+};
+
+#if defined(__AVX512F__)
+// Samples e + d of the grid's samples as floats, for d = -1..2 (wide: f[0..3])
+// or 0..1 (f[1], f[2]), at element indices e whose e and e + 1 lie in the
+// samples. Reads that a face leaves unused (e - 1 before the first sample,
+// e + 2 past the last) are moved to a sample inside, so no load leaves the
+// samples: uint8 one 32-bit word moved inside and shifted back into place,
+// 16-bit samples x-pairs as 32-bit words, float one gather per sample.
+template <class T>
+OPTIVOL_INLINE SampleRow sample_row(const GridView<T>& g, V16i e, bool wide) {
+  using V16u = uint32_t __attribute__((vector_size(64)));
+  const T* p = g.data;
+  const int32_t total = g.nx * g.ny * g.nz;
+  auto gather = [&](V16i at) {
+    return reinterpret_cast<V16u>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff),
+                                                              reinterpret_cast<__m512i>(at), p, int(sizeof(T))));
+  };
+  auto clamp = [](V16i at, int32_t lo, int32_t hi) {
+    at = at < lo ? PL::splat_i(lo) : at;
+    return at > hi ? PL::splat_i(hi) : at;
+  };
+  SampleRow r{};
+  if constexpr (sizeof(T) == 1) {
+    // One 32-bit word from e - 1 (wide) or e, moved into the samples and
+    // shifted back into place.
+    const V16i at = wide ? e - 1 : e;
+    const V16i a = clamp(at, 0, total - 4);
+    const V16i zero = PL::splat_i(0);
+    const V16u up = reinterpret_cast<V16u>(at < a ? (a - at) * 8 : zero);
+    const V16u down = reinterpret_cast<V16u>(at > a ? (at - a) * 8 : zero);
+    const V16u w = (gather(a) << up) >> down;
+    for (int d = 0; d < (wide ? 4 : 2); ++d)
+      r.f[wide ? d : d + 1] = PL::to_float(reinterpret_cast<V16i>((w >> uint32_t(8 * d)) & 0xffu));
+  } else if constexpr (sizeof(T) == 2) {
+    // x-pairs as 32-bit words: (e, e + 1) always lies in the row; e - 1
+    // and e + 2 from the pairs before and after, moved into the samples
+    // where the face leaves them unused.
+    auto split = [](V16u w, V16f& lo, V16f& hi) {
+      if constexpr (std::is_signed_v<T>) {
+        const V16i s = reinterpret_cast<V16i>(w);
+        lo = PL::to_float((s << 16) >> 16);
+        hi = PL::to_float(s >> 16);
+      } else {
+        lo = PL::to_float(reinterpret_cast<V16i>(w & 0xffffu));
+        hi = PL::to_float(reinterpret_cast<V16i>(w >> 16));
+      }
+    };
+    split(gather(e), r.f[1], r.f[2]);
+    if (wide) {
+      V16f unused;
+      split(gather(clamp(e - 1, 0, total - 2)), r.f[0], unused);
+      split(gather(clamp(e + 1, 0, total - 2)), unused, r.f[3]);
+    }
+  } else {
+    for (int d = wide ? -1 : 0; d <= (wide ? 2 : 1); ++d)
+      r.f[d + 1] = PL::gather(reinterpret_cast<const float*>(p), clamp(e + d, 0, total - 1));
+  }
+  return r;
+}
+
+// A cell's four x-rows (y, y + 1 by z, z + 1) from x - 1 to x + 2: the
+// trilinear corners and the x-differences at the corners.
+template <class T>
+OPTIVOL_INLINE CentralRows central_rows(const GridView<T>& g, const CellLanes& c) {
+  const int32_t sy = g.nx, sz = g.nx * g.ny;
+  CentralRows r;
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dz = 0; dz < 2; ++dz) r.C[dy][dz] = sample_row(g, c.b + (dy * sy + dz * sz), true);
+  return r;
+}
+// interpolate_lanes from the rows: the same corners, the same operations.
+OPTIVOL_INLINE V16f interpolate_rows(const CentralRows& r, const CellLanes& c, V16i m) {
+  const V16f c000 = r.C[0][0].f[1], c100 = r.C[0][0].f[2], c010 = r.C[1][0].f[1], c110 = r.C[1][0].f[2];
+  const V16f c001 = r.C[0][1].f[1], c101 = r.C[0][1].f[2], c011 = r.C[1][1].f[1], c111 = r.C[1][1].f[2];
+  const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
+  const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
+  const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
+  return m ? c0 + c.fz * (c1 - c0) : PL::splat(0.0f);
+}
+#endif
+
 // Central differences (field/gradient.h: one-sided at the faces) at the 8
 // grid points of the cells c, from the samples as stored, times the inverse
 // spacing, interpolated trilinearly: GradientSource::at's on-the-fly
@@ -316,8 +404,9 @@ OPTIVOL_INLINE void gradient_lanes(const GradientView& v, const CellLanes& c, V1
 // sample in the volume, so no load leaves the samples.
 template <class T>
 OPTIVOL_INLINE void central_gradient_lanes(const GridView<T>& g, const CellLanes& c, V16i m, Vec3 inv_spacing, V16f& gx,
-                                           V16f& gy, V16f& gz) {
+                                           V16f& gy, V16f& gz, const CentralRows* rows = nullptr) {
 #if !defined(__AVX512F__)
+  (void)rows;
   // Lane by lane, GradientSource::at's own formulas.
   for (int l = 0; l < PL::width; ++l) {
     Vec3 q[8];
@@ -332,68 +421,23 @@ OPTIVOL_INLINE void central_gradient_lanes(const GridView<T>& g, const CellLanes
     gx[l] = r.x, gy[l] = r.y, gz[l] = r.z;
   }
 #else
-  using V16u = uint32_t __attribute__((vector_size(64)));
-  const T* p = g.data;
-  const int32_t sy = g.nx, sz = g.nx * g.ny, total = g.nx * g.ny * g.nz;
-  auto gather = [&](V16i at) {
-    return reinterpret_cast<V16u>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff),
-                                                              reinterpret_cast<__m512i>(at), p, int(sizeof(T))));
-  };
-  auto clamp = [](V16i at, int32_t lo, int32_t hi) {
-    at = at < lo ? PL::splat_i(lo) : at;
-    return at > hi ? PL::splat_i(hi) : at;
-  };
-  // Samples e + d for d = -1..2 (four) or 0..1 (two) of element indices e.
-  struct Row {
-    V16f f[4];  // f[d + 1]
-  };
-  auto row = [&](V16i e, bool wide) {
-    Row r{};
-    if constexpr (sizeof(T) == 1) {
-      // One 32-bit word from e - 1 (wide) or e, moved into the samples and
-      // shifted back into place.
-      const V16i at = wide ? e - 1 : e;
-      const V16i a = clamp(at, 0, total - 4);
-      const V16i zero = PL::splat_i(0);
-      const V16u up = reinterpret_cast<V16u>(at < a ? (a - at) * 8 : zero);
-      const V16u down = reinterpret_cast<V16u>(at > a ? (at - a) * 8 : zero);
-      const V16u w = (gather(a) << up) >> down;
-      for (int d = 0; d < (wide ? 4 : 2); ++d)
-        r.f[wide ? d : d + 1] = PL::to_float(reinterpret_cast<V16i>((w >> uint32_t(8 * d)) & 0xffu));
-    } else if constexpr (sizeof(T) == 2) {
-      // x-pairs as 32-bit words: (e, e + 1) always lies in the row; e - 1
-      // and e + 2 from the pairs before and after, moved into the samples
-      // where the face leaves them unused.
-      auto split = [](V16u w, V16f& lo, V16f& hi) {
-        if constexpr (std::is_signed_v<T>) {
-          const V16i s = reinterpret_cast<V16i>(w);
-          lo = PL::to_float((s << 16) >> 16);
-          hi = PL::to_float(s >> 16);
-        } else {
-          lo = PL::to_float(reinterpret_cast<V16i>(w & 0xffffu));
-          hi = PL::to_float(reinterpret_cast<V16i>(w >> 16));
-        }
-      };
-      split(gather(e), r.f[1], r.f[2]);
-      if (wide) {
-        V16f unused;
-        split(gather(clamp(e - 1, 0, total - 2)), r.f[0], unused);
-        split(gather(clamp(e + 1, 0, total - 2)), unused, r.f[3]);
-      }
-    } else {
-      for (int d = wide ? -1 : 0; d <= (wide ? 2 : 1); ++d)
-        r.f[d + 1] = PL::gather(reinterpret_cast<const float*>(p), clamp(e + d, 0, total - 1));
-    }
-    return r;
-  };
+  // rows: the cell's CentralRows, read already (the shaded kernel's
+  // interpolation); null: read here.
+  const int32_t sy = g.nx, sz = g.nx * g.ny;
+  CentralRows own;
+  if (!rows) {
+    own = central_rows(g, c);
+    rows = &own;
+  }
+  const CentralRows& cr = *rows;
+  auto row = [&](V16i e, bool wide) { return sample_row(g, e, wide); };
+  using Row = SampleRow;
   // The rows beyond the cell in y and z, moved inside at the faces.
   const V16i ym = c.j > 0 ? PL::splat_i(-sy) : PL::splat_i(0);
   const V16i yp = c.j + 2 <= g.ny - 1 ? PL::splat_i(2 * sy) : PL::splat_i(sy);
   const V16i zm = c.k > 0 ? PL::splat_i(-sz) : PL::splat_i(0);
   const V16i zp = c.k + 2 <= g.nz - 1 ? PL::splat_i(2 * sz) : PL::splat_i(sz);
-  Row C[2][2];  // C[dy][dz]: x - 1 .. x + 2
-  for (int dy = 0; dy < 2; ++dy)
-    for (int dz = 0; dz < 2; ++dz) C[dy][dz] = row(c.b + (dy * sy + dz * sz), true);
+  const auto& C = cr.C;            // C[dy][dz]: x - 1 .. x + 2
   Row Ym[2], Yp[2], Zm[2], Zp[2];  // [dz] for y, [dy] for z: x .. x + 1
   for (int q = 0; q < 2; ++q) {
     Ym[q] = row(c.b + ym + q * sz, false);
@@ -701,7 +745,25 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
     const V16i in_range = kk < float(k1 + 1);  // lanes past k1 repeat t_out (or later samples)
+                                               // Shading with central differences on the fly: the cell's four x-rows
+                                               // read once, for the value and the gradient.
+#if defined(__AVX512F__)
+    [[maybe_unused]] CentralRows rows;
+    if constexpr (std::is_same_v<Shading, PacketShading>) {
+      if (shading.fly) {
+        rows = central_rows(g, cells);
+        classify_lanes(tf, interpolate_rows(rows, cells, in_range), tau, C);
+      } else {
+        classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
+      }
+    } else {
+      classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
+    }
+    [[maybe_unused]] const CentralRows* fly_rows = &rows;
+#else
     classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
+    [[maybe_unused]] const CentralRows* fly_rows = nullptr;
+#endif
     if constexpr (std::is_same_v<Shading, PacketShading>) {
       // Survey §3: the source term lit at each sample that has one; dark
       // lanes and lanes past the range read no gradient.
@@ -711,7 +773,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
       if (any) {
         V16f gx, gy, gz;
         if (shading.fly)
-          central_gradient_lanes(g, cells, lit, shading.inv_spacing, gx, gy, gz);
+          central_gradient_lanes(g, cells, lit, shading.inv_spacing, gx, gy, gz, fly_rows);
         else
           gradient_lanes(shading.grad, cells, lit, gx, gy, gz);
         shade_lanes(shading.ray, gx, gy, gz, ux, uy, uz, C);

@@ -224,7 +224,7 @@ OPTIVOL_HD OPTIVOL_INLINE void thin_float_moments(F a, F b, F& om0, F& J1, F& om
   om0 = -m0;  // 1 - J0
   J1 = j1;
   // 1 - T by its series (h <= 1/8 < 1/4: one_minus_exp_neg's own branch),
-  // and T from it: |T - exp(-h)| is the series' 1.5e-9 relative to h.
+  // and T from it: |T - exp(-h)| is the series' 4.2e-11 relative to h.
   om_t = one_minus_exp_series(L::splat(0.5f) * (a + b));
 }
 

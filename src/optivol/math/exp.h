@@ -36,22 +36,7 @@ OPTIVOL_HD OPTIVOL_INLINE F exp_neg(F x) {
   return p * L::from_bits(e << 23);
 }
 
-// 1 - exp(-x) by its series sum_{k=1..7} (-1)^(k+1) x^k / k! in Horner form:
-// for x < 1/4 the first omitted term, relative to the sum ~x, is x^7/8! < 1.5e-9.
-template <class F>
-OPTIVOL_HD OPTIVOL_INLINE F one_minus_exp_series(F x) {
-  using L = Lanes<F>;
-  F p = L::splat(-1.0f / 5040.0f);
-  p = p * x + L::splat(1.0f / 720.0f);
-  p = p * x - L::splat(1.0f / 120.0f);
-  p = p * x + L::splat(1.0f / 24.0f);
-  p = p * x - L::splat(1.0f / 6.0f);
-  p = p * x + L::splat(0.5f);
-  p = p * x - L::splat(1.0f);
-  return -x * p;
-}
-
-// (1 - exp(-x))/x by its series sum_{k=1..8} (-1)^(k+1) x^(k-1) / k!, for
+// (1 - exp(-x))/x by its series sum_{k=0..7} (-1)^k x^k / (k+1)!, for
 // x < 1/2 (exactly 1 at x = 0, with no division): the first omitted term
 // relative to the sum (> 0.78) is x^8/9!/0.78 < 1.4e-8, a quarter of a float
 // ulp there.
@@ -66,6 +51,13 @@ OPTIVOL_HD OPTIVOL_INLINE F one_minus_exp_over_x_series(F x) {
   p = p * x + L::splat(1.0f / 6.0f);
   p = p * x - L::splat(0.5f);
   return p * x + L::splat(1.0f);
+}
+
+// 1 - exp(-x) by the series above times x: for x < 1/4 the first omitted
+// term relative to the sum (~x) is x^8/9! < 4.2e-11.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE F one_minus_exp_series(F x) {
+  return x * one_minus_exp_over_x_series(x);
 }
 
 // 1 - exp(-x) for x >= 0 without cancellation: the series below 1/4, and

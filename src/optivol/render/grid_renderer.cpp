@@ -704,18 +704,19 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
   const bool lane_model = f.simd && m_packets_ok && shaded && shading_has_lanes(shading) && !f.tf2d &&
                           f.presence.kind == PresenceKind::None && !options.lighting_tf &&
                           f.interpolation == Interpolation::Trilinear && f.needs_gradient;
-  GridFrame fly = f;
-  if (lane_model && f.gradient == GradientEstimator::Central && f.gradient_mode == GradientSource::Mode::Stored &&
+  GradientSource::Mode mode = f.gradient_mode;
+  if (lane_model && f.gradient == GradientEstimator::Central && mode == GradientSource::Mode::Stored &&
       options.gradient_storage == GradientStorage::Auto && v.dtype() != DType::F32 &&
       v.sample_count() > kHalfGradientMaxSamples)
-    fly.gradient_mode = GradientSource::Mode::OnTheFly;
+    mode = GradientSource::Mode::OnTheFly;
   const bool packet_shading =
-      lane_model && (fly.gradient_mode == GradientSource::Mode::Stored ||
-                     (fly.gradient_mode == GradientSource::Mode::OnTheFly && f.gradient == GradientEstimator::Central));
+      lane_model && (mode == GradientSource::Mode::Stored ||
+                     (mode == GradientSource::Mode::OnTheFly && f.gradient == GradientEstimator::Central));
   if (packet_shading) {
     GridView<float> geometry = v.view<float>();
     geometry.data = nullptr;  // the gradients' geometry; no float samples read
-    const GradientSource grad = gradient_source(fly, geometry, true, c);
+    GradientSource grad = gradient_source(f, geometry, mode == GradientSource::Mode::Stored, c);
+    grad.mode = mode;
     job.packets = true;
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);

@@ -158,15 +158,19 @@ OPTIVOL_INLINE CornerLanes corner_lanes(const GridView<T>& g, const CellLanes& c
   return k;
 }
 
-// Trilinear interpolation of the grid's samples (any dtype) at the cells c,
-// in GridView::trilinear's order of operations. Lanes off in `m` give 0.
-template <class T>
-OPTIVOL_INLINE V16f interpolate_lanes(const GridView<T>& g, const CellLanes& c, V16i m) {
-  const CornerLanes k = corner_lanes(g, c, m);
+// The trilinear blend of a cell's corners k at the cells' fractions, in
+// GridView::trilinear's order of operations. Lanes off in `m` give 0.
+OPTIVOL_INLINE V16f blend_corners(const CornerLanes& k, const CellLanes& c, V16i m) {
   const V16f c00 = k.c000 + c.fx * (k.c100 - k.c000), c10 = k.c010 + c.fx * (k.c110 - k.c010);
   const V16f c01 = k.c001 + c.fx * (k.c101 - k.c001), c11 = k.c011 + c.fx * (k.c111 - k.c011);
   const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
   return m ? c0 + c.fz * (c1 - c0) : PL::splat(0.0f);
+}
+
+// Trilinear interpolation of the grid's samples (any dtype) at the cells c.
+template <class T>
+OPTIVOL_INLINE V16f interpolate_lanes(const GridView<T>& g, const CellLanes& c, V16i m) {
+  return blend_corners(corner_lanes(g, c, m), c, m);
 }
 
 // Trilinear reconstruction on 16 lanes.
@@ -382,16 +386,13 @@ OPTIVOL_INLINE CentralRows central_rows(const GridView<T>& g, const CellLanes& c
     for (int dz = 0; dz < 2; ++dz) r.C[dy][dz] = sample_row(g, c.b + (dy * sy + dz * sz), true);
   return r;
 }
-// interpolate_lanes from the rows: the same corners, the same operations.
-OPTIVOL_INLINE V16f interpolate_rows(const CentralRows& r, const CellLanes& c, V16i m) {
-  const V16f c000 = r.C[0][0].f[1], c100 = r.C[0][0].f[2], c010 = r.C[1][0].f[1], c110 = r.C[1][0].f[2];
-  const V16f c001 = r.C[0][1].f[1], c101 = r.C[0][1].f[2], c011 = r.C[1][1].f[1], c111 = r.C[1][1].f[2];
-  const V16f c00 = c000 + c.fx * (c100 - c000), c10 = c010 + c.fx * (c110 - c010);
-  const V16f c01 = c001 + c.fx * (c101 - c001), c11 = c011 + c.fx * (c111 - c011);
-  const V16f c0 = c00 + c.fy * (c10 - c00), c1 = c01 + c.fy * (c11 - c01);
-  return m ? c0 + c.fz * (c1 - c0) : PL::splat(0.0f);
-}
 #endif
+// interpolate_lanes from the rows: the same corners, the same blend.
+OPTIVOL_INLINE V16f interpolate_rows(const CentralRows& r, const CellLanes& c, V16i m) {
+  return blend_corners({r.C[0][0].f[1], r.C[0][0].f[2], r.C[1][0].f[1], r.C[1][0].f[2], r.C[0][1].f[1], r.C[0][1].f[2],
+                        r.C[1][1].f[1], r.C[1][1].f[2]},
+                       c, m);
+}
 
 // Central differences (field/gradient.h: one-sided at the faces) at the 8
 // grid points of the cells c, from the samples as stored, times the inverse
@@ -430,20 +431,18 @@ OPTIVOL_INLINE void central_gradient_lanes(const GridView<T>& g, const CellLanes
     rows = &own;
   }
   const CentralRows& cr = *rows;
-  auto row = [&](V16i e, bool wide) { return sample_row(g, e, wide); };
-  using Row = SampleRow;
   // The rows beyond the cell in y and z, moved inside at the faces.
   const V16i ym = c.j > 0 ? PL::splat_i(-sy) : PL::splat_i(0);
   const V16i yp = c.j + 2 <= g.ny - 1 ? PL::splat_i(2 * sy) : PL::splat_i(sy);
   const V16i zm = c.k > 0 ? PL::splat_i(-sz) : PL::splat_i(0);
   const V16i zp = c.k + 2 <= g.nz - 1 ? PL::splat_i(2 * sz) : PL::splat_i(sz);
-  const auto& C = cr.C;            // C[dy][dz]: x - 1 .. x + 2
-  Row Ym[2], Yp[2], Zm[2], Zp[2];  // [dz] for y, [dy] for z: x .. x + 1
+  const auto& C = cr.C;                  // C[dy][dz]: x - 1 .. x + 2
+  SampleRow Ym[2], Yp[2], Zm[2], Zp[2];  // [dz] for y, [dy] for z: x .. x + 1
   for (int q = 0; q < 2; ++q) {
-    Ym[q] = row(c.b + ym + q * sz, false);
-    Yp[q] = row(c.b + yp + q * sz, false);
-    Zm[q] = row(c.b + zm + q * sy, false);
-    Zp[q] = row(c.b + zp + q * sy, false);
+    Ym[q] = sample_row(g, c.b + ym + q * sz, false);
+    Yp[q] = sample_row(g, c.b + yp + q * sz, false);
+    Zm[q] = sample_row(g, c.b + zm + q * sy, false);
+    Zp[q] = sample_row(g, c.b + zp + q * sy, false);
   }
   // central_1d at index n of an axis of size N from f(-1), f(0), f(1).
   auto d1 = [](V16i n, int32_t N, V16f fm, V16f f0, V16f f1) {
@@ -458,7 +457,7 @@ OPTIVOL_INLINE void central_gradient_lanes(const GridView<T>& g, const CellLanes
   G3 q[8];
   for (int n = 0; n < 8; ++n) {
     const int a = n & 1, b = (n >> 1) & 1, e = n >> 2;
-    const Row& r = C[b][e];
+    const SampleRow& r = C[b][e];
     const V16f f0 = r.f[a + 1];
     q[n].x = d1(a ? i1 : c.i, g.nx, r.f[a], f0, r.f[a + 2]) * inv_spacing.x;
     const V16f ym1 = b ? C[0][e].f[a + 1] : Ym[e].f[a + 1], yp1 = b ? Yp[e].f[a + 1] : C[1][e].f[a + 1];
@@ -745,25 +744,24 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
     const V16i in_range = kk < float(k1 + 1);  // lanes past k1 repeat t_out (or later samples)
-                                               // Shading with central differences on the fly: the cell's four x-rows
-                                               // read once, for the value and the gradient.
-#if defined(__AVX512F__)
+    // Shading with central differences on the fly reads the cell's four
+    // x-rows once, for the value and the gradient.
     [[maybe_unused]] CentralRows rows;
+    [[maybe_unused]] const CentralRows* fly_rows = nullptr;
+#if defined(__AVX512F__)
     if constexpr (std::is_same_v<Shading, PacketShading>) {
       if (shading.fly) {
         rows = central_rows(g, cells);
-        classify_lanes(tf, interpolate_rows(rows, cells, in_range), tau, C);
-      } else {
-        classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
+        fly_rows = &rows;
       }
-    } else {
-      classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
     }
-    [[maybe_unused]] const CentralRows* fly_rows = &rows;
-#else
-    classify_lanes(tf, interpolate_lanes(g, cells, in_range), tau, C);
-    [[maybe_unused]] const CentralRows* fly_rows = nullptr;
 #endif
+    V16f value;
+    if constexpr (std::is_same_v<Shading, PacketShading>)
+      value = fly_rows ? interpolate_rows(*fly_rows, cells, in_range) : interpolate_lanes(g, cells, in_range);
+    else
+      value = interpolate_lanes(g, cells, in_range);
+    classify_lanes(tf, value, tau, C);
     if constexpr (std::is_same_v<Shading, PacketShading>) {
       // Survey §3: the source term lit at each sample that has one; dark
       // lanes and lanes past the range read no gradient.

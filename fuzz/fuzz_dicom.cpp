@@ -17,11 +17,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return static_cast<const VolumeFormat*>(nullptr);
   }();
   if (!dicom) return 0;
+  // A GDCM that stops answering is stopped after 3 s (a plain error naming
+  // the file, as optivol's answer to it), well inside libFuzzer's 10 s.
+  static const bool once = (set_reader_timeout(3), true);
+  (void)once;
   const int result = fuzz::run({fuzz::kDir}, [&] {
     const auto p = fuzz::parts(data, size, 4);
     std::vector<std::string> files;
     for (size_t i = 0; i < p.size(); ++i) {
-      files.push_back(fuzz::path(("s" + std::to_string(i) + ".dcm").c_str()));
+      std::string name = "s";  // (not "s" + to_string(i): GCC 12's false -Wrestrict, its bug 105329)
+      name += std::to_string(i);
+      name += ".dcm";
+      files.push_back(fuzz::path(name.c_str()));
       set_memory_file(files.back(), p[i]);
     }
     fuzz::touch(dicom->read_files(files, VolumeReadOptions{}));

@@ -261,6 +261,13 @@ int main(int argc, char** argv) {
                   "the bytes that volumes and the tables derived from them (float copies, gradients, "
                   "pre-classification) may hold together: 8G, 512M, 75% (default 75% of this machine's memory); "
                   "what would pass it is refused before it is allocated");
+  double reader_timeout = 0;
+  for (CLI::App* c : {render, info, tf_auto_cmd})
+    c->add_option("--reader-timeout", reader_timeout,
+                  "seconds a reader's library process (DICOM: GDCM) may go without answering before it is "
+                  "taken as hung and stopped, failing naming the file (default 0: 60 s plus 1 s per MiB of the "
+                  "file)")
+        ->check(CLI::NonNegativeNumber);
 
   try {
     app.parse(argc, argv);
@@ -271,6 +278,7 @@ int main(int argc, char** argv) {
   try {
     if (!memory_limit.empty())
       optivol::set_memory_limit(optivol::parse_memory_size(memory_limit, "command line (--memory-limit)"));
+    optivol::set_reader_timeout(reader_timeout);
     if (info->parsed()) return cmd_info(info_path, info_world, info_series, info_field);
     if (tf_auto_cmd->parsed()) return cmd_tf_auto(tf_in, tf_out, tf_plot, tf_opts);
     if (help->parsed()) {

@@ -6,9 +6,12 @@
 // niftitodicom of ch2.nii.gz, which must read back as the NIfTI volume; a
 // list of files as its folder.
 #include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -523,6 +526,132 @@ TEST(WorkerProcess, AnAbortOrACrashEndsTheWorkerAndTheNextRequestStartsANewOne) 
   EXPECT_EQ(answer('T', "x"), std::vector<std::string>{"Ethrown: x"});  // an exception: the worker lives on
   EXPECT_FALSE(w.failed());
   EXPECT_EQ(answer('X', "last"), (std::vector<std::string>{"Rlast", "B1048576"}));
+}
+
+// A worker that stops answering (a library looping forever) is killed once
+// it has been silent for the request's limit; the caller learns that it did
+// not answer, and the next request starts a new worker. The silence limit
+// runs from the last byte: a worker that answers a record every 0.3 s
+// lives through a request of 3 s under a 1.5 s limit (the 1.2 s margin
+// is for a loaded machine's scheduling). No upper bound on the time is
+// asserted (no timed tests); the kill must not come before the limit.
+TEST(WorkerProcess, AWorkerSilentPastTheLimitIsKilledAndANewOneServesTheNextRequest) {
+  WorkerProcess w([](WorkerProcess& self, char type, const std::string&) {
+    if (type == 'H') {
+      for (;;) ::pause();  // hangs, sending nothing
+    }
+    if (type == 'P') {
+      for (int i = 0; i < 10; ++i) {
+        ::usleep(300000);
+        self.put('R', std::to_string(i));
+      }
+      return;
+    }
+    self.put('R', "ok");
+  });
+  auto records = [&](char type, double silence) {
+    w.request(type, "", silence);
+    int n = 0;
+    char t = 0;
+    std::string bytes;
+    while (w.next(t, bytes)) ++n;
+    return n;
+  };
+  EXPECT_EQ(records('X', 0.5), 1);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(records('H', 0.5), 0);
+  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.5);
+  EXPECT_TRUE(w.failed());
+  EXPECT_EQ(w.failure(), "did not answer for 0.5 s (killed)");
+  EXPECT_EQ(records('X', 0.5), 1);
+  EXPECT_FALSE(w.failed());
+  EXPECT_EQ(records('P', 1.5), 10);  // slow, but never silent for 1.5 s
+  EXPECT_FALSE(w.failed());
+}
+
+// An allocation past the worker's address-space limit (the memory limit
+// plus, sanitized, the runtime's room: worker_process.cpp) ends the request:
+// as bad_alloc in a release build (an 'E' record; the worker lives on), as
+// AddressSanitizer's out-of-memory report in a sanitized one (the worker
+// ends with the report's SUMMARY line). Then the same with the space used
+// up first, as ASan's quarantine once left it in the fuzz target: release
+// as before; sanitized, the report cannot map its own memory, and the
+// worker dies ("Failed to mmap") or hangs in the report (clang's runtime),
+// which the silence limit ends: either way the request ends.
+TEST(WorkerProcess, AnAllocationPastTheLimitEndsTheRequestEvenWithTheSpaceUsedUp) {
+  WorkerProcess w([](WorkerProcess& self, char type, const std::string&) {
+    if (type == 'F') {
+      size_t mapped = 0;
+      for (size_t chunk = size_t(1) << 36; chunk >= 4096; chunk /= 2)  // fill to the limit
+        while (::mmap(nullptr, chunk, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0) != MAP_FAILED)
+          mapped += chunk;
+      self.put('M', std::to_string(mapped));  // (short strings: no allocation)
+    }
+    std::vector<char> v(size_t(memory_limit()) * 2 + (size_t(1) << 30));  // past the limit
+    self.put('V', "");
+  });
+  auto answer = [&](char type) {
+    w.request(type, "", 5);
+    std::string got;
+    char t = 0;
+    std::string bytes;
+    while (w.next(t, bytes)) got += t;
+    return got;
+  };
+  const bool sanitized = answer('A') != "E";
+  if (sanitized) {
+    EXPECT_TRUE(w.failed());
+    EXPECT_FALSE(w.hung());
+    EXPECT_NE(w.last_stderr_line().find("AddressSanitizer: out-of-memory"), std::string::npos) << w.last_stderr_line();
+  }
+  const std::string full = answer('F');
+  EXPECT_EQ(full.substr(0, 1), "M");
+  if (sanitized) {
+    EXPECT_TRUE(w.failed());
+  } else {
+    EXPECT_EQ(full, "ME");
+  }
+  EXPECT_EQ(answer('A'), sanitized ? "" : "E");  // the next request is answered (by a new worker, sanitized)
+}
+
+// The processes this process forked (Linux: /proc/self/task/*/children).
+std::vector<pid_t> child_processes() {
+  std::vector<pid_t> out;
+  for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream in(task.path() / "children");
+    pid_t p = 0;
+    while (in >> p) out.push_back(p);
+  }
+  return out;
+}
+
+// GDCM's process stopped (SIGSTOP, as a GDCM that loops forever looks from
+// outside): the read fails after --reader-timeout's silence with one line
+// naming the file and saying GDCM did not answer; the next read, with the
+// default limit, works in a new process. (The reader's default limit,
+// 60 s + 1 s per MiB, is in io/formats.h.)
+TEST(Dicom, AGdcmThatStopsAnsweringIsKilledAndTheErrorNamesTheFile) {
+  REQUIRE_REFERENCE(reference());
+  const double ct_sum = reference()["ct"]["sum"].get<double>();
+  EXPECT_EQ(sum(*read("dicom/ct")), ct_sum);  // starts GDCM's process
+  const std::vector<pid_t> workers = child_processes();
+  ASSERT_EQ(workers.size(), 1u);
+  ASSERT_EQ(::kill(workers[0], SIGSTOP), 0);
+  set_reader_timeout(0.5);
+  try {
+    read("dicom/ct");
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind(data("dicom/ct/"), 0), 0u) << m;
+    EXPECT_NE(m.find(": GDCM did not answer for 0.5 s (killed) while reading it"), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  set_reader_timeout(0);
+  EXPECT_TRUE(child_processes().empty() || child_processes() != workers);  // the stopped one was reaped
+  EXPECT_EQ(sum(*read("dicom/ct")), ct_sum);
+  EXPECT_THROW(set_reader_timeout(-1), Error);
+  EXPECT_THROW(set_reader_timeout(std::nan("")), Error);
 }
 
 // A series whose last slice makes GDCM assert while decoding it (found by

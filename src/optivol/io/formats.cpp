@@ -1,7 +1,9 @@
 #include "optivol/io/formats.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
+#include <cmath>
 
 #include "optivol/error.h"
 #include "optivol/util/mapped_file.h"
@@ -95,6 +97,16 @@ std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world) {
   o.world = world;
   return read_volume(path, o);
 }
+
+namespace {
+std::atomic<double> g_reader_timeout{0};
+}
+void set_reader_timeout(double seconds) {
+  if (!(seconds >= 0) || !std::isfinite(seconds))
+    throw Error("the reader timeout must be a finite number of seconds >= 0 (0: the default)");
+  g_reader_timeout = seconds;
+}
+double reader_timeout() { return g_reader_timeout; }
 
 std::shared_ptr<Volume> read_volume(const std::string& path, const VolumeReadOptions& options) {
   const auto& reg = FormatRegistry::instance();

@@ -302,6 +302,17 @@ void serve_gdcm(WorkerProcess& w, char type, const std::string& request) {
   clear_memory_files();
 }
 
+// How long GDCM's process may go without answering a request for `files`
+// (each file's answer resets it) before it is taken as hung: the CLI's
+// --reader-timeout, else 60 s plus 1 s per MiB of the largest file (room
+// for a large JPEG 2000 decode on a slow machine; io/formats.h).
+double silence_limit(const std::vector<std::string>& files) {
+  if (reader_timeout() > 0) return reader_timeout();
+  uint64_t largest = 0;
+  for (const std::string& f : files) largest = std::max(largest, file_status(f).size);
+  return 60.0 + double(largest) / double(1 << 20);
+}
+
 std::mutex g_gdcm_mutex;  // one request at a time
 WorkerProcess& gdcm_worker() {
   static WorkerProcess w(serve_gdcm);
@@ -334,7 +345,7 @@ std::vector<Header> read_headers(const std::vector<std::string>& files) {
   while (next < todo.size()) {
     std::vector<std::string> batch;
     for (size_t k = next; k < todo.size(); ++k) batch.push_back(files[todo[k]]);
-    w.request('H', request_for(batch));
+    w.request('H', request_for(batch), silence_limit(batch));
     char type = 0;
     std::string bytes;
     while (w.next(type, bytes)) {
@@ -345,6 +356,10 @@ std::vector<Header> read_headers(const std::vector<std::string>& files) {
         h.slice = unpack_slice(bytes);
       }
     }
+    // A file GDCM aborts or crashes on is not an image it can read (a
+    // folder's other files go on); one it hangs on fails the read: its
+    // header is not known to be anything else.
+    if (w.hung() && next < todo.size()) fail(files[todo[next]], worker_death(w, "reading"));
     if (w.failed() && next < todo.size()) out[todo[next++]].why = worker_death(w, "reading");
   }
   return out;
@@ -356,7 +371,7 @@ std::vector<Header> read_headers(const std::vector<std::string>& files) {
 std::vector<Pixels> decode_all(const std::vector<std::string>& files, const std::string& source) {
   const std::lock_guard<std::mutex> lock(g_gdcm_mutex);
   WorkerProcess& w = gdcm_worker();
-  w.request('D', request_for(files, source));
+  w.request('D', request_for(files, source), silence_limit(files));
   std::vector<Pixels> out;
   out.reserve(files.size());
   std::string error;

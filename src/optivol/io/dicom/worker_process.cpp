@@ -10,8 +10,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -90,7 +93,38 @@ std::atomic<size_t> g_sanitizer_reports{0};
 std::mutex g_report_mutex;
 std::string g_last_report;
 
-// The worker's address space may grow by the memory limit, no more.
+// AddressSanitizer's builds (the fuzz and asan presets): freed blocks stay
+// mapped in ASan's quarantine (256 MiB unless ASAN_OPTIONS says
+// quarantine_size_mb), across the worker's requests, and an allocation that
+// fails is a report that maps memory of its own (its message buffer, the
+// module list it names frames by). With only the memory limit as room
+// (256 MiB in the fuzz targets) the quarantine used it up, and the report of
+// GDCM's next allocation could not map: the worker died "Failed to mmap", or
+// (clang's runtime) its second report waited forever on the first's lock,
+// and the fuzz target timed out (docs/reliability.md). So a sanitized
+// worker's room adds the quarantine and 64 MiB for the runtime's reports;
+// what still hangs ends at the request's silence limit.
+#if defined(__SANITIZE_ADDRESS__)
+#define OPTIVOL_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OPTIVOL_ASAN 1
+#endif
+#endif
+size_t sanitizer_room() {
+#ifdef OPTIVOL_ASAN
+  size_t quarantine_mb = 256;
+  if (const char* o = std::getenv("ASAN_OPTIONS")) {
+    if (const char* q = std::strstr(o, "quarantine_size_mb=")) quarantine_mb = std::strtoull(q + 19, nullptr, 10);
+  }
+  return (quarantine_mb + 64) << 20;
+#else
+  return 0;
+#endif
+}
+
+// The worker's address space may grow by the memory limit, no more (and,
+// sanitized, the runtime's room).
 void limit_address_space() {
   long pages = 0;
   if (FILE* f = std::fopen("/proc/self/statm", "r")) {
@@ -101,7 +135,7 @@ void limit_address_space() {
   const rlim_t now = rlim_t(pages) * rlim_t(::sysconf(_SC_PAGESIZE));
   rlimit r{};
   if (::getrlimit(RLIMIT_AS, &r) != 0) return;
-  const rlim_t want = now + rlim_t(memory_limit());
+  const rlim_t want = now + rlim_t(memory_limit()) + rlim_t(sanitizer_room());
   if (r.rlim_max != RLIM_INFINITY && want > r.rlim_max) return;
   r.rlim_cur = want;
   ::setrlimit(RLIMIT_AS, &r);
@@ -190,10 +224,12 @@ void WorkerProcess::put(char type, const std::string& bytes) {
   if (!send_record(m_socket, type, bytes)) ::_exit(3);  // the parent is gone
 }
 
-void WorkerProcess::request(char type, const std::string& bytes) {
+void WorkerProcess::request(char type, const std::string& bytes, double silence_s) {
   m_stderr.clear();
   m_failure.clear();
   m_last_line.clear();
+  m_silence_s = silence_s > 0 && std::isfinite(silence_s) ? silence_s : 0;
+  m_hung = false;
   if (m_pid < 0) start();
   if (send_record(m_socket, type, bytes)) return;
   // The worker had died since the last request: a new one.
@@ -216,14 +252,31 @@ void WorkerProcess::drain_stderr() {
 }
 
 bool WorkerProcess::read_exact(void* out, size_t n) {
+  using Clock = std::chrono::steady_clock;
   auto* p = static_cast<char*>(out);
+  // The silence limit runs from the last byte the worker sent (or from the
+  // start of this read); its stderr does not count as an answer.
+  const auto limit = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(m_silence_s));
+  auto deadline = Clock::now() + limit;
   while (n) {
+    int wait_ms = -1;
+    if (m_silence_s > 0) {
+      const auto left = deadline - Clock::now();
+      if (left <= Clock::duration::zero()) {
+        // Hung: killed here, reaped (and reported) by the caller.
+        ::kill(m_pid, SIGKILL);
+        m_hung = true;
+        return false;
+      }
+      wait_ms = int(std::min<long long>(std::chrono::ceil<std::chrono::milliseconds>(left).count(), 1 << 30));
+    }
     pollfd fds[2] = {{m_socket, POLLIN, 0}, {m_err, POLLIN, 0}};
-    const int k = ::poll(fds, m_err >= 0 ? 2 : 1, -1);
+    const int k = ::poll(fds, m_err >= 0 ? 2 : 1, wait_ms);
     if (k < 0) {
       if (errno == EINTR) continue;
       return false;
     }
+    if (k == 0) continue;  // the deadline is checked above
     if (m_err >= 0 && (fds[1].revents & (POLLIN | POLLHUP | POLLERR))) drain_stderr();
     if (!(fds[0].revents & (POLLIN | POLLHUP | POLLERR))) continue;
     const ssize_t r = ::read(m_socket, p, n);
@@ -231,6 +284,7 @@ bool WorkerProcess::read_exact(void* out, size_t n) {
     if (r <= 0) return false;
     p += r;
     n -= size_t(r);
+    deadline = Clock::now() + limit;
   }
   return true;
 }
@@ -243,7 +297,11 @@ void WorkerProcess::reap() {
   while (::waitpid(m_pid, &status, 0) < 0 && errno == EINTR) {
   }
   m_pid = -1;
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+  if (m_hung) {
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "%g", m_silence_s);
+    m_failure = std::string("did not answer for ") + seconds + " s (killed)";
+  } else if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
     m_failure = "exited";
   } else if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);

@@ -14,6 +14,9 @@
 // request comes back with a failure (GDCM's assertion text), nothing reaches
 // the terminal. Its address space is limited to what it had plus the memory
 // limit (bulk_allocator.h), so an allocation past that fails in the worker.
+// A worker that sends nothing for a request's silence limit is taken as hung
+// (a library looping forever): it is killed, and the caller learns that it
+// did not answer.
 #pragma once
 
 #include <sys/types.h>
@@ -37,12 +40,17 @@ class WorkerProcess {
   WorkerProcess& operator=(const WorkerProcess&) = delete;
 
   // In the parent: sends a request (forking the worker first if none runs).
-  void request(char type, const std::string& bytes);
+  // `silence_s` > 0: the longest the worker may go without sending a byte of
+  // the answer; past it, next() kills it (SIGKILL) and failure() says "did
+  // not answer for N s". 0: no limit.
+  void request(char type, const std::string& bytes, double silence_s = 0);
   // In the parent: the next record of the answer; false at its end, or when
   // the worker died (failed() then says so and how).
   bool next(char& type, std::string& bytes);
   bool failed() const { return !m_failure.empty(); }
-  // What ended the worker: "aborted (SIGABRT)", "crashed (SIGSEGV)", ...
+  bool hung() const { return m_hung; }  // killed for passing the silence limit
+  // What ended the worker: "aborted (SIGABRT)", "crashed (SIGSEGV)", "did
+  // not answer for 5 s (killed)", ...
   const std::string& failure() const { return m_failure; }
   // The last line it wrote to stderr during the request (GDCM's assertion:
   // "gdcmReader.cxx:479: ...: Assertion `is.good()' failed."), without the
@@ -67,8 +75,10 @@ class WorkerProcess {
 
   Handler m_handler;
   pid_t m_pid = -1;
-  int m_socket = -1;  // the parent's end (the worker's, in the worker)
-  int m_err = -1;     // the parent's read end of the worker's stderr
+  int m_socket = -1;       // the parent's end (the worker's, in the worker)
+  int m_err = -1;          // the parent's read end of the worker's stderr
+  double m_silence_s = 0;  // the current request's silence limit (0: none)
+  bool m_hung = false;     // killed for passing it
   std::string m_stderr, m_failure, m_last_line;
 };
 

@@ -1,6 +1,7 @@
 // optivol command-line tool: render, info, tf auto, help, formats.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -266,8 +267,7 @@ int main(int argc, char** argv) {
     c->add_option("--reader-timeout", reader_timeout,
                   "seconds a reader's library process (DICOM: GDCM) may go without answering before it is "
                   "taken as hung and stopped, failing naming the file (default 0: 60 s plus 1 s per MiB of the "
-                  "file)")
-        ->check(CLI::NonNegativeNumber);
+                  "file)");
 
   try {
     app.parse(argc, argv);
@@ -278,6 +278,9 @@ int main(int argc, char** argv) {
   try {
     if (!memory_limit.empty())
       optivol::set_memory_limit(optivol::parse_memory_size(memory_limit, "command line (--memory-limit)"));
+    if (!(reader_timeout >= 0) || !std::isfinite(reader_timeout))
+      throw optivol::Error("command line (--reader-timeout): " + std::to_string(reader_timeout) +
+                           " is not a finite number of seconds >= 0 (0: the default)");
     optivol::set_reader_timeout(reader_timeout);
     if (info->parsed()) return cmd_info(info_path, info_world, info_series, info_field);
     if (tf_auto_cmd->parsed()) return cmd_tf_auto(tf_in, tf_out, tf_plot, tf_opts);

@@ -97,6 +97,32 @@ TEST(Cli, MemoryLimitRefusesVolumesAndDerivedTablesNamingTheFile) {
   EXPECT_TRUE(std::ifstream(out).good());
 }
 
+// --reader-timeout (docs/reliability.md, GDCM's worker): a negative,
+// infinite or NaN value is one line naming the flag, exit 1, nothing
+// written; a finite one reads a DICOM series as the default does (the
+// limit on a worker that stops answering: Dicom.AGdcmThatStopsAnswering...).
+TEST(Cli, ReaderTimeoutIsCheckedAndNamesTheFlag) {
+  const std::string out = tmp("cli_reader_timeout.png");
+  for (const char* bad : {"-1", "inf", "nan"}) {
+    std::remove(out.c_str());
+    const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+                         " --size 16x16 --quiet --reader-timeout " + bad + " -o " + out);
+    EXPECT_EQ(r.code, 1) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("command line (--reader-timeout): "), std::string::npos) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("is not a finite number of seconds >= 0"), std::string::npos) << bad << ": " << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+    EXPECT_FALSE(std::ifstream(out).good()) << bad;
+  }
+#ifdef OPTIVOL_TEST_HAVE_GDCM
+  const std::string ct = optivol::test::data_dir() + "/dicom/ct";
+  const Result a = run("info " + ct), b = run("info " + ct + " --reader-timeout 30");
+  EXPECT_EQ(a.code, 0) << a.out;
+  EXPECT_EQ(b.code, 0) << b.out;
+  EXPECT_EQ(a.out, b.out);
+  EXPECT_NE(a.out.find("dims:     24 x 20 x 12"), std::string::npos) << a.out;
+#endif
+}
+
 // Output is written atomically (util/atomic_file.h: a temporary file in the
 // same folder, synced, then renamed): a render killed with SIGKILL at any
 // moment, its image half written included, leaves the file that was there

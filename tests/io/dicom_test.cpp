@@ -509,8 +509,11 @@ TEST(WorkerProcess, AnAbortOrACrashEndsTheWorkerAndTheNextRequestStartsANewOne) 
     std::vector<std::string> got;
     char t = 0;
     std::string bytes;
-    while (w.next(t, bytes))
-      got.push_back(std::string(1, t) + (bytes.size() > 100 ? std::to_string(bytes.size()) : bytes));
+    while (w.next(t, bytes)) {
+      std::string r(1, t);  // (appended, not operator+: GCC 12's false -Wrestrict, its bug 105329)
+      r += bytes.size() > 100 ? std::to_string(bytes.size()) : bytes;
+      got.push_back(r);
+    }
     return got;
   };
   EXPECT_EQ(answer('X', "hello"), (std::vector<std::string>{"Rhello", "B1048576"}));
@@ -566,6 +569,8 @@ TEST(WorkerProcess, AWorkerSilentPastTheLimitIsKilledAndANewOneServesTheNextRequ
   EXPECT_EQ(records('X', 0.5), 1);
   EXPECT_FALSE(w.failed());
   EXPECT_EQ(records('P', 1.5), 10);  // slow, but never silent for 1.5 s
+  EXPECT_FALSE(w.failed());
+  EXPECT_EQ(records('P', 1e300), 10);  // a limit past the clock's range is no limit
   EXPECT_FALSE(w.failed());
 }
 

@@ -228,7 +228,9 @@ void WorkerProcess::request(char type, const std::string& bytes, double silence_
   m_stderr.clear();
   m_failure.clear();
   m_last_line.clear();
-  m_silence_s = silence_s > 0 && std::isfinite(silence_s) ? silence_s : 0;
+  // (At most 10^9 s, about 32 years: the deadline's clock counts
+  // nanoseconds in 64 bits.)
+  m_silence_s = silence_s > 0 && std::isfinite(silence_s) ? std::min(silence_s, 1e9) : 0;
   m_hung = false;
   if (m_pid < 0) start();
   if (send_record(m_socket, type, bytes)) return;

@@ -19,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!dicom) return 0;
   // A GDCM that stops answering is stopped after 3 s (a plain error naming
   // the file, as optivol's answer to it), well inside libFuzzer's 10 s.
-  static const bool once = (set_reader_timeout(3), true);
+  static const bool once = (set_reader_timeout(3, "fuzz_dicom"), true);
   (void)once;
   const int result = fuzz::run({fuzz::kDir}, [&] {
     const auto p = fuzz::parts(data, size, 4);

@@ -278,10 +278,7 @@ int main(int argc, char** argv) {
   try {
     if (!memory_limit.empty())
       optivol::set_memory_limit(optivol::parse_memory_size(memory_limit, "command line (--memory-limit)"));
-    if (!(reader_timeout >= 0) || !std::isfinite(reader_timeout))
-      throw optivol::Error("command line (--reader-timeout): " + std::to_string(reader_timeout) +
-                           " is not a finite number of seconds >= 0 (0: the default)");
-    optivol::set_reader_timeout(reader_timeout);
+    optivol::set_reader_timeout(reader_timeout, "command line (--reader-timeout)");
     if (info->parsed()) return cmd_info(info_path, info_world, info_series, info_field);
     if (tf_auto_cmd->parsed()) return cmd_tf_auto(tf_in, tf_out, tf_plot, tf_opts);
     if (help->parsed()) {

@@ -642,7 +642,7 @@ TEST(Dicom, AGdcmThatStopsAnsweringIsKilledAndTheErrorNamesTheFile) {
   const std::vector<pid_t> workers = child_processes();
   ASSERT_EQ(workers.size(), 1u);
   ASSERT_EQ(::kill(workers[0], SIGSTOP), 0);
-  set_reader_timeout(0.5);
+  set_reader_timeout(0.5, "test");
   try {
     read("dicom/ct");
     ADD_FAILURE() << "expected an error";
@@ -652,11 +652,18 @@ TEST(Dicom, AGdcmThatStopsAnsweringIsKilledAndTheErrorNamesTheFile) {
     EXPECT_NE(m.find(": GDCM did not answer for 0.5 s (killed) while reading it"), std::string::npos) << m;
     EXPECT_EQ(m.find('\n'), std::string::npos) << m;
   }
-  set_reader_timeout(0);
+  set_reader_timeout(0, "test");
   EXPECT_TRUE(child_processes().empty() || child_processes() != workers);  // the stopped one was reaped
   EXPECT_EQ(sum(*read("dicom/ct")), ct_sum);
-  EXPECT_THROW(set_reader_timeout(-1), Error);
-  EXPECT_THROW(set_reader_timeout(std::nan("")), Error);
+  for (const double bad : {-1.0, std::nan(""), HUGE_VAL}) {
+    try {
+      set_reader_timeout(bad, "the test's limit");
+      ADD_FAILURE() << bad << ": expected an error";
+    } catch (const Error& e) {  // the message starts with the source it was given
+      EXPECT_EQ(std::string(e.what()).rfind("the test's limit: ", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_EQ(reader_timeout(), 0);  // a refused value leaves the limit as it was
 }
 
 // A series whose last slice makes GDCM assert while decoding it (found by

@@ -101,9 +101,9 @@ std::shared_ptr<Volume> read_volume(const std::string& path, WorldFrame world) {
 namespace {
 std::atomic<double> g_reader_timeout{0};
 }
-void set_reader_timeout(double seconds) {
+void set_reader_timeout(double seconds, const std::string& where) {
   if (!(seconds >= 0) || !std::isfinite(seconds))
-    throw Error("the reader timeout must be a finite number of seconds >= 0 (0: the default)");
+    throw Error(where + ": " + std::to_string(seconds) + " is not a finite number of seconds >= 0 (0: the default)");
   g_reader_timeout = seconds;
 }
 double reader_timeout() { return g_reader_timeout; }

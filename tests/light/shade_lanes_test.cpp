@@ -60,9 +60,10 @@ TEST(ShadeLanes, EqualsTheScalarSourceTerm) {
 
 // Whole frames: the packet kernel's shaded image equals the scalar kernel's
 // within 1e-5 (the lane term's 1e-5 relative on radiances below 1, summed
-// over a front-to-back composite whose weights add to at most 1), with the
-// same samples taken (the same lattice; no early termination), for each
-// model and scheme.
+// over a front-to-back composite whose weights add to at most 1), for each
+// model and scheme; without empty-space skipping (and with no early
+// termination) both take every sample of the same lattice. (With skipping
+// the packet kernel's walk takes other samples: integrate_walk_packets.)
 TEST(ShadeLanes, PacketFramesEqualTheScalarKernel) {
   const auto f32 = test::unit_volume(40, test::blobs);
   const TransferFunction tf = test::blob_tf();
@@ -82,8 +83,13 @@ TEST(ShadeLanes, PacketFramesEqualTheScalarKernel) {
       o.simd = true;
       const Image packet = render(*f32, tf, test::oblique_camera(), o, &s2);
       EXPECT_LE(test::max_abs_diff(scalar, packet), 1e-5) << model << " " << scheme;
-      EXPECT_EQ(s1.samples, s2.samples);
       EXPECT_GT(s2.samples, 0u);
+      o.empty_space_skipping = false;
+      const Image packet_all = render(*f32, tf, test::oblique_camera(), o, &s2);
+      o.simd = false;
+      const Image scalar_all = render(*f32, tf, test::oblique_camera(), o, &s1);
+      EXPECT_LE(test::max_abs_diff(scalar_all, packet_all), 1e-5) << model << " " << scheme;
+      EXPECT_EQ(s1.samples, s2.samples);
     }
 }
 

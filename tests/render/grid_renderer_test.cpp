@@ -116,6 +116,67 @@ TEST(EmptySpaceSkipping, LeavesTheImageUnchangedAndSavesSamples) {
       }
 }
 
+// The packet kernel's walk (render/packet_grid.h, integrate_walk_packets):
+// from the first non-empty macrocell its packets go straight on, each
+// passed over where its samples all lie in empty macrocells, and hand the
+// ray back to the macrocell walk's leaps in empty space at chessboard
+// distance >= kPacketLeave. Two slabs along z with a gap of 10 macrocells
+// between them (distances up to 5), in a column narrower than the image,
+// so that rays leave and re-enter the walk, pass the column's side, or miss
+// it; on float and uint8 samples, with and without early termination. The
+// slabs and the column end at macrocell faces (voxel indices 4m), so that a
+// sample with tau > 0 lies one step before an empty macrocell, and a packet
+// there may start in empty space right after it (its front segment is not
+// zero: the packet must not be passed over). The
+// segments it adds lie in empty macrocells (E = 0, T = 1 exactly), so the
+// image equals the one without skipping to the float rounding of the
+// packets' sums (1e-6, as above), and the scalar kernel's to 1e-5
+// (Simd.PacketKernelMatchesTheScalarKernel's bound).
+TEST(EmptySpaceSkipping, ThePacketWalkLeavesAndReentersEmptySpaceExactly) {
+  auto slabs = unit_volume(97, [](float x, float y, float z) {
+    // Voxel indices: the column 36..59 in x and y, the slabs 20..31 and
+    // 60..75 in z (the macrocells past 59, 31 and 75 empty).
+    auto in = [](float u, int a, int b) { return std::lround(u * 96) >= a && std::lround(u * 96) <= b; };
+    const bool column = in(x, 36, 59) && in(y, 36, 59);
+    const bool slab = in(z, 20, 31) || in(z, 60, 75);
+    return column && slab ? 0.5f + 0.5f * x : 0.0f;
+  });
+  GridGeometry g = slabs->geometry();
+  auto bytes = std::make_shared<std::vector<uint8_t>>(slabs->sample_count());
+  quantize(*slabs, DType::U8, 255, 0, bytes->data());
+  const Volume u8(DType::U8, g, bytes->data(), bytes, "u8 slabs");
+  const TransferFunction tf({{0.1f, 0, 0, 0, 0}, {0.5f, 1, 0.5f, 0.2f, 3}, {1, 0.2f, 0.6f, 1, 8}}, false);
+  const TransferFunction tf8({{25.5f, 0, 0, 0, 0}, {127.5f, 1, 0.5f, 0.2f, 3}, {255, 0.2f, 0.6f, 1, 8}}, false);
+  Camera along = test::axis_camera();
+  along.parallel_scale = 0.3f;  // the column and the empty space around it
+  // Steps of half a voxel (the default) and of 5 voxels, longer than a
+  // macrocell (consecutive samples then skip macrocells, and a packet spans
+  // both slabs).
+  for (const Volume* v : {static_cast<const Volume*>(slabs.get()), &u8})
+    for (const Camera& cam : {along, test::oblique_camera()})
+      for (float ert : {0.0f, 1e-3f})
+        for (float step : {0.0f, 5.0f / 96}) {
+          RenderOptions o = blob_options(32);
+          o.ert_threshold = ert;
+          o.step = step;
+          o.jitter = true;
+          o.simd = true;
+          const TransferFunction& t = v == &u8 ? tf8 : tf;
+          RenderStats with, without;
+          const Image walked = render(*v, t, cam, o, &with);
+          o.empty_space_skipping = false;
+          const Image all = render(*v, t, cam, o, &without);
+          o.simd = false;
+          const Image scalar = render(*v, t, cam, o);
+          EXPECT_LE(max_abs_diff(walked, all), 1e-6) << v->source() << " ert " << ert;
+          EXPECT_LE(max_abs_diff(walked, scalar), 1e-5) << v->source() << " ert " << ert;
+          EXPECT_LT(with.samples, without.samples / 2) << v->source();
+          // Light came through both slabs: the image is not the background.
+          EXPECT_GT(max_abs_diff(walked, render(*unit_volume(2, [](float, float, float) { return 0.0f; }), t, cam, o)),
+                    0.05);
+        }
+}
+
 TEST(Determinism, SameImageForAnyThreadCountAndSeed) {
   auto v = unit_volume(33, test::blobs);
   RenderOptions o = blob_options(40);
@@ -269,7 +330,18 @@ TEST(Simd, PacketKernelMatchesTheScalarKernel) {
     o.simd = true;
     const Image packet = render(*c.v, *c.tf, test::oblique_camera(), o, &s2);
     EXPECT_LE(max_abs_diff(scalar, packet), 1e-5) << c.scheme << " " << c.v->source();
+    EXPECT_GT(s2.samples, 0u);
     if (c.ert == 0) {
+      // The same lattice: without skipping, both kernels take every sample.
+      // (With skipping they take different ones: the packet kernel's walk
+      // also reconstructs the samples of a packet that reaches into empty
+      // macrocells, and passes over whole packets there: integrate_walk_packets.)
+      o.empty_space_skipping = false;
+      o.simd = false;
+      const Image scalar_all = render(*c.v, *c.tf, test::oblique_camera(), o, &s1);
+      o.simd = true;
+      const Image packet_all = render(*c.v, *c.tf, test::oblique_camera(), o, &s2);
+      EXPECT_LE(max_abs_diff(scalar_all, packet_all), 1e-5) << c.scheme << " " << c.v->source();
       EXPECT_EQ(s1.samples, s2.samples) << "same lattice, same samples";
     }
   }

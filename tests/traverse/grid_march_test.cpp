@@ -180,12 +180,14 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
   EXPECT_GT(runs, 1000u) << "rays that met non-empty cells";
 }
 
-// Long runs handed over in pieces (march_ranges with a range that takes
-// `more`): on random masks and rays, the pieces of each run chain (each
-// piece's ka the previous one's kb), every piece but a run's last spans at
-// least kPieceSamples - 1 samples (it ends at the first macrocell face past
-// kPieceSamples steps, less the DDA's margin), and the chained pieces are
-// exactly the whole runs that a range without `more` gets.
+// Runs handed over in pieces (walk_macrocells with a finite piece and a run
+// that takes `more`): on random masks and rays, the pieces of each run chain
+// (each piece's start the previous one's end), every piece but a run's last
+// is longer than the piece length then in force (which doubles after each),
+// and the chained pieces are exactly the whole runs of a run without
+// `more`. Piece 0 (the packet kernel's walk, integrate_walk_packets) cuts
+// after every non-empty macrocell, and a walk stopped at its first piece
+// starts where the first whole run starts.
 TEST(GridMarch, LongRunsComeInChainedPieces) {
   std::mt19937 rng(23);
   std::uniform_real_distribution<float> U(0, 1);
@@ -194,39 +196,53 @@ TEST(GridMarch, LongRunsComeInChainedPieces) {
   for (uint8_t& e : empty) e = U(rng) < 0.1f ? 1 : 0;
   MacrocellView mc{empty.data(), n, n, n, Bbox{Vec3(0.0f), Vec3(float(n * kMacro))}};
   const Bbox box{Vec3(0.0f), Vec3(float(n * kMacro))};
-  int pieces = 0;
+  int pieces = 0, zero_pieces = 0;
   for (int q = 0; q < 400; ++q) {
     const Vec3 o(U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f);
     const Ray ray{o * float(n * kMacro), normalize(Vec3(U(rng), U(rng), U(rng)) - o)};
-    MarchSetup setup;
-    setup.dt = 0.1f + 0.5f * U(rng);
-    const float jitter = U(rng);
-    auto identity = [](Vec3 p) { return p; };
-    std::vector<std::pair<int64_t, int64_t>> whole, chained;
-    march_ranges<true>(mc, box, identity, ray, jitter, setup, [&](const RayLattice&, int64_t ka, int64_t kb) {
-      whole.push_back({ka, kb});
+    float t0, t1;
+    if (!intersect(box, ray, t0, t1)) continue;
+    const float piece = q % 2 ? 0.0f : 1.0f + 20.0f * U(rng);
+    std::vector<std::pair<float, float>> whole, chained;
+    walk_macrocells<true>(mc, ray.o, ray.d, t0, t1, [&](float a, float b) {
+      whole.push_back({a, b});
       return true;
     });
     bool open = false;
-    march_ranges<true>(mc, box, identity, ray, jitter, setup,
-                       [&](const RayLattice&, int64_t ka, int64_t kb, bool more) {
-                         if (open) {
-                           EXPECT_EQ(ka, chained.back().second) << "ray " << q;
-                           chained.back().second = kb;
-                         } else {
-                           chained.push_back({ka, kb});
-                         }
-                         if (more) {
-                           EXPECT_GE(kb - ka, kPieceSamples - 1) << "ray " << q;
-                           ++pieces;
-                         }
-                         open = more;
-                         return true;
-                       });
+    float p = piece;
+    walk_macrocells<true>(
+        mc, ray.o, ray.d, t0, t1,
+        [&](float a, float b, bool more) {
+          if (open) {
+            EXPECT_EQ(a, chained.back().second) << "ray " << q;
+            chained.back().second = b;
+          } else {
+            chained.push_back({a, b});
+          }
+          if (more) {
+            EXPECT_GT(b - (open ? a : chained.back().first), p) << "ray " << q;
+            p *= 2.0f;
+            ++(piece == 0.0f ? zero_pieces : pieces);
+          }
+          open = more;
+          return true;
+        },
+        piece);
     EXPECT_FALSE(open);
     EXPECT_EQ(chained, whole) << "ray " << q;
+    if (whole.empty()) continue;
+    float first = -1;
+    walk_macrocells<true>(
+        mc, ray.o, ray.d, t0, t1,
+        [&](float a, float, bool) {
+          first = a;
+          return false;
+        },
+        0.0f);
+    EXPECT_EQ(first, whole[0].first) << "ray " << q;
   }
   EXPECT_GT(pieces, 200) << "runs long enough to be cut";
+  EXPECT_GT(zero_pieces, 200) << "runs of more than one macrocell";
 }
 
 }  // namespace

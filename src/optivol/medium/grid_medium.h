@@ -47,14 +47,11 @@ struct GridLattice {
                                                 RaySpan span = {}) const {
     march_ranges<FrontToBack>(empty, box, to_voxel(), ray, jitter, s, range, span);
   }
-  // The same in two steps: a ray's set-up, and the walk of its ranges.
+  // A ray's set-up alone (march_start), for the packet kernel's own walk
+  // (render/packet_grid.h, integrate_walk_packets).
   OPTIVOL_HD OPTIVOL_INLINE MarchStart start(const Ray& ray, float jitter, const MarchSetup& s,
                                              RaySpan span = {}) const {
     return march_start(empty, box, to_voxel(), ray, jitter, s, span);
-  }
-  template <bool FrontToBack, class Range>
-  OPTIVOL_HD OPTIVOL_INLINE void walk(const MarchStart& st, Range&& range) const {
-    march_walk<FrontToBack>(empty, st, range);
   }
   // visit(Segment) -> bool for each segment, its ends classified by cls;
   // returns the field samples taken.

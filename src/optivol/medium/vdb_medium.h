@@ -309,7 +309,7 @@ struct VdbLattice {
     return use_tf2d ? empty_tf2d.zero_over(r.lo, r.hi) : empty_tf.zero_over(r.lo, r.hi);
   }
 
-  // run(a, b, more) for each run of non-empty regions over [ta, tb] of the
+  // run(a, b) for each run of non-empty regions over [ta, tb] of the
   // index-space ray (o, d), in marching order (lattice_walk's walker).
   template <bool FrontToBack, class Run>
   OPTIVOL_HD void runs(Vec3 o, Vec3 d, float ta, float tb, Run&& run) const {
@@ -324,7 +324,7 @@ struct VdbLattice {
       }
       if (in) {
         in = false;
-        go = FrontToBack ? run(ra, rb, false) : run(tb - rb, tb - ra, false);
+        go = FrontToBack ? run(ra, rb) : run(tb - rb, tb - ra);
       }
       return go;
     };
@@ -332,7 +332,7 @@ struct VdbLattice {
       tree.walk(o, d, ta, tb, region);
     else
       tree.walk(o + d * tb, -d, 0.0f, tb - ta, region);  // the reversed ray: parameter tb - t
-    if (in && go) FrontToBack ? run(ra, rb, false) : run(tb - rb, tb - ra, false);
+    if (in && go) FrontToBack ? run(ra, rb) : run(tb - rb, tb - ra);
   }
 
   template <bool FrontToBack, class Range>
@@ -350,7 +350,7 @@ struct VdbLattice {
     st.tb = lat.t_out;
     st.margin = lattice_margin(lat);
     lattice_walk<FrontToBack>(
-        st, [&](auto&& run, float) { runs<FrontToBack>(o, d, st.ta, st.tb, run); }, range);
+        st, [&](auto&& run) { runs<FrontToBack>(o, d, st.ta, st.tb, run); }, range);
   }
 
   template <bool FrontToBack, class Cls, class Visit>

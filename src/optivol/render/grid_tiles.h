@@ -65,21 +65,15 @@ OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job
                                               const MarchStart& st) {
   Accum a;
   RayRadiance out;
-  PacketCarry carry;
   if constexpr (is_packet_post<Cls>) {
     (void)ray;
-    job.lattice.walk<true>(st, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
-      return integrate_range_packets<Scheme>(cls.grid, cls.tf, lat, ka, kb, job.ea.ert_threshold, a, out.samples,
-                                             NoPacketShading{}, &carry, more);
-    });
+    integrate_walk_packets<Scheme>(cls.grid, cls.tf, job.lattice.empty, st, job.ea.ert_threshold, a, out.samples);
   } else {
     // Shaded samples on the packet kernel (light/shade_lanes.h).
     const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing),
                            cls.grad.mode == GradientSource::Mode::OnTheFly, cls.grad.grid.inv_spacing};
-    job.lattice.walk<true>(st, [&](const RayLattice& lat, int64_t ka, int64_t kb, bool more) {
-      return integrate_range_packets<Scheme>(cls.base.grid, cls.base.tf, lat, ka, kb, job.ea.ert_threshold, a,
-                                             out.samples, sh, &carry, more);
-    });
+    integrate_walk_packets<Scheme>(cls.base.grid, cls.base.tf, job.lattice.empty, st, job.ea.ert_threshold, a,
+                                   out.samples, sh);
   }
   out.L = a.L + job.ea.background * a.T;
   out.T = a.T;

@@ -685,42 +685,57 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
   }
 }
 
-// What a range handed over in pieces (march_ranges, more = true) leaves for
-// the next piece of the same run: the next sample to take, and the last one
-// taken (the front of the next segment), if any.
-struct PacketCarry {
-  bool open = false;  // the last range had more = true
-  bool have_prev = false;
-  int64_t next = 0;
-  float t = 0, tau = 0, r = 0, g = 0, b = 0;
-  V16f L_r{}, L_g{}, L_b{};  // the weighted emissions not yet reduced
-};
+// The empty mask's bytes (0: non-empty, else the chessboard distance to the
+// nearest non-empty macrocell: EmptyMask) of the macrocells holding the
+// cells c, for the lanes set in m (others 0).
+OPTIVOL_INLINE V16i macrocell_lanes(const MacrocellView& mc, const CellLanes& c, V16i m) {
+  const V16i at = (c.i >> kMacroShift) + mc.mx * ((c.j >> kMacroShift) + mc.my * (c.k >> kMacroShift));
+  V16i e;
+#if defined(__AVX512F__)
+  const int32_t n = mc.mx * mc.my * mc.mz;
+  if (n >= 4) {
+    // One 32-bit gather: each word's address clamped to the mask's last word
+    // and its byte shifted into place (as the uint8 samples: no load past the
+    // mask's end).
+    using V16u = uint32_t __attribute__((vector_size(64)));
+    const V16i w = at < n - 4 ? at : PL::splat_i(n - 4);
+    const V16u v = reinterpret_cast<V16u>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff),
+                                                                      reinterpret_cast<__m512i>(w), mc.empty, 1)) >>
+                   reinterpret_cast<V16u>((at - w) * 8);
+    e = reinterpret_cast<V16i>(v & 0xffu);
+    return m ? e : PL::splat_i(0);
+  }
+#endif
+  for (int l = 0; l < PL::width; ++l) e[l] = m[l] ? int32_t(mc.empty[at[l]]) : 0;
+  return e;
+}
+
+// The chessboard distance (EmptyMask) from which a packet in empty space
+// hands the ray back to the macrocell walk's leaps (integrate_walk_packets):
+// nearer to a non-empty macrocell, packets go on, each passed over by its
+// mask test at a small part of a packet's cost.
+constexpr int32_t kPacketLeave = 3;
 
 // Integrates the segments of samples ka..kb of one lattice, front to back,
-// into `a`; returns false when early ray termination stopped the ray. With
-// `more` (a piece of a longer run: the next range starts at kb) only whole
-// packets are taken and the rest is left in `carry` for the next piece, so
-// that pieces cost neither a partial packet nor a repeated sample each.
+// into `a`; returns false when early ray termination stopped the ray.
+// With `mc` (integrate_walk_packets), each packet first reads the empty mask
+// at its samples' macrocells: a packet whose samples all lie in empty
+// macrocells (tau = C = 0 at each: macrocell.h), after a sample with tau = C
+// = 0 or none, has only segments with E = 0 and T = 1 exactly, and is passed
+// over without its reconstruction (the image is bit for bit the one with its
+// segments integrated); if the last of its samples lies at chessboard
+// distance >= kPacketLeave, the range ends there and *left is that sample's
+// index (kb + 1 when the range ran to kb).
 template <class Scheme, class Shading = NoPacketShading, class Sample>
 OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
                                             const RayLattice& lat, int64_t ka, int64_t kb, float ert_threshold,
                                             Accum& a, uint64_t& samples, const Shading& shading = {},
-                                            PacketCarry* carry = nullptr, bool more = false) {
+                                            const MacrocellView* mc = nullptr, int64_t* left = nullptr) {
   constexpr int W = PL::width;
   float prev_t = 0, prev_tau = 0, prev_r = 0, prev_g = 0, prev_b = 0;
   bool have_prev = false;
-  int64_t k0 = ka;
+  const int64_t k0 = ka, k1 = kb;
   V16f L_r = PL::splat(0.0f), L_g = L_r, L_b = L_r;
-  if (carry && carry->open) {
-    // The same run goes on: from the first sample not yet taken, with the
-    // emissions still in lanes.
-    k0 = carry->next;
-    have_prev = carry->have_prev;
-    prev_t = carry->t, prev_tau = carry->tau, prev_r = carry->r, prev_g = carry->g, prev_b = carry->b;
-    L_r = carry->L_r, L_g = carry->L_g, L_b = carry->L_b;
-  }
-  // A piece takes whole packets only (at least the rest up to kb when it is the last).
-  const int64_t k1 = more ? k0 + (kb - k0 + 1) / W * W - 1 : kb;
   alignas(64) float E_r[W], E_g[W], E_b[W], T_s[W];
   // The packets' weighted emissions (L_r, L_g, L_b above), summed per lane
   // and reduced once, when the run ends (the reduction of 16 lanes costs
@@ -744,6 +759,21 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
     const V16i in_range = kk < float(k1 + 1);  // lanes past k1 repeat t_out (or later samples)
+    if (mc) {
+      const V16i e = macrocell_lanes(*mc, cells, in_range);
+      if (PL::all((e != 0) | !in_range) &&
+          (!have_prev || (prev_tau == 0.0f && prev_r == 0.0f && prev_g == 0.0f && prev_b == 0.0f))) {
+        prev_t = t[n - 1];
+        prev_tau = prev_r = prev_g = prev_b = 0.0f;
+        have_prev = true;
+        if (e[n - 1] >= kPacketLeave) {
+          *left = k + n - 1;
+          flush();
+          return true;
+        }
+        continue;
+      }
+    }
     // Shading with central differences on the fly reads the cell's four
     // x-rows once, for the value and the gradient.
     [[maybe_unused]] CentralRows rows;
@@ -822,18 +852,60 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     prev_b = C.b[n - 1];
     have_prev = true;
   }
-  if (carry) {
-    carry->open = more;
-    carry->next = k1 + 1;  // k1 >= k0 - 1, since k0 <= kb + 1 (a piece starts at most one past kb)
-    carry->have_prev = have_prev;
-    carry->t = prev_t, carry->tau = prev_tau, carry->r = prev_r, carry->g = prev_g, carry->b = prev_b;
-    if (more) {
-      carry->L_r = L_r, carry->L_g = L_g, carry->L_b = L_b;
-      return true;
-    }
-  }
+  if (left) *left = kb + 1;
   flush();
   return true;
+}
+
+// One ray front to back on the packet kernel (issue 13): the macrocell walk
+// (walk_macrocells) leaps through empty space to the first non-empty
+// macrocell, and from there packets of 16 samples go straight on, each
+// testing its own macrocells in lanes (integrate_range_packets with the
+// mask), until early termination, the walk's end, or a packet in empty space
+// far enough from every non-empty macrocell (kPacketLeave), from where the
+// walk leaps again. Through non-empty space this replaces the walk's step
+// per macrocell (one per 1.7 samples at a step of one voxel) by one mask
+// gather per packet. The segments integrated are those of march_walk's
+// ranges plus segments in empty macrocells, which are E = 0 and T = 1
+// exactly; only the packets' grouping of the sums differs (float rounding,
+// as for any two partitions into packets).
+template <class Scheme, class Shading = NoPacketShading, class Sample>
+OPTIVOL_INLINE void integrate_walk_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
+                                           const MacrocellView& mc, const MarchStart& st, float ert_threshold, Accum& a,
+                                           uint64_t& samples, const Shading& shading = {}) {
+  if (st.mode == MarchStart::None) return;
+  const RayLattice& lat = st.lat;
+  if (st.mode == MarchStart::Whole) {
+    integrate_range_packets<Scheme>(g, tf, lat, -1, lat.K, ert_threshold, a, samples, shading);
+    return;
+  }
+  const int64_t k_end = lattice_index_after(st, st.tb);
+  int64_t next = -1;  // the first sample the next range may start at
+  float t = st.ta;
+  const MacroEntry* entry = st.has_entry ? &st.entry : nullptr;
+  for (;;) {
+    // The walk to the next non-empty macrocell: its first piece ends after
+    // that cell (piece 0), and the walk stops there.
+    float ra = 0;
+    bool found = false;
+    walk_macrocells<true>(
+        mc, lat.u0, lat.du, t, st.tb,
+        [&](float a_, float, bool) {
+          ra = a_;
+          found = true;
+          return false;
+        },
+        0.0f, entry);
+    entry = nullptr;
+    if (!found) return;
+    int64_t ka = lattice_index_before(st, ra);
+    ka = ka > next ? ka : next;
+    int64_t left = 0;
+    if (!integrate_range_packets<Scheme>(g, tf, lat, ka, k_end, ert_threshold, a, samples, shading, &mc, &left)) return;
+    if (left >= k_end) return;
+    next = left;  // its sample is taken again as the next range's first (E = 0 before it)
+    t = lat.t_of(left);
+  }
 }
 
 }  // namespace optivol

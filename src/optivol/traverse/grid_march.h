@@ -90,12 +90,13 @@ OPTIVOL_HD OPTIVOL_INLINE MacroEntry macro_entry(const MacrocellView& mc, Vec3 o
 // leapt over by the mask's chessboard distances (EmptyMask).
 // With a finite `piece` (front to back only), a run longer than that is
 // handed over in pieces as the walk goes, run(a, b, more) with more = true
-// for every piece but a run's last, so that early ray termination inside a
-// long run stops the walk there rather than after the whole run (a piece ends
-// at the first macrocell face past `piece`, and each piece is twice as long
-// as the one before, so that a long transparent run costs few pieces;
-// consecutive pieces share their end). run may take (a, b) only, and then
-// gets whole runs.
+// for every piece but a run's last, so that the caller may stop the walk
+// inside a long run (a piece ends at the first macrocell face past `piece`,
+// and each piece is twice as long as the one before; consecutive pieces
+// share their end). The packet kernel's walk (render/packet_grid.h,
+// integrate_walk_packets) takes piece 0 and stops at the first piece: the
+// walk then ends in the first non-empty macrocell. run may take (a, b)
+// only, and then gets whole runs.
 // The per-axis state lives in named scalars and the stepping axis is picked
 // without branches (which axis steps next is data-dependent and would be
 // mispredicted often), so the loop runs in registers. entry: the start front
@@ -198,12 +199,6 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
   if (in_run) flush(run_a, L, false);
 }
 
-// Samples in the first piece of a long run (march_ranges; each next piece
-// twice as many): four packets of the packet kernel. (32 was as fast on
-// ch2better, whose rays mostly end within 40 samples, and 2 % slower on the
-// blob scene, whose long translucent runs pay for each piece.)
-constexpr int kPieceSamples = 64;
-
 // The sample lattice of one ray (see the top of this file).
 struct RayLattice {
   float t_in = 0, t_out = 0, dt = 1, u = 1;
@@ -221,11 +216,6 @@ struct RayLattice {
 // Cuts `ray` into its lattice and calls range(lattice, ka, kb) for each range
 // of samples ka < kb whose segments must be integrated, in marching order and
 // without overlap; range returns false to stop (early ray termination).
-// A range that takes (lattice, ka, kb, more) gets long runs front to back in
-// pieces of about kPieceSamples, 2 kPieceSamples, ... samples (walk_macrocells), consecutive ones
-// sharing a sample (the next piece's ka is this one's kb), more = true for
-// all but a run's last; a run's last may then be empty (ka == kb, nothing
-// new) when the run ended right after a piece.
 // With empty-space skipping, the walk covers `reach` only (the part of the
 // ray that can meet a non-empty macrocell, from the tile loop's culling:
 // render/camera.h, cover_boxes), widened by the margin below; the lattice is
@@ -233,7 +223,7 @@ struct RayLattice {
 // march_ranges is march_start (the lattice and the walk's interval) and then
 // march_walk; the CPU tile loop sets up 16 rays at once with the lanes form
 // of march_start (render/packet_grid.h, march_start_lanes), whose starts are
-// the same bit for bit, and walks each.
+// the same bit for bit, and walks each its own way (integrate_walk_packets).
 
 // One ray's set-up: its lattice, and the interval [ta, tb] the walk covers
 // (mode Walk), the whole lattice as one range (Whole: no skipping), or
@@ -314,78 +304,66 @@ OPTIVOL_HD OPTIVOL_INLINE MarchStart march_start(const MacrocellView& mc, const 
   return st;
 }
 
+// The sample index at or before forward time a, less the walk's margin, and
+// at or after b, plus the margin (clamped to [-1, K]): a run's ends as a range
+// of samples (lattice_walk; the packet kernel's walk, render/packet_grid.h).
+OPTIVOL_HD OPTIVOL_INLINE int64_t lattice_index_before(const MarchStart& st, float a) {
+  const RayLattice& lat = st.lat;
+  a -= st.margin;
+  if (a <= lat.t_in) return -1;
+  const float x = (a - lat.t_in) / lat.dt - lat.u;
+  if (x < 0.0f) return -1;
+  const int64_t k = int64_t(x);
+  return k < lat.K ? k : lat.K;
+}
+OPTIVOL_HD OPTIVOL_INLINE int64_t lattice_index_after(const MarchStart& st, float b) {
+  const RayLattice& lat = st.lat;
+  b += st.margin;
+  if (b >= lat.t_out) return lat.K;
+  const float x = (b - lat.t_in) / lat.dt - lat.u;
+  if (x <= 0.0f) return 0;
+  const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
+  return k < lat.K ? k : lat.K;
+}
+
 // The lattice's ranges from the runs of a walk (march_walk over the grid's
 // macrocells; a sparse medium's tree regions: medium/vdb_medium.h):
-// runs(run) calls run(a, b, more) for each run of non-empty cells over
+// runs(run) calls run(a, b) for each run of non-empty cells over
 // [st.ta, st.tb] in marching order (forward t, a < b), as walk_macrocells
 // does, and stops when run returns false.
 template <bool FrontToBack, class Runs, class Range>
 OPTIVOL_HD OPTIVOL_INLINE void lattice_walk(const MarchStart& st, Runs&& runs, Range&& range) {
   if (st.mode == MarchStart::None) return;
   const RayLattice& lat = st.lat;
-  const float t_in = lat.t_in, t_out = lat.t_out, dt = lat.dt, u = lat.u;
   const int64_t K = lat.K;
-  constexpr bool kPieces = requires { range(lat, int64_t(0), int64_t(0), true); };
-  auto call = [&](int64_t ka, int64_t kb, bool more) {
-    if constexpr (kPieces)
-      return range(lat, ka, kb, more);
-    else
-      return range(lat, ka, kb);
-  };
   if (st.mode == MarchStart::Whole) {
-    call(int64_t(-1), K, false);
+    range(lat, int64_t(-1), K);
     return;
   }
   // `done` is where the previous range ended, so overlapping ranges are clipped.
   int64_t done = FrontToBack ? -2 : K + 1;
-  bool go = true, open = false;  // open: the last range had more = true
-  auto emit = [&](int64_t ka, int64_t kb, bool more) {
+  bool go = true;
+  runs([&](float a, float b) {
+    int64_t ka = lattice_index_before(st, a), kb = lattice_index_after(st, b);
     if (FrontToBack) {
       if (ka < done) ka = done;
     } else if (kb > done) {
       kb = done;
     }
-    if (ka >= kb) {
-      if (open && !more) go = call(done, done, false);  // the run ended with the last piece
-      open = open && more;
-      return;
+    if (ka < kb) {
+      go = range(lat, ka, kb);
+      done = FrontToBack ? kb : ka;
     }
-    go = call(ka, kb, more);
-    open = more;
-    done = FrontToBack ? kb : ka;
-  };
-  // Sample index at or before forward time a, and at or after b (clamped to [-1, K]).
-  const float margin = st.margin;
-  auto index_before = [&](float a) -> int64_t {
-    a -= margin;
-    if (a <= t_in) return -1;
-    const float x = (a - t_in) / dt - u;
-    if (x < 0.0f) return -1;
-    const int64_t k = int64_t(x);
-    return k < K ? k : K;
-  };
-  auto index_after = [&](float b) -> int64_t {
-    b += margin;
-    if (b >= t_out) return K;
-    const float x = (b - t_in) / dt - u;
-    if (x <= 0.0f) return 0;
-    const int64_t k = int64_t(x) + (float(int64_t(x)) < x ? 1 : 0);
-    return k < K ? k : K;
-  };
-  runs(
-      [&](float a, float b, bool more) {
-        emit(index_before(a), index_after(b), more);
-        return go;
-      },
-      kPieces ? float(kPieceSamples) * dt : 3.0e38f);
+    return go;
+  });
 }
 
 template <bool FrontToBack, class Range>
 OPTIVOL_HD OPTIVOL_INLINE void march_walk(const MacrocellView& mc, const MarchStart& st, Range&& range) {
   lattice_walk<FrontToBack>(
       st,
-      [&](auto&& run, float piece) {
-        walk_macrocells<FrontToBack>(mc, st.lat.u0, st.lat.du, st.ta, st.tb, run, piece,
+      [&](auto&& run) {
+        walk_macrocells<FrontToBack>(mc, st.lat.u0, st.lat.du, st.ta, st.tb, run, 3.0e38f,
                                      st.has_entry ? &st.entry : nullptr);
       },
       range);

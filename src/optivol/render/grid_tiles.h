@@ -58,8 +58,7 @@ inline constexpr bool is_packet_kernel = is_packet_post<Cls> || is_packet_shaded
 inline bool packet_job(const GridJob& job) { return job.packets && job.ea.front_to_back; }
 
 // One ray on the packet kernel from its set-up (march_start or the lanes
-// form): the lattice ranges integrated 16 samples at a time, long runs in
-// pieces with the packets carried between them.
+// form): its own walk, 16 samples at a time (integrate_walk_packets).
 template <class Scheme, class Cls>
 OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job, const Ray& ray,
                                               const MarchStart& st) {

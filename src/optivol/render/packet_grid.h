@@ -1,11 +1,14 @@
 // CPU packet kernel for the most common grid configuration: post-
-// classification of float32 samples, trilinear reconstruction, front to back.
-// It walks the same lattice ranges as march_grid (traverse/grid_march.h) but
-// takes 16 consecutive samples of a ray at once: positions, trilinear
+// classification of float32 or integer samples, trilinear reconstruction,
+// front to back. It integrates the same lattice as march_grid
+// (traverse/grid_march.h), with its own empty-space walk
+// (integrate_walk_packets), and takes 16 consecutive samples of a ray at
+// once: positions, trilinear
 // reconstruction (gathers), the transfer function (gathers into its piece
-// table) and the segment scheme run in SIMD lanes, and only the compositing
-// with its early-termination test stays serial, segment by segment, exactly
-// as in the scalar estimator. The formulas are the scalar ones: the schemes'
+// table) and the segment scheme run in SIMD lanes, and the compositing too
+// (a prefix product of the transmittances), except in the packet where early
+// termination stops the ray, which is composited segment by segment, as in
+// the scalar estimator. The formulas are the scalar ones: the schemes'
 // `lanes` functions and the same exponentials (math/exp.h).
 #pragma once
 

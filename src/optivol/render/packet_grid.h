@@ -762,10 +762,11 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     Rgb3<V16f> C;
     const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
     const V16i in_range = kk < float(k1 + 1);  // lanes past k1 repeat t_out (or later samples)
-    if (mc) {
+    // (After a sample with tau or C > 0 the packet has a segment to
+    // integrate whatever its macrocells: the mask is not read.)
+    if (mc && (!have_prev || (prev_tau == 0.0f && prev_r == 0.0f && prev_g == 0.0f && prev_b == 0.0f))) {
       const V16i e = macrocell_lanes(*mc, cells, in_range);
-      if (PL::all((e != 0) | !in_range) &&
-          (!have_prev || (prev_tau == 0.0f && prev_r == 0.0f && prev_g == 0.0f && prev_b == 0.0f))) {
+      if (PL::all((e != 0) | !in_range)) {
         prev_t = t[n - 1];
         prev_tau = prev_r = prev_g = prev_b = 0.0f;
         have_prev = true;

@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "optivol/integrate/exact.h"
+#include "optivol/optics/transfer_function.h"
 #include "optivol/render/camera.h"
 #include "optivol/render/packet_grid.h"
 #include "optivol/traverse/grid_march.h"
@@ -23,7 +25,8 @@ namespace {
 
 using Ranges = test::MaskRanges;
 
-EmptyMask mask_of(const Ranges& r) {
+template <class R>
+EmptyMask mask_of(const R& r) {
   return EmptyMask(
       r, [](float, float hi) { return hi == 0.0f; },
       [](size_t m, auto&& fn) {
@@ -154,6 +157,37 @@ TEST(Coverage, ShellCoarsensToItsBoxLimit) {
 
 bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
+// Per-macrocell ranges on an mx x my x mz grid of macrocells (EmptyMask's input).
+struct Ranges3 {
+  int32_t x, y, z;
+  std::vector<float> l, h;
+  int32_t mx() const { return x; }
+  int32_t my() const { return y; }
+  int32_t mz() const { return z; }
+  size_t size() const { return l.size(); }
+  const std::vector<float>& lo() const { return l; }
+  const std::vector<float>& hi() const { return h; }
+};
+
+// The packet kernel's first walk as the scalar walk takes it
+// (walk_macrocells with piece 0 from the start's entry or, where march_start
+// left none, its own, stopped at its first report).
+struct FirstCell {
+  bool found = false;
+  float a = 0;
+};
+FirstCell scalar_first_cell(const MacrocellView& mc, const MarchStart& s) {
+  FirstCell f;
+  walk_macrocells<true>(
+      mc, s.lat.u0, s.lat.du, s.ta, s.tb,
+      [&](float a, float, bool) {
+        f = {true, a};
+        return false;
+      },
+      0.0f, s.has_entry ? &s.entry : nullptr);
+  return f;
+}
+
 TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
   // Camera rays through pixel centres, the grid box and the occupied box
   // clips, the lattice, the walk's interval and its first macrocell (cell,
@@ -168,9 +202,17 @@ TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
   g.box = {Vec3(-0.3f, 0.1f, -0.5f), Vec3(0.9f, 1.2f, 0.4f)};
   g.origin = g.box.lo;
   g.inv_spacing = Vec3(40.0f, 25.0f, 33.0f);
+  // The box's 48 x 27.5 x 29.7 voxels in 12 x 7 x 8 macrocells, a tenth of
+  // them non-empty (empty-space leaps at distances up to 4); the occupied box
+  // set by hand, narrower than the mask's.
+  Ranges3 r{12, 7, 8, {}, {}};
+  r.l.assign(12 * 7 * 8, 0.0f);
+  r.h.assign(12 * 7 * 8, 0.0f);
+  for (float& v : r.h) v = rng() % 10 == 0 ? 1.0f : 0.0f;
+  const EmptyMask mask = mask_of(r);
+  g.empty = mask.view();
   g.empty.occupied = {Vec3(6, 3, 5), Vec3(30, 22, 26)};  // voxel space
-  g.empty.mx = 12, g.empty.my = 7, g.empty.mz = 8;       // the box's 48 x 27.5 x 29.7 voxels
-  size_t walks = 0, wholes = 0, misses = 0;
+  size_t walks = 0, wholes = 0, misses = 0, found = 0;
   for (int trial = 0; trial < 24; ++trial) {
     Camera cam;
     cam.position = Vec3(U(rng) * 6 - 3, U(rng) * 6 - 3, U(rng) * 6 - 3);
@@ -227,14 +269,141 @@ TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
                 std::pair{got_e.t_max[a], want_e.t_max[a]}, std::pair{got_e.t_delta[a], want_e.t_delta[a]}})
             EXPECT_TRUE(same_bits(p, q)) << trial << " lane " << l << " axis " << a << ": " << p << " vs " << q;
         }
+        // The walk's first non-empty macrocell (first_cells_lanes): found
+        // where the scalar walk finds it, at the same parameter.
+        ASSERT_TRUE(st[l].has_first) << trial << " lane " << l;
+        const FirstCell want_f = scalar_first_cell(g.empty, s);
+        EXPECT_EQ(st[l].first_found, want_f.found) << trial << " lane " << l;
+        if (want_f.found) {
+          EXPECT_TRUE(same_bits(st[l].first_a, want_f.a))
+              << trial << " lane " << l << ": " << st[l].first_a << " vs " << want_f.a;
+          ++found;
+        }
       }
     }
   }
   // Every kind of start met (of the 384 rays, seed 21: 37 walks, 52 whole
-  // lattices, 295 misses).
+  // lattices, 295 misses; FOUND of the walks meet a non-empty macrocell).
   EXPECT_GT(walks, 30u);
+  EXPECT_GT(found, 10u);
+  EXPECT_LT(found, walks);
   EXPECT_GT(wholes, 30u);
   EXPECT_GT(misses, 30u);
+}
+
+// Rays in turn (render/packet_grid.h, integrate_rays_packets: two rays'
+// packets prepared, then computed) and the first walk in lanes
+// (first_cells_lanes) change no ray's arithmetic: each ray's radiance,
+// transmittance and samples equal integrate_walk_packets' one ray at a time
+// with the scalar walk, bit for bit. Scattered balls in a 49^3 grid (float
+// and uint8 samples), a third of its macrocells empty at distance >= 3, so
+// that rays leap, leave the packets for the walk and come back, miss, or
+// stop early; groups of fewer than 16 rays too.
+template <class T>
+void check_rays_in_turn(const std::vector<T>& data, int32_t n, float scale) {
+  GridView<T> grid;
+  grid.data = data.data();
+  grid.nx = grid.ny = grid.nz = n;
+  const int32_t m = (n - 1) / kMacro;
+  // Each macrocell's range over its cells' vertices (4m .. 4m + 4 per axis).
+  Ranges3 r{m, m, m, std::vector<float>(size_t(m) * m * m, 1e30f), std::vector<float>(size_t(m) * m * m, -1e30f)};
+  for (int32_t c = 0; c < m; ++c)
+    for (int32_t b = 0; b < m; ++b)
+      for (int32_t a = 0; a < m; ++a) {
+        const size_t i = size_t(a) + size_t(m) * (size_t(b) + size_t(m) * c);
+        for (int32_t z = 4 * c; z <= 4 * c + 4; ++z)
+          for (int32_t y = 4 * b; y <= 4 * b + 4; ++y)
+            for (int32_t x = 4 * a; x <= 4 * a + 4; ++x) {
+              const float v = float(data[size_t(x) + size_t(n) * (size_t(y) + size_t(n) * z)]);
+              r.l[i] = v < r.l[i] ? v : r.l[i];
+              r.h[i] = v > r.h[i] ? v : r.h[i];
+            }
+      }
+  // tau = C = 0 up to 0.1 (in units of `scale`).
+  const TransferFunction tf(
+      {{0.1f * scale, 0, 0, 0, 0}, {0.5f * scale, 1, 0.5f, 0.2f, 1.0f}, {scale, 0.2f, 0.6f, 1, 3.0f}}, false);
+  const TransferFunctionView tfv = tf.view();
+  const EmptyMask mask = mask_of(r);  // is_zero: hi == 0 (below 0.1: the data are 0 there)
+  size_t far = 0;
+  const MacrocellView mc = mask.view();
+  for (size_t i = 0; i < r.size(); ++i) far += mc.empty[i] >= 3;
+  EXPECT_GT(far, r.size() / 10);
+  GridLattice g;
+  g.box = {Vec3(0.0f), Vec3(float(n - 1))};
+  g.origin = Vec3(0.0f);
+  g.inv_spacing = Vec3(1.0f);
+  g.empty = mc;
+  std::mt19937 rng(33);
+  std::uniform_real_distribution<float> U(0, 1);
+  size_t lit = 0, stopped = 0, misses = 0, rays = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    Camera cam;
+    cam.position = Vec3(U(rng) * 2 - 0.5f, U(rng) * 2 - 0.5f, U(rng) * 2 - 0.5f) * float(n) * 2.0f;
+    cam.focal_point = Vec3(float(n) * 0.5f);
+    cam.view_angle = 25 + 20 * U(rng);
+    const CameraView view = cam.view();
+    const int w = 32, h = 32;
+    MarchSetup setup;
+    setup.dt = trial % 2 ? 0.5f : 1.7f;
+    setup.skip_empty = true;
+    const float ert = trial % 3 == 0 ? 0.0f : 0.02f;
+    const int count = trial % 4 == 3 ? 5 + trial % 7 : 16;
+    V16f px, py, jit, r0 = PL::splat(0.0f), r1 = PL::splat(3.0e38f);
+    for (int l = 0; l < 16; ++l) {
+      px[l] = float(rng() % uint32_t(w)) + 0.5f, py[l] = float(rng() % uint32_t(h)) + 0.5f;
+      jit[l] = U(rng);
+    }
+    const RayLanes lanes = camera_rays_lanes(view, px, py, w, h);
+    MarchStart st[16];
+    march_start_lanes(g, lanes, jit, setup, r0, r1, st);
+    Accum acc[16];
+    uint64_t taken[16];
+    const NoPacketShading none[16];
+    integrate_rays_packets<Exact>(grid, tfv, mc, st, count, ert, acc, taken, none);
+    for (int l = 0; l < count; ++l) {
+      MarchStart own = st[l];
+      own.has_first = false;  // the walk taken by the ray itself, scalar
+      Accum a;
+      uint64_t samples = 0;
+      integrate_walk_packets<Exact>(grid, tfv, mc, own, ert, a, samples);
+      EXPECT_EQ(taken[l], samples) << trial << " ray " << l;
+      for (auto [p, q] : {std::pair{acc[l].L.x, a.L.x}, std::pair{acc[l].L.y, a.L.y}, std::pair{acc[l].L.z, a.L.z},
+                          std::pair{acc[l].T, a.T}})
+        EXPECT_TRUE(same_bits(p, q)) << trial << " ray " << l << ": " << p << " vs " << q;
+      ++rays;
+      misses += st[l].mode == MarchStart::None || samples == 0;
+      lit += a.L.x > 0.0f;
+      stopped += ert > 0.0f && a.T < ert;
+    }
+  }
+  // Every kind of ray met (seeds 7 and 33: of 333 rays, 91 lit, 39 stopped
+  // early, 169 without a sample; of the 1728 macrocells 197 at distance >= 3).
+  EXPECT_GT(lit, rays / 5);
+  EXPECT_GT(stopped, 20u);
+  EXPECT_GT(misses, 50u);
+}
+
+TEST(PacketKernel, RaysInTurnEqualOneRayAtATime) {
+  const int32_t n = 49;
+  std::vector<float> f(size_t(n) * n * n, 0.0f);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> U(0, 1);
+  for (int b = 0; b < 14; ++b) {
+    const Vec3 c(U(rng) * float(n - 1), U(rng) * float(n - 1), U(rng) * float(n - 1));
+    const float R = 3.0f + 4.0f * U(rng);
+    for (int32_t z = 0; z < n; ++z)
+      for (int32_t y = 0; y < n; ++y)
+        for (int32_t x = 0; x < n; ++x) {
+          const Vec3 d = Vec3(float(x), float(y), float(z)) - c;
+          const float q = 1.0f - (d.x * d.x + d.y * d.y + d.z * d.z) / (R * R);
+          float& v = f[size_t(x) + size_t(n) * (size_t(y) + size_t(n) * z)];
+          v = q > v ? q : v;
+        }
+  }
+  check_rays_in_turn(f, n, 1.0f);
+  std::vector<uint8_t> u8(f.size());
+  for (size_t i = 0; i < f.size(); ++i) u8[i] = uint8_t(std::lround(f[i] * 255.0f));
+  check_rays_in_turn(u8, n, 255.0f);
 }
 
 }  // namespace

@@ -139,8 +139,24 @@ struct GridEaEstimator {
         const RayLanes rays = camera_rays_lanes(cam.view, px, py, w, h);
         MarchStart st[PL::width];
         march_start_lanes(job->lattice, rays, jit, job->ea.march, r0, r1, st);
-        for (int l = 0; l < n; ++l)
-          out[l] = st[l].mode == MarchStart::None ? miss() : trace_packet_start<Scheme>(*cls, *job, rays.ray(l), st[l]);
+        if constexpr (is_packet_post<Cls>) {
+          // Two rays' packets in turn (integrate_rays_packets).
+          Accum acc[PL::width];
+          uint64_t taken[PL::width];
+          const NoPacketShading none[PL::width];
+          integrate_rays_packets<Scheme>(cls->grid, cls->tf, job->lattice.empty, st, n, job->ea.ert_threshold, acc,
+                                         taken, none);
+          for (int l = 0; l < n; ++l)
+            out[l] = st[l].mode == MarchStart::None
+                         ? miss()
+                         : RayRadiance{acc[l].L + job->ea.background * acc[l].T, acc[l].T, taken[l]};
+        } else {
+          // Shaded: one ray at a time (its packets' gradient loads wait on
+          // the classification, and two rays' state outgrows the registers).
+          for (int l = 0; l < n; ++l)
+            out[l] =
+                st[l].mode == MarchStart::None ? miss() : trace_packet_start<Scheme>(*cls, *job, rays.ray(l), st[l]);
+        }
         return;
       }
     }

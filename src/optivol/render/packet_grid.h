@@ -616,6 +616,124 @@ OPTIVOL_INLINE RayLanes camera_rays_lanes(const CameraView& c, V16f px, V16f py,
   return r;
 }
 
+// The empty mask's bytes (0: non-empty, else the chessboard distance to the
+// nearest non-empty macrocell: EmptyMask) at macrocell indices `at`, for the
+// lanes set in m (others 0; their indices need not be valid).
+OPTIVOL_INLINE V16i mask_lanes(const MacrocellView& mc, V16i at, V16i m) {
+  V16i e;
+#if defined(__AVX512F__)
+  const int32_t n = mc.mx * mc.my * mc.mz;
+  if (n >= 4) {
+    // One 32-bit gather: each word's address clamped to the mask's last word
+    // (and to 0) and its byte shifted into place (as the uint8 samples: no
+    // load past the mask's end).
+    using V16u = uint32_t __attribute__((vector_size(64)));
+    at = m ? at : PL::splat_i(0);
+    const V16i w = at < n - 4 ? at : PL::splat_i(n - 4);
+    const V16u v = reinterpret_cast<V16u>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff),
+                                                                      reinterpret_cast<__m512i>(w), mc.empty, 1)) >>
+                   reinterpret_cast<V16u>((at - w) * 8);
+    e = reinterpret_cast<V16i>(v & 0xffu);
+    return m ? e : PL::splat_i(0);
+  }
+#endif
+  for (int l = 0; l < PL::width; ++l) e[l] = m[l] ? int32_t(mc.empty[at[l]]) : 0;
+  return e;
+}
+
+// The empty mask's bytes of the macrocells holding the cells c, for the
+// lanes set in m (others 0).
+OPTIVOL_INLINE V16i macrocell_lanes(const MacrocellView& mc, const CellLanes& c, V16i m) {
+  return mask_lanes(mc, (c.i >> kMacroShift) + mc.mx * ((c.j >> kMacroShift) + mc.my * (c.k >> kMacroShift)), m);
+}
+
+// walk_macrocells front to back with piece 0 (the packet kernel's walk, up
+// to its first non-empty macrocell) on 16 rays at once, for the lanes set in
+// `go`: the DDA from entries (o, iv, c, t_max, t_delta: macro_entry in
+// lanes) over [0, L] from `start`, with velocities v. Lanes where it meets a
+// non-empty macrocell get found set and a = start + the DDA parameter at
+// which the scalar walk enters it, which is the start of the run it reports:
+// the same operations lane by lane, so a is the scalar walk's bit for bit
+// (GridMarch.FirstCellsInLanesEqualTheScalarWalk). The loop runs until every
+// lane has found its cell or left; rays of neighbouring pixels take about as
+// many steps.
+OPTIVOL_INLINE void first_cells_lanes(const MacrocellView& mc, V16i go, V16f start, V16f L, const V16f (&o)[3],
+                                      const V16f (&v)[3], const V16f (&iv)[3], const V16i (&c0)[3],
+                                      const V16f (&tmax0)[3], const V16f (&tdelta0)[3], V16i& found, V16f& a) {
+  const int32_t m[3] = {mc.mx, mc.my, mc.mz};
+  const V16i zero = PL::splat_i(0);
+  V16i s[3], stride[3], c[3];
+  V16f t[3], dl[3];
+  for (int q = 0; q < 3; ++q) {
+    s[q] = (v[q] < 0.0f) - (v[q] > 0.0f);  // 1, -1 or 0 (true is -1)
+    c[q] = c0[q], t[q] = tmax0[q], dl[q] = tdelta0[q];
+  }
+  stride[0] = s[0], stride[1] = s[1] * mc.mx, stride[2] = s[2] * (mc.mx * mc.my);
+  V16i idx = c[0] + mc.mx * (c[1] + mc.my * c[2]);
+  V16f tc = PL::splat(0.0f);
+  V16i live = go;
+  found = zero;
+  a = PL::splat(0.0f);
+  while (!PL::all(live == 0)) {
+    const V16i x_next = (t[0] < t[1]) & (t[0] < t[2]), y_next = ~x_next & (t[1] < t[2]);
+    const V16i z_next = ~x_next & ~y_next;
+    const V16f tm = x_next ? t[0] : (y_next ? t[1] : t[2]);
+    const V16f te = tm < L ? tm : L;
+    const V16i e = mask_lanes(mc, idx, live);
+    // A non-empty macrocell: the run starts at tc.
+    const V16i hit = live & (e == 0);
+    found |= hit;
+    a = hit ? start + tc : a;
+    live &= ~hit;
+    // Empty-space leaping (walk_macrocells): out of the cube of radius e - 2
+    // around the cell.
+    const V16i far = live & (e >= 3);
+    V16i leap = zero;
+    if (!PL::all(far == 0)) {
+      const V16i r = e - 2;
+      V16f tl = L;
+      for (int q = 0; q < 3; ++q) {
+        const V16i face = s[q] > 0 ? c[q] + r + 1 : c[q] - r;
+        const V16f tq = (PL::to_float(face * kMacro) - o[q]) * iv[q];
+        tl = (s[q] != 0) & (tq < tl) ? tq : tl;
+      }
+      const V16i gone = far & (tl >= L);
+      live &= ~gone;
+      leap = far & ~gone & (tl > te);
+      if (!PL::all(leap == 0)) {
+        tc = leap ? tl : tc;
+        for (int q = 0; q < 3; ++q) {
+          V16i cq;
+          V16f tq, dq;
+          macro_axis(o[q] + v[q] * tl, o[q], v[q], iv[q], m[q], cq, tq, dq);
+          c[q] = leap ? cq : c[q], t[q] = leap ? tq : t[q], dl[q] = leap ? dq : dl[q];
+        }
+        idx = leap ? c[0] + mc.mx * (c[1] + mc.my * c[2]) : idx;
+      }
+    }
+    // One step along the axis whose face comes first; the ray leaves at L
+    // or at the grid of macrocells' faces.
+    V16i step = live & ~leap;
+    const V16i end = step & (te >= L);
+    live &= ~end;
+    step &= ~end;
+    tc = step ? te : tc;
+    V16i n[3];
+    n[0] = x_next ? c[0] + s[0] : c[0];
+    n[1] = y_next ? c[1] + s[1] : c[1];
+    n[2] = z_next ? c[2] + s[2] : c[2];
+    V16i out = zero;
+    for (int q = 0; q < 3; ++q) out |= (n[q] < 0) | (n[q] >= m[q]);
+    live &= ~(step & out);
+    step &= ~out;
+    for (int q = 0; q < 3; ++q) c[q] = step ? n[q] : c[q];
+    idx += step ? (x_next ? stride[0] : (y_next ? stride[1] : stride[2])) : zero;
+    t[0] = step & x_next ? tm + dl[0] : t[0];
+    t[1] = step & y_next ? tm + dl[1] : t[1];
+    t[2] = step & z_next ? tm + dl[2] : t[2];
+  }
+}
+
 // march_start on 16 rays (GridLattice's box, mask and voxel map), jitter and
 // reach per lane, into st[0..15]. Lanes whose lattice would need more than
 // 2^30 samples are set up by march_start itself.
@@ -664,6 +782,12 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
       macro_axis(eo[a] + du[a] * 0.0f, eo[a], du[a], eiv[a], m[a], ec[a], etm[a], etd[a]);
     }
   }
+  // The walk to each ray's first non-empty macrocell, in lanes (its indices
+  // in 32 bits).
+  V16i first = PL::splat_i(0);
+  V16f first_a = PL::splat(0.0f);
+  const bool first_lanes = setup.skip_empty && int64_t(g.empty.mx) * g.empty.my * g.empty.mz < (int64_t(1) << 31) - 64;
+  if (first_lanes) first_cells_lanes(g.empty, walk & whole, ta, tb - ta, eo, du, eiv, ec, etm, etd, first, first_a);
   for (int l = 0; l < PL::width; ++l) {
     MarchStart& s = st[l];
     if (!whole[l] && hit[l]) {  // a lattice too long for 32-bit lanes
@@ -684,118 +808,212 @@ OPTIVOL_INLINE void march_start_lanes(const GridLattice& g, const RayLanes& r, V
       e.o = Vec3(eo[0][l], eo[1][l], eo[2][l]);
       for (int a = 0; a < 3; ++a)
         e.c[a] = ec[a][l], e.iv[a] = eiv[a][l], e.t_max[a] = etm[a][l], e.t_delta[a] = etd[a][l];
+      s.has_first = first_lanes;
+      s.first_found = first[l] != 0;
+      s.first_a = first_a[l];
     }
   }
 }
 
-// The empty mask's bytes (0: non-empty, else the chessboard distance to the
-// nearest non-empty macrocell: EmptyMask) of the macrocells holding the
-// cells c, for the lanes set in m (others 0).
-OPTIVOL_INLINE V16i macrocell_lanes(const MacrocellView& mc, const CellLanes& c, V16i m) {
-  const V16i at = (c.i >> kMacroShift) + mc.mx * ((c.j >> kMacroShift) + mc.my * (c.k >> kMacroShift));
-  V16i e;
-#if defined(__AVX512F__)
-  const int32_t n = mc.mx * mc.my * mc.mz;
-  if (n >= 4) {
-    // One 32-bit gather: each word's address clamped to the mask's last word
-    // and its byte shifted into place (as the uint8 samples: no load past the
-    // mask's end).
-    using V16u = uint32_t __attribute__((vector_size(64)));
-    const V16i w = at < n - 4 ? at : PL::splat_i(n - 4);
-    const V16u v = reinterpret_cast<V16u>(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xffff),
-                                                                      reinterpret_cast<__m512i>(w), mc.empty, 1)) >>
-                   reinterpret_cast<V16u>((at - w) * 8);
-    e = reinterpret_cast<V16i>(v & 0xffu);
-    return m ? e : PL::splat_i(0);
-  }
-#endif
-  for (int l = 0; l < PL::width; ++l) e[l] = m[l] ? int32_t(mc.empty[at[l]]) : 0;
-  return e;
-}
-
 // The chessboard distance (EmptyMask) from which a packet in empty space
-// hands the ray back to the macrocell walk's leaps (integrate_walk_packets):
-// nearer to a non-empty macrocell, packets go on, each passed over by its
-// mask test at a small part of a packet's cost.
+// hands the ray back to the macrocell walk's leaps (PacketRay): nearer to a
+// non-empty macrocell, packets go on, each passed over by its mask test at a
+// small part of a packet's cost.
 constexpr int32_t kPacketLeave = 3;
 
-// Integrates the segments of samples ka..kb of one lattice, front to back,
-// into `a`; returns false when early ray termination stopped the ray.
-// With `mc` (integrate_walk_packets), each packet first reads the empty mask
-// at its samples' macrocells: a packet whose samples all lie in empty
-// macrocells (tau = C = 0 at each: macrocell.h), after a sample with tau = C
-// = 0 or none, has only segments with E = 0 and T = 1 exactly, and is passed
-// over without its reconstruction (the image is bit for bit the one with its
-// segments integrated); if the last of its samples lies at chessboard
-// distance >= kPacketLeave, the range ends there and *left is that sample's
-// index (kb + 1 when the range ran to kb).
-template <class Scheme, class Shading = NoPacketShading, class Sample>
-OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
-                                            const RayLattice& lat, int64_t ka, int64_t kb, float ert_threshold,
-                                            Accum& a, uint64_t& samples, const Shading& shading = {},
-                                            const MacrocellView* mc = nullptr, int64_t* left = nullptr) {
-  constexpr int W = PL::width;
+// One ray front to back on the packet kernel (issue 13), as a cursor that
+// takes one packet of 16 samples at a time in two halves: prepare() finds
+// the next packet and issues its loads, compute() reconstructs, classifies,
+// integrates and composites it. Two cursors stepped in turn
+// (integrate_rays_packets) have one ray's loads in flight while the other's
+// packet computes.
+//
+// The walk: the macrocell walk (walk_macrocells) leaps through empty space
+// to the first non-empty macrocell, and from there packets go straight on,
+// each reading the empty mask at its samples' macrocells: a packet whose
+// samples all lie in empty macrocells (tau = C = 0 at each: macrocell.h),
+// after a sample with tau = C = 0 or none, has only segments with E = 0 and
+// T = 1 exactly, and is passed over without its reconstruction; if the last
+// of its samples lies at chessboard distance >= kPacketLeave, the walk leaps
+// again from that sample (taken again as the next range's first). The ray
+// ends at early ray termination or the walk's end. Through non-empty space
+// this replaces the walk's step per macrocell (one per 1.7 samples at a step
+// of one voxel) by one mask gather per packet. The segments integrated are
+// those of march_walk's ranges plus segments in empty macrocells, which are
+// E = 0 and T = 1 exactly; only the packets' grouping of the sums differs
+// (float rounding, as for any two partitions into packets). A ray without
+// skipping (MarchStart::Whole) is one range over its whole lattice, the mask
+// not read.
+template <class Scheme, class Shading, class Sample>
+struct PacketRay {
+  static constexpr int W = PL::width;
+  enum State : int32_t { Idle, Walk, Range, Done };
+  const GridView<Sample>* g = nullptr;
+  const TransferFunctionView* tf = nullptr;
+  const MacrocellView* mc = nullptr;  // the empty mask
+  const Shading* shading = nullptr;
+  const MarchStart* st = nullptr;
+  float ert_threshold = 0;
+  int32_t state = Idle;
+  int32_t id = 0;  // the caller's index of the ray
+  // The walk.
+  int64_t k_end = 0, next = -1;  // next: the first sample the next range may start at
+  float t_walk = 0;
+  const MacroEntry* entry = nullptr;
+  // The range: samples k..k1, the previous sample's properties.
+  int64_t k = 0, k1 = 0;
   float prev_t = 0, prev_tau = 0, prev_r = 0, prev_g = 0, prev_b = 0;
   bool have_prev = false;
-  const int64_t k0 = ka, k1 = kb;
-  V16f L_r = PL::splat(0.0f), L_g = L_r, L_b = L_r;
-  alignas(64) float E_r[W], E_g[W], E_b[W], T_s[W];
-  // The packets' weighted emissions (L_r, L_g, L_b above), summed per lane
-  // and reduced once, when the run ends (the reduction of 16 lanes costs
-  // more than a packet's other compositing).
-  auto flush = [&] {
+  bool masked = false;  // the range's packets read the mask (not in a Whole ray)
+  // The packet prepared: its samples, cells and loads.
+  int n = 0;
+  V16f t, kk;
+  V16i in_range;
+  CellLanes cells;
+  CornerLanes corners;
+  CentralRows rows;  // (shading on the fly) the cells' four x-rows
+  // The sums: the packets' weighted emissions summed per lane and reduced
+  // once, when a run of packets ends (the reduction of 16 lanes costs more
+  // than a packet's other compositing).
+  V16f L_r, L_g, L_b;
+  Accum a;
+  uint64_t samples = 0;
+
+  OPTIVOL_INLINE void begin(const MarchStart& s, int32_t ray) {
+    st = &s;
+    id = ray;
+    a = Accum{};
+    samples = 0;
+    L_r = L_g = L_b = PL::splat(0.0f);
+    if (s.mode == MarchStart::None) {
+      state = Done;
+    } else if (s.mode == MarchStart::Whole) {
+      begin_range(-1, s.lat.K);
+      k_end = s.lat.K;
+      masked = false;
+    } else {
+      k_end = lattice_index_after(s, s.tb);
+      next = -1;
+      t_walk = s.ta;
+      entry = s.has_entry ? &s.entry : nullptr;
+      masked = true;
+      state = Walk;
+      if (s.has_first) {
+        // The first walk, taken in lanes already (first_cells_lanes); a
+        // later walk starts where the range left.
+        entry = nullptr;
+        if (!s.first_found) {
+          state = Done;
+        } else {
+          const int64_t ka = lattice_index_before(s, s.first_a);
+          begin_range(ka > next ? ka : next, k_end);
+        }
+      }
+    }
+  }
+  OPTIVOL_INLINE void begin_range(int64_t ka, int64_t kb) {
+    k = ka, k1 = kb;
+    have_prev = false;
+    prev_t = prev_tau = prev_r = prev_g = prev_b = 0;
+    state = Range;
+  }
+  OPTIVOL_INLINE void flush() {
     a.L.x += PL::sum(L_r);
     a.L.y += PL::sum(L_g);
     a.L.z += PL::sum(L_b);
     L_r = L_g = L_b = PL::splat(0.0f);  // (the ray may go on after the serial path)
-  };
-  for (int64_t k = k0; k <= k1; k += W) {
-    const int n = k1 - k + 1 < W ? int(k1 - k + 1) : W;
+  }
+  // Leaps to the next non-empty macrocell (its first piece ends after that
+  // cell, and the walk stops there); the ray ends where there is none.
+  OPTIVOL_INLINE void walk() {
+    float ra = 0;
+    bool found = false;
+    walk_macrocells<true>(
+        *mc, st->lat.u0, st->lat.du, t_walk, st->tb,
+        [&](float a_, float, bool) {
+          ra = a_;
+          found = true;
+          return false;
+        },
+        0.0f, entry);
+    entry = nullptr;
+    if (!found) {
+      state = Done;
+      return;
+    }
+    const int64_t ka = lattice_index_before(*st, ra);
+    begin_range(ka > next ? ka : next, k_end);
+  }
+  // The range ran to sample `left` (k1 + 1: to its end): the ray ends there
+  // or the walk goes on from it.
+  OPTIVOL_INLINE void leave(int64_t left) {
+    flush();
+    if (left >= k_end) {
+      state = Done;
+      return;
+    }
+    next = left;
+    t_walk = st->lat.t_of(left);
+    state = Walk;
+  }
+  // The next packet to compute, its loads issued; false if there is none
+  // this step (passed over, or the ray ended or went back to the walk).
+  OPTIVOL_INLINE bool prepare() {
+    if (state == Walk) walk();
+    if (state != Range) return false;
+    const RayLattice& lat = st->lat;
+    n = k1 - k + 1 < W ? int(k1 - k + 1) : W;
     // Sample parameters, as RayLattice::t_of.
-    const V16f kk = PL::iota() + float(k);
-    V16f t = lat.t_in + (kk + lat.u) * lat.dt;
+    kk = PL::iota() + float(k);
+    t = lat.t_in + (kk + lat.u) * lat.dt;
     t = t < lat.t_out ? t : PL::splat(lat.t_out);
     t = kk < 0.0f ? PL::splat(lat.t_in) : t;
     t = kk >= float(lat.K) ? PL::splat(lat.t_out) : t;
     const V16f ux = lat.u0.x + lat.du.x * t, uy = lat.u0.y + lat.du.y * t, uz = lat.u0.z + lat.du.z * t;
-    V16f tau;
-    Rgb3<V16f> C;
-    const CellLanes cells = cell_lanes(g.nx, g.ny, g.nz, ux, uy, uz);
-    const V16i in_range = kk < float(k1 + 1);  // lanes past k1 repeat t_out (or later samples)
+    cells = cell_lanes(g->nx, g->ny, g->nz, ux, uy, uz);
+    in_range = kk < float(k1 + 1);  // lanes past k1 repeat t_out (or later samples)
     // (After a sample with tau or C > 0 the packet has a segment to
     // integrate whatever its macrocells: the mask is not read.)
-    if (mc && (!have_prev || (prev_tau == 0.0f && prev_r == 0.0f && prev_g == 0.0f && prev_b == 0.0f))) {
+    if (masked && (!have_prev || (prev_tau == 0.0f && prev_r == 0.0f && prev_g == 0.0f && prev_b == 0.0f))) {
       const V16i e = macrocell_lanes(*mc, cells, in_range);
       if (PL::all((e != 0) | !in_range)) {
         prev_t = t[n - 1];
         prev_tau = prev_r = prev_g = prev_b = 0.0f;
         have_prev = true;
-        if (e[n - 1] >= kPacketLeave) {
-          *left = k + n - 1;
-          flush();
-          return true;
-        }
-        continue;
+        if (e[n - 1] >= kPacketLeave)
+          leave(k + n - 1);
+        else if ((k += W) > k1)
+          leave(k1 + 1);
+        return false;
       }
     }
+#if defined(__AVX512F__)
     // Shading with central differences on the fly reads the cell's four
     // x-rows once, for the value and the gradient.
-    [[maybe_unused]] CentralRows rows;
-    [[maybe_unused]] const CentralRows* fly_rows = nullptr;
-#if defined(__AVX512F__)
     if constexpr (std::is_same_v<Shading, PacketShading>) {
-      if (shading.fly) {
-        rows = central_rows(g, cells);
-        fly_rows = &rows;
+      if (shading->fly) {
+        rows = central_rows(*g, cells);
+        return true;
       }
     }
 #endif
-    V16f value;
-    if constexpr (std::is_same_v<Shading, PacketShading>)
-      value = fly_rows ? interpolate_rows(*fly_rows, cells, in_range) : interpolate_lanes(g, cells, in_range);
-    else
-      value = interpolate_lanes(g, cells, in_range);
-    classify_lanes(tf, value, tau, C);
+    corners = corner_lanes(*g, cells, in_range);
+    return true;
+  }
+  // The packet prepared, integrated and composited.
+  OPTIVOL_INLINE void compute() {
+    [[maybe_unused]] const RayLattice& lat = st->lat;
+    V16f tau;
+    Rgb3<V16f> C;
+    // (Shading on the fly: the value from the cell's x-rows, read once for
+    // the value and the gradient.)
+    [[maybe_unused]] const CentralRows* fly_rows = nullptr;
+#if defined(__AVX512F__)
+    if constexpr (std::is_same_v<Shading, PacketShading>) fly_rows = shading->fly ? &rows : nullptr;
+#endif
+    const V16f value =
+        fly_rows ? interpolate_rows(*fly_rows, cells, in_range) : blend_corners(corners, cells, in_range);
+    classify_lanes(*tf, value, tau, C);
     if constexpr (std::is_same_v<Shading, PacketShading>) {
       // Survey §3: the source term lit at each sample that has one; dark
       // lanes and lanes past the range read no gradient.
@@ -803,12 +1021,13 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
       bool any = false;
       for (int l = 0; l < PL::width; ++l) any |= lit[l] != 0;
       if (any) {
+        const V16f ux = lat.u0.x + lat.du.x * t, uy = lat.u0.y + lat.du.y * t, uz = lat.u0.z + lat.du.z * t;
         V16f gx, gy, gz;
-        if (shading.fly)
-          central_gradient_lanes(g, cells, lit, shading.inv_spacing, gx, gy, gz, fly_rows);
+        if (shading->fly)
+          central_gradient_lanes(*g, cells, lit, shading->inv_spacing, gx, gy, gz, fly_rows);
         else
-          gradient_lanes(shading.grad, cells, lit, gx, gy, gz);
-        shade_lanes(shading.ray, gx, gy, gz, ux, uy, uz, C);
+          gradient_lanes(shading->grad, cells, lit, gx, gy, gz);
+        shade_lanes(shading->ray, gx, gy, gz, ux, uy, uz, C);
       }
     }
     samples += uint64_t(n);
@@ -837,6 +1056,7 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
       // This packet ends the ray: composite serially to stop at the exact
       // segment where T falls below the threshold, as emission_absorption does.
       flush();
+      alignas(64) float E_r[W], E_g[W], E_b[W], T_s[W];
       *reinterpret_cast<V16f*>(E_r) = E.r;
       *reinterpret_cast<V16f*>(E_g) = E.g;
       *reinterpret_cast<V16f*>(E_b) = E.b;
@@ -846,7 +1066,10 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
         a.L.y += E_g[l] * a.T;
         a.L.z += E_b[l] * a.T;
         a.T *= T_s[l];
-        if (a.T < ert_threshold) return false;
+        if (a.T < ert_threshold) {
+          state = Done;
+          return;
+        }
       }
     }
     prev_t = t[n - 1];
@@ -855,60 +1078,72 @@ OPTIVOL_INLINE bool integrate_range_packets(const GridView<Sample>& g, const Tra
     prev_g = C.g[n - 1];
     prev_b = C.b[n - 1];
     have_prev = true;
+    if ((k += W) > k1) leave(k1 + 1);
   }
-  if (left) *left = kb + 1;
-  flush();
-  return true;
-}
+};
 
-// One ray front to back on the packet kernel (issue 13): the macrocell walk
-// (walk_macrocells) leaps through empty space to the first non-empty
-// macrocell, and from there packets of 16 samples go straight on, each
-// testing its own macrocells in lanes (integrate_range_packets with the
-// mask), until early termination, the walk's end, or a packet in empty space
-// far enough from every non-empty macrocell (kPacketLeave), from where the
-// walk leaps again. Through non-empty space this replaces the walk's step
-// per macrocell (one per 1.7 samples at a step of one voxel) by one mask
-// gather per packet. The segments integrated are those of march_walk's
-// ranges plus segments in empty macrocells, which are E = 0 and T = 1
-// exactly; only the packets' grouping of the sums differs (float rounding,
-// as for any two partitions into packets).
+// One ray front to back on the packet kernel from its set-up: PacketRay alone.
 template <class Scheme, class Shading = NoPacketShading, class Sample>
 OPTIVOL_INLINE void integrate_walk_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
                                            const MacrocellView& mc, const MarchStart& st, float ert_threshold, Accum& a,
                                            uint64_t& samples, const Shading& shading = {}) {
-  if (st.mode == MarchStart::None) return;
-  const RayLattice& lat = st.lat;
-  if (st.mode == MarchStart::Whole) {
-    integrate_range_packets<Scheme>(g, tf, lat, -1, lat.K, ert_threshold, a, samples, shading);
-    return;
-  }
-  const int64_t k_end = lattice_index_after(st, st.tb);
-  int64_t next = -1;  // the first sample the next range may start at
-  float t = st.ta;
-  const MacroEntry* entry = st.has_entry ? &st.entry : nullptr;
+  PacketRay<Scheme, Shading, Sample> r;
+  r.g = &g, r.tf = &tf, r.mc = &mc, r.shading = &shading, r.ert_threshold = ert_threshold;
+  r.begin(st, 0);
+  while (r.state != r.Done)
+    if (r.prepare()) r.compute();
+  a = r.a;
+  samples += r.samples;
+}
+
+// Rays in flight in integrate_rays_packets: two gave blobs 1.12x over one
+// (ch2better 1.01-1.03x); three, no more.
+constexpr int kRaysInFlight = 2;
+
+// Rays st[0..n-1] (shading[l] each), two at a time in turn: each step
+// prepares a packet of each ray, then computes them, so that one ray's loads
+// are in flight while the other's packet computes; a ray that ends hands
+// its place to the next. Each ray's arithmetic is integrate_walk_packets'
+// (the same image bit for bit). Results into a[l], samples[l].
+template <class Scheme, class Shading = NoPacketShading, class Sample>
+OPTIVOL_INLINE void integrate_rays_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
+                                           const MacrocellView& mc, const MarchStart* st, int n, float ert_threshold,
+                                           Accum* a, uint64_t* samples, const Shading* shading) {
+  using Cursor = PacketRay<Scheme, Shading, Sample>;
+  Cursor rs[kRaysInFlight];
+  int next = 0;
+  auto start = [&](Cursor& r) {
+    r.g = &g, r.tf = &tf, r.mc = &mc, r.ert_threshold = ert_threshold;
+    while (next < n && st[next].mode == MarchStart::None) {
+      a[next] = Accum{};
+      samples[next] = 0;
+      ++next;
+    }
+    if (next == n) {
+      r.state = Cursor::Idle;
+      return;
+    }
+    r.shading = &shading[next];
+    r.begin(st[next], next);
+    ++next;
+  };
+  auto end = [&](Cursor& r) {
+    if (r.state != Cursor::Done) return;
+    a[r.id] = r.a;
+    samples[r.id] = r.samples;
+    start(r);
+  };
+  for (Cursor& r : rs) start(r);
   for (;;) {
-    // The walk to the next non-empty macrocell: its first piece ends after
-    // that cell (piece 0), and the walk stops there.
-    float ra = 0;
-    bool found = false;
-    walk_macrocells<true>(
-        mc, lat.u0, lat.du, t, st.tb,
-        [&](float a_, float, bool) {
-          ra = a_;
-          found = true;
-          return false;
-        },
-        0.0f, entry);
-    entry = nullptr;
-    if (!found) return;
-    int64_t ka = lattice_index_before(st, ra);
-    ka = ka > next ? ka : next;
-    int64_t left = 0;
-    if (!integrate_range_packets<Scheme>(g, tf, lat, ka, k_end, ert_threshold, a, samples, shading, &mc, &left)) return;
-    if (left >= k_end) return;
-    next = left;  // its sample is taken again as the next range's first (E = 0 before it)
-    t = lat.t_of(left);
+    bool any = false, p[kRaysInFlight];
+    for (int i = 0; i < kRaysInFlight; ++i) {
+      any |= rs[i].state != Cursor::Idle;
+      p[i] = rs[i].state != Cursor::Idle && rs[i].prepare();
+    }
+    if (!any) break;
+    for (int i = 0; i < kRaysInFlight; ++i)
+      if (p[i]) rs[i].compute();
+    for (Cursor& r : rs) end(r);
   }
 }
 

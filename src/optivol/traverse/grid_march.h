@@ -237,6 +237,12 @@ struct MarchStart {
   // (march_start_lanes; the scalar march_start leaves it to the walk).
   bool has_entry = false;
   MacroEntry entry;
+  // The walk's first non-empty macrocell from ta, found already for 16 rays
+  // at once (render/packet_grid.h, first_cells_lanes): first_found, and
+  // first_a, the parameter where walk_macrocells enters it (the start of the
+  // run it reports). Without has_first the walk finds it itself.
+  bool has_first = false, first_found = false;
+  float first_a = 0;
 };
 
 // Frame -> voxel coordinates, (p - origin) * inv, with its linear part for

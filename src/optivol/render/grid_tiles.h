@@ -151,8 +151,8 @@ struct GridEaEstimator {
                          ? miss()
                          : RayRadiance{acc[l].L + job->ea.background * acc[l].T, acc[l].T, taken[l]};
         } else {
-          // Shaded: one ray at a time (its packets' gradient loads wait on
-          // the classification, and two rays' state outgrows the registers).
+          // Shaded: one ray at a time (two in turn measured 0.98x: the
+          // gradient's loads wait on the classification, in compute).
           for (int l = 0; l < n; ++l)
             out[l] =
                 st[l].mode == MarchStart::None ? miss() : trace_packet_start<Scheme>(*cls, *job, rays.ray(l), st[l]);

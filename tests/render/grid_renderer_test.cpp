@@ -401,7 +401,8 @@ TEST(Simd, ClassifyLanesEqualsTheTransferFunction) {
 // differences, read from the samples as stored) against GradientSource::at
 // on the samples' float copy, at points spread over the whole grid and
 // beyond its faces (cells clamped as GridView::cell clamps them), on grids
-// down to 2 samples per axis (every corner on a face), for every sample type
+// down to 2 samples per axis (every corner on a face), and at packets wholly
+// a sample or more inside every face (the interior form), for every sample type
 // (int16 below zero, uint16 above 32767). The differences of integer
 // samples are exact in both; what remains is the trilinear blend's roundings
 // (~3 levels of a float ulp of the largest gradient), so 1e-5 of the largest
@@ -440,7 +441,7 @@ void central_lanes_case(int nx, int ny, int nz, int32_t lo, int32_t hi) {
     src.grid.spacing = g.spacing;
     src.grid.inv_spacing = g.inv_spacing;
     const float gmax = float(hi - lo) * 2.0f;  // the largest difference times the largest inverse spacing
-    int checked = 0;
+    int checked = 0, inside = 0;
     for (int p = 0; p < 64; ++p) {
       V16f ux, uy, uz;
       for (int l = 0; l < 16; ++l) {
@@ -448,8 +449,16 @@ void central_lanes_case(int nx, int ny, int nz, int32_t lo, int32_t hi) {
         const float r[3] = {float((h >> 4) & 1023) / 1023, float((h >> 14) & 1023) / 1023,
                             float((h >> 22) & 1023) / 1023};
         // From half a sample before the first face to half past the last;
-        // every fourth point exactly on a grid point.
-        ux[l] = -0.5f + r[0] * float(nx), uy[l] = -0.5f + r[1] * float(ny), uz[l] = -0.5f + r[2] * float(nz);
+        // every fourth point exactly on a grid point. Where the grid has
+        // room, the second half of the packets lie inside, every cell a
+        // sample or more from each face (the interior form, without the
+        // one-sided selects).
+        if (p >= 32 && nx >= 4 && ny >= 4 && nz >= 4) {
+          ux[l] = 1.0f + r[0] * float(nx - 4), uy[l] = 1.0f + r[1] * float(ny - 4), uz[l] = 1.0f + r[2] * float(nz - 4);
+          ++inside;
+        } else {
+          ux[l] = -0.5f + r[0] * float(nx), uy[l] = -0.5f + r[1] * float(ny), uz[l] = -0.5f + r[2] * float(nz);
+        }
         if (l % 4 == 0) ux[l] = std::round(ux[l]), uy[l] = std::round(uy[l]), uz[l] = std::round(uz[l]);
       }
       const CellLanes cells = cell_lanes(nx, ny, nz, ux, uy, uz);
@@ -467,12 +476,15 @@ void central_lanes_case(int nx, int ny, int nz, int32_t lo, int32_t hi) {
       }
     }
     EXPECT_EQ(checked, 64 * 16);
+    if (nx >= 4 && ny >= 4 && nz >= 4) {
+      EXPECT_EQ(inside, 32 * 16);
+    }
     munmap(base, span + 2 * size_t(page));
   }
 }
 
 TEST(Simd, CentralGradientLanesEqualOnTheFlyGradients) {
-  for (auto d : {std::array<int, 3>{2, 2, 2}, {3, 2, 4}, {2, 5, 3}, {7, 6, 5}, {16, 3, 9}}) {
+  for (auto d : {std::array<int, 3>{2, 2, 2}, {3, 2, 4}, {2, 5, 3}, {7, 6, 5}, {16, 3, 9}, {9, 12, 5}}) {
     central_lanes_case<uint8_t>(d[0], d[1], d[2], 0, 255);
     central_lanes_case<int16_t>(d[0], d[1], d[2], -20000, 20000);
     central_lanes_case<uint16_t>(d[0], d[1], d[2], 30000, 65535);

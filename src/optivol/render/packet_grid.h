@@ -447,27 +447,41 @@ OPTIVOL_INLINE void central_gradient_lanes(const GridView<T>& g, const CellLanes
     Zm[q] = sample_row(g, c.b + zm + q * sy, false);
     Zp[q] = sample_row(g, c.b + zp + q * sy, false);
   }
-  // central_1d at index n of an axis of size N from f(-1), f(0), f(1).
-  auto d1 = [](V16i n, int32_t N, V16f fm, V16f f0, V16f f1) {
-    const V16f one_sided = n == 0 ? f1 - f0 : f0 - fm;
-    return (n == 0) | (n == N - 1) ? one_sided : 0.5f * (f1 - fm);
-  };
   const V16i i1 = c.i + 1, j1 = c.j + 1, k1 = c.k + 1;
   // Corner n = (a, b, e): x + a, y + b, z + e, as GradientSource::at numbers them.
   struct G3 {
     V16f x, y, z;
   };
   G3 q[8];
-  for (int n = 0; n < 8; ++n) {
-    const int a = n & 1, b = (n >> 1) & 1, e = n >> 2;
-    const SampleRow& r = C[b][e];
-    const V16f f0 = r.f[a + 1];
-    q[n].x = d1(a ? i1 : c.i, g.nx, r.f[a], f0, r.f[a + 2]) * inv_spacing.x;
-    const V16f ym1 = b ? C[0][e].f[a + 1] : Ym[e].f[a + 1], yp1 = b ? Yp[e].f[a + 1] : C[1][e].f[a + 1];
-    q[n].y = d1(b ? j1 : c.j, g.ny, ym1, f0, yp1) * inv_spacing.y;
-    const V16f zm1 = e ? C[b][0].f[a + 1] : Zm[b].f[a + 1], zp1 = e ? Zp[b].f[a + 1] : C[b][1].f[a + 1];
-    q[n].z = d1(e ? k1 : c.k, g.nz, zm1, f0, zp1) * inv_spacing.z;
-  }
+  auto corners = [&](auto interior) {
+    // central_1d at index n of an axis of size N from f(-1), f(0), f(1); in
+    // a packet whose cells all lie a sample or more inside every face, the
+    // central difference alone (the same value: no lane is one-sided).
+    auto d1 = [](V16i n, int32_t N, V16f fm, V16f f0, V16f f1) {
+      if constexpr (decltype(interior)::value) {
+        (void)n, (void)N, (void)f0;
+        return 0.5f * (f1 - fm);
+      } else {
+        const V16f one_sided = n == 0 ? f1 - f0 : f0 - fm;
+        return (n == 0) | (n == N - 1) ? one_sided : 0.5f * (f1 - fm);
+      }
+    };
+    for (int n = 0; n < 8; ++n) {
+      const int a = n & 1, b = (n >> 1) & 1, e = n >> 2;
+      const SampleRow& r = C[b][e];
+      const V16f f0 = r.f[a + 1];
+      q[n].x = d1(a ? i1 : c.i, g.nx, r.f[a], f0, r.f[a + 2]) * inv_spacing.x;
+      const V16f ym1 = b ? C[0][e].f[a + 1] : Ym[e].f[a + 1], yp1 = b ? Yp[e].f[a + 1] : C[1][e].f[a + 1];
+      q[n].y = d1(b ? j1 : c.j, g.ny, ym1, f0, yp1) * inv_spacing.y;
+      const V16f zm1 = e ? C[b][0].f[a + 1] : Zm[b].f[a + 1], zp1 = e ? Zp[b].f[a + 1] : C[b][1].f[a + 1];
+      q[n].z = d1(e ? k1 : c.k, g.nz, zm1, f0, zp1) * inv_spacing.z;
+    }
+  };
+  const V16i inner = (c.i >= 1) & (i1 <= g.nx - 2) & (c.j >= 1) & (j1 <= g.ny - 2) & (c.k >= 1) & (k1 <= g.nz - 2);
+  if (PL::all(inner | ~m))  // (lanes off in m are cleared below)
+    corners(std::true_type{});
+  else
+    corners(std::false_type{});
   auto lerp = [](const G3& u, const G3& v, V16f w) {
     return G3{u.x + (v.x - u.x) * w, u.y + (v.y - u.y) * w, u.z + (v.z - u.z) * w};
   };

@@ -176,14 +176,15 @@ struct SpreadRatio {
   }
 };
 
-// Per-macrocell value ranges on an n^3 macrocell grid, x fastest: what
-// EmptyMask reads of a Macrocells (traverse/macrocell.h).
+// Per-macrocell value ranges on an n^3 macrocell grid (or n x ny x nz),
+// x fastest: what EmptyMask reads of a Macrocells (traverse/macrocell.h).
 struct MaskRanges {
   int32_t n;
   std::vector<float> l, h;
+  int32_t ny = 0, nz = 0;  // 0: n
   int32_t mx() const { return n; }
-  int32_t my() const { return n; }
-  int32_t mz() const { return n; }
+  int32_t my() const { return ny ? ny : n; }
+  int32_t mz() const { return nz ? nz : n; }
   size_t size() const { return l.size(); }
   const std::vector<float>& lo() const { return l; }
   const std::vector<float>& hi() const { return h; }

@@ -25,8 +25,7 @@ namespace {
 
 using Ranges = test::MaskRanges;
 
-template <class R>
-EmptyMask mask_of(const R& r) {
+EmptyMask mask_of(const Ranges& r) {
   return EmptyMask(
       r, [](float, float hi) { return hi == 0.0f; },
       [](size_t m, auto&& fn) {
@@ -157,18 +156,6 @@ TEST(Coverage, ShellCoarsensToItsBoxLimit) {
 
 bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-// Per-macrocell ranges on an mx x my x mz grid of macrocells (EmptyMask's input).
-struct Ranges3 {
-  int32_t x, y, z;
-  std::vector<float> l, h;
-  int32_t mx() const { return x; }
-  int32_t my() const { return y; }
-  int32_t mz() const { return z; }
-  size_t size() const { return l.size(); }
-  const std::vector<float>& lo() const { return l; }
-  const std::vector<float>& hi() const { return h; }
-};
-
 // The packet kernel's first walk as the scalar walk takes it
 // (walk_macrocells with piece 0 from the start's entry or, where march_start
 // left none, its own, stopped at its first report).
@@ -205,9 +192,7 @@ TEST(GridMarch, LaneStartsEqualTheScalarOnes) {
   // The box's 48 x 27.5 x 29.7 voxels in 12 x 7 x 8 macrocells, a tenth of
   // them non-empty (empty-space leaps at distances up to 4); the occupied box
   // set by hand, narrower than the mask's.
-  Ranges3 r{12, 7, 8, {}, {}};
-  r.l.assign(12 * 7 * 8, 0.0f);
-  r.h.assign(12 * 7 * 8, 0.0f);
+  Ranges r{12, std::vector<float>(12 * 7 * 8, 0.0f), std::vector<float>(12 * 7 * 8, 0.0f), 7, 8};
   for (float& v : r.h) v = rng() % 10 == 0 ? 1.0f : 0.0f;
   const EmptyMask mask = mask_of(r);
   g.empty = mask.view();
@@ -306,7 +291,7 @@ void check_rays_in_turn(const std::vector<T>& data, int32_t n, float scale) {
   grid.nx = grid.ny = grid.nz = n;
   const int32_t m = (n - 1) / kMacro;
   // Each macrocell's range over its cells' vertices (4m .. 4m + 4 per axis).
-  Ranges3 r{m, m, m, std::vector<float>(size_t(m) * m * m, 1e30f), std::vector<float>(size_t(m) * m * m, -1e30f)};
+  Ranges r{m, std::vector<float>(size_t(m) * m * m, 1e30f), std::vector<float>(size_t(m) * m * m, -1e30f)};
   for (int32_t c = 0; c < m; ++c)
     for (int32_t b = 0; b < m; ++b)
       for (int32_t a = 0; a < m; ++a) {

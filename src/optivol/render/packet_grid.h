@@ -668,7 +668,8 @@ OPTIVOL_INLINE V16i macrocell_lanes(const MacrocellView& mc, const CellLanes& c,
 // non-empty macrocell get found set and a = start + the DDA parameter at
 // which the scalar walk enters it, which is the start of the run it reports:
 // the same operations lane by lane, so a is the scalar walk's bit for bit
-// (GridMarch.FirstCellsInLanesEqualTheScalarWalk). The loop runs until every
+// (GridMarch.LaneStartsEqualTheScalarOnes; whole rays:
+// PacketKernel.RaysInTurnEqualOneRayAtATime). The loop runs until every
 // lane has found its cell or left; rays of neighbouring pixels take about as
 // many steps.
 OPTIVOL_INLINE void first_cells_lanes(const MacrocellView& mc, V16i go, V16f start, V16f L, const V16f (&o)[3],
@@ -881,7 +882,7 @@ struct PacketRay {
   bool masked = false;  // the range's packets read the mask (not in a Whole ray)
   // The packet prepared: its samples, cells and loads.
   int n = 0;
-  V16f t, kk;
+  V16f t;
   V16i in_range;
   CellLanes cells;
   CornerLanes corners;
@@ -919,8 +920,7 @@ struct PacketRay {
         if (!s.first_found) {
           state = Done;
         } else {
-          const int64_t ka = lattice_index_before(s, s.first_a);
-          begin_range(ka > next ? ka : next, k_end);
+          range_from(s.first_a);
         }
       }
     }
@@ -955,6 +955,11 @@ struct PacketRay {
       state = Done;
       return;
     }
+    range_from(ra);
+  }
+  // The range from the sample at or before the walk's parameter ra (not
+  // before `next`) to the walk's end.
+  OPTIVOL_INLINE void range_from(float ra) {
     const int64_t ka = lattice_index_before(*st, ra);
     begin_range(ka > next ? ka : next, k_end);
   }
@@ -978,7 +983,7 @@ struct PacketRay {
     const RayLattice& lat = st->lat;
     n = k1 - k + 1 < W ? int(k1 - k + 1) : W;
     // Sample parameters, as RayLattice::t_of.
-    kk = PL::iota() + float(k);
+    const V16f kk = PL::iota() + float(k);
     t = lat.t_in + (kk + lat.u) * lat.dt;
     t = t < lat.t_out ? t : PL::splat(lat.t_out);
     t = kk < 0.0f ? PL::splat(lat.t_in) : t;

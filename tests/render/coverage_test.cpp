@@ -157,21 +157,15 @@ TEST(Coverage, ShellCoarsensToItsBoxLimit) {
 bool same_bits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 // The packet kernel's first walk as the scalar walk takes it
-// (walk_macrocells with piece 0 from the start's entry or, where march_start
-// left none, its own, stopped at its first report).
+// (first_macrocell from the start's entry or, where march_start left none,
+// its own).
 struct FirstCell {
   bool found = false;
   float a = 0;
 };
 FirstCell scalar_first_cell(const MacrocellView& mc, const MarchStart& s) {
   FirstCell f;
-  walk_macrocells<true>(
-      mc, s.lat.u0, s.lat.du, s.ta, s.tb,
-      [&](float a, float, bool) {
-        f = {true, a};
-        return false;
-      },
-      0.0f, s.has_entry ? &s.entry : nullptr);
+  f.found = first_macrocell(mc, s.lat.u0, s.lat.du, s.ta, s.tb, s.has_entry ? &s.entry : nullptr, f.a);
   return f;
 }
 

@@ -101,6 +101,24 @@ TEST(GridMarch, MacrocellWalkVisitsEveryNonEmptyCellTheRayCrosses) {
   }
 }
 
+// An n^3 grid of macrocells, each non-empty (its maximum 1) with probability
+// `density`, and one at least.
+test::MaskRanges random_ranges(std::mt19937& rng, int32_t n, float density) {
+  std::uniform_real_distribution<float> U(0, 1);
+  test::MaskRanges r{n, std::vector<float>(size_t(n) * n * n, 0.0f), std::vector<float>(size_t(n) * n * n, 0.0f)};
+  for (size_t i = 0; i < r.h.size(); ++i) r.h[i] = U(rng) < density ? 1.0f : 0.0f;
+  r.h[size_t(rng() % r.h.size())] = 1.0f;
+  return r;
+}
+// Their empty mask with its leap distances (serially).
+EmptyMask leap_mask(const test::MaskRanges& r) {
+  return EmptyMask(
+      r, [](float, float hi) { return hi == 0.0f; },
+      [](size_t m, auto&& fn) {
+        for (size_t i = 0; i < m; ++i) fn(i);
+      });
+}
+
 // The empty mask's bytes are chessboard distances to the nearest non-empty
 // macrocell, capped at kLeapCap (traverse/macrocell.h), checked against brute force on random
 // masks; and walk_macrocells, which leaps by them, returns the same runs as
@@ -115,15 +133,8 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
   size_t runs = 0;
   for (int trial = 0; trial < 12; ++trial) {
     const int32_t n = 6 + trial * 3;
-    Ranges r{n, std::vector<float>(size_t(n) * n * n, 0.0f), std::vector<float>(size_t(n) * n * n, 0.0f)};
-    const float density = trial % 2 ? 0.002f : 0.02f;
-    for (size_t i = 0; i < r.h.size(); ++i) r.h[i] = U(rng) < density ? 1.0f : 0.0f;
-    r.h[size_t(rng() % r.h.size())] = 1.0f;  // at least one non-empty cell
-    const EmptyMask mask(
-        r, [](float, float hi) { return hi == 0.0f; },
-        [](size_t m, auto&& fn) {
-          for (size_t i = 0; i < m; ++i) fn(i);
-        });
+    const Ranges r = random_ranges(rng, n, trial % 2 ? 0.002f : 0.02f);
+    const EmptyMask mask = leap_mask(r);
     const MacrocellView leap = mask.view();
     std::vector<uint8_t> plain(r.h.size());
     for (size_t i = 0; i < plain.size(); ++i) plain[i] = leap.empty[i] ? 1 : 0;
@@ -180,69 +191,51 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
   EXPECT_GT(runs, 1000u) << "rays that met non-empty cells";
 }
 
-// Runs handed over in pieces (walk_macrocells with a finite piece and a run
-// that takes `more`): on random masks and rays, the pieces of each run chain
-// (each piece's start the previous one's end), every piece but a run's last
-// is longer than the piece length then in force (which doubles after each),
-// and the chained pieces are exactly the whole runs of a run without
-// `more`. Piece 0 (the packet kernel's walk, integrate_walk_packets) cuts
-// after every non-empty macrocell, and a walk stopped at its first piece
-// starts where the first whole run starts.
-TEST(GridMarch, LongRunsComeInChainedPieces) {
+// The packet kernel's walk (first_macrocell: walk_macrocells stopped in its
+// first non-empty macrocell): on random sparse masks with their leap
+// distances (EmptyMask), for random rays from the box entry and from random
+// parameters inside the box, with and without an entry set up beforehand, it
+// finds a cell exactly when the whole walk from the same start has a run,
+// and enters it where that walk's first run starts, bit for bit (the same
+// loop up to that cell).
+TEST(GridMarch, FirstMacrocellIsTheFirstRunsStart) {
   std::mt19937 rng(23);
   std::uniform_real_distribution<float> U(0, 1);
-  const int32_t n = 24;
-  std::vector<uint8_t> empty(size_t(n) * n * n);
-  for (uint8_t& e : empty) e = U(rng) < 0.1f ? 1 : 0;
-  MacrocellView mc{empty.data(), n, n, n, Bbox{Vec3(0.0f), Vec3(float(n * kMacro))}};
-  const Bbox box{Vec3(0.0f), Vec3(float(n * kMacro))};
-  int pieces = 0, zero_pieces = 0;
-  for (int q = 0; q < 400; ++q) {
-    const Vec3 o(U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f);
-    const Ray ray{o * float(n * kMacro), normalize(Vec3(U(rng), U(rng), U(rng)) - o)};
-    float t0, t1;
-    if (!intersect(box, ray, t0, t1)) continue;
-    const float piece = q % 2 ? 0.0f : 1.0f + 20.0f * U(rng);
-    std::vector<std::pair<float, float>> whole, chained;
-    walk_macrocells<true>(mc, ray.o, ray.d, t0, t1, [&](float a, float b) {
-      whole.push_back({a, b});
-      return true;
-    });
-    bool open = false;
-    float p = piece;
-    walk_macrocells<true>(
-        mc, ray.o, ray.d, t0, t1,
-        [&](float a, float b, bool more) {
-          if (open) {
-            EXPECT_EQ(a, chained.back().second) << "ray " << q;
-            chained.back().second = b;
-          } else {
-            chained.push_back({a, b});
-          }
-          if (more) {
-            EXPECT_GT(b - (open ? a : chained.back().first), p) << "ray " << q;
-            p *= 2.0f;
-            ++(piece == 0.0f ? zero_pieces : pieces);
-          }
-          open = more;
-          return true;
-        },
-        piece);
-    EXPECT_FALSE(open);
-    EXPECT_EQ(chained, whole) << "ray " << q;
-    if (whole.empty()) continue;
-    float first = -1;
-    walk_macrocells<true>(
-        mc, ray.o, ray.d, t0, t1,
-        [&](float a, float, bool) {
-          first = a;
-          return false;
-        },
-        0.0f);
-    EXPECT_EQ(first, whole[0].first) << "ray " << q;
+  int found = 0, none = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    const int32_t n = 8 + trial * 4;
+    const EmptyMask mask = leap_mask(random_ranges(rng, n, trial % 2 ? 0.003f : 0.03f));
+    const MacrocellView mc = mask.view();
+    const Bbox box{Vec3(0.0f), Vec3(float(n * kMacro))};
+    for (int q = 0; q < 200; ++q) {
+      const Vec3 o(U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f, U(rng) * 1.6f - 0.3f);
+      const Ray ray{o * float(n * kMacro), normalize(Vec3(U(rng), U(rng), U(rng)) - o)};
+      float t0, t1;
+      if (!intersect(box, ray, t0, t1)) continue;
+      // Odd rays start part way along (a walk resumed after a range).
+      const float ta = q % 2 ? t0 + (t1 - t0) * U(rng) : t0;
+      std::vector<std::pair<float, float>> whole;
+      walk_macrocells<true>(mc, ray.o, ray.d, ta, t1, [&](float a, float b) {
+        whole.push_back({a, b});
+        return true;
+      });
+      float a = -1, ae = -1;
+      const bool got = first_macrocell(mc, ray.o, ray.d, ta, t1, nullptr, a);
+      ASSERT_EQ(got, !whole.empty()) << "trial " << trial << " ray " << q;
+      const MacroEntry entry = macro_entry(mc, ray.o + ray.d * ta, ray.d);
+      ASSERT_EQ(first_macrocell(mc, ray.o, ray.d, ta, t1, &entry, ae), got) << "trial " << trial << " ray " << q;
+      if (!got) {
+        ++none;
+        continue;
+      }
+      ++found;
+      EXPECT_EQ(a, whole[0].first) << "trial " << trial << " ray " << q;
+      EXPECT_EQ(ae, a) << "trial " << trial << " ray " << q;
+    }
   }
-  EXPECT_GT(pieces, 200) << "runs long enough to be cut";
-  EXPECT_GT(zero_pieces, 200) << "runs of more than one macrocell";
+  // Both outcomes, often enough to mean something.
+  EXPECT_GT(found, 200);
+  EXPECT_GT(none, 100);
 }
 
 }  // namespace

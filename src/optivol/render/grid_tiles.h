@@ -59,24 +59,28 @@ inline bool packet_job(const GridJob& job) { return job.packets && job.ea.front_
 
 // One ray on the packet kernel from its set-up (march_start or the lanes
 // form): its own walk, 16 samples at a time (integrate_walk_packets).
+// A ray's radiance from the packet kernel's sums: L over the background seen
+// through T.
+OPTIVOL_INLINE RayRadiance packet_radiance(const GridJob& job, const Accum& a, uint64_t samples) {
+  return {a.L + job.ea.background * a.T, a.T, samples};
+}
+
 template <class Scheme, class Cls>
 OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job, const Ray& ray,
                                               const MarchStart& st) {
   Accum a;
-  RayRadiance out;
+  uint64_t samples = 0;
   if constexpr (is_packet_post<Cls>) {
     (void)ray;
-    integrate_walk_packets<Scheme>(cls.grid, cls.tf, job.lattice.empty, st, job.ea.ert_threshold, a, out.samples);
+    integrate_walk_packets<Scheme>(cls.grid, cls.tf, job.lattice.empty, st, job.ea.ert_threshold, a, samples);
   } else {
     // Shaded samples on the packet kernel (light/shade_lanes.h).
     const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing),
                            cls.grad.mode == GradientSource::Mode::OnTheFly, cls.grad.grid.inv_spacing};
-    integrate_walk_packets<Scheme>(cls.base.grid, cls.base.tf, job.lattice.empty, st, job.ea.ert_threshold, a,
-                                   out.samples, sh);
+    integrate_walk_packets<Scheme>(cls.base.grid, cls.base.tf, job.lattice.empty, st, job.ea.ert_threshold, a, samples,
+                                   sh);
   }
-  out.L = a.L + job.ea.background * a.T;
-  out.T = a.T;
-  return out;
+  return packet_radiance(job, a, samples);
 }
 
 // One ray: the packet kernel for post-classified trilinear front to back (any
@@ -147,9 +151,7 @@ struct GridEaEstimator {
           integrate_rays_packets<Scheme>(cls->grid, cls->tf, job->lattice.empty, st, n, job->ea.ert_threshold, acc,
                                          taken, none);
           for (int l = 0; l < n; ++l)
-            out[l] = st[l].mode == MarchStart::None
-                         ? miss()
-                         : RayRadiance{acc[l].L + job->ea.background * acc[l].T, acc[l].T, taken[l]};
+            out[l] = st[l].mode == MarchStart::None ? miss() : packet_radiance(*job, acc[l], taken[l]);
         } else {
           // Shaded: one ray at a time (two in turn measured 0.98x: the
           // gradient's loads wait on the classification, in compute).

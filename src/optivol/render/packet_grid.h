@@ -661,8 +661,8 @@ OPTIVOL_INLINE V16i macrocell_lanes(const MacrocellView& mc, const CellLanes& c,
   return mask_lanes(mc, (c.i >> kMacroShift) + mc.mx * ((c.j >> kMacroShift) + mc.my * (c.k >> kMacroShift)), m);
 }
 
-// walk_macrocells front to back with piece 0 (the packet kernel's walk, up
-// to its first non-empty macrocell) on 16 rays at once, for the lanes set in
+// first_macrocell (the packet kernel's walk, up to its first non-empty
+// macrocell: traverse/grid_march.h) on 16 rays at once, for the lanes set in
 // `go`: the DDA from entries (o, iv, c, t_max, t_delta: macro_entry in
 // lanes) over [0, L] from `start`, with velocities v. Lanes where it meets a
 // non-empty macrocell get found set and a = start + the DDA parameter at
@@ -894,6 +894,11 @@ struct PacketRay {
   Accum a;
   uint64_t samples = 0;
 
+  // The inputs every ray of a call shares.
+  OPTIVOL_INLINE void bind(const GridView<Sample>& g_, const TransferFunctionView& tf_, const MacrocellView& mc_,
+                           float ert_threshold_) {
+    g = &g_, tf = &tf_, mc = &mc_, ert_threshold = ert_threshold_;
+  }
   OPTIVOL_INLINE void begin(const MarchStart& s, int32_t ray) {
     st = &s;
     id = ray;
@@ -937,19 +942,11 @@ struct PacketRay {
     a.L.z += PL::sum(L_b);
     L_r = L_g = L_b = PL::splat(0.0f);  // (the ray may go on after the serial path)
   }
-  // Leaps to the next non-empty macrocell (its first piece ends after that
-  // cell, and the walk stops there); the ray ends where there is none.
+  // Leaps to the next non-empty macrocell (first_macrocell); the ray ends
+  // where there is none.
   OPTIVOL_INLINE void walk() {
     float ra = 0;
-    bool found = false;
-    walk_macrocells<true>(
-        *mc, st->lat.u0, st->lat.du, t_walk, st->tb,
-        [&](float a_, float, bool) {
-          ra = a_;
-          found = true;
-          return false;
-        },
-        0.0f, entry);
+    const bool found = first_macrocell(*mc, st->lat.u0, st->lat.du, t_walk, st->tb, entry, ra);
     entry = nullptr;
     if (!found) {
       state = Done;
@@ -1107,7 +1104,8 @@ OPTIVOL_INLINE void integrate_walk_packets(const GridView<Sample>& g, const Tran
                                            const MacrocellView& mc, const MarchStart& st, float ert_threshold, Accum& a,
                                            uint64_t& samples, const Shading& shading = {}) {
   PacketRay<Scheme, Shading, Sample> r;
-  r.g = &g, r.tf = &tf, r.mc = &mc, r.shading = &shading, r.ert_threshold = ert_threshold;
+  r.bind(g, tf, mc, ert_threshold);
+  r.shading = &shading;
   r.begin(st, 0);
   while (r.state != r.Done)
     if (r.prepare()) r.compute();
@@ -1131,8 +1129,8 @@ OPTIVOL_INLINE void integrate_rays_packets(const GridView<Sample>& g, const Tran
   using Cursor = PacketRay<Scheme, Shading, Sample>;
   Cursor rs[kRaysInFlight];
   int next = 0;
+  for (Cursor& r : rs) r.bind(g, tf, mc, ert_threshold);
   auto start = [&](Cursor& r) {
-    r.g = &g, r.tf = &tf, r.mc = &mc, r.ert_threshold = ert_threshold;
     while (next < n && st[next].mode == MarchStart::None) {
       a[next] = Accum{};
       samples[next] = 0;

@@ -87,24 +87,18 @@ OPTIVOL_HD OPTIVOL_INLINE MacroEntry macro_entry(const MacrocellView& mc, Vec3 o
 // Walks the macrocells met by u(t) = u0 + t du for t in [t_in, t_out], in the
 // marching direction, and calls run(a, b) (a < b, forward t) for each maximal
 // run of non-empty macrocells. run returns false to stop. Empty cells are
-// leapt over by the mask's chessboard distances (EmptyMask).
-// With a finite `piece` (front to back only), a run longer than that is
-// handed over in pieces as the walk goes, run(a, b, more) with more = true
-// for every piece but a run's last, so that the caller may stop the walk
-// inside a long run (a piece ends at the first macrocell face past `piece`,
-// and each piece is twice as long as the one before; consecutive pieces
-// share their end). The packet kernel's walk (render/packet_grid.h,
-// integrate_walk_packets) takes piece 0 and stops at the first piece: the
-// walk then ends in the first non-empty macrocell. run may take (a, b)
-// only, and then gets whole runs.
+// leapt over by the mask's chessboard distances (EmptyMask). With First
+// (front to back only), the walk stops in the first non-empty macrocell and
+// calls run(a, b) once, a where it enters that cell and b at the cell's end:
+// the packet kernel's walk (first_macrocell).
 // The per-axis state lives in named scalars and the stepping axis is picked
 // without branches (which axis steps next is data-dependent and would be
 // mispredicted often), so the loop runs in registers. entry: the start front
 // to back, set up already (march_start_lanes); null: computed here.
-template <bool FrontToBack, class Run>
+template <bool FrontToBack, class Run, bool First = false>
 OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
-                                               Run&& run, float piece = 3.0e38f, const MacroEntry* entry = nullptr) {
-  constexpr bool kPieces = requires { run(0.0f, 0.0f, true); };
+                                               Run&& run, const MacroEntry* entry = nullptr) {
+  static_assert(FrontToBack || !First);
   const float L = t_out - t_in;
   const float start = FrontToBack ? t_in : t_out;
   const float dir = FrontToBack ? 1.0f : -1.0f;
@@ -130,13 +124,9 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
     return index();
   };
   int64_t idx = index();
-  auto flush = [&](float ra, float rb, bool more) {
-    if constexpr (kPieces)
-      return FrontToBack ? run(start + ra, start + rb, more) : run(start - rb, start - ra, more);
-    else
-      return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
+  auto flush = [&](float ra, float rb) {
+    return FrontToBack ? run(start + ra, start + rb) : run(start - rb, start - ra);
   };
-  const bool pieces = kPieces && FrontToBack;
   float tc = 0.0f, run_a = 0.0f, run_b = 0.0f;
   bool in_run = false;
   for (;;) {
@@ -145,18 +135,17 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
     const float te = tm < L ? tm : L;
     const int32_t e = mc.empty[idx];
     if (!e) {
+      if constexpr (First) {
+        flush(tc, te);
+        return;
+      }
       if (!in_run) run_a = tc;
       run_b = te;
       in_run = true;
-      if (pieces && te - run_a > piece && te < L) {
-        if (!flush(run_a, te, true)) return;
-        run_a = te;
-        piece *= 2.0f;  // a run that goes on is likely not opaque: fewer, longer pieces
-      }
     } else {
       if (in_run) {
         in_run = false;
-        if (!flush(run_a, run_b, false)) return;
+        if (!flush(run_a, run_b)) return;
       }
       if (e >= 3) {
         // Empty-space leaping: every cell within chessboard distance e - 1
@@ -196,7 +185,22 @@ OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0,
     ty = y_next ? tm + dy : ty;
     tz = z_next ? tm + dz : tz;
   }
-  if (in_run) flush(run_a, L, false);
+  if (in_run) flush(run_a, L);
+}
+
+// The parameter a where the walk front to back from t_in enters its first
+// non-empty macrocell (walk_macrocells with First); false if there is none
+// before t_out.
+OPTIVOL_HD OPTIVOL_INLINE bool first_macrocell(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
+                                               const MacroEntry* entry, float& a) {
+  bool found = false;
+  auto run = [&](float ra, float) {
+    a = ra;
+    found = true;
+    return false;
+  };
+  walk_macrocells<true, decltype(run)&, true>(mc, u0, du, t_in, t_out, run, entry);
+  return found;
 }
 
 // The sample lattice of one ray (see the top of this file).
@@ -239,7 +243,7 @@ struct MarchStart {
   MacroEntry entry;
   // The walk's first non-empty macrocell from ta, found already for 16 rays
   // at once (render/packet_grid.h, first_cells_lanes): first_found, and
-  // first_a, the parameter where walk_macrocells enters it (the start of the
+  // first_a, the parameter where first_macrocell enters it (the start of the
   // run it reports). Without has_first the walk finds it itself.
   bool has_first = false, first_found = false;
   float first_a = 0;
@@ -369,8 +373,7 @@ OPTIVOL_HD OPTIVOL_INLINE void march_walk(const MacrocellView& mc, const MarchSt
   lattice_walk<FrontToBack>(
       st,
       [&](auto&& run) {
-        walk_macrocells<FrontToBack>(mc, st.lat.u0, st.lat.du, st.ta, st.tb, run, 3.0e38f,
-                                     st.has_entry ? &st.entry : nullptr);
+        walk_macrocells<FrontToBack>(mc, st.lat.u0, st.lat.du, st.ta, st.tb, run, st.has_entry ? &st.entry : nullptr);
       },
       range);
 }

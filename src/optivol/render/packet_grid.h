@@ -1004,6 +1004,27 @@ struct PacketRay {
       }
     }
 #if defined(__AVX512F__)
+    // Integer samples, unshaded: the next packet's rows prefetched (the four
+    // corner rows of the cells where lanes 0, 4, 8, 12 and 15 will be a
+    // packet on), so that their cache misses overlap this packet's work. The
+    // corner gathers of ch2better wait on memory (a third of the frame, and
+    // as much at a step of 8 voxels, where no line is shared between
+    // samples); this gave ch2better 1.05-1.10x on one thread and 1.13x at
+    // 64 x 64 (docs/performance.md, "Tenth session"). Not for float samples
+    // (blobs 0.94-0.97x: its 8 MB stay cached) nor shaded ones (1.00x: the
+    // gradient's arithmetic, not its loads, sets their pace). Prefetches do
+    // not fault, and the cells are clamped into the grid anyway.
+    if constexpr (!std::is_same_v<Sample, float> && std::is_same_v<Shading, NoPacketShading>) {
+      const V16f tn = t + float(W) * lat.dt;
+      const CellLanes nc =
+          cell_lanes(g->nx, g->ny, g->nz, lat.u0.x + lat.du.x * tn, lat.u0.y + lat.du.y * tn, lat.u0.z + lat.du.z * tn);
+      alignas(64) int32_t nb[W];
+      _mm512_store_si512(reinterpret_cast<__m512i*>(nb), reinterpret_cast<__m512i>(nc.b));
+      const int64_t sy = g->nx, sz = int64_t(g->nx) * g->ny;
+      for (int l : {0, 4, 8, 12, 15})
+        for (int64_t o : {int64_t(0), sy, sz, sy + sz})
+          _mm_prefetch(reinterpret_cast<const char*>(g->data + nb[l] + o), _MM_HINT_T0);
+    }
     // Shading with central differences on the fly reads the cell's four
     // x-rows once, for the value and the gradient.
     if constexpr (std::is_same_v<Shading, PacketShading>) {

@@ -15,6 +15,7 @@
 #include "optivol/optics/transfer_function.h"
 #include "optivol/render.h"
 #include "optivol/render/camera.h"
+#include "optivol/traverse/macrocell.h"
 
 namespace optivol::test {
 
@@ -189,5 +190,15 @@ struct MaskRanges {
   const std::vector<float>& lo() const { return l; }
   const std::vector<float>& hi() const { return h; }
 };
+
+// The empty mask of ranges r (a macrocell is empty where its maximum is 0),
+// with its leap distances, built serially.
+inline EmptyMask mask_of(const MaskRanges& r) {
+  return EmptyMask(
+      r, [](float, float hi) { return hi == 0.0f; },
+      [](size_t m, auto&& fn) {
+        for (size_t i = 0; i < m; ++i) fn(i);
+      });
+}
 
 }  // namespace optivol::test

@@ -24,14 +24,7 @@ namespace optivol {
 namespace {
 
 using Ranges = test::MaskRanges;
-
-EmptyMask mask_of(const Ranges& r) {
-  return EmptyMask(
-      r, [](float, float hi) { return hi == 0.0f; },
-      [](size_t m, auto&& fn) {
-        for (size_t i = 0; i < m; ++i) fn(i);
-      });
-}
+using test::mask_of;
 
 struct Counts {
   size_t hit = 0;             // pixels whose ray gets a range (meets a non-empty macrocell)

@@ -110,14 +110,6 @@ test::MaskRanges random_ranges(std::mt19937& rng, int32_t n, float density) {
   r.h[size_t(rng() % r.h.size())] = 1.0f;
   return r;
 }
-// Their empty mask with its leap distances (serially).
-EmptyMask leap_mask(const test::MaskRanges& r) {
-  return EmptyMask(
-      r, [](float, float hi) { return hi == 0.0f; },
-      [](size_t m, auto&& fn) {
-        for (size_t i = 0; i < m; ++i) fn(i);
-      });
-}
 
 // The empty mask's bytes are chessboard distances to the nearest non-empty
 // macrocell, capped at kLeapCap (traverse/macrocell.h), checked against brute force on random
@@ -134,7 +126,7 @@ TEST(GridMarch, MacrocellLeapsSkipOnlyEmptyCells) {
   for (int trial = 0; trial < 12; ++trial) {
     const int32_t n = 6 + trial * 3;
     const Ranges r = random_ranges(rng, n, trial % 2 ? 0.002f : 0.02f);
-    const EmptyMask mask = leap_mask(r);
+    const EmptyMask mask = test::mask_of(r);
     const MacrocellView leap = mask.view();
     std::vector<uint8_t> plain(r.h.size());
     for (size_t i = 0; i < plain.size(); ++i) plain[i] = leap.empty[i] ? 1 : 0;
@@ -204,7 +196,7 @@ TEST(GridMarch, FirstMacrocellIsTheFirstRunsStart) {
   int found = 0, none = 0;
   for (int trial = 0; trial < 6; ++trial) {
     const int32_t n = 8 + trial * 4;
-    const EmptyMask mask = leap_mask(random_ranges(rng, n, trial % 2 ? 0.003f : 0.03f));
+    const EmptyMask mask = test::mask_of(random_ranges(rng, n, trial % 2 ? 0.003f : 0.03f));
     const MacrocellView mc = mask.view();
     const Bbox box{Vec3(0.0f), Vec3(float(n * kMacro))};
     for (int q = 0; q < 200; ++q) {

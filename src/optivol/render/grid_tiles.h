@@ -57,14 +57,14 @@ template <class Cls>
 inline constexpr bool is_packet_kernel = is_packet_post<Cls> || is_packet_shaded<Cls>;
 inline bool packet_job(const GridJob& job) { return job.packets && job.ea.front_to_back; }
 
-// One ray on the packet kernel from its set-up (march_start or the lanes
-// form): its own walk, 16 samples at a time (integrate_walk_packets).
 // A ray's radiance from the packet kernel's sums: L over the background seen
 // through T.
 OPTIVOL_INLINE RayRadiance packet_radiance(const GridJob& job, const Accum& a, uint64_t samples) {
   return {a.L + job.ea.background * a.T, a.T, samples};
 }
 
+// One ray on the packet kernel from its set-up (march_start or the lanes
+// form): its own walk, 16 samples at a time (integrate_walk_packets).
 template <class Scheme, class Cls>
 OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job, const Ray& ray,
                                               const MarchStart& st) {

@@ -95,7 +95,7 @@ OPTIVOL_HD OPTIVOL_INLINE MacroEntry macro_entry(const MacrocellView& mc, Vec3 o
 // without branches (which axis steps next is data-dependent and would be
 // mispredicted often), so the loop runs in registers. entry: the start front
 // to back, set up already (march_start_lanes); null: computed here.
-template <bool FrontToBack, class Run, bool First = false>
+template <bool FrontToBack, bool First = false, class Run>
 OPTIVOL_HD OPTIVOL_INLINE void walk_macrocells(const MacrocellView& mc, Vec3 u0, Vec3 du, float t_in, float t_out,
                                                Run&& run, const MacroEntry* entry = nullptr) {
   static_assert(FrontToBack || !First);
@@ -199,7 +199,7 @@ OPTIVOL_HD OPTIVOL_INLINE bool first_macrocell(const MacrocellView& mc, Vec3 u0,
     found = true;
     return false;
   };
-  walk_macrocells<true, decltype(run)&, true>(mc, u0, du, t_in, t_out, run, entry);
+  walk_macrocells<true, true>(mc, u0, du, t_in, t_out, run, entry);
   return found;
 }
 
@@ -243,8 +243,8 @@ struct MarchStart {
   MacroEntry entry;
   // The walk's first non-empty macrocell from ta, found already for 16 rays
   // at once (render/packet_grid.h, first_cells_lanes): first_found, and
-  // first_a, the parameter where first_macrocell enters it (the start of the
-  // run it reports). Without has_first the walk finds it itself.
+  // first_a, the parameter where first_macrocell enters it (where the whole
+  // walk's first run starts). Without has_first the walk finds it itself.
   bool has_first = false, first_found = false;
   float first_a = 0;
 };

@@ -9,6 +9,20 @@ function(optivol_test name label)
     OPTIVOL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OPTIVOL_CLI="$<TARGET_FILE:optivol>")
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     DISCOVERY_TIMEOUT 60)
+  # GoogleTest and the headers most tests include, parsed once per test
+  # binary instead of once per file: parsing was most of a test file's
+  # compile (docs/design.md, "A lean CI build").
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <algorithm> <cmath> <fstream> <random> <string> <vector>
+    "${CMAKE_CURRENT_SOURCE_DIR}/test_util.h" "${PROJECT_SOURCE_DIR}/include/optivol/error.h"
+    "${PROJECT_SOURCE_DIR}/src/optivol/render/grid_renderer.h"
+    "${PROJECT_SOURCE_DIR}/src/optivol/render/mesh_renderer.h")
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # Through the precompiled header GCC 12 reports a false -Warray-bounds
+    # in libstdc++'s own std::string operator+ (char_traits.h), which it
+    # otherwise keeps quiet as a system header's (the same report through a
+    # PCH: github.com/canonical/mir/issues/2987).
+    target_compile_options(${name} PRIVATE -Wno-array-bounds)
+  endif()
 endfunction()
 
 optivol_test(optivol_unit_tests unit
@@ -34,7 +48,8 @@ if(OPTIVOL_HAVE_OPENVDB)
 endif()
 # Rounds as the mesh renderer's sources do (src/optivol/CMakeLists.txt): the
 # batched and one-by-one forms compared bit for bit.
-set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off
+  SKIP_PRECOMPILE_HEADERS ON)
 # The renderer's threaded paths under ThreadSanitizer (the tsan preset):
 # tiles, the caches built on first use (gradients, masks, float copies,
 # pre-classification, light volumes), progress, the pre-integration tables,
@@ -45,7 +60,7 @@ if(OPTIVOL_TSAN)
     render/scattering_test.cpp render/clip_test.cpp render/projection_test.cpp render/coverage_test.cpp
     render/chromatic_ea_test.cpp render/mesh_batch_test.cpp render/placement_test.cpp light/shading_test.cpp
     light/presence_test.cpp light/environment_test.cpp integrate/schemes_test.cpp)
-  set_source_files_properties(render/mesh_batch_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+  set_source_files_properties(render/mesh_batch_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off SKIP_PRECOMPILE_HEADERS ON)
 endif()
 optivol_test(optivol_regression_tests image render/regression_test.cpp)
 # Slow statistical cases (label "slow"): the release build runs them once; the

@@ -61,6 +61,19 @@ add_library(optivol_core STATIC ${OPTIVOL_PARSE_SOURCES}
 # computed (traverse/tet_walk.h): no fused multiply-adds chosen per call site.
 set_source_files_properties(render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp render/mesh_scattering.cpp PROPERTIES COMPILE_OPTIONS
   -ffp-contract=off)
+# The sanitizer build: the render kernels' units (templates instantiated per
+# sample type, scheme, shading and filter, hundreds of inlined loads each)
+# without use-after-scope poisoning of their stack, which cost a third of
+# their compile under ASan + UBSan; every other check stays, and the
+# readers, parsers, CLI and tests keep use-after-scope too (docs/design.md,
+# "A lean CI build").
+set(OPTIVOL_KERNEL_SOURCES render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp
+  render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp
+  render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp
+  render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/grid_scattering.cpp render/mesh_renderer.cpp)
+if(OPTIVOL_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_property(SOURCE ${OPTIVOL_KERNEL_SOURCES} APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize-address-use-after-scope)
+endif()
 target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE ZLIB::ZLIB PNG::PNG)
@@ -99,6 +112,10 @@ if(OPTIVOL_HAVE_NANOVDB)
   target_include_directories(optivol_vdb PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
   target_include_directories(optivol_vdb SYSTEM PRIVATE ${NANOVDB_INCLUDE_DIR})
   target_compile_definitions(optivol_vdb PRIVATE NANOVDB_USE_ZIP)
+  if(OPTIVOL_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # A render kernel too (OPTIVOL_KERNEL_SOURCES above).
+    set_property(SOURCE io/vdb/vdb_renderer.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize-address-use-after-scope)
+  endif()
   target_link_libraries(optivol_vdb PRIVATE optivol_flags ZLIB::ZLIB TBB::tbb nlohmann_json::nlohmann_json)
   target_sources(optivol_core PRIVATE $<TARGET_OBJECTS:optivol_vdb>)
   optivol_adapter(nanovdb)

@@ -187,8 +187,8 @@ struct MaskRanges {
   int32_t my() const { return ny ? ny : n; }
   int32_t mz() const { return nz ? nz : n; }
   size_t size() const { return l.size(); }
-  const std::vector<float>& lo() const { return l; }
-  const std::vector<float>& hi() const { return h; }
+  float lo(size_t i) const { return l[i]; }
+  float hi(size_t i) const { return h[i]; }
 };
 
 // The empty mask of ranges r (a macrocell is empty where its maximum is 0),

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdlib>
+#include <optional>
 #include <random>
 #include <utility>
 #include <vector>
@@ -240,35 +242,61 @@ namespace {
 // vertices (kMacro + 1 per axis, clamped at the faces; widened by the halo
 // and the overshoot for the cubic filters), by brute force over those
 // vertices, on random samples whose dims are not multiples of kMacro (partial
-// macrocells at the far faces), and one cell thick in x.
+// macrocells at the far faces), and one cell thick in x. Integer samples
+// (int16 over its whole range, uint8) keep their ranges as 16-bit offsets
+// (4 bytes per macrocell, not 8) that give the same floats exactly; with a
+// halo or an overshoot, or for float samples, the ranges stay floats.
 TEST(GridMarch, MacrocellRangesAreTheirVerticesExtremes) {
   std::mt19937 rng(5);
-  std::uniform_real_distribution<float> u(-3, 7);
+  struct Case {
+    float lo, hi;  // the samples: uniform in [lo, hi], integers where compact is set
+    std::optional<float> compact;
+    int halo;
+    float over;
+  };
+  const Case cases[] = {{-3, 7, std::nullopt, 0, 0.0f},
+                        {-3, 7, std::nullopt, 1, 0.25f},
+                        {-32768, 32767, compact_range_offset<int16_t>(), 0, 0.0f},
+                        {0, 255, compact_range_offset<uint8_t>(), 0, 0.0f},
+                        {0, 255, compact_range_offset<uint8_t>(), 1, 0.25f}};
+  ASSERT_EQ(*compact_range_offset<int16_t>(), -32768.0f);
+  ASSERT_EQ(*compact_range_offset<uint16_t>(), 0.0f);
+  ASSERT_FALSE(compact_range_offset<float>().has_value());
   for (const std::array<int, 3> dims : {std::array<int, 3>{19, 11, 14}, std::array<int, 3>{2, 9, 5}}) {
     const int nx = dims[0], ny = dims[1], nz = dims[2];
-    std::vector<float> v(size_t(nx) * ny * nz);
-    for (float& x : v) x = u(rng);
-    for (const auto& [halo, over] : {std::pair<int, float>{0, 0.0f}, std::pair<int, float>{1, 0.25f}}) {
+    for (const Case& k : cases) {
+      std::vector<float> v(size_t(nx) * ny * nz);
+      std::uniform_real_distribution<float> u(k.lo, k.hi);
+      for (float& x : v) x = k.compact ? std::round(u(rng)) : u(rng);
+      const int halo = k.halo;
+      const float over = k.over;
       const Macrocells mc(
           nx, ny, nz, [&](size_t i) { return v[i]; },
           [](size_t n, auto&& fn) {
             for (size_t c = 0; c < n; ++c) fn(c);
           },
-          halo, over);
+          halo, over, k.compact);
       ASSERT_EQ(mc.mx(), (nx - 1 + kMacro - 1) / kMacro);
+      const bool compact = k.compact && halo == 0;
+      EXPECT_EQ(mc.compact(), compact);
+      EXPECT_EQ(mc.range_bytes(), mc.size() * (compact ? 4 : 8));
+      const RangeView r = mc.ranges();
       for (int c = 0; c < mc.mz(); ++c)
         for (int b = 0; b < mc.my(); ++b)
           for (int a = 0; a < mc.mx(); ++a) {
             float lo = 1e30f, hi = -1e30f;
-            for (int k = std::max(0, c * kMacro - halo); k <= std::min(nz - 1, c * kMacro + kMacro + halo); ++k)
+            for (int kk = std::max(0, c * kMacro - halo); kk <= std::min(nz - 1, c * kMacro + kMacro + halo); ++kk)
               for (int j = std::max(0, b * kMacro - halo); j <= std::min(ny - 1, b * kMacro + kMacro + halo); ++j)
                 for (int i = std::max(0, a * kMacro - halo); i <= std::min(nx - 1, a * kMacro + kMacro + halo); ++i) {
-                  lo = std::min(lo, v[size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k))]);
-                  hi = std::max(hi, v[size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k))]);
+                  lo = std::min(lo, v[size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(kk))]);
+                  hi = std::max(hi, v[size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(kk))]);
                 }
             const size_t m = size_t(a) + size_t(mc.mx()) * (size_t(b) + size_t(mc.my()) * size_t(c));
-            ASSERT_EQ(mc.lo()[m], lo - over * (hi - lo)) << a << " " << b << " " << c;
-            ASSERT_EQ(mc.hi()[m], hi + over * (hi - lo)) << a << " " << b << " " << c;
+            ASSERT_EQ(mc.lo(m), lo - over * (hi - lo)) << a << " " << b << " " << c;
+            ASSERT_EQ(mc.hi(m), hi + over * (hi - lo)) << a << " " << b << " " << c;
+            // The device view reads the same values.
+            ASSERT_EQ(r.lo(m), mc.lo(m));
+            ASSERT_EQ(r.hi(m), mc.hi(m));
           }
     }
   }

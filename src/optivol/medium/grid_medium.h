@@ -90,9 +90,8 @@ struct GridMedium {
   ScatteringTfView optics;
   ClipRegion clip;  // world coordinates (core/clip.h): no medium outside it
   // The reconstruction's value range per macrocell (the projections' skip
-  // test: render/projection.h); null: no skipping.
-  const float* value_lo = nullptr;
-  const float* value_hi = nullptr;
+  // test: render/projection.h); none: no skipping.
+  RangeView values;
 
   struct Segment {
     float t0, t1, sigma_maj;
@@ -130,10 +129,10 @@ struct GridMedium {
           c[a] = ca < 0 ? 0 : (ca >= m[a] ? m[a] - 1 : ca);
         }
         const size_t mi = size_t(c[0]) + size_t(mx) * (size_t(c[1]) + size_t(my) * size_t(c[2]));
-        return visit(seg.t0, seg.t1, value_lo[mi], value_hi[mi]);
+        return visit(seg.t0, seg.t1, values.lo(mi), values.hi(mi));
       });
     };
-    value_pieces(t0, t1, dt, jitter, sample, value_hi != nullptr, cells, fn, skip);
+    value_pieces(t0, t1, dt, jitter, sample, values.valid(), cells, fn, skip);
   }
   template <class Fn>
   OPTIVOL_HD void for_each_value_piece(const Ray& ray, float dt, float jitter, Fn&& fn) const {

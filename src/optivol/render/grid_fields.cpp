@@ -69,7 +69,7 @@ GridRenderer::GridRenderer(std::shared_ptr<const Volume> volume, int threads) : 
     const T* p = v.view<T>().data;
     m_ranges = Macrocells(
         int(d[0]), int(d[1]), int(d[2]), [p](size_t i) { return float(p[i]); },
-        [threads](size_t n, auto&& fn) { parallel_for(n, threads, fn); });
+        [threads](size_t n, auto&& fn) { parallel_for(n, threads, fn); }, 0, 0.0f, compact_range_offset<T>());
   });
   // 32-bit lane indices address base + nx*ny + nx + 1 at most.
   const size_t reach = v.sample_count() + size_t(d[0]) * size_t(d[1]) + size_t(d[0]) + 1;

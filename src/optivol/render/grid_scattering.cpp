@@ -38,13 +38,12 @@ const std::vector<float>& GridRenderer::majorants(const TransferFunction& tf, In
     const Macrocells& mc = ranges(interp);
     m_majorant.resize(mc.size());
     m_minorant.resize(mc.size());
-    const auto& lo = mc.lo();
-    const auto& hi = mc.hi();
+    const RangeView r = mc.ranges();
     const size_t n = mc.size(), block = 4096;
     parallel_for((n + block - 1) / block, threads, [&](size_t b) {
       for (size_t i = b * block; i < std::min(n, (b + 1) * block); ++i) {
-        m_majorant[i] = tf.max_tau(lo[i], hi[i]);
-        m_minorant[i] = tf.min_tau(lo[i], hi[i]);
+        m_majorant[i] = tf.max_tau(r.lo(i), r.hi(i));
+        m_minorant[i] = tf.min_tau(r.lo(i), r.hi(i));
       }
     });
     m_maj_points = tf.points();
@@ -74,8 +73,7 @@ void GridRenderer::render_projection(Image& img, const TransferFunction& tf, con
       constexpr Interpolation I = decltype(itag)::value;
       GridMedium<T, I> m = grid_medium<T, I>(v.view<T>(), tf, f.threads);
       m.clip = decode_clip(options);
-      if (options.empty_space_skipping && options.estimator != EstimatorKind::Average)
-        m.value_lo = mc.lo().data(), m.value_hi = mc.hi().data();
+      if (options.empty_space_skipping && options.estimator != EstimatorKind::Average) m.values = mc.ranges();
       const ProjectionEstimator<GridMedium<T, I>> est{&m, projection_setup(options, tf, f.ea.march.dt)};
       render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
                       image_tiles(cam, est, f.seed, f.threads, total));

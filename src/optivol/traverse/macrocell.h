@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "optivol/bulk_allocator.h"
@@ -57,8 +59,6 @@ class EmptyMask {
       int32_t lo[3] = {1 << 30, 1 << 30, 1 << 30}, hi[3] = {-1, -1, -1};
     };
     std::vector<Bounds> layer(size_t(m_mz > 0 ? m_mz : 0));
-    const auto& lo = r.lo();
-    const auto& hi = r.hi();
     for_each(size_t(m_mz), [&](size_t c) {
       Bounds& bd = layer[c];
       // Neighbouring macrocells often have the same range (air, a constant
@@ -68,8 +68,9 @@ class EmptyMask {
       for (int32_t b = 0; b < m_my; ++b)
         for (int32_t a = 0; a < m_mx; ++a) {
           const size_t i = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * c);
-          if (!(lo[i] == last_lo && hi[i] == last_hi)) {
-            last_lo = lo[i], last_hi = hi[i];
+          const float lo = r.lo(i), hi = r.hi(i);
+          if (!(lo == last_lo && hi == last_hi)) {
+            last_lo = lo, last_hi = hi;
             last = is_zero(last_lo, last_hi);
           }
           m_empty[i] = last ? 1 : 0;
@@ -243,6 +244,31 @@ class EmptyMask {
   int32_t m_brick = 0;
 };
 
+// Per-macrocell value ranges as Macrocells stores them: floats, or (integer
+// samples of 16 bits or fewer, without halo or overshoot) 16-bit offsets
+// from `offset`, which give the same floats exactly (integers below 2^24).
+// Null: no ranges.
+struct RangeView {
+  const float* lo_f = nullptr;
+  const float* hi_f = nullptr;
+  const uint16_t* lo_q = nullptr;
+  const uint16_t* hi_q = nullptr;
+  float offset = 0;
+  OPTIVOL_HD OPTIVOL_INLINE bool valid() const { return lo_f != nullptr || lo_q != nullptr; }
+  OPTIVOL_HD OPTIVOL_INLINE float lo(size_t i) const { return lo_q ? float(lo_q[i]) + offset : lo_f[i]; }
+  OPTIVOL_HD OPTIVOL_INLINE float hi(size_t i) const { return hi_q ? float(hi_q[i]) + offset : hi_f[i]; }
+};
+
+// The offset from which a sample type's values fit 16 bits (Macrocells'
+// compact ranges): uint8 and uint16 0, int16 -32768; none for other types.
+template <class T>
+std::optional<float> compact_range_offset() {
+  if constexpr (std::is_integral_v<T> && sizeof(T) <= 2)
+    return std::is_signed_v<T> ? float(-(1 << (8 * sizeof(T) - 1))) : 0.0f;
+  else
+    return std::nullopt;
+}
+
 // Host owner: per-macrocell value ranges, and the empty mask for one classification.
 class Macrocells {
  public:
@@ -254,16 +280,30 @@ class Macrocells {
   // For reconstructions reading beyond the cell (grid.h's cubic filters),
   // `halo` widens the vertex range by that many samples on each side and
   // `overshoot` k widens the value range to [lo - k (hi - lo), hi + k (hi - lo)].
+  // With `compact` (compact_range_offset: every value an integer v with
+  // v - *compact in [0, 65535]) and no halo or overshoot, the ranges are
+  // kept as 16-bit offsets, 4 bytes per macrocell instead of 8 (issue 13:
+  // ch2better's 0.55 M macrocells in 2.2 MB instead of 8.4 MB of huge
+  // pages, a 1024^3 volume's 16.8 M in 67 MB instead of 134 MB).
   template <class Sampler, class ForEach>
-  Macrocells(int nx, int ny, int nz, Sampler value, ForEach for_each, int halo = 0, float overshoot = 0.0f) {
+  Macrocells(int nx, int ny, int nz, Sampler value, ForEach for_each, int halo = 0, float overshoot = 0.0f,
+             std::optional<float> compact = std::nullopt) {
     auto cells = [](int n) { return (n - 1 + kMacro - 1) / kMacro; };
     m_mx = cells(nx);
     m_my = cells(ny);
     m_mz = cells(nz);
+    m_n = size_t(m_mx) * m_my * m_mz;
+    const bool q = compact && halo == 0 && overshoot == 0.0f;
+    m_offset = q ? *compact : 0.0f;
     // Not filled first: the loop below writes every macrocell, in parallel
     // (a serial fill would page-fault the whole array on one thread).
-    m_lo.resize(size_t(m_mx) * m_my * m_mz);
-    m_hi.resize(m_lo.size());
+    if (q) {
+      m_lo16.resize(m_n);
+      m_hi16.resize(m_n);
+    } else {
+      m_lo.resize(m_n);
+      m_hi.resize(m_n);
+    }
     // Per layer of macrocells (z) and row of them (y): the minimum and the
     // maximum of each column i over the rows the macrocells cover, as whole
     // rows (loops the compiler vectorizes), then over each macrocell's
@@ -296,8 +336,13 @@ class Macrocells {
             hi = ch[i] > hi ? ch[i] : hi;
           }
           const size_t m = size_t(a) + size_t(m_mx) * (size_t(b) + size_t(m_my) * c);
-          m_lo[m] = lo - overshoot * (hi - lo);
-          m_hi[m] = hi + overshoot * (hi - lo);
+          if (q) {
+            m_lo16[m] = uint16_t(lo - m_offset);
+            m_hi16[m] = uint16_t(hi - m_offset);
+          } else {
+            m_lo[m] = lo - overshoot * (hi - lo);
+            m_hi[m] = hi + overshoot * (hi - lo);
+          }
         }
       }
     });
@@ -310,8 +355,18 @@ class Macrocells {
     });
   }
   // Per-macrocell value ranges (x fastest) and the macrocell grid's size.
-  const std::vector<float, BulkAllocator<float>>& lo() const { return m_lo; }
-  const std::vector<float, BulkAllocator<float>>& hi() const { return m_hi; }
+  RangeView ranges() const {
+    return m_lo16.empty() && m_lo.empty()
+               ? RangeView{}
+               : RangeView{m_lo.empty() ? nullptr : m_lo.data(), m_hi.empty() ? nullptr : m_hi.data(),
+                           m_lo16.empty() ? nullptr : m_lo16.data(), m_hi16.empty() ? nullptr : m_hi16.data(),
+                           m_offset};
+  }
+  float lo(size_t i) const { return m_lo16.empty() ? m_lo[i] : float(m_lo16[i]) + m_offset; }
+  float hi(size_t i) const { return m_hi16.empty() ? m_hi[i] : float(m_hi16[i]) + m_offset; }
+  // The ranges' bytes, and whether they are kept as 16-bit offsets.
+  size_t range_bytes() const { return m_lo.size() * 8 + m_lo16.size() * 4; }
+  bool compact() const { return !m_lo16.empty(); }
   int32_t mx() const { return m_mx; }
   int32_t my() const { return m_my; }
   int32_t mz() const { return m_mz; }
@@ -323,22 +378,25 @@ class Macrocells {
     v.mz = m_mz;
     return v;
   }
-  size_t size() const { return m_lo.size(); }
+  size_t size() const { return m_n; }
   // The value range of the whole grid.
   float lo_min() const {
     float m = 3.0e38f;
-    for (float x : m_lo) m = x < m ? x : m;
+    for (size_t i = 0; i < m_n; ++i) m = lo(i) < m ? lo(i) : m;
     return m;
   }
   float hi_max() const {
     float m = -3.0e38f;
-    for (float x : m_hi) m = x > m ? x : m;
+    for (size_t i = 0; i < m_n; ++i) m = hi(i) > m ? hi(i) : m;
     return m;
   }
 
  private:
   int32_t m_mx = 0, m_my = 0, m_mz = 0;
-  std::vector<float, BulkAllocator<float>> m_lo, m_hi;
+  size_t m_n = 0;
+  float m_offset = 0;
+  std::vector<float, BulkAllocator<float>> m_lo, m_hi;            // float ranges
+  std::vector<uint16_t, BulkAllocator<uint16_t>> m_lo16, m_hi16;  // or compact ones
   EmptyMask m_mask;
 };
 

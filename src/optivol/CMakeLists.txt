@@ -52,25 +52,26 @@ if(OPTIVOL_FUZZ)
   return()
 endif()
 
-add_library(optivol_core STATIC ${OPTIVOL_PARSE_SOURCES}
+# The render kernels' units: templates instantiated per sample type, scheme,
+# shading and filter, hundreds of inlined loads each.
+set(OPTIVOL_KERNEL_SOURCES render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp
+  render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp
+  render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp
+  render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/grid_scattering.cpp render/mesh_renderer.cpp)
+add_library(optivol_core STATIC ${OPTIVOL_PARSE_SOURCES} ${OPTIVOL_KERNEL_SOURCES}
   optics/tf_auto.cpp
-  render/pick.cpp render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp
-  render/film.cpp render/grid_fields.cpp render/scattering_render.cpp render/grid_scattering.cpp render/mesh_scattering.cpp render/projection.cpp
+  render/pick.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp integrate/preintegration.cpp
+  render/film.cpp render/grid_fields.cpp render/scattering_render.cpp render/mesh_scattering.cpp render/projection.cpp
   traverse/bvh.cpp light/light_volume.cpp)
 # The mesh walk's edge products must round identically wherever they are
 # computed (traverse/tet_walk.h): no fused multiply-adds chosen per call site.
 set_source_files_properties(render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp render/mesh_scattering.cpp PROPERTIES COMPILE_OPTIONS
   -ffp-contract=off)
-# The sanitizer build: the render kernels' units (templates instantiated per
-# sample type, scheme, shading and filter, hundreds of inlined loads each)
-# without use-after-scope poisoning of their stack, which cost a third of
-# their compile under ASan + UBSan; every other check stays, and the
-# readers, parsers, CLI and tests keep use-after-scope too (docs/design.md,
-# "A lean CI build").
-set(OPTIVOL_KERNEL_SOURCES render/grid_renderer.cpp render/grid_tiles_float.cpp render/grid_tiles_int.cpp
-  render/grid_tiles_shaded.cpp render/grid_tiles_shaded_bspline.cpp render/grid_tiles_shaded_catmull_rom.cpp
-  render/grid_tiles_packet_shaded.cpp render/grid_tiles_packet_shaded_16.cpp render/grid_tiles_cubic.cpp
-  render/grid_tiles_trace.cpp render/grid_tiles_chromatic.cpp render/grid_scattering.cpp render/mesh_renderer.cpp)
+# The sanitizer build compiles the kernels without use-after-scope poisoning
+# of their stack, which cost a third of their compile under ASan + UBSan;
+# every other check stays, and the readers, parsers, CLI and tests keep
+# use-after-scope too (docs/design.md, "A lean CI build"). Appended after
+# the line above, which sets the mesh units' options.
 if(OPTIVOL_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_property(SOURCE ${OPTIVOL_KERNEL_SOURCES} APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize-address-use-after-scope)
 endif()

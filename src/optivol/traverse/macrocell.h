@@ -356,14 +356,16 @@ class Macrocells {
   }
   // Per-macrocell value ranges (x fastest) and the macrocell grid's size.
   RangeView ranges() const {
-    return m_lo16.empty() && m_lo.empty()
-               ? RangeView{}
-               : RangeView{m_lo.empty() ? nullptr : m_lo.data(), m_hi.empty() ? nullptr : m_hi.data(),
-                           m_lo16.empty() ? nullptr : m_lo16.data(), m_hi16.empty() ? nullptr : m_hi16.data(),
-                           m_offset};
+    RangeView r;
+    if (compact())
+      r.lo_q = m_lo16.data(), r.hi_q = m_hi16.data(), r.offset = m_offset;
+    else if (m_n > 0)
+      r.lo_f = m_lo.data(), r.hi_f = m_hi.data();
+    return r;
   }
-  float lo(size_t i) const { return m_lo16.empty() ? m_lo[i] : float(m_lo16[i]) + m_offset; }
-  float hi(size_t i) const { return m_hi16.empty() ? m_hi[i] : float(m_hi16[i]) + m_offset; }
+  // (RangeView's decoding, the one rule for both kinds.)
+  float lo(size_t i) const { return ranges().lo(i); }
+  float hi(size_t i) const { return ranges().hi(i); }
   // The ranges' bytes, and whether they are kept as 16-bit offsets.
   size_t range_bytes() const { return m_lo.size() * 8 + m_lo16.size() * 4; }
   bool compact() const { return !m_lo16.empty(); }
@@ -381,13 +383,15 @@ class Macrocells {
   size_t size() const { return m_n; }
   // The value range of the whole grid.
   float lo_min() const {
+    const RangeView r = ranges();
     float m = 3.0e38f;
-    for (size_t i = 0; i < m_n; ++i) m = lo(i) < m ? lo(i) : m;
+    for (size_t i = 0; i < m_n; ++i) m = r.lo(i) < m ? r.lo(i) : m;
     return m;
   }
   float hi_max() const {
+    const RangeView r = ranges();
     float m = -3.0e38f;
-    for (size_t i = 0; i < m_n; ++i) m = hi(i) > m ? hi(i) : m;
+    for (size_t i = 0; i < m_n; ++i) m = r.hi(i) > m ? r.hi(i) : m;
     return m;
   }
 

@@ -17,11 +17,15 @@ function(optivol_test name label)
     "${PROJECT_SOURCE_DIR}/src/optivol/render/grid_renderer.h"
     "${PROJECT_SOURCE_DIR}/src/optivol/render/mesh_renderer.h")
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    # Through the precompiled header GCC 12 reports a false -Warray-bounds
-    # in libstdc++'s own std::string operator+ (char_traits.h), which it
-    # otherwise keeps quiet as a system header's (the same report through a
-    # PCH: github.com/canonical/mir/issues/2987).
-    target_compile_options(${name} PRIVATE -Wno-array-bounds)
+    # Through the precompiled header GCC 12 reports the memcpy of
+    # libstdc++'s own std::string operator+ (char_traits.h) as out of bounds,
+    # as -Warray-bounds or as -Wstringop-overflow depending on the call, which
+    # it keeps quiet as a system header's when the same header is included as
+    # text (checked on dicom_test.cpp: no warning with cmake_pch.hxx included
+    # without its .gch; the same report through a PCH:
+    # github.com/canonical/mir/issues/2987). Both names of that one false
+    # report are off in the tests.
+    target_compile_options(${name} PRIVATE -Wno-array-bounds -Wno-stringop-overflow)
   endif()
 endfunction()
 

@@ -22,6 +22,11 @@ if(OPTIVOL_TSAN)
   target_link_options(optivol_flags INTERFACE -fsanitize=thread)
 endif()
 if(OPTIVOL_SANITIZE)
-  target_compile_options(optivol_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # UBSan's object-size check is off: it bounds accesses by
+  # __builtin_object_size, the whole object, which ASan's redzones bound
+  # already, and it was a fifth of the kernels' compile (docs/design.md,
+  # "A lean CI build").
+  target_compile_options(optivol_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    -fno-sanitize=object-size)
   target_link_options(optivol_flags INTERFACE -fsanitize=address,undefined)
 endif()

@@ -68,12 +68,15 @@ add_library(optivol_core STATIC ${OPTIVOL_PARSE_SOURCES} ${OPTIVOL_KERNEL_SOURCE
 set_source_files_properties(render/mesh_renderer.cpp render/mesh_fields.cpp render/projected_tetrahedra.cpp render/mesh_scattering.cpp PROPERTIES COMPILE_OPTIONS
   -ffp-contract=off)
 # The sanitizer build compiles the kernels without use-after-scope poisoning
-# of their stack, which cost a third of their compile under ASan + UBSan;
-# every other check stays, and the readers, parsers, CLI and tests keep
-# use-after-scope too (docs/design.md, "A lean CI build"). Appended after
-# the line above, which sets the mesh units' options.
+# of their stack, which cost a third of their compile under ASan + UBSan, and
+# without UBSan's pointer-overflow check (their pointers are a base plus an
+# int32 index, whose arithmetic signed-integer-overflow checks, and ASan
+# checks every load); every other check stays, and the readers, parsers,
+# CLI and tests keep both (docs/design.md, "A lean CI build"). Appended
+# after the line above, which sets the mesh units' options.
+set(OPTIVOL_KERNEL_SANITIZE_OPTIONS -fno-sanitize-address-use-after-scope -fno-sanitize=pointer-overflow)
 if(OPTIVOL_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_property(SOURCE ${OPTIVOL_KERNEL_SOURCES} APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize-address-use-after-scope)
+  set_property(SOURCE ${OPTIVOL_KERNEL_SOURCES} APPEND PROPERTY COMPILE_OPTIONS ${OPTIVOL_KERNEL_SANITIZE_OPTIONS})
 endif()
 target_include_directories(optivol_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(optivol_core PUBLIC optivol_flags TBB::tbb Threads::Threads nlohmann_json::nlohmann_json
@@ -115,7 +118,7 @@ if(OPTIVOL_HAVE_NANOVDB)
   target_compile_definitions(optivol_vdb PRIVATE NANOVDB_USE_ZIP)
   if(OPTIVOL_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # A render kernel too (OPTIVOL_KERNEL_SOURCES above).
-    set_property(SOURCE io/vdb/vdb_renderer.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-sanitize-address-use-after-scope)
+    set_property(SOURCE io/vdb/vdb_renderer.cpp APPEND PROPERTY COMPILE_OPTIONS ${OPTIVOL_KERNEL_SANITIZE_OPTIONS})
   endif()
   target_link_libraries(optivol_vdb PRIVATE optivol_flags ZLIB::ZLIB TBB::tbb nlohmann_json::nlohmann_json)
   target_sources(optivol_core PRIVATE $<TARGET_OBJECTS:optivol_vdb>)

@@ -87,6 +87,19 @@ TEST(Determinism, EveryEstimatorGivesTheSameBytesOnAnyThreadCount) {
          o.scheme = "preintegrated";
          o.shading = "lambert";
        }},
+      {"mesh single scattering", true,
+       [](RenderOptions& o) {
+         o.estimator = "single";
+         o.samples = 4;
+         o.lights = {"directional:0.5,0.3,1:12"};
+       }},
+      {"mesh phase shading with shadows", true,
+       [](RenderOptions& o) {
+         o.shading = "hg";
+         o.g = 0.4f;
+         o.shadows = true;
+         o.lights = {"directional:1,-0.4,-0.5:2"};
+       }},
       {"mesh path", true,
        [](RenderOptions& o) {
          o.estimator = "path";

@@ -100,6 +100,8 @@ inline double max_abs_diff(const Image& a, const Image& b) {
 
 // Directory holding the fetched real data (set by CMake).
 inline std::string data_dir() { return OPTIVOL_TEST_DATA_DIR; }
+// A file of the fetched real data, by its name under data_dir().
+inline std::string data(const std::string& name) { return data_dir() + "/" + name; }
 
 // A cube grid of side 1.8 about (0.5, 0.5, 0.5) with n points per axis,
 // turned 30 degrees about z and then 20 about x (D = Rx Rz, a direction

@@ -17,7 +17,7 @@
 namespace optivol {
 namespace {
 
-std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+using test::data;
 
 // `tol`: relative tolerance of field values (1e-6: float rounding; text
 // writers that print 6 significant digits need 1e-5).

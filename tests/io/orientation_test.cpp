@@ -20,7 +20,7 @@
 namespace optivol {
 namespace {
 
-std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+using test::data;
 
 nlohmann::json reference() {
   const std::string p = data("orientation/reference.json");

@@ -20,7 +20,7 @@
 namespace optivol {
 namespace {
 
-std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+using test::data;
 
 bool have(const std::string& name) { return std::ifstream(data(name)).good(); }
 

@@ -18,7 +18,7 @@
 namespace optivol {
 namespace {
 
-std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+using test::data;
 #define REQUIRE_FORMATS() \
   if (!std::ifstream(data("vtkformats/done")).good()) GTEST_FAIL() << "run scripts/fetch-data.sh"
 

@@ -16,7 +16,7 @@
 namespace optivol {
 namespace {
 
-std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+using test::data;
 const std::string kMaps = "presets/vtkjs-colormaps.json";
 
 #define REQUIRE_PRESETS()                                          \

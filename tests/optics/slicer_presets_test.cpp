@@ -20,7 +20,7 @@
 namespace optivol {
 namespace {
 
-std::string data(const std::string& name) { return test::data_dir() + "/" + name; }
+using test::data;
 
 // Every preset at 401 values across its points: the colour (RGB, linear
 // between the points like optivol's TF: float rounding, 1e-5) and the

@@ -505,7 +505,7 @@ TEST(MeshRenderer, RealMeshesRenderWithoutHoles) {
   // double ones (1e-6 of the mesh size per crossing).
   for (const char* name : {"fire_ug.vtu", "disk_out_ref.ex2", "hyper.dx"}) {
     SCOPED_TRACE(name);
-    const std::string path = test::data_dir() + "/" + name;
+    const std::string path = test::data(name);
     ASSERT_TRUE(std::ifstream(path).good()) << "run scripts/fetch-data.sh";
     const auto mesh = read_mesh(path);
     const MeshRenderer mr(mesh);

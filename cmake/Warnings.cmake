@@ -24,8 +24,8 @@ endif()
 if(OPTIVOL_SANITIZE)
   # UBSan's object-size check is off: it bounds accesses by
   # __builtin_object_size, the whole object, which ASan's redzones bound
-  # already, and it was a fifth of the kernels' compile (docs/design.md,
-  # "A lean CI build").
+  # already; with the kernels' pointer-overflow check (src/optivol) it was a
+  # fifth of their compile (docs/design.md, "A lean CI build").
   target_compile_options(optivol_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
     -fno-sanitize=object-size)
   target_link_options(optivol_flags INTERFACE -fsanitize=address,undefined)

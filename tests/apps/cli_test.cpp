@@ -57,7 +57,7 @@ const std::string kTf = std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/mri-head.j
 TEST(Cli, RendersWithStatsAndWritesTheImage) {
   const std::string out = tmp("cli_ok.png");
   std::remove(out.c_str());
-  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const Result r = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                        " --size 32x24 --scheme riemann --stats --quiet -o " + out);
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"samples_per_second\""), std::string::npos) << r.out;
@@ -71,7 +71,7 @@ TEST(Cli, RendersWithStatsAndWritesTheImage) {
 // the memory was for and both sizes, and nothing written; under 4 MiB the
 // samples themselves are refused from the header; a bad size names the flag.
 TEST(Cli, MemoryLimitRefusesVolumesAndDerivedTablesNamingTheFile) {
-  const std::string vol = optivol::test::data_dir() + "/ch2.nii.gz", out = tmp("cli_memory.png");
+  const std::string vol = optivol::test::data("ch2.nii.gz"), out = tmp("cli_memory.png");
   struct Case {
     std::string flags, says;
   };
@@ -105,7 +105,7 @@ TEST(Cli, ReaderTimeoutIsCheckedAndNamesTheFlag) {
   const std::string out = tmp("cli_reader_timeout.png");
   for (const char* bad : {"-1", "inf", "nan"}) {
     std::remove(out.c_str());
-    const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+    const Result r = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                          " --size 16x16 --quiet --reader-timeout " + bad + " -o " + out);
     EXPECT_EQ(r.code, 1) << bad << ": " << r.out;
     EXPECT_NE(r.out.find("command line (--reader-timeout): "), std::string::npos) << bad << ": " << r.out;
@@ -114,7 +114,7 @@ TEST(Cli, ReaderTimeoutIsCheckedAndNamesTheFlag) {
     EXPECT_FALSE(std::ifstream(out).good()) << bad;
   }
 #ifdef OPTIVOL_TEST_HAVE_GDCM
-  const std::string ct = optivol::test::data_dir() + "/dicom/ct";
+  const std::string ct = optivol::test::data("dicom/ct");
   const Result a = run("info " + ct), b = run("info " + ct + " --reader-timeout 30");
   EXPECT_EQ(a.code, 0) << a.out;
   EXPECT_EQ(b.code, 0) << b.out;
@@ -132,7 +132,7 @@ TEST(Cli, ReaderTimeoutIsCheckedAndNamesTheFlag) {
 // temporary file is then left behind, which is what a SIGKILL allows).
 TEST(Cli, KilledWhileWritingLeavesTheOldFileOrTheWholeNewOne) {
   const std::string out = tmp("cli_kill.png"), full = tmp("cli_kill_full.png");
-  const std::string args = "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const std::string args = "render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                            " --size 2400x2400 --scheme riemann --quiet -o ";
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run(args + full).code, 0);
@@ -190,7 +190,7 @@ TEST(Cli, InlineObjectsForCameraAndTf) {
   const std::string tf = R"({"points": [[0, 0, 0, 0, 0], [60, 1, 0.5, 0.2, 0.05], [255, 1, 1, 1, 0.2]]})";
   write(cam_file, cam);
   write(tmp("cli_tf.json"), tf);
-  const std::string vol = "render --volume " + optivol::test::data_dir() + "/heart.vti --size 24x24 --quiet ";
+  const std::string vol = "render --volume " + optivol::test::data("heart.vti") + " --size 24x24 --quiet ";
   Result r = run(vol + "--camera " + cam_file + " --tf " + tmp("cli_tf.json") + " -o " + a);
   ASSERT_EQ(r.code, 0) << r.out;
   r = run(vol + "--camera '" + cam + "' --tf '" + tf + "' -o " + b);
@@ -211,8 +211,8 @@ TEST(Cli, WritesOpenExrWithAlpha) {
   // OpenEXR files start with the magic number 0x762f3101 (little endian).
   const std::string out = tmp("cli_ok.exr");
   std::remove(out.c_str());
-  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
-                       " --size 16x16 --quiet -o " + out);
+  const Result r =
+      run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf + " --size 16x16 --quiet -o " + out);
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream f(out, std::ios::binary);
   unsigned char magic[4] = {0, 0, 0, 0};
@@ -231,7 +231,7 @@ TEST(Cli, ExrHeaderGivesSamplesPerPixel) {
   for (const auto& [flags, spp, has_error] : std::vector<std::tuple<std::string, int, bool>>{
            {"--estimator path --samples 5 --light directional:0,0,-1:1", 5, true}, {"--samples 3", 3, false}}) {
     std::remove(out.c_str());
-    const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+    const Result r = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                          " --size 8x8 --quiet --stats " + flags + " -o " + out);
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_NE(r.out.find("\"samples_per_pixel\": " + std::to_string(spp)), std::string::npos) << r.out;
@@ -256,7 +256,7 @@ TEST(Cli, ExrHeaderGivesSamplesPerPixel) {
 // emission-absorption frame of 65536 samples per pixel (far longer than
 // that) cut short writes nothing.
 TEST(Cli, InterruptedRendersKeepTheLastWholePassOrNothing) {
-  const std::string vol = optivol::test::data_dir() + "/heart.vti --tf " + kTf;
+  const std::string vol = optivol::test::data("heart.vti") + " --tf " + kTf;
   struct Case {
     std::string flags;
     int signal;
@@ -345,7 +345,7 @@ TEST(Cli, UnknownSceneKeyIsAnErrorNamingKeyAndFile) {
 
 TEST(Cli, WrongTypesAndRangesNameTheKey) {
   const std::string out = tmp("cli_bad2.png");
-  const std::string base = "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf + " -o " + out;
+  const std::string base = "render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf + " -o " + out;
   Result r = run(base + " --samples 0");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("--samples"), std::string::npos) << r.out;
@@ -385,7 +385,7 @@ TEST(Cli, TruncatedVolumeGivesAnErrorAndNoImage) {
 }
 
 TEST(Cli, InfoHelpAndFormats) {
-  Result r = run("info " + optivol::test::data_dir() + "/ch2.nii.gz");
+  Result r = run("info " + optivol::test::data("ch2.nii.gz"));
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("181 x 217 x 181"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("histogram"), std::string::npos);
@@ -414,16 +414,16 @@ TEST(Cli, InfoHelpAndFormats) {
 // by name, its opacity given, rescaled to the data's range; a projection of
 // the same data through it; a crop box.
 TEST(Cli, ParaViewPresetWithOpacityRescaledProjectedAndCropped) {
-  const std::string maps = optivol::test::data_dir() + "/presets/vtkjs-colormaps.json";
+  const std::string maps = optivol::test::data("presets/vtkjs-colormaps.json");
   const std::string out = tmp("cli_preset.png");
   std::remove(out.c_str());
-  Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + maps +
+  Result r = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + maps +
                  " --tf-preset 'Cool to Warm' --tf-opacity 0:0,255:0.3 --tf-rescale --size 32x32 --estimator mip"
                  " --crop 0,20,0,31,0,44 --quiet -o " +
                  out);
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(std::ifstream(out).good());
-  r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + maps + " --size 8x8 -o " + out);
+  r = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + maps + " --size 8x8 -o " + out);
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("choose one by name"), std::string::npos) << r.out;
 }
@@ -434,7 +434,7 @@ TEST(Cli, ParaViewPresetWithOpacityRescaledProjectedAndCropped) {
 // codes, which name anatomy, stay; an unknown world frame is an error naming
 // the flag, in info and in render.
 TEST(Cli, InfoReportsTheAffineAxisCodesAndWorldBounds) {
-  const std::string f = optivol::test::data_dir() + "/mricron/AICHAmc.nii.gz";
+  const std::string f = optivol::test::data("mricron/AICHAmc.nii.gz");
   Result r = run("info " + f);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("axes:     LAS"), std::string::npos) << r.out;
@@ -464,7 +464,7 @@ TEST(Cli, InfoReportsTheAffineAxisCodesAndWorldBounds) {
 // scene); info describes the list; a scene file among the volume's files
 // is an error saying where the scene file goes, with no image written.
 TEST(Cli, DicomSeriesFromAListOfFiles) {
-  const std::string dir = optivol::test::data_dir() + "/dicom/ct";
+  const std::string dir = optivol::test::data("dicom/ct");
   const std::string tf = " --tf '{\"points\": [[-1024, 0, 0, 0, 0], [200, 1, 0.8, 0.6, 0.05]]}'";
   const std::string a = tmp("cli_dcm_dir.pfm"), b = tmp("cli_dcm_list.pfm"), c = tmp("cli_dcm_scene.pfm");
   for (const auto& f : {a, b, c}) std::remove(f.c_str());
@@ -505,7 +505,7 @@ TEST(Cli, DicomSeriesFromAListOfFiles) {
 // another type and a missing grid are errors naming the key or the file,
 // with no image written.
 TEST(Cli, SparseVolumesInfoRenderAndRefusals) {
-  const std::string tiles = optivol::test::data_dir() + "/vdb/tiles.vdb";
+  const std::string tiles = optivol::test::data("vdb/tiles.vdb");
   Result r = run("info " + tiles);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("(OpenVDB)"), std::string::npos) << r.out;
@@ -522,9 +522,9 @@ TEST(Cli, SparseVolumesInfoRenderAndRefusals) {
   std::remove(out.c_str());
   for (const auto& [args, says] : std::vector<std::pair<std::string, std::string>>{
            {"--volume " + tiles + tf + " --shading vicinity", "vicinity shading"},
-           {"--volume " + optivol::test::data_dir() + "/vdb/grids.vdb --field velocity" + tf, "vec3s values"},
-           {"--volume " + optivol::test::data_dir() + "/vdb/grids.vdb" + tf, "choose one with --field"},
-           {"--volume " + optivol::test::data_dir() + "/vdb/truncated.vdb" + tf, "truncated.vdb"}}) {
+           {"--volume " + optivol::test::data("vdb/grids.vdb") + " --field velocity" + tf, "vec3s values"},
+           {"--volume " + optivol::test::data("vdb/grids.vdb") + tf, "choose one with --field"},
+           {"--volume " + optivol::test::data("vdb/truncated.vdb") + tf, "truncated.vdb"}}) {
     r = run("render " + args + " --size 8x8 -o " + out);
     EXPECT_NE(r.code, 0) << args;
     EXPECT_NE(r.out.find(says), std::string::npos) << r.out;
@@ -541,7 +541,7 @@ const std::string kDiskTf = std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-t
 
 TEST(Cli, RendersMeshesWithBothMethodsAndTheirOptions) {
   // disk_out_ref.ex2 through the same CLI as grids: field, schemes, method.
-  const std::string vol = optivol::test::data_dir() + "/disk_out_ref.ex2";
+  const std::string vol = optivol::test::data("disk_out_ref.ex2");
   for (const char* extra : {"--scheme linear", "--scheme preintegrated --preint-size 32",
                             "--scheme gauss --gauss-points 3", "--method projected", "--iso 600,800 --iso-opacity 0.4",
                             "--shading blinn-phong --presence boundary --gradient vertex",
@@ -557,7 +557,7 @@ TEST(Cli, RendersMeshesWithBothMethodsAndTheirOptions) {
 }
 
 TEST(Cli, MeshErrorsNameTheProblemAndWriteNothing) {
-  const std::string vol = optivol::test::data_dir() + "/disk_out_ref.ex2";
+  const std::string vol = optivol::test::data("disk_out_ref.ex2");
   const std::string out = tmp("cli_mesh_bad.png");
   std::remove(out.c_str());
   struct Case {
@@ -586,7 +586,7 @@ TEST(Cli, MeshErrorsNameTheProblemAndWriteNothing) {
   EXPECT_NE(r.out.find("node 9"), std::string::npos) << r.out;
   EXPECT_FALSE(std::ifstream(out).good());
   // info on a mesh: counts, fields, boundary.
-  const Result i = run("info " + optivol::test::data_dir() + "/fire_ug_v41_binary.msh");
+  const Result i = run("info " + optivol::test::data("fire_ug_v41_binary.msh"));
   EXPECT_EQ(i.code, 0) << i.out;
   EXPECT_NE(i.out.find("62772"), std::string::npos) << i.out;
   EXPECT_NE(i.out.find("uvw_magnitude"), std::string::npos) << i.out;
@@ -599,7 +599,7 @@ namespace {
 TEST(Cli, ShadingFlags) {
   const std::string out = tmp("cli_shaded.pfm");
   std::remove(out.c_str());
-  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const Result r = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                        " --size 16x16 --quiet --shading blinn-phong --light headlight --light directional:1,0,0:0.5"
                        " --gradient sobel --ks 0.3 --kd 0.6 --shininess 20 --glow 0.1 -o " +
                        out);
@@ -607,26 +607,26 @@ TEST(Cli, ShadingFlags) {
   EXPECT_TRUE(std::ifstream(out).good());
   const std::string bad = tmp("cli_shaded_bad.png");
   std::remove(bad.c_str());
-  const Result e = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const Result e = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                        " --size 8x8 --quiet --shading lambert --light spot:1,2,3 -o " + bad);
   EXPECT_EQ(e.code, 1) << e.out;
   EXPECT_NE(e.out.find("unknown kind 'spot'"), std::string::npos) << e.out;
   EXPECT_FALSE(std::ifstream(bad).good());
   // The gradient storage is reported: a precomputed volume (8 bytes per
   // sample), none on the fly; the B-spline derivative cannot be precomputed.
-  const Result pre = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const Result pre = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                          " --size 8x8 --quiet --stats --shading lambert --gradient regression -o " + out);
   EXPECT_EQ(pre.code, 0) << pre.out;
   EXPECT_NE(pre.out.find("\"gradient_bytes\": "), std::string::npos) << pre.out;
   EXPECT_EQ(pre.out.find("\"gradient_bytes\": 0,"), std::string::npos) << pre.out;
-  const Result fly = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const Result fly = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                          " --size 8x8 --quiet --stats --shading lambert --gradient bspline --interpolation "
                          "catmull-rom -o " +
                          out);
   EXPECT_EQ(fly.code, 0) << fly.out;
   EXPECT_NE(fly.out.find("\"gradient_bytes\": 0,"), std::string::npos) << fly.out;
   const Result no =
-      run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+      run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
           " --size 8x8 --quiet --shading lambert --gradient bspline --gradient-storage precomputed -o " + bad);
   EXPECT_EQ(no.code, 1) << no.out;
   EXPECT_NE(no.out.find("on-the-fly only"), std::string::npos) << no.out;
@@ -635,12 +635,12 @@ TEST(Cli, ShadingFlags) {
   const std::string tf2d = tmp("cli_tf2d.json");
   std::ofstream(tf2d) << R"({"primitives": [{"shape": "gaussian", "center": [120, 30], "sigma": [40, 30],
                              "color": [1, 0.8, 0.6], "tau": 0.05}]})";
-  const Result t2 = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf2d " + tf2d +
+  const Result t2 = run("render --volume " + optivol::test::data("heart.vti") + " --tf2d " + tf2d +
                         " --size 8x8 --quiet --shading lambert --presence boundary -o " + out);
   EXPECT_EQ(t2.code, 0) << t2.out;
   std::ofstream(tf2d) << R"({"primitives": [{"shape": "oval"}]})";
-  const Result t3 = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf2d " + tf2d +
-                        " --size 8x8 --quiet -o " + bad);
+  const Result t3 =
+      run("render --volume " + optivol::test::data("heart.vti") + " --tf2d " + tf2d + " --size 8x8 --quiet -o " + bad);
   EXPECT_EQ(t3.code, 1) << t3.out;
   EXPECT_NE(t3.out.find("cli_tf2d.json"), std::string::npos) << t3.out;
   EXPECT_FALSE(std::ifstream(bad).good());
@@ -650,13 +650,12 @@ TEST(Cli, TfAuto) {
   // Writes a TF the renderer reads and a plot; a missing input leaves neither.
   const std::string tf = tmp("cli_auto_tf.json"), plot = tmp("cli_auto_plot.png"), img = tmp("cli_auto.png");
   for (const std::string& f : {tf, plot, img}) std::remove(f.c_str());
-  const Result r =
-      run("tf auto " + optivol::test::data_dir() + "/heart.vti -o " + tf + " --plot " + plot + " --bins 64");
+  const Result r = run("tf auto " + optivol::test::data("heart.vti") + " -o " + tf + " --plot " + plot + " --bins 64");
   EXPECT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"sigma\": "), std::string::npos) << r.out;
   EXPECT_TRUE(std::ifstream(plot).good());
   const Result rr =
-      run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + tf + " --size 8x8 --quiet -o " + img);
+      run("render --volume " + optivol::test::data("heart.vti") + " --tf " + tf + " --size 8x8 --quiet -o " + img);
   EXPECT_EQ(rr.code, 0) << rr.out;
   const std::string tf2 = tmp("cli_auto_missing.json");
   std::remove(tf2.c_str());
@@ -669,7 +668,7 @@ TEST(Cli, TfAuto) {
 TEST(Cli, RefractionFlags) {
   // Both index models render; each bad combination names its key, exits 1
   // and writes nothing.
-  const std::string heart = " --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf + " --size 8x8 --quiet";
+  const std::string heart = " --volume " + optivol::test::data("heart.vti") + " --tf " + kTf + " --size 8x8 --quiet";
   const std::string out = tmp("cli_refraction.pfm");
   std::remove(out.c_str());
   const Result c = run("render" + heart + " --refraction continuous --refraction-index 0:1,255:1.4 -o " + out);
@@ -703,7 +702,7 @@ TEST(Cli, RefractionFlags) {
     EXPECT_FALSE(std::ifstream(bad).good()) << flags;
   }
   // Meshes refract too, with the same checks; projected tetrahedra do not.
-  const std::string disk = " --volume " + optivol::test::data_dir() + "/disk_out_ref.ex2 --field Temp --tf " + kTf;
+  const std::string disk = " --volume " + optivol::test::data("disk_out_ref.ex2") + " --field Temp --tf " + kTf;
   const Result m = run("render" + disk + " --size 8x8 --quiet --refraction snell -o " + bad);
   EXPECT_EQ(m.code, 1) << m.out;
   EXPECT_NE(m.out.find("refraction snell needs the interfaces"), std::string::npos) << m.out;
@@ -727,7 +726,7 @@ TEST(Cli, PathTracesWithErrorImage) {
   const std::string out = tmp("cli_path.pfm"), err = tmp("cli_path_err.pfm");
   std::remove(out.c_str());
   std::remove(err.c_str());
-  const Result r = run("render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const Result r = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                        " --size 16x16 --estimator path --samples 3 --light directional:0,0,-1:1,0.5,0.25 "
                        "--phase double-hg --g1 0.5 --g2 -0.2 --hg-weight 0.8 --stats --quiet --error-out " +
                        err + " -o " + out);
@@ -742,7 +741,7 @@ TEST(Cli, ScatteringRefusals) {
   const std::string out = tmp("cli_refused.png");
   std::remove(out.c_str());
   const std::string base =
-      "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf + " --size 8x8 --quiet ";
+      "render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf + " --size 8x8 --quiet ";
   for (const std::string& bad : {std::string("--estimator bogus"), std::string("--estimator path --phase nope"),
                                  std::string("--estimator single --shading lambert"), std::string("--max-depth 3"),
                                  std::string("--estimator path --g 1.5")}) {
@@ -770,7 +769,7 @@ TEST(Cli, ScatteringRefusals) {
 // attenuated, never added), and what it cannot shadow is refused by name.
 TEST(Cli, ShadowsRefusals) {
   const std::string out = tmp("cli_shadows.pfm");
-  const std::string base = "render --volume " + optivol::test::data_dir() + "/heart.vti --tf " + kTf +
+  const std::string base = "render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                            " --size 16x16 --quiet --light directional:1,-1,-1:1 ";
   double sum[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {

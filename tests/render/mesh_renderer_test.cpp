@@ -654,7 +654,7 @@ TEST(ProjectedTetrahedra, EqualsTheRayCasterOnARealNonConvexMesh) {
   // 1/8192 pixel of a silhouette edge may be covered differently from the ray
   // caster's exact predicates, taking or missing one tet's whole chord:
   // allow 0.01% of pixels above 1e-3 and a mean difference below 1e-5.
-  const std::string path = test::data_dir() + "/disk_out_ref.ex2";
+  const std::string path = test::data("disk_out_ref.ex2");
   ASSERT_TRUE(std::ifstream(path).good()) << "run scripts/fetch-data.sh";
   const MeshRenderer r(read_mesh(path));
   const TransferFunction tf =

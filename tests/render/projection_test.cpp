@@ -151,7 +151,7 @@ TEST(Projection, NegativeRescaleProjectsTheValues) {
 // without skipping (--no-skip), on the blob field and on the MRI head, and
 // fewer samples are taken.
 TEST(Projection, SkippingCellsLeavesMipAndMinipExact) {
-  const std::string ch2 = test::data_dir() + "/ch2.nii.gz";
+  const std::string ch2 = test::data("ch2.nii.gz");
   ASSERT_TRUE(std::ifstream(ch2).good()) << "run scripts/fetch-data.sh";
   const auto head = read_volume(ch2);
   const TransferFunction head_tf({{0.0f, 0, 0, 0, 0}, {255.0f, 1, 1, 1, 0.05f}}, false);

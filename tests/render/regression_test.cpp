@@ -57,7 +57,7 @@ std::vector<Case> cases() {
                }});
   // The MRI head with the demo's TF and camera, read once for its cases.
   struct Head {
-    std::shared_ptr<Volume> v = read_volume(test::data_dir() + "/ch2.nii.gz");
+    std::shared_ptr<Volume> v = read_volume(test::data("ch2.nii.gz"));
     GridRenderer r{v};
     TransferFunction tf = load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/mri-head.json");
     Camera cam;
@@ -78,7 +78,7 @@ std::vector<Case> cases() {
                }});
   c.push_back(
       {"heart_back_to_front", [] {
-         const auto v = read_volume(test::data_dir() + "/heart.vti");
+         const auto v = read_volume(test::data("heart.vti"));
          TransferFunction tf({{0, 0, 0, 0, 0}, {40, 0.8f, 0.2f, 0.2f, 0.05f}, {255, 1, 0.9f, 0.8f, 0.5f}}, false);
          Camera cam;
          cam.position = Vec3(15.5f, -90, 60);
@@ -176,7 +176,7 @@ std::vector<Case> cases() {
   // the ray caster, projected tetrahedra shaded, and refraction.
   auto disk = [](std::function<void(RenderOptions&)> set) {
     return [set] {
-      static const MeshRenderer r(read_mesh(test::data_dir() + "/disk_out_ref.ex2"));
+      static const MeshRenderer r(read_mesh(test::data("disk_out_ref.ex2")));
       const auto tf = load_transfer_function(std::string(OPTIVOL_SOURCE_DIR) + "/scenes/tf/disk-temperature.json");
       Camera cam;
       cam.position = Vec3(34, -30, 14);

@@ -26,7 +26,7 @@
 namespace optivol {
 namespace {
 
-std::string data(const std::string& name) { return test::data_dir() + "/vdb/" + name; }
+std::string data(const std::string& name) { return test::data("vdb/" + name); }
 
 #define REQUIRE_DATA() \
   if (!std::ifstream(data("done")).good()) GTEST_FAIL() << "missing " << data("done") << ": run scripts/fetch-data.sh"

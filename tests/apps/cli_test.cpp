@@ -18,6 +18,7 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 
+#include "json_file.h"
 #include "test_util.h"
 
 namespace {
@@ -304,9 +305,7 @@ TEST(Cli, InterruptedRendersKeepTheLastWholePassOrNothing) {
 // and reports no sanitizer error. At least 40 entries.
 TEST(Cli, BadInputCatalogue) {
   const std::string dir = std::string(OPTIVOL_SOURCE_DIR) + "/tests/data/bad";
-  std::ifstream in(dir + "/catalogue.json");
-  ASSERT_TRUE(in.good()) << dir;
-  const nlohmann::json cat = nlohmann::json::parse(std::string((std::istreambuf_iterator<char>(in)), {}));
+  const nlohmann::json cat = optivol::test::json_file(dir + "/catalogue.json");
   EXPECT_GE(cat.size(), 40u);
   const std::string out = tmp("cli_bad_catalogue.png");
   for (const auto& e : cat) {

@@ -28,6 +28,7 @@
 #include "optivol/io/dicom/worker_process.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/mapped_file.h"
+#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -38,7 +39,7 @@ using test::data;
 nlohmann::json reference() {
   const std::string p = data("dicom/reference.json");
   if (!std::ifstream(p).good()) return nullptr;
-  return nlohmann::json::parse(read_text_file(p));
+  return test::json_file(p);
 }
 #define REQUIRE_REFERENCE(ref) \
   if (ref.is_null()) GTEST_FAIL() << "missing " << data("dicom/reference.json") << ": run scripts/fetch-data.sh"

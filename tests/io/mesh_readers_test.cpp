@@ -12,6 +12,7 @@
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/mapped_file.h"
+#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -24,7 +25,7 @@ using test::data;
 void check_against_reference(const std::string& file, const std::string& ref_file, double tol = 1e-6) {
   SCOPED_TRACE(file);
   ASSERT_TRUE(std::ifstream(data(ref_file)).good()) << "run scripts/fetch-data.sh";
-  const auto ref = nlohmann::json::parse(read_text_file(data(ref_file)));
+  const auto ref = test::json_file(data(ref_file));
   const auto m = read_mesh(data(file));
   const size_t cells = ref["cells"].get<size_t>();
   // All cells are hexahedra: each becomes 6 tets (Dompierre's minimal split,
@@ -125,7 +126,7 @@ TEST(MeshReaders, PartitionedPvtuAndMultiblockMergeIntoTheWholeMesh) {
 // counts, boundary and the two fields it holds.
 TEST(MeshReaders, VtkHdfUnstructuredGrid) {
   ASSERT_TRUE(std::ifstream(data("vtkformats/disk.vtkhdf")).good()) << "run scripts/fetch-data.sh";
-  const auto ref = nlohmann::json::parse(read_text_file(data("disk_out_ref_reference.json")));
+  const auto ref = test::json_file(data("disk_out_ref_reference.json"));
   const auto m = read_mesh(data("vtkformats/disk.vtkhdf"));
   EXPECT_EQ(m->points.size(), ref["points"].get<size_t>());
   EXPECT_EQ(m->input_cells(), ref["cells"].get<size_t>());
@@ -149,7 +150,7 @@ TEST(MeshReaders, OpenDxHyper) {
   // dxsamples' hyper.dx, native tetrahedra, against numpy's reading of the same
   // binary arrays and its own count of faces met once.
   ASSERT_TRUE(std::ifstream(data("hyper_reference.json")).good()) << "run scripts/fetch-data.sh";
-  const auto ref = nlohmann::json::parse(read_text_file(data("hyper_reference.json")));
+  const auto ref = test::json_file(data("hyper_reference.json"));
   const auto m = read_mesh(data("hyper.dx"));
   EXPECT_EQ(m->points.size(), ref["points"].get<size_t>());
   EXPECT_EQ(m->tets.size(), ref["tets"].get<size_t>());
@@ -176,7 +177,7 @@ TEST(MeshReaders, OpenDxInlineTextArrays) {
   // dxsamples' irregular.dx: positions, connections and data as "data
   // follows" text, against Python's own split of the same text.
   ASSERT_TRUE(std::ifstream(data("irregular_reference.json")).good()) << "run scripts/fetch-data.sh";
-  const auto ref = nlohmann::json::parse(read_text_file(data("irregular_reference.json")));
+  const auto ref = test::json_file(data("irregular_reference.json"));
   const auto m = read_mesh(data("irregular.dx"));
   EXPECT_EQ(m->points.size(), ref["points"].get<size_t>());
   EXPECT_EQ(m->tets.size(), ref["tets"].get<size_t>());

@@ -15,6 +15,7 @@
 #include "optivol/io/formats.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/util/mapped_file.h"
+#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -25,7 +26,7 @@ using test::data;
 nlohmann::json reference() {
   const std::string p = data("orientation/reference.json");
   if (!std::ifstream(p).good()) return nullptr;
-  return nlohmann::json::parse(read_text_file(p));
+  return test::json_file(p);
 }
 
 #define REQUIRE_REFERENCE(ref) \

@@ -15,6 +15,7 @@
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/mapped_file.h"
+#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -37,7 +38,7 @@ TEST(Readers, EveryFormatOfTheHeartVolumeMatchesTheReference) {
   // heart.vti from mayavi2, and the same samples written by VTK's MetaImage
   // writer and by scripts/derive-formats.py (NRRD raw/gzip/detached, big-endian raw).
   REQUIRE_DATA("heart_reference.json");
-  const auto ref = nlohmann::json::parse(read_text_file(data("heart_reference.json")));
+  const auto ref = test::json_file(data("heart_reference.json"));
   const auto base = read_volume(data("heart.vti"));
   for (const char* f : {"heart.vti", "heart.vtk", "heart_vtk.mha", "heart_vtk.mhd", "heart_raw.nrrd", "heart_gzip.nrrd",
                         "heart_detached.nhdr", "heart_sidecar.json"}) {
@@ -57,7 +58,7 @@ TEST(Readers, EveryFormatOfTheHeartVolumeMatchesTheReference) {
 
 TEST(Readers, NiftiCompressedAndPlainAgree) {
   REQUIRE_DATA("ch2_reference.json");
-  const auto ref = nlohmann::json::parse(read_text_file(data("ch2_reference.json")));
+  const auto ref = test::json_file(data("ch2_reference.json"));
   const auto gz = read_volume(data("ch2.nii.gz"));
   const auto plain = read_volume(data("ch2.nii"));
   for (const auto* v : {gz.get(), plain.get()}) {

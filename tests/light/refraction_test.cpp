@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <vector>
 
@@ -162,6 +163,12 @@ struct Scene {
 
 TransferFunction clear_tf() { return TransferFunction({{0, 0, 0, 0, 0}, {1, 0, 0, 0, 0}}, false); }
 
+// One type for every test's exit callback, so that trace_with (and the
+// tracer's two walks under it) is compiled once here rather than once per
+// lambda: seven copies made this the costliest test unit of the ASan build
+// (docs/design.md, "A lean CI build").
+using Leave = std::function<Rgb(Vec3, Vec3, float)>;
+
 struct Exit {
   Vec3 x, d;
   float w;
@@ -184,10 +191,10 @@ TEST(Refraction, SnellAtAPlanarInterface) {
     const Vec3 d(std::cos(th), std::sin(th) * 0.8f, std::sin(th) * 0.6f);
     const Ray ray{Vec3(0.5f, 0.5f, 0.5f) - d * 2.0f, d};  // through the centre of the plane
     std::vector<Exit> exits;
-    const RayRadiance r = tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
+    const RayRadiance r = tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb(e.x > 0 ? 1.0f : 0.0f, e.x < 0 ? 1.0f : 0.0f, 0.0f);  // +x side red, -x side green
-    });
+    }));
     ASSERT_EQ(exits.size(), 2u) << deg;
     const float R = fresnel_dielectric(std::cos(th), 1.0f, 1.5f);
     const Exit& refl = exits[0].d.x < 0 ? exits[0] : exits[1];
@@ -217,10 +224,10 @@ TEST(Refraction, TotalInternalReflection) {
     const Vec3 d(-std::cos(th), std::sin(th), 0.0f);  // from x = 1 toward the plane
     const Ray ray{Vec3(0.5f, 0.3f, 0.5f) - d * 2.0f, d};
     std::vector<Exit> exits;
-    tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
+    tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb();
-    });
+    }));
     if (deg > 41.81f) {
       ASSERT_EQ(exits.size(), 1u) << deg;
       EXPECT_FLOAT_EQ(exits[0].w, 1.0f);
@@ -251,10 +258,10 @@ TEST(Refraction, GlassSlabConservesEnergyAndShiftsTheRay) {
     auto tr = s.tracer(RefractionMode::Snell, 0.05f);
     tr.depth = depth;
     std::vector<Exit> exits;
-    tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
+    tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb();
-    });
+    }));
     float sum = 0;
     for (const Exit& e : exits) sum += e.w;
     EXPECT_NEAR(sum, 1.0f, 1e-5f) << "depth " << depth;
@@ -297,10 +304,10 @@ TEST(Refraction, AClipRegionCutsTheMediumWithoutAnInterface) {
     c.add(n, dd);
     tr.frame = VoxelFrame::of(tr.grid, &c);
     std::vector<Exit> exits;
-    tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
+    tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
       exits.push_back({x, e, w});
       return Rgb();
-    });
+    }));
     return exits;
   };
   {
@@ -402,10 +409,10 @@ TEST(Refraction, ShearedGridRefractsAtTheWorldsPlane) {
   }
   const Vec3 dir{float(d[0]), float(d[1]), float(d[2])};
   std::vector<Exit> exits;
-  tr.trace_with(Ray{centre - dir * 2.0f, dir}, [&](Vec3 x, Vec3 e, float w) {
+  tr.trace_with(Ray{centre - dir * 2.0f, dir}, Leave([&](Vec3 x, Vec3 e, float w) {
     exits.push_back({x, e, w});
     return Rgb();
-  });
+  }));
   ASSERT_EQ(exits.size(), 2u);
   const float R = fresnel_dielectric(float(std::cos(th)), 1.0f, 1.5f);
   const Exit& back = dot(exits[0].d, g) < 0 ? exits[0] : exits[1];
@@ -433,10 +440,10 @@ TEST(Refraction, StraightRayInAUniformIndex) {
   const Vec3 d = normalize(Vec3(1.0f, 0.4f, 0.25f));
   const Ray ray{Vec3(0.0f, 0.3f, 0.2f) - d, d};
   std::vector<Exit> exits;
-  const RayRadiance r = tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
+  const RayRadiance r = tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
     exits.push_back({x, e, w});
     return Rgb();
-  });
+  }));
   ASSERT_EQ(exits.size(), 1u);
   float t0, t1;
   ASSERT_TRUE(intersect(kUnit, ray, t0, t1));
@@ -474,10 +481,10 @@ TEST(Refraction, CatenaryInALinearIndexConvergesSecondOrder) {
       const Vec3 d(float(std::cos(phi)), float(std::sin(phi)), 0.0f);
       const Ray ray{Vec3(0.0f, c.y0, 0.5f) - d * 0.5f, d};
       std::vector<Exit> exits;
-      tr.trace_with(ray, [&](Vec3 x, Vec3 e, float w) {
+      tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
         exits.push_back({x, e, w});
         return Rgb();
-      });
+      }));
       ASSERT_EQ(exits.size(), 1u);
       const Exit& e = exits[0];
       ASSERT_NEAR(e.x.x, 1.0f, 1e-5f) << "leaves through x = 1";

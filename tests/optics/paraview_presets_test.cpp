@@ -11,6 +11,7 @@
 #include "optivol/error.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/util/mapped_file.h"
+#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -40,7 +41,7 @@ TfLoadOptions with_opacity(const std::string& name, float lo, float hi) {
 // another (0.05 and more, checked below).
 TEST(ParaViewPresets, ColoursMatchVtkColorTransferFunction) {
   REQUIRE_PRESETS();
-  const auto ref = nlohmann::json::parse(read_text_file(data("presets/vtkjs-reference.json")));
+  const auto ref = test::json_file(data("presets/vtkjs-reference.json"));
   int checked = 0;
   double worst_space = 0;
   for (const auto& [name, e] : ref.items()) {
@@ -63,8 +64,7 @@ TEST(ParaViewPresets, ColoursMatchVtkColorTransferFunction) {
   // A diverging preset read as plain RGB is visibly another map.
   TfLoadOptions o = with_opacity("Cool to Warm", 0, 1);
   const TransferFunction div = load_transfer_function(data(kMaps), o);
-  const std::string text = read_text_file(data(kMaps));
-  auto maps = nlohmann::json::parse(text);
+  auto maps = test::json_file(data(kMaps));
   for (auto& m : maps)
     if (m.value("Name", "") == "Cool to Warm") m["ColorSpace"] = "RGB";
   const TransferFunction lin = parse_transfer_function(maps.dump(), "rgb copy", o);
@@ -112,7 +112,7 @@ TEST(ParaViewPresets, PickedByNameWithTheirOpacity) {
 // Lab, HSV and diverging maps, 1e-5 for an RGB one).
 TEST(ParaViewPresets, RescaledToTheDataRange) {
   REQUIRE_PRESETS();
-  const auto ref = nlohmann::json::parse(read_text_file(data("presets/vtkjs-reference.json")));
+  const auto ref = test::json_file(data("presets/vtkjs-reference.json"));
   for (const char* name : {"Viridis (matplotlib)", "Black-Body Radiation", "Blue to Red Rainbow", "Cool to Warm"}) {
     const auto& e = ref[name];
     TfLoadOptions o = with_opacity(name, 100, 300);

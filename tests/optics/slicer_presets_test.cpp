@@ -15,6 +15,7 @@
 #include "optivol/render/grid_renderer.h"
 #include "optivol/scene/scene.h"
 #include "optivol/util/mapped_file.h"
+#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {
@@ -30,7 +31,7 @@ using test::data;
 TEST(SlicerPresets, ColourAndOpacityMatchVtk) {
   const std::string rp = data("presets/slicer/reference.json");
   if (!std::ifstream(rp).good()) GTEST_FAIL() << "missing " << rp << ": run scripts/fetch-data.sh";
-  const auto ref = nlohmann::json::parse(read_text_file(rp));
+  const auto ref = test::json_file(rp);
   int checked = 0;
   for (const auto& [name, e] : ref.items()) {
     for (float u : {1.0f, 2.5f}) {
@@ -88,7 +89,7 @@ TEST(SlicerPresets, SceneTakesTheShadingOfThePreset) {
 TEST(SlicerPresets, VaryingGradientOpacityIsTheSeparable2dTfVtkDefines) {
   const std::string rp = data("presets/slicer/varying/reference.json");
   if (!std::ifstream(rp).good()) GTEST_FAIL() << "missing " << rp << ": run scripts/fetch-data.sh";
-  const auto ref = nlohmann::json::parse(read_text_file(rp));
+  const auto ref = test::json_file(rp);
   for (float u : {1.0f, 2.5f}) {
     const SlicerPreset p = load_slicer_preset(data("presets/slicer/varying/CT-Bone-ramp.vp"), u);
     ASSERT_TRUE(p.tf2d);

@@ -27,6 +27,12 @@ function(optivol_test name label)
     # report are off in the tests.
     target_compile_options(${name} PRIVATE -Wno-array-bounds -Wno-stringop-overflow)
   endif()
+  if(OPTIVOL_SANITIZE)
+    # The tests' own units unoptimized in the ASan + UBSan build (the library
+    # keeps -O1): their work is mostly in the library's calls, and -O0
+    # compiles them in about 0.6x the time (docs/design.md, "A lean CI build").
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
 endfunction()
 
 optivol_test(optivol_unit_tests unit
@@ -54,6 +60,14 @@ endif()
 # batched and one-by-one forms compared bit for bit.
 set_source_files_properties(render/mesh_batch_test.cpp traverse/tet_walk_test.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off
   SKIP_PRECOMPILE_HEADERS ON)
+if(OPTIVOL_SANITIZE)
+  # Optimized (-O1, as the library) in the sanitizer build all the same: the
+  # tests whose own code is much of their time (NanoVDB's grid builder,
+  # references computed in the test, loops over the pixels) ran up to 3x
+  # longer at -O0. Without the precompiled header, which is built at -O0.
+  set_source_files_properties(render/vdb_test.cpp render/scattering_test.cpp render/mesh_renderer_test.cpp
+    render/placement_test.cpp PROPERTIES COMPILE_OPTIONS -O1 SKIP_PRECOMPILE_HEADERS ON)
+endif()
 # The renderer's threaded paths under ThreadSanitizer (the tsan preset):
 # tiles, the caches built on first use (gradients, masks, float copies,
 # pre-classification, light volumes), progress, the pre-integration tables,

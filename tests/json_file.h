@@ -14,8 +14,6 @@ namespace optivol::test {
 // every test unit that reads a reference: under ASan + UBSan it was about
 // 4.5 s of each such unit's compile (docs/design.md, "A lean CI build").
 // A file that is not valid JSON fails naming it.
-inline nlohmann::json json_file(const std::string& path) {
-  return parse_json(read_text_file(path), path);
-}
+inline nlohmann::json json_file(const std::string& path) { return parse_json(read_text_file(path), path); }
 
 }  // namespace optivol::test

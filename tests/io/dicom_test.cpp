@@ -22,13 +22,13 @@
 #include <string>
 #include <tuple>
 
+#include "json_file.h"
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/dicom/dicom_framing.h"
 #include "optivol/io/dicom/worker_process.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/mapped_file.h"
-#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {

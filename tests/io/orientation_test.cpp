@@ -10,12 +10,12 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "json_file.h"
 #include "optivol/error.h"
 #include "optivol/field/tetrahedralize.h"
 #include "optivol/io/formats.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/util/mapped_file.h"
-#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {

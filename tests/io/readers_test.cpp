@@ -11,11 +11,11 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "json_file.h"
 #include "optivol/bulk_allocator.h"
 #include "optivol/error.h"
 #include "optivol/io/formats.h"
 #include "optivol/util/mapped_file.h"
-#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <cstdio>
+#include <functional>
 #include <vector>
 
 #include "optivol/core/clip.h"
@@ -191,10 +191,11 @@ TEST(Refraction, SnellAtAPlanarInterface) {
     const Vec3 d(std::cos(th), std::sin(th) * 0.8f, std::sin(th) * 0.6f);
     const Ray ray{Vec3(0.5f, 0.5f, 0.5f) - d * 2.0f, d};  // through the centre of the plane
     std::vector<Exit> exits;
-    const RayRadiance r = tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-      exits.push_back({x, e, w});
-      return Rgb(e.x > 0 ? 1.0f : 0.0f, e.x < 0 ? 1.0f : 0.0f, 0.0f);  // +x side red, -x side green
-    }));
+    const RayRadiance r =
+        tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
+                        exits.push_back({x, e, w});
+                        return Rgb(e.x > 0 ? 1.0f : 0.0f, e.x < 0 ? 1.0f : 0.0f, 0.0f);  // +x side red, -x side green
+                      }));
     ASSERT_EQ(exits.size(), 2u) << deg;
     const float R = fresnel_dielectric(std::cos(th), 1.0f, 1.5f);
     const Exit& refl = exits[0].d.x < 0 ? exits[0] : exits[1];
@@ -225,9 +226,9 @@ TEST(Refraction, TotalInternalReflection) {
     const Ray ray{Vec3(0.5f, 0.3f, 0.5f) - d * 2.0f, d};
     std::vector<Exit> exits;
     tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-      exits.push_back({x, e, w});
-      return Rgb();
-    }));
+                    exits.push_back({x, e, w});
+                    return Rgb();
+                  }));
     if (deg > 41.81f) {
       ASSERT_EQ(exits.size(), 1u) << deg;
       EXPECT_FLOAT_EQ(exits[0].w, 1.0f);
@@ -259,9 +260,9 @@ TEST(Refraction, GlassSlabConservesEnergyAndShiftsTheRay) {
     tr.depth = depth;
     std::vector<Exit> exits;
     tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-      exits.push_back({x, e, w});
-      return Rgb();
-    }));
+                    exits.push_back({x, e, w});
+                    return Rgb();
+                  }));
     float sum = 0;
     for (const Exit& e : exits) sum += e.w;
     EXPECT_NEAR(sum, 1.0f, 1e-5f) << "depth " << depth;
@@ -305,9 +306,9 @@ TEST(Refraction, AClipRegionCutsTheMediumWithoutAnInterface) {
     tr.frame = VoxelFrame::of(tr.grid, &c);
     std::vector<Exit> exits;
     tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-      exits.push_back({x, e, w});
-      return Rgb();
-    }));
+                    exits.push_back({x, e, w});
+                    return Rgb();
+                  }));
     return exits;
   };
   {
@@ -410,9 +411,9 @@ TEST(Refraction, ShearedGridRefractsAtTheWorldsPlane) {
   const Vec3 dir{float(d[0]), float(d[1]), float(d[2])};
   std::vector<Exit> exits;
   tr.trace_with(Ray{centre - dir * 2.0f, dir}, Leave([&](Vec3 x, Vec3 e, float w) {
-    exits.push_back({x, e, w});
-    return Rgb();
-  }));
+                  exits.push_back({x, e, w});
+                  return Rgb();
+                }));
   ASSERT_EQ(exits.size(), 2u);
   const float R = fresnel_dielectric(float(std::cos(th)), 1.0f, 1.5f);
   const Exit& back = dot(exits[0].d, g) < 0 ? exits[0] : exits[1];
@@ -441,9 +442,9 @@ TEST(Refraction, StraightRayInAUniformIndex) {
   const Ray ray{Vec3(0.0f, 0.3f, 0.2f) - d, d};
   std::vector<Exit> exits;
   const RayRadiance r = tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-    exits.push_back({x, e, w});
-    return Rgb();
-  }));
+                                        exits.push_back({x, e, w});
+                                        return Rgb();
+                                      }));
   ASSERT_EQ(exits.size(), 1u);
   float t0, t1;
   ASSERT_TRUE(intersect(kUnit, ray, t0, t1));
@@ -482,9 +483,9 @@ TEST(Refraction, CatenaryInALinearIndexConvergesSecondOrder) {
       const Ray ray{Vec3(0.0f, c.y0, 0.5f) - d * 0.5f, d};
       std::vector<Exit> exits;
       tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-        exits.push_back({x, e, w});
-        return Rgb();
-      }));
+                      exits.push_back({x, e, w});
+                      return Rgb();
+                    }));
       ASSERT_EQ(exits.size(), 1u);
       const Exit& e = exits[0];
       ASSERT_NEAR(e.x.x, 1.0f, 1e-5f) << "leaves through x = 1";

@@ -9,13 +9,13 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "json_file.h"
 #include "optivol/error.h"
 #include "optivol/optics/transfer_function.h"
 #include "optivol/optics/transfer_function_2d.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/scene/scene.h"
 #include "optivol/util/mapped_file.h"
-#include "json_file.h"
 #include "test_util.h"
 
 namespace optivol {

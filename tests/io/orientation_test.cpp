@@ -15,7 +15,6 @@
 #include "optivol/field/tetrahedralize.h"
 #include "optivol/io/formats.h"
 #include "optivol/render/grid_renderer.h"
-#include "optivol/util/mapped_file.h"
 #include "test_util.h"
 
 namespace optivol {

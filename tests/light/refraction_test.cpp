@@ -174,6 +174,15 @@ struct Exit {
   float w;
 };
 
+// The exit callback of most tests: each path leaving the medium recorded,
+// with no radiance of its own.
+Leave record(std::vector<Exit>& exits) {
+  return [&exits](Vec3 x, Vec3 e, float w) {
+    exits.push_back({x, e, w});
+    return Rgb();
+  };
+}
+
 const Bbox kUnit{Vec3(0, 0, 0), Vec3(1, 1, 1)};
 
 // Snell's law and the Fresnel split at the plane x = 0.5 (the isosurface of
@@ -225,10 +234,7 @@ TEST(Refraction, TotalInternalReflection) {
     const Vec3 d(-std::cos(th), std::sin(th), 0.0f);  // from x = 1 toward the plane
     const Ray ray{Vec3(0.5f, 0.3f, 0.5f) - d * 2.0f, d};
     std::vector<Exit> exits;
-    tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-                    exits.push_back({x, e, w});
-                    return Rgb();
-                  }));
+    tr.trace_with(ray, record(exits));
     if (deg > 41.81f) {
       ASSERT_EQ(exits.size(), 1u) << deg;
       EXPECT_FLOAT_EQ(exits[0].w, 1.0f);
@@ -259,10 +265,7 @@ TEST(Refraction, GlassSlabConservesEnergyAndShiftsTheRay) {
     auto tr = s.tracer(RefractionMode::Snell, 0.05f);
     tr.depth = depth;
     std::vector<Exit> exits;
-    tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-                    exits.push_back({x, e, w});
-                    return Rgb();
-                  }));
+    tr.trace_with(ray, record(exits));
     float sum = 0;
     for (const Exit& e : exits) sum += e.w;
     EXPECT_NEAR(sum, 1.0f, 1e-5f) << "depth " << depth;
@@ -305,10 +308,7 @@ TEST(Refraction, AClipRegionCutsTheMediumWithoutAnInterface) {
     c.add(n, dd);
     tr.frame = VoxelFrame::of(tr.grid, &c);
     std::vector<Exit> exits;
-    tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-                    exits.push_back({x, e, w});
-                    return Rgb();
-                  }));
+    tr.trace_with(ray, record(exits));
     return exits;
   };
   {
@@ -410,10 +410,7 @@ TEST(Refraction, ShearedGridRefractsAtTheWorldsPlane) {
   }
   const Vec3 dir{float(d[0]), float(d[1]), float(d[2])};
   std::vector<Exit> exits;
-  tr.trace_with(Ray{centre - dir * 2.0f, dir}, Leave([&](Vec3 x, Vec3 e, float w) {
-                  exits.push_back({x, e, w});
-                  return Rgb();
-                }));
+  tr.trace_with(Ray{centre - dir * 2.0f, dir}, record(exits));
   ASSERT_EQ(exits.size(), 2u);
   const float R = fresnel_dielectric(float(std::cos(th)), 1.0f, 1.5f);
   const Exit& back = dot(exits[0].d, g) < 0 ? exits[0] : exits[1];
@@ -441,10 +438,7 @@ TEST(Refraction, StraightRayInAUniformIndex) {
   const Vec3 d = normalize(Vec3(1.0f, 0.4f, 0.25f));
   const Ray ray{Vec3(0.0f, 0.3f, 0.2f) - d, d};
   std::vector<Exit> exits;
-  const RayRadiance r = tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-                                        exits.push_back({x, e, w});
-                                        return Rgb();
-                                      }));
+  const RayRadiance r = tr.trace_with(ray, record(exits));
   ASSERT_EQ(exits.size(), 1u);
   float t0, t1;
   ASSERT_TRUE(intersect(kUnit, ray, t0, t1));
@@ -482,10 +476,7 @@ TEST(Refraction, CatenaryInALinearIndexConvergesSecondOrder) {
       const Vec3 d(float(std::cos(phi)), float(std::sin(phi)), 0.0f);
       const Ray ray{Vec3(0.0f, c.y0, 0.5f) - d * 0.5f, d};
       std::vector<Exit> exits;
-      tr.trace_with(ray, Leave([&](Vec3 x, Vec3 e, float w) {
-                      exits.push_back({x, e, w});
-                      return Rgb();
-                    }));
+      tr.trace_with(ray, record(exits));
       ASSERT_EQ(exits.size(), 1u);
       const Exit& e = exits[0];
       ASSERT_NEAR(e.x.x, 1.0f, 1e-5f) << "leaves through x = 1";

@@ -11,7 +11,6 @@
 #include "json_file.h"
 #include "optivol/error.h"
 #include "optivol/optics/transfer_function.h"
-#include "optivol/util/mapped_file.h"
 #include "test_util.h"
 
 namespace optivol {

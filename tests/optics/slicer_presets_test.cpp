@@ -15,7 +15,6 @@
 #include "optivol/optics/transfer_function_2d.h"
 #include "optivol/render/grid_renderer.h"
 #include "optivol/scene/scene.h"
-#include "optivol/util/mapped_file.h"
 #include "test_util.h"
 
 namespace optivol {

@@ -12,7 +12,10 @@ at --size WxH (default 512x512).
 
   xvfb-run -a /usr/bin/python3 bench/compare_vtk.py build/release [--scene ch2better] [--frames 7]
 
-Both render the same raw volume, camera and transfer function. VTK takes
+Both render the same raw volume, camera and transfer function. Each stops
+a ray at its own early-termination threshold unless --ert says otherwise:
+optivol at T < 1e-3, VTK at T < 255/32768 = 0.0078 (--ert vtk gives optivol
+VTK's). VTK takes
 opacity per unit distance u: we give it a = 1 - exp(-tau u) sampled densely
 from optivol's piecewise-linear tau, and colour c (VTK premultiplies by the
 per-sample opacity, source tau c: ../shared/NOTES.md). Trilinear
@@ -55,12 +58,24 @@ ap.add_argument("--sweep", action="store_true",
                 help="also time optivol at steps of 2, 4, 8, 16 and 32 half-voxels and report each error, "
                      "to compare at equal error")
 ap.add_argument("--shade", action="store_true", help="shaded renders (headlight, Blinn-Phong / VTK Phong)")
+ap.add_argument("--gradient", default=None,
+                help="with --shade, optivol's gradient estimator (default: central differences, as VTK's; cell: "
+                     "the derivative of the trilinear reconstruction); the reference keeps central differences")
 ap.add_argument("--scene", choices=["blobs", "ch2better", "cube"], default="blobs")
 ap.add_argument("--size", default="512x512", help="image WxH")
 ap.add_argument("--cube-n", type=int, default=512, help="--scene cube: samples per axis")
+ap.add_argument("--ert", default=None,
+                help="optivol's early-termination threshold on T (default: optivol's own, 1e-3); 'vtk' for "
+                     "the fixed-point caster's own, T < 255/32768 (its REMAININGOPACITY < 0xff)")
 ap.add_argument("--rounds", type=int, default=1,
                 help="alternate the two renderers this many times; report the median of the rounds' ratios")
 args = ap.parse_args()
+if args.gradient and not args.shade:
+    ap.error("--gradient needs --shade")
+# vtkFixedPointVolumeRayCastMapper's early ray termination: a ray stops once
+# its remaining opacity, in 15-bit fixed point, falls below 0xff.
+VTK_ERT = 255 / 32768
+ert_args = [] if args.ert is None else ["--ert", repr(VTK_ERT) if args.ert == "vtk" else args.ert]
 shade_args = ["--shading", "blinn-phong", "--kd", "0.8", "--ks", "0.2", "--shininess", "32", "--glow", "0.15"] \
     if args.shade else []
 
@@ -137,9 +152,12 @@ def optivol(step_, out, extra=()):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-# Reference: 16x finer step, no early termination.
+# Reference: 16x finer step, no early termination (shaded: central
+# differences, whatever --gradient times).
 ref_path = os.path.join(tmp, "ref.pfm")
 optivol(step / 16, ref_path, ["--ert", "0", "--no-jitter", *shade_args])
+if args.gradient:
+    shade_args += ["--gradient", args.gradient]
 ref = read_pfm(ref_path)
 
 ov_path = os.path.join(tmp, "ov.pfm")
@@ -187,7 +205,7 @@ def make_mapper():
 rounds = []
 firsts = []
 for _ in range(max(1, args.rounds)):
-    ov_stats = optivol(step * args.step_factor, ov_path, ["--repeat", str(args.frames + 1), *shade_args])
+    ov_stats = optivol(step * args.step_factor, ov_path, ["--repeat", str(args.frames + 1), *shade_args, *ert_args])
     vtk_times, vimg = render_timed(make_mapper(), prop, cam, W, H, args.frames)
     rounds.append((ov_stats["seconds"], statistics.median(vtk_times[1:])))
     firsts.append((ov_stats["setup_seconds"] + ov_stats["first_seconds"], vtk_times[0]))
@@ -214,8 +232,10 @@ if args.save:
 res = {
     "scene": args.scene, "size": args.size,
     "machine_cores": os.cpu_count(),
-    "shaded": args.shade,
+    "shaded": args.shade, "optivol_gradient": args.gradient or "central",
     "optivol_step": step * args.step_factor, "vtk_step": step,
+    "optivol_ert": float(ert_args[1]) if ert_args else "default", "vtk_ert": VTK_ERT,
+    "optivol_samples": ov_stats["samples"],
     "optivol_seconds_median": statistics.median(r[0] for r in rounds),
     "optivol_first_frame_seconds": statistics.median(f[0] for f in firsts),
     "vtk_seconds_median": statistics.median(r[1] for r in rounds),
@@ -230,7 +250,7 @@ if len(rounds) > 1:
 if args.sweep:
     rows = []
     for f in (2, 4, 8, 16, 32):
-        st = optivol(step * f, ov_path, ["--repeat", str(args.frames + 1), *shade_args])
+        st = optivol(step * f, ov_path, ["--repeat", str(args.frames + 1), *shade_args, *ert_args])
         e = err(read_pfm(ov_path))
         rows.append({"step_factor": f, "optivol_seconds_median": st["seconds"], "optivol_rms_error": e[0],
                      "optivol_max_error": e[1], "speedup_vtk_over_optivol": res["vtk_seconds_median"] / st["seconds"]})

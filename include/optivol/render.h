@@ -77,8 +77,9 @@ struct IntegrationOptions {
 struct ShadingOptions {
   Mode<ShadingChoice> shading = ShadingChoice::None;  // none | lambert | phong | blinn-phong ...
   std::vector<std::string> lights;  // headlight | directional:DX,DY,DZ[:I] | point:X,Y,Z[:I]; none: a headlight
-  // Grids: central | forward | sobel | zucker-hummel | regression | bspline;
-  // meshes: cell | vertex (least squares); auto: central, cell.
+  // Grids: central | forward | sobel | zucker-hummel | regression | bspline |
+  // cell (the trilinear reconstruction's derivative); meshes: cell | vertex
+  // (least squares); auto: central, cell.
   Mode<GradientChoice> gradient = GradientChoice::Auto;
   Mode<GradientStorage> gradient_storage = GradientStorage::Auto;  // auto | precomputed | on-the-fly | half | compact
   float kd = 0.8f, ks = 0.2f, shininess = 32.0f;

@@ -612,7 +612,8 @@ TEST(Cli, ShadingFlags) {
   EXPECT_NE(e.out.find("unknown kind 'spot'"), std::string::npos) << e.out;
   EXPECT_FALSE(std::ifstream(bad).good());
   // The gradient storage is reported: a precomputed volume (8 bytes per
-  // sample), none on the fly; the B-spline derivative cannot be precomputed.
+  // sample), none on the fly; the B-spline and trilinear (cell) derivatives
+  // cannot be precomputed.
   const Result pre = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
                          " --size 8x8 --quiet --stats --shading lambert --gradient regression -o " + out);
   EXPECT_EQ(pre.code, 0) << pre.out;
@@ -629,6 +630,16 @@ TEST(Cli, ShadingFlags) {
           " --size 8x8 --quiet --shading lambert --gradient bspline --gradient-storage precomputed -o " + bad);
   EXPECT_EQ(no.code, 1) << no.out;
   EXPECT_NE(no.out.find("on-the-fly only"), std::string::npos) << no.out;
+  EXPECT_FALSE(std::ifstream(bad).good());
+  const Result cell = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
+                          " --size 8x8 --quiet --stats --shading lambert --gradient cell -o " + out);
+  EXPECT_EQ(cell.code, 0) << cell.out;
+  EXPECT_NE(cell.out.find("\"gradient_bytes\": 0,"), std::string::npos) << cell.out;
+  const Result no_cell = run("render --volume " + optivol::test::data("heart.vti") + " --tf " + kTf +
+                             " --size 8x8 --quiet --shading lambert --gradient cell --gradient-storage half -o " + bad);
+  EXPECT_EQ(no_cell.code, 1) << no_cell.out;
+  EXPECT_NE(no_cell.out.find("the cell gradient is the derivative of the reconstruction"), std::string::npos)
+      << no_cell.out;
   EXPECT_FALSE(std::ifstream(bad).good());
   // A 2D TF file and surface presence; a bad 2D TF names its file.
   const std::string tf2d = tmp("cli_tf2d.json");

@@ -1,6 +1,6 @@
 // Reconstruction and gradient filters (issue 4 §1, survey §3.1): the cubic
-// filters against the polynomials they reproduce, the B-spline derivative
-// and 4D linear regression against analytic gradients, the error and
+// filters against the polynomials they reproduce, the B-spline and trilinear
+// (cell) derivatives and 4D linear regression against analytic gradients, the error and
 // convergence order of every estimator on the Marschner–Lobb signal, and
 // on-the-fly gradients against the precomputed volume.
 #include <gtest/gtest.h>
@@ -84,6 +84,48 @@ TEST(Gradient, BSplineDerivativeIsExactForQuadraticsEverywhereInside) {
   for (const Vec3& u : interior_points(9, 500, 2)) {
     const Vec3 e = quad_gradient(u.x * h.x, u.y * h.y, u.z * h.z), gb = src.at(u);
     for (int a = 0; a < 3; ++a) EXPECT_NEAR(gb[a], e[a], 2e-4f) << a;
+  }
+}
+
+TEST(Gradient, CellIsTheTrilinearReconstructionsDerivative) {
+  // The cell gradient differentiates the trilinear reconstruction itself.
+  // A trilinear field (every product of distinct axes) is its own trilinear
+  // interpolant in every cell, so its gradient is exact everywhere, faces
+  // and the grid's boundary cells included. The bound is float rounding:
+  // corner values up to about 20, differenced and divided by the smallest
+  // spacing 0.25, a few ulps of 20 / 0.25, under 1e-4.
+  const Vec3 h(0.5f, 0.25f, 1.0f);
+  auto tri = [](double x, double y, double z) {
+    return 1 + 2 * x - y + 0.5 * z + 0.5 * x * y - y * z + 0.25 * x * z + 0.3 * x * y * z;
+  };
+  const auto v = grid_of(9, h, tri);
+  GradientSource src;
+  src.mode = GradientSource::Mode::Cell;
+  src.grid = v->view<float>();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 8.0f);
+  for (int p = 0; p < 500; ++p) {
+    // Every fourth point on a grid plane in x (a face between two cells).
+    const Vec3 q(p % 4 == 0 ? std::round(u(rng)) : u(rng), u(rng), u(rng));
+    const double x = q.x * h.x, y = q.y * h.y, z = q.z * h.z;
+    const Vec3 e(float(2 + 0.5 * y + 0.25 * z + 0.3 * y * z), float(-1 + 0.5 * x - z + 0.3 * x * z),
+                 float(0.5 - y + 0.25 * x + 0.3 * x * y));
+    const Vec3 g = src.at(q);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(g[a], e[a], 1e-4f) << a << " at " << q.x << "," << q.y << "," << q.z;
+  }
+  // f = x^2 is not trilinear: in cell i the reconstruction is the chord from
+  // x_i^2 to x_(i+1)^2, whose slope 2 x_i + h is the true 2 x off by
+  // h (1 - 2 fx) f''/2 = h (1 - 2 fx): first order, largest at the cell's
+  // faces, zero at its centre; the other components are exactly 0.
+  const auto sq = grid_of(9, h, [](double x, double, double) { return x * x; });
+  src.grid = sq->view<float>();
+  for (int p = 0; p < 200; ++p) {
+    const Vec3 q(u(rng), u(rng), u(rng));
+    const float i = std::min(std::floor(q.x), 7.0f), fx = q.x - i;
+    const Vec3 g = src.at(q);
+    EXPECT_NEAR(g.x, 2 * q.x * h.x + h.x * (1 - 2 * fx), 2e-5f) << q.x;
+    EXPECT_EQ(g.y, 0.0f);
+    EXPECT_EQ(g.z, 0.0f);
   }
 }
 
@@ -248,28 +290,34 @@ TEST(Gradient, MarschnerLobbErrorAndConvergencePerEstimator) {
   // gradient; RMS error relative to the RMS gradient. Each estimator is used
   // as a renderer would (grid-point operators interpolated trilinearly; the
   // B-spline derivative at the point). All are second order except forward
-  // differences (first): from 81^3 to 161^3 (h halves, 6.7 then 13 samples
-  // per period of the radial wave, nearly asymptotic) the error falls by 4
-  // (margin to 3) and by 2 (margin 1.6 to 2.6) respectively.
+  // differences and the cell gradient (first: the trilinear reconstruction's
+  // own derivative is the cell's chord slope): from 81^3 to 161^3 (h halves,
+  // 6.7 then 13 samples per period of the radial wave, nearly asymptotic)
+  // the error falls by 4 (margin to 3) and by 2 (margin 1.6 to 2.6)
+  // respectively.
   const GradientEstimator all[] = {GradientEstimator::Central,    GradientEstimator::Forward,
                                    GradientEstimator::Sobel,      GradientEstimator::ZuckerHummel,
-                                   GradientEstimator::Regression, GradientEstimator::BSpline};
-  const char* names[] = {"central", "forward", "sobel", "zucker-hummel", "regression", "bspline"};
+                                   GradientEstimator::Regression, GradientEstimator::BSpline,
+                                   GradientEstimator::Cell};
+  const char* names[] = {"central", "forward", "sobel", "zucker-hummel", "regression", "bspline", "cell"};
+  constexpr int kEstimators = 7;
   const MarschnerLobb ml;
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> u(-0.7, 0.7);
   std::vector<std::array<double, 3>> pts(2000);
   for (auto& p : pts) p = {u(rng), u(rng), u(rng)};
   const int ns[3] = {41, 81, 161};
-  double err[6][3];
+  double err[kEstimators][3];
   for (int r = 0; r < 3; ++r) {
     const auto v = marschner_lobb_volume(ns[r]);
     const GridView<float> g = v->view<float>();
-    for (int e = 0; e < 6; ++e) {
+    for (int e = 0; e < kEstimators; ++e) {
       GradientSource src;
       src.grid = g;
       src.estimator = all[e];
-      src.mode = all[e] == GradientEstimator::BSpline ? GradientSource::Mode::BSpline : GradientSource::Mode::OnTheFly;
+      src.mode = all[e] == GradientEstimator::BSpline ? GradientSource::Mode::BSpline
+                 : all[e] == GradientEstimator::Cell  ? GradientSource::Mode::Cell
+                                                      : GradientSource::Mode::OnTheFly;
       double se = 0, sg = 0;
       for (const auto& p : pts) {
         double ex[3];
@@ -283,11 +331,11 @@ TEST(Gradient, MarschnerLobbErrorAndConvergencePerEstimator) {
       err[e][r] = std::sqrt(se / sg);
     }
   }
-  for (int e = 0; e < 6; ++e) {
+  for (int e = 0; e < kEstimators; ++e) {
     std::printf("  %-14s relative RMS error 41^3 %.4f  81^3 %.4f  161^3 %.5f  ratio %.2f\n", names[e], err[e][0],
                 err[e][1], err[e][2], err[e][1] / err[e][2]);
     const double ratio = err[e][1] / err[e][2];
-    if (all[e] == GradientEstimator::Forward) {
+    if (all[e] == GradientEstimator::Forward || all[e] == GradientEstimator::Cell) {
       EXPECT_GT(ratio, 1.6) << names[e];
       EXPECT_LT(ratio, 2.6) << names[e];
     } else {

@@ -536,6 +536,57 @@ TEST(GridRenderer, AutoShadesLargeIntegerVolumesWithCentralDifferencesInLanes) {
   EXPECT_EQ(compact_stats.gradient_bytes, 4u * size_t(nx * ny * nz)) << "asked for, the codes are built";
 }
 
+TEST(GridRenderer, CellGradientShadesOnThePacketKernelAsOnTheScalarOne) {
+  // --gradient cell: the derivative of the trilinear reconstruction
+  // (field/gradient.h, cell_gradient), which the packet kernel takes from the
+  // corners it loads for the value (cell_gradient_lanes: no gradient memory,
+  // no load of its own). For every sample type, with a headlight and a point
+  // light (whose direction varies per sample), the image equals the scalar
+  // kernel's within Simd.PacketKernelMatchesTheScalarKernel's 1e-5; it is
+  // not the central-difference image (the estimator changed, by more than
+  // 1e-3 somewhere), and no gradient volume is built. With empty-space
+  // skipping the two kernels take different samples (the packet kernel
+  // reconstructs whole packets that reach into empty macrocells), which
+  // shows that the packet kernel ran.
+  auto f32 = unit_volume(37, test::blobs);
+  const GridGeometry g = f32->geometry();
+  auto ints = [&](DType t, float scale, float offset) {
+    auto bytes = std::make_shared<std::vector<uint8_t>>(dtype_size(t) * f32->sample_count());
+    quantize(*f32, t, scale, offset, bytes->data());
+    return Volume(t, g, bytes->data(), bytes, std::string(dtype_name(t)) + " blobs");
+  };
+  const Volume u8 = ints(DType::U8, 255, 0), i16 = ints(DType::I16, 20000, -10000),
+               u16 = ints(DType::U16, 25000, 40000);
+  auto tf_for = [](float scale, float offset) {
+    return TransferFunction({{0.2f * scale + offset, 0, 0, 0, 0},
+                             {0.45f * scale + offset, 1, 0.6f, 0.3f, 8},
+                             {0.9f * scale + offset, 1, 1, 1, 30}},
+                            false);
+  };
+  struct Case {
+    const Volume* v;
+    TransferFunction tf;
+  };
+  for (const Case& c : {Case{f32.get(), tf_for(1, 0)}, Case{&u8, tf_for(255, 0)}, Case{&i16, tf_for(20000, -10000)},
+                        Case{&u16, tf_for(25000, 40000)}}) {
+    RenderOptions o = blob_options(32);
+    o.shading = "blinn-phong";
+    o.lights = {"headlight", "point:1.5,2,0.5:0.7"};
+    o.gradient = "cell";
+    o.simd = false;
+    RenderStats scalar_stats, packet_stats;
+    const Image scalar = render(*c.v, c.tf, test::oblique_camera(), o, &scalar_stats);
+    o.simd = true;
+    const Image packet = render(*c.v, c.tf, test::oblique_camera(), o, &packet_stats);
+    EXPECT_LE(max_abs_diff(scalar, packet), 1e-5) << c.v->source();
+    EXPECT_EQ(packet_stats.gradient_bytes, 0u) << c.v->source();
+    EXPECT_NE(packet_stats.samples, scalar_stats.samples) << "the packet kernel ran: " << c.v->source();
+    o.gradient = "central";
+    const Image central = render(*c.v, c.tf, test::oblique_camera(), o);
+    EXPECT_GT(max_abs_diff(central, packet), 1e-3) << c.v->source();
+  }
+}
+
 // The packet kernel's integer loads are wider than a sample (a 32-bit word
 // per x-pair), and 8-bit volumes are clamped so that none reads past the
 // samples' last byte. Checked by placing each volume's samples so that they

@@ -18,7 +18,15 @@
 //    as Neumann et al. note; its offset w is a smoothed value);
 //  - bspline: the analytic derivative of the tricubic B-spline reconstruction
 //    (field/grid.h), evaluated at the sample itself rather than at grid
-//    points: continuous (C1), exact for quadratics everywhere inside.
+//    points: continuous (C1), exact for quadratics everywhere inside;
+//  - cell: the analytic derivative of the trilinear reconstruction itself in
+//    the sample's cell (cell_gradient), from the cell's 8 samples alone: the
+//    gradient of the field that is rendered, exact for trilinear fields
+//    (a + bx + cy + dz + exy + fyz + gxz + hxyz) everywhere, first order
+//    otherwise (f = x^2: the cell's chord slope, off by h |1 - 2 fx| f''/2),
+//    and discontinuous across the cells' faces (the survey's "first
+//    derivative of the interpolation function" with the linear filter; the
+//    meshes' `cell` gradient is the same for linear tetrahedra).
 // The 3D operators are normalized to be exact for linear fields; being
 // symmetric, they are exact for quadratics at interior grid points too.
 #pragma once
@@ -32,7 +40,41 @@
 
 namespace optivol {
 
-enum class GradientEstimator : uint8_t { Central, Forward, Sobel, ZuckerHummel, Regression, BSpline };
+enum class GradientEstimator : uint8_t { Central, Forward, Sobel, ZuckerHummel, Regression, BSpline, Cell };
+
+// The derivative of trilinear_blend (field/grid.h) in its cell, index units,
+// on one lane or many (core/lanes.h: the packet kernel takes it from the
+// corners it has loaded for the value): the corners' differences along each
+// axis blended at the two other fractions, in trilinear_blend's order (x,
+// then y, then z) where the blend's own partial sums serve.
+template <class F>
+OPTIVOL_HD OPTIVOL_INLINE void trilinear_derivative(F c000, F c100, F c010, F c110, F c001, F c101, F c011, F c111,
+                                                    F fx, F fy, F fz, F& gx, F& gy, F& gz) {
+  const F x00 = c100 - c000, x10 = c110 - c010, x01 = c101 - c001, x11 = c111 - c011;
+  const F x0 = x00 + fy * (x10 - x00), x1 = x01 + fy * (x11 - x01);
+  gx = x0 + fz * (x1 - x0);
+  const F c00 = c000 + fx * x00, c10 = c010 + fx * x10, c01 = c001 + fx * x01, c11 = c011 + fx * x11;
+  const F y0 = c10 - c00, y1 = c11 - c01;
+  gy = y0 + fz * (y1 - y0);
+  gz = (c01 + fy * (c11 - c01)) - (c00 + fy * (c10 - c00));
+}
+
+// The gradient of the trilinear reconstruction (GridView::trilinear, the
+// same cell and fractions) at voxel coordinates u, index units.
+template <class T>
+OPTIVOL_HD inline Vec3 cell_gradient(const GridView<T>& g, Vec3 u) {
+  int i, j, k;
+  float fx, fy, fz;
+  GridView<T>::cell(u.x, g.nx, i, fx);
+  GridView<T>::cell(u.y, g.ny, j, fy);
+  GridView<T>::cell(u.z, g.nz, k, fz);
+  const size_t sy = size_t(g.nx), sz = size_t(g.nx) * size_t(g.ny);
+  const T* p = g.data + (size_t(i) + sy * size_t(j) + sz * size_t(k));
+  Vec3 r;
+  trilinear_derivative<float>(float(p[0]), float(p[1]), float(p[sy]), float(p[sy + 1]), float(p[sz]), float(p[sz + 1]),
+                              float(p[sz + sy]), float(p[sz + sy + 1]), fx, fy, fz, r.x, r.y, r.z);
+  return r;
+}
 
 namespace detail {
 template <class T>
@@ -136,6 +178,11 @@ OPTIVOL_HD inline Vec3 grid_gradient(const GridView<T>& g, int i, int j, int k, 
     case GradientEstimator::BSpline:
       // Continuous: at a grid point it is the filter's derivative there.
       r = g.bspline_gradient(Vec3(float(i), float(j), float(k)));
+      break;
+    case GradientEstimator::Cell:
+      // Discontinuous at grid points: the derivative in the cell that
+      // GridView::cell assigns the point to.
+      r = cell_gradient(g, Vec3(float(i), float(j), float(k)));
       break;
   }
   return r;
@@ -324,10 +371,10 @@ struct GradientView {
 // Where a shaded sample's gradient comes from (world units), chosen per
 // frame: the precomputed gradient volume (8-byte halves or 4-byte codes),
 // the same estimator computed on the fly at the cell's 8 grid points and
-// interpolated (no memory, float precision), or the B-spline derivative at
-// the sample.
+// interpolated (no memory, float precision), or the B-spline or trilinear
+// (cell) derivative at the sample.
 struct GradientSource {
-  enum class Mode : uint8_t { Stored, OnTheFly, BSpline };
+  enum class Mode : uint8_t { Stored, OnTheFly, BSpline, Cell };
   Mode mode = Mode::Stored;
   GradientView stored;
   GridView<float> grid;
@@ -336,6 +383,7 @@ struct GradientSource {
   OPTIVOL_HD OPTIVOL_INLINE Vec3 at(Vec3 u) const {
     if (mode == Mode::Stored) return stored.at(u);
     if (mode == Mode::BSpline) return grid.bspline_gradient(u) * grid.inv_spacing;
+    if (mode == Mode::Cell) return cell_gradient(grid, u) * grid.inv_spacing;
     int i, j, k;
     float fx, fy, fz;
     GridView<float>::cell(u.x, grid.nx, i, fx);

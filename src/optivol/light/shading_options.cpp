@@ -235,9 +235,9 @@ std::vector<ParamSpec> shading_params() {
           member_param(
               P{"gradient", ParamType::Choice, "central (grids), cell (meshes)",
                 "gradient estimator for the shading normal (survey §3.1); grids: central, forward, sobel, "
-                "zucker-hummel, regression, bspline; meshes: cell (each tet's own, exact for the linear interpolant) "
-                "or "
-                "vertex (least-squares vertex gradients, interpolated)"},
+                "zucker-hummel, regression, bspline, cell (the derivative of the trilinear reconstruction in the "
+                "sample's cell: on the fly, no memory, first order); meshes: cell (each tet's own, exact for the "
+                "linear interpolant) or vertex (least-squares vertex gradients, interpolated)"},
               "--gradient", &ShadingOptions::gradient),
           member_param(
               P{"gradient_storage", ParamType::Choice, "auto",

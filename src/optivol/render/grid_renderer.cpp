@@ -46,19 +46,21 @@ void decode_gradient(const RenderOptions& o, GridFrame& f) {
     case GradientChoice::ZuckerHummel: f.gradient = GradientEstimator::ZuckerHummel; break;
     case GradientChoice::Regression: f.gradient = GradientEstimator::Regression; break;
     case GradientChoice::BSpline: f.gradient = GradientEstimator::BSpline; break;
+    case GradientChoice::Cell: f.gradient = GradientEstimator::Cell; break;
     default:
       fail("gradient", std::string("'") + o.gradient.name() +
-                           "' is a mesh gradient; grids take central, forward, sobel, zucker-hummel, regression or "
-                           "bspline");
+                           "' is a mesh gradient; grids take central, forward, sobel, zucker-hummel, regression, "
+                           "bspline or cell");
   }
   const GradientStorage storage = o.gradient_storage;
-  if (f.gradient == GradientEstimator::BSpline) {
+  if (f.gradient == GradientEstimator::BSpline || f.gradient == GradientEstimator::Cell) {
     if (storage == GradientStorage::Precomputed || storage == GradientStorage::Half ||
         storage == GradientStorage::Compact)
-      fail("gradient_storage",
-           "the bspline gradient is the derivative of the continuous reconstruction, evaluated at each sample: "
-           "it is on-the-fly only");
-    f.gradient_mode = GradientSource::Mode::BSpline;
+      fail("gradient_storage", std::string("the ") + o.gradient.name() +
+                                   " gradient is the derivative of the reconstruction, evaluated at each sample: it "
+                                   "is on-the-fly only");
+    f.gradient_mode =
+        f.gradient == GradientEstimator::BSpline ? GradientSource::Mode::BSpline : GradientSource::Mode::Cell;
   } else {
     f.gradient_mode =
         storage == GradientStorage::OnTheFly ? GradientSource::Mode::OnTheFly : GradientSource::Mode::Stored;
@@ -709,8 +711,10 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
       options.gradient_storage == GradientStorage::Auto && v.dtype() != DType::F32 &&
       v.sample_count() > kHalfGradientMaxSamples)
     mode = GradientSource::Mode::OnTheFly;
+  // (cell: the derivative of the trilinear blend, from the corners that the
+  // packet has loaded for the value: light/shade_lanes.h's term at no load.)
   const bool packet_shading =
-      lane_model && (mode == GradientSource::Mode::Stored ||
+      lane_model && (mode == GradientSource::Mode::Stored || mode == GradientSource::Mode::Cell ||
                      (mode == GradientSource::Mode::OnTheFly && f.gradient == GradientEstimator::Central));
   if (packet_shading) {
     GridView<float> geometry = v.view<float>();

@@ -495,15 +495,31 @@ OPTIVOL_INLINE void central_gradient_lanes(const GridView<T>& g, const CellLanes
 #endif
 }
 
+// The gradient of the trilinear reconstruction in the cells c (field/
+// gradient.h, cell_gradient: trilinear_derivative on lanes) from the corners
+// k loaded for the value, times the inverse spacing, for the lanes set in m
+// (others 0): no load of its own.
+OPTIVOL_INLINE void cell_gradient_lanes(const CornerLanes& k, const CellLanes& c, V16i m, Vec3 inv_spacing, V16f& gx,
+                                        V16f& gy, V16f& gz) {
+  trilinear_derivative<V16f>(k.c000, k.c100, k.c010, k.c110, k.c001, k.c101, k.c011, k.c111, c.fx, c.fy, c.fz, gx, gy,
+                             gz);
+  const V16f zero = PL::splat(0.0f);
+  gx = m ? gx * inv_spacing.x : zero;
+  gy = m ? gy * inv_spacing.y : zero;
+  gz = m ? gz * inv_spacing.z : zero;
+}
+
 // The packet kernel's shading: none, or the lane source term of
 // light/shade_lanes.h with the precomputed gradient volume, or (fly) with
-// central differences of the samples in lanes.
+// central differences of the samples in lanes, or (cell) with the
+// derivative of the trilinear reconstruction from the value's own corners.
 struct NoPacketShading {};
 struct PacketShading {
-  GradientView grad;  // the precomputed gradient volume (unless fly)
+  GradientView grad;  // the precomputed gradient volume (unless fly or cell)
   RayShading ray;
-  bool fly = false;  // central_gradient_lanes instead of grad
-  Vec3 inv_spacing;  // (fly) index to world units
+  bool fly = false;   // central_gradient_lanes instead of grad
+  Vec3 inv_spacing;   // (fly, cell) index to world units
+  bool cell = false;  // cell_gradient_lanes instead of grad
 };
 
 // TransferFunctionView::operator() on 16 lanes.
@@ -1062,6 +1078,8 @@ struct PacketRay {
         V16f gx, gy, gz;
         if (shading->fly)
           central_gradient_lanes(*g, cells, lit, shading->inv_spacing, gx, gy, gz, fly_rows);
+        else if (shading->cell)
+          cell_gradient_lanes(corners, cells, lit, shading->inv_spacing, gx, gy, gz);
         else
           gradient_lanes(shading->grad, cells, lit, gx, gy, gz);
         shade_lanes(shading->ray, gx, gy, gz, ux, uy, uz, C);

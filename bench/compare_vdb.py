@@ -21,6 +21,7 @@ import tempfile
 import nibabel as nib
 import numpy as np
 import pyopenvdb as vdb
+from fresh_build import warn_if_stale
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build")
@@ -30,6 +31,7 @@ ap.add_argument("--size", default="512x512")
 args = ap.parse_args()
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 cli = os.path.join(args.build, "apps/optivol/optivol")
+stale_sources = warn_if_stale(cli)
 tmp = tempfile.mkdtemp(prefix="optivol-vdb-")
 
 

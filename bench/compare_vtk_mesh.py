@@ -29,6 +29,7 @@ import vtk
 from vtk.util import numpy_support
 
 from vtk_common import read_pfm, render_timed
+from fresh_build import warn_if_stale
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build", help="optivol build folder (e.g. build/release)")
@@ -38,6 +39,7 @@ ap.add_argument("--skip-projected", action="store_true")
 args = ap.parse_args()
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
+stale_sources = warn_if_stale(cli)
 tmp = tempfile.mkdtemp(prefix="optivol-vtk-mesh-")
 subprocess.run([os.path.join(args.build, "bench/optivol_bench_scene"), tmp, "65"], check=True)
 meta = json.load(open(os.path.join(tmp, "blobs65.json")))

@@ -63,13 +63,9 @@ OPTIVOL_HD OPTIVOL_INLINE void trilinear_derivative(F c000, F c100, F c010, F c1
 // same cell and fractions) at voxel coordinates u, index units.
 template <class T>
 OPTIVOL_HD inline Vec3 cell_gradient(const GridView<T>& g, Vec3 u) {
-  int i, j, k;
   float fx, fy, fz;
-  GridView<T>::cell(u.x, g.nx, i, fx);
-  GridView<T>::cell(u.y, g.ny, j, fy);
-  GridView<T>::cell(u.z, g.nz, k, fz);
   const size_t sy = size_t(g.nx), sz = size_t(g.nx) * size_t(g.ny);
-  const T* p = g.data + (size_t(i) + sy * size_t(j) + sz * size_t(k));
+  const T* p = g.data + GridView<T>::cell_index(u, g.nx, g.ny, g.nz, fx, fy, fz);
   Vec3 r;
   trilinear_derivative<float>(float(p[0]), float(p[1]), float(p[sy]), float(p[sy + 1]), float(p[sz]), float(p[sz + 1]),
                               float(p[sz + sy]), float(p[sz + sy + 1]), fx, fy, fz, r.x, r.y, r.z);
@@ -334,12 +330,9 @@ struct GradientView {
     return g;
   }
   OPTIVOL_HD OPTIVOL_INLINE Vec3 at(Vec3 u) const {
-    int i, j, k;
     float fx, fy, fz;
-    GridView<float>::cell(u.x, nx, i, fx);
-    GridView<float>::cell(u.y, ny, j, fy);
-    GridView<float>::cell(u.z, nz, k, fz);
-    return at_cell(size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k)), fx, fy, fz);
+    const size_t b = GridView<float>::cell_index(u, nx, ny, nz, fx, fy, fz);
+    return at_cell(b, fx, fy, fz);
   }
   // The interpolation in the cell whose first corner is grid point b (the
   // halves interpolated unscaled, then scaled).

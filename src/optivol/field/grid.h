@@ -112,13 +112,9 @@ struct GridView {
   // grid box; the cell index is clamped so that points a rounding error outside
   // reuse the boundary cell (extrapolating by that rounding error).
   OPTIVOL_HD OPTIVOL_INLINE float trilinear(Vec3 u) const {
-    int i, j, k;
     float fx, fy, fz;
-    cell(u.x, nx, i, fx);
-    cell(u.y, ny, j, fy);
-    cell(u.z, nz, k, fz);
     const size_t sy = size_t(nx), sz = size_t(nx) * size_t(ny);
-    const T* p = data + (size_t(i) + sy * size_t(j) + sz * size_t(k));
+    const T* p = data + cell_index(u, nx, ny, nz, fx, fy, fz);
     const float c000 = float(p[0]), c100 = float(p[1]);
     const float c010 = float(p[sy]), c110 = float(p[sy + 1]);
     const float c001 = float(p[sz]), c101 = float(p[sz + 1]);
@@ -214,6 +210,15 @@ struct GridView {
     ii = ii < 0 ? 0 : (ii > n - 2 ? n - 2 : ii);
     i = ii;
     f = u - float(ii);
+  }
+  // The cell of voxel coordinates u in an nx x ny x nz grid (cell() on each
+  // axis): the linear index of its first corner, and u's fractions in it.
+  OPTIVOL_HD static OPTIVOL_INLINE size_t cell_index(Vec3 u, int nx, int ny, int nz, float& fx, float& fy, float& fz) {
+    int i, j, k;
+    cell(u.x, nx, i, fx);
+    cell(u.y, ny, j, fy);
+    cell(u.z, nz, k, fz);
+    return size_t(i) + size_t(nx) * (size_t(j) + size_t(ny) * size_t(k));
   }
   OPTIVOL_HD static OPTIVOL_INLINE int round_clamp(float u, int n) {
     int i = int(u + 0.5f);

@@ -46,13 +46,9 @@ struct PreClassifier {
       o.tau = v.tau;
       o.C = Rgb(v.r, v.g, v.b);
     } else {
-      int i, j, k;
       float fx, fy, fz;
-      GridView<uint8_t>::cell(u.x, g.nx, i, fx);
-      GridView<uint8_t>::cell(u.y, g.ny, j, fy);
-      GridView<uint8_t>::cell(u.z, g.nz, k, fz);
       const size_t sy = size_t(g.nx), sz = size_t(g.nx) * size_t(g.ny);
-      const OpticalVoxel* p = voxels + g.index(i, j, k);
+      const OpticalVoxel* p = voxels + GridView<uint8_t>::cell_index(u, g.nx, g.ny, g.nz, fx, fy, fz);
       float acc[4];
       for (int c = 0; c < 4; ++c) {
         auto ch = [&](size_t off) { return (&p[off].tau)[c]; };

@@ -76,8 +76,7 @@ OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job
   } else {
     // Shaded samples on the packet kernel (light/shade_lanes.h).
     const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing),
-                           cls.grad.mode == GradientSource::Mode::OnTheFly, cls.grad.grid.inv_spacing,
-                           cls.grad.mode == GradientSource::Mode::Cell};
+                           cls.grad.mode, cls.grad.grid.inv_spacing};
     integrate_walk_packets<Scheme>(cls.base.grid, cls.base.tf, job.lattice.empty, st, job.ea.ert_threshold, a, samples,
                                    sh);
   }

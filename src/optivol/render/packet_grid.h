@@ -515,11 +515,13 @@ OPTIVOL_INLINE void cell_gradient_lanes(const CornerLanes& k, const CellLanes& c
 // derivative of the trilinear reconstruction from the value's own corners.
 struct NoPacketShading {};
 struct PacketShading {
-  GradientView grad;  // the precomputed gradient volume (unless fly or cell)
+  GradientView grad;  // Stored: the precomputed gradient volume
   RayShading ray;
-  bool fly = false;   // central_gradient_lanes instead of grad
-  Vec3 inv_spacing;   // (fly, cell) index to world units
-  bool cell = false;  // cell_gradient_lanes instead of grad
+  // Stored (gradient_lanes), OnTheFly (central_gradient_lanes) or Cell
+  // (cell_gradient_lanes).
+  GradientSource::Mode mode = GradientSource::Mode::Stored;
+  Vec3 inv_spacing;  // (OnTheFly, Cell) index to world units
+  OPTIVOL_INLINE bool fly() const { return mode == GradientSource::Mode::OnTheFly; }
 };
 
 // TransferFunctionView::operator() on 16 lanes.
@@ -1044,7 +1046,7 @@ struct PacketRay {
     // Shading with central differences on the fly reads the cell's four
     // x-rows once, for the value and the gradient.
     if constexpr (std::is_same_v<Shading, PacketShading>) {
-      if (shading->fly) {
+      if (shading->fly()) {
         rows = central_rows(*g, cells);
         return true;
       }
@@ -1062,7 +1064,7 @@ struct PacketRay {
     // the value and the gradient.)
     [[maybe_unused]] const CentralRows* fly_rows = nullptr;
 #if defined(__AVX512F__)
-    if constexpr (std::is_same_v<Shading, PacketShading>) fly_rows = shading->fly ? &rows : nullptr;
+    if constexpr (std::is_same_v<Shading, PacketShading>) fly_rows = shading->fly() ? &rows : nullptr;
 #endif
     const V16f value =
         fly_rows ? interpolate_rows(*fly_rows, cells, in_range) : blend_corners(corners, cells, in_range);
@@ -1076,9 +1078,9 @@ struct PacketRay {
       if (any) {
         const V16f ux = lat.u0.x + lat.du.x * t, uy = lat.u0.y + lat.du.y * t, uz = lat.u0.z + lat.du.z * t;
         V16f gx, gy, gz;
-        if (shading->fly)
+        if (shading->fly())
           central_gradient_lanes(*g, cells, lit, shading->inv_spacing, gx, gy, gz, fly_rows);
-        else if (shading->cell)
+        else if (shading->mode == GradientSource::Mode::Cell)
           cell_gradient_lanes(corners, cells, lit, shading->inv_spacing, gx, gy, gz);
         else
           gradient_lanes(shading->grad, cells, lit, gx, gy, gz);

@@ -31,7 +31,7 @@ ap.add_argument("--size", default="512x512")
 args = ap.parse_args()
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 cli = os.path.join(args.build, "apps/optivol/optivol")
-stale_sources = warn_if_stale(cli)
+warn_if_stale(cli)
 tmp = tempfile.mkdtemp(prefix="optivol-vdb-")
 
 

@@ -81,7 +81,7 @@ shade_args = ["--shading", "blinn-phong", "--kd", "0.8", "--ks", "0.2", "--shini
     if args.shade else []
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
-stale_sources = warn_if_stale(cli)
+stale_count = warn_if_stale(cli)
 scene_writer = os.path.join(args.build, "bench/optivol_bench_scene")
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 tmp = tempfile.mkdtemp(prefix="optivol-vtk-")
@@ -233,7 +233,7 @@ if args.save:
 
 res = {
     "scene": args.scene, "size": args.size,
-    "machine_cores": os.cpu_count(), "optivol_sources_newer_than_binary": stale_sources,
+    "machine_cores": os.cpu_count(), "optivol_sources_newer_than_binary": stale_count,
     "shaded": args.shade, "optivol_gradient": args.gradient or "central",
     "optivol_step": step * args.step_factor, "vtk_step": step,
     "optivol_ert": float(ert_args[1]) if ert_args else "default", "vtk_ert": VTK_ERT,

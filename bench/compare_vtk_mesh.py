@@ -39,7 +39,7 @@ ap.add_argument("--skip-projected", action="store_true")
 args = ap.parse_args()
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
-stale_sources = warn_if_stale(cli)
+warn_if_stale(cli)
 tmp = tempfile.mkdtemp(prefix="optivol-vtk-mesh-")
 subprocess.run([os.path.join(args.build, "bench/optivol_bench_scene"), tmp, "65"], check=True)
 meta = json.load(open(os.path.join(tmp, "blobs65.json")))

@@ -63,7 +63,7 @@ ren.ResetCameraClippingRange()
 win.Render()
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
-stale_sources = warn_if_stale(cli)
+warn_if_stale(cli)
 tf = json.dumps({"points": [[0, 0, 0, 0, 0], [255, 1, 1, 1, 10]]})
 ratios = []
 for _ in range(args.rounds):

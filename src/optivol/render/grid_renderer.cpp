@@ -398,13 +398,15 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
       draw(cls);
       return;
     }
+    if (tf.extinction()) {
+      // Per-channel tau reads float32 samples, as on axis-aligned grids
+      // (draw_chromatic): one instance per filter, not per dtype.
+      draw(ChromaticClassifier<PostClassifier<float, I>>{{float_view(), tf.view()}, tf.extinction()->view()});
+      return;
+    }
     with_dtype(v.dtype(), [&](auto tag) {
       using T = decltype(tag);
-      const PostClassifier<T, I> post{v.view<T>(), tf.view()};
-      if (tf.extinction())
-        draw(ChromaticClassifier<PostClassifier<T, I>>{post, tf.extinction()->view()});
-      else
-        draw(post);
+      draw(PostClassifier<T, I>{v.view<T>(), tf.view()});
     });
   });
   frame_stats(stats, t0, total.samples, img);

@@ -86,6 +86,71 @@ TEST(Schemes, TaylorMatchesItsOwnClosedFormAndConvergesAtFirstOrder) {
   }
 }
 
+// The grid kernels are instantiated once for the three schemes and switch
+// per segment on the frame's (integrate/any_scheme.h): every path must take
+// the frame's scheme, not the default (exact). The homogeneous box through
+// each path that is not the packet kernel of the tests above: the scalar
+// kernel (--no-simd), back to front, per-channel tau, the continuous
+// refraction tracer in a uniform index (a straight path), and a sheared grid
+// (the lattice estimator in index space; the shear mixes x and y only, so the
+// ray along z still crosses D = 1). Each path's steps are ds apart but for
+// the partial ones at the box faces, so each scheme's error is its leading
+// term: Riemann (tau ds / 2) c (1 - e^{-tau D}) (its T per step is exact),
+// Taylor (c - B) e^{-tau D} tau^2 D ds / 2 (its T is low: (1 - x)^n =
+// e^{-n x} (1 - n x^2 / 2 + ...), so more of c and less of B), within 15 %
+// at ds = 0.02 as in
+// RiemannConvergesAtFirstOrder, where the exact scheme's error is under 1e-5.
+TEST(Schemes, EveryGridPathIntegratesWithTheFramesScheme) {
+  const float step = 0.02f;
+  const auto box = unit_volume(5, [](float, float, float) { return 0.5f; });
+  GridGeometry sheared = box->geometry();
+  sheared.direction = {1, 0.3f, 0, 0, 1, 0, 0, 0, 1};
+  sheared.origin = Vec3(-0.15f, 0, 0);
+  const auto sheared_box =
+      make_float_volume(sheared, std::make_shared<std::vector<float>>(box->sample_count(), 0.5f), "sheared box");
+  TransferFunction chromatic = constant_tf();
+  chromatic.set_extinction(std::make_shared<TransferFunction>(
+      std::vector<TfPoint>{{0, kTau, kTau, kTau, 0}, {1, kTau, kTau, kTau, 0}}, false));
+  struct Path {
+    const char* name;
+    std::function<void(RenderOptions&)> set;
+    const Volume* v;
+    const TransferFunction* tf;
+  };
+  const TransferFunction grey = constant_tf();
+  const std::vector<Path> paths = {
+      {"scalar", [](RenderOptions& o) { o.simd = false; }, box.get(), &grey},
+      {"back to front", [](RenderOptions& o) { o.order = "back-to-front"; }, box.get(), &grey},
+      {"per-channel tau", [](RenderOptions&) {}, box.get(), &chromatic},
+      {"refraction",
+       [](RenderOptions& o) {
+         o.refraction = "continuous";
+         o.refraction_index = {{0.0f, 1.33f}};
+       },
+       box.get(), &grey},
+      {"sheared", [](RenderOptions&) {}, sheared_box.get(), &grey},
+  };
+  const double D = 1, T = std::exp(-kTau * D);
+  const double riemann = 0.5 * kTau * step * kC.x * (1 - T);
+  const double taylor = (kC.x - kB[0]) * T * kTau * kTau * D * step / 2;
+  for (const Path& p : paths) {
+    for (const char* scheme : {"exact", "riemann", "taylor"}) {
+      RenderOptions o = exact_options();
+      o.scheme = scheme;
+      o.step = step;
+      o.background = kB;
+      p.set(o);
+      const double err = render(*p.v, *p.tf, axis_camera(), o).rgba[0] - closed_form(0);
+      const std::string s = scheme;
+      if (s == "exact")
+        EXPECT_NEAR(err, 0.0, 1e-5) << p.name;
+      else
+        EXPECT_NEAR(err, s == "riemann" ? riemann : taylor, 0.15 * std::fabs(s == "riemann" ? riemann : taylor))
+            << p.name << " " << scheme;
+    }
+  }
+}
+
 TEST(Schemes, TaylorClampsOpacityForLargeSteps) {
   // tau ds = 2 > 1: alpha is clamped to 1, so the first segment is opaque and E = c.
   const Rgb e = render_box("taylor", 1.0f, false);

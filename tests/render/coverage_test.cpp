@@ -331,13 +331,13 @@ void check_rays_in_turn(const std::vector<T>& data, int32_t n, float scale) {
     Accum acc[16];
     uint64_t taken[16];
     const NoPacketShading none[16];
-    integrate_rays_packets<Exact>(grid, tfv, mc, st, count, ert, acc, taken, none);
+    integrate_rays_packets(grid, tfv, mc, st, count, Exact{}, ert, acc, taken, none);
     for (int l = 0; l < count; ++l) {
       MarchStart own = st[l];
       own.has_first = false;  // the walk taken by the ray itself, scalar
       Accum a;
       uint64_t samples = 0;
-      integrate_walk_packets<Exact>(grid, tfv, mc, own, ert, a, samples);
+      integrate_walk_packets(grid, tfv, mc, own, Exact{}, ert, a, samples);
       EXPECT_EQ(taken[l], samples) << trial << " ray " << l;
       for (auto [p, q] : {std::pair{acc[l].L.x, a.L.x}, std::pair{acc[l].L.y, a.L.y}, std::pair{acc[l].L.z, a.L.z},
                           std::pair{acc[l].T, a.T}})

@@ -38,6 +38,7 @@ struct ChromaticClassifier {
   template <class Scheme, class Job>
   OPTIVOL_HD OPTIVOL_INLINE RayRadiance trace_ea(const Job& job, const Ray& ray, float jitter) const {
     const EmissionAbsorptionSetup& s = job.ea;
+    const Scheme scheme = scheme_of<Scheme>(s);
     ChannelAccum a;
     if (!s.front_to_back) a.L = s.background;
     RayRadiance out;
@@ -65,7 +66,7 @@ struct ChromaticClassifier {
       Rgb E, Ts;
       for (int c = 0; c < 3; ++c) {
         Rgb3<float> e;
-        Scheme::lanes(seg.ds, tf[c], Rgb3<float>{cf[c], 0.0f, 0.0f}, tb[c], Rgb3<float>{cb[c], 0.0f, 0.0f}, e, Ts[c]);
+        scheme.lanes(seg.ds, tf[c], Rgb3<float>{cf[c], 0.0f, 0.0f}, tb[c], Rgb3<float>{cb[c], 0.0f, 0.0f}, e, Ts[c]);
         E[c] = e.r;
       }
       if (s.front_to_back) {

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
+#include "optivol/integrate/any_scheme.h"
 #include "optivol/medium/grid_medium.h"
 #include "optivol/render/composite.h"
 #include "optivol/traverse/grid_march.h"
@@ -15,7 +17,18 @@ struct EmissionAbsorptionSetup {
   bool front_to_back = true;
   float ert_threshold = 1e-3f;  // stop when T < threshold (front to back only); 0 disables
   Rgb background;
+  SchemeId scheme = SchemeId::Exact;  // the grid scheme, for kernels instantiated for AnyScheme
 };
+
+// The scheme a kernel instantiated for Scheme integrates with: AnyScheme
+// takes the set-up's; a scheme type is its own (stateless).
+template <class Scheme>
+OPTIVOL_HD OPTIVOL_INLINE Scheme scheme_of(const EmissionAbsorptionSetup& s) {
+  if constexpr (std::is_same_v<Scheme, AnyScheme>)
+    return AnyScheme{s.scheme};
+  else
+    return Scheme{};
+}
 
 struct RayRadiance {
   Rgb L;        // radiance E reaching the eye
@@ -52,19 +65,20 @@ struct ChannelAccum {
 template <class Scheme, class Cls, class Lattice>
 OPTIVOL_HD OPTIVOL_INLINE RayRadiance emission_absorption(const Cls& cls, const Lattice& medium, const Ray& ray,
                                                           float jitter, const EmissionAbsorptionSetup& s) {
+  const Scheme scheme = scheme_of<Scheme>(s);
   Accum a;
   RayRadiance out;
   if (s.front_to_back) {
     const float thr = s.ert_threshold;
     out.samples = medium.template for_each_segment<true>(cls, ray, jitter, s.march, [&](const Segment& seg) {
-      composite_behind(a, Scheme::integrate(seg));
+      composite_behind(a, scheme.integrate(seg));
       return !(a.T < thr);  // early ray termination
     });
     out.L = a.L + s.background * a.T;  // survey eq. 2: + T(D) B
   } else {
     a.L = s.background;  // back to front starts from B; no early termination possible
     out.samples = medium.template for_each_segment<false>(cls, ray, jitter, s.march, [&](const Segment& seg) {
-      composite_in_front(a, Scheme::integrate(seg));
+      composite_in_front(a, scheme.integrate(seg));
       return true;
     });
     out.L = a.L;

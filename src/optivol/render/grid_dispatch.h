@@ -9,9 +9,7 @@
 #include <type_traits>
 
 #include "optivol/error.h"
-#include "optivol/integrate/exact.h"
-#include "optivol/integrate/riemann.h"
-#include "optivol/integrate/taylor.h"
+#include "optivol/integrate/any_scheme.h"
 #include "optivol/modes.h"
 #include "optivol/render.h"
 #include "optivol/render/emission_absorption.h"
@@ -44,16 +42,8 @@ inline EmissionAbsorptionSetup decode_ea_setup(const RenderOptions& o, float min
   ea.front_to_back = o.order == Order::FrontToBack;
   ea.ert_threshold = o.ert_threshold;
   ea.background = Rgb(o.background[0], o.background[1], o.background[2]);
+  ea.scheme = grid_scheme(o.scheme);  // read per segment by the AnyScheme kernels
   return ea;
-}
-
-template <class Fn>
-void with_scheme(SchemeId s, Fn&& fn) {
-  switch (s) {
-    case SchemeId::Riemann: fn(Riemann{}); break;
-    case SchemeId::Exact: fn(Exact{}); break;
-    case SchemeId::Taylor: fn(Taylor{}); break;
-  }
 }
 
 template <Interpolation I>

@@ -4,9 +4,8 @@
 // them extern and only dispatches). Each list is an X-macro: X(Scheme, Cls).
 #pragma once
 
+#include "optivol/integrate/any_scheme.h"
 #include "optivol/integrate/exact.h"
-#include "optivol/integrate/riemann.h"
-#include "optivol/integrate/taylor.h"
 #include "optivol/render/chromatic_ea.h"
 #include "optivol/render/grid_iso.h"
 #include "optivol/render/grid_refraction.h"
@@ -40,14 +39,13 @@ using ChromaticTri = ChromaticClassifier<PostF32Tri>;
 using ChromaticNear = ChromaticClassifier<PostF32Near>;
 using ChromaticBSpline = ChromaticClassifier<PostF32BSpline>;
 using ChromaticCatmullRom = ChromaticClassifier<PostF32CatmullRom>;
-using RefractionRiemann = RefractionTracer<Riemann>;
-using RefractionExact = RefractionTracer<Exact>;
-using RefractionTaylor = RefractionTracer<Taylor>;
+using RefractionAny = RefractionTracer<AnyScheme>;
 
 }  // namespace optivol
 
 // clang-format off
-#define OPTIVOL_FOR_SCHEMES(X, C) X(Riemann, C) X(Exact, C) X(Taylor, C)
+// One instance per classifier for the three grid schemes (integrate/any_scheme.h).
+#define OPTIVOL_FOR_SCHEMES(X, C) X(AnyScheme, C)
 // float32 post-classification, trilinear and nearest (the SIMD packet kernel).
 #define OPTIVOL_GRID_TILES_FLOAT(X) \
   OPTIVOL_FOR_SCHEMES(X, PostF32Tri) \
@@ -87,9 +85,7 @@ using RefractionTaylor = RefractionTracer<Taylor>;
 // Whole-ray tracers: exact isosurfaces and refraction.
 #define OPTIVOL_GRID_TILES_TRACE(X) \
   X(Exact, IsoSurfaceTracer) \
-  X(Riemann, RefractionRiemann) \
-  X(Exact, RefractionExact) \
-  X(Taylor, RefractionTaylor)
+  X(AnyScheme, RefractionAny)
 
 #define OPTIVOL_GRID_TILES_EXTERN(S, C) \
   extern template uint64_t render_grid_tiles<S, C>(const C&, const GridJob&, Image&, Progress*);

@@ -47,6 +47,7 @@ constexpr int32_t kMaxRefractionDepth = 16;
 
 template <class Scheme>
 struct RefractionTracer {
+  Scheme scheme{};  // (AnyScheme: the frame's)
   RefractionMode mode = RefractionMode::Continuous;
   GridView<float> grid;
   TransferFunctionView tf;
@@ -135,7 +136,7 @@ struct RefractionTracer {
       }
       const float f1 = scalar(x1);
       const Optical o1 = tf(f1);
-      composite_behind(acc, Scheme::integrate(Segment{ds, f0, f1, o0, o1}));
+      composite_behind(acc, scheme.integrate(Segment{ds, f0, f1, o0, o1}));
       ++out.samples;
       x = x1;
       v = v1;
@@ -205,7 +206,7 @@ struct RefractionTracer {
         for (int32_t s = 1; s <= nseg; ++s) {
           const float fb = scalar(b.o + b.d * (ra + ds * float(s)));
           const Optical ob = tf(fb);
-          const SegmentResult r = Scheme::integrate(Segment{ds, fa, fb, oa, ob});
+          const SegmentResult r = scheme.integrate(Segment{ds, fa, fb, oa, ob});
           L += r.E * w;
           w *= r.T;
           ++out.samples;

@@ -93,7 +93,6 @@ void decode_isosurfaces_and_refraction(const RenderOptions& o, GridFrame& f) {
 
 GridFrame decode_options(const RenderOptions& o, const Volume& v) {
   GridFrame f;
-  f.scheme = grid_scheme(o.scheme);
   f.interpolation = o.interpolation;
   f.classify = o.classify;
   check_common_options(o);
@@ -252,13 +251,13 @@ namespace {
 // samples g met through `frame`: its gradient source (grad n, or the
 // interfaces' normals), the macrocells holding an interface and those the
 // TF leaves empty (skipped by the straight pieces), the sky of the bound
-// environment.
-template <class Scheme>
-RefractionTracer<Scheme> refraction_tracer(const GridFrame& f, const ShadingSetup& shading, const TransferFunction& tf,
-                                           const GridView<float>& g, const VoxelFrame& frame,
-                                           const GradientSource& grad, MacrocellView interfaces,
-                                           MacrocellView tf_empty) {
-  RefractionTracer<Scheme> tr;
+// environment; the frame's scheme.
+RefractionTracer<AnyScheme> refraction_tracer(const GridFrame& f, const ShadingSetup& shading,
+                                              const TransferFunction& tf, const GridView<float>& g,
+                                              const VoxelFrame& frame, const GradientSource& grad,
+                                              MacrocellView interfaces, MacrocellView tf_empty) {
+  RefractionTracer<AnyScheme> tr;
+  tr.scheme = scheme_of<AnyScheme>(f.ea);
   if (f.ea.march.skip_empty) tr.mc_tf = tf_empty;
   tr.mode = f.refraction;
   tr.grid = g;
@@ -373,11 +372,8 @@ void GridRenderer::render_placed(Image& img, const TransferFunction& tf, const C
   const CentreCamera cam{camera.view()};
   auto draw = [&](const auto& cls) {
     using Cls = std::remove_cvref_t<decltype(cls)>;
-    with_scheme(f.scheme, [&](auto scheme) {
-      const LatticeEaEstimator<decltype(scheme), Cls, LatticeJob<IndexLattice>> est{&cls, &job, f.jitter};
-      render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
-                      image_tiles(cam, est, f.seed, f.threads, total));
-    });
+    const LatticeEaEstimator<AnyScheme, Cls, LatticeJob<IndexLattice>> est{&cls, &job, f.jitter};
+    render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats, image_tiles(cam, est, f.seed, f.threads, total));
   };
   std::unique_lock<std::mutex> maj_lock(m_maj_mutex, std::defer_lock);
   if (shaded && shading.shadows) maj_lock.lock();  // the shadow medium's majorants
@@ -478,9 +474,7 @@ void GridRenderer::render_placed_traced(Image& img, const GridFrame& f, const Tr
   };
   if (f.refraction != RefractionMode::None) {
     const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
-    with_scheme(f.scheme, [&](auto scheme) {
-      draw(refraction_tracer<decltype(scheme)>(f, shading, tf, g, frame, grad, iso->view(), mc_tf->view()));
-    });
+    draw(refraction_tracer(f, shading, tf, g, frame, grad, iso->view(), mc_tf->view()));
   } else {
     IsoSurfaceTracer tr;
     tr.grid = g;
@@ -613,7 +607,7 @@ void GridRenderer::draw_chromatic(const GridFrame& f, GridJob& job, const Transf
   with_any_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     const ChromaticClassifier<PostClassifier<float, I>> cls{{g, tf.view()}, tf.extinction()->view()};
-    with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
+    draw(AnyScheme{}, cls);
   });
 }
 
@@ -630,10 +624,7 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
   const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
   const GradientSource grad = gradient_source(f, g, true, c);  // grad n, or the interfaces' normals
   const VoxelFrame frame = VoxelFrame::of(g, job.ea.march.clip);
-  with_scheme(f.scheme, [&](auto scheme) {
-    draw(scheme,
-         refraction_tracer<decltype(scheme)>(f, f.shading, tf, g, frame, grad, job.lattice.empty, mc_tf->view()));
-  });
+  draw(AnyScheme{}, refraction_tracer(f, f.shading, tf, g, frame, grad, job.lattice.empty, mc_tf->view()));
 }
 
 // Exact isosurfaces (render/grid_iso.h).
@@ -681,7 +672,7 @@ void GridRenderer::draw_post(const GridFrame& f, GridJob& job, const TransferFun
     with_interpolation(f.interpolation, [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;
       const PostClassifier<T, I> post{v.view<T>(), tf.view()};
-      with_scheme(f.scheme, [&](auto scheme) { draw(scheme, post); });
+      draw(AnyScheme{}, post);
     });
   });
 }
@@ -728,7 +719,7 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
       using T = decltype(tag);
       const PostClassifier<T, Interpolation::Trilinear> post{v.view<T>(), tf.view()};
       const PacketShadedClassifier<T> cls{{post, grad, {shading}, geom.origin, geom.spacing}};
-      with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
+      draw(AnyScheme{}, cls);
     });
     return;
   }
@@ -748,7 +739,7 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
   with_any_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     const PostClassifier<float, I> post{g, tf.view()};
-    auto run = [&](const auto& cls) { with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); }); };
+    auto run = [&](const auto& cls) { draw(AnyScheme{}, cls); };
     if (!f.surface) {
       run(post);  // a cubic filter, unshaded
       return;
@@ -847,7 +838,7 @@ void GridRenderer::draw_pre(const GridFrame& f, GridJob& job, const TransferFunc
   with_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     const PreClassifier<I> cls{geom, m_pre->voxels.data()};
-    with_scheme(f.scheme, [&](auto scheme) { draw(scheme, cls); });
+    draw(AnyScheme{}, cls);
   });
 }
 

@@ -31,7 +31,6 @@ namespace optivol {
 // Options decoded to the enums the kernels use; throws optivol::Error naming
 // the bad option.
 struct GridFrame {
-  SchemeId scheme = SchemeId::Exact;
   Interpolation interpolation = Interpolation::Trilinear;
   Classification classify = Classification::Post;
   EmissionAbsorptionSetup ea;

@@ -72,13 +72,14 @@ OPTIVOL_INLINE RayRadiance trace_packet_start(const Cls& cls, const GridJob& job
   uint64_t samples = 0;
   if constexpr (is_packet_post<Cls>) {
     (void)ray;
-    integrate_walk_packets<Scheme>(cls.grid, cls.tf, job.lattice.empty, st, job.ea.ert_threshold, a, samples);
+    integrate_walk_packets(cls.grid, cls.tf, job.lattice.empty, st, scheme_of<Scheme>(job.ea), job.ea.ert_threshold, a,
+                           samples);
   } else {
     // Shaded samples on the packet kernel (light/shade_lanes.h).
     const PacketShading sh{cls.grad.stored, ray_shading(cls.terms.shading, -ray.d, cls.origin, cls.spacing),
                            cls.grad.mode, cls.grad.grid.inv_spacing};
-    integrate_walk_packets<Scheme>(cls.base.grid, cls.base.tf, job.lattice.empty, st, job.ea.ert_threshold, a, samples,
-                                   sh);
+    integrate_walk_packets(cls.base.grid, cls.base.tf, job.lattice.empty, st, scheme_of<Scheme>(job.ea),
+                           job.ea.ert_threshold, a, samples, sh);
   }
   return packet_radiance(job, a, samples);
 }
@@ -148,8 +149,8 @@ struct GridEaEstimator {
           Accum acc[PL::width];
           uint64_t taken[PL::width];
           const NoPacketShading none[PL::width];
-          integrate_rays_packets<Scheme>(cls->grid, cls->tf, job->lattice.empty, st, n, job->ea.ert_threshold, acc,
-                                         taken, none);
+          integrate_rays_packets(cls->grid, cls->tf, job->lattice.empty, st, n, scheme_of<Scheme>(job->ea),
+                                 job->ea.ert_threshold, acc, taken, none);
           for (int l = 0; l < n; ++l)
             out[l] = st[l].mode == MarchStart::None ? miss() : packet_radiance(*job, acc[l], taken[l]);
         } else {

@@ -886,6 +886,7 @@ struct PacketRay {
   const MacrocellView* mc = nullptr;  // the empty mask
   const Shading* shading = nullptr;
   const MarchStart* st = nullptr;
+  Scheme scheme{};
   float ert_threshold = 0;
   int32_t state = Idle;
   int32_t id = 0;  // the caller's index of the ray
@@ -914,8 +915,8 @@ struct PacketRay {
 
   // The inputs every ray of a call shares.
   OPTIVOL_INLINE void bind(const GridView<Sample>& g_, const TransferFunctionView& tf_, const MacrocellView& mc_,
-                           float ert_threshold_) {
-    g = &g_, tf = &tf_, mc = &mc_, ert_threshold = ert_threshold_;
+                           const Scheme& scheme_, float ert_threshold_) {
+    g = &g_, tf = &tf_, mc = &mc_, scheme = scheme_, ert_threshold = ert_threshold_;
   }
   OPTIVOL_INLINE void begin(const MarchStart& s, int32_t ray) {
     st = &s;
@@ -1095,7 +1096,7 @@ struct PacketRay {
     ds = ds < 0.0f ? PL::splat(0.0f) : ds;
     Rgb3<V16f> E;
     V16f T;
-    Scheme::lanes(ds, PL::shift_in(tau, prev_tau), C_f, tau, C, E, T);
+    scheme.lanes(ds, PL::shift_in(tau, prev_tau), C_f, tau, C, E, T);
     // Compositing, front to back: with Tx_l the product of the segments'
     // transmittances before l in this packet, L += T sum_l Tx_l E_l and
     // T *= prod_l T_l (survey §2.2). Lanes without a segment get E = 0, T = 1.
@@ -1142,10 +1143,11 @@ struct PacketRay {
 // One ray front to back on the packet kernel from its set-up: PacketRay alone.
 template <class Scheme, class Shading = NoPacketShading, class Sample>
 OPTIVOL_INLINE void integrate_walk_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
-                                           const MacrocellView& mc, const MarchStart& st, float ert_threshold, Accum& a,
-                                           uint64_t& samples, const Shading& shading = {}) {
+                                           const MacrocellView& mc, const MarchStart& st, const Scheme& scheme,
+                                           float ert_threshold, Accum& a, uint64_t& samples,
+                                           const Shading& shading = {}) {
   PacketRay<Scheme, Shading, Sample> r;
-  r.bind(g, tf, mc, ert_threshold);
+  r.bind(g, tf, mc, scheme, ert_threshold);
   r.shading = &shading;
   r.begin(st, 0);
   while (r.state != r.Done)
@@ -1165,12 +1167,12 @@ constexpr int kRaysInFlight = 2;
 // (the same image bit for bit). Results into a[l], samples[l].
 template <class Scheme, class Shading = NoPacketShading, class Sample>
 OPTIVOL_INLINE void integrate_rays_packets(const GridView<Sample>& g, const TransferFunctionView& tf,
-                                           const MacrocellView& mc, const MarchStart* st, int n, float ert_threshold,
-                                           Accum* a, uint64_t* samples, const Shading* shading) {
+                                           const MacrocellView& mc, const MarchStart* st, int n, const Scheme& scheme,
+                                           float ert_threshold, Accum* a, uint64_t* samples, const Shading* shading) {
   using Cursor = PacketRay<Scheme, Shading, Sample>;
   Cursor rs[kRaysInFlight];
   int next = 0;
-  for (Cursor& r : rs) r.bind(g, tf, mc, ert_threshold);
+  for (Cursor& r : rs) r.bind(g, tf, mc, scheme, ert_threshold);
   auto start = [&](Cursor& r) {
     while (next < n && st[next].mode == MarchStart::None) {
       a[next] = Accum{};

@@ -167,8 +167,7 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
     frame(TracerEstimator<VdbIsoTracer, VdbJob>{&tr, &job}, options, camera, img, stats);
     return;
   }
-  // Emission-absorption with the grid schemes.
-  const SchemeId scheme = grid_scheme(options.scheme);
+  // Emission-absorption with the grid schemes (job.ea.scheme: AnyScheme).
   job.ea.march.clip = clip.active() ? &clip : nullptr;
   // The sample's terms (light/shade.h SurfaceTerms) on the gradient: the
   // local models, a 2D TF, presence, a lighting TF, silhouettes.
@@ -191,10 +190,8 @@ void VdbRenderer::render_into(Image& img, const TransferFunction& tf, const Came
   with_interpolation(options.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     auto run = [&](const auto& cls) {
-      with_scheme(scheme, [&](auto s) {
-        frame(LatticeEaEstimator<decltype(s), std::remove_cvref_t<decltype(cls)>, VdbJob>{&cls, &job, options.jitter},
-              options, camera, img, stats);
-      });
+      frame(LatticeEaEstimator<AnyScheme, std::remove_cvref_t<decltype(cls)>, VdbJob>{&cls, &job, options.jitter},
+            options, camera, img, stats);
     };
     const VdbClassifier<I> post{VdbSampler(tree), tf.view()};
     if (surface) {

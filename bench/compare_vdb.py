@@ -21,17 +21,18 @@ import tempfile
 import nibabel as nib
 import numpy as np
 import pyopenvdb as vdb
-from fresh_build import warn_if_stale
+from fresh_build import add_stale_option, require_fresh
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build")
 ap.add_argument("--n", type=int, default=256)
 ap.add_argument("--rounds", type=int, default=3)
 ap.add_argument("--size", default="512x512")
+add_stale_option(ap)
 args = ap.parse_args()
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 cli = os.path.join(args.build, "apps/optivol/optivol")
-warn_if_stale(cli)
+require_fresh(cli, args.allow_stale)
 tmp = tempfile.mkdtemp(prefix="optivol-vdb-")
 
 

@@ -47,7 +47,7 @@ import vtk
 from vtk.util import numpy_support
 
 from vtk_common import read_pfm, render_timed
-from fresh_build import warn_if_stale
+from fresh_build import add_stale_option, require_fresh
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build", help="optivol build folder (e.g. build/release)")
@@ -70,6 +70,7 @@ ap.add_argument("--ert", default=None,
                      "the fixed-point caster's own, T < 255/32768 (its REMAININGOPACITY < 0xff)")
 ap.add_argument("--rounds", type=int, default=1,
                 help="alternate the two renderers this many times; report the median of the rounds' ratios")
+add_stale_option(ap)
 args = ap.parse_args()
 if args.gradient and not args.shade:
     ap.error("--gradient needs --shade")
@@ -81,7 +82,7 @@ shade_args = ["--shading", "blinn-phong", "--kd", "0.8", "--ks", "0.2", "--shini
     if args.shade else []
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
-stale_count = warn_if_stale(cli)
+stale_count = require_fresh(cli, args.allow_stale)
 scene_writer = os.path.join(args.build, "bench/optivol_bench_scene")
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 tmp = tempfile.mkdtemp(prefix="optivol-vtk-")

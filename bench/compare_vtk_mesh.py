@@ -29,17 +29,18 @@ import vtk
 from vtk.util import numpy_support
 
 from vtk_common import read_pfm, render_timed
-from fresh_build import warn_if_stale
+from fresh_build import add_stale_option, require_fresh
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build", help="optivol build folder (e.g. build/release)")
 ap.add_argument("--frames", type=int, default=5)
 ap.add_argument("--data", default="data/cache", help="folder with disk_out_ref.ex2")
 ap.add_argument("--skip-projected", action="store_true")
+add_stale_option(ap)
 args = ap.parse_args()
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
-warn_if_stale(cli)
+require_fresh(cli, args.allow_stale)
 tmp = tempfile.mkdtemp(prefix="optivol-vtk-mesh-")
 subprocess.run([os.path.join(args.build, "bench/optivol_bench_scene"), tmp, "65"], check=True)
 meta = json.load(open(os.path.join(tmp, "blobs65.json")))

@@ -16,11 +16,12 @@ import subprocess
 import time
 
 import vtk
-from fresh_build import warn_if_stale
+from fresh_build import add_stale_option, require_fresh
 
 ap = argparse.ArgumentParser()
 ap.add_argument("build")
 ap.add_argument("--rounds", type=int, default=3)
+add_stale_option(ap)
 args = ap.parse_args()
 root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 scene = json.load(open(os.path.join(root, "scenes/mri-ch2better.json")))
@@ -63,7 +64,7 @@ ren.ResetCameraClippingRange()
 win.Render()
 
 cli = os.path.join(args.build, "apps/optivol/optivol")
-warn_if_stale(cli)
+require_fresh(cli, args.allow_stale)
 tf = json.dumps({"points": [[0, 0, 0, 0, 0], [255, 1, 1, 1, 10]]})
 ratios = []
 for _ in range(args.rounds):

@@ -17,11 +17,22 @@ def stale_sources(binary):
             os.path.getmtime(os.path.join(ROOT, f)) > built]
 
 
-def warn_if_stale(binary):
-    """Prints a warning naming the newer sources; returns how many there are."""
+def add_stale_option(ap):
+    """The scripts' --allow-stale flag (argparse)."""
+    ap.add_argument("--allow-stale", action="store_true",
+                    help="time the binary even if a tracked source is newer than it (the figures are then another "
+                         "build's)")
+
+
+def require_fresh(binary, allow_stale):
+    """Stops the script (exit 2) when `binary` is older than a tracked source, naming the newer ones, unless
+    allow_stale (then a warning); returns how many there are."""
     newer = stale_sources(binary)
     if newer:
-        print(f"warning: {binary} is older than {len(newer)} of its sources ({', '.join(newer[:3])}"
-              f"{', ...' if len(newer) > 3 else ''}): rebuild it, or the figures are another build's",
-              file=sys.stderr)
+        what = (f"{binary} is older than {len(newer)} of its sources ({', '.join(newer[:3])}"
+                f"{', ...' if len(newer) > 3 else ''}): rebuild it, or the figures are another build's")
+        if not allow_stale:
+            print(f"error: {what} (--allow-stale to time it anyway)", file=sys.stderr)
+            sys.exit(2)
+        print(f"warning: {what}", file=sys.stderr)
     return len(newer)

@@ -14,7 +14,6 @@
 namespace optivol {
 
 struct AnyScheme {
-  static constexpr const char* name = "any";
   SchemeId id = SchemeId::Exact;
   template <class F>
   OPTIVOL_HD OPTIVOL_INLINE void lanes(F ds, F tau_f, const Rgb3<F>& C_f, F tau_b, const Rgb3<F>& C_b, Rgb3<F>& E,

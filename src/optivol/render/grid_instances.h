@@ -5,7 +5,6 @@
 #pragma once
 
 #include "optivol/integrate/any_scheme.h"
-#include "optivol/integrate/exact.h"
 #include "optivol/render/chromatic_ea.h"
 #include "optivol/render/grid_iso.h"
 #include "optivol/render/grid_refraction.h"
@@ -84,7 +83,7 @@ using RefractionAny = RefractionTracer<AnyScheme>;
   OPTIVOL_FOR_SCHEMES(X, ChromaticCatmullRom)
 // Whole-ray tracers: exact isosurfaces and refraction.
 #define OPTIVOL_GRID_TILES_TRACE(X) \
-  X(Exact, IsoSurfaceTracer) \
+  X(AnyScheme, IsoSurfaceTracer) \
   X(AnyScheme, RefractionAny)
 
 #define OPTIVOL_GRID_TILES_EXTERN(S, C) \

@@ -6,9 +6,7 @@
 
 #include "optivol/backend/cpu/parallel.h"
 #include "optivol/error.h"
-#include "optivol/integrate/exact.h"
-#include "optivol/integrate/riemann.h"
-#include "optivol/integrate/taylor.h"
+#include "optivol/integrate/any_scheme.h"
 #include "optivol/light/affine_shade.h"
 #include "optivol/light/light_volume.h"
 #include "optivol/light/shading_options.h"
@@ -564,16 +562,16 @@ void GridRenderer::render_stored(Image& img, const TransferFunction& tf, const C
   const auto t0 = std::chrono::steady_clock::now();
   if (stats) *stats = {};
   FrameCounters c;
-  // One estimator (a classifier or a tracer, under a scheme) over the frame:
-  // the emission-absorption frame of render/passes.h over the grid's tiles.
-  auto draw = [&](auto scheme, const auto& cls) {
-    using Scheme = decltype(scheme);
+  // One estimator (a classifier or a tracer) over the frame, under the
+  // frame's scheme (AnyScheme reads job.ea.scheme): the emission-absorption
+  // frame of render/passes.h over the grid's tiles.
+  auto draw = [&](const auto& cls) {
     c.samples = render_ea_frame(f.stop, f.width, f.height, f.threads, img, stats,
                                 [&](uint32_t first, uint32_t count, Image& im, Progress* progress) {
                                   GridJob j = job;
                                   j.first_sample = first;
                                   j.samples = int(count);
-                                  return render_grid_tiles<Scheme>(cls, j, im, progress);
+                                  return render_grid_tiles<AnyScheme>(cls, j, im, progress);
                                 });
   };
   if (tf.extinction())
@@ -607,7 +605,7 @@ void GridRenderer::draw_chromatic(const GridFrame& f, GridJob& job, const Transf
   with_any_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     const ChromaticClassifier<PostClassifier<float, I>> cls{{g, tf.view()}, tf.extinction()->view()};
-    draw(AnyScheme{}, cls);
+    draw(cls);
   });
 }
 
@@ -624,7 +622,7 @@ void GridRenderer::draw_refraction(const GridFrame& f, GridJob& job, const Trans
   const auto mc_tf = tf_mask(tf, Interpolation::Trilinear, c);
   const GradientSource grad = gradient_source(f, g, true, c);  // grad n, or the interfaces' normals
   const VoxelFrame frame = VoxelFrame::of(g, job.ea.march.clip);
-  draw(AnyScheme{}, refraction_tracer(f, f.shading, tf, g, frame, grad, job.lattice.empty, mc_tf->view()));
+  draw(refraction_tracer(f, f.shading, tf, g, frame, grad, job.lattice.empty, mc_tf->view()));
 }
 
 // Exact isosurfaces (render/grid_iso.h).
@@ -648,7 +646,7 @@ void GridRenderer::draw_isosurfaces(const GridFrame& f, GridJob& job, const Tran
   tr.shading = f.shading;
   tr.grad = gradient_source(f, tr.grid, f.needs_gradient, c);
   tr.ert_threshold = f.ea.front_to_back ? f.ea.ert_threshold : 0.0f;
-  draw(Exact{}, tr);
+  draw(tr);
 }
 
 // Post-classification: the packet kernel on trilinear samples of any type
@@ -672,7 +670,7 @@ void GridRenderer::draw_post(const GridFrame& f, GridJob& job, const TransferFun
     with_interpolation(f.interpolation, [&](auto itag) {
       constexpr Interpolation I = decltype(itag)::value;
       const PostClassifier<T, I> post{v.view<T>(), tf.view()};
-      draw(AnyScheme{}, post);
+      draw(post);
     });
   });
 }
@@ -719,7 +717,7 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
       using T = decltype(tag);
       const PostClassifier<T, Interpolation::Trilinear> post{v.view<T>(), tf.view()};
       const PacketShadedClassifier<T> cls{{post, grad, {shading}, geom.origin, geom.spacing}};
-      draw(AnyScheme{}, cls);
+      draw(cls);
     });
     return;
   }
@@ -739,7 +737,7 @@ void GridRenderer::draw_shaded(const GridFrame& f, GridJob& job, const TransferF
   with_any_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     const PostClassifier<float, I> post{g, tf.view()};
-    auto run = [&](const auto& cls) { draw(AnyScheme{}, cls); };
+    auto run = [&](const auto& cls) { draw(cls); };
     if (!f.surface) {
       run(post);  // a cubic filter, unshaded
       return;
@@ -838,7 +836,7 @@ void GridRenderer::draw_pre(const GridFrame& f, GridJob& job, const TransferFunc
   with_interpolation(f.interpolation, [&](auto itag) {
     constexpr Interpolation I = decltype(itag)::value;
     const PreClassifier<I> cls{geom, m_pre->voxels.data()};
-    draw(AnyScheme{}, cls);
+    draw(cls);
   });
 }
 

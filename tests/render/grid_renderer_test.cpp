@@ -247,6 +247,15 @@ TEST(Simd, LaneReductions) {
     a[hot] = -1000.0f - float(hot);
     EXPECT_EQ(PL::hmin(a), -1000.0f - float(hot));
   }
+  // first_set: the lowest set lane of a mask (the packet where early
+  // termination stops a ray), whatever the lanes above it; 16 for none.
+  for (int first = 0; first < 16; ++first) {
+    V16i m = PL::splat_i(0);
+    m[first] = -1;
+    for (int l = first + 1; l < 16; ++l) m[l] = (l * 7) % 3 == 0 ? -1 : 0;
+    EXPECT_EQ(PL::first_set(m), first);
+  }
+  EXPECT_EQ(PL::first_set(PL::splat_i(0)), 16);
   // -inf (the kernel's stand-in for NaN and values below the TF) is a lane like any other.
   V16f b = PL::splat(0.5f);
   b[3] = -INFINITY;

@@ -6,9 +6,9 @@
 // once: positions, trilinear
 // reconstruction (gathers), the transfer function (gathers into its piece
 // table) and the segment scheme run in SIMD lanes, and the compositing too
-// (a prefix product of the transmittances), except in the packet where early
-// termination stops the ray, which is composited segment by segment, as in
-// the scalar estimator. The formulas are the scalar ones: the schemes'
+// (a prefix product of the transmittances), the packet where early
+// termination stops the ray up to the segment where the scalar estimator
+// stops. The formulas are the scalar ones: the schemes'
 // `lanes` functions and the same exponentials (math/exp.h).
 #pragma once
 
@@ -1111,24 +1111,23 @@ struct PacketRay {
       L_b += E.b * w;
       a.T *= incl[n - 1];
     } else {
-      // This packet ends the ray: composite serially to stop at the exact
-      // segment where T falls below the threshold, as emission_absorption does.
+      // This packet ends the ray (survey §2.2, early ray termination): its
+      // segments up to the first after which T falls below the threshold,
+      // where the scalar estimator stops too (emission_absorption), and no
+      // further, composited in lanes like the others. (A serial loop over
+      // the segments did this before: ch2better, whose every ray ends so,
+      // is 1.02-1.05x faster without it; docs/performance.md.)
+      const V16f T_after = incl * a.T;
+      int last = PL::first_set(valid & (T_after < ert_threshold));
+      last = last < n ? last : n - 1;  // (none below: rounding; lane n - 1 holds the packet's T)
+      const V16f w = valid & (lane <= float(last)) ? PL::shift_by<1>(incl, 1.0f) * a.T : PL::splat(0.0f);
+      L_r += E.r * w;
+      L_g += E.g * w;
+      L_b += E.b * w;
       flush();
-      alignas(64) float E_r[W], E_g[W], E_b[W], T_s[W];
-      *reinterpret_cast<V16f*>(E_r) = E.r;
-      *reinterpret_cast<V16f*>(E_g) = E.g;
-      *reinterpret_cast<V16f*>(E_b) = E.b;
-      *reinterpret_cast<V16f*>(T_s) = T;
-      for (int l = have_prev ? 0 : 1; l < n; ++l) {
-        a.L.x += E_r[l] * a.T;
-        a.L.y += E_g[l] * a.T;
-        a.L.z += E_b[l] * a.T;
-        a.T *= T_s[l];
-        if (a.T < ert_threshold) {
-          state = Done;
-          return;
-        }
-      }
+      a.T = T_after[last];
+      state = Done;
+      return;
     }
     prev_t = t[n - 1];
     prev_tau = tau[n - 1];

@@ -36,6 +36,17 @@ struct Lanes<V16f> {
     return r;
 #endif
   }
+  // The first lane of m that is set; 16 where none is.
+  static OPTIVOL_INLINE int first_set(M m) {
+#if defined(__AVX512F__)
+    const unsigned bits = _mm512_test_epi32_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m));
+    return bits ? __builtin_ctz(bits) : 16;
+#else
+    for (int l = 0; l < 16; ++l)
+      if (m[l]) return l;
+    return 16;
+#endif
+  }
   static OPTIVOL_INLINE I trunc(V16f x) { return __builtin_convertvector(x, I); }
   static OPTIVOL_INLINE V16f to_float(I i) { return __builtin_convertvector(i, V16f); }
   static OPTIVOL_INLINE V16f from_bits(I i) { return reinterpret_cast<V16f>(i); }  // same size: the bits

@@ -145,7 +145,7 @@ struct GridEaEstimator {
         MarchStart st[PL::width];
         march_start_lanes(job->lattice, rays, jit, job->ea.march, r0, r1, st);
         if constexpr (is_packet_post<Cls>) {
-          // Two rays' packets in turn (integrate_rays_packets).
+          // kRaysInFlight rays' packets in turn (integrate_rays_packets).
           Accum acc[PL::width];
           uint64_t taken[PL::width];
           const NoPacketShading none[PL::width];

@@ -857,8 +857,8 @@ constexpr int32_t kPacketLeave = 3;
 // One ray front to back on the packet kernel (issue 13), as a cursor that
 // takes one packet of 16 samples at a time in two halves: prepare() finds
 // the next packet and issues its loads, compute() reconstructs, classifies,
-// integrates and composites it. Two cursors stepped in turn
-// (integrate_rays_packets) have one ray's loads in flight while the other's
+// integrates and composites it. Cursors stepped in turn
+// (integrate_rays_packets) have some rays' loads in flight while another's
 // packet computes.
 //
 // The walk: the macrocell walk (walk_macrocells) leaps through empty space
@@ -1156,12 +1156,14 @@ OPTIVOL_INLINE void integrate_walk_packets(const GridView<Sample>& g, const Tran
 }
 
 // Rays in flight in integrate_rays_packets: two gave blobs 1.12x over one
-// (ch2better 1.01-1.03x); three, no more.
-constexpr int kRaysInFlight = 2;
+// (ch2better 1.01-1.03x); four, ch2better 1.01-1.05x over two and blobs
+// 1.01-1.02x (frames alternating in one process, docs/performance.md,
+// "Sixteenth session"); six or eight, no more.
+constexpr int kRaysInFlight = 4;
 
-// Rays st[0..n-1] (shading[l] each), two at a time in turn: each step
-// prepares a packet of each ray, then computes them, so that one ray's loads
-// are in flight while the other's packet computes; a ray that ends hands
+// Rays st[0..n-1] (shading[l] each), kRaysInFlight at a time in turn: each
+// step prepares a packet of each ray, then computes them, so that some rays'
+// loads are in flight while another's packet computes; a ray that ends hands
 // its place to the next. Each ray's arithmetic is integrate_walk_packets'
 // (the same image bit for bit). Results into a[l], samples[l].
 template <class Scheme, class Shading = NoPacketShading, class Sample>

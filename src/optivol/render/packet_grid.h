@@ -1104,28 +1104,27 @@ struct PacketRay {
     const V16i valid = (lane >= float(have_prev ? 0 : 1)) & (lane < float(n));
     T = valid ? T : PL::splat(1.0f);
     const V16f incl = PL::prefix_product(T);
-    if (!(a.T * incl[n - 1] < ert_threshold)) {
-      const V16f w = valid ? PL::shift_by<1>(incl, 1.0f) * a.T : PL::splat(0.0f);
-      L_r += E.r * w;
-      L_g += E.g * w;
-      L_b += E.b * w;
-      a.T *= incl[n - 1];
-    } else {
-      // This packet ends the ray (survey §2.2, early ray termination): its
-      // segments up to the first after which T falls below the threshold,
-      // where the scalar estimator stops too (emission_absorption), and no
-      // further, composited in lanes like the others. (A serial loop over
-      // the segments did this before: ch2better, whose every ray ends so,
-      // is 1.02-1.05x faster without it; docs/performance.md.)
-      const V16f T_after = incl * a.T;
-      int last = PL::first_set(valid & (T_after < ert_threshold));
-      last = last < n ? last : n - 1;  // (none below: rounding; lane n - 1 holds the packet's T)
-      const V16f w = valid & (lane <= float(last)) ? PL::shift_by<1>(incl, 1.0f) * a.T : PL::splat(0.0f);
-      L_r += E.r * w;
-      L_g += E.g * w;
-      L_b += E.b * w;
+    // The packet's segments up to `last`: all of them or, in the packet where
+    // early termination ends the ray, those up to the first after which T
+    // falls below the threshold, where the scalar estimator stops too
+    // (emission_absorption), and no further. (A serial loop over that
+    // packet's segments did this before: ch2better, whose every ray ends so,
+    // is 1.02-1.05x faster without it; docs/performance.md.)
+    const bool ends = a.T * incl[n - 1] < ert_threshold;
+    int last = n - 1;
+    V16i taken = valid;
+    if (ends) {
+      const int first = PL::first_set(valid & (incl * a.T < ert_threshold));
+      last = first < n ? first : n - 1;  // (none below: rounding; lane n - 1 holds the packet's T)
+      taken &= lane <= float(last);
+    }
+    const V16f w = taken ? PL::shift_by<1>(incl, 1.0f) * a.T : PL::splat(0.0f);
+    L_r += E.r * w;
+    L_g += E.g * w;
+    L_b += E.b * w;
+    a.T *= incl[last];
+    if (ends) {
       flush();
-      a.T = T_after[last];
       state = Done;
       return;
     }
